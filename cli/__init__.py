@@ -1,0 +1,1 @@
+"""The ``mmagents`` command line (installed as ``mmagents.cli``)."""

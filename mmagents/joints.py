@@ -1,0 +1,90 @@
+"""What mmagents knows of each joint of a Pinocchio model: kind, place in q, limits."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import pinocchio as pin
+
+JointKind = Literal["revolute", "continuous", "prismatic"]
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """An actuated one-dof joint.
+
+    Attributes:
+        name: the joint's URDF name.
+        kind: revolute, continuous or prismatic.
+        joint_id: the joint's index in the Pinocchio model.
+        idx_q: where its coordinate starts in the configuration vector q.
+        lower: lower limit [rad] or [m]; -inf for a continuous joint.
+        upper: upper limit [rad] or [m]; +inf for a continuous joint.
+    """
+
+    name: str
+    kind: JointKind
+    joint_id: int
+    idx_q: int
+    lower: float
+    upper: float
+
+    @property
+    def unit(self) -> str:
+        """The joint's unit at the edges: deg, or mm for a prismatic joint."""
+        return "mm" if self.kind == "prismatic" else "deg"
+
+    def within_limits(self, value: float) -> bool:
+        """Whether ``value`` [rad or m] lies within the joint's limits."""
+        return self.lower <= value <= self.upper
+
+
+@dataclass(frozen=True)
+class BaseInfo:
+    """The planar joint that carries a mobile base.
+
+    Attributes:
+        name: the joint's name in the model ("root_joint" when mmagents added it).
+        joint_id: the joint's index in the Pinocchio model.
+        idx_q: where (x, y, cos theta, sin theta) start in q.
+        added: True when mmagents put this base under a fixed-base robot.
+    """
+
+    name: str
+    joint_id: int
+    idx_q: int
+    added: bool
+
+
+def joint_kind(joint: pin.JointModel) -> str:
+    """Classify a Pinocchio joint model: revolute, continuous, prismatic, planar or other."""
+    short = joint.shortname()
+    if short == "JointModelPlanar":
+        return "planar"
+    if short.startswith(("JointModelRUB", "JointModelRevoluteUnbounded")):
+        return "continuous"
+    if short.startswith(("JointModelRevolute", "JointModelR")) and joint.nq == 1:
+        return "revolute"
+    if short.startswith(("JointModelPrismatic", "JointModelP")) and joint.nq == 1:
+        return "prismatic"
+    return short.removeprefix("JointModel").lower()
+
+
+def joint_info(model: pin.Model, joint_id: int, kind: JointKind) -> JointInfo:
+    """Build the JointInfo of joint ``joint_id`` of ``model``."""
+    joint = model.joints[joint_id]
+    if kind == "continuous":
+        lower, upper = -math.inf, math.inf
+    else:
+        lower = float(model.lowerPositionLimit[joint.idx_q])
+        upper = float(model.upperPositionLimit[joint.idx_q])
+    return JointInfo(
+        name=str(model.names[joint_id]),
+        kind=kind,
+        joint_id=joint_id,
+        idx_q=int(joint.idx_q),
+        lower=lower,
+        upper=upper,
+    )

@@ -1,0 +1,309 @@
+"""A robot loaded from URDF: its Pinocchio model, actuated joints, base and end-effector."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import cast
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
+from mmagents.joints import BaseInfo, JointInfo, JointKind, joint_info, joint_kind
+from mmagents.robots import bundled_names, bundled_path
+from mmagents.state import State
+from mmagents.units import base_from_si, base_to_si, joint_from_si, joint_to_si, m_to_mm, mm_to_m
+from mmagents.urdf import read_urdf
+
+
+@dataclass(frozen=True)
+class PassiveJoint:
+    """A joint of the model that no agent drives; it stays at its neutral value.
+
+    Attributes:
+        name: the joint's name.
+        reason: why it is not driven (its type, or "mimic").
+    """
+
+    name: str
+    reason: str
+
+
+class Robot:
+    """A robot description with the kinematic facts the agents need.
+
+    Build one with :meth:`Robot.load` (a bundled name or a path) or :meth:`Robot.from_urdf`.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        model: pin.Model,
+        urdf_path: Path,
+        ee_frame: str | None = None,
+        mimic_joints: Sequence[str] = (),
+        base_added: bool = False,
+    ) -> None:
+        self.name = name
+        self.model = model
+        self.urdf_path = urdf_path
+        self.base: BaseInfo | None = None
+        joints: list[JointInfo] = []
+        passive: list[PassiveJoint] = []
+        for joint_id in range(1, model.njoints):
+            joint_name = str(model.names[joint_id])
+            kind = joint_kind(model.joints[joint_id])
+            if joint_name in mimic_joints:
+                passive.append(PassiveJoint(joint_name, "mimic"))
+            elif kind == "planar" and self.base is None and model.parents[joint_id] == 0:
+                idx_q = int(model.joints[joint_id].idx_q)
+                self.base = BaseInfo(joint_name, joint_id, idx_q, added=base_added)
+            elif kind in ("revolute", "continuous", "prismatic"):
+                joints.append(joint_info(model, joint_id, cast(JointKind, kind)))
+            else:
+                passive.append(PassiveJoint(joint_name, kind))
+        self.joints: tuple[JointInfo, ...] = tuple(joints)
+        self.passive_joints: tuple[PassiveJoint, ...] = tuple(passive)
+        self.ee_frame = ee_frame if ee_frame is not None else self._chain_tip()
+        if not model.existFrame(self.ee_frame):
+            raise FrameNotFound(self.ee_frame, name, self.frame_names)
+        self.ee_frame_id = int(model.getFrameId(self.ee_frame))
+        self._neutral = pin.neutral(model)
+        self._data = model.createData()
+
+    # --- construction -------------------------------------------------------------
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        *,
+        mobile_base: bool = False,
+        ee_frame: str | None = None,
+        name: str | None = None,
+    ) -> Robot:
+        """Load a URDF file, validated first, into a Pinocchio model.
+
+        Args:
+            path: the URDF file.
+            mobile_base: put a planar base (x, y, theta on the floor) under the robot's root.
+            ee_frame: the end-effector frame; default the tip of the longest kinematic chain.
+            name: a display name; default the URDF's robot name.
+
+        Raises:
+            UrdfError: the file is missing or malformed, or the robot already has a planar
+                base and ``mobile_base`` asks for another.
+            FrameNotFound: ``ee_frame`` is not a frame of the robot.
+        """
+        description = read_urdf(path)
+        try:
+            if mobile_base:
+                model = pin.buildModelFromXML(description.xml, pin.JointModelPlanar())
+            else:
+                model = pin.buildModelFromXML(description.xml)
+        except (ValueError, RuntimeError) as exc:
+            raise UrdfError(str(path), f"Pinocchio cannot build a model: {exc}") from None
+        mimic = [j.name for j in description.urdf.robot.joints if j.mimic is not None]
+        robot = cls(
+            name or description.name,
+            model,
+            Path(path),
+            ee_frame=ee_frame,
+            mimic_joints=mimic,
+            base_added=mobile_base,
+        )
+        planar = [j for j in range(2, model.njoints) if joint_kind(model.joints[j]) == "planar"]
+        if mobile_base and planar:
+            raise UrdfError(
+                str(path),
+                f"it already has a planar base joint {model.names[planar[0]]!r}; "
+                "load it without mobile_base",
+            )
+        return robot
+
+    @classmethod
+    def load(
+        cls, robot: str | Path, *, mobile_base: bool = False, ee_frame: str | None = None
+    ) -> Robot:
+        """Load a bundled robot by name (e.g. ``"robuter_ulm"``) or any URDF file by path.
+
+        Raises:
+            RobotNotFound: ``robot`` is neither a bundled name nor an existing file.
+        """
+        bundled = bundled_path(str(robot))
+        if bundled is not None:
+            return cls.from_urdf(
+                bundled, mobile_base=mobile_base, ee_frame=ee_frame, name=str(robot)
+            )
+        if not Path(robot).is_file():
+            raise RobotNotFound(str(robot), bundled_names())
+        return cls.from_urdf(robot, mobile_base=mobile_base, ee_frame=ee_frame)
+
+    # --- what the robot is ----------------------------------------------------------
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the actuated joints, in order."""
+        return tuple(j.name for j in self.joints)
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """Names of every frame of the model."""
+        return tuple(str(f.name) for f in self.model.frames)
+
+    @property
+    def chain_joints(self) -> tuple[JointInfo, ...]:
+        """The actuated joints between the root and the end-effector frame."""
+        parent = self.model.frames[self.ee_frame_id].parentJoint
+        support = set(self.model.supports[parent])
+        return tuple(j for j in self.joints if j.joint_id in support)
+
+    def _chain_tip(self) -> str:
+        """The frame at the end of the longest kinematic chain (first such frame on ties)."""
+        frames = self.model.frames
+
+        def frame_depth(index: int) -> int:
+            depth = 0
+            while index != 0 and frames[index].parentFrame != index:
+                index = frames[index].parentFrame
+                depth += 1
+            return depth
+
+        keys = [
+            (len(self.model.supports[f.parentJoint]), frame_depth(i), -i)
+            for i, f in enumerate(frames)
+        ]
+        return str(frames[keys.index(max(keys))].name)
+
+    # --- configurations -------------------------------------------------------------
+
+    def neutral_state(self) -> State:
+        """The zero configuration, with the base (if any) at the origin, heading +x."""
+        joints = tuple(
+            0.0 if j.within_limits(0.0) else (j.lower + j.upper) / 2 for j in self.joints
+        )
+        return State(base=(0.0, 0.0, 0.0) if self.base else None, joints=joints)
+
+    def state(self, configuration: ArrayLike | None = None, base: ArrayLike | None = None) -> State:
+        """A State from paper units: joints [deg] or [mm], base (x, y [mm], theta [deg]).
+
+        Raises:
+            InvalidInput: a value is not finite, the configuration has the wrong length, or a
+                base is given to a robot without one.
+        """
+        neutral = self.neutral_state()
+        joints = neutral.joints
+        if configuration is not None:
+            values = _finite_vector("configuration", configuration)
+            if values.shape != (len(self.joints),):
+                raise InvalidInput(
+                    "configuration",
+                    values.tolist(),
+                    f"{len(self.joints)} values, one per actuated joint "
+                    f"({', '.join(f'{j.name} [{j.unit}]' for j in self.joints)})",
+                )
+            joints = tuple(
+                joint_to_si(j.kind, float(v)) for j, v in zip(self.joints, values, strict=True)
+            )
+        base_si = neutral.base
+        if base is not None:
+            if self.base is None:
+                raise InvalidInput("base", base, f"no base: {self.name} has no planar base joint")
+            values = _finite_vector("base", base)
+            if values.shape != (3,):
+                raise InvalidInput("base", values.tolist(), "3 values: x [mm], y [mm], theta [deg]")
+            x, y, theta = base_to_si(values)
+            base_si = (float(x), float(y), float(theta))
+        return State(base=base_si, joints=joints)
+
+    def configuration_deg(self, state: State) -> tuple[float, ...]:
+        """The state's joint values in paper units: [deg], or [mm] for prismatic joints."""
+        return tuple(
+            joint_from_si(j.kind, v) for j, v in zip(self.joints, state.joints, strict=True)
+        )
+
+    def base_paper(self, state: State) -> tuple[float, float, float] | None:
+        """The state's base as (x [mm], y [mm], theta [deg]), or None without a base."""
+        if state.base is None:
+            return None
+        x, y, theta = base_from_si(state.base)
+        return (float(x), float(y), float(theta))
+
+    def q(self, state: State) -> NDArray[np.float64]:
+        """The Pinocchio configuration vector of a state, shape (nq,)."""
+        q = self._neutral.copy()
+        for joint, value in zip(self.joints, state.joints, strict=True):
+            if joint.kind == "continuous":
+                q[joint.idx_q] = math.cos(value)
+                q[joint.idx_q + 1] = math.sin(value)
+            else:
+                q[joint.idx_q] = value
+        if self.base is not None and state.base is not None:
+            x, y, theta = state.base
+            q[self.base.idx_q : self.base.idx_q + 4] = (x, y, math.cos(theta), math.sin(theta))
+        return q
+
+    # --- the direct kinematic model ---------------------------------------------------
+
+    def effector(self, state: State, data: pin.Data | None = None) -> NDArray[np.float64]:
+        """World position of the end-effector frame [m], shape (3,).
+
+        Args:
+            state: where the robot is.
+            data: a Pinocchio data buffer to compute in; default the robot's own.
+        """
+        data = self._data if data is None else data
+        pin.forwardKinematics(self.model, data, self.q(state))
+        return pin.updateFramePlacement(self.model, data, self.ee_frame_id).translation.copy()
+
+    def dkm(
+        self, base: ArrayLike | None = None, configuration: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
+        """The paper's ``Effector = DKM(Base, Configuration)``, in paper units.
+
+        Args:
+            base: (x [mm], y [mm], theta [deg]); default the origin.
+            configuration: one value per actuated joint, [deg] (or [mm] if prismatic);
+                default zero.
+
+        Returns:
+            The end-effector position (x, y, z) [mm].  # (3,)
+        """
+        return m_to_mm(self.effector(self.state(configuration, base)))
+
+    def f_obj(
+        self,
+        target: ArrayLike,
+        base: ArrayLike | None = None,
+        configuration: ArrayLike | None = None,
+    ) -> float:
+        """The paper's objective (its equation 3): effector-to-target distance [mm].
+
+        Args:
+            target: (x, y, z) [mm].
+            base: (x [mm], y [mm], theta [deg]); default the origin.
+            configuration: joint values [deg] (or [mm]); default zero.
+        """
+        target_m = mm_to_m(_finite_vector("target", target, size=3))
+        distance_m = np.linalg.norm(self.effector(self.state(configuration, base)) - target_m)
+        return float(m_to_mm(distance_m))
+
+    def __repr__(self) -> str:
+        base = f", base={self.base.name!r}" if self.base else ""
+        return f"Robot({self.name!r}, joints={len(self.joints)}{base}, ee_frame={self.ee_frame!r})"
+
+
+def _finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDArray[np.float64]:
+    try:
+        vector = np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidInput(what, values, "a sequence of numbers") from None
+    if size is not None and vector.shape != (size,):
+        raise InvalidInput(what, vector.tolist(), f"{size} values")
+    if not np.all(np.isfinite(vector)):
+        raise InvalidInput(what, vector.tolist(), "finite numbers (no NaN or inf)")
+    return vector

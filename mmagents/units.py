@@ -1,0 +1,49 @@
+"""The one place where the paper's units meet Pinocchio's.
+
+The paper and the CLI speak millimetres and degrees; Pinocchio and everything inside
+mmagents speak metres and radians. Every conversion goes through here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+MM_PER_M = 1000.0
+
+#: Unit of a joint value at the edges, by joint kind.
+JOINT_UNITS = {"revolute": "deg", "continuous": "deg", "prismatic": "mm"}
+
+
+def mm_to_m(value_mm: ArrayLike) -> NDArray[np.float64]:
+    """Millimetres to metres."""
+    return np.asarray(value_mm, dtype=float) / MM_PER_M
+
+
+def m_to_mm(value_m: ArrayLike) -> NDArray[np.float64]:
+    """Metres to millimetres."""
+    return np.asarray(value_m, dtype=float) * MM_PER_M
+
+
+def joint_to_si(kind: str, value: float) -> float:
+    """A joint value in paper units ([deg] or [mm] by kind) to SI ([rad] or [m])."""
+    return value / MM_PER_M if kind == "prismatic" else math.radians(value)
+
+
+def joint_from_si(kind: str, value: float) -> float:
+    """A joint value in SI ([rad] or [m]) to paper units ([deg] or [mm] by kind)."""
+    return value * MM_PER_M if kind == "prismatic" else math.degrees(value)
+
+
+def base_to_si(base: ArrayLike) -> NDArray[np.float64]:
+    """Base situation (x [mm], y [mm], theta [deg]) to (x [m], y [m], theta [rad])."""
+    x, y, theta = np.asarray(base, dtype=float)
+    return np.array([x / MM_PER_M, y / MM_PER_M, math.radians(theta)])
+
+
+def base_from_si(base: ArrayLike) -> NDArray[np.float64]:
+    """Base situation (x [m], y [m], theta [rad]) to (x [mm], y [mm], theta [deg])."""
+    x, y, theta = np.asarray(base, dtype=float)
+    return np.array([x * MM_PER_M, y * MM_PER_M, math.degrees(theta)])

@@ -1,0 +1,216 @@
+"""Robot loading and the DKM, checked against the paper and independent computations."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yourdfpy
+from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
+from mmagents.robot import Robot
+from mmagents.tasks import PAPER_TASKS
+
+from tests.conftest import THIRD_PARTY, third_party_path
+
+
+@pytest.mark.parametrize("task", PAPER_TASKS, ids=lambda t: f"task{t.number}")
+def test_table2_f_obj_init_within_0_01_mm(robuter: Robot, task) -> None:
+    ours = robuter.f_obj(task.target, task.base, task.configuration)
+    assert abs(ours - task.f_obj_init) < 0.01
+
+
+def test_robuter_structure(robuter: Robot) -> None:
+    assert robuter.joint_names == tuple(f"ulm_joint{i}" for i in range(1, 7))
+    assert all(j.kind == "revolute" for j in robuter.joints)
+    assert robuter.base is not None and robuter.base.idx_q == 0 and not robuter.base.added
+    assert robuter.ee_frame == "ulm_tool"
+    assert robuter.model.nq == 10 and robuter.model.nv == 9
+    assert robuter.passive_joints == ()
+
+
+def _axis_rotation(axis: tuple[float, float, float], angle: float) -> np.ndarray:
+    k = np.asarray(axis, dtype=float)
+    skew = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * skew + (1 - math.cos(angle)) * skew @ skew
+
+
+def _hand_chain_robuter(base_mm_deg: np.ndarray, q_deg: np.ndarray) -> np.ndarray:
+    """RobuTER/ULM effector [mm], composed by hand from the dimensions in robots/README.md."""
+    x, y, theta = base_mm_deg
+    rotation = _axis_rotation((0, 0, 1), math.radians(theta))
+    position = np.array([x, y, 0.0])
+    steps = [
+        ((122.0345, 0, 440.0), (0, 0, 1)),
+        ((0, 0, 504.6266), (0, -1, 0)),
+        ((0, 0, -397.5863), (0, -1, 0)),
+        ((100.0, 0, 0), (1, 0, 0)),
+        ((107.9416, 0, 0), (0, 1, 0)),
+        ((60.0, 0, 0), (1, 0, 0)),
+    ]
+    for (offset, axis), angle in zip(steps, np.radians(q_deg), strict=True):
+        position = position + rotation @ np.asarray(offset)
+        rotation = rotation @ _axis_rotation(axis, angle)
+    return position + rotation @ np.array([47.4786, 0, 0])
+
+
+def test_dkm_matches_hand_composed_chain(robuter: Robot) -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        q = rng.uniform(-120, 120, size=6)
+        base = np.array([*rng.uniform(-3000, 3000, size=2), rng.uniform(-180, 180)])
+        np.testing.assert_allclose(robuter.dkm(base, q), _hand_chain_robuter(base, q), atol=1e-9)
+
+
+def _world_T_base(base_si: tuple[float, float, float] | None) -> np.ndarray:
+    transform = np.eye(4)
+    if base_si is not None:
+        x, y, theta = base_si
+        transform[:3, :3] = _axis_rotation((0, 0, 1), theta)
+        transform[:3, 3] = (x, y, 0.0)
+    return transform
+
+
+def _yourdfpy_effector(urdf: yourdfpy.URDF, robot: Robot, state) -> np.ndarray:
+    """Effector [m] by yourdfpy's own forward kinematics (it holds planar joints fixed)."""
+    urdf.update_cfg(dict(zip(robot.joint_names, state.joints, strict=True)))
+    root_T_ee = urdf.get_transform(frame_to=robot.ee_frame, frame_from=urdf.base_link)
+    return (_world_T_base(state.base) @ root_T_ee)[:3, 3]
+
+
+def _random_state(robot: Robot, rng: np.random.Generator):
+    joints = []
+    for joint in robot.joints:
+        lower, upper = (
+            (-math.pi, math.pi) if joint.kind == "continuous" else (joint.lower, joint.upper)
+        )
+        joints.append(float(rng.uniform(lower, upper)))
+    base = None
+    if robot.base is not None:
+        base = (
+            float(rng.uniform(-2, 2)),
+            float(rng.uniform(-2, 2)),
+            float(rng.uniform(-math.pi, math.pi)),
+        )
+    from mmagents.state import State
+
+    return State(base=base, joints=tuple(joints))
+
+
+def _compare_with_yourdfpy(robot: Robot, path, seed: int) -> None:
+    urdf = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
+    rng = np.random.default_rng(seed)
+    for _ in range(25):
+        state = _random_state(robot, rng)
+        np.testing.assert_allclose(
+            robot.effector(state), _yourdfpy_effector(urdf, robot, state), atol=1e-9
+        )
+
+
+def test_robuter_dkm_matches_yourdfpy(robuter: Robot) -> None:
+    _compare_with_yourdfpy(robuter, robuter.urdf_path, seed=1)
+
+
+@pytest.mark.parametrize("key", sorted(THIRD_PARTY))
+@pytest.mark.parametrize("mobile_base", [False, True], ids=["fixed", "planar-base"])
+def test_third_party_dkm_matches_yourdfpy(key: str, mobile_base: bool) -> None:
+    robot = Robot.from_urdf(
+        third_party_path(key), mobile_base=mobile_base, ee_frame=THIRD_PARTY[key][1]
+    )
+    assert (robot.base is not None) == mobile_base
+    _compare_with_yourdfpy(robot, third_party_path(key), seed=len(key))
+
+
+def test_third_party_joint_kinds() -> None:
+    tiago = Robot.from_urdf(third_party_path("tiago"), ee_frame="arm_tool_link")
+    kinds = {j.name: j.kind for j in tiago.joints}
+    assert kinds["torso_lift_joint"] == "prismatic"
+    assert kinds["wheel_left_joint"] == "continuous"
+    assert kinds["arm_1_joint"] == "revolute"
+    assert math.isinf(tiago.joints[tiago.joint_names.index("wheel_left_joint")].upper)
+    chain = [j.name for j in tiago.chain_joints]
+    assert chain == ["torso_lift_joint"] + [f"arm_{i}_joint" for i in range(1, 8)]
+
+
+def test_default_ee_frame_is_chain_tip() -> None:
+    ur5 = Robot.from_urdf(third_party_path("ur5"))
+    # ee_link and tool0 both end the chain at wrist_3_link; the first defined wins.
+    assert ur5.ee_frame == "ee_link"
+    assert ur5.model.frames[ur5.ee_frame_id].parentJoint == ur5.model.getJointId("wrist_3_joint")
+
+
+def test_prismatic_configuration_is_in_mm() -> None:
+    tiago = Robot.from_urdf(third_party_path("tiago"), ee_frame="arm_tool_link")
+    index = tiago.joint_names.index("torso_lift_joint")
+    lifted = np.zeros(len(tiago.joints))
+    lifted[index] = 100.0  # [mm]
+    rise = tiago.dkm(configuration=lifted) - tiago.dkm()
+    np.testing.assert_allclose(rise, [0.0, 0.0, 100.0], atol=1e-9)
+
+
+CONTINUOUS_ARM = """<robot name="spinner">
+  <link name="root"/><link name="arm"/><link name="tip"/>
+  <joint name="spin" type="continuous"><parent link="root"/><child link="arm"/>
+    <axis xyz="0 0 1"/></joint>
+  <joint name="reach" type="fixed"><parent link="arm"/><child link="tip"/>
+    <origin xyz="0.5 0 0.2"/></joint>
+</robot>"""
+
+
+def test_continuous_joint_goes_all_the_way_round(tmp_path) -> None:
+    path = tmp_path / "spinner.urdf"
+    path.write_text(CONTINUOUS_ARM)
+    robot = Robot.from_urdf(path)
+    assert robot.ee_frame == "tip"
+    for angle in (0.0, 90.0, 200.0, -270.0, 720.0):
+        expected = [500 * math.cos(math.radians(angle)), 500 * math.sin(math.radians(angle)), 200]
+        np.testing.assert_allclose(robot.dkm(configuration=[angle]), expected, atol=1e-9)
+
+
+def test_added_base_moves_the_effector(tmp_path) -> None:
+    path = tmp_path / "spinner.urdf"
+    path.write_text(CONTINUOUS_ARM)
+    robot = Robot.from_urdf(path, mobile_base=True)
+    assert robot.base is not None and robot.base.added
+    np.testing.assert_allclose(
+        robot.dkm(base=(1000, -200, 90), configuration=[0]), [1000, 300, 200], atol=1e-9
+    )
+
+
+def test_unknown_robot_lists_bundled() -> None:
+    with pytest.raises(RobotNotFound, match="bundled robots are: robuter_ulm"):
+        Robot.load("robutter")
+
+
+def test_unknown_frame_lists_frames() -> None:
+    with pytest.raises(FrameNotFound, match=r"frames are: .*ulm_tool"):
+        Robot.load("robuter_ulm", ee_frame="gripper")
+
+
+def test_second_planar_base_is_refused() -> None:
+    with pytest.raises(UrdfError, match="already has a planar base joint 'base_planar'"):
+        Robot.load("robuter_ulm", mobile_base=True)
+
+
+@pytest.mark.parametrize(
+    ("configuration", "match"),
+    [
+        ([0, 0, 0], "6 values, one per actuated joint"),
+        ([0, 0, math.nan, 0, 0, 0], "finite"),
+        ([0, 0, 0, math.inf, 0, 0], "finite"),
+        ("abc", "sequence of numbers"),
+    ],
+)
+def test_bad_configuration(robuter: Robot, configuration, match: str) -> None:
+    with pytest.raises(InvalidInput, match=match):
+        robuter.dkm(configuration=configuration)
+
+
+def test_bad_target_and_base(robuter: Robot) -> None:
+    with pytest.raises(InvalidInput, match="target"):
+        robuter.f_obj([1, 2])
+    with pytest.raises(InvalidInput, match="base"):
+        robuter.dkm(base=[0, 0])
+    ur5 = Robot.from_urdf(third_party_path("ur5"))
+    with pytest.raises(InvalidInput, match="no planar base"):
+        ur5.dkm(base=[0, 0, 0])
