@@ -8,6 +8,7 @@ from collections.abc import Callable
 from typing import Annotated, ParamSpec, TypeVar
 
 import typer
+
 from mmagents.errors import MMAgentsError
 from mmagents.robot import Robot
 from mmagents.tasks import PAPER_TASKS

@@ -25,7 +25,11 @@ def test_inspect_robuter() -> None:
 def test_check_tasks_prints_five_small_residuals() -> None:
     result = runner.invoke(app, ["check-tasks"])
     assert result.exit_code == 0, result.output
-    rows = [line.split() for line in result.output.splitlines() if line.split()[:1] in (["1"], ["2"], ["3"], ["4"], ["5"])]
+    rows = [
+        line.split()
+        for line in result.output.splitlines()
+        if line.split()[:1] in (["1"], ["2"], ["3"], ["4"], ["5"])
+    ]
     assert [float(r[1]) for r in rows] == [t.f_obj_init for t in PAPER_TASKS]
     assert all(abs(float(r[3])) < 0.01 for r in rows)
 

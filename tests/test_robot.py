@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 import yourdfpy
+
 from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
 from mmagents.robot import Robot
 from mmagents.tasks import PAPER_TASKS
-
 from tests.conftest import THIRD_PARTY, third_party_path
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from mmagents.errors import UrdfError
 from mmagents.robot import Robot
 
