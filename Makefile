@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/mmagents check-tasks
-	$(BIN)/mmagents inspect robuter_ulm
+	$(BIN)/mmagents solve-target --task 3
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

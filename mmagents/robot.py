@@ -198,7 +198,7 @@ class Robot:
         neutral = self.neutral_state()
         joints = neutral.joints
         if configuration is not None:
-            values = _finite_vector("configuration", configuration)
+            values = finite_vector("configuration", configuration)
             if values.shape != (len(self.joints),):
                 raise InvalidInput(
                     "configuration",
@@ -213,7 +213,7 @@ class Robot:
         if base is not None:
             if self.base is None:
                 raise InvalidInput("base", base, f"no base: {self.name} has no planar base joint")
-            values = _finite_vector("base", base)
+            values = finite_vector("base", base)
             if values.shape != (3,):
                 raise InvalidInput("base", values.tolist(), "3 values: x [mm], y [mm], theta [deg]")
             x, y, theta = base_to_si(values)
@@ -288,7 +288,7 @@ class Robot:
             base: (x [mm], y [mm], theta [deg]); default the origin.
             configuration: joint values [deg] (or [mm]); default zero.
         """
-        target_m = mm_to_m(_finite_vector("target", target, size=3))
+        target_m = mm_to_m(finite_vector("target", target, size=3))
         distance_m = np.linalg.norm(self.effector(self.state(configuration, base)) - target_m)
         return float(m_to_mm(distance_m))
 
@@ -297,7 +297,12 @@ class Robot:
         return f"Robot({self.name!r}, joints={len(self.joints)}{base}, ee_frame={self.ee_frame!r})"
 
 
-def _finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDArray[np.float64]:
+def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDArray[np.float64]:
+    """``values`` as a flat float vector, checked finite and, if ``size`` is given, of that length.
+
+    Raises:
+        InvalidInput: naming ``what``, for non-numbers, a wrong length, NaN or inf.
+    """
     try:
         vector = np.asarray(values, dtype=float).reshape(-1)
     except (TypeError, ValueError):

@@ -85,7 +85,7 @@
     <child link="ulm_link2"/>
     <origin xyz="0 0 0.5046266" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-2.0943951023931953" upper="2.0943951023931953" effort="40" velocity="1.0"/>
+    <limit lower="-2.9670597283903604" upper="2.9670597283903604" effort="40" velocity="1.0"/>
   </joint>
   <link name="ulm_link2">
     <visual>

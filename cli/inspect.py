@@ -1,0 +1,80 @@
+"""``mmagents inspect`` and ``mmagents check-tasks``."""
+
+from __future__ import annotations
+
+import math
+
+import typer
+
+from mmagents.agents import spawn_agents
+from mmagents.bus import LocalBus
+from mmagents.footsteps import PAPER_FOOTSTEPS
+from mmagents.robot import Robot
+from mmagents.tasks import PAPER_TASKS
+from mmagents.workspace import z_range
+
+from .app import EeFrameOpt, MobileBaseOpt, RobotArg, app, reports_errors
+
+
+def _limit(value: float, unit: str) -> str:
+    if math.isinf(value):
+        return "-inf" if value < 0 else "inf"
+    return f"{value * 1000:.1f}" if unit == "mm" else f"{math.degrees(value):.1f}"
+
+
+@app.command()
+@reports_errors
+def inspect(
+    robot: RobotArg, mobile_base: MobileBaseOpt = False, ee_frame: EeFrameOpt = None
+) -> None:
+    """Print a robot's joints, limits, frames, agents, workspace heights and DKM at zero."""
+    model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
+    typer.echo(f"robot: {model.name}  ({model.urdf_path})")
+    if model.base is not None:
+        origin = "added by mmagents" if model.base.added else "from the URDF"
+        typer.echo(
+            f"mobile base: planar joint {model.base.name!r} ({origin}), "
+            f"q[{model.base.idx_q}:{model.base.idx_q + 4}] = (x, y, cos theta, sin theta)"
+        )
+    else:
+        typer.echo("mobile base: none (use --mobile-base to add one)")
+    typer.echo(f"actuated joints ({len(model.joints)}):")
+    typer.echo(
+        f"  {'#':>2}  {'name':<28} {'kind':<10} {'q idx':>5} {'lower':>9} {'upper':>9}  unit"
+    )
+    for index, joint in enumerate(model.joints, start=1):
+        typer.echo(
+            f"  {index:>2}  {joint.name:<28} {joint.kind:<10} {joint.idx_q:>5} "
+            f"{_limit(joint.lower, joint.unit):>9} {_limit(joint.upper, joint.unit):>9}"
+            f"  {joint.unit}"
+        )
+    for passive in model.passive_joints:
+        typer.echo(f"  not driven: {passive.name} ({passive.reason}), held at its neutral value")
+    typer.echo(f"end-effector frame: {model.ee_frame}")
+    team = spawn_agents(model, PAPER_FOOTSTEPS, LocalBus())
+    names = ", ".join(a.name for a in team.agents)
+    typer.echo(f"agents: supervisor + {len(team.agents)} control agents: {names}")
+    if team.idle:
+        typer.echo(f"  off the effector chain, no agent: {', '.join(team.idle)}")
+    z_min, z_max = z_range(model)
+    typer.echo(f"workspace heights: z in [{z_min * 1000:.1f}, {z_max * 1000:.1f}] mm")
+    typer.echo(f"frames ({len(model.frame_names)}): {', '.join(model.frame_names)}")
+    x, y, z = model.dkm()
+    typer.echo(f"DKM at the zero configuration, base at the origin: ({x:.4f}, {y:.4f}, {z:.4f}) mm")
+
+
+@app.command("check-tasks")
+@reports_errors
+def check_tasks() -> None:
+    """Recompute the paper's Table 2 f_Obj_Init on the bundled RobuTER/ULM and print residuals."""
+    model = Robot.load("robuter_ulm")
+    typer.echo(
+        f"{'task':>4}  {'f_Obj_Init paper [mm]':>22}  {'ours [mm]':>12}  {'residual [mm]':>14}"
+    )
+    worst = 0.0
+    for task in PAPER_TASKS:
+        ours = model.f_obj(task.target, task.base, task.configuration)
+        residual = ours - task.f_obj_init
+        worst = max(worst, abs(residual))
+        typer.echo(f"{task.number:>4}  {task.f_obj_init:>22.4f}  {ours:>12.4f}  {residual:>+14.6f}")
+    typer.echo(f"largest |residual|: {worst:.6f} mm (Table 2 prints 4 decimals)")

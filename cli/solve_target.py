@@ -1,0 +1,118 @@
+"""``mmagents solve-target``: drive a robot's effector to a target and report the Solution."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mmagents.errors import InvalidInput
+from mmagents.footsteps import Footsteps
+from mmagents.robot import Robot
+from mmagents.solution import Solution
+from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
+from mmagents.tasks import paper_task
+from mmagents.trace import write_jsonl
+
+from .app import EeFrameOpt, MobileBaseOpt, app, parse_names, parse_numbers, reports_errors
+
+Text = str | None
+
+
+@app.command("solve-target")
+@reports_errors
+def solve_target(
+    robot: Annotated[
+        str, typer.Option(help="A bundled robot name or a URDF path.")
+    ] = "robuter_ulm",
+    mobile_base: MobileBaseOpt = False,
+    task: Annotated[
+        int | None, typer.Option(help="A paper task, 1-5: its target, configuration and base.")
+    ] = None,
+    target: Annotated[Text, typer.Option(help="X Y Z [mm].")] = None,
+    config: Annotated[
+        Text, typer.Option(help="Q1 ... Qn [deg] ([mm] for prismatic joints).")
+    ] = None,
+    base: Annotated[Text, typer.Option(help="X Y THETA ([mm], [deg]).")] = None,
+    footsteps: Annotated[
+        Text, typer.Option(help="J T R: joint [deg], translation [mm], rotation [deg].")
+    ] = None,
+    epsilon: Annotated[
+        float, typer.Option(help="Stop when f_Obj < epsilon [mm].")
+    ] = DEFAULT_EPSILON_MM,
+    max_iterations: Annotated[
+        int, typer.Option(help="Stop after this many accepted moves.")
+    ] = DEFAULT_MAX_ITERATIONS,
+    broken: Annotated[
+        Text, typer.Option(help="Broken agents: joint names, 1-based indices, or base.")
+    ] = None,
+    ee_frame: EeFrameOpt = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the Solution as one JSON object.")
+    ] = False,
+    trace: Annotated[
+        Path | None, typer.Option(help="Write every message to FILE as JSON lines.")
+    ] = None,
+) -> None:
+    """Drive the end-effector to a target with the paper's agents; exit 1 if unreachable."""
+    model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
+    paper = paper_task(task) if task is not None else None
+    target_mm = parse_numbers("--target", target, 3, "[mm]") or (
+        list(paper.target) if paper else None
+    )
+    if target_mm is None:
+        raise InvalidInput("--target", None, "X Y Z [mm], or --task 1..5")
+    configuration = parse_numbers("--config", config, None, "[deg]") or (
+        list(paper.configuration) if paper else None
+    )
+    base_values = parse_numbers("--base", base, 3, "X [mm] Y [mm] THETA [deg]") or (
+        list(paper.base) if paper and model.base else None
+    )
+    steps = parse_numbers("--footsteps", footsteps, 3, "J [deg] T [mm] R [deg]")
+    solution = solve(
+        model,
+        target_mm,
+        configuration,
+        base_values,
+        footsteps=Footsteps.of(steps) if steps else Footsteps(),
+        epsilon=epsilon,
+        max_iterations=max_iterations,
+        broken=parse_names(broken),
+        record_trace=trace is not None,
+    )
+    if trace is not None:
+        write_jsonl(solution.trace, trace)
+    if as_json:
+        typer.echo(json.dumps(solution.summary()))
+    else:
+        _print_summary(model, solution, trace)
+    if solution.status.value == "unreachable":
+        raise typer.Exit(code=1)
+
+
+def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None:
+    typer.echo(f"{model.name}: {solution.status.description}")
+    z_min, z_max = solution.z_range_mm
+    if solution.status.value == "unreachable":
+        typer.echo(
+            f"  the target's height is outside the workspace heights [{z_min:.1f}, {z_max:.1f}] mm"
+        )
+    typer.echo(
+        f"  f_Obj {solution.f_obj_init_mm:.4f} -> {solution.f_obj_mm:.4f} mm "
+        f"(epsilon {solution.epsilon_mm:g} mm), {solution.iterations} iterations"
+    )
+    moves = ", ".join(f"{name} {count}" for name, count in solution.moves.items()) or "none"
+    typer.echo(f"  moves per agent: {moves}")
+    if solution.broken:
+        typer.echo(f"  broken (never moved): {', '.join(solution.broken)}")
+    x, y, z = solution.effector_mm
+    typer.echo(f"  effector: ({x:.3f}, {y:.3f}, {z:.3f}) mm")
+    if solution.base is not None:
+        bx, by, bt = solution.base
+        typer.echo(f"  base: x {bx:.3f} mm, y {by:.3f} mm, theta {bt:.3f} deg")
+    typer.echo(f"  configuration [deg]: {', '.join(f'{v:.3f}' for v in solution.configuration)}")
+    typer.echo(f"  wall time: {solution.wall_time_s:.3f} s")
+    if trace is not None:
+        typer.echo(f"  trace: {sum(solution.message_counts.values())} messages written to {trace}")

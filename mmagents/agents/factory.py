@@ -1,0 +1,68 @@
+"""The generic agent factory: a team of Control agents for any loaded robot."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mmagents.agents.base import BASE_AGENT, BaseAgent
+from mmagents.agents.control import ControlAgent
+from mmagents.agents.joint import JointAgent
+from mmagents.bus import Bus
+from mmagents.footsteps import Breakdown, Footsteps
+from mmagents.kinematics import Kinematics
+from mmagents.robot import Robot
+from mmagents.units import MM_PER_M
+
+
+@dataclass(frozen=True)
+class Team:
+    """The Control agents of one solve.
+
+    Attributes:
+        agents: the active agents, in tie-break order: joints along the chain, then the base.
+        broken: names of the agents declared broken; they are not spawned and never move.
+        idle: actuated joints off the end-effector chain; no agent drives them, as no move of
+            theirs can change f_Obj.
+    """
+
+    agents: tuple[ControlAgent, ...]
+    broken: tuple[str, ...]
+    idle: tuple[str, ...]
+
+
+def spawn_agents(
+    robot: Robot, footsteps: Footsteps, bus: Bus, breakdown: Breakdown | None = None
+) -> Team:
+    """One Joint agent per actuated joint on the effector chain, plus a base agent if any.
+
+    Joints Pinocchio models as floating, spherical or planar (away from the root), and
+    mimic joints, are never driven: :attr:`Robot.passive_joints` lists them.
+    """
+    breakdown = breakdown or Breakdown()
+    chain = {j.name for j in robot.chain_joints}
+    agents: list[ControlAgent] = []
+    broken: list[str] = []
+    idle: list[str] = []
+    for index, joint in enumerate(robot.joints):
+        if joint.name not in chain:
+            idle.append(joint.name)
+        elif joint.name in breakdown.joints:
+            broken.append(joint.name)
+        else:
+            step = footsteps.per_agent.get(joint.name)
+            if joint.kind == "prismatic":
+                step_si = (step or footsteps.prismatic or footsteps.joint) / MM_PER_M
+            else:
+                step_si = math.radians(step or footsteps.joint)
+            agents.append(JointAgent(joint, index, step_si, Kinematics(robot), bus))
+    if robot.base is not None:
+        if breakdown.base:
+            broken.append(BASE_AGENT)
+        else:
+            translation = footsteps.per_agent.get(BASE_AGENT, footsteps.translation) / MM_PER_M
+            rotation = math.radians(footsteps.rotation)
+            agents.append(
+                BaseAgent(robot.base.idx_q, translation, rotation, Kinematics(robot), bus)
+            )
+    return Team(tuple(agents), tuple(broken), tuple(idle))

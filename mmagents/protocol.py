@@ -1,0 +1,81 @@
+"""The contract-net messages agents exchange (the paper's §2.3 and Figure 4).
+
+A message carries a performative, its sender and receiver, a conversation id, the round it
+belongs to and an immutable content. Agents learn nothing except through these.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from typing import NamedTuple
+
+from mmagents.state import State
+
+
+class Performative(StrEnum):
+    """FIPA performatives used by the paper's protocol."""
+
+    INFORM = "INFORM"
+    CFP = "CFP"
+    PROPOSE = "PROPOSE"
+    REFUSE = "REFUSE"
+    ACCEPT_PROPOSAL = "ACCEPT_PROPOSAL"
+    REJECT_PROPOSAL = "REJECT_PROPOSAL"
+    ACK = "ACK"
+    FAILURE = "FAILURE"
+
+
+class Inform(NamedTuple):
+    """INFORM content: the robot's current state and f_Obj [m]."""
+
+    state: State
+    f_obj: float
+
+
+class CallForProposal(NamedTuple):
+    """CFP content: the target position (x, y, z) [m] in the world frame."""
+
+    target: tuple[float, float, float]
+
+
+class Proposal(NamedTuple):
+    """PROPOSE content: an agent's best improving move.
+
+    Attributes:
+        agent: the proposing agent's name.
+        move: the elementary move, e.g. "MoveUp", "MoveForward", "TurnLeft".
+        distance: f_Obj after the move [m].
+        state: the robot's state after the move.
+    """
+
+    agent: str
+    move: str
+    distance: float
+    state: State
+
+
+class Ack(NamedTuple):
+    """ACK content: the move done and the state it left the robot in."""
+
+    move: str
+    state: State
+
+
+class Failure(NamedTuple):
+    """FAILURE content: why an agent is no longer taking part."""
+
+    reason: str
+
+
+Content = Inform | CallForProposal | Proposal | Ack | Failure | None
+
+
+class Message(NamedTuple):
+    """One message on the bus."""
+
+    performative: Performative
+    sender: str
+    receiver: str
+    conversation_id: str
+    round: int
+    content: Content = None

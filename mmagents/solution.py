@@ -1,0 +1,93 @@
+"""The typed result of a solve."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+from mmagents.agents.supervisor import Status
+from mmagents.protocol import Message
+from mmagents.state import State
+
+
+class Step(NamedTuple):
+    """One accepted move: which agent, which elementary move, f_Obj after it [mm]."""
+
+    agent: str
+    move: str
+    f_obj_mm: float
+
+
+@dataclass(frozen=True)
+class Solution:
+    """What :func:`mmagents.solve` returns. Equal inputs give equal Solutions (wall time aside).
+
+    Attributes:
+        status: reached, no_improving_move, iteration_limit or unreachable.
+        f_obj_init_mm: effector-to-target distance at the start [mm].
+        f_obj_mm: the distance at the end [mm]; the best state found.
+        iterations: accepted moves (contract-net rounds that ended in a move).
+        moves: accepted moves per agent name.
+        effector_mm: final effector position (x, y, z) [mm].
+        base: final base (x [mm], y [mm], theta [deg]), or None without a base.
+        configuration: final joint values [deg] ([mm] for prismatic joints).
+        initial: the start state (SI).
+        final: the final state (SI).
+        trajectory: the state after each accepted move (SI).
+        steps: each accepted move with f_Obj after it.
+        message_counts: messages sent, by performative.
+        agents: the active Control agents, in tie-break order.
+        broken: agents declared broken (never moved).
+        idle: actuated joints off the effector chain (no agent).
+        z_range_mm: the reachable heights (z_min, z_max) [mm] the supervisor checked.
+        epsilon_mm: the stopping threshold [mm].
+        wall_time_s: time the solve took [s]; not part of equality.
+        trace: every message, in order, when recorded; else empty.
+    """
+
+    status: Status
+    f_obj_init_mm: float
+    f_obj_mm: float
+    iterations: int
+    moves: Mapping[str, int]
+    effector_mm: tuple[float, float, float]
+    base: tuple[float, float, float] | None
+    configuration: tuple[float, ...]
+    initial: State
+    final: State
+    trajectory: tuple[State, ...]
+    steps: tuple[Step, ...]
+    message_counts: Mapping[str, int]
+    agents: tuple[str, ...]
+    broken: tuple[str, ...]
+    idle: tuple[str, ...]
+    z_range_mm: tuple[float, float]
+    epsilon_mm: float
+    wall_time_s: float = field(compare=False)
+    trace: tuple[Message, ...] = ()
+
+    @property
+    def f_obj_history_mm(self) -> tuple[float, ...]:
+        """f_Obj [mm] at the start and after each accepted move."""
+        return (self.f_obj_init_mm, *(step.f_obj_mm for step in self.steps))
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON-ready summary the CLI prints with ``--json``."""
+        return {
+            "status": self.status.value,
+            "f_obj_init_mm": self.f_obj_init_mm,
+            "f_obj_mm": self.f_obj_mm,
+            "iterations": self.iterations,
+            "moves": dict(self.moves),
+            "effector_mm": list(self.effector_mm),
+            "base": list(self.base) if self.base is not None else None,
+            "configuration_deg": list(self.configuration),
+            "epsilon_mm": self.epsilon_mm,
+            "agents": list(self.agents),
+            "broken": list(self.broken),
+            "idle": list(self.idle),
+            "z_range_mm": list(self.z_range_mm),
+            "message_counts": dict(self.message_counts),
+            "wall_time_s": self.wall_time_s,
+        }

@@ -1,0 +1,101 @@
+"""Recorded message traces: JSON lines on disk, and the paper's Figure 4 as Mermaid text."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from mmagents.protocol import Message
+from mmagents.state import State
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, State):
+        return {
+            "base": list(value.base) if value.base is not None else None,
+            "joints": list(value.joints),
+        }
+    if isinstance(value, tuple) and hasattr(value, "_asdict"):
+        return {k: _plain(v) for k, v in value._asdict().items()}
+    if isinstance(value, tuple | list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def message_record(sequence: int, message: Message) -> dict[str, Any]:
+    """A message as a JSON-ready dict. Content values are SI: [m], [rad]."""
+    return {
+        "seq": sequence,
+        "performative": message.performative.value,
+        "sender": message.sender,
+        "receiver": message.receiver,
+        "conversation_id": message.conversation_id,
+        "round": message.round,
+        "content": _plain(message.content),
+    }
+
+
+def write_jsonl(trace: Iterable[Message], path: str | Path) -> None:
+    """Write a trace as JSON lines, atomically: the file appears whole or not at all."""
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(
+        dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp"
+    )
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            for sequence, message in enumerate(trace, start=1):
+                stream.write(json.dumps(message_record(sequence, message)) + "\n")
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def read_jsonl(path: str | Path) -> list[dict[str, Any]]:
+    """Read a trace written by :func:`write_jsonl`."""
+    with open(path, encoding="utf-8") as stream:
+        return [json.loads(line) for line in stream if line.strip()]
+
+
+def mermaid(records: Sequence[dict[str, Any]], max_rounds: int | None = 2) -> str:
+    """The trace as a Mermaid sequence diagram, like the paper's Figure 4.
+
+    Args:
+        records: message records (from :func:`read_jsonl` or :func:`message_record`).
+        max_rounds: draw only the first rounds; None draws all.
+    """
+    shown = [r for r in records if max_rounds is None or r["round"] <= max_rounds]
+    participants: list[str] = []
+    for record in shown:
+        for name in (record["sender"], record["receiver"]):
+            if name not in participants:
+                participants.append(name)
+    lines = ["sequenceDiagram"]
+    lines += [f"    participant {name}" for name in participants]
+    current = 0
+    for record in shown:
+        if record["round"] != current:
+            current = record["round"]
+            lines.append(f"    Note over {participants[0]}: round {current}")
+        arrow = "->>" if record["sender"] == participants[0] else "-->>"
+        lines.append(f"    {record['sender']}{arrow}{record['receiver']}: {_label(record)}")
+    hidden = len(records) - len(shown)
+    if hidden:
+        lines.append(f"    Note over {participants[0]}: {hidden} more messages not drawn")
+    return "\n".join(lines) + "\n"
+
+
+def _label(record: dict[str, Any]) -> str:
+    content = record["content"]
+    performative = record["performative"]
+    if performative == "INFORM":
+        return f"INFORM (f_Obj = {content['f_obj'] * 1000:.3f} mm)"
+    if performative == "PROPOSE":
+        return f"PROPOSE ({content['move']}, {content['distance'] * 1000:.3f} mm)"
+    if performative == "ACK":
+        return f"ACK ({content['move']})"
+    return str(performative)
