@@ -13,7 +13,7 @@ from collections import Counter, deque
 from collections.abc import Callable
 from typing import Protocol
 
-from mmagents.protocol import Message
+from mmagents.protocol import Message, Performative
 
 Handler = Callable[[Message], None]
 
@@ -46,7 +46,7 @@ class LocalBus:
         self._queue: deque[Message] = deque()
         self.record = record
         self.trace: list[Message] = []
-        self.counts: Counter[str] = Counter()
+        self.counts: Counter[str] = Counter({p: 0 for p in Performative})
 
     def register(self, name: str, handler: Handler) -> None:
         """Deliver messages addressed to ``name`` to ``handler``."""
@@ -54,7 +54,7 @@ class LocalBus:
 
     def send(self, message: Message) -> None:
         """Count (and record) ``message`` and queue it for delivery."""
-        self.counts[message.performative.value] += 1
+        self.counts[message.performative] += 1
         if self.record:
             self.trace.append(message)
         self._queue.append(message)

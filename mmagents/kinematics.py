@@ -16,6 +16,10 @@ from numpy.typing import NDArray
 from mmagents.robot import Robot
 from mmagents.state import State
 
+_forward_kinematics = pin.forwardKinematics
+_frame_placement = pin.updateFramePlacement
+_dist = math.dist
+
 
 class Kinematics:
     """The DKM of one robot, for one agent."""
@@ -54,9 +58,9 @@ class Kinematics:
 
     def distance(self, q: NDArray[np.float64], target: Sequence[float]) -> float:
         """f_Obj at ``q``: effector-to-target distance [m]."""
-        pin.forwardKinematics(self._model, self._data, q)
-        position = pin.updateFramePlacement(self._model, self._data, self._frame).translation
-        return math.dist(position.tolist(), target)
+        model, data = self._model, self._data
+        _forward_kinematics(model, data, q)
+        return _dist(_frame_placement(model, data, self._frame).translation.tolist(), target)
 
 
 def set_base(q: NDArray[np.float64], idx_q: int, base: tuple[float, float, float]) -> None:

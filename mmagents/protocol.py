@@ -9,6 +9,9 @@ from __future__ import annotations
 from enum import StrEnum
 from typing import NamedTuple
 
+import numpy as np
+from numpy.typing import NDArray
+
 from mmagents.state import State
 
 
@@ -26,10 +29,15 @@ class Performative(StrEnum):
 
 
 class Inform(NamedTuple):
-    """INFORM content: the robot's current state and f_Obj [m]."""
+    """INFORM content: the robot's current state, f_Obj [m] and Pinocchio configuration.
+
+    ``q`` is the same state as Pinocchio's read-only configuration vector, shape (nq,), so
+    that an agent need not convert the state itself.
+    """
 
     state: State
     f_obj: float
+    q: NDArray[np.float64]
 
 
 class CallForProposal(NamedTuple):
@@ -46,12 +54,14 @@ class Proposal(NamedTuple):
         move: the elementary move, e.g. "MoveUp", "MoveForward", "TurnLeft".
         distance: f_Obj after the move [m].
         state: the robot's state after the move.
+        q: that state as a read-only Pinocchio configuration vector, shape (nq,).
     """
 
     agent: str
     move: str
     distance: float
     state: State
+    q: NDArray[np.float64]
 
 
 class Ack(NamedTuple):

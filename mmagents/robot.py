@@ -191,9 +191,12 @@ class Robot:
     def state(self, configuration: ArrayLike | None = None, base: ArrayLike | None = None) -> State:
         """A State from paper units: joints [deg] or [mm], base (x, y [mm], theta [deg]).
 
+        A joint value within 1e-9 [rad or m] of a limit (the round-off of a unit conversion) is
+        snapped onto it.
+
         Raises:
-            InvalidInput: a value is not finite, the configuration has the wrong length, or a
-                base is given to a robot without one.
+            InvalidInput: a value is not finite or outside its joint's limits, the
+                configuration has the wrong length, or a base is given to a robot without one.
         """
         neutral = self.neutral_state()
         joints = neutral.joints
@@ -207,7 +210,8 @@ class Robot:
                     f"({', '.join(f'{j.name} [{j.unit}]' for j in self.joints)})",
                 )
             joints = tuple(
-                joint_to_si(j.kind, float(v)) for j, v in zip(self.joints, values, strict=True)
+                _within_limits(j, joint_to_si(j.kind, float(v)), float(v))
+                for j, v in zip(self.joints, values, strict=True)
             )
         base_si = neutral.base
         if base is not None:
@@ -295,6 +299,21 @@ class Robot:
     def __repr__(self) -> str:
         base = f", base={self.base.name!r}" if self.base else ""
         return f"Robot({self.name!r}, joints={len(self.joints)}{base}, ee_frame={self.ee_frame!r})"
+
+
+#: How far past a joint limit a value may lie and be snapped onto it [rad or m].
+LIMIT_TOLERANCE = 1e-9
+
+
+def _within_limits(joint: JointInfo, value: float, given: float) -> float:
+    if joint.lower - LIMIT_TOLERANCE <= value <= joint.upper + LIMIT_TOLERANCE:
+        return min(max(value, joint.lower), joint.upper)
+    lower, upper = (joint_from_si(joint.kind, v) for v in (joint.lower, joint.upper))
+    raise InvalidInput(
+        f"configuration value for {joint.name}",
+        given,
+        f"within its limits [{lower:g}, {upper:g}] {joint.unit}",
+    )
 
 
 def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDArray[np.float64]:

@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 from mmagents.agents.supervisor import Status
-from mmagents.protocol import Message
 from mmagents.state import State
 
 
@@ -43,7 +42,8 @@ class Solution:
         z_range_mm: the reachable heights (z_min, z_max) [mm] the supervisor checked.
         epsilon_mm: the stopping threshold [mm].
         wall_time_s: time the solve took [s]; not part of equality.
-        trace: every message, in order, when recorded; else empty.
+        trace: every message, in order, as JSON-ready records (see
+            :func:`mmagents.trace.message_record`) when recorded; else empty.
     """
 
     status: Status
@@ -65,7 +65,7 @@ class Solution:
     z_range_mm: tuple[float, float]
     epsilon_mm: float
     wall_time_s: float = field(compare=False)
-    trace: tuple[Message, ...] = ()
+    trace: tuple[dict[str, Any], ...] = ()
 
     @property
     def f_obj_history_mm(self) -> tuple[float, ...]:

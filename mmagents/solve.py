@@ -16,6 +16,7 @@ from mmagents.footsteps import PAPER_FOOTSTEPS, Breakdown, Footsteps
 from mmagents.kinematics import Kinematics
 from mmagents.robot import Robot, finite_vector
 from mmagents.solution import Solution, Step
+from mmagents.trace import message_record
 from mmagents.units import MM_PER_M, m_to_mm, mm_to_m
 from mmagents.workspace import z_range
 
@@ -90,12 +91,12 @@ def solve(
         final=outcome.state,
         trajectory=outcome.trajectory,
         steps=tuple(Step(agent, move, f * MM_PER_M) for agent, move, f in outcome.steps),
-        message_counts=dict(getattr(local, "counts", {})),
+        message_counts={str(k): v for k, v in getattr(local, "counts", {}).items() if v},
         agents=names,
         broken=tuple(sorted(team.broken)),
         idle=team.idle,
         z_range_mm=(heights[0] * MM_PER_M, heights[1] * MM_PER_M),
         epsilon_mm=float(epsilon),
         wall_time_s=time.perf_counter() - started,
-        trace=tuple(getattr(local, "trace", ())),
+        trace=tuple(message_record(i, m) for i, m in enumerate(getattr(local, "trace", ()), 1)),
     )

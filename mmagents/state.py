@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class State:
+class State(NamedTuple):
     """Where the robot is: immutable, so it can travel in messages.
 
     Attributes:
@@ -21,9 +20,9 @@ class State:
 
     def with_joint(self, index: int, value: float) -> State:
         """This state with joint ``index`` (0-based) set to ``value`` [rad or m]."""
-        joints = (*self.joints[:index], value, *self.joints[index + 1 :])
-        return replace(self, joints=joints)
+        joints = self.joints
+        return State(self.base, (*joints[:index], value, *joints[index + 1 :]))
 
     def with_base(self, base: tuple[float, float, float]) -> State:
         """This state with the base moved to ``base`` (x [m], y [m], theta [rad])."""
-        return replace(self, base=base)
+        return State(base, self.joints)

@@ -20,7 +20,8 @@ def _plain(value: Any) -> Any:
             "joints": list(value.joints),
         }
     if isinstance(value, tuple) and hasattr(value, "_asdict"):
-        return {k: _plain(v) for k, v in value._asdict().items()}
+        # q repeats the state as Pinocchio's vector: the state alone is recorded.
+        return {k: _plain(v) for k, v in value._asdict().items() if k != "q"}
     if isinstance(value, tuple | list):
         return [_plain(v) for v in value]
     return value
@@ -39,16 +40,16 @@ def message_record(sequence: int, message: Message) -> dict[str, Any]:
     }
 
 
-def write_jsonl(trace: Iterable[Message], path: str | Path) -> None:
-    """Write a trace as JSON lines, atomically: the file appears whole or not at all."""
+def write_jsonl(records: Iterable[dict[str, Any]], path: str | Path) -> None:
+    """Write trace records as JSON lines, atomically: the file appears whole or not at all."""
     path = Path(path)
     handle, temporary = tempfile.mkstemp(
         dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp"
     )
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            for sequence, message in enumerate(trace, start=1):
-                stream.write(json.dumps(message_record(sequence, message)) + "\n")
+            for record in records:
+                stream.write(json.dumps(record) + "\n")
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)

@@ -214,3 +214,16 @@ def test_bad_target_and_base(robuter: Robot) -> None:
     ur5 = Robot.from_urdf(third_party_path("ur5"))
     with pytest.raises(InvalidInput, match="no planar base"):
         ur5.dkm(base=[0, 0, 0])
+
+
+def test_configuration_outside_limits_is_refused(robuter: Robot) -> None:
+    with pytest.raises(
+        InvalidInput, match=r"ulm_joint5: 130.0; expected within its limits \[-120, 120\] deg"
+    ):
+        robuter.state([0, 0, 0, 0, 130, 0])
+
+
+def test_limit_round_off_is_snapped(robuter: Robot) -> None:
+    upper = robuter.joints[1].upper
+    state = robuter.state([0, math.degrees(upper) * (1 + 1e-15), 0, 0, 0, 0])
+    assert state.joints[1] == upper

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from numpy.typing import NDArray
+
 from mmagents.agents.control import ControlAgent
 from mmagents.bus import Bus
 from mmagents.kinematics import Kinematics, set_base
@@ -34,7 +37,7 @@ class BaseAgent(ControlAgent):
         self.rotation = rotation
 
     def best_move(
-        self, state: State, f_obj: float, target: tuple[float, float, float]
+        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
     ) -> Proposal | None:
         """Try MoveForward, MoveBackward, TurnRight, TurnLeft; keep the best improving one.
 
@@ -50,7 +53,7 @@ class BaseAgent(ControlAgent):
             ("TurnRight", (x, y, theta - self.rotation)),
             ("TurnLeft", (x, y, theta + self.rotation)),
         )
-        q = self._kinematics.q(state)
+        q = q.copy()
         best: tuple[str, tuple[float, float, float]] | None = None
         best_distance = f_obj
         for move, base in candidates:
@@ -60,4 +63,6 @@ class BaseAgent(ControlAgent):
                 best, best_distance = (move, base), distance
         if best is None:
             return None
-        return Proposal(self.name, best[0], best_distance, state.with_base(best[1]))
+        set_base(q, self.idx_q, best[1])
+        q.flags.writeable = False
+        return Proposal(self.name, best[0], best_distance, state.with_base(best[1]), q)

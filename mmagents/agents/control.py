@@ -5,6 +5,9 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import cast
 
+import numpy as np
+from numpy.typing import NDArray
+
 from mmagents.bus import Bus
 from mmagents.kinematics import Kinematics
 from mmagents.protocol import Ack, CallForProposal, Inform, Message, Performative, Proposal
@@ -32,39 +35,56 @@ class ControlAgent(ABC):
         self._kinematics = kinematics
         self._bus = bus
         self._state: State | None = None
+        self._q: NDArray[np.float64] | None = None
         self._f_obj = 0.0
         self._target: tuple[float, float, float] | None = None
         self._proposal: Proposal | None = None
+        self._handlers = {
+            INFORM: self._on_inform,
+            CFP: self._on_cfp,
+            ACCEPT: self._on_accept,
+            REJECT: self._on_reject,
+        }
         bus.register(name, self.receive)
 
     @abstractmethod
     def best_move(
-        self, state: State, f_obj: float, target: tuple[float, float, float]
+        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
     ) -> Proposal | None:
-        """The best virtual move that improves on ``f_obj`` [m], or None if none does."""
+        """The best virtual move that improves on ``f_obj`` [m], or None if none does.
+
+        Args:
+            state: the current state.
+            q: the same state as a read-only Pinocchio configuration vector, shape (nq,).
+            f_obj: the current f_Obj [m].
+            target: the target (x, y, z) [m].
+        """
 
     def receive(self, message: Message) -> None:
         """Handle one message from the Supervisory agent."""
-        performative = message.performative
-        if performative is INFORM:
-            inform = cast(Inform, message.content)
-            self._state, self._f_obj = inform.state, inform.f_obj
-            if self._target is not None:
-                self._answer(message)
-        elif performative is CFP:
-            self._target = cast(CallForProposal, message.content).target
-            if self._state is not None:
-                self._answer(message)
-        elif performative is ACCEPT:
-            proposal = self._proposal
-            if proposal is not None:
-                self._reply(message, ACK, Ack(proposal.move, proposal.state))
-        elif performative is REJECT:
-            self._proposal = None
+        self._handlers[message.performative](message)
+
+    def _on_inform(self, message: Message) -> None:
+        self._state, self._f_obj, self._q = cast(Inform, message.content)
+        if self._target is not None:
+            self._answer(message)
+
+    def _on_cfp(self, message: Message) -> None:
+        self._target = cast(CallForProposal, message.content).target
+        if self._state is not None:
+            self._answer(message)
+
+    def _on_accept(self, message: Message) -> None:
+        proposal = self._proposal
+        if proposal is not None:
+            self._reply(message, ACK, Ack(proposal.move, proposal.state))
+
+    def _on_reject(self, message: Message) -> None:
+        self._proposal = None
 
     def _answer(self, message: Message) -> None:
-        assert self._state is not None and self._target is not None  # set by INFORM and CFP
-        self._proposal = self.best_move(self._state, self._f_obj, self._target)
+        assert self._state is not None and self._q is not None and self._target is not None
+        self._proposal = self.best_move(self._state, self._q, self._f_obj, self._target)
         if self._proposal is None:
             self._reply(message, REFUSE, None)
         else:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import numpy as np
+from numpy.typing import NDArray
+
 from mmagents.agents.control import ControlAgent
 from mmagents.bus import Bus
 from mmagents.joints import JointInfo
@@ -31,7 +34,7 @@ class JointAgent(ControlAgent):
         self._continuous = joint.kind == "continuous"
 
     def best_move(
-        self, state: State, f_obj: float, target: tuple[float, float, float]
+        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
     ) -> Proposal | None:
         """Try MoveUp then MoveDown; keep the better if it lowers f_Obj and stays in limits.
 
@@ -39,7 +42,7 @@ class JointAgent(ControlAgent):
         """
         joint = self.joint
         value = state.joints[self.index]
-        q = self._kinematics.q(state)
+        q = q.copy()
         best_move, best_value, best_distance = "", value, f_obj
         for move, candidate in (
             ("MoveUp", value + self.footstep),
@@ -53,6 +56,8 @@ class JointAgent(ControlAgent):
                 best_move, best_value, best_distance = move, candidate, distance
         if not best_move:
             return None
+        set_joint(q, joint.idx_q, self._continuous, best_value)
+        q.flags.writeable = False
         return Proposal(
-            self.name, best_move, best_distance, state.with_joint(self.index, best_value)
+            self.name, best_move, best_distance, state.with_joint(self.index, best_value), q
         )

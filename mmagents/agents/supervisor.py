@@ -13,6 +13,8 @@ from mmagents.protocol import CallForProposal, Inform, Message, Performative, Pr
 from mmagents.state import State
 
 SUPERVISOR = "supervisor"
+INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE
+ACCEPT, REJECT = Performative.ACCEPT_PROPOSAL, Performative.REJECT_PROPOSAL
 CONVERSATION = "cnp-1"
 
 
@@ -82,7 +84,9 @@ class Supervisor:
         collect PROPOSE/REFUSE, ACCEPT_PROPOSAL the lowest f_Obj (ties: the first agent in
         order) and REJECT_PROPOSAL all others, then wait for the winner's ACK.
         """
-        f_obj_init = self._kinematics.distance(self._kinematics.q(state), target)
+        q = self._kinematics.q(state)
+        q.flags.writeable = False
+        f_obj_init = self._kinematics.distance(q, target)
         z_min, z_max = self._z_range
         if not z_min <= target[2] <= z_max:
             return Outcome(Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {})
@@ -92,11 +96,11 @@ class Supervisor:
         moves: Counter[str] = Counter()
         status = Status.ITERATION_LIMIT
         while f_obj >= epsilon and len(steps) < max_iterations:
-            best = self._round(len(steps) + 1, state, f_obj, target)
+            best = self._round(len(steps) + 1, Inform(state, f_obj, q), target)
             if best is None:
                 status = Status.NO_IMPROVING_MOVE
                 break
-            state, f_obj = best.state, best.distance
+            state, f_obj, q = best.state, best.distance, best.q
             trajectory.append(state)
             steps.append((best.agent, best.move, best.distance))
             moves[best.agent] += 1
@@ -107,41 +111,35 @@ class Supervisor:
         )
 
     def _round(
-        self, number: int, state: State, f_obj: float, target: tuple[float, float, float]
+        self, number: int, inform: Inform, target: tuple[float, float, float]
     ) -> Proposal | None:
-        inform = Inform(state, f_obj)
-        for agent in self._agents:
-            self._send(Performative.INFORM, agent, number, inform)
+        send, name, agents = self._bus.send, self.name, self._agents
+        for agent in agents:
+            send(Message(INFORM, name, agent, CONVERSATION, number, inform))
         if number == 1:
             cfp = CallForProposal(target)
-            for agent in self._agents:
-                self._send(Performative.CFP, agent, number, cfp)
-        replies = self._collect()
+            for agent in agents:
+                send(Message(CFP, name, agent, CONVERSATION, number, cfp))
         proposals = [
-            cast(Proposal, m.content) for m in replies if m.performative is Performative.PROPOSE
+            cast(Proposal, m.content) for m in self._collect() if m.performative is PROPOSE
         ]
         if not proposals:
             return None
         best = min(proposals, key=_distance)
-        self._send(Performative.ACCEPT_PROPOSAL, best.agent, number)
-        for agent in self._agents:
-            if agent != best.agent:
-                self._send(Performative.REJECT_PROPOSAL, agent, number)
+        winner = best.agent
+        send(Message(ACCEPT, name, winner, CONVERSATION, number))
+        for agent in agents:
+            if agent != winner:
+                send(Message(REJECT, name, agent, CONVERSATION, number))
         self._collect()  # the winner's ACK
         return best
-
-    def _send(
-        self, performative: Performative, receiver: str, number: int, content: object = None
-    ) -> None:
-        self._bus.send(Message(performative, self.name, receiver, CONVERSATION, number, content))  # type: ignore[arg-type]
 
     def _collect(self) -> list[Message]:
         """Deliver what was sent; the replies, ordered as the agents are (tie-break order)."""
         self._bus.deliver()
-        order = {name: i for i, name in enumerate(self._agents)}
-        replies = sorted(self._inbox, key=lambda m: order[m.sender])
+        by_sender = {m.sender: m for m in self._inbox}
         self._inbox.clear()
-        return replies
+        return [by_sender[a] for a in self._agents if a in by_sender]
 
 
 def _distance(proposal: Proposal) -> float:

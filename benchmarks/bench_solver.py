@@ -1,0 +1,64 @@
+"""Cost of one solver iteration against the bare Pinocchio FK calls it needs.
+
+On RobuTER/ULM Task 2 ({1, 5, 1}, no breakdown) an iteration asks 6 Joint agents for two
+virtual moves each and the base agent for four: 16 forward-kinematics calls. This script
+times, side by side in one run, (a) the solver's wall time per iteration and (b) 16 bare
+``pin.forwardKinematics`` + ``pin.updateFramePlacement`` calls on precomputed q vectors,
+and prints the medians over repeats and their ratio.
+
+    python benchmarks/bench_solver.py [--repeats 9]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from mmagents import Robot, paper_task, solve
+
+FK_PER_ITERATION = 16
+
+
+def solver_iteration_us(robot: Robot) -> tuple[float, int]:
+    task = paper_task(2)
+    solution = solve(robot, task.target, task.configuration, task.base)
+    return solution.wall_time_s / solution.iterations * 1e6, solution.iterations
+
+
+def bare_fk_us(robot: Robot, iterations: int) -> float:
+    model, data, frame = robot.model, robot.model.createData(), robot.ee_frame_id
+    rng = np.random.default_rng(0)
+    qs = [pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq)) for _ in range(64)]
+    _ = rng
+    started = time.perf_counter()
+    for i in range(iterations):
+        for k in range(FK_PER_ITERATION):
+            pin.forwardKinematics(model, data, qs[(i + k) % 64])
+            pin.updateFramePlacement(model, data, frame)
+    return (time.perf_counter() - started) / iterations * 1e6
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=9)
+    args = parser.parse_args()
+    robot = Robot.load("robuter_ulm")
+    solver_iteration_us(robot)  # warm-up: builds the cached workspace heights
+    solver, fk = [], []
+    for _ in range(args.repeats):
+        cost, iterations = solver_iteration_us(robot)
+        solver.append(cost)
+        fk.append(bare_fk_us(robot, iterations))
+    ratios = [s / f for s, f in zip(solver, fk, strict=True)]
+    print(f"RobuTER/ULM Task 2, {{1, 5, 1}}: {iterations} iterations, {args.repeats} repeats")
+    print(f"solver cost per iteration: {statistics.median(solver):8.2f} us")
+    print(f"{FK_PER_ITERATION} bare FK calls:          {statistics.median(fk):8.2f} us")
+    print(f"iteration/fk ratio: {statistics.median(ratios):.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,197 @@
+"""The agent solver on RobuTER/ULM's paper tasks and on third-party robots."""
+
+from __future__ import annotations
+
+import math
+from itertools import pairwise
+
+import numpy as np
+import pytest
+
+from mmagents import (
+    PAPER_TASKS,
+    Footsteps,
+    InvalidInput,
+    JointNotFound,
+    Robot,
+    State,
+    Status,
+    paper_task,
+    solve,
+)
+from mmagents.workspace import z_range
+from tests.conftest import THIRD_PARTY, third_party_path
+
+
+@pytest.mark.parametrize("task", PAPER_TASKS, ids=lambda t: f"task{t.number}")
+@pytest.mark.parametrize("footsteps", [(1, 5, 1), (1, 1, 1)], ids=["1-5-1", "1-1-1"])
+def test_paper_tasks_end_near_the_target(robuter: Robot, task, footsteps) -> None:
+    solution = solve(robuter, task.target, task.configuration, task.base, footsteps=footsteps)
+    assert solution.status in (Status.REACHED, Status.NO_IMPROVING_MOVE)
+    assert solution.f_obj_init_mm == pytest.approx(task.f_obj_init, abs=0.01)
+    # Greedy fixed steps can stall in a local minimum ({1, 1, 1} on Task 3 stops at 76 mm),
+    # but always far closer than it started.
+    assert solution.f_obj_mm < 0.05 * solution.f_obj_init_mm
+    if footsteps == (1, 5, 1):
+        # The paper's choice ends at its footsteps' resolution: a few mm.
+        assert solution.f_obj_mm < 10.0
+    assert math.dist(solution.effector_mm, task.target) == pytest.approx(
+        solution.f_obj_mm, abs=1e-9
+    )
+    assert solution.iterations == sum(solution.moves.values()) == len(solution.trajectory)
+
+
+def test_history_never_increases(robuter: Robot) -> None:
+    task = paper_task(3)
+    solution = solve(robuter, task.target, task.configuration, task.base)
+    history = solution.f_obj_history_mm
+    assert all(later < earlier for earlier, later in pairwise(history))
+
+
+def test_same_inputs_same_solution(robuter: Robot) -> None:
+    task = paper_task(4)
+    first = solve(robuter, task.target, task.configuration, task.base, record_trace=True)
+    second = solve(robuter, task.target, task.configuration, task.base, record_trace=True)
+    assert first == second
+    assert first.trajectory[-1] == second.trajectory[-1] == first.final
+
+
+def test_joints_3_4_preset_never_moves_them(robuter: Robot) -> None:
+    task = paper_task(2)
+    solution = solve(robuter, task.target, task.configuration, task.base, broken="joints_3_4")
+    assert solution.broken == ("ulm_joint3", "ulm_joint4")
+    assert "ulm_joint3" not in solution.agents and "ulm_joint4" not in solution.agents
+    for state in solution.trajectory:
+        assert state.joints[2] == solution.initial.joints[2]
+        assert state.joints[3] == solution.initial.joints[3]
+
+
+def test_broken_base_never_moves(robuter: Robot) -> None:
+    task = paper_task(1)
+    solution = solve(robuter, task.target, task.configuration, task.base, broken=["base"])
+    assert "base" in solution.broken and "base" not in solution.moves
+    assert all(state.base == solution.initial.base for state in solution.trajectory)
+
+
+def test_broken_by_name_and_index_agree(robuter: Robot) -> None:
+    task = paper_task(5)
+    by_index = solve(robuter, task.target, task.configuration, task.base, broken=[2, 5])
+    by_name = solve(
+        robuter, task.target, task.configuration, task.base, broken=["ulm_joint2", "ulm_joint5"]
+    )
+    assert by_index == by_name
+
+
+def test_unknown_broken_joint_lists_joints(robuter: Robot) -> None:
+    with pytest.raises(JointNotFound, match=r"'elbow' is not an actuated joint .*1=ulm_joint1"):
+        solve(robuter, (0, 0, 1000), broken=["elbow"])
+    with pytest.raises(JointNotFound, match="'7'"):
+        solve(robuter, (0, 0, 1000), broken=[7])
+
+
+def test_unreachable_target_gets_no_iteration(robuter: Robot) -> None:
+    z_min, z_max = z_range(robuter)
+    solution = solve(robuter, (0, 0, z_max * 1000 + 1.0))
+    assert solution.status is Status.UNREACHABLE
+    assert solution.iterations == 0 and sum(solution.message_counts.values()) == 0
+    assert solve(robuter, (0, 0, z_min * 1000 - 1.0)).status is Status.UNREACHABLE
+
+
+def test_z_range_matches_hand_geometry(robuter: Robot) -> None:
+    # Lowest: the arm straight down from the 944.6266 mm shoulder, every link in line.
+    lowest = 944.6266 - 397.5863 - 207.9416 - 107.4786
+    # Highest: q2 at its 170 deg limit tilts the upper arm 10 deg off vertical; forearm
+    # and tool then point straight up.
+    highest = 944.6266 + 397.5863 * math.cos(math.radians(10)) + 207.9416 + 107.4786
+    z_min, z_max = z_range(robuter)
+    assert z_min * 1000 == pytest.approx(lowest, abs=0.01)
+    assert z_max * 1000 == pytest.approx(highest, abs=0.01)
+
+
+def test_iteration_limit(robuter: Robot) -> None:
+    task = paper_task(2)
+    solution = solve(robuter, task.target, task.configuration, task.base, max_iterations=10)
+    assert solution.status is Status.ITERATION_LIMIT and solution.iterations == 10
+
+
+def test_already_there_takes_no_iteration(robuter: Robot) -> None:
+    target = robuter.dkm()
+    solution = solve(robuter, target)
+    assert solution.status is Status.REACHED and solution.iterations == 0
+
+
+def test_per_agent_footstep_override(robuter: Robot) -> None:
+    task = paper_task(1)
+    footsteps = Footsteps(1, 5, 1, per_agent={"ulm_joint2": 2.0})
+    solution = solve(robuter, task.target, task.configuration, task.base, footsteps=footsteps)
+    moved = [s for s in solution.trajectory if s.joints[1] != solution.initial.joints[1]]
+    assert moved
+    # Every value joint 2 takes is a whole multiple of its own 2 deg footstep.
+    for state in solution.trajectory:
+        assert math.degrees(state.joints[1]) / 2.0 == pytest.approx(
+            round(math.degrees(state.joints[1]) / 2.0)
+        )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"footsteps": (0, 5, 1)}, "joint footstep"),
+        ({"footsteps": (1, -5, 1)}, "translation footstep"),
+        ({"footsteps": (1, 5, math.nan)}, "rotation footstep"),
+        ({"footsteps": (1, 5)}, "3 values"),
+        ({"epsilon": 0.0}, "epsilon"),
+        ({"epsilon": math.inf}, "epsilon"),
+        ({"max_iterations": -1}, "max_iterations"),
+        ({"configuration": [0, 0, 0]}, "6 values"),
+        ({"base": [0, math.nan, 0]}, "finite"),
+    ],
+)
+def test_bad_solve_input(robuter: Robot, kwargs, match: str) -> None:
+    with pytest.raises(InvalidInput, match=match):
+        solve(robuter, (0, 0, 1000), **kwargs)
+
+
+def test_bad_target(robuter: Robot) -> None:
+    with pytest.raises(InvalidInput, match="target"):
+        solve(robuter, (0, math.inf, 1000))
+
+
+def _near_start_target(robot: Robot, rng: np.random.Generator) -> tuple[State, np.ndarray]:
+    """A target made by forward kinematics from a random state near the start state."""
+    start = robot.neutral_state()
+    joints = tuple(
+        float(np.clip(v + rng.uniform(-0.6, 0.6), j.lower, j.upper))
+        for j, v in zip(robot.joints, start.joints, strict=True)
+    )
+    base = None
+    if robot.base is not None:
+        base = (
+            float(rng.uniform(-0.5, 0.5)),
+            float(rng.uniform(-0.5, 0.5)),
+            float(rng.uniform(-0.5, 0.5)),
+        )
+    state = State(base, joints)
+    return state, robot.effector(state) * 1000
+
+
+@pytest.mark.parametrize(
+    ("key", "mobile_base"),
+    [("ur5", False), ("ur5", True), ("panda", False), ("panda", True), ("tiago", True)],
+    ids=["ur5", "ur5+base", "panda", "panda+base", "tiago+base"],
+)
+def test_third_party_robots_reach_fk_targets(key: str, mobile_base: bool) -> None:
+    robot = Robot.from_urdf(
+        third_party_path(key), mobile_base=mobile_base, ee_frame=THIRD_PARTY[key][1]
+    )
+    rng = np.random.default_rng(5)
+    reached = 0
+    for _ in range(10):
+        _, target = _near_start_target(robot, rng)
+        solution = solve(robot, target, footsteps=(0.5, 5, 0.5), epsilon=5.0)
+        assert solution.status in (Status.REACHED, Status.NO_IMPROVING_MOVE)
+        assert solution.f_obj_mm <= solution.f_obj_init_mm
+        assert math.dist(solution.effector_mm, target) == pytest.approx(solution.f_obj_mm, abs=1e-6)
+        reached += solution.status is Status.REACHED
+    # Greedy fixed-footstep search can stall at a joint limit; most targets are reached.
+    assert reached >= 8
