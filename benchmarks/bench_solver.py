@@ -2,9 +2,14 @@
 
 On RobuTER/ULM Task 2 ({1, 5, 1}, no breakdown) an iteration asks 6 Joint agents for two
 virtual moves each and the base agent for four: 16 forward-kinematics calls. This script
-times, side by side in one run, (a) the solver's wall time per iteration and (b) 16 bare
-``pin.forwardKinematics`` + ``pin.updateFramePlacement`` calls on precomputed q vectors,
-and prints the medians over repeats and their ratio.
+times, side by side in one run and over several repeats:
+
+- the solver's wall time per iteration (agents, 22 messages a round, the FK calls);
+- 16 bare ``pin.forwardKinematics`` + ``pin.updateFramePlacement`` calls;
+- 16 f_Obj evaluations as the agents make them (the same FK calls, plus reading the
+  effector position and the distance to the target), to show where the rest goes;
+
+and prints the medians and the ratio iteration / bare FK.
 
     python benchmarks/bench_solver.py [--repeats 9]
 """
@@ -18,7 +23,8 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from mmagents import Robot, paper_task, solve
+from mmagents import Robot, State, paper_task, solve
+from mmagents.kinematics import Kinematics
 
 FK_PER_ITERATION = 16
 
@@ -29,16 +35,37 @@ def solver_iteration_us(robot: Robot) -> tuple[float, int]:
     return solution.wall_time_s / solution.iterations * 1e6, solution.iterations
 
 
+def _configurations(robot: Robot) -> list[np.ndarray]:
+    """64 seeded random configuration vectors within the joint limits."""
+    rng, kinematics = np.random.default_rng(0), Kinematics(robot)
+    states = [
+        State(
+            (float(rng.uniform(-5, 5)), float(rng.uniform(-5, 5)), float(rng.uniform(-3, 3))),
+            tuple(float(rng.uniform(j.lower, j.upper)) for j in robot.joints),
+        )
+        for _ in range(64)
+    ]
+    return [kinematics.q(state) for state in states]
+
+
 def bare_fk_us(robot: Robot, iterations: int) -> float:
     model, data, frame = robot.model, robot.model.createData(), robot.ee_frame_id
-    rng = np.random.default_rng(0)
-    qs = [pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq)) for _ in range(64)]
-    _ = rng
+    qs = _configurations(robot)
     started = time.perf_counter()
     for i in range(iterations):
         for k in range(FK_PER_ITERATION):
             pin.forwardKinematics(model, data, qs[(i + k) % 64])
             pin.updateFramePlacement(model, data, frame)
+    return (time.perf_counter() - started) / iterations * 1e6
+
+
+def f_obj_evaluations_us(robot: Robot, iterations: int) -> float:
+    kinematics, target = Kinematics(robot), (-4.26, 0.0, 0.665)
+    qs = _configurations(robot)
+    started = time.perf_counter()
+    for i in range(iterations):
+        for k in range(FK_PER_ITERATION):
+            kinematics.distance(qs[(i + k) % 64], target)
     return (time.perf_counter() - started) / iterations * 1e6
 
 
@@ -48,15 +75,22 @@ def main() -> None:
     args = parser.parse_args()
     robot = Robot.load("robuter_ulm")
     solver_iteration_us(robot)  # warm-up: builds the cached workspace heights
-    solver, fk = [], []
+    solver, fk, f_obj = [], [], []
+    iterations = 0
     for _ in range(args.repeats):
         cost, iterations = solver_iteration_us(robot)
         solver.append(cost)
         fk.append(bare_fk_us(robot, iterations))
+        f_obj.append(f_obj_evaluations_us(robot, iterations))
     ratios = [s / f for s, f in zip(solver, fk, strict=True)]
-    print(f"RobuTER/ULM Task 2, {{1, 5, 1}}: {iterations} iterations, {args.repeats} repeats")
-    print(f"solver cost per iteration: {statistics.median(solver):8.2f} us")
-    print(f"{FK_PER_ITERATION} bare FK calls:          {statistics.median(fk):8.2f} us")
+    print(f"RobuTER/ULM Task 2, {{1, 5, 1}}: {iterations} iterations; medians of {args.repeats}")
+    print(f"solver cost per iteration:          {statistics.median(solver):8.2f} us")
+    print(f"{FK_PER_ITERATION} bare FK calls:                    {statistics.median(fk):8.2f} us")
+    print(
+        f"{FK_PER_ITERATION} f_Obj evaluations (FK + distance): {statistics.median(f_obj):8.2f} us"
+    )
+    rest = statistics.median(solver) - statistics.median(f_obj)
+    print(f"agents and messages (the rest):     {rest:8.2f} us")
     print(f"iteration/fk ratio: {statistics.median(ratios):.2f}")
 
 

@@ -1,0 +1,51 @@
+"""The paper's five tasks on RobuTER/ULM, {1, 5, 1} and {1, 1, 1}, beside its Table 6.
+
+For each footstep combination and breakdown case it solves the five tasks of Table 2 and
+prints status, final f_Obj [mm] and iterations next to the paper's Table 6 iterations.
+
+    python benchmarks/bench_tasks.py [--epsilon 1.0] [--cases none joints_3_4]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from mmagents import PAPER_TABLE6_ITERATIONS, PAPER_TASKS, Robot, solve
+
+COMBINATIONS = ((1, 5, 1), (1, 1, 1))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--epsilon", type=float, default=1.0, help="[mm]")
+    parser.add_argument("--cases", nargs="+", default=["none", "joints_3_4"])
+    args = parser.parse_args()
+    robot = Robot.load("robuter_ulm")
+    print(f"RobuTER/ULM, epsilon = {args.epsilon:g} mm; iterations ours vs the paper's Table 6")
+    header = f"{'footsteps':<10} {'case':<11} {'task':>4}  {'status':<18} {'f_Obj [mm]':>10}"
+    print(header + f"  {'iterations':>10}  {'Table 6':>7}  {'ours/paper':>10}")
+    for combination in COMBINATIONS:
+        for case in args.cases:
+            paper = PAPER_TABLE6_ITERATIONS.get((combination, case))
+            for task in PAPER_TASKS:
+                solution = solve(
+                    robot,
+                    task.target,
+                    task.configuration,
+                    task.base,
+                    footsteps=combination,
+                    epsilon=args.epsilon,
+                    broken=case,
+                )
+                label = "{" + ", ".join(map(str, combination)) + "}"
+                published = paper[task.number - 1] if paper else None
+                ratio = f"{solution.iterations / published:10.2f}" if published else f"{'-':>10}"
+                print(
+                    f"{label:<10} {case:<11} {task.number:>4}  {solution.status.value:<18} "
+                    f"{solution.f_obj_mm:>10.3f}  {solution.iterations:>10}  "
+                    f"{published if published else '-':>7}  {ratio}"
+                )
+
+
+if __name__ == "__main__":
+    main()
