@@ -21,7 +21,7 @@ P = ParamSpec("P")
 R = TypeVar("R")
 
 #: Options that take several values (``--config 0 60 0 0 32 0``); see :func:`normalize_argv`.
-LIST_OPTIONS = ("--target", "--config", "--base", "--footsteps", "--broken")
+LIST_OPTIONS = ("--target", "--config", "--base", "--footsteps", "--broken", "--tasks", "--cases")
 
 
 def reports_errors(command: Callable[P, R]) -> Callable[P, R]:

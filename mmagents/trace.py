@@ -50,6 +50,7 @@ def write_jsonl(records: Iterable[dict[str, Any]], path: str | Path) -> None:
         with os.fdopen(handle, "w", encoding="utf-8") as stream:
             for record in records:
                 stream.write(json.dumps(record) + "\n")
+        os.chmod(temporary, 0o644)
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)

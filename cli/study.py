@@ -1,0 +1,171 @@
+"""``mmagents study``: the paper's footstep study, Tables 3-6 and Figures 7-8."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeRemainingColumn,
+)
+
+from mmagents.errors import InvalidInput
+from mmagents.study import RobotSpec, StudyConfig, load_config, report, run_study
+from mmagents.study.figures import histogram
+from mmagents.study.grid import PAPER_CASES, TaskSpec
+from mmagents.tasks import paper_task
+
+from .app import EeFrameOpt, MobileBaseOpt, app, parse_names, parse_numbers, reports_errors
+
+Text = str | None
+
+
+def _config(
+    config: Path | None,
+    robot: str | None,
+    mobile_base: bool,
+    ee_frame: str | None,
+    footsteps: Text,
+    tasks: Text,
+    cases: Text,
+    epsilon: float | None,
+    max_iterations: int | None,
+) -> StudyConfig:
+    overrides: dict[str, object] = {"epsilon": epsilon, "max_iterations": max_iterations}
+    steps = parse_numbers("--footsteps", footsteps, None, "[deg, mm, deg]")
+    if steps:
+        overrides.update(joint=tuple(steps), translation=tuple(steps), rotation=tuple(steps))
+    if cases:
+        overrides["cases"] = tuple(parse_names(cases))
+    base = load_config(config) if config is not None else StudyConfig()
+    if robot is not None or mobile_base or ee_frame is not None:
+        overrides["robot"] = RobotSpec(robot or base.robot.robot, mobile_base, ee_frame)
+    if tasks:
+        names = parse_names(tasks)
+        if config is not None:
+            overrides["tasks"] = tuple(base.task(n) for n in names)
+        else:
+            numbers = []
+            for name in names:
+                if not name.isdigit():
+                    raise InvalidInput(
+                        "--tasks", name, "paper task numbers 1-5 (other tasks come from --config)"
+                    )
+                numbers.append(paper_task(int(name)))
+            overrides["tasks"] = tuple(
+                TaskSpec(str(t.number), t.target, t.configuration, t.base) for t in numbers
+            )
+    fields = {k: v for k, v in overrides.items() if v is not None}
+    return StudyConfig(**{**base.__dict__, **fields})
+
+
+@app.command()
+@reports_errors
+def study(
+    out: Annotated[
+        Path, typer.Option(help="Folder for results.csv, tables.md, figure7.png, figure8.png.")
+    ] = Path("study"),
+    config: Annotated[
+        Path | None, typer.Option(help="A TOML study file (grid, tasks, cases, robot).")
+    ] = None,
+    robot: Annotated[str | None, typer.Option(help="A bundled robot name or a URDF path.")] = None,
+    mobile_base: MobileBaseOpt = False,
+    ee_frame: EeFrameOpt = None,
+    footsteps: Annotated[
+        Text, typer.Option(help="The footstep set for all three footsteps (default 1 5 10).")
+    ] = None,
+    tasks: Annotated[
+        Text, typer.Option(help="Task names or paper task numbers (default all).")
+    ] = None,
+    cases: Annotated[
+        Text, typer.Option(help=f"Breakdown cases (default {' '.join(PAPER_CASES)}).")
+    ] = None,
+    epsilon: Annotated[
+        float | None, typer.Option(help="Stop a solve when f_Obj < epsilon [mm] (default 1).")
+    ] = None,
+    max_iterations: Annotated[
+        int | None, typer.Option(help="Iteration cap per solve (default 20000).")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Local worker processes (default: all cores).")
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="Run on a Dask scheduler at this address instead.")
+    ] = None,
+    resume: Annotated[bool, typer.Option(help="Skip cells already in OUT/results.csv.")] = False,
+    keep_within: Annotated[
+        float, typer.Option(help="Keep footstep classes within this fraction of the best count.")
+    ] = 0.1,
+) -> None:
+    """Run every footstep combination on every task and case; print Tables 3-6 and the choice."""
+    if workers is not None and workers < 1:
+        raise InvalidInput("--workers", workers, "a whole number >= 1")
+    if not 0 <= keep_within < 1:
+        raise InvalidInput("--keep-within", keep_within, "a fraction in [0, 1)")
+    study_config = _config(
+        config, robot, mobile_base, ee_frame, footsteps, tasks, cases, epsilon, max_iterations
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns) as bar:
+        task_id = bar.add_task("study", total=len(study_config.cells()), rate="")
+        results = run_study(
+            study_config,
+            out / "results.csv",
+            workers=workers,
+            scheduler=scheduler,
+            resume=resume,
+            progress=_RateBar(bar, task_id),
+        )
+    text, _ = report(results, keep_within)
+    _write_text(out / "tables.md", text)
+    for case, number, title in (
+        ("none", 7, "without breakdown"),
+        ("joints_3_4", 8, "with joints 3 and 4 broken"),
+    ):
+        if case in study_config.cases:
+            histogram(
+                results, case, out / f"figure{number}.png", f"Figure {number}: final f_Obj {title}"
+            )
+    typer.echo(text)
+    typer.echo(f"wrote {out / 'results.csv'}, {out / 'tables.md'} and the figures in {out}/")
+
+
+class _RateBar:
+    """Progress callback: cells done, and the rate [cells/s] since this run started."""
+
+    def __init__(self, bar: Progress, task_id: TaskID) -> None:
+        self.bar, self.task_id = bar, task_id
+        self.start: float | None = None
+        self.first = 0
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if self.start is None:
+            self.start, self.first = now, done
+        elapsed = now - self.start
+        rate = (
+            f"{(done - self.first) / elapsed:.1f} cells/s"
+            if elapsed > 0 and done > self.first
+            else ""
+        )
+        self.bar.update(self.task_id, completed=done, total=total, rate=rate)
+
+
+def _write_text(path: Path, text: str) -> None:
+    temporary = path.with_name(f".{path.name}.tmp")
+    temporary.write_text(text, encoding="utf-8")
+    temporary.replace(path)

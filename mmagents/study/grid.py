@@ -1,0 +1,213 @@
+"""What a footstep study runs: the robot, the footstep grid, the tasks and breakdown cases."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mmagents.errors import InvalidInput
+from mmagents.footsteps import BREAKDOWN_PRESETS
+from mmagents.robot import Robot
+from mmagents.tasks import PAPER_TASKS
+
+#: The paper's footstep set (its §3.2): {1, 5, 10} for every footstep.
+PAPER_FOOTSTEP_SET = (1.0, 5.0, 10.0)
+#: The paper's breakdown cases, in its order.
+PAPER_CASES = ("none", "joints_3_4", "base")
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A task: target [mm], initial configuration [deg or mm] and base ([mm], [deg])."""
+
+    name: str
+    target: tuple[float, float, float]
+    configuration: tuple[float, ...] | None = None
+    base: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """How to load the robot in any process: a bundled name or a URDF path."""
+
+    robot: str = "robuter_ulm"
+    mobile_base: bool = False
+    ee_frame: str | None = None
+
+    def load(self) -> Robot:
+        """Load the robot (raises the loader's errors on a bad spec)."""
+        return Robot.load(self.robot, mobile_base=self.mobile_base, ee_frame=self.ee_frame)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One solve of the study: a footstep combination on a task under a breakdown case."""
+
+    joint: float
+    translation: float
+    rotation: float
+    task: str
+    case: str
+
+    @property
+    def combination(self) -> tuple[float, float, float]:
+        """(joint [deg], translation [mm], rotation [deg])."""
+        return (self.joint, self.translation, self.rotation)
+
+    @property
+    def key(self) -> tuple[float, float, float, str, str]:
+        """What identifies the cell in a results file."""
+        return (self.joint, self.translation, self.rotation, self.task, self.case)
+
+
+def _paper_tasks() -> tuple[TaskSpec, ...]:
+    return tuple(TaskSpec(str(t.number), t.target, t.configuration, t.base) for t in PAPER_TASKS)
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """A footstep study. The defaults are the paper's: {1, 5, 10}^3 x 5 tasks x 3 cases."""
+
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    joint: tuple[float, ...] = PAPER_FOOTSTEP_SET
+    translation: tuple[float, ...] = PAPER_FOOTSTEP_SET
+    rotation: tuple[float, ...] = PAPER_FOOTSTEP_SET
+    tasks: tuple[TaskSpec, ...] = field(default_factory=_paper_tasks)
+    cases: tuple[str, ...] = PAPER_CASES
+    breakdowns: Mapping[str, tuple[str | int, ...]] = field(
+        default_factory=lambda: dict(BREAKDOWN_PRESETS)
+    )
+    epsilon: float = 1.0
+    max_iterations: int = 20_000
+
+    def __post_init__(self) -> None:
+        for what in ("joint", "translation", "rotation"):
+            values = getattr(self, what)
+            if not values or not all(
+                isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in values
+            ):
+                raise InvalidInput(
+                    f"{what} footstep set", list(values), "one or more finite numbers > 0"
+                )
+        unknown = [c for c in self.cases if c not in self.breakdowns]
+        if unknown:
+            raise InvalidInput("case", unknown[0], f"one of: {', '.join(self.breakdowns)}")
+        if not self.tasks:
+            raise InvalidInput("tasks", [], "at least one task")
+
+    def cells(self) -> list[Cell]:
+        """Every cell, in a fixed order: combination, then task, then case."""
+        grid = itertools.product(self.joint, self.translation, self.rotation)
+        return [
+            Cell(float(j), float(t), float(r), task.name, case)
+            for (j, t, r) in grid
+            for task in self.tasks
+            for case in self.cases
+        ]
+
+    def task(self, name: str) -> TaskSpec:
+        """The task called ``name``."""
+        for task in self.tasks:
+            if task.name == name:
+                return task
+        raise InvalidInput("task", name, f"one of: {', '.join(t.name for t in self.tasks)}")
+
+
+def _floats(value: Any, what: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise InvalidInput(what, value, "a list of numbers") from None
+
+
+def _task(entry: Mapping[str, Any], index: int) -> TaskSpec:
+    if "target" not in entry:
+        raise InvalidInput(f"tasks[{index}]", dict(entry), "a table with target = [x, y, z] [mm]")
+    target = _floats(entry["target"], f"tasks[{index}].target")
+    if len(target) != 3:
+        raise InvalidInput(f"tasks[{index}].target", list(target), "3 numbers [mm]")
+    configuration = (
+        _floats(entry["configuration"], "configuration") if "configuration" in entry else None
+    )
+    base = _floats(entry["base"], "base") if "base" in entry else None
+    if base is not None and len(base) != 3:
+        raise InvalidInput(
+            f"tasks[{index}].base", list(base), "3 numbers: x [mm], y [mm], theta [deg]"
+        )
+    name = str(entry.get("name", index + 1))
+    return TaskSpec(name, (target[0], target[1], target[2]), configuration, base)
+
+
+def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
+    """Read a study from a TOML file; keyword ``overrides`` win over the file.
+
+    Keys (all optional): ``robot``, ``mobile_base``, ``ee_frame``, ``footsteps`` (one set
+    for all three) or ``joint`` / ``translation`` / ``rotation``, ``cases``, ``epsilon``,
+    ``max_iterations``, a ``[breakdowns]`` table (case name -> broken joints), and
+    ``[[tasks]]`` entries with ``name``, ``target``, ``configuration``, ``base``.
+    """
+    try:
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InvalidInput(
+            "study file", str(path), f"a readable TOML file ({exc.strerror})"
+        ) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidInput("study file", str(path), f"valid TOML ({exc})") from None
+    known = {
+        "robot",
+        "mobile_base",
+        "ee_frame",
+        "footsteps",
+        "joint",
+        "translation",
+        "rotation",
+        "cases",
+        "epsilon",
+        "max_iterations",
+        "breakdowns",
+        "tasks",
+    }
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise InvalidInput("study file key", unknown[0], f"one of: {', '.join(sorted(known))}")
+    fields: dict[str, Any] = {}
+    fields["robot"] = RobotSpec(
+        str(data.get("robot", "robuter_ulm")),
+        bool(data.get("mobile_base", False)),
+        data.get("ee_frame"),
+    )
+    common = _floats(data["footsteps"], "footsteps") if "footsteps" in data else None
+    for what in ("joint", "translation", "rotation"):
+        if what in data:
+            fields[what] = _floats(data[what], what)
+        elif common is not None:
+            fields[what] = common
+    if "tasks" in data:
+        fields["tasks"] = tuple(_task(entry, i) for i, entry in enumerate(data["tasks"]))
+    breakdowns = dict(BREAKDOWN_PRESETS)
+    breakdowns.update({str(k): tuple(v) for k, v in data.get("breakdowns", {}).items()})
+    fields["breakdowns"] = breakdowns
+    for key in ("cases",):
+        if key in data:
+            fields[key] = tuple(str(c) for c in data[key])
+    for key, cast in (("epsilon", float), ("max_iterations", int)):
+        if key in data:
+            fields[key] = cast(data[key])
+    fields.update({k: v for k, v in overrides.items() if v is not None})
+    return StudyConfig(**fields)
+
+
+def check_tasks(config: StudyConfig, robot: Robot, cases: Sequence[str] | None = None) -> None:
+    """Fail early, in the calling process, on a task or case the robot cannot take."""
+    from mmagents.footsteps import Breakdown
+
+    for task in config.tasks:
+        robot.state(task.configuration, task.base if robot.base else None)
+    for case in cases or config.cases:
+        Breakdown.parse(robot, config.breakdowns[case])

@@ -1,0 +1,226 @@
+"""Running a study's cells on local processes or a Dask cluster, into one tidy CSV file."""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+import time
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from mmagents.errors import InvalidInput
+from mmagents.robot import Robot
+from mmagents.solve import solve
+from mmagents.study.grid import Cell, RobotSpec, StudyConfig, check_tasks
+
+
+@dataclass(frozen=True)
+class CellResult:
+    """One row of the results file."""
+
+    joint: float
+    translation: float
+    rotation: float
+    task: str
+    case: str
+    status: str
+    f_obj_init_mm: float
+    f_obj_mm: float
+    iterations: int
+    wall_time_s: float
+
+    @property
+    def combination(self) -> tuple[float, float, float]:
+        """(joint [deg], translation [mm], rotation [deg])."""
+        return (self.joint, self.translation, self.rotation)
+
+    @property
+    def key(self) -> tuple[float, float, float, str, str]:
+        """The cell this row answers."""
+        return (self.joint, self.translation, self.rotation, self.task, self.case)
+
+
+COLUMNS = tuple(CellResult.__dataclass_fields__)
+_ROBOTS: dict[RobotSpec, Robot] = {}
+
+
+def run_cell(config: StudyConfig, cell: Cell) -> CellResult:
+    """Solve one cell. Each process loads the robot once and keeps it."""
+    if config.robot not in _ROBOTS:
+        _ROBOTS[config.robot] = config.robot.load()
+    robot = _ROBOTS[config.robot]
+    task = config.task(cell.task)
+    solution = solve(
+        robot,
+        task.target,
+        task.configuration,
+        task.base if robot.base is not None else None,
+        footsteps=cell.combination,
+        epsilon=config.epsilon,
+        max_iterations=config.max_iterations,
+        broken=config.breakdowns[cell.case],
+    )
+    return CellResult(
+        *cell.key,
+        status=solution.status.value,
+        f_obj_init_mm=solution.f_obj_init_mm,
+        f_obj_mm=solution.f_obj_mm,
+        iterations=solution.iterations,
+        wall_time_s=solution.wall_time_s,
+    )
+
+
+def write_results(path: str | Path, results: Iterable[CellResult]) -> None:
+    """Write results as CSV, atomically: a reader sees the old file or the new, never half."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w", newline="", encoding="utf-8") as stream:
+            writer = csv.DictWriter(stream, fieldnames=COLUMNS)
+            writer.writeheader()
+            for result in results:
+                writer.writerow(
+                    {k: repr(v) if isinstance(v, float) else v for k, v in asdict(result).items()}
+                )
+        os.chmod(temporary, 0o644)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def read_results(path: str | Path) -> list[CellResult]:
+    """Read a results file written by :func:`write_results`.
+
+    Raises:
+        InvalidInput: the file is not a results file of this layout.
+    """
+    try:
+        with open(path, newline="", encoding="utf-8") as stream:
+            reader = csv.DictReader(stream)
+            if tuple(reader.fieldnames or ()) != COLUMNS:
+                raise InvalidInput(
+                    "results file", str(path), f"a CSV with columns {', '.join(COLUMNS)}"
+                )
+            return [_row(r) for r in reader]
+    except (OSError, ValueError, KeyError) as exc:
+        raise InvalidInput("results file", str(path), f"a readable results CSV ({exc})") from None
+
+
+def _row(record: dict[str, str]) -> CellResult:
+    return CellResult(
+        joint=float(record["joint"]),
+        translation=float(record["translation"]),
+        rotation=float(record["rotation"]),
+        task=record["task"],
+        case=record["case"],
+        status=record["status"],
+        f_obj_init_mm=float(record["f_obj_init_mm"]),
+        f_obj_mm=float(record["f_obj_mm"]),
+        iterations=int(record["iterations"]),
+        wall_time_s=float(record["wall_time_s"]),
+    )
+
+
+Progress = Callable[[int, int], None]
+
+
+def run_study(
+    config: StudyConfig,
+    results_path: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: Progress | None = None,
+    snapshot_s: float = 2.0,
+) -> list[CellResult]:
+    """Run every cell of ``config`` and write the results file.
+
+    Args:
+        config: the study.
+        results_path: the CSV file; rewritten atomically every ``snapshot_s`` seconds and at
+            the end, so an interrupted run leaves the cells finished so far.
+        workers: local processes; default all cores. Ignored with ``scheduler``.
+        scheduler: a Dask distributed scheduler address (``tcp://host:8786``); needs
+            ``pip install 'mmagents[dask]'``.
+        resume: skip the cells already in ``results_path``.
+        progress: called with (cells done, cells in all) as cells finish.
+        snapshot_s: how often the results file is rewritten while running [s].
+
+    Returns:
+        Every cell's result, in the config's cell order.
+    """
+    check_tasks(config, config.robot.load())
+    cells = config.cells()
+    done: dict[tuple[float, float, float, str, str], CellResult] = {}
+    if resume and Path(results_path).exists():
+        wanted = {c.key for c in cells}
+        done = {r.key: r for r in read_results(results_path) if r.key in wanted}
+    todo = [c for c in cells if c.key not in done]
+    order = {c.key: i for i, c in enumerate(cells)}
+
+    def snapshot() -> None:
+        write_results(results_path, sorted(done.values(), key=lambda r: order[r.key]))
+
+    if progress:
+        progress(len(done), len(cells))
+    last = time.monotonic()
+    try:
+        for result in _execute(config, todo, workers, scheduler):
+            done[result.key] = result
+            if progress:
+                progress(len(done), len(cells))
+            if time.monotonic() - last > snapshot_s:
+                snapshot()
+                last = time.monotonic()
+    finally:
+        snapshot()
+    return [done[c.key] for c in cells]
+
+
+def _execute(
+    config: StudyConfig, cells: list[Cell], workers: int | None, scheduler: str | None
+) -> Iterator[CellResult]:
+    if not cells:
+        return
+    if scheduler is not None:
+        yield from _execute_dask(config, cells, scheduler)
+        return
+    if workers == 1:
+        for cell in cells:
+            yield run_cell(config, cell)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(run_cell, config, cell) for cell in cells]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+
+
+def _execute_dask(config: StudyConfig, cells: list[Cell], scheduler: str) -> Iterator[CellResult]:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+    except ImportError:
+        raise InvalidInput(
+            "--scheduler", scheduler, "Dask installed: pip install 'mmagents[dask]'"
+        ) from None
+    try:
+        client = Client(scheduler, timeout=10)
+    except (OSError, TimeoutError) as exc:
+        raise InvalidInput(
+            "--scheduler", scheduler, f"a reachable Dask scheduler ({exc})"
+        ) from None
+    with client:
+        futures = client.map(run_cell, [config] * len(cells), cells, pure=False)
+        for future in dask_completed(futures):
+            yield future.result()
