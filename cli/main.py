@@ -10,7 +10,7 @@ import typer
 
 from mmagents.trace import mermaid, read_jsonl
 
-from . import inspect, solve_target, study  # noqa: F401  (they register their commands)
+from . import inspect, solve_target, study, view  # noqa: F401  (they register their commands)
 from .app import app, normalize_argv, reports_errors
 
 

@@ -17,6 +17,7 @@ from mmagents.tasks import paper_task
 from mmagents.trace import write_jsonl
 
 from .app import EeFrameOpt, MobileBaseOpt, app, parse_names, parse_numbers, reports_errors
+from .view import show_solution
 
 Text = str | None
 
@@ -55,6 +56,12 @@ def solve_target(
     trace: Annotated[
         Path | None, typer.Option(help="Write every message to FILE as JSON lines.")
     ] = None,
+    view: Annotated[
+        bool, typer.Option(help="Play the solve in meshcat (127.0.0.1); Enter quits.")
+    ] = False,
+    html: Annotated[
+        Path | None, typer.Option(help="Write the scene and animation as one HTML file.")
+    ] = None,
 ) -> None:
     """Drive the end-effector to a target with the paper's agents; exit 1 if unreachable."""
     model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
@@ -88,6 +95,8 @@ def solve_target(
         typer.echo(json.dumps(solution.summary()))
     else:
         _print_summary(model, solution, trace)
+    if view or html is not None:
+        show_solution(model, solution, target_mm, view=view, html=html, quiet=as_json)
     if solution.status.value == "unreachable":
         raise typer.Exit(code=1)
 

@@ -47,10 +47,12 @@ class Robot:
         ee_frame: str | None = None,
         mimic_joints: Sequence[str] = (),
         base_added: bool = False,
+        urdf_xml: str = "",
     ) -> None:
         self.name = name
         self.model = model
         self.urdf_path = urdf_path
+        self.urdf_xml = urdf_xml
         self.base: BaseInfo | None = None
         joints: list[JointInfo] = []
         passive: list[PassiveJoint] = []
@@ -115,6 +117,7 @@ class Robot:
             ee_frame=ee_frame,
             mimic_joints=mimic,
             base_added=mobile_base,
+            urdf_xml=description.xml,
         )
         planar = [j for j in range(2, model.njoints) if joint_kind(model.joints[j]) == "planar"]
         if mobile_base and planar:

@@ -1,0 +1,225 @@
+"""A meshcat viewer: the robot, the target, and a solve played as an animation.
+
+This is the only module that imports meshcat, and only when a Viewer is made, so the solver
+runs without it. The meshcat server it starts listens on 127.0.0.1 only.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from mmagents.errors import MMAgentsError
+from mmagents.geometry import visual_model
+from mmagents.robot import Robot
+from mmagents.solution import Solution
+from mmagents.state import State
+from mmagents.units import mm_to_m
+
+INSTALL_HINT = "pip install 'mmagents[viz]'"
+#: Most frames an animation gets; longer solves are subsampled evenly.
+MAX_FRAMES = 300
+LOCALHOST = "127.0.0.1"
+
+
+class ViewerUnavailable(MMAgentsError):
+    """meshcat is not installed, or its server could not start."""
+
+
+def _meshcat() -> Any:
+    try:
+        import meshcat
+        import meshcat.animation
+        import meshcat.geometry
+        import meshcat.transformations
+    except ImportError:
+        raise ViewerUnavailable(
+            f"the viewer needs meshcat, which is not installed: {INSTALL_HINT}"
+        ) from None
+    return meshcat
+
+
+def _start_server(timeout_s: float = 30.0) -> tuple[subprocess.Popen[bytes], str]:
+    """Start meshcat's server on 127.0.0.1; return the process and its ZeroMQ address."""
+    process = subprocess.Popen(
+        [sys.executable, "-u", "-m", "mmagents._meshcat_server"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + timeout_s
+    assert process.stdout is not None
+    while time.monotonic() < deadline:
+        line = process.stdout.readline().decode("utf-8", "replace").strip()
+        if line.startswith("zmq_url="):
+            return process, line.removeprefix("zmq_url=")
+        if not line and process.poll() is not None:
+            break
+    process.kill()
+    process.wait()
+    raise ViewerUnavailable("the meshcat server did not start")
+
+
+class Viewer:
+    """The robot in a meshcat scene.
+
+    Args:
+        robot: the robot to show.
+        package_dirs: extra folders in which ``package://`` meshes are looked for.
+    """
+
+    def __init__(self, robot: Robot, package_dirs: Sequence[str | Path] = ()) -> None:
+        meshcat = _meshcat()
+        from pinocchio.visualize import MeshcatVisualizer
+
+        self.robot = robot
+        self._meshcat = meshcat
+        self._visualizer = MeshcatVisualizer(
+            robot.model, pin.GeometryModel(), visual_model(robot, package_dirs)
+        )
+        self._server, zmq_url = _start_server()
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on stdout
+            self.viewer = meshcat.Visualizer(zmq_url=zmq_url)
+        self._visualizer.initViewer(viewer=self.viewer)
+        self._visualizer.loadViewerModel(rootNodeName=robot.name)
+        self._overlay = ""
+        self.show(robot.neutral_state())
+
+    @property
+    def url(self) -> str:
+        """Where a browser shows the live scene (http://127.0.0.1:PORT/static/)."""
+        return str(self.viewer.url())
+
+    def show(self, state: State) -> None:
+        """Place the robot at ``state``."""
+        self._visualizer.display(self.robot.q(state))
+
+    def render_static(self) -> Any:
+        """The scene as an IPython HTML object, for a notebook cell (it needs IPython)."""
+        from html import escape
+
+        from IPython.display import HTML
+
+        page = escape(self.html(), quote=True)
+        return HTML(f'<iframe srcdoc="{page}" style="width:100%;height:480px;border:0"></iframe>')
+
+    def show_target(self, target: ArrayLike, radius: float = 0.03) -> None:
+        """A red sphere at the target (x, y, z) [mm]."""
+        g, tf = self._meshcat.geometry, self._meshcat.transformations
+        node = self.viewer["mmagents/target"]
+        node.set_object(g.Sphere(radius), g.MeshLambertMaterial(color=0xE02020))
+        node.set_transform(tf.translation_matrix(mm_to_m(target)))
+
+    def show_path(self, points_mm: ArrayLike) -> None:
+        """The end-effector path, a line through ``points_mm`` of shape (N, 3) [mm]."""
+        g = self._meshcat.geometry
+        points = np.asarray(mm_to_m(points_mm), dtype=np.float32).reshape(-1, 3).T  # (3, N)
+        material = g.LineBasicMaterial(color=0x1060FF, linewidth=3)
+        self.viewer["mmagents/path"].set_object(g.Line(g.PointsGeometry(points), material))
+
+    def play(self, solution: Solution, target: ArrayLike, fps: int = 30) -> int:
+        """Animate a solve: base and arm together, path, target, and the final f_Obj.
+
+        Returns:
+            The number of animation frames (at most ``MAX_FRAMES``, evenly subsampled).
+        """
+        states = [solution.initial, *solution.trajectory]
+        picks = np.unique(
+            np.linspace(0, len(states) - 1, min(len(states), MAX_FRAMES)).round().astype(int)
+        )
+        effector = [1000 * self.robot.effector(s) for s in states]
+        self.show_target(target)
+        self.show_path(effector)
+        animation = self._meshcat.animation.Animation(default_framerate=fps)
+        for frame_index, state_index in enumerate(picks):
+            with animation.at_frame(self.viewer, frame_index) as frame:
+                self._visualizer.viewer = frame
+                try:
+                    self.show(states[state_index])
+                finally:
+                    self._visualizer.viewer = self.viewer
+        self.show(solution.final)
+        self.viewer.set_animation(animation, play=True, repetitions=1)
+        self._overlay = (
+            f"{self.robot.name}: {solution.status.description}; "
+            f"f_Obj {solution.f_obj_init_mm:.3f} mm &rarr; {solution.f_obj_mm:.3f} mm "
+            f"in {solution.iterations} iterations"
+        )
+        self.frame_view([*effector, np.asarray(target, dtype=float)])
+        return len(picks)
+
+    def frame_view(self, points_mm: ArrayLike, nearest: float = 1.5) -> None:
+        """Aim the camera at the middle of ``points_mm`` (N, 3) [mm] and the origin.
+
+        Args:
+            points_mm: points that must be in view [mm].
+            nearest: the camera stays at least this far from the centre [m].
+        """
+        tf = self._meshcat.transformations
+        everything = (
+            np.vstack([np.asarray(points_mm, dtype=float).reshape(-1, 3), [[0.0, 0.0, 0.0]]]) / 1000
+        )
+        centre = (everything.min(axis=0) + everything.max(axis=0)) / 2
+        span = float(np.max(everything.max(axis=0) - everything.min(axis=0)))
+        distance = max(nearest, 1.1 * span)
+        self.viewer["/Cameras/default"].set_transform(
+            tf.translation_matrix([centre[0], centre[1], 0.5])
+        )
+        # In three.js camera coordinates (y up, z = -world y): from the side, a little above.
+        self.viewer["/Cameras/default/rotated/<object>"].set_property(
+            "position", [0.3 * distance, 0.45 * distance, distance]
+        )
+
+    def html(self) -> str:
+        """A self-contained HTML page of the scene and animation; it opens offline."""
+        page = str(self.viewer.static_html())
+        if self._overlay:
+            banner = (
+                '<div id="mmagents-banner" style="position:fixed;top:8px;left:8px;z-index:10;'
+                "font:16px sans-serif;background:rgba(255,255,255,.85);padding:6px 10px;"
+                f'border-radius:4px">{self._overlay}</div>'
+            )
+            page = page.replace("</body>", banner + "</body>", 1)
+        return page
+
+    def save_html(self, path: str | Path) -> None:
+        """Write :meth:`html` to ``path``, atomically."""
+        path = Path(path)
+        handle, temporary = tempfile.mkstemp(
+            dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp"
+        )
+        try:
+            with os.fdopen(handle, "w", encoding="utf-8") as stream:
+                stream.write(self.html())
+            os.chmod(temporary, 0o644)
+            os.replace(temporary, path)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
+
+    def close(self) -> None:
+        """Stop the meshcat server."""
+        if self._server.poll() is None:
+            self._server.kill()
+        self._server.wait()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+
+__all__ = ["INSTALL_HINT", "Viewer", "ViewerUnavailable"]
