@@ -113,7 +113,9 @@ class Viewer:
         from IPython.display import HTML
 
         page = escape(self.html(), quote=True)
-        return HTML(f'<iframe srcdoc="{page}" style="width:100%;height:480px;border:0"></iframe>')
+        return HTML(
+            f'<div><iframe srcdoc="{page}" style="width:100%;height:480px;border:0"></iframe></div>'
+        )
 
     def show_target(self, target: ArrayLike, radius: float = 0.03) -> None:
         """A red sphere at the target (x, y, z) [mm]."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from importlib.resources import files
 from pathlib import Path
 
@@ -20,3 +21,23 @@ def bundled_path(name: str) -> Path | None:
     """The URDF file of a bundled robot, or None when ``name`` is not bundled."""
     filename = BUNDLED.get(name)
     return Path(str(files(__name__).joinpath(filename))) if filename else None
+
+
+def example_robot_data(relative: str) -> Path:
+    """A URDF of the ``example-robot-data`` pip package (UR, Panda, TIAGo, ...).
+
+    Args:
+        relative: the path below its ``robots/`` folder, e.g.
+            ``"ur_description/urdf/ur5_robot.urdf"``.
+
+    Raises:
+        FileNotFoundError: the package is not installed, or has no such file.
+    """
+    for entry in sys.path:
+        root = Path(entry) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if root.is_dir():
+            path = root / relative
+            if not path.is_file():
+                raise FileNotFoundError(f"example-robot-data has no {relative} (under {root})")
+            return path
+    raise FileNotFoundError("example-robot-data is not installed: pip install example-robot-data")

@@ -2,22 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
 
 from mmagents.robot import Robot
-
-
-def erd_robots_dir() -> Path:
-    """The robots/ folder of the example-robot-data pip package (a test dependency)."""
-    for entry in sys.path:
-        candidate = Path(entry) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if candidate.is_dir():
-            return candidate
-    raise RuntimeError("example-robot-data is not installed: pip install -e '.[test]'")
-
+from mmagents.robots import example_robot_data
 
 #: Third-party URDFs this project did not write: (file under robots/, end-effector frame).
 THIRD_PARTY = {
@@ -28,7 +18,7 @@ THIRD_PARTY = {
 
 
 def third_party_path(key: str) -> Path:
-    return erd_robots_dir() / THIRD_PARTY[key][0]
+    return example_robot_data(THIRD_PARTY[key][0])
 
 
 @pytest.fixture(scope="session")
