@@ -38,7 +38,11 @@ def solve_target(
     ] = None,
     base: Annotated[Text, typer.Option(help="X Y THETA ([mm], [deg]).")] = None,
     footsteps: Annotated[
-        Text, typer.Option(help="J T R: joint [deg], translation [mm], rotation [deg].")
+        Text,
+        typer.Option(
+            help="J T R: joint [deg], translation [mm], rotation [deg]; or 'adaptive' "
+            "(optionally 'adaptive J T R', the starting steps)."
+        ),
     ] = None,
     epsilon: Annotated[
         float, typer.Option(help="Stop when f_Obj < epsilon [mm].")
@@ -77,13 +81,13 @@ def solve_target(
     base_values = parse_numbers("--base", base, 3, "X [mm] Y [mm] THETA [deg]") or (
         list(paper.base) if paper and model.base else None
     )
-    steps = parse_numbers("--footsteps", footsteps, 3, "J [deg] T [mm] R [deg]")
+    steps = parse_footsteps(footsteps)
     solution = solve(
         model,
         target_mm,
         configuration,
         base_values,
-        footsteps=Footsteps.of(steps) if steps else Footsteps(),
+        footsteps=steps,
         epsilon=epsilon,
         max_iterations=max_iterations,
         broken=parse_names(broken),
@@ -99,6 +103,18 @@ def solve_target(
         show_solution(model, solution, target_mm, view=view, html=html, quiet=as_json)
     if solution.status.value == "unreachable":
         raise typer.Exit(code=1)
+
+
+def parse_footsteps(text: str | None) -> Footsteps:
+    """``J T R``, ``adaptive`` or ``adaptive J T R`` (values comma-joined by normalize_argv)."""
+    if text is None:
+        return Footsteps()
+    words = text.replace(",", " ").split()
+    if words and words[0] == "adaptive":
+        numbers = parse_numbers("--footsteps", " ".join(words[1:]) or None, 3, "adaptive [J T R]")
+        return Footsteps.adaptive(*numbers) if numbers else Footsteps.adaptive()
+    numbers = parse_numbers("--footsteps", text, 3, "J [deg] T [mm] R [deg], or adaptive")
+    return Footsteps.of(numbers or ())
 
 
 def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None:

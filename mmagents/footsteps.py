@@ -21,6 +21,12 @@ class Footsteps:
         prismatic: footstep of prismatic joints [mm]; default the same number as ``joint``.
         per_agent: overrides by agent name (a joint's name, or "base" for the translation),
             in that agent's unit ([deg] or [mm]).
+        policy: "fixed" (the paper's) or "adaptive": each agent starts from these steps,
+            doubles its step after two accepted moves in a row in the same direction and
+            halves it when no move improves, between ``minimum`` and ``maximum`` times the
+            starting step (angles capped at 45 deg).
+        minimum: the adaptive policy's smallest step, as a fraction of the starting step.
+        maximum: the adaptive policy's largest step, as a multiple of the starting step.
     """
 
     joint: float = 1.0
@@ -28,6 +34,9 @@ class Footsteps:
     rotation: float = 1.0
     prismatic: float | None = None
     per_agent: Mapping[str, float] = field(default_factory=dict)
+    policy: str = "fixed"
+    minimum: float = 1e-5
+    maximum: float = 100.0
 
     def __post_init__(self) -> None:
         values = {"joint": self.joint, "translation": self.translation, "rotation": self.rotation}
@@ -37,6 +46,19 @@ class Footsteps:
         for what, value in values.items():
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InvalidInput(f"{what} footstep", value, "a finite number > 0")
+        if self.policy not in POLICIES:
+            raise InvalidInput("footstep policy", self.policy, f"one of: {', '.join(POLICIES)}")
+        if not 0 < self.minimum <= 1 <= self.maximum < math.inf:
+            raise InvalidInput(
+                "adaptive bounds", (self.minimum, self.maximum), "0 < minimum <= 1 <= maximum"
+            )
+
+    @classmethod
+    def adaptive(
+        cls, joint: float = 1.0, translation: float = 5.0, rotation: float = 1.0
+    ) -> Footsteps:
+        """Adaptive footsteps starting from the paper's {1, 5, 1} (or the given steps)."""
+        return cls(joint, translation, rotation, policy="adaptive")
 
     @classmethod
     def of(cls, combination: Iterable[float]) -> Footsteps:
@@ -54,6 +76,9 @@ class Footsteps:
             "{" + ", ".join(f"{v:g}" for v in (self.joint, self.translation, self.rotation)) + "}"
         )
 
+
+#: Footstep policies by name.
+POLICIES = ("fixed", "adaptive")
 
 #: The paper's chosen combination (its §3.2.4).
 PAPER_FOOTSTEPS = Footsteps(1.0, 5.0, 1.0)

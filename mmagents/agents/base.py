@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mmagents.agents.control import ControlAgent
+from mmagents.agents.policy import StepPolicy, parabola_vertex
 from mmagents.bus import Bus
 from mmagents.kinematics import Kinematics, set_base
 from mmagents.protocol import Proposal
@@ -15,6 +16,7 @@ from mmagents.state import State
 
 #: The agent's name on the bus.
 BASE_AGENT = "base"
+FORWARD, BACKWARD, RIGHT, LEFT = "MoveForward", "MoveBackward", "TurnRight", "TurnLeft"
 
 
 class BaseAgent(ControlAgent):
@@ -22,14 +24,20 @@ class BaseAgent(ControlAgent):
 
     Args:
         idx_q: where the planar joint's coordinates start in q.
-        translation: Base translation footstep [m].
-        rotation: Base rotation footstep [rad]; TurnLeft is counter-clockwise seen from above.
+        translation: Base translation footstep policy [m].
+        rotation: Base rotation footstep policy [rad]; TurnLeft is counter-clockwise seen
+            from above.
         kinematics: its own DKM evaluator.
         bus: where its messages go.
     """
 
     def __init__(
-        self, idx_q: int, translation: float, rotation: float, kinematics: Kinematics, bus: Bus
+        self,
+        idx_q: int,
+        translation: StepPolicy,
+        rotation: StepPolicy,
+        kinematics: Kinematics,
+        bus: Bus,
     ) -> None:
         super().__init__(BASE_AGENT, kinematics, bus)
         self.idx_q = idx_q
@@ -41,28 +49,74 @@ class BaseAgent(ControlAgent):
     ) -> Proposal | None:
         """Try MoveForward, MoveBackward, TurnRight, TurnLeft; keep the best improving one.
 
-        On ties the earlier move in that order is kept.
+        On ties the earlier move in that order is kept. When none improves, adaptive
+        footsteps shrink and the agent tries again, down to their smallest steps.
         """
+        q = q.copy()
+        while True:
+            proposal = self._try(state, q, f_obj, target)
+            if proposal is not None:
+                return proposal
+            shrunk_translation = self.translation.shrink()
+            if not (self.rotation.shrink() or shrunk_translation):
+                return None
+
+    def _try(
+        self,
+        state: State,
+        q: NDArray[np.float64],
+        f_obj: float,
+        target: tuple[float, float, float],
+    ) -> Proposal | None:
         assert state.base is not None  # a base agent is only spawned for a robot with a base
         x, y, theta = state.base
-        step_x = self.translation * math.cos(theta)
-        step_y = self.translation * math.sin(theta)
+        step = self.translation.step
+        turn = self.rotation.step
+        step_x, step_y = step * math.cos(theta), step * math.sin(theta)
         candidates = (
-            ("MoveForward", (x + step_x, y + step_y, theta)),
-            ("MoveBackward", (x - step_x, y - step_y, theta)),
-            ("TurnRight", (x, y, theta - self.rotation)),
-            ("TurnLeft", (x, y, theta + self.rotation)),
+            (FORWARD, (x + step_x, y + step_y, theta)),
+            (BACKWARD, (x - step_x, y - step_y, theta)),
+            (RIGHT, (x, y, theta - turn)),
+            (LEFT, (x, y, theta + turn)),
         )
-        q = q.copy()
         best: tuple[str, tuple[float, float, float]] | None = None
         best_distance = f_obj
+        seen = []
         for move, base in candidates:
+            set_base(q, self.idx_q, base)
+            distance = self._kinematics.distance(q, target)
+            seen.append(distance)
+            if distance < best_distance:
+                best, best_distance = (move, base), distance
+        for policy, up, down in (
+            (self.translation, seen[0], seen[1]),
+            (self.rotation, seen[3], seen[2]),
+        ):
+            if not policy.interpolate:
+                continue
+            offset = parabola_vertex(policy.step, f_obj, up, down, policy.relaxation)
+            if not offset:
+                continue
+            if policy is self.translation:
+                move = FORWARD if offset > 0 else BACKWARD
+                base = (x + offset * math.cos(theta), y + offset * math.sin(theta), theta)
+            else:
+                move = LEFT if offset > 0 else RIGHT
+                base = (x, y, theta + offset)
             set_base(q, self.idx_q, base)
             distance = self._kinematics.distance(q, target)
             if distance < best_distance:
                 best, best_distance = (move, base), distance
         if best is None:
+            set_base(q, self.idx_q, state.base)
             return None
         set_base(q, self.idx_q, best[1])
         q.flags.writeable = False
         return Proposal(self.name, best[0], best_distance, state.with_base(best[1]), q)
+
+    def accepted(self, proposal: Proposal) -> None:
+        """Tell the translation or rotation policy which way the accepted move went."""
+        if proposal.move in (FORWARD, BACKWARD):
+            self.translation.accepted(1 if proposal.move == FORWARD else -1)
+        else:
+            self.rotation.accepted(1 if proposal.move == LEFT else -1)

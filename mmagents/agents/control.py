@@ -60,6 +60,9 @@ class ControlAgent(ABC):
             target: the target (x, y, z) [m].
         """
 
+    def accepted(self, proposal: Proposal) -> None:  # noqa: B027  (a hook; most agents keep it)
+        """Hook: the agent's ``proposal`` was accepted and is being executed."""
+
     def receive(self, message: Message) -> None:
         """Handle one message from the Supervisory agent."""
         self._handlers[message.performative](message)
@@ -77,6 +80,7 @@ class ControlAgent(ABC):
     def _on_accept(self, message: Message) -> None:
         proposal = self._proposal
         if proposal is not None:
+            self.accepted(proposal)
             self._reply(message, ACK, Ack(proposal.move, proposal.state))
 
     def _on_reject(self, message: Message) -> None:

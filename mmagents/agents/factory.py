@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from mmagents.agents.base import BASE_AGENT, BaseAgent
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.joint import JointAgent
+from mmagents.agents.policy import AdaptiveStep, FixedStep, StepPolicy
 from mmagents.bus import Bus
 from mmagents.footsteps import Breakdown, Footsteps
 from mmagents.kinematics import Kinematics
@@ -31,6 +32,20 @@ class Team:
     idle: tuple[str, ...]
 
 
+#: The largest step an adaptive angular footstep may take [rad].
+MAX_ANGULAR_STEP = math.radians(45.0)
+
+
+def _policy(footsteps: Footsteps, step: float, angular: bool = False) -> StepPolicy:
+    """The footstep policy of one agent, starting at ``step`` [rad or m]."""
+    if footsteps.policy == "fixed":
+        return FixedStep(step)
+    maximum = step * footsteps.maximum
+    if angular:
+        maximum = max(step, min(maximum, MAX_ANGULAR_STEP))
+    return AdaptiveStep(step, step * footsteps.minimum, maximum)
+
+
 def spawn_agents(
     robot: Robot, footsteps: Footsteps, bus: Bus, breakdown: Breakdown | None = None
 ) -> Team:
@@ -52,10 +67,12 @@ def spawn_agents(
         else:
             step = footsteps.per_agent.get(joint.name)
             if joint.kind == "prismatic":
-                step_si = (step or footsteps.prismatic or footsteps.joint) / MM_PER_M
+                policy = _policy(
+                    footsteps, (step or footsteps.prismatic or footsteps.joint) / MM_PER_M
+                )
             else:
-                step_si = math.radians(step or footsteps.joint)
-            agents.append(JointAgent(joint, index, step_si, Kinematics(robot), bus))
+                policy = _policy(footsteps, math.radians(step or footsteps.joint), angular=True)
+            agents.append(JointAgent(joint, index, policy, Kinematics(robot), bus))
     if robot.base is not None:
         if breakdown.base:
             broken.append(BASE_AGENT)
@@ -63,6 +80,12 @@ def spawn_agents(
             translation = footsteps.per_agent.get(BASE_AGENT, footsteps.translation) / MM_PER_M
             rotation = math.radians(footsteps.rotation)
             agents.append(
-                BaseAgent(robot.base.idx_q, translation, rotation, Kinematics(robot), bus)
+                BaseAgent(
+                    robot.base.idx_q,
+                    _policy(footsteps, translation),
+                    _policy(footsteps, rotation, angular=True),
+                    Kinematics(robot),
+                    bus,
+                )
             )
     return Team(tuple(agents), tuple(broken), tuple(idle))

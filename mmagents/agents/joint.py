@@ -6,11 +6,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mmagents.agents.control import ControlAgent
+from mmagents.agents.policy import StepPolicy, parabola_vertex
 from mmagents.bus import Bus
 from mmagents.joints import JointInfo
 from mmagents.kinematics import Kinematics, set_joint
 from mmagents.protocol import Proposal
 from mmagents.state import State
+
+UP, DOWN = "MoveUp", "MoveDown"
 
 
 class JointAgent(ControlAgent):
@@ -19,13 +22,13 @@ class JointAgent(ControlAgent):
     Args:
         joint: the joint it drives.
         index: the joint's place in the state's joint values (0-based).
-        footstep: the Joint footstep [rad], or [m] for a prismatic joint.
+        footstep: its Joint footstep policy, in [rad] ([m] for a prismatic joint).
         kinematics: its own DKM evaluator.
         bus: where its messages go.
     """
 
     def __init__(
-        self, joint: JointInfo, index: int, footstep: float, kinematics: Kinematics, bus: Bus
+        self, joint: JointInfo, index: int, footstep: StepPolicy, kinematics: Kinematics, bus: Bus
     ) -> None:
         super().__init__(joint.name, kinematics, bus)
         self.joint = joint
@@ -38,26 +41,50 @@ class JointAgent(ControlAgent):
     ) -> Proposal | None:
         """Try MoveUp then MoveDown; keep the better if it lowers f_Obj and stays in limits.
 
-        On a tie between the two, MoveUp is kept.
+        On a tie between the two, MoveUp is kept. When neither improves, an adaptive
+        footstep shrinks and the agent tries again, down to its smallest step.
         """
+        q = q.copy()
+        while True:
+            proposal = self._try(state, q, f_obj, target, self.footstep.step)
+            if proposal is not None or not self.footstep.shrink():
+                return proposal
+
+    def _try(
+        self,
+        state: State,
+        q: NDArray[np.float64],
+        f_obj: float,
+        target: tuple[float, float, float],
+        step: float,
+    ) -> Proposal | None:
         joint = self.joint
         value = state.joints[self.index]
-        q = q.copy()
         best_move, best_value, best_distance = "", value, f_obj
-        for move, candidate in (
-            ("MoveUp", value + self.footstep),
-            ("MoveDown", value - self.footstep),
-        ):
+        seen = {}
+        for move, candidate in ((UP, value + step), (DOWN, value - step)):
             if not joint.lower <= candidate <= joint.upper:
                 continue
             set_joint(q, joint.idx_q, self._continuous, candidate)
-            distance = self._kinematics.distance(q, target)
+            distance = seen[move] = self._kinematics.distance(q, target)
             if distance < best_distance:
                 best_move, best_value, best_distance = move, candidate, distance
+        if self.footstep.interpolate and len(seen) == 2:
+            offset = parabola_vertex(step, f_obj, seen[UP], seen[DOWN], self.footstep.relaxation)
+            candidate = value + offset if offset else value
+            if offset and joint.lower <= candidate <= joint.upper:
+                set_joint(q, joint.idx_q, self._continuous, candidate)
+                distance = self._kinematics.distance(q, target)
+                if distance < best_distance:
+                    best_move = UP if offset > 0 else DOWN
+                    best_value, best_distance = candidate, distance
+        set_joint(q, joint.idx_q, self._continuous, best_value)
         if not best_move:
             return None
-        set_joint(q, joint.idx_q, self._continuous, best_value)
         q.flags.writeable = False
-        return Proposal(
-            self.name, best_move, best_distance, state.with_joint(self.index, best_value), q
-        )
+        moved = state.with_joint(self.index, best_value)
+        return Proposal(self.name, best_move, best_distance, moved, q)
+
+    def accepted(self, proposal: Proposal) -> None:
+        """Tell the footstep policy which way the accepted move went."""
+        self.footstep.accepted(1 if proposal.move == UP else -1)

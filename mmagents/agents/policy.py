@@ -1,0 +1,127 @@
+"""Footstep policies: how big an agent's next virtual move is.
+
+The paper uses a fixed footstep per agent. Its future work asks for steps tuned on line;
+:class:`AdaptiveStep` is that: each agent grows its own step after consecutive accepted moves
+in the same direction and halves it when no move of its improves f_Obj, within bounds; and
+from the three f_Obj values it has just computed (now, up, down) it also tries the bottom of
+the parabola through them. Only the agent's own observations drive it; the supervisor
+computes nothing for the agents.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+MAX_RELAXATION = 1.9
+RELAXATION_GAIN = 0.3
+
+
+def parabola_vertex(
+    step: float, here: float, up: float, down: float, relaxation: float = 1.0
+) -> float | None:
+    """Offset of the minimum of the parabola through (-step, down), (0, here), (step, up).
+
+    Scaled by ``relaxation`` and limited to four steps; None when the parabola does not open
+    upwards.
+    """
+    curvature = up - 2.0 * here + down
+    if curvature <= 0.0:
+        return None
+    offset = relaxation * step * (down - up) / (2.0 * curvature)
+    return max(-4.0 * step, min(4.0 * step, offset))
+
+
+class StepPolicy(Protocol):
+    """What a Control agent asks of its footstep."""
+
+    step: float
+
+    @property
+    def relaxation(self) -> float:
+        """How far past the parabola's vertex the agent reaches (1 = to the vertex)."""
+        ...
+
+    @property
+    def interpolate(self) -> bool:
+        """Whether the agent also tries the vertex of its parabola.
+
+        The parabola through its three f_Obj values (now, up, down) suggests a move of the
+        size its own observations call for.
+        """
+        ...
+
+    def shrink(self) -> bool:
+        """Make the step smaller after trying it without improvement; False if it cannot."""
+        ...
+
+    def accepted(self, direction: int) -> None:
+        """Learn that a move in ``direction`` (+1 or -1) was accepted."""
+        ...
+
+
+class FixedStep:
+    """The paper's policy: the same footstep every round."""
+
+    interpolate = False
+    relaxation = 1.0
+
+    def __init__(self, step: float) -> None:
+        self.step = step
+
+    def shrink(self) -> bool:
+        """A fixed step never shrinks."""
+        return False
+
+    def accepted(self, direction: int) -> None:
+        """A fixed step ignores what happens."""
+
+
+class AdaptiveStep:
+    """A step that grows on a streak and shrinks on failure.
+
+    Args:
+        step: the first step [rad or m].
+        minimum: the smallest step; below it the agent refuses.
+        maximum: the largest step.
+        grow: factor applied after an accepted move in the same direction as the last one.
+        shrink_by: factor applied when no move at the current step improves f_Obj.
+    """
+
+    interpolate = True
+
+    def __init__(
+        self, step: float, minimum: float, maximum: float, grow: float = 2.0, shrink_by: float = 0.5
+    ) -> None:
+        self.step = step
+        self.minimum = minimum
+        self.maximum = maximum
+        self.grow = grow
+        self.shrink_by = shrink_by
+        self._last_direction = 0
+        self._streak = 0
+
+    @property
+    def relaxation(self) -> float:
+        """How far past the parabola's vertex to reach: 1 at first, up to 1.9 on a streak.
+
+        Successive over-relaxation: when an agent keeps moving the same way it is crossing a
+        long valley one small step at a time, and reaching past the bottom of its own
+        parabola shortens the trip.
+        """
+        return min(MAX_RELAXATION, 1.0 + RELAXATION_GAIN * self._streak)
+
+    def shrink(self) -> bool:
+        """Halve the step (by default), down to the minimum."""
+        if self.step <= self.minimum:
+            return False
+        self.step = max(self.minimum, self.step * self.shrink_by)
+        return True
+
+    def accepted(self, direction: int) -> None:
+        """Grow the step on a second accepted move in the same direction."""
+        if direction == self._last_direction:
+            self.step = min(self.maximum, self.step * self.grow)
+            self._streak += 1
+        else:
+            self._streak = 0
+        self._last_direction = direction
