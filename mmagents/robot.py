@@ -227,6 +227,21 @@ class Robot:
             base_si = (float(x), float(y), float(theta))
         return State(base=base_si, joints=joints)
 
+    def state_from_q(self, q: ArrayLike) -> State:
+        """The State of a Pinocchio configuration vector q, shape (nq,)."""
+        q = np.asarray(q, dtype=float)
+        joints = []
+        for joint in self.joints:
+            if joint.kind == "continuous":
+                joints.append(math.atan2(q[joint.idx_q + 1], q[joint.idx_q]))
+            else:
+                joints.append(float(q[joint.idx_q]))
+        base = None
+        if self.base is not None:
+            i = self.base.idx_q
+            base = (float(q[i]), float(q[i + 1]), math.atan2(q[i + 3], q[i + 2]))
+        return State(base, tuple(joints))
+
     def configuration_deg(self, state: State) -> tuple[float, ...]:
         """The state's joint values in paper units: [deg], or [mm] for prismatic joints."""
         return tuple(

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mmagents import Robot, State, Status, solve
+from mmagents import Footsteps, Robot, State, Status, solve
 from tests.conftest import THIRD_PARTY, third_party_path
 
 ROBOTS = {
@@ -40,7 +40,8 @@ def problems(
     target = tuple(float(v) for v in robot.effector(State(base, goal)) * 1000)
     choices = [*robot.joint_names, "base"] if robot.base else list(robot.joint_names)
     broken = draw(st.lists(st.sampled_from(choices), unique=True, max_size=3))
-    footsteps = (draw(st.floats(0.5, 10)), draw(st.floats(1, 10)), draw(st.floats(0.5, 10)))
+    steps = (draw(st.floats(0.5, 10)), draw(st.floats(1, 10)), draw(st.floats(0.5, 10)))
+    footsteps = Footsteps(*steps, policy=draw(st.sampled_from(["fixed", "adaptive"])))
     return robot, State(robot.neutral_state().base, start), target, broken, footsteps
 
 

@@ -1,0 +1,141 @@
+"""Agents against a classical IK baseline on random reachable targets.
+
+For each robot, N targets are made by forward kinematics from seeded random configurations
+within the joint limits (and, for a mobile robot, random base poses within 2 m of the
+origin), so every target is reachable. From the same fixed start (the zero configuration)
+and with the same epsilon (1 mm), three solvers try each target: the agents with the paper's
+fixed footsteps {1, 5, 1}, the agents with adaptive footsteps, and Pinocchio damped least
+squares (``mmagents.baseline.solve_ik``). All in one run; medians and 95th percentiles.
+
+    python benchmarks/bench_ik.py [--n 1000] [--seed 0] [--epsilon 1.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from mmagents import Footsteps, Robot, State, Status, solve
+from mmagents.baseline import solve_ik
+from mmagents.robots import example_robot_data
+
+
+@dataclass
+class Runs:
+    """Per-target outcomes of one solver."""
+
+    success: list[bool]
+    iterations: list[int]
+    seconds: list[float]
+
+
+def robots() -> dict[str, Robot]:
+    return {
+        "robuter_ulm": Robot.load("robuter_ulm"),
+        "ur5": Robot.from_urdf(
+            example_robot_data("ur_description/urdf/ur5_robot.urdf"), ee_frame="tool0"
+        ),
+        "panda": Robot.from_urdf(
+            example_robot_data("panda_description/urdf/panda.urdf"), ee_frame="panda_hand_tcp"
+        ),
+    }
+
+
+def targets(robot: Robot, n: int, seed: int) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    made = []
+    for _ in range(n):
+        joints = tuple(float(rng.uniform(j.lower, j.upper)) for j in robot.joints)
+        base = None
+        if robot.base is not None:
+            base = (
+                float(rng.uniform(-2, 2)),
+                float(rng.uniform(-2, 2)),
+                float(rng.uniform(-math.pi, math.pi)),
+            )
+        made.append(robot.effector(State(base, joints)) * 1000)
+    return made
+
+
+Solver = Callable[[np.ndarray], tuple[Status, int, float]]
+
+
+def agents(robot: Robot, footsteps: Footsteps, epsilon: float) -> Solver:
+    def one(goal: np.ndarray) -> tuple[Status, int, float]:
+        s = solve(robot, goal, footsteps=footsteps, epsilon=epsilon)
+        return s.status, s.iterations, s.wall_time_s
+
+    return one
+
+
+def baseline(robot: Robot, epsilon: float) -> Solver:
+    def one(goal: np.ndarray) -> tuple[Status, int, float]:
+        r = solve_ik(robot, goal, epsilon=epsilon)
+        return r.status, r.iterations, r.wall_time_s
+
+    return one
+
+
+def percentile(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q)) if values else math.nan
+
+
+def run(solver: Solver, goals: list[np.ndarray]) -> Runs:
+    runs = Runs([], [], [])
+    for goal in goals:
+        status, iterations, seconds = solver(goal)
+        runs.success.append(status is Status.REACHED)
+        runs.iterations.append(iterations)
+        runs.seconds.append(seconds)
+    return runs
+
+
+HEADER = (
+    f"  {'solver':<16} {'success':>8} {'it med':>7} {'it p95':>7} "
+    f"{'t med [ms]':>11} {'t p95 [ms]':>11} {'t/baseline':>11}"
+)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--epsilon", type=float, default=1.0, help="[mm]")
+    args = parser.parse_args()
+    summary = []
+    for name, robot in robots().items():
+        goals = targets(robot, args.n, args.seed)
+        results = {
+            "agents {1,5,1}": run(agents(robot, Footsteps(1, 5, 1), args.epsilon), goals),
+            "agents adaptive": run(agents(robot, Footsteps.adaptive(), args.epsilon), goals),
+            "baseline DLS": run(baseline(robot, args.epsilon), goals),
+        }
+        base_time = statistics.median(results["baseline DLS"].seconds)
+        print(f"\n{name}: {args.n} FK-made targets, epsilon {args.epsilon:g} mm, start at zero")
+        print(HEADER)
+        for label, r in results.items():
+            median_time = statistics.median(r.seconds)
+            print(
+                f"  {label:<16} {100 * np.mean(r.success):7.1f}% "
+                f"{statistics.median(r.iterations):7.0f} {percentile(r.iterations, 95):7.0f} "
+                f"{1000 * median_time:11.3f} {1000 * percentile(r.seconds, 95):11.3f} "
+                f"{median_time / base_time:11.2f}"
+            )
+        adaptive, classic = results["agents adaptive"], results["baseline DLS"]
+        summary.append(
+            f"{name}: success agent={100 * np.mean(adaptive.success):.1f}% "
+            f"baseline={100 * np.mean(classic.success):.1f}% "
+            "median time ratio agent/baseline="
+            f"{statistics.median(adaptive.seconds) / base_time:.2f}"
+        )
+    print()
+    print("\n".join(summary))
+
+
+if __name__ == "__main__":
+    main()
