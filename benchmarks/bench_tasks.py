@@ -2,6 +2,8 @@
 
 For each footstep combination and breakdown case it solves the five tasks of Table 2 and
 prints status, final f_Obj [mm] and iterations next to the paper's Table 6 iterations.
+A second table sets adaptive footsteps (starting from {1, 5, 1}, epsilon 0.1 mm) beside
+the fixed {1, 5, 1} and Table 6, with the factor Table 6 / adaptive.
 
     python benchmarks/bench_tasks.py [--epsilon 1.0] [--cases none joints_3_4]
 """
@@ -10,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 
-from mmagents import PAPER_TABLE6_ITERATIONS, PAPER_TASKS, Robot, solve
+from mmagents import PAPER_TABLE6_ITERATIONS, PAPER_TASKS, Footsteps, Robot, solve
 
 COMBINATIONS = ((1, 5, 1), (1, 1, 1))
 
@@ -45,6 +47,32 @@ def main() -> None:
                     f"{solution.f_obj_mm:>10.3f}  {solution.iterations:>10}  "
                     f"{published if published else '-':>7}  {ratio}"
                 )
+    adaptive_table(robot, [c for c in args.cases if c in ("none", "joints_3_4")])
+
+
+def adaptive_table(robot: Robot, cases: list[str], epsilon: float = 0.1) -> None:
+    print(
+        f"\nadaptive footsteps from {{1, 5, 1}}, epsilon {epsilon:g} mm, beside fixed {{1, 5, 1}}"
+    )
+    print(
+        f"{'case':<11} {'task':>4}  {'adaptive f_Obj':>14} {'iterations':>10}  "
+        f"{'fixed f_Obj':>11} {'iterations':>10}  {'Table 6':>7}  {'Table 6/adaptive':>16}"
+    )
+    for case in cases:
+        paper = PAPER_TABLE6_ITERATIONS[((1, 5, 1), case)]
+        for task in PAPER_TASKS:
+            start = (task.target, task.configuration, task.base)
+            adaptive = solve(
+                robot, *start, footsteps=Footsteps.adaptive(), epsilon=epsilon, broken=case
+            )
+            fixed = solve(robot, *start, footsteps=(1, 5, 1), epsilon=epsilon, broken=case)
+            published = paper[task.number - 1]
+            print(
+                f"{case:<11} {task.number:>4}  "
+                f"{adaptive.f_obj_mm:>14.4f} {adaptive.iterations:>10}  "
+                f"{fixed.f_obj_mm:>11.3f} {fixed.iterations:>10}  {published:>7}  "
+                f"{published / adaptive.iterations:>16.1f}"
+            )
 
 
 if __name__ == "__main__":

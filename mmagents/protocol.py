@@ -54,14 +54,12 @@ class Proposal(NamedTuple):
         move: the elementary move, e.g. "MoveUp", "MoveForward", "TurnLeft".
         distance: f_Obj after the move [m].
         state: the robot's state after the move.
-        q: that state as a read-only Pinocchio configuration vector, shape (nq,).
     """
 
     agent: str
     move: str
     distance: float
     state: State
-    q: NDArray[np.float64]
 
 
 class Ack(NamedTuple):

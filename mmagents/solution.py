@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
-from mmagents.agents.supervisor import Status
+from mmagents.agents.supervisor import AgentFailure, Status
 from mmagents.state import State
 
 
@@ -41,6 +41,9 @@ class Solution:
         idle: actuated joints off the effector chain (no agent).
         z_range_mm: the reachable heights (z_min, z_max) [mm] the supervisor checked.
         epsilon_mm: the stopping threshold [mm].
+        failed: agents that failed during the solve, with the round and the reason.
+        rounds: contract-net rounds run (more than ``iterations`` when a round ended
+            without a move because its winner failed).
         wall_time_s: time the solve took [s]; not part of equality.
         trace: every message, in order, as JSON-ready records (see
             :func:`mmagents.trace.message_record`) when recorded; else empty.
@@ -64,6 +67,8 @@ class Solution:
     idle: tuple[str, ...]
     z_range_mm: tuple[float, float]
     epsilon_mm: float
+    failed: tuple[AgentFailure, ...]
+    rounds: int
     wall_time_s: float = field(compare=False)
     trace: tuple[dict[str, Any], ...] = ()
 
@@ -89,5 +94,8 @@ class Solution:
             "idle": list(self.idle),
             "z_range_mm": list(self.z_range_mm),
             "message_counts": dict(self.message_counts),
+            "failed": [
+                {"agent": f.agent, "round": f.round, "reason": f.reason} for f in self.failed
+            ],
             "wall_time_s": self.wall_time_s,
         }

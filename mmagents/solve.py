@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 from numpy.typing import ArrayLike
 
 from mmagents.agents.factory import spawn_agents
 from mmagents.agents.supervisor import Supervisor
-from mmagents.bus import Bus, LocalBus
+from mmagents.bus import Bus, LocalBus, ThreadedBus
 from mmagents.errors import InvalidInput
+from mmagents.faults import Fault, FaultyAgent
 from mmagents.footsteps import PAPER_FOOTSTEPS, Breakdown, Footsteps
 from mmagents.kinematics import Kinematics
 from mmagents.robot import Robot, finite_vector
@@ -38,6 +39,8 @@ def solve(
     broken: Iterable[str | int] | str | None = None,
     record_trace: bool = False,
     bus: Bus | None = None,
+    round_timeout: float | None = None,
+    faults: Mapping[str, Fault] | None = None,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
 
@@ -53,7 +56,12 @@ def solve(
         broken: agents that never move: joint names, 1-based joint indices, "base", or a
             preset name ("none", "joints_3_4", "base").
         record_trace: keep every message in ``Solution.trace``.
-        bus: a message bus to use instead of a fresh synchronous :class:`LocalBus`.
+        bus: a message bus to use instead of a fresh one.
+        round_timeout: how long the supervisor waits for a round's answers [s]; an agent
+            silent for longer is marked failed. Setting it runs the agents on a
+            :class:`ThreadedBus` (one thread each); None (the default) uses the synchronous
+            :class:`LocalBus`, where an agent cannot hang.
+        faults: for tests, agents to make fail (see :mod:`mmagents.faults`).
 
     Raises:
         MMAgentsError: on any bad input (the subclass names the value and valid choices).
@@ -71,12 +79,26 @@ def solve(
         raise InvalidInput("max_iterations", max_iterations, "a whole number >= 0")
     breakdown = Breakdown.parse(robot, broken)
     start = robot.state(configuration, base)
-    local = LocalBus(record=record_trace) if bus is None else bus
+    if round_timeout is not None and not (math.isfinite(round_timeout) and round_timeout > 0):
+        raise InvalidInput("round_timeout", round_timeout, "a finite number > 0 [s], or None")
+    if bus is not None:
+        local = bus
+    elif round_timeout is not None:
+        local = ThreadedBus(record=record_trace)
+    else:
+        local = LocalBus(record=record_trace)
     team = spawn_agents(robot, steps_, local, breakdown)
     names = tuple(agent.name for agent in team.agents)
+    for agent in team.agents:
+        if faults and agent.name in faults:
+            FaultyAgent(agent, faults[agent.name], local)
     heights = z_range(robot)
-    supervisor = Supervisor(Kinematics(robot), heights, names, local)
-    outcome = supervisor.run(start, target_m, epsilon / MM_PER_M, max_iterations)  # type: ignore[arg-type]
+    supervisor = Supervisor(Kinematics(robot), heights, names, team.controls, local, round_timeout)
+    try:
+        outcome = supervisor.run(start, target_m, epsilon / MM_PER_M, max_iterations)  # type: ignore[arg-type]
+    finally:
+        if isinstance(local, ThreadedBus) and bus is None:
+            local.close()
     effector = m_to_mm(robot.effector(outcome.state))
     return Solution(
         status=outcome.status,
@@ -97,6 +119,8 @@ def solve(
         idle=team.idle,
         z_range_mm=(heights[0] * MM_PER_M, heights[1] * MM_PER_M),
         epsilon_mm=float(epsilon),
+        failed=outcome.failures,
+        rounds=outcome.rounds,
         wall_time_s=time.perf_counter() - started,
         trace=tuple(message_record(i, m) for i, m in enumerate(getattr(local, "trace", ()), 1)),
     )

@@ -110,9 +110,8 @@ class BaseAgent(ControlAgent):
         if best is None:
             set_base(q, self.idx_q, state.base)
             return None
-        set_base(q, self.idx_q, best[1])
-        q.flags.writeable = False
-        return Proposal(self.name, best[0], best_distance, state.with_base(best[1]), q)
+        set_base(q, self.idx_q, state.base)
+        return Proposal(self.name, best[0], best_distance, state.with_base(best[1]))
 
     def accepted(self, proposal: Proposal) -> None:
         """Tell the translation or rotation policy which way the accepted move went."""

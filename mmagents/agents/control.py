@@ -20,6 +20,7 @@ REFUSE = Performative.REFUSE
 ACCEPT = Performative.ACCEPT_PROPOSAL
 REJECT = Performative.REJECT_PROPOSAL
 ACK = Performative.ACK
+FAILURE = Performative.FAILURE
 
 
 class ControlAgent(ABC):
@@ -44,6 +45,7 @@ class ControlAgent(ABC):
             CFP: self._on_cfp,
             ACCEPT: self._on_accept,
             REJECT: self._on_reject,
+            FAILURE: self._on_failure,
         }
         bus.register(name, self.receive)
 
@@ -85,6 +87,10 @@ class ControlAgent(ABC):
 
     def _on_reject(self, message: Message) -> None:
         self._proposal = None
+
+    def _on_failure(self, message: Message) -> None:
+        """The supervisor has left this agent out: it forgets its task."""
+        self._proposal, self._target = None, None
 
     def _answer(self, message: Message) -> None:
         assert self._state is not None and self._q is not None and self._target is not None

@@ -31,6 +31,11 @@ class Team:
     broken: tuple[str, ...]
     idle: tuple[str, ...]
 
+    @property
+    def controls(self) -> dict[str, int | None]:
+        """What each agent drives: its joint's index in the state, or None for the base."""
+        return {a.name: a.index if isinstance(a, JointAgent) else None for a in self.agents}
+
 
 #: The largest step an adaptive angular footstep may take [rad].
 MAX_ANGULAR_STEP = math.radians(45.0)

@@ -81,9 +81,9 @@ class JointAgent(ControlAgent):
         set_joint(q, joint.idx_q, self._continuous, best_value)
         if not best_move:
             return None
-        q.flags.writeable = False
-        moved = state.with_joint(self.index, best_value)
-        return Proposal(self.name, best_move, best_distance, moved, q)
+        return Proposal(
+            self.name, best_move, best_distance, state.with_joint(self.index, best_value)
+        )
 
     def accepted(self, proposal: Proposal) -> None:
         """Tell the footstep policy which way the accepted move went."""
