@@ -1,14 +1,23 @@
-"""Visual geometry of a robot for display: meshes found, or a warning naming the missing file.
+"""Visual geometry of a robot for display: meshes found, or a warning naming the file.
 
-Mesh references are resolved the way ROS does, within bounds: ``package://PKG/path`` looks
-for a folder named PKG among the declared package directories and the folders above the
-URDF file; a relative path is taken from the URDF file's folder; ``file://`` and absolute
-paths are used as they are. A mesh that cannot be found is dropped from the display with a
+Mesh references are resolved the way ROS does, within bounds:
+
+- ``package://PKG/path`` is looked for under the declared package directories and under a
+  folder named PKG that contains the URDF file (the robot's own package);
+- a relative path is taken from the URDF file's folder;
+- ``file://`` and absolute paths are taken as they are.
+
+Whatever the form, the file must lie inside the robot's own folder tree (the URDF's folder
+and the one above it, where ``urdf/`` and ``meshes/`` usually sit side by side), inside its
+own package folder, or inside a declared package directory, after symbolic links are
+resolved; a URL (http, https, ftp, ...) is never fetched. A mesh that is missing, outside
+those folders, or larger than 200 MB is left out of the display with a
 :class:`MissingMeshWarning`, never a crash.
 """
 
 from __future__ import annotations
 
+import re
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,44 +27,68 @@ from lxml import etree
 
 from mmagents.robot import Robot
 
+#: Largest mesh file read [bytes].
+MAX_MESH_BYTES = 200_000_000
+_URL = re.compile(r"^[a-zA-Z][a-zA-Z0-9+.-]*://")
+
 
 class MissingMeshWarning(UserWarning):
-    """A visual mesh of the URDF could not be found; that visual is not shown."""
+    """A visual mesh of the URDF could not be used; that visual is not shown."""
 
 
-def resolve_mesh(filename: str, urdf_dir: Path, package_dirs: Sequence[Path] = ()) -> Path | None:
-    """The file a URDF mesh reference names, or None when it does not exist."""
+def allowed_roots(urdf_dir: Path, package_dirs: Sequence[Path] = ()) -> list[Path]:
+    """The folders meshes may come from: the robot's tree and the declared package dirs."""
+    here = urdf_dir.resolve()
+    return [here, here.parent, *(Path(d).resolve() for d in package_dirs)]
+
+
+def resolve_mesh(
+    filename: str, urdf_dir: Path, package_dirs: Sequence[Path] = ()
+) -> tuple[Path | None, str]:
+    """The file a URDF mesh reference names, or None and the reason it is not used."""
+    here = urdf_dir.resolve()
+    roots = allowed_roots(urdf_dir, package_dirs)
     if filename.startswith("package://"):
         package, _, rest = filename.removeprefix("package://").partition("/")
-        roots = [*package_dirs, *urdf_dir.resolve().parents, urdf_dir.resolve()]
-        for root in roots:
-            for candidate in (root / package / rest, root / rest if root.name == package else None):
-                if candidate is not None and candidate.is_file():
-                    return candidate
-        return None
-    path = Path(filename.removeprefix("file://"))
-    path = path if path.is_absolute() else urdf_dir / path
-    return path if path.is_file() else None
+        own = [p for p in (here, *here.parents) if p.name == package]
+        bases = [d / package for d in roots[2:]] + own[:1]
+        candidates = [base / rest for base in bases]
+        roots = roots + bases
+    elif filename.startswith("file://"):
+        candidates = [Path(filename.removeprefix("file://"))]
+    elif _URL.match(filename):
+        return None, "it is a URL, and URLs are never fetched"
+    else:
+        path = Path(filename)
+        candidates = [path if path.is_absolute() else here / path]
+    for candidate in candidates:
+        resolved = candidate.resolve()
+        if not any(resolved.is_relative_to(root) for root in roots):
+            return None, "it lies outside the robot's folders and the declared package directories"
+        if resolved.is_file():
+            if resolved.stat().st_size > MAX_MESH_BYTES:
+                return None, f"it is larger than {MAX_MESH_BYTES} bytes"
+            return resolved, ""
+    return None, "not found"
 
 
 def visual_model(robot: Robot, package_dirs: Sequence[str | Path] = ()) -> pin.GeometryModel:
-    """The robot's visual geometry, with every mesh reference made absolute.
+    """The robot's visual geometry, with every mesh reference vetted and made absolute.
 
     Warns:
-        MissingMeshWarning: for each mesh file that is not found (that visual is left out).
+        MissingMeshWarning: for each mesh that is not used, naming it and why.
     """
     root = etree.fromstring(robot.urdf_xml.encode("utf-8"))
-    urdf_dir = robot.urdf_path.parent
     dirs = [Path(d) for d in package_dirs]
-    for visual in root.iter("visual"):
+    for visual in list(root.iter("visual")):
         mesh = visual.find("geometry/mesh")
         if mesh is None:
             continue
         filename = mesh.get("filename", "")
-        found = resolve_mesh(filename, urdf_dir, dirs)
+        found, reason = resolve_mesh(filename, robot.urdf_path.parent, dirs)
         if found is None:
             warnings.warn(
-                f"{robot.name}: mesh {filename!r} not found; that visual is not shown",
+                f"{robot.name}: mesh {filename!r} not used ({reason}); that visual is not shown",
                 MissingMeshWarning,
                 stacklevel=2,
             )
@@ -64,5 +97,9 @@ def visual_model(robot: Robot, package_dirs: Sequence[str | Path] = ()) -> pin.G
                 parent.remove(visual)
         else:
             mesh.set("filename", str(found))
+    for element in list(root.iter("collision")):  # never loaded for display
+        parent = element.getparent()
+        if parent is not None:
+            parent.remove(element)
     xml = etree.tostring(root, encoding="unicode")
     return pin.buildGeomFromUrdfString(robot.model, xml, pin.GeometryType.VISUAL)

@@ -3,6 +3,11 @@
 Pinocchio's parser (urdfdom) reports a malformed file as a bare "does not contain a valid
 URDF model". Here the file is parsed strictly first, its structure checked, and yourdfpy
 asked to validate it, so the error names the problem.
+
+URDF files come from anywhere, so the parse is closed: no DTD is loaded and none may be
+declared (so no entity is ever expanded or resolved), nothing is fetched from the network,
+and files over 10 MB or 200,000 elements are refused. Only this one file is read; meshes,
+read only for display, are vetted by :mod:`mmagents.geometry`.
 """
 
 from __future__ import annotations
@@ -19,7 +24,14 @@ from lxml import etree
 from mmagents.errors import UrdfError
 
 #: Largest URDF file accepted [bytes]; real robot descriptions are well under 1 MB.
-MAX_URDF_BYTES = 20_000_000
+MAX_URDF_BYTES = 10_000_000
+#: Most XML elements accepted; a 60-joint humanoid has about 2,000.
+MAX_ELEMENTS = 200_000
+
+DOCTYPE_REFUSED = (
+    "it has a DOCTYPE or an ENTITY declaration; URDF needs neither, and entities could expand "
+    "without bound or read other files, so none is accepted"
+)
 
 JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 
@@ -58,15 +70,25 @@ def _parse_xml(path: Path) -> etree._Element:
     size = path.stat().st_size
     if size > MAX_URDF_BYTES:
         raise UrdfError(str(path), f"file is {size} bytes, more than the {MAX_URDF_BYTES} allowed")
+    data = path.read_bytes()
+    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
+        raise UrdfError(str(path), DOCTYPE_REFUSED)
     parser = etree.XMLParser(
         resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False
     )
     try:
-        root = etree.fromstring(path.read_bytes(), parser)
+        root = etree.fromstring(data, parser)
     except etree.XMLSyntaxError as exc:
         raise UrdfError(str(path), f"not well-formed XML: {exc}") from None
+    if root.getroottree().docinfo.doctype:
+        raise UrdfError(str(path), DOCTYPE_REFUSED)
     if root.tag != "robot":
         raise UrdfError(str(path), f"root element is <{root.tag}>, expected <robot>")
+    count = sum(1 for _ in root.iter())
+    if count > MAX_ELEMENTS:
+        raise UrdfError(
+            str(path), f"it has {count} XML elements, more than the {MAX_ELEMENTS} allowed"
+        )
     return root
 
 

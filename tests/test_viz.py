@@ -95,7 +95,7 @@ def test_missing_mesh_is_a_warning(tmp_path) -> None:
     )
     robot = Robot.from_urdf(urdf)
     with (
-        pytest.warns(MissingMeshWarning, match=r"mesh 'meshes/gone.stl' not found"),
+        pytest.warns(MissingMeshWarning, match=r"mesh 'meshes/gone.stl' not used \(not found\)"),
         Viewer(robot) as viewer,
     ):
         html = viewer.html()
