@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated
 
@@ -30,9 +31,30 @@ def trace_diagram(
     typer.echo(mermaid(records, rounds or None), nl=False)
 
 
+def run(argv: Sequence[str]) -> int:
+    """Run the command line on ``argv``; return the exit code.
+
+    Usage errors (an unknown option, a value of the wrong type) come out as one line on
+    stderr with exit code 2, like the project's own errors.
+    """
+    args = normalize_argv(list(argv))
+    if not args:
+        args = ["--help"]
+    try:
+        result = app(args=args, prog_name="mmagents", standalone_mode=False)
+    except typer.TyperException as exc:  # a usage error: unknown option, bad value type
+        message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+        typer.echo(f"error: {' '.join(message.split())}", err=True)
+        return int(getattr(exc, "exit_code", 2))
+    except typer.Abort:
+        typer.echo("error: aborted", err=True)
+        return 1
+    return result if isinstance(result, int) else 0
+
+
 def main() -> None:
     """Entry point of the ``mmagents`` console script."""
-    app(args=normalize_argv(sys.argv[1:]), prog_name="mmagents")
+    sys.exit(run(sys.argv[1:]))
 
 
-__all__ = ["app", "main"]
+__all__ = ["app", "main", "run"]

@@ -334,6 +334,10 @@ def _within_limits(joint: JointInfo, value: float, given: float) -> float:
     )
 
 
+#: Largest magnitude accepted for a target or base coordinate [mm]: 1,000 km.
+MAX_COORDINATE_MM = 1e9
+
+
 def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDArray[np.float64]:
     """``values`` as a flat float vector, checked finite and, if ``size`` is given, of that length.
 
@@ -348,4 +352,6 @@ def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDAr
         raise InvalidInput(what, vector.tolist(), f"{size} values")
     if not np.all(np.isfinite(vector)):
         raise InvalidInput(what, vector.tolist(), "finite numbers (no NaN or inf)")
+    if what in ("target", "base") and np.any(np.abs(vector) > MAX_COORDINATE_MM):
+        raise InvalidInput(what, vector.tolist(), f"coordinates within +-{MAX_COORDINATE_MM:g} mm")
     return vector
