@@ -159,8 +159,27 @@ class Viewer:
             f"f_Obj {solution.f_obj_init_mm:.3f} mm &rarr; {solution.f_obj_mm:.3f} mm "
             f"in {solution.iterations} iterations"
         )
+        self.show_label(f"f_Obj = {solution.f_obj_mm:.3f} mm", np.asarray(target, dtype=float))
         self.frame_view([*effector, np.asarray(target, dtype=float)])
         return len(picks)
+
+    def show_label(self, text: str, at_mm: np.ndarray) -> None:
+        """A text panel in the scene, 20 cm above ``at_mm`` [mm], readable in the live viewer."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        g, tf = self._meshcat.geometry, self._meshcat.transformations
+        figure = plt.figure(figsize=(4, 0.8), dpi=100)
+        figure.text(0.5, 0.5, text, ha="center", va="center", fontsize=22)
+        buffer = io.BytesIO()
+        figure.savefig(buffer, format="png", facecolor="white")
+        plt.close(figure)
+        texture = g.ImageTexture(image=g.PngImage(buffer.getvalue()))
+        node = self.viewer["mmagents/label"]
+        node.set_object(g.Box([0.9, 0.002, 0.18]), g.MeshBasicMaterial(map=texture))
+        node.set_transform(tf.translation_matrix(mm_to_m(at_mm) + np.array([0.0, 0.0, 0.2])))
 
     def frame_view(self, points_mm: ArrayLike, nearest: float = 1.5) -> None:
         """Aim the camera at the middle of ``points_mm`` (N, 3) [mm] and the origin.
