@@ -73,7 +73,11 @@ def test_exported_html_holds_geometry_and_frames(robuter, task3, tmp_path) -> No
         "ulm_link6",
     }
     assert {f"/meshcat/robuter_ulm/visuals/{name}_0" for name in links} <= objects
-    assert {"/meshcat/mmagents/target", "/meshcat/mmagents/path", "/meshcat/mmagents/label"} <= objects
+    assert {
+        "/meshcat/mmagents/target",
+        "/meshcat/mmagents/path",
+        "/meshcat/mmagents/label",
+    } <= objects
     (animation,) = [c for c in decoded if c["type"] == "set_animation"]
     tracks = {a["path"]: a["clip"]["tracks"] for a in animation["animations"]}
     base_track = tracks["/meshcat/robuter_ulm/visuals/base_link_0"]
