@@ -18,29 +18,14 @@ from mmagents.study.grid import Cell, RobotSpec, StudyConfig, check_tasks
 
 
 @dataclass(frozen=True)
-class CellResult:
-    """One row of the results file."""
+class CellResult(Cell):
+    """One row of the results file: the cell, and how its solve ended."""
 
-    joint: float
-    translation: float
-    rotation: float
-    task: str
-    case: str
     status: str
     f_obj_init_mm: float
     f_obj_mm: float
     iterations: int
     wall_time_s: float
-
-    @property
-    def combination(self) -> tuple[float, float, float]:
-        """(joint [deg], translation [mm], rotation [deg])."""
-        return (self.joint, self.translation, self.rotation)
-
-    @property
-    def key(self) -> tuple[float, float, float, str, str]:
-        """The cell this row answers."""
-        return (self.joint, self.translation, self.rotation, self.task, self.case)
 
 
 COLUMNS = tuple(CellResult.__dataclass_fields__)
