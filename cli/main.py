@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from mmagents.trace import mermaid, read_jsonl
+from mmagents.trace import mermaid, read_jsonl, sequence_png
 
 from . import inspect, solve_target, study, view  # noqa: F401  (they register their commands)
 from .app import app, normalize_argv, reports_errors
@@ -20,6 +20,7 @@ from .app import app, normalize_argv, reports_errors
 def trace_diagram(
     trace: Annotated[Path, typer.Argument(help="A trace written by solve-target --trace.")],
     rounds: Annotated[int, typer.Option(help="Draw the first N rounds; 0 draws all.")] = 2,
+    png: Annotated[Path | None, typer.Option(help="Also draw the rounds as a PNG picture.")] = None,
 ) -> None:
     """Print a recorded trace as a Mermaid sequence diagram (the paper's Figure 4)."""
     from mmagents.errors import InvalidInput
@@ -29,6 +30,10 @@ def trace_diagram(
     except (OSError, ValueError) as exc:
         raise InvalidInput("trace file", str(trace), f"a JSON-lines trace ({exc})") from None
     typer.echo(mermaid(records, rounds or None), nl=False)
+    if png is not None:
+        sequence_png(
+            records, png, max_rounds=rounds or max((r["round"] for r in records), default=1)
+        )
 
 
 def run(argv: Sequence[str]) -> int:

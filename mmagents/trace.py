@@ -101,3 +101,59 @@ def _label(record: dict[str, Any]) -> str:
     if performative == "ACK":
         return f"ACK ({content['move']})"
     return str(performative)
+
+
+def sequence_png(records: Sequence[dict[str, Any]], path: str | Path, max_rounds: int = 1) -> None:
+    """Draw the first rounds of a trace as a sequence diagram PNG (the paper's Figure 4)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    shown = [r for r in records if r["round"] <= max_rounds]
+    names: list[str] = []
+    for record in shown:
+        for name in (record["sender"], record["receiver"]):
+            if name not in names:
+                names.append(name)
+    column = {name: i for i, name in enumerate(names)}
+    figure, axes = plt.subplots(figsize=(1.6 * len(names) + 1, 0.22 * len(shown) + 1.2))
+    for i, name in enumerate(names):
+        axes.plot([i, i], [0, len(shown) + 1], color="0.75", linewidth=1, zorder=0)
+        axes.text(i, -0.4, name, ha="center", va="bottom", fontsize=9, weight="bold")
+    colours = {
+        "INFORM": "tab:blue",
+        "CFP": "tab:purple",
+        "PROPOSE": "tab:green",
+        "REFUSE": "tab:gray",
+        "ACCEPT_PROPOSAL": "tab:orange",
+        "REJECT_PROPOSAL": "tab:red",
+        "ACK": "black",
+        "FAILURE": "magenta",
+    }
+    for row, record in enumerate(shown, start=1):
+        start, end = column[record["sender"]], column[record["receiver"]]
+        colour = colours.get(record["performative"], "black")
+        axes.annotate(
+            "",
+            xy=(end, row),
+            xytext=(start, row),
+            arrowprops={"arrowstyle": "->", "color": colour, "linewidth": 1.2},
+        )
+        axes.text(
+            (start + end) / 2,
+            row - 0.15,
+            record["performative"],
+            ha="center",
+            va="bottom",
+            fontsize=7,
+            color=colour,
+        )
+    axes.set_ylim(len(shown) + 1, -1)
+    axes.set_xlim(-0.7, len(names) - 0.3)
+    axes.axis("off")
+    rounds = "round 1" if max_rounds == 1 else f"rounds 1-{max_rounds}"
+    axes.set_title(f"contract-net messages, {rounds}", fontsize=10)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)

@@ -91,9 +91,11 @@ def test_trace_file_and_diagram(tmp_path) -> None:
     assert result.exit_code == 0, result.output
     lines = trace.read_text().splitlines()
     assert json.loads(lines[0])["performative"] == "INFORM"
-    diagram = invoke("trace-diagram", str(trace), "--rounds", "1")
+    png = tmp_path / "figure4.png"
+    diagram = invoke("trace-diagram", str(trace), "--rounds", "1", "--png", str(png))
     assert diagram.exit_code == 0
     assert diagram.output.startswith("sequenceDiagram")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_unreachable_exits_1() -> None:
