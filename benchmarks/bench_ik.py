@@ -3,9 +3,10 @@
 For each robot, N targets are made by forward kinematics from seeded random configurations
 within the joint limits (and, for a mobile robot, random base poses within 2 m of the
 origin), so every target is reachable. From the same fixed start (the zero configuration)
-and with the same epsilon (1 mm), three solvers try each target: the agents with the paper's
-fixed footsteps {1, 5, 1}, the agents with adaptive footsteps, and Pinocchio damped least
-squares (``mmagents.baseline.solve_ik``). All in one run; medians and 95th percentiles.
+and with the same epsilon (1 mm), four solvers try each target: the agents with the paper's
+fixed footsteps {1, 5, 1}, the agents with adaptive and with fuzzy footsteps, and Pinocchio
+damped least squares (``mmagents.baseline.solve_ik``). All in one run; medians and 95th
+percentiles. The closing line per robot is for the adaptive agents.
 
     python benchmarks/bench_ik.py [--n 1000] [--seed 0] [--epsilon 1.0]
 """
@@ -113,6 +114,7 @@ def main() -> None:
         results = {
             "agents {1,5,1}": run(agents(robot, Footsteps(1, 5, 1), args.epsilon), goals),
             "agents adaptive": run(agents(robot, Footsteps.adaptive(), args.epsilon), goals),
+            "agents fuzzy": run(agents(robot, Footsteps(policy="fuzzy"), args.epsilon), goals),
             "baseline DLS": run(baseline(robot, args.epsilon), goals),
         }
         base_time = statistics.median(results["baseline DLS"].seconds)

@@ -40,8 +40,8 @@ def solve_target(
     footsteps: Annotated[
         Text,
         typer.Option(
-            help="J T R: joint [deg], translation [mm], rotation [deg]; or 'adaptive' "
-            "(optionally 'adaptive J T R', the starting steps)."
+            help="J T R: joint [deg], translation [mm], rotation [deg]; or 'adaptive' or "
+            "'fuzzy' (optionally followed by J T R, the starting steps)."
         ),
     ] = None,
     epsilon: Annotated[
@@ -106,14 +106,16 @@ def solve_target(
 
 
 def parse_footsteps(text: str | None) -> Footsteps:
-    """``J T R``, ``adaptive`` or ``adaptive J T R`` (values comma-joined by normalize_argv)."""
+    """``J T R``, or ``adaptive`` / ``fuzzy`` optionally followed by ``J T R``."""
     if text is None:
         return Footsteps()
     words = text.replace(",", " ").split()
-    if words and words[0] == "adaptive":
-        numbers = parse_numbers("--footsteps", " ".join(words[1:]) or None, 3, "adaptive [J T R]")
-        return Footsteps.adaptive(*numbers) if numbers else Footsteps.adaptive()
-    numbers = parse_numbers("--footsteps", text, 3, "J [deg] T [mm] R [deg], or adaptive")
+    if words and words[0] in ("adaptive", "fuzzy"):
+        policy = words[0]
+        numbers = parse_numbers("--footsteps", " ".join(words[1:]) or None, 3, f"{policy} [J T R]")
+        joint, translation, rotation = numbers or (1.0, 5.0, 1.0)
+        return Footsteps(joint, translation, rotation, policy=policy)
+    numbers = parse_numbers("--footsteps", text, 3, "J [deg] T [mm] R [deg], adaptive or fuzzy")
     return Footsteps.of(numbers or ())
 
 

@@ -21,10 +21,11 @@ class Footsteps:
         prismatic: footstep of prismatic joints [mm]; default the same number as ``joint``.
         per_agent: overrides by agent name (a joint's name, or "base" for the translation),
             in that agent's unit ([deg] or [mm]).
-        policy: "fixed" (the paper's) or "adaptive": each agent starts from these steps,
-            doubles its step after two accepted moves in a row in the same direction and
-            halves it when no move improves, between ``minimum`` and ``maximum`` times the
-            starting step (angles capped at 45 deg).
+        policy: "fixed" (the paper's), "adaptive" or "fuzzy". Adaptive: each agent starts
+            from these steps, doubles its step after two accepted moves in a row in the same
+            direction and halves it when no move improves, between ``minimum`` and
+            ``maximum`` times the starting step (angles capped at 45 deg). Fuzzy: the same,
+            with the factors from fuzzy rules (:class:`mmagents.agents.policy.FuzzyStep`).
         minimum: the adaptive policy's smallest step, as a fraction of the starting step.
         maximum: the adaptive policy's largest step, as a multiple of the starting step.
     """
@@ -78,7 +79,7 @@ class Footsteps:
 
 
 #: Footstep policies by name.
-POLICIES = ("fixed", "adaptive")
+POLICIES = ("fixed", "adaptive", "fuzzy")
 
 #: The paper's chosen combination (its §3.2.4).
 PAPER_FOOTSTEPS = Footsteps(1.0, 5.0, 1.0)

@@ -79,8 +79,8 @@ def test_fixed_policy_is_the_papers(robuter: Robot) -> None:
 
 
 def test_bad_policy() -> None:
-    with pytest.raises(InvalidInput, match="one of: fixed, adaptive"):
-        Footsteps(policy="fuzzy")
+    with pytest.raises(InvalidInput, match="one of: fixed, adaptive, fuzzy"):
+        Footsteps(policy="random")
     with pytest.raises(InvalidInput, match="adaptive bounds"):
         Footsteps(policy="adaptive", minimum=2.0)
 
@@ -126,3 +126,36 @@ def test_cli_adaptive_footsteps() -> None:
     )
     assert result.exit_code == 0, result.output
     assert '"status": "reached"' in result.output
+
+
+def test_fuzzy_rules_by_hand() -> None:
+    from mmagents.agents.policy import FuzzyStep
+
+    policy = FuzzyStep(1.0, minimum=1e-3, maximum=100.0)
+    # No streak, no miss: only "short and few" fires -> x1.
+    assert policy.factor(0, 0) == pytest.approx(1.0)
+    # Streak 3 (long = 1), no miss: only "long and few" fires -> x3.
+    assert policy.factor(3, 0) == pytest.approx(3.0)
+    # Streak 0, one miss: few = 0.5 ("short and few" 0.5 -> x1), some = 1 (x0.5), many = 0:
+    # (0.5 * 1 + 1 * 0.5) / 1.5.
+    assert policy.factor(0, 1) == pytest.approx(1.0 / 1.5)
+    # Three misses: only "many" fires -> x0.2.
+    assert policy.factor(0, 3) == pytest.approx(0.2)
+    policy.accepted(+1)
+    policy.accepted(+1)  # streak 1: long = 1/3 -> (1/3 * 3 + 2/3 * 1) / 1
+    assert policy.step == pytest.approx(5.0 / 3.0)
+
+
+@pytest.mark.parametrize("case", ["none", "joints_3_4"])
+@pytest.mark.parametrize("task", PAPER_TASKS, ids=lambda t: f"task{t.number}")
+def test_fuzzy_reaches_a_tenth_of_a_millimetre(robuter: Robot, task, case: str) -> None:
+    fuzzy = solve(
+        robuter,
+        task.target,
+        task.configuration,
+        task.base,
+        footsteps=Footsteps(policy="fuzzy"),
+        epsilon=0.1,
+        broken=case,
+    )
+    assert fuzzy.status is Status.REACHED and math.dist(fuzzy.effector_mm, task.target) < 0.1

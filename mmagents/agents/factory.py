@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from mmagents.agents.base import BASE_AGENT, BaseAgent
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.joint import JointAgent
-from mmagents.agents.policy import AdaptiveStep, FixedStep, StepPolicy
+from mmagents.agents.policy import AdaptiveStep, FixedStep, FuzzyStep, StepPolicy
 from mmagents.bus import Bus
 from mmagents.footsteps import Breakdown, Footsteps
 from mmagents.kinematics import Kinematics
@@ -48,6 +48,8 @@ def _policy(footsteps: Footsteps, step: float, angular: bool = False) -> StepPol
     maximum = step * footsteps.maximum
     if angular:
         maximum = max(step, min(maximum, MAX_ANGULAR_STEP))
+    if footsteps.policy == "fuzzy":
+        return FuzzyStep(step, step * footsteps.minimum, maximum)
     return AdaptiveStep(step, step * footsteps.minimum, maximum)
 
 
