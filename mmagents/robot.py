@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from mmagents.configuration import set_base
 from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
 from mmagents.joints import BaseInfo, JointInfo, JointKind, joint_info, joint_kind
 from mmagents.robots import bundled_names, bundled_path
@@ -76,6 +77,11 @@ class Robot:
         self.ee_frame_id = int(model.getFrameId(self.ee_frame))
         self._neutral = pin.neutral(model)
         self._data = model.createData()
+        # Where each joint value goes in q: plain joints one coordinate, continuous two.
+        self._plain = [i for i, j in enumerate(self.joints) if j.kind != "continuous"]
+        self._plain_q = np.array([self.joints[i].idx_q for i in self._plain], dtype=int)
+        self._round = [i for i, j in enumerate(self.joints) if j.kind == "continuous"]
+        self._round_q = np.array([self.joints[i].idx_q for i in self._round], dtype=int)
 
     # --- construction -------------------------------------------------------------
 
@@ -258,15 +264,15 @@ class Robot:
     def q(self, state: State) -> NDArray[np.float64]:
         """The Pinocchio configuration vector of a state, shape (nq,)."""
         q = self._neutral.copy()
-        for joint, value in zip(self.joints, state.joints, strict=True):
-            if joint.kind == "continuous":
-                q[joint.idx_q] = math.cos(value)
-                q[joint.idx_q + 1] = math.sin(value)
-            else:
-                q[joint.idx_q] = value
+        values = state.joints
+        if self._plain:
+            q[self._plain_q] = [values[i] for i in self._plain]
+        if self._round:
+            angles = np.array([values[i] for i in self._round])
+            q[self._round_q] = np.cos(angles)
+            q[self._round_q + 1] = np.sin(angles)
         if self.base is not None and state.base is not None:
-            x, y, theta = state.base
-            q[self.base.idx_q : self.base.idx_q + 4] = (x, y, math.cos(theta), math.sin(theta))
+            set_base(q, self.base.idx_q, state.base)
         return q
 
     # --- the direct kinematic model ---------------------------------------------------

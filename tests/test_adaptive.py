@@ -13,26 +13,29 @@ from mmagents.baseline import solve_ik
 from tests.conftest import THIRD_PARTY, third_party_path
 
 
+@pytest.mark.parametrize("policy", ["adaptive", "fuzzy"])
 @pytest.mark.parametrize("case", ["none", "joints_3_4"])
 @pytest.mark.parametrize("task", PAPER_TASKS, ids=lambda t: f"task{t.number}")
-def test_adaptive_reaches_a_tenth_of_a_millimetre(robuter: Robot, task, case: str) -> None:
-    adaptive = solve(
+def test_tuned_footsteps_reach_a_tenth_of_a_millimetre(
+    robuter: Robot, task, case: str, policy: str
+) -> None:
+    tuned = solve(
         robuter,
         task.target,
         task.configuration,
         task.base,
-        footsteps=Footsteps.adaptive(),
+        footsteps=Footsteps(policy=policy),
         epsilon=0.1,
         broken=case,
     )
-    assert adaptive.status is Status.REACHED and adaptive.f_obj_mm < 0.1
-    assert math.dist(adaptive.effector_mm, task.target) < 0.1  # recomputed from the final state
+    assert tuned.status is Status.REACHED and tuned.f_obj_mm < 0.1
+    assert math.dist(tuned.effector_mm, task.target) < 0.1  # recomputed from the final state
     fixed = solve(
         robuter, task.target, task.configuration, task.base, footsteps=(1, 5, 1), broken=case
     )
-    assert adaptive.iterations * 2 < fixed.iterations  # far fewer moves, to a finer result
+    assert tuned.iterations * 2 < fixed.iterations  # far fewer moves, to a finer result
     for index in (2, 3) if case == "joints_3_4" else ():
-        assert all(s.joints[index] == adaptive.initial.joints[index] for s in adaptive.trajectory)
+        assert all(s.joints[index] == tuned.initial.joints[index] for s in tuned.trajectory)
 
 
 def test_adaptive_step_grows_on_a_streak_and_shrinks_to_its_bound() -> None:
@@ -144,18 +147,3 @@ def test_fuzzy_rules_by_hand() -> None:
     policy.accepted(+1)
     policy.accepted(+1)  # streak 1: long = 1/3 -> (1/3 * 3 + 2/3 * 1) / 1
     assert policy.step == pytest.approx(5.0 / 3.0)
-
-
-@pytest.mark.parametrize("case", ["none", "joints_3_4"])
-@pytest.mark.parametrize("task", PAPER_TASKS, ids=lambda t: f"task{t.number}")
-def test_fuzzy_reaches_a_tenth_of_a_millimetre(robuter: Robot, task, case: str) -> None:
-    fuzzy = solve(
-        robuter,
-        task.target,
-        task.configuration,
-        task.base,
-        footsteps=Footsteps(policy="fuzzy"),
-        epsilon=0.1,
-        broken=case,
-    )
-    assert fuzzy.status is Status.REACHED and math.dist(fuzzy.effector_mm, task.target) < 0.1
