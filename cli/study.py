@@ -17,6 +17,7 @@ from rich.progress import (
 )
 
 from mmagents.errors import InvalidInput
+from mmagents.files import atomic_write
 from mmagents.study import RobotSpec, StudyConfig, load_config, report, run_study
 from mmagents.study.figures import histogram
 from mmagents.study.grid import PAPER_CASES, TaskSpec
@@ -166,6 +167,5 @@ class _RateBar:
 
 
 def _write_text(path: Path, text: str) -> None:
-    temporary = path.with_name(f".{path.name}.tmp")
-    temporary.write_text(text, encoding="utf-8")
-    temporary.replace(path)
+    with atomic_write(path) as stream:
+        stream.write(text)

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from mmagents.files import atomic_write
 from mmagents.protocol import Message
 from mmagents.state import State
 
@@ -42,19 +41,9 @@ def message_record(sequence: int, message: Message) -> dict[str, Any]:
 
 def write_jsonl(records: Iterable[dict[str, Any]], path: str | Path) -> None:
     """Write trace records as JSON lines, atomically: the file appears whole or not at all."""
-    path = Path(path)
-    handle, temporary = tempfile.mkstemp(
-        dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp"
-    )
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            for record in records:
-                stream.write(json.dumps(record) + "\n")
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as stream:
+        for record in records:
+            stream.write(json.dumps(record) + "\n")
 
 
 def read_jsonl(path: str | Path) -> list[dict[str, Any]]:
@@ -155,5 +144,6 @@ def sequence_png(records: Sequence[dict[str, Any]], path: str | Path, max_rounds
     rounds = "round 1" if max_rounds == 1 else f"rounds 1-{max_rounds}"
     axes.set_title(f"contract-net messages, {rounds}", fontsize=10)
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    with atomic_write(path, "wb") as stream:
+        figure.savefig(stream, format="png", dpi=110)
     plt.close(figure)

@@ -8,10 +8,8 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,6 +20,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from mmagents.errors import MMAgentsError
+from mmagents.files import atomic_write
 from mmagents.geometry import visual_model
 from mmagents.robot import Robot
 from mmagents.solution import Solution
@@ -217,18 +216,9 @@ class Viewer:
 
     def save_html(self, path: str | Path) -> None:
         """Write :meth:`html` to ``path``, atomically."""
-        path = Path(path)
-        handle, temporary = tempfile.mkstemp(
-            dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp"
-        )
-        try:
-            with os.fdopen(handle, "w", encoding="utf-8") as stream:
-                stream.write(self.html())
-            os.chmod(temporary, 0o644)
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
+        page = self.html()
+        with atomic_write(path) as stream:
+            stream.write(page)
 
     def close(self) -> None:
         """Stop the meshcat server."""

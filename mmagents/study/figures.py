@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+from mmagents.files import atomic_write
 from mmagents.study.ranking import task_names
 from mmagents.study.runner import CellResult
 
@@ -53,11 +54,9 @@ def histogram(results: Sequence[CellResult], case: str, path: str | Path, title:
         loc="upper left",
         bbox_to_anchor=(1.01, 1.0),
     )
-    path = Path(path)
-    temporary = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    figure.savefig(temporary, dpi=110)
+    with atomic_write(path, "wb") as stream:
+        figure.savefig(stream, format="png", dpi=110)
     plt.close(figure)
-    temporary.replace(path)
 
 
 def _colour(

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -12,6 +10,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from mmagents.errors import InvalidInput
+from mmagents.files import atomic_write
 from mmagents.robot import Robot
 from mmagents.solve import solve
 from mmagents.study.grid import Cell, RobotSpec, StudyConfig, check_tasks
@@ -62,20 +61,13 @@ def write_results(path: str | Path, results: Iterable[CellResult]) -> None:
     """Write results as CSV, atomically: a reader sees the old file or the new, never half."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", newline="", encoding="utf-8") as stream:
-            writer = csv.DictWriter(stream, fieldnames=COLUMNS)
-            writer.writeheader()
-            for result in results:
-                writer.writerow(
-                    {k: repr(v) if isinstance(v, float) else v for k, v in asdict(result).items()}
-                )
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    with atomic_write(path, newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=COLUMNS)
+        writer.writeheader()
+        for result in results:
+            writer.writerow(
+                {k: repr(v) if isinstance(v, float) else v for k, v in asdict(result).items()}
+            )
 
 
 def read_results(path: str | Path) -> list[CellResult]:
