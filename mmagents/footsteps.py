@@ -21,11 +21,14 @@ class Footsteps:
         prismatic: footstep of prismatic joints [mm]; default the same number as ``joint``.
         per_agent: overrides by agent name (a joint's name, or "base" for the translation),
             in that agent's unit ([deg] or [mm]).
-        policy: "fixed" (the paper's), "adaptive" or "fuzzy". Adaptive: each agent starts
+        policy: "fixed" (the paper's), "adaptive", "fuzzy" or "exact". Adaptive: each agent starts
             from these steps, doubles its step after two accepted moves in a row in the same
             direction and halves it when no move improves, between ``minimum`` and
             ``maximum`` times the starting step (angles capped at 45 deg). Fuzzy: the same,
             with the factors from fuzzy rules (:class:`mmagents.agents.policy.FuzzyStep`).
+            Exact: no footstep at all; each agent moves its coordinate straight to the
+            minimum of f_Obj along it, which it computes from its own DKM
+            (:class:`mmagents.agents.policy.ExactStep`); the step values are ignored.
         minimum: the adaptive policy's smallest step, as a fraction of the starting step.
         maximum: the adaptive policy's largest step, as a multiple of the starting step.
     """
@@ -79,7 +82,7 @@ class Footsteps:
 
 
 #: Footstep policies by name.
-POLICIES = ("fixed", "adaptive", "fuzzy")
+POLICIES = ("fixed", "adaptive", "fuzzy", "exact")
 
 #: The paper's chosen combination (its §3.2.4).
 PAPER_FOOTSTEPS = Footsteps(1.0, 5.0, 1.0)

@@ -42,6 +42,30 @@ class Kinematics:
         pin.forwardKinematics(self._model, self._data, q)
         return pin.updateFramePlacement(self._model, self._data, self._frame).translation
 
+    def local_axis(self, joint_id: int) -> tuple[float, float, float]:
+        """Unit axis of a one-dof joint in its own frame: rotation axis, or slide direction."""
+        model, data = self._model, self._data
+        _forward_kinematics(model, data, pin.neutral(model))
+        motion = np.ravel(data.joints[joint_id].S)
+        vector = motion[3:] if np.linalg.norm(motion[3:]) > 0 else motion[:3]
+        x, y, z = (vector / np.linalg.norm(vector)).tolist()
+        return x, y, z
+
+    def joint_frame(
+        self, q: NDArray[np.float64], joint_id: int
+    ) -> tuple[list[list[float]], list[float], list[float]]:
+        """Joint ``joint_id``'s frame and the effector's position at ``q``.
+
+        Returns:
+            The frame's rotation matrix (rows) and origin [m], and the effector [m], all in
+            the world frame.
+        """
+        model, data = self._model, self._data
+        _forward_kinematics(model, data, q)
+        placement = data.oMi[joint_id]
+        effector = _frame_placement(model, data, self._frame).translation.tolist()
+        return placement.rotation.tolist(), placement.translation.tolist(), effector
+
     def distance(self, q: NDArray[np.float64], target: Sequence[float]) -> float:
         """f_Obj at ``q``: effector-to-target distance [m]."""
         model, data = self._model, self._data

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from math import cos, sin
 
 import numpy as np
 from numpy.typing import NDArray
 
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.policy import StepPolicy, parabola_vertex
+from mmagents.agents.sweep import slide_to, turn_to
 from mmagents.bus import Bus
 from mmagents.kinematics import Kinematics, set_base
 from mmagents.protocol import Proposal
@@ -23,6 +25,7 @@ class BaseAgent(ControlAgent):
     """Drives a differential-drive base: forward/backward along its heading, turn in place.
 
     Args:
+        joint_id: the planar joint's index in the Pinocchio model.
         idx_q: where the planar joint's coordinates start in q.
         translation: Base translation footstep policy [m].
         rotation: Base rotation footstep policy [rad]; TurnLeft is counter-clockwise seen
@@ -33,6 +36,7 @@ class BaseAgent(ControlAgent):
 
     def __init__(
         self,
+        joint_id: int,
         idx_q: int,
         translation: StepPolicy,
         rotation: StepPolicy,
@@ -40,6 +44,7 @@ class BaseAgent(ControlAgent):
         bus: Bus,
     ) -> None:
         super().__init__(BASE_AGENT, kinematics, bus)
+        self.joint_id = joint_id
         self.idx_q = idx_q
         self.translation = translation
         self.rotation = rotation
@@ -53,6 +58,8 @@ class BaseAgent(ControlAgent):
         footsteps shrink and the agent tries again, down to their smallest steps.
         """
         q = q.copy()
+        if self.translation.exact:
+            return self._nearest(state, q, f_obj, target)
         while True:
             proposal = self._try(state, q, f_obj, target)
             if proposal is not None:
@@ -112,6 +119,52 @@ class BaseAgent(ControlAgent):
             return None
         set_base(q, self.idx_q, state.base)
         return Proposal(self.name, best[0], best_distance, state.with_base(best[1]))
+
+    def _nearest(
+        self,
+        state: State,
+        q: NDArray[np.float64],
+        f_obj: float,
+        target: tuple[float, float, float],
+    ) -> Proposal | None:
+        """The better exact move, driving or turning, if it lowers f_Obj.
+
+        Driving slides the effector along the heading, to the point of that line nearest the
+        target; turning swings it about the base's vertical axis, to the nearest point of
+        that circle.
+        """
+        assert state.base is not None
+        x, y, theta = state.base
+        rows, origin, effector = self._kinematics.joint_frame(q, self.joint_id)
+        heading = (rows[0][0], rows[1][0], rows[2][0])  # the base frame's x axis
+        vertical = (rows[0][2], rows[1][2], rows[2][2])  # and its z axis, the turning axis
+        drive = slide_to(heading, effector, target, -math.inf, math.inf)
+        turn = turn_to(vertical, origin, effector, target, -math.pi, math.pi)
+        for relaxed in (True, False):
+            best: Proposal | None = None
+            best_distance, best_size = f_obj, 0.0
+            d = drive * self.translation.relaxation if relaxed else drive
+            t = turn * self.rotation.relaxation if relaxed else turn
+            for move, size, base in (
+                (
+                    FORWARD if d > 0 else BACKWARD,
+                    d,
+                    (x + d * cos(theta), y + d * sin(theta), theta),
+                ),
+                (LEFT if t > 0 else RIGHT, t, (x, y, theta + t)),
+            ):
+                if not size:
+                    continue
+                set_base(q, self.idx_q, base)
+                distance = self._kinematics.distance(q, target)
+                if distance < best_distance:
+                    best = Proposal(self.name, move, distance, state.with_base(base))
+                    best_distance, best_size = distance, abs(size)
+            if best is not None:
+                driving = best.move in (FORWARD, BACKWARD)
+                (self.translation if driving else self.rotation).step = best_size
+                return best
+        return None
 
     def accepted(self, proposal: Proposal) -> None:
         """Tell the translation or rotation policy which way the accepted move went."""

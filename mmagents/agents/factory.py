@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from mmagents.agents.base import BASE_AGENT, BaseAgent
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.joint import JointAgent
-from mmagents.agents.policy import AdaptiveStep, FixedStep, FuzzyStep, StepPolicy
+from mmagents.agents.policy import AdaptiveStep, ExactStep, FixedStep, FuzzyStep, StepPolicy
 from mmagents.bus import Bus
 from mmagents.footsteps import Breakdown, Footsteps
 from mmagents.kinematics import Kinematics
@@ -45,6 +45,8 @@ def _policy(footsteps: Footsteps, step: float, angular: bool = False) -> StepPol
     """The footstep policy of one agent, starting at ``step`` [rad or m]."""
     if footsteps.policy == "fixed":
         return FixedStep(step)
+    if footsteps.policy == "exact":
+        return ExactStep()
     maximum = step * footsteps.maximum
     if angular:
         maximum = max(step, min(maximum, MAX_ANGULAR_STEP))
@@ -88,6 +90,7 @@ def spawn_agents(
             rotation = math.radians(footsteps.rotation)
             agents.append(
                 BaseAgent(
+                    robot.base.joint_id,
                     robot.base.idx_q,
                     _policy(footsteps, translation),
                     _policy(footsteps, rotation, angular=True),

@@ -7,6 +7,7 @@ from numpy.typing import NDArray
 
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.policy import StepPolicy, parabola_vertex
+from mmagents.agents.sweep import rotate, slide_to, turn_to
 from mmagents.bus import Bus
 from mmagents.joints import JointInfo
 from mmagents.kinematics import Kinematics, set_joint
@@ -35,6 +36,7 @@ class JointAgent(ControlAgent):
         self.index = index
         self.footstep = footstep
         self._continuous = joint.kind == "continuous"
+        self._axis = kinematics.local_axis(joint.joint_id) if footstep.exact else (0.0, 0.0, 0.0)
 
     def best_move(
         self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
@@ -45,6 +47,8 @@ class JointAgent(ControlAgent):
         footstep shrinks and the agent tries again, down to its smallest step.
         """
         q = q.copy()
+        if self.footstep.exact:
+            return self._nearest(state, q, f_obj, target)
         while True:
             proposal = self._try(state, q, f_obj, target, self.footstep.step)
             if proposal is not None or not self.footstep.shrink():
@@ -84,6 +88,38 @@ class JointAgent(ControlAgent):
         return Proposal(
             self.name, best_move, best_distance, state.with_joint(self.index, best_value)
         )
+
+    def _nearest(
+        self,
+        state: State,
+        q: NDArray[np.float64],
+        f_obj: float,
+        target: tuple[float, float, float],
+    ) -> Proposal | None:
+        """The move to the point of the effector's sweep nearest the target (exact policy).
+
+        Reached past by the policy's relaxation when that still lowers f_Obj; within limits.
+        """
+        joint = self.joint
+        value = state.joints[self.index]
+        rows, origin, effector = self._kinematics.joint_frame(q, joint.joint_id)
+        axis = rotate(rows, self._axis)
+        lower, upper = joint.lower - value, joint.upper - value
+        if joint.kind == "prismatic":
+            offset = slide_to(axis, effector, target, lower, upper)
+        else:
+            offset = turn_to(axis, origin, effector, target, lower, upper)
+        for relaxation in dict.fromkeys((self.footstep.relaxation, 1.0)):
+            candidate = min(max(value + relaxation * offset, joint.lower), joint.upper)
+            if candidate == value:
+                return None
+            set_joint(q, joint.idx_q, self._continuous, candidate)
+            distance = self._kinematics.distance(q, target)
+            if distance < f_obj:
+                self.footstep.step = abs(candidate - value)
+                move = UP if candidate > value else DOWN
+                return Proposal(self.name, move, distance, state.with_joint(self.index, candidate))
+        return None
 
     def accepted(self, proposal: Proposal) -> None:
         """Tell the footstep policy which way the accepted move went."""

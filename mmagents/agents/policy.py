@@ -1,11 +1,13 @@
 """Footstep policies: how big an agent's next virtual move is.
 
 The paper uses a fixed footstep per agent. Its future work asks for steps tuned on line;
-:class:`AdaptiveStep` is that: each agent grows its own step after consecutive accepted moves
-in the same direction and halves it when no move of its improves f_Obj, within bounds; and
-from the three f_Obj values it has just computed (now, up, down) it also tries the bottom of
-the parabola through them. Only the agent's own observations drive it; the supervisor
-computes nothing for the agents.
+:class:`AdaptiveStep` is that (and :class:`FuzzyStep` its fuzzy-rule variant): each agent
+grows its own step after consecutive accepted moves in the same direction and halves it when
+no move of its improves f_Obj, within bounds; and from the three f_Obj values it has just
+computed (now, up, down) it also tries the bottom of the parabola through them. Only the
+agent's own observations drive it; the supervisor computes nothing for the agents.
+:class:`ExactStep` goes further: the agent sizes each move from its own DKM, straight to the
+minimum of f_Obj along its axis.
 """
 
 from __future__ import annotations
@@ -14,6 +16,11 @@ from typing import Protocol
 
 MAX_RELAXATION = 1.9
 RELAXATION_GAIN = 0.3
+#: :class:`ExactStep`'s over-relaxation: its gain per accepted move in a row the same way and
+#: its cap. Chosen by ``benchmarks/tune_exact.py`` (fewest rounds on held-out random
+#: targets), not on the paper's tasks.
+EXACT_RELAXATION_GAIN = 0.7
+EXACT_MAX_RELAXATION = 1.7
 
 
 def parabola_vertex(
@@ -35,6 +42,8 @@ class StepPolicy(Protocol):
     """What a Control agent asks of its footstep."""
 
     step: float
+    #: Whether the agent moves straight to the minimum along its axis (:class:`ExactStep`).
+    exact: bool
 
     @property
     def relaxation(self) -> float:
@@ -64,6 +73,7 @@ class FixedStep:
 
     interpolate = False
     relaxation = 1.0
+    exact = False
 
     def __init__(self, step: float) -> None:
         self.step = step
@@ -88,6 +98,7 @@ class AdaptiveStep:
     """
 
     interpolate = True
+    exact = False
 
     def __init__(
         self, step: float, minimum: float, maximum: float, grow: float = 2.0, shrink_by: float = 0.5
@@ -177,3 +188,48 @@ class FuzzyStep(AdaptiveStep):
         self._last_direction = direction
         self._misses = 0
         self.step = min(self.maximum, self.step * self.factor(self._streak, 0))
+
+
+class ExactStep:
+    """Footsteps sized by the agent's own DKM: each move goes to the minimum along its axis.
+
+    Moving one joint sweeps the effector along a circle (a line for a prismatic joint or the
+    base's translation), whose point nearest the target has a closed form
+    (:mod:`mmagents.agents.sweep`). The agent computes it from one DKM evaluation, within
+    its limits, and proposes that move. When its accepted moves keep going the same way it
+    is crossing a valley in short strides, and it reaches past the minimum by
+    ``relaxation`` (successive over-relaxation, as :class:`AdaptiveStep` does with its
+    parabola); if the longer move does not lower f_Obj it proposes the exact one.
+
+    Args:
+        gain: relaxation added per accepted move in a row the same way; default
+            :data:`EXACT_RELAXATION_GAIN`.
+        cap: the largest relaxation; default :data:`EXACT_MAX_RELAXATION`.
+
+    Attributes:
+        step: the size of the agent's last proposed move [rad or m] (0 before the first).
+    """
+
+    interpolate = False
+    exact = True
+
+    def __init__(self, gain: float | None = None, cap: float | None = None) -> None:
+        self.step = 0.0
+        self.gain = EXACT_RELAXATION_GAIN if gain is None else gain
+        self.cap = EXACT_MAX_RELAXATION if cap is None else cap
+        self._last_direction = 0
+        self._streak = 0
+
+    @property
+    def relaxation(self) -> float:
+        """1 at first, then 1 + gain per accepted move in a row the same way, up to cap."""
+        return min(self.cap, 1.0 + self.gain * self._streak)
+
+    def shrink(self) -> bool:
+        """An exact step has nothing to shrink: at the minimum, no move of its helps."""
+        return False
+
+    def accepted(self, direction: int) -> None:
+        """Count accepted moves in a row the same way."""
+        self._streak = self._streak + 1 if direction == self._last_direction else 0
+        self._last_direction = direction
