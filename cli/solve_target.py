@@ -41,7 +41,8 @@ def solve_target(
         Text,
         typer.Option(
             help="J T R: joint [deg], translation [mm], rotation [deg]; or 'adaptive' or "
-            "'fuzzy' (optionally followed by J T R, the starting steps)."
+            "'fuzzy' (optionally followed by J T R, the starting steps); or 'exact' (each "
+            "agent moves to the minimum of f_Obj along its own axis)."
         ),
     ] = None,
     epsilon: Annotated[
@@ -106,16 +107,22 @@ def solve_target(
 
 
 def parse_footsteps(text: str | None) -> Footsteps:
-    """``J T R``, or ``adaptive`` / ``fuzzy`` optionally followed by ``J T R``."""
+    """``J T R``, ``adaptive`` / ``fuzzy`` optionally followed by ``J T R``, or ``exact``."""
     if text is None:
         return Footsteps()
     words = text.replace(",", " ").split()
+    if words and words[0] == "exact":
+        if len(words) > 1:
+            raise InvalidInput("--footsteps", text, "'exact' alone: it sizes every move itself")
+        return Footsteps(policy="exact")
     if words and words[0] in ("adaptive", "fuzzy"):
         policy = words[0]
         numbers = parse_numbers("--footsteps", " ".join(words[1:]) or None, 3, f"{policy} [J T R]")
         joint, translation, rotation = numbers or (1.0, 5.0, 1.0)
         return Footsteps(joint, translation, rotation, policy=policy)
-    numbers = parse_numbers("--footsteps", text, 3, "J [deg] T [mm] R [deg], adaptive or fuzzy")
+    numbers = parse_numbers(
+        "--footsteps", text, 3, "J [deg] T [mm] R [deg], adaptive, fuzzy or exact"
+    )
     return Footsteps.of(numbers or ())
 
 

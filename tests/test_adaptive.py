@@ -82,7 +82,7 @@ def test_fixed_policy_is_the_papers(robuter: Robot) -> None:
 
 
 def test_bad_policy() -> None:
-    with pytest.raises(InvalidInput, match="one of: fixed, adaptive, fuzzy"):
+    with pytest.raises(InvalidInput, match="one of: fixed, adaptive, fuzzy, exact"):
         Footsteps(policy="random")
     with pytest.raises(InvalidInput, match="adaptive bounds"):
         Footsteps(policy="adaptive", minimum=2.0)

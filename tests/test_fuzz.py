@@ -36,7 +36,7 @@ VALID = {
     "base": st.tuples(COORD, COORD, st.floats(-720, 720)),
     "footsteps": st.one_of(
         st.tuples(st.floats(0.01, 30), st.floats(0.01, 500), st.floats(0.01, 30)),
-        st.just("adaptive"),
+        st.sampled_from(["adaptive", "exact"]),
     ),
     "epsilon": st.floats(0.01, 100),
     "broken": st.one_of(st.none(), st.sampled_from(["none", "joints_3_4", "base"])),
@@ -61,8 +61,8 @@ def calls(draw: st.DrawFn) -> dict:
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(call=calls(), max_iterations=st.integers(-2, 40))
 def test_api_never_raises_a_foreign_exception(call: dict, max_iterations: int) -> None:
-    if call["footsteps"] == "adaptive":
-        call["footsteps"] = Footsteps.adaptive()
+    if call["footsteps"] in ("adaptive", "exact"):
+        call["footsteps"] = Footsteps(policy=call["footsteps"])
     try:
         result = solve(ROBOT, max_iterations=max_iterations, **call)
     except MMAgentsError as exc:
@@ -89,6 +89,7 @@ TOKENS = st.sampled_from(
         "--json",
         "--bogus",
         "adaptive",
+        "exact",
         "base",
         "nan",
         "inf",

@@ -41,7 +41,9 @@ def problems(
     choices = [*robot.joint_names, "base"] if robot.base else list(robot.joint_names)
     broken = draw(st.lists(st.sampled_from(choices), unique=True, max_size=3))
     steps = (draw(st.floats(0.5, 10)), draw(st.floats(1, 10)), draw(st.floats(0.5, 10)))
-    footsteps = Footsteps(*steps, policy=draw(st.sampled_from(["fixed", "adaptive"])))
+    footsteps = Footsteps(
+        *steps, policy=draw(st.sampled_from(["fixed", "adaptive", "fuzzy", "exact"]))
+    )
     return robot, State(robot.neutral_state().base, start), target, broken, footsteps
 
 

@@ -1,0 +1,179 @@
+"""Exact footsteps: each agent moves to the minimum of f_Obj along its own axis."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mmagents import PAPER_TABLE6_ITERATIONS, PAPER_TASKS, Footsteps, Robot, State, Status, solve
+from mmagents.agents.base import BaseAgent
+from mmagents.agents.joint import JointAgent
+from mmagents.agents.policy import ExactStep
+from mmagents.agents.sweep import slide_to, turn_to
+from mmagents.bus import LocalBus
+from mmagents.kinematics import Kinematics
+from tests.conftest import THIRD_PARTY, third_party_path
+
+EXACT = Footsteps(policy="exact")
+
+
+def _rodrigues(axis: np.ndarray, origin: np.ndarray, point: np.ndarray, angle: np.ndarray):
+    """``point`` turned by each of ``angle`` about ``axis`` through ``origin``, shape (n, 3)."""
+    lever = point - origin
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    return (
+        origin
+        + lever * c
+        + np.cross(axis, lever) * s
+        + np.outer(1 - c[:, 0], axis * (axis @ lever))
+    )
+
+
+def test_turn_to_is_the_nearest_point_of_the_circle() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        origin, effector, target = rng.normal(size=(3, 3))
+        lower, upper = -rng.uniform(0, 7), rng.uniform(0, 7)
+        turn = turn_to(
+            axis.tolist(), origin.tolist(), effector.tolist(), target.tolist(), lower, upper
+        )
+        assert lower <= turn <= upper
+        grid = np.linspace(lower, upper, 40_001)
+        swept = np.linalg.norm(_rodrigues(axis, origin, effector, grid) - target, axis=1)
+        reached = np.linalg.norm(_rodrigues(axis, origin, effector, np.array([turn]))[0] - target)
+        assert reached <= swept.min() + 1e-12  # no sampled angle does better
+        assert reached == pytest.approx(swept.min(), abs=1e-6)
+
+
+def test_turn_to_prefers_the_shorter_of_two_equal_turns() -> None:
+    # Effector at +x, target at -y, axis +z: -90 deg, or +270 deg when the range allows it.
+    args = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0))
+    assert turn_to(*args, -math.inf, math.inf) == pytest.approx(-math.pi / 2)
+    assert turn_to(*args, -0.1, 6.0) == pytest.approx(1.5 * math.pi)  # only +270 deg fits
+    assert turn_to(*args, -0.1, 1.0) == pytest.approx(-0.1)  # neither: the nearer bound
+
+
+def test_turn_to_refuses_on_the_axis() -> None:
+    axis, origin = (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
+    assert turn_to(axis, origin, (0.0, 0.0, 2.0), (1.0, 0.0, 0.0), -1, 1) == 0.0  # effector on it
+    assert turn_to(axis, origin, (1.0, 0.0, 0.0), (0.0, 0.0, 5.0), -1, 1) == 0.0  # target on it
+
+
+def test_slide_to_projects_and_clamps() -> None:
+    direction, effector, target = (0.6, 0.8, 0.0), (0.0, 0.0, 0.0), (3.0, 4.0, 7.0)
+    assert slide_to(direction, effector, target, -10, 10) == pytest.approx(5.0)
+    assert slide_to(direction, effector, target, -10, 2) == pytest.approx(2.0)
+    assert slide_to(direction, effector, (-3.0, -4.0, 0.0), -1, 10) == pytest.approx(-1.0)
+
+
+def _team_member(robot: Robot, name: str):
+    kinematics = Kinematics(robot)
+    if name == "base":
+        assert robot.base is not None
+        return BaseAgent(
+            robot.base.joint_id, robot.base.idx_q, ExactStep(), ExactStep(), kinematics, LocalBus()
+        )
+    index = robot.joint_names.index(name)
+    return JointAgent(robot.joints[index], index, ExactStep(), kinematics, LocalBus())
+
+
+@pytest.mark.parametrize("key", ["ur5", "panda"])
+def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
+    robot = Robot.from_urdf(third_party_path(key), ee_frame=THIRD_PARTY[key][1])
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        joints = tuple(float(rng.uniform(j.lower, j.upper)) for j in robot.joints)
+        goal = tuple(float(rng.uniform(j.lower, j.upper)) for j in robot.joints)
+        state, target = State(None, joints), tuple(robot.effector(State(None, goal)).tolist())
+        q = robot.q(state)
+        f_obj = math.dist(robot.effector(state).tolist(), target)
+        for index, joint in enumerate(robot.joints):
+            if joint not in robot.chain_joints:
+                continue
+            proposal = _team_member(robot, joint.name).best_move(state, q, f_obj, target)
+            grid = np.linspace(joint.lower, joint.upper, 20_001)
+            swept = [
+                math.dist(robot.effector(state.with_joint(index, float(v))).tolist(), target)
+                for v in grid
+            ]
+            best = min(swept)
+            if best >= f_obj - 1e-9:  # already at the minimum along this joint
+                continue
+            assert proposal is not None
+            assert proposal.distance <= best + 1e-9
+            assert proposal.distance == pytest.approx(best, abs=1e-6)
+            assert proposal.state.joints[:index] == state.joints[:index]
+            assert proposal.state.joints[index + 1 :] == state.joints[index + 1 :]
+
+
+def test_first_exact_base_move_is_the_better_minimum_of_driving_and_turning(robuter: Robot) -> None:
+    state = robuter.state([10, 40, -30, 20, 50, 0], [300, -200, 35])
+    target = (-1.2, 0.7, 0.9)
+    q = robuter.q(state)
+    f_obj = math.dist(robuter.effector(state).tolist(), target)
+    proposal = _team_member(robuter, "base").best_move(state, q, f_obj, target)
+    assert state.base is not None and proposal is not None
+    x, y, theta = state.base
+    drives = [
+        State((x + s * math.cos(theta), y + s * math.sin(theta), theta), state.joints)
+        for s in np.linspace(-5, 5, 20_001)
+    ]
+    turns = [State((x, y, theta + a), state.joints) for a in np.linspace(-math.pi, math.pi, 20_001)]
+    best = min(math.dist(robuter.effector(s).tolist(), target) for s in drives + turns)
+    assert proposal.distance <= best + 1e-9
+    assert proposal.distance == pytest.approx(best, abs=1e-6)
+    assert proposal.state.joints == state.joints
+
+
+@pytest.mark.parametrize("case", ["none", "joints_3_4"])
+@pytest.mark.parametrize("task", PAPER_TASKS, ids=lambda t: f"task{t.number}")
+def test_exact_footsteps_meet_the_ten_times_goal(robuter: Robot, task, case: str) -> None:
+    solution = solve(
+        robuter,
+        task.target,
+        task.configuration,
+        task.base,
+        footsteps=EXACT,
+        epsilon=0.1,
+        broken=case,
+    )
+    assert solution.status is Status.REACHED
+    assert math.dist(solution.effector_mm, task.target) < 0.1
+    paper = PAPER_TABLE6_ITERATIONS[((1, 5, 1), case)][task.number - 1]
+    if task.number >= 2:  # the goal: 10x fewer than Table 6 {1, 5, 1} on tasks 2-5
+        assert solution.iterations * 10 <= paper
+    for index in (2, 3) if case == "joints_3_4" else ():
+        assert all(s.joints[index] == solution.initial.joints[index] for s in solution.trajectory)
+
+
+def test_relaxation_grows_on_a_streak_and_resets_on_a_turn() -> None:
+    policy = ExactStep(gain=0.5, cap=1.8)
+    assert policy.relaxation == 1.0
+    policy.accepted(+1)
+    assert policy.relaxation == 1.0  # one move is no streak
+    policy.accepted(+1)
+    assert policy.relaxation == 1.5
+    policy.accepted(+1)
+    assert policy.relaxation == 1.8  # 2.0, capped
+    policy.accepted(-1)
+    assert policy.relaxation == 1.0
+    assert policy.shrink() is False
+
+
+def test_exact_is_deterministic_and_reported(robuter: Robot) -> None:
+    task = PAPER_TASKS[2]
+    one = solve(robuter, task.target, task.configuration, task.base, footsteps=EXACT, epsilon=0.1)
+    two = solve(robuter, task.target, task.configuration, task.base, footsteps=EXACT, epsilon=0.1)
+    assert one == two
+    assert one.f_obj_history_mm[-1] == pytest.approx(one.f_obj_mm)
+
+
+def test_cli_exact_footsteps() -> None:
+    from mmagents.cli.main import run
+
+    assert run(["solve-target", "--task", "3", "--footsteps", "exact", "--epsilon", "0.1"]) == 0
+    assert run(["solve-target", "--task", "3", "--footsteps", "exact 1 5 1"]) == 2
