@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
 import pinocchio as pin
 
 JointKind = Literal["revolute", "continuous", "prismatic"]
@@ -22,6 +23,8 @@ class JointInfo:
         idx_q: where its coordinate starts in the configuration vector q.
         lower: lower limit [rad] or [m]; -inf for a continuous joint.
         upper: upper limit [rad] or [m]; +inf for a continuous joint.
+        axis: unit vector in the joint's own frame: its rotation axis, or for a prismatic
+            joint the direction it slides.
     """
 
     name: str
@@ -30,6 +33,7 @@ class JointInfo:
     idx_q: int
     lower: float
     upper: float
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
 
     @property
     def unit(self) -> str:
@@ -87,4 +91,15 @@ def joint_info(model: pin.Model, joint_id: int, kind: JointKind) -> JointInfo:
         idx_q=int(joint.idx_q),
         lower=lower,
         upper=upper,
+        axis=_axis(model, joint_id, kind),
     )
+
+
+def _axis(model: pin.Model, joint_id: int, kind: JointKind) -> tuple[float, float, float]:
+    """The joint's axis in its own frame, read from its motion subspace."""
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    motion = np.ravel(data.joints[joint_id].S)
+    vector = motion[:3] if kind == "prismatic" else motion[3:]
+    x, y, z = (vector / np.linalg.norm(vector)).tolist()
+    return x, y, z

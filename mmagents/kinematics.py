@@ -42,15 +42,6 @@ class Kinematics:
         pin.forwardKinematics(self._model, self._data, q)
         return pin.updateFramePlacement(self._model, self._data, self._frame).translation
 
-    def local_axis(self, joint_id: int) -> tuple[float, float, float]:
-        """Unit axis of a one-dof joint in its own frame: rotation axis, or slide direction."""
-        model, data = self._model, self._data
-        _forward_kinematics(model, data, pin.neutral(model))
-        motion = np.ravel(data.joints[joint_id].S)
-        vector = motion[3:] if np.linalg.norm(motion[3:]) > 0 else motion[:3]
-        x, y, z = (vector / np.linalg.norm(vector)).tolist()
-        return x, y, z
-
     def joint_frame(
         self, q: NDArray[np.float64], joint_id: int
     ) -> tuple[list[list[float]], list[float], list[float]]:

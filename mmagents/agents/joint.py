@@ -36,7 +36,6 @@ class JointAgent(ControlAgent):
         self.index = index
         self.footstep = footstep
         self._continuous = joint.kind == "continuous"
-        self._axis = kinematics.local_axis(joint.joint_id) if footstep.exact else (0.0, 0.0, 0.0)
 
     def best_move(
         self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
@@ -103,7 +102,7 @@ class JointAgent(ControlAgent):
         joint = self.joint
         value = state.joints[self.index]
         rows, origin, effector = self._kinematics.joint_frame(q, joint.joint_id)
-        axis = rotate(rows, self._axis)
+        axis = rotate(rows, joint.axis)
         lower, upper = joint.lower - value, joint.upper - value
         if joint.kind == "prismatic":
             offset = slide_to(axis, effector, target, lower, upper)

@@ -16,15 +16,13 @@ Vector = Sequence[float]
 
 #: Below this lever arm [m] the effector barely moves with the joint: no turn is proposed.
 MIN_LEVER = 1e-9
-
-
-def _dot(a: Vector, b: Vector) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+TWO_PI = 2.0 * math.pi
 
 
 def rotate(rows: Sequence[Vector], vector: Vector) -> tuple[float, float, float]:
     """``vector`` turned by the rotation matrix given by its ``rows``."""
-    return _dot(rows[0], vector), _dot(rows[1], vector), _dot(rows[2], vector)
+    x, y, z = vector
+    return tuple(row[0] * x + row[1] * y + row[2] * z for row in rows)  # type: ignore[return-value]
 
 
 def slide_to(
@@ -39,8 +37,12 @@ def slide_to(
         lower: the smallest allowed offset (<= 0) [m].
         upper: the largest allowed offset (>= 0) [m].
     """
-    gap = (target[0] - effector[0], target[1] - effector[1], target[2] - effector[2])
-    return min(max(_dot(direction, gap), lower), upper)
+    along = (
+        direction[0] * (target[0] - effector[0])
+        + direction[1] * (target[1] - effector[1])
+        + direction[2] * (target[2] - effector[2])
+    )
+    return min(max(along, lower), upper)
 
 
 def turn_to(
@@ -64,22 +66,21 @@ def turn_to(
         lower: the smallest allowed turn (<= 0) [rad].
         upper: the largest allowed turn (>= 0) [rad].
     """
-    lever = (effector[0] - origin[0], effector[1] - origin[1], effector[2] - origin[2])
-    aim = (target[0] - origin[0], target[1] - origin[1], target[2] - origin[2])
-    along_lever, along_aim = _dot(axis, lever), _dot(axis, aim)
-    r = (
-        lever[0] - along_lever * axis[0],
-        lever[1] - along_lever * axis[1],
-        lever[2] - along_lever * axis[2],
-    )
-    s = (aim[0] - along_aim * axis[0], aim[1] - along_aim * axis[1], aim[2] - along_aim * axis[2])
-    cosine = _dot(r, s)
-    cross = (r[1] * s[2] - r[2] * s[1], r[2] * s[0] - r[0] * s[2], r[0] * s[1] - r[1] * s[0])
-    sine = _dot(axis, cross)
-    if math.hypot(*r) < MIN_LEVER or math.hypot(cosine, sine) < MIN_LEVER * MIN_LEVER:
+    ax, ay, az = axis
+    lx, ly, lz = effector[0] - origin[0], effector[1] - origin[1], effector[2] - origin[2]
+    mx, my, mz = target[0] - origin[0], target[1] - origin[1], target[2] - origin[2]
+    along = ax * lx + ay * ly + az * lz
+    # Of the lever and the aim projected on the plane normal to the axis: the dot product,
+    # the cross product's component along the axis, and the lever's squared length.
+    cosine = lx * mx + ly * my + lz * mz - along * (ax * mx + ay * my + az * mz)
+    sine = ax * (ly * mz - lz * my) + ay * (lz * mx - lx * mz) + az * (lx * my - ly * mx)
+    lever = lx * lx + ly * ly + lz * lz - along * along
+    if lever < MIN_LEVER * MIN_LEVER or math.hypot(cosine, sine) < MIN_LEVER * MIN_LEVER:
         return 0.0
-    best = math.atan2(sine, cosine)  # in [-pi, pi]
-    turns = [t for t in (best - 2 * math.pi, best, best + 2 * math.pi) if lower <= t <= upper]
-    if turns:
-        return min(turns, key=abs)
+    best = math.atan2(sine, cosine)  # in [-pi, pi]: nearer zero than best +- 2 pi
+    if lower <= best <= upper:
+        return best
+    other = best - TWO_PI if best > 0 else best + TWO_PI
+    if lower <= other <= upper:
+        return other
     return lower if math.cos(lower - best) >= math.cos(upper - best) else upper
