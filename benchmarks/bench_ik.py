@@ -3,12 +3,14 @@
 For each robot, N targets are made by forward kinematics from seeded random configurations
 within the joint limits (and, for a mobile robot, random base poses within 2 m of the
 origin), so every target is reachable. From the same fixed start (the zero configuration)
-and with the same epsilon (1 mm), four solvers try each target: the agents with the paper's
-fixed footsteps {1, 5, 1}, the agents with adaptive and with fuzzy footsteps, and Pinocchio
-damped least squares (``mmagents.baseline.solve_ik``). All in one run; medians and 95th
-percentiles. The closing line per robot is for the adaptive agents.
+and with the same epsilon (1 mm), five solvers try each target: the agents with the paper's
+fixed footsteps {1, 5, 1}, the agents with adaptive, fuzzy and exact footsteps, and
+Pinocchio damped least squares (``mmagents.baseline.solve_ik``). All in one run; medians and
+95th percentiles, and the median of solve time over iterations (setup included). The
+closing line per robot is for the agents with the footstep policy ``--policy`` (default
+exact).
 
-    python benchmarks/bench_ik.py [--n 1000] [--seed 0] [--epsilon 1.0]
+    python benchmarks/bench_ik.py [--n 1000] [--seed 0] [--epsilon 1.0] [--policy exact]
 """
 
 from __future__ import annotations
@@ -33,6 +35,12 @@ class Runs:
     success: list[bool]
     iterations: list[int]
     seconds: list[float]
+
+    def per_iteration(self) -> float:
+        """Median of solve time over iterations [s], setup included."""
+        return statistics.median(
+            t / i for t, i in zip(self.seconds, self.iterations, strict=True) if i
+        )
 
 
 def robots() -> dict[str, Robot]:
@@ -98,8 +106,9 @@ def run(solver: Solver, goals: list[np.ndarray]) -> Runs:
 
 HEADER = (
     f"  {'solver':<16} {'success':>8} {'it med':>7} {'it p95':>7} "
-    f"{'t med [ms]':>11} {'t p95 [ms]':>11} {'t/baseline':>11}"
+    f"{'t med [ms]':>11} {'t p95 [ms]':>11} {'t/baseline':>11} {'t/it [us]':>10}"
 )
+POLICIES = ("adaptive", "fuzzy", "exact")
 
 
 def main() -> None:
@@ -107,14 +116,19 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--epsilon", type=float, default=1.0, help="[mm]")
+    parser.add_argument("--policy", choices=POLICIES, default="exact", help="for the closing lines")
     args = parser.parse_args()
     summary = []
     for name, robot in robots().items():
         goals = targets(robot, args.n, args.seed)
         results = {
             "agents {1,5,1}": run(agents(robot, Footsteps(1, 5, 1), args.epsilon), goals),
-            "agents adaptive": run(agents(robot, Footsteps.adaptive(), args.epsilon), goals),
-            "agents fuzzy": run(agents(robot, Footsteps(policy="fuzzy"), args.epsilon), goals),
+            **{
+                f"agents {policy}": run(
+                    agents(robot, Footsteps(policy=policy), args.epsilon), goals
+                )
+                for policy in POLICIES
+            },
             "baseline DLS": run(baseline(robot, args.epsilon), goals),
         }
         base_time = statistics.median(results["baseline DLS"].seconds)
@@ -126,16 +140,16 @@ def main() -> None:
                 f"  {label:<16} {100 * np.mean(r.success):7.1f}% "
                 f"{statistics.median(r.iterations):7.0f} {percentile(r.iterations, 95):7.0f} "
                 f"{1000 * median_time:11.3f} {1000 * percentile(r.seconds, 95):11.3f} "
-                f"{median_time / base_time:11.2f}"
+                f"{median_time / base_time:11.2f} {1e6 * r.per_iteration():10.1f}"
             )
-        adaptive, classic = results["agents adaptive"], results["baseline DLS"]
+        adaptive, classic = results[f"agents {args.policy}"], results["baseline DLS"]
         summary.append(
             f"{name}: success agent={100 * np.mean(adaptive.success):.1f}% "
             f"baseline={100 * np.mean(classic.success):.1f}% "
             "median time ratio agent/baseline="
             f"{statistics.median(adaptive.seconds) / base_time:.2f}"
         )
-    print()
+    print(f"\nagent = agents with {args.policy} footsteps")
     print("\n".join(summary))
 
 

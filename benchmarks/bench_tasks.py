@@ -2,8 +2,9 @@
 
 For each footstep combination and breakdown case it solves the five tasks of Table 2 and
 prints status, final f_Obj [mm] and iterations next to the paper's Table 6 iterations.
-A second table sets adaptive and fuzzy footsteps (starting from {1, 5, 1}, epsilon 0.1 mm)
-beside the fixed {1, 5, 1} and Table 6, with the factors Table 6 / adaptive and / fuzzy.
+A second table sets adaptive and fuzzy footsteps (starting from {1, 5, 1}) and exact
+footsteps, at epsilon 0.1 mm, beside the fixed {1, 5, 1} and Table 6, with the factors
+Table 6 / iterations for each.
 
     python benchmarks/bench_tasks.py [--epsilon 1.0] [--cases none joints_3_4]
 """
@@ -50,36 +51,37 @@ def main() -> None:
     adaptive_table(robot, [c for c in args.cases if c in ("none", "joints_3_4")])
 
 
+TUNED = ("adaptive", "fuzzy", "exact")
+
+
 def adaptive_table(robot: Robot, cases: list[str], epsilon: float = 0.1) -> None:
     print(
-        f"\nadaptive and fuzzy footsteps from {{1, 5, 1}}, epsilon {epsilon:g} mm, "
+        f"\nadaptive, fuzzy (from {{1, 5, 1}}) and exact footsteps, epsilon {epsilon:g} mm, "
         "beside fixed {1, 5, 1}"
     )
-    print(
-        f"{'case':<11} {'task':>4}  {'adaptive f_Obj':>14} {'iterations':>10}  "
-        f"{'fixed f_Obj':>11} {'iterations':>10}  {'Table 6':>7}  {'Table 6/adaptive':>16}  "
-        f"{'fuzzy f_Obj':>11} {'iterations':>10} {'Table 6/fuzzy':>13}"
-    )
+    header = f"{'case':<11} {'task':>4}  {'fixed f_Obj':>11} {'iterations':>10}  {'Table 6':>7}"
+    for policy in TUNED:
+        header += f"  {policy + ' f_Obj':>14} {'iterations':>10} {'Table 6/it':>10}"
+    print(header)
     for case in cases:
         paper = PAPER_TABLE6_ITERATIONS[((1, 5, 1), case)]
         for task in PAPER_TASKS:
             start = (task.target, task.configuration, task.base)
-            adaptive = solve(
-                robot, *start, footsteps=Footsteps.adaptive(), epsilon=epsilon, broken=case
-            )
             fixed = solve(robot, *start, footsteps=(1, 5, 1), epsilon=epsilon, broken=case)
-            fuzzy = solve(
-                robot, *start, footsteps=Footsteps(policy="fuzzy"), epsilon=epsilon, broken=case
-            )
             published = paper[task.number - 1]
-            print(
-                f"{case:<11} {task.number:>4}  "
-                f"{adaptive.f_obj_mm:>14.4f} {adaptive.iterations:>10}  "
-                f"{fixed.f_obj_mm:>11.3f} {fixed.iterations:>10}  {published:>7}  "
-                f"{published / adaptive.iterations:>16.1f}  "
-                f"{fuzzy.f_obj_mm:>11.4f} {fuzzy.iterations:>10} "
-                f"{published / fuzzy.iterations:>13.1f}"
+            line = (
+                f"{case:<11} {task.number:>4}  {fixed.f_obj_mm:>11.3f} {fixed.iterations:>10}  "
+                f"{published:>7}"
             )
+            for policy in TUNED:
+                tuned = solve(
+                    robot, *start, footsteps=Footsteps(policy=policy), epsilon=epsilon, broken=case
+                )
+                line += (
+                    f"  {tuned.f_obj_mm:>14.4f} {tuned.iterations:>10} "
+                    f"{published / tuned.iterations:>10.1f}"
+                )
+            print(line)
 
 
 if __name__ == "__main__":

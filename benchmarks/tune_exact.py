@@ -1,0 +1,69 @@
+"""How the exact footsteps' over-relaxation (gain, cap) was chosen, reproducibly.
+
+Each (gain, cap) of a small grid solves N FK-made targets per robot (the robots of
+``bench_ik.py``) drawn with a seed other than the benchmark's (default 1, the benchmark's is
+0), epsilon 1 mm. The choice is the fewest iterations on average over all those targets,
+ties going to the higher success rate, then to the smaller gain. The paper's tasks take no
+part in it; their iterations (epsilon 0.1 mm, no breakdown then joints 3-4 broken) are
+printed beside each row to show how sensitive they are to the choice.
+
+    python benchmarks/tune_exact.py [--n 300] [--seed 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+
+import numpy as np
+from bench_ik import robots, targets
+
+from mmagents import PAPER_TASKS, Footsteps, Status, solve
+from mmagents.agents import policy
+
+GAINS = (0.3, 0.5, 0.7, 1.0)
+CAPS = (1.3, 1.5, 1.7, 1.9)
+EXACT = Footsteps(policy="exact")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=300)
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args()
+    models = robots()
+    goals = {name: targets(robot, args.n, args.seed) for name, robot in models.items()}
+    print(f"{args.n} targets per robot ({', '.join(models)}), seed {args.seed}, epsilon 1 mm")
+    print(
+        f"{'gain':>5} {'cap':>4} {'mean it':>8} {'p95 it':>7} {'success':>8}  paper tasks (0.1 mm)"
+    )
+    rows = []
+    for gain, cap in ((0.0, 1.0), *itertools.product(GAINS, CAPS)):
+        policy.EXACT_RELAXATION_GAIN, policy.EXACT_MAX_RELAXATION = gain, cap
+        iterations, reached = [], []
+        for name, robot in models.items():
+            for goal in goals[name]:
+                solution = solve(robot, goal, footsteps=EXACT, epsilon=1.0)
+                iterations.append(solution.iterations)
+                reached.append(solution.status is Status.REACHED)
+        tasks = [
+            solve(
+                models["robuter_ulm"], t.target, t.configuration, t.base,
+                footsteps=EXACT, epsilon=0.1, broken=case,
+            ).iterations
+            for case in ("none", "joints_3_4")
+            for t in PAPER_TASKS
+        ]  # fmt: skip
+        mean, success = float(np.mean(iterations)), 100 * float(np.mean(reached))
+        rows.append((mean, -success, gain, cap))
+        print(
+            f"{gain:>5} {cap:>4} {mean:>8.1f} {np.percentile(iterations, 95):>7.0f} "
+            f"{success:>7.2f}%  {tasks[:5]} {tasks[5:]}",
+            flush=True,
+        )
+    mean, success, gain, cap = min(rows)
+    print(f"\nchosen: gain {gain}, cap {cap} ({mean:.1f} iterations on average, {-success:.2f}%)")
+
+
+if __name__ == "__main__":
+    main()
