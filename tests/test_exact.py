@@ -83,6 +83,7 @@ def _team_member(robot: Robot, name: str):
 
 @pytest.mark.parametrize("key", ["ur5", "panda"])
 def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
+    """Or half way to the limit, when the minimum along the joint lies on it."""
     robot = Robot.from_urdf(third_party_path(key), ee_frame=THIRD_PARTY[key][1])
     rng = np.random.default_rng(5)
     for _ in range(5):
@@ -100,14 +101,23 @@ def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
                 math.dist(robot.effector(state.with_joint(index, float(v))).tolist(), target)
                 for v in grid
             ]
-            best = min(swept)
-            if best >= f_obj - 1e-9:  # already at the minimum along this joint
+            at = int(np.argmin(swept))
+            if swept[at] >= f_obj - 1e-9:  # already at the minimum along this joint
                 continue
             assert proposal is not None
-            assert proposal.distance <= best + 1e-9
-            assert proposal.distance == pytest.approx(best, abs=1e-6)
             assert proposal.state.joints[:index] == state.joints[:index]
             assert proposal.state.joints[index + 1 :] == state.joints[index + 1 :]
+            moved = proposal.state.joints[index]
+            if at in (0, len(grid) - 1):  # the minimum is on a limit: half way there
+                limit = joint.lower if at == 0 else joint.upper
+                assert moved == pytest.approx(joints[index] + 0.5 * (limit - joints[index]))
+                assert proposal.distance < f_obj
+            else:
+                assert proposal.distance <= swept[at] + 1e-9  # no sampled value does better
+                assert proposal.distance == pytest.approx(swept[at], abs=1e-6)
+                # The same angle (UR5's joints turn +-360 deg: the nearer of two is taken).
+                gap = math.remainder(moved - grid[at], 2 * math.pi)
+                assert abs(gap) <= 2 * (grid[1] - grid[0])
 
 
 def test_first_exact_base_move_is_the_better_minimum_of_driving_and_turning(robuter: Robot) -> None:

@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mmagents.agents.control import ControlAgent
-from mmagents.agents.policy import StepPolicy, parabola_vertex
+from mmagents.agents.policy import ExactStep, StepPolicy, parabola_vertex
 from mmagents.agents.sweep import rotate, slide_to, turn_to
 from mmagents.bus import Bus
 from mmagents.joints import JointInfo
@@ -97,9 +97,12 @@ class JointAgent(ControlAgent):
     ) -> Proposal | None:
         """The move to the point of the effector's sweep nearest the target (exact policy).
 
-        Reached past by the policy's relaxation when that still lowers f_Obj; within limits.
+        When that point lies at or past a limit, only part of the way there (the policy's
+        ``to_limit``); reached past by the policy's relaxation when that still lowers f_Obj;
+        always within limits.
         """
-        joint = self.joint
+        joint, policy = self.joint, self.footstep
+        assert isinstance(policy, ExactStep)
         value = state.joints[self.index]
         rows, origin, effector = self._kinematics.joint_frame(q, joint.joint_id)
         axis = rotate(rows, joint.axis)
@@ -108,14 +111,16 @@ class JointAgent(ControlAgent):
             offset = slide_to(axis, effector, target, lower, upper)
         else:
             offset = turn_to(axis, origin, effector, target, lower, upper)
-        for relaxation in dict.fromkeys((self.footstep.relaxation, 1.0)):
+        if offset == lower or offset == upper:  # the minimum is at or past a limit
+            offset *= policy.to_limit
+        for relaxation in dict.fromkeys((policy.relaxation, 1.0)):
             candidate = min(max(value + relaxation * offset, joint.lower), joint.upper)
             if candidate == value:
                 return None
             set_joint(q, joint.idx_q, self._continuous, candidate)
             distance = self._kinematics.distance(q, target)
             if distance < f_obj:
-                self.footstep.step = abs(candidate - value)
+                policy.step = abs(candidate - value)
                 move = UP if candidate > value else DOWN
                 return Proposal(self.name, move, distance, state.with_joint(self.index, candidate))
         return None

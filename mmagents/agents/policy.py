@@ -21,6 +21,9 @@ RELAXATION_GAIN = 0.3
 #: targets), not on the paper's tasks.
 EXACT_RELAXATION_GAIN = 0.7
 EXACT_MAX_RELAXATION = 1.7
+#: How far towards a joint limit :class:`ExactStep` goes when its minimum lies at or past
+#: the limit (chosen the same way).
+EXACT_TO_LIMIT = 0.5
 
 
 def parabola_vertex(
@@ -199,12 +202,17 @@ class ExactStep:
     its limits, and proposes that move. When its accepted moves keep going the same way it
     is crossing a valley in short strides, and it reaches past the minimum by
     ``relaxation`` (successive over-relaxation, as :class:`AdaptiveStep` does with its
-    parabola); if the longer move does not lower f_Obj it proposes the exact one.
+    parabola); if the longer move does not lower f_Obj it proposes the exact one. When the
+    minimum lies at or past a joint limit it goes only ``to_limit`` of the way there, as an
+    interior-point method steps a fraction of the way to a bound: a joint parked on its
+    limit early can hold the others in a local minimum there (seen on Panda, reaching
+    behind itself), and repeated moves still close in on the limit if it is the answer.
 
     Args:
         gain: relaxation added per accepted move in a row the same way; default
             :data:`EXACT_RELAXATION_GAIN`.
         cap: the largest relaxation; default :data:`EXACT_MAX_RELAXATION`.
+        to_limit: the fraction of the way to a joint limit; default :data:`EXACT_TO_LIMIT`.
 
     Attributes:
         step: the size of the agent's last proposed move [rad or m] (0 before the first).
@@ -213,10 +221,13 @@ class ExactStep:
     interpolate = False
     exact = True
 
-    def __init__(self, gain: float | None = None, cap: float | None = None) -> None:
+    def __init__(
+        self, gain: float | None = None, cap: float | None = None, to_limit: float | None = None
+    ) -> None:
         self.step = 0.0
         self.gain = EXACT_RELAXATION_GAIN if gain is None else gain
         self.cap = EXACT_MAX_RELAXATION if cap is None else cap
+        self.to_limit = EXACT_TO_LIMIT if to_limit is None else to_limit
         self._last_direction = 0
         self._streak = 0
 
