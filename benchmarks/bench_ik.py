@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,7 +90,7 @@ def baseline(robot: Robot, epsilon: float) -> Solver:
     return one
 
 
-def percentile(values: list[float], q: float) -> float:
+def percentile(values: Sequence[float], q: float) -> float:
     return float(np.percentile(values, q)) if values else math.nan
 
 
@@ -121,33 +121,35 @@ def main() -> None:
     summary = []
     for name, robot in robots().items():
         goals = targets(robot, args.n, args.seed)
-        results = {
-            "agents {1,5,1}": run(agents(robot, Footsteps(1, 5, 1), args.epsilon), goals),
-            **{
-                f"agents {policy}": run(
-                    agents(robot, Footsteps(policy=policy), args.epsilon), goals
-                )
-                for policy in POLICIES
-            },
-            "baseline DLS": run(baseline(robot, args.epsilon), goals),
-        }
-        base_time = statistics.median(results["baseline DLS"].seconds)
         print(f"\n{name}: {args.n} FK-made targets, epsilon {args.epsilon:g} mm, start at zero")
         print(HEADER)
-        for label, r in results.items():
+        # The baseline first, so that each row can be printed (with its ratio) as it is done.
+        solvers = {
+            "baseline DLS": baseline(robot, args.epsilon),
+            "agents {1,5,1}": agents(robot, Footsteps(1, 5, 1), args.epsilon),
+            **{
+                f"agents {policy}": agents(robot, Footsteps(policy=policy), args.epsilon)
+                for policy in POLICIES
+            },
+        }
+        results: dict[str, Runs] = {}
+        for label, solver in solvers.items():
+            r = results[label] = run(solver, goals)
             median_time = statistics.median(r.seconds)
+            base_time = statistics.median(results["baseline DLS"].seconds)
             print(
                 f"  {label:<16} {100 * np.mean(r.success):7.1f}% "
                 f"{statistics.median(r.iterations):7.0f} {percentile(r.iterations, 95):7.0f} "
                 f"{1000 * median_time:11.3f} {1000 * percentile(r.seconds, 95):11.3f} "
-                f"{median_time / base_time:11.2f} {1e6 * r.per_iteration():10.1f}"
+                f"{median_time / base_time:11.2f} {1e6 * r.per_iteration():10.1f}",
+                flush=True,
             )
-        adaptive, classic = results[f"agents {args.policy}"], results["baseline DLS"]
+        chosen, classic = results[f"agents {args.policy}"], results["baseline DLS"]
         summary.append(
-            f"{name}: success agent={100 * np.mean(adaptive.success):.1f}% "
+            f"{name}: success agent={100 * np.mean(chosen.success):.1f}% "
             f"baseline={100 * np.mean(classic.success):.1f}% "
             "median time ratio agent/baseline="
-            f"{statistics.median(adaptive.seconds) / base_time:.2f}"
+            f"{statistics.median(chosen.seconds) / statistics.median(classic.seconds):.2f}"
         )
     print(f"\nagent = agents with {args.policy} footsteps")
     print("\n".join(summary))

@@ -52,7 +52,8 @@ def main() -> int:
         else:
             joints = tuple(float(rng.uniform(j.lower, j.upper)) for j in robot.joints)
             base = (float(rng.uniform(-2, 2)), float(rng.uniform(-2, 2)), float(rng.uniform(-3, 3)))
-            target = tuple(float(v) for v in robot.effector(State(base, joints)) * 1000)
+            x, y, z = (float(v) for v in robot.effector(State(base, joints)) * 1000)
+            target = (x, y, z)
         solution = solve(
             robot,
             target,
