@@ -6,9 +6,9 @@ origin), so every target is reachable. From the same fixed start (the zero confi
 and with the same epsilon (1 mm), five solvers try each target: the agents with the paper's
 fixed footsteps {1, 5, 1}, the agents with adaptive, fuzzy and exact footsteps, and
 Pinocchio damped least squares (``mmagents.baseline.solve_ik``). All in one run; medians and
-95th percentiles, and the median of solve time over iterations (setup included). The
-closing line per robot is for the agents with the footstep policy ``--policy`` (default
-exact).
+95th percentiles, and the median of solve time over iterations (setup included); then the
+agents' cost split into a fixed setup and a cost per round. The closing line per robot is
+for the agents with the footstep policy ``--policy`` (default exact).
 
     python benchmarks/bench_ik.py [--n 1000] [--seed 0] [--epsilon 1.0] [--policy exact]
 """
@@ -145,6 +145,20 @@ def main() -> None:
                 flush=True,
             )
         chosen, classic = results[f"agents {args.policy}"], results["baseline DLS"]
+        setup = statistics.median(
+            solve(
+                robot, goal, footsteps=Footsteps(policy=args.policy), max_iterations=0
+            ).wall_time_s
+            for goal in goals[:200]
+        )
+        rounds = statistics.median(
+            (t - setup) / i for t, i in zip(chosen.seconds, chosen.iterations, strict=True) if i
+        )
+        print(
+            f"  cost model, agents {args.policy}: setup (agents spawned, result built) "
+            f"{1e3 * setup:.3f} ms + {1e6 * rounds:.1f} us per round; "
+            f"DLS {1e6 * classic.per_iteration():.1f} us per iteration"
+        )
         summary.append(
             f"{name}: success agent={100 * np.mean(chosen.success):.1f}% "
             f"baseline={100 * np.mean(classic.success):.1f}% "
