@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.policy import StepPolicy, parabola_vertex
-from mmagents.agents.sweep import slide_to, turn_to
+from mmagents.agents.sweep import MIN_GAIN, slide_to, turn_to
 from mmagents.bus import Bus
 from mmagents.kinematics import Kinematics, set_base
 from mmagents.protocol import Proposal
@@ -55,7 +55,8 @@ class BaseAgent(ControlAgent):
         """Try MoveForward, MoveBackward, TurnRight, TurnLeft; keep the best improving one.
 
         On ties the earlier move in that order is kept. When none improves, adaptive
-        footsteps shrink and the agent tries again, down to their smallest steps.
+        footsteps shrink and the agent tries again, down to their smallest steps. Exact
+        footsteps instead drive or turn to the minimum of f_Obj (:meth:`_nearest`).
         """
         q = q.copy()
         if self.translation.exact:
@@ -127,11 +128,12 @@ class BaseAgent(ControlAgent):
         f_obj: float,
         target: tuple[float, float, float],
     ) -> Proposal | None:
-        """The better exact move, driving or turning, if it lowers f_Obj.
+        """The better exact move, driving or turning, if it lowers f_Obj (exact policy).
 
         Driving slides the effector along the heading, to the point of that line nearest the
         target; turning swings it about the base's vertical axis, to the nearest point of
-        that circle.
+        that circle. Each reached past by its policy's relaxation when that still lowers
+        f_Obj, else exactly.
         """
         assert state.base is not None
         x, y, theta = state.base
@@ -140,11 +142,11 @@ class BaseAgent(ControlAgent):
         vertical = (rows[0][2], rows[1][2], rows[2][2])  # and its z axis, the turning axis
         drive = slide_to(heading, effector, target, -math.inf, math.inf)
         turn = turn_to(vertical, origin, effector, target, -math.pi, math.pi)
-        for relaxed in (True, False):
+        relaxed = (self.translation.relaxation, self.rotation.relaxation)
+        for drive_by, turn_by in dict.fromkeys((relaxed, (1.0, 1.0))):
             best: Proposal | None = None
-            best_distance, best_size = f_obj, 0.0
-            d = drive * self.translation.relaxation if relaxed else drive
-            t = turn * self.rotation.relaxation if relaxed else turn
+            best_distance, best_size = f_obj * (1.0 - MIN_GAIN), 0.0
+            d, t = drive * drive_by, turn * turn_by
             for move, size, base in (
                 (
                     FORWARD if d > 0 else BACKWARD,

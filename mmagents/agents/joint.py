@@ -7,7 +7,7 @@ from numpy.typing import NDArray
 
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.policy import ExactStep, StepPolicy, parabola_vertex
-from mmagents.agents.sweep import rotate, slide_to, turn_to
+from mmagents.agents.sweep import MIN_GAIN, rotate, slide_to, turn_to
 from mmagents.bus import Bus
 from mmagents.joints import JointInfo
 from mmagents.kinematics import Kinematics, set_joint
@@ -43,7 +43,8 @@ class JointAgent(ControlAgent):
         """Try MoveUp then MoveDown; keep the better if it lowers f_Obj and stays in limits.
 
         On a tie between the two, MoveUp is kept. When neither improves, an adaptive
-        footstep shrinks and the agent tries again, down to its smallest step.
+        footstep shrinks and the agent tries again, down to its smallest step. An exact
+        footstep instead moves to the minimum of f_Obj along the joint (:meth:`_nearest`).
         """
         q = q.copy()
         if self.footstep.exact:
@@ -119,7 +120,7 @@ class JointAgent(ControlAgent):
                 return None
             set_joint(q, joint.idx_q, self._continuous, candidate)
             distance = self._kinematics.distance(q, target)
-            if distance < f_obj:
+            if distance < f_obj * (1.0 - MIN_GAIN):
                 policy.step = abs(candidate - value)
                 move = UP if candidate > value else DOWN
                 return Proposal(self.name, move, distance, state.with_joint(self.index, candidate))

@@ -17,6 +17,9 @@ Vector = Sequence[float]
 #: Below this lever arm [m] the effector barely moves with the joint: no turn is proposed.
 MIN_LEVER = 1e-9
 TWO_PI = 2.0 * math.pi
+#: A move to the minimum must lower f_Obj by this fraction at least: near a stationary point
+#: the DKM's rounding alone would otherwise offer gains of a few 1e-16, round after round.
+MIN_GAIN = 1e-12
 
 
 def rotate(rows: Sequence[Vector], vector: Vector) -> tuple[float, float, float]:
