@@ -81,14 +81,20 @@ def _team_member(robot: Robot, name: str):
     return JointAgent(robot.joints[index], index, ExactStep(), kinematics, LocalBus())
 
 
-@pytest.mark.parametrize("key", ["ur5", "panda"])
+def _within(rng: np.random.Generator, robot: Robot) -> tuple[float, ...]:
+    """Seeded joint values within limits (continuous joints within +-180 deg)."""
+    return tuple(
+        float(rng.uniform(max(j.lower, -math.pi), min(j.upper, math.pi))) for j in robot.joints
+    )
+
+
+@pytest.mark.parametrize("key", ["ur5", "panda", "tiago"])  # TIAGo: a prismatic torso
 def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
     """Or half way to the limit, when the minimum along the joint lies on it."""
     robot = Robot.from_urdf(third_party_path(key), ee_frame=THIRD_PARTY[key][1])
     rng = np.random.default_rng(5)
     for _ in range(5):
-        joints = tuple(float(rng.uniform(j.lower, j.upper)) for j in robot.joints)
-        goal = tuple(float(rng.uniform(j.lower, j.upper)) for j in robot.joints)
+        joints, goal = _within(rng, robot), _within(rng, robot)
         state, target = State(None, joints), tuple(robot.effector(State(None, goal)).tolist())
         q = robot.q(state)
         f_obj = math.dist(robot.effector(state).tolist(), target)
@@ -108,9 +114,14 @@ def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
             assert proposal.state.joints[:index] == state.joints[:index]
             assert proposal.state.joints[index + 1 :] == state.joints[index + 1 :]
             moved = proposal.state.joints[index]
-            if at in (0, len(grid) - 1):  # the minimum is on a limit: half way there
+            if at in (0, len(grid) - 1):  # the minimum is on a limit: half way there...
                 limit = joint.lower if at == 0 else joint.upper
-                assert moved == pytest.approx(joints[index] + 0.5 * (limit - joints[index]))
+                half = joints[index] + 0.5 * (limit - joints[index])
+                at_half = robot.effector(state.with_joint(index, half)).tolist()
+                if math.dist(at_half, target) < f_obj:
+                    assert moved == pytest.approx(half)
+                else:  # ... unless that is worse than staying (past the sweep's farthest point)
+                    assert moved == pytest.approx(limit)
                 assert proposal.distance < f_obj
             else:
                 assert proposal.distance <= swept[at] + 1e-9  # no sampled value does better

@@ -112,10 +112,13 @@ class JointAgent(ControlAgent):
             offset = slide_to(axis, effector, target, lower, upper)
         else:
             offset = turn_to(axis, origin, effector, target, lower, upper)
+        partial = offset
         if offset == lower or offset == upper:  # the minimum is at or past a limit
-            offset *= policy.to_limit
-        for relaxation in dict.fromkeys((policy.relaxation, 1.0)):
-            candidate = min(max(value + relaxation * offset, joint.lower), joint.upper)
+            partial = offset * policy.to_limit
+        # The longer move first, then the plain one, then (past the sweep's farthest point a
+        # part of the way can be worse than staying) the whole way to the limit.
+        for move_by in dict.fromkeys((policy.relaxation * partial, partial, offset)):
+            candidate = min(max(value + move_by, joint.lower), joint.upper)
             if candidate == value:
                 return None
             set_joint(q, joint.idx_q, self._continuous, candidate)
