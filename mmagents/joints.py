@@ -76,8 +76,12 @@ def joint_kind(joint: pin.JointModel) -> str:
     return short.removeprefix("JointModel").lower()
 
 
-def joint_info(model: pin.Model, joint_id: int, kind: JointKind) -> JointInfo:
-    """Build the JointInfo of joint ``joint_id`` of ``model``."""
+def joint_info(model: pin.Model, data: pin.Data, joint_id: int, kind: JointKind) -> JointInfo:
+    """Build the JointInfo of joint ``joint_id`` of ``model``.
+
+    ``data`` holds a forward-kinematics pass of ``model`` (any configuration): the joint's
+    axis is read from its motion subspace there.
+    """
     joint = model.joints[joint_id]
     if kind == "continuous":
         lower, upper = -math.inf, math.inf
@@ -91,14 +95,12 @@ def joint_info(model: pin.Model, joint_id: int, kind: JointKind) -> JointInfo:
         idx_q=int(joint.idx_q),
         lower=lower,
         upper=upper,
-        axis=_axis(model, joint_id, kind),
+        axis=_axis(data, joint_id, kind),
     )
 
 
-def _axis(model: pin.Model, joint_id: int, kind: JointKind) -> tuple[float, float, float]:
+def _axis(data: pin.Data, joint_id: int, kind: JointKind) -> tuple[float, float, float]:
     """The joint's axis in its own frame, read from its motion subspace."""
-    data = model.createData()
-    pin.forwardKinematics(model, data, pin.neutral(model))
     motion = np.ravel(data.joints[joint_id].S)
     vector = motion[:3] if kind == "prismatic" else motion[3:]
     x, y, z = (vector / np.linalg.norm(vector)).tolist()

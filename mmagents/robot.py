@@ -57,6 +57,9 @@ class Robot:
         self.base: BaseInfo | None = None
         joints: list[JointInfo] = []
         passive: list[PassiveJoint] = []
+        self._neutral = pin.neutral(model)
+        self._data = model.createData()
+        pin.forwardKinematics(model, self._data, self._neutral)  # for the joints' axes
         for joint_id in range(1, model.njoints):
             joint_name = str(model.names[joint_id])
             kind = joint_kind(model.joints[joint_id])
@@ -66,7 +69,7 @@ class Robot:
                 idx_q = int(model.joints[joint_id].idx_q)
                 self.base = BaseInfo(joint_name, joint_id, idx_q, added=base_added)
             elif kind in ("revolute", "continuous", "prismatic"):
-                joints.append(joint_info(model, joint_id, cast(JointKind, kind)))
+                joints.append(joint_info(model, self._data, joint_id, cast(JointKind, kind)))
             else:
                 passive.append(PassiveJoint(joint_name, kind))
         self.joints: tuple[JointInfo, ...] = tuple(joints)
@@ -75,8 +78,6 @@ class Robot:
         if not model.existFrame(self.ee_frame):
             raise FrameNotFound(self.ee_frame, name, self.frame_names)
         self.ee_frame_id = int(model.getFrameId(self.ee_frame))
-        self._neutral = pin.neutral(model)
-        self._data = model.createData()
         # Where each joint value goes in q: plain joints one coordinate, continuous two.
         self._plain = [i for i, j in enumerate(self.joints) if j.kind != "continuous"]
         self._plain_q = np.array([self.joints[i].idx_q for i in self._plain], dtype=int)
