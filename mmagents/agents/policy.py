@@ -89,7 +89,36 @@ class FixedStep:
         """A fixed step ignores what happens."""
 
 
-class AdaptiveStep:
+class _Streak:
+    """Counts an agent's accepted moves in a row the same way, and relaxes on that streak.
+
+    Successive over-relaxation: when an agent keeps moving the same way it is crossing a
+    long valley one short stride at a time, and reaching past the bottom of its own estimate
+    of the minimum shortens the trip. ``relaxation`` is 1 at first, then grows by ``gain``
+    per move of the streak, up to ``cap``; a move the other way resets it.
+    """
+
+    gain = RELAXATION_GAIN
+    cap = MAX_RELAXATION
+
+    def __init__(self) -> None:
+        self._last_direction = 0
+        self._streak = 0
+
+    @property
+    def relaxation(self) -> float:
+        """How far past its estimate of the minimum the agent reaches (1 = to it)."""
+        return min(self.cap, 1.0 + self.gain * self._streak)
+
+    def _count(self, direction: int) -> bool:
+        """Note an accepted move in ``direction``; True when it continues the streak."""
+        same = direction == self._last_direction
+        self._streak = self._streak + 1 if same else 0
+        self._last_direction = direction
+        return same
+
+
+class AdaptiveStep(_Streak):
     """A step that grows on a streak and shrinks on failure.
 
     Args:
@@ -106,23 +135,12 @@ class AdaptiveStep:
     def __init__(
         self, step: float, minimum: float, maximum: float, grow: float = 2.0, shrink_by: float = 0.5
     ) -> None:
+        super().__init__()
         self.step = step
         self.minimum = minimum
         self.maximum = maximum
         self.grow = grow
         self.shrink_by = shrink_by
-        self._last_direction = 0
-        self._streak = 0
-
-    @property
-    def relaxation(self) -> float:
-        """How far past the parabola's vertex to reach: 1 at first, up to 1.9 on a streak.
-
-        Successive over-relaxation: when an agent keeps moving the same way it is crossing a
-        long valley one small step at a time, and reaching past the bottom of its own
-        parabola shortens the trip.
-        """
-        return min(MAX_RELAXATION, 1.0 + RELAXATION_GAIN * self._streak)
 
     def shrink(self) -> bool:
         """Halve the step (by default), down to the minimum."""
@@ -133,12 +151,8 @@ class AdaptiveStep:
 
     def accepted(self, direction: int) -> None:
         """Grow the step on a second accepted move in the same direction."""
-        if direction == self._last_direction:
+        if self._count(direction):
             self.step = min(self.maximum, self.step * self.grow)
-            self._streak += 1
-        else:
-            self._streak = 0
-        self._last_direction = direction
 
 
 def _ramp(value: float, zero: float, one: float) -> float:
@@ -187,13 +201,12 @@ class FuzzyStep(AdaptiveStep):
 
     def accepted(self, direction: int) -> None:
         """Grow (or keep) the step by the rules' factor for the streak so far."""
-        self._streak = self._streak + 1 if direction == self._last_direction else 0
-        self._last_direction = direction
+        self._count(direction)
         self._misses = 0
         self.step = min(self.maximum, self.step * self.factor(self._streak, 0))
 
 
-class ExactStep:
+class ExactStep(_Streak):
     """Footsteps sized by the agent's own DKM: each move goes to the minimum along its axis.
 
     Moving one joint sweeps the effector along a circle (a line for a prismatic joint or the
@@ -224,17 +237,11 @@ class ExactStep:
     def __init__(
         self, gain: float | None = None, cap: float | None = None, to_limit: float | None = None
     ) -> None:
+        super().__init__()
         self.step = 0.0
         self.gain = EXACT_RELAXATION_GAIN if gain is None else gain
         self.cap = EXACT_MAX_RELAXATION if cap is None else cap
         self.to_limit = EXACT_TO_LIMIT if to_limit is None else to_limit
-        self._last_direction = 0
-        self._streak = 0
-
-    @property
-    def relaxation(self) -> float:
-        """1 at first, then 1 + gain per accepted move in a row the same way, up to cap."""
-        return min(self.cap, 1.0 + self.gain * self._streak)
 
     def shrink(self) -> bool:
         """An exact step has nothing to shrink: at the minimum, no move of its helps."""
@@ -242,5 +249,4 @@ class ExactStep:
 
     def accepted(self, direction: int) -> None:
         """Count accepted moves in a row the same way."""
-        self._streak = self._streak + 1 if direction == self._last_direction else 0
-        self._last_direction = direction
+        self._count(direction)
