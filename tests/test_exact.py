@@ -93,6 +93,7 @@ def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
     """Or half way to the limit, when the minimum along the joint lies on it."""
     robot = Robot.from_urdf(third_party_path(key), ee_frame=THIRD_PARTY[key][1])
     rng = np.random.default_rng(5)
+    inside = on_limit = 0  # how many first moves of each kind were checked
     for _ in range(5):
         joints, goal = _within(rng, robot), _within(rng, robot)
         state, target = State(None, joints), tuple(robot.effector(State(None, goal)).tolist())
@@ -123,12 +124,15 @@ def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
                 else:  # ... unless that is worse than staying (past the sweep's farthest point)
                     assert moved == pytest.approx(limit)
                 assert proposal.distance < f_obj
+                on_limit += 1
             else:
+                inside += 1
                 assert proposal.distance <= swept[at] + 1e-9  # no sampled value does better
                 assert proposal.distance == pytest.approx(swept[at], abs=1e-6)
                 # The same angle (UR5's joints turn +-360 deg: the nearer of two is taken).
                 gap = math.remainder(moved - grid[at], 2 * math.pi)
                 assert abs(gap) <= 2 * (grid[1] - grid[0])
+    assert inside >= 10 and inside + on_limit >= 20  # the checks above did run
 
 
 def test_first_exact_base_move_is_the_better_minimum_of_driving_and_turning(robuter: Robot) -> None:
