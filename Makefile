@@ -14,8 +14,17 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/mmagents check-tasks
-	$(BIN)/mmagents solve-target --task 3
+	@echo "== The paper's Table 2, recomputed on our RobuTER/ULM (f_Obj_Init, mm):"
+	@$(BIN)/mmagents check-tasks
+	@echo
+	@echo "== The paper's Task 3 with its chosen footsteps {1, 5, 1}: fixed steps of 1 deg, 5 mm"
+	@echo "   and 1 deg stop where no step improves, a few mm from the target (the paper's"
+	@echo "   method as published; epsilon 1 mm):"
+	@$(BIN)/mmagents solve-target --task 3
+	@echo
+	@echo "== The same task with exact footsteps: each agent moves straight to the minimum of"
+	@echo "   f_Obj along its own axis, and the target is reached within epsilon:"
+	@$(BIN)/mmagents solve-target --task 3 --footsteps exact
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -35,11 +44,14 @@ browser:
 clean:
 	rm -rf $(VENV) build *.egg-info
 
-# A plain (non-editable) install into a throw-away venv must give a working command.
+# A plain (non-editable) install into a throw-away venv must give a working command, from
+# another folder and from this checkout's root (where ./mmagents/ must not shadow it).
 check-install:
 	rm -rf .install-check
 	$(PYTHON) -m venv .install-check
-	.install-check/bin/python -m pip install --quiet .
+	.install-check/bin/python -m pip install --quiet '.[viz]'
 	cd /tmp && $(CURDIR)/.install-check/bin/mmagents inspect robuter_ulm > /dev/null
 	cd /tmp && $(CURDIR)/.install-check/bin/mmagents check-tasks
+	.install-check/bin/mmagents solve-target --task 3 --html .install-check/task3.html
+	test -s .install-check/task3.html
 	rm -rf .install-check

@@ -10,6 +10,7 @@ import contextlib
 import io
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -50,12 +51,23 @@ def _meshcat() -> Any:
     return meshcat
 
 
+#: The module that runs meshcat's server (see :mod:`mmagents._meshcat_server`).
+SERVER_MODULE = "mmagents._meshcat_server"
+
+
 def _start_server(timeout_s: float = 30.0) -> tuple[subprocess.Popen[bytes], str]:
-    """Start meshcat's server on 127.0.0.1; return the process and its ZeroMQ address."""
+    """Start meshcat's server on 127.0.0.1; return the process and its ZeroMQ address.
+
+    The server runs with ``python -P``, so the working directory is never put on its
+    ``sys.path``: started from a source checkout, it still imports the installed mmagents,
+    not the checkout's folder of the same name. What it writes on stderr goes to a
+    temporary file, whose last line the error names when it does not start.
+    """
+    errors = tempfile.TemporaryFile()
     process = subprocess.Popen(
-        [sys.executable, "-u", "-m", "mmagents._meshcat_server"],
+        [sys.executable, "-P", "-u", "-m", SERVER_MODULE],
         stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
+        stderr=errors,
         start_new_session=True,
     )
     deadline = time.monotonic() + timeout_s
@@ -63,12 +75,17 @@ def _start_server(timeout_s: float = 30.0) -> tuple[subprocess.Popen[bytes], str
     while time.monotonic() < deadline:
         line = process.stdout.readline().decode("utf-8", "replace").strip()
         if line.startswith("zmq_url="):
+            errors.close()
             return process, line.removeprefix("zmq_url=")
         if not line and process.poll() is not None:
             break
     process.kill()
     process.wait()
-    raise ViewerUnavailable("the meshcat server did not start")
+    errors.seek(0)
+    lines = errors.read().decode("utf-8", "replace").split("\n")
+    errors.close()
+    cause = next((x.strip() for x in reversed(lines) if x.strip()), "it printed nothing")
+    raise ViewerUnavailable(f"the meshcat server did not start: {cause}")
 
 
 class Viewer:

@@ -219,3 +219,26 @@ def test_chromium_renders_the_robot(robuter, tmp_path) -> None:
     assert Counter(map(tuple, empty.reshape(-1, 3)[::97])).most_common(1)[0][1] < 0.5 * len(
         empty.reshape(-1, 3)[::97]
     )
+
+
+def test_server_ignores_a_mmagents_folder_in_the_working_directory(
+    robuter, tmp_path, monkeypatch
+) -> None:
+    # From a source checkout's root, ./mmagents/ must not shadow the installed package in the
+    # server's process (a plain install has no mmagents.robots there).
+    decoy = tmp_path / "mmagents"
+    decoy.mkdir()
+    (decoy / "__init__.py").write_text("raise ImportError('the checkout folder was imported')\n")
+    monkeypatch.chdir(tmp_path)
+    with Viewer(robuter) as viewer:
+        assert viewer.url.startswith("http://127.0.0.1:")
+
+
+def test_server_failure_names_its_cause(robuter, monkeypatch) -> None:
+    import mmagents.viz as viz
+
+    monkeypatch.setattr(viz, "SERVER_MODULE", "mmagents.no_such_server")
+    with pytest.raises(
+        viz.ViewerUnavailable, match=r"did not start: .*No module named mmagents.no_such_server"
+    ):
+        Viewer(robuter)
