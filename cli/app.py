@@ -3,19 +3,53 @@
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Callable, Sequence
+from importlib.metadata import version as package_version
+from pathlib import Path
 from typing import Annotated, ParamSpec, TypeVar
 
 import typer
 
 from mmagents.errors import InvalidInput, MMAgentsError
 
+#: Exit codes of every command.
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_UNREACHABLE = 0, 1, 2, 3
+EXIT_CODES = (
+    "Exit codes: 0 the command ran (for solve-target: reached, no improving move or "
+    "iteration limit); 2 bad input (one line on stderr); 3 target unreachable; "
+    "1 an internal error."
+)
+
 app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
     no_args_is_help=True,
+    # Plain help text: rich markup would eat the units in brackets ("[mm]", "[deg]").
+    rich_markup_mode=None,
     help="Multi-agent kinematic control of mobile manipulators (Messous et al., ICINCO 2014).",
+    epilog=EXIT_CODES,
 )
+
+#: The command-line option of each API parameter an error may name.
+OPTION_OF = {"ee_frame": "--ee-frame"}
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"mmagents {package_version('mmagents')}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
+) -> None:
+    """Multi-agent kinematic control of mobile manipulators (Messous et al., ICINCO 2014)."""
+
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -32,10 +66,46 @@ def reports_errors(command: Callable[P, R]) -> Callable[P, R]:
         try:
             return command(*args, **kwargs)
         except MMAgentsError as exc:
-            typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(code=2) from None
+            option = OPTION_OF.get(exc.parameter or "")
+            hint = f" with {option}" if option else ""
+            typer.echo(f"error: {' '.join(str(exc).split())}{hint}", err=True)
+            raise typer.Exit(code=EXIT_BAD_INPUT) from None
 
     return wrapper
+
+
+def check_output_file(option: str, path: Path | None) -> None:
+    """Check, before any work, that ``path`` can be written as a file.
+
+    Raises:
+        InvalidInput: ``path`` is a folder, or its folder does not exist or is not writable.
+    """
+    if path is None:
+        return
+    folder = path.parent
+    if path.is_dir():
+        raise InvalidInput(option, str(path), "a file name, not a folder")
+    if not folder.is_dir():
+        raise InvalidInput(
+            option, str(path), f"a file in an existing folder (there is no folder {folder})"
+        )
+    if not os.access(folder, os.W_OK):
+        raise InvalidInput(option, str(path), f"a file in a writable folder ({folder} is not)")
+
+
+def check_output_folder(option: str, path: Path) -> None:
+    """Check, before any work, that ``path`` is or can be made a writable folder.
+
+    Raises:
+        InvalidInput: ``path`` or one of its parents is a file, or it cannot be written.
+    """
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InvalidInput(option, str(path), f"a folder ({existing} is a file)")
+    if not os.access(existing, os.W_OK):
+        raise InvalidInput(option, str(path), f"a writable folder ({existing} is not writable)")
 
 
 def normalize_argv(argv: Sequence[str]) -> list[str]:
@@ -92,5 +162,9 @@ MobileBaseOpt = Annotated[
     bool, typer.Option("--mobile-base", help="Put a planar base under a fixed-base robot.")
 ]
 EeFrameOpt = Annotated[
-    str | None, typer.Option("--ee-frame", help="End-effector frame (default: the chain's tip).")
+    str | None,
+    typer.Option(
+        "--ee-frame",
+        help="End-effector frame (default: the arm's tool-like frame, e.g. tool0, *_tcp).",
+    ),
 ]

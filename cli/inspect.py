@@ -27,7 +27,7 @@ def _limit(value: float, unit: str) -> str:
 def inspect(
     robot: RobotArg, mobile_base: MobileBaseOpt = False, ee_frame: EeFrameOpt = None
 ) -> None:
-    """Print a robot's joints, limits, frames, agents, workspace heights and DKM at zero."""
+    """Print a robot's joints, limits, frames, agents, workspace heights, default start and DKM."""
     model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
     typer.echo(f"robot: {model.name}  ({model.urdf_path})")
     if model.base is not None:
@@ -59,8 +59,18 @@ def inspect(
     z_min, z_max = z_range(model)
     typer.echo(f"workspace heights: z in [{z_min * 1000:.1f}, {z_max * 1000:.1f}] mm")
     typer.echo(f"frames ({len(model.frame_names)}): {', '.join(model.frame_names)}")
-    x, y, z = model.dkm()
-    typer.echo(f"DKM at the zero configuration, base at the origin: ({x:.4f}, {y:.4f}, {z:.4f}) mm")
+    start = model.neutral_state()
+    how = "each joint at zero"
+    if model.mid_limit_joints:
+        how += f"; mid-limit where zero is outside the limits ({', '.join(model.mid_limit_joints)})"
+    values = ", ".join(
+        f"{j.name} {v:g} {j.unit}"
+        for j, v in zip(model.joints, model.configuration_deg(start), strict=True)
+    )
+    typer.echo(f"default start ({how}): {values or 'no joints'}")
+    base = ", base at the origin" if model.base is not None else ""
+    x, y, z = 1000 * model.effector(start)
+    typer.echo(f"DKM at the default start{base}: ({x:.4f}, {y:.4f}, {z:.4f}) mm")
 
 
 @app.command("check-tasks")

@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, TextIO
 
 import typer
 
 from mmagents.trace import mermaid, read_jsonl, sequence_png
 
 from . import inspect, solve_target, study, view  # noqa: F401  (they register their commands)
-from .app import app, normalize_argv, reports_errors
+from .app import app, check_output_file, normalize_argv, reports_errors
 
 
 @app.command("trace-diagram")
@@ -25,6 +26,7 @@ def trace_diagram(
     """Print a recorded trace as a Mermaid sequence diagram (the paper's Figure 4)."""
     from mmagents.errors import InvalidInput
 
+    check_output_file("--png", png)
     try:
         records = read_jsonl(trace)
     except (OSError, ValueError) as exc:
@@ -45,6 +47,7 @@ def run(argv: Sequence[str]) -> int:
     args = normalize_argv(list(argv))
     if not args:
         args = ["--help"]
+    warnings.showwarning = _one_line_warning
     try:
         result = app(args=args, prog_name="mmagents", standalone_mode=False)
     except typer.TyperException as exc:  # a usage error: unknown option, bad value type
@@ -55,6 +58,18 @@ def run(argv: Sequence[str]) -> int:
         typer.echo("error: aborted", err=True)
         return 1
     return result if isinstance(result, int) else 0
+
+
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Show a warning as one line on stderr: ``warning: ...``."""
+    typer.echo(f"warning: {' '.join(str(message).split())}", err=True)
 
 
 def main() -> None:

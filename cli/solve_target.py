@@ -16,7 +16,17 @@ from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 from mmagents.tasks import paper_task
 from mmagents.trace import write_jsonl
 
-from .app import EeFrameOpt, MobileBaseOpt, app, parse_names, parse_numbers, reports_errors
+from .app import (
+    EXIT_UNREACHABLE,
+    EeFrameOpt,
+    MobileBaseOpt,
+    app,
+    check_output_file,
+    parse_names,
+    parse_numbers,
+    reports_errors,
+)
+from .progress import SolveProgress, on_terminal
 from .view import show_solution
 
 Text = str | None
@@ -32,11 +42,15 @@ def solve_target(
     task: Annotated[
         int | None, typer.Option(help="A paper task, 1-5: its target, configuration and base.")
     ] = None,
-    target: Annotated[Text, typer.Option(help="X Y Z [mm].")] = None,
+    target: Annotated[Text, typer.Option(help="X Y Z [mm], in the world frame.")] = None,
     config: Annotated[
-        Text, typer.Option(help="Q1 ... Qn [deg] ([mm] for prismatic joints).")
+        Text,
+        typer.Option(
+            help="Q1 ... Qn [deg] ([mm] for prismatic joints): every actuated joint, or the "
+            "effector chain's alone (default: zero, mid-limit where zero is outside)."
+        ),
     ] = None,
-    base: Annotated[Text, typer.Option(help="X Y THETA ([mm], [deg]).")] = None,
+    base: Annotated[Text, typer.Option(help="X [mm] Y [mm] THETA [deg].")] = None,
     footsteps: Annotated[
         Text,
         typer.Option(
@@ -49,7 +63,7 @@ def solve_target(
         float, typer.Option(help="Stop when f_Obj < epsilon [mm].")
     ] = DEFAULT_EPSILON_MM,
     max_iterations: Annotated[
-        int, typer.Option(help="Stop after this many accepted moves.")
+        int, typer.Option(help="Stop after this many accepted moves [iterations].")
     ] = DEFAULT_MAX_ITERATIONS,
     broken: Annotated[
         Text, typer.Option(help="Broken agents: joint names, 1-based indices, or base.")
@@ -59,16 +73,25 @@ def solve_target(
         bool, typer.Option("--json", help="Print the Solution as one JSON object.")
     ] = False,
     trace: Annotated[
-        Path | None, typer.Option(help="Write every message to FILE as JSON lines.")
+        Path | None,
+        typer.Option(help="Write every message to FILE as JSON lines (values in [mm], [deg])."),
     ] = None,
     view: Annotated[
         bool, typer.Option(help="Play the solve in meshcat (127.0.0.1); Enter quits.")
     ] = False,
     html: Annotated[
-        Path | None, typer.Option(help="Write the scene and animation as one HTML file.")
+        Path | None,
+        typer.Option(help="Write the scene and animation as one HTML file (needs the viz extra)."),
     ] = None,
 ) -> None:
-    """Drive the end-effector to a target with the paper's agents; exit 1 if unreachable."""
+    """Drive the end-effector to a target with the paper's agents.
+
+    Exit codes: 0 the solve ran (reached, no improving move or iteration limit); 2 bad
+    input; 3 target unreachable (its height is outside the workspace's); 1 an internal
+    error.
+    """
+    check_output_file("--trace", trace)
+    check_output_file("--html", html)
     model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
     paper = paper_task(task) if task is not None else None
     target_mm = parse_numbers("--target", target, 3, "[mm]") or (
@@ -83,17 +106,19 @@ def solve_target(
         list(paper.base) if paper and model.base else None
     )
     steps = parse_footsteps(footsteps)
-    solution = solve(
-        model,
-        target_mm,
-        configuration,
-        base_values,
-        footsteps=steps,
-        epsilon=epsilon,
-        max_iterations=max_iterations,
-        broken=parse_names(broken),
-        record_trace=trace is not None,
-    )
+    with SolveProgress() as progress:
+        solution = solve(
+            model,
+            target_mm,
+            configuration,
+            base_values,
+            footsteps=steps,
+            epsilon=epsilon,
+            max_iterations=max_iterations,
+            broken=parse_names(broken),
+            record_trace=trace is not None,
+            progress=None if as_json or not on_terminal() else progress,
+        )
     if trace is not None:
         write_jsonl(solution.trace, trace)
     if as_json:
@@ -103,7 +128,7 @@ def solve_target(
     if view or html is not None:
         show_solution(model, solution, target_mm, view=view, html=html, quiet=as_json)
     if solution.status.value == "unreachable":
-        raise typer.Exit(code=1)
+        raise typer.Exit(code=EXIT_UNREACHABLE)
 
 
 def parse_footsteps(text: str | None) -> Footsteps:
@@ -146,7 +171,8 @@ def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None
     if solution.base is not None:
         bx, by, bt = solution.base
         typer.echo(f"  base: x {bx:.3f} mm, y {by:.3f} mm, theta {bt:.3f} deg")
-    typer.echo(f"  configuration [deg]: {', '.join(f'{v:.3f}' for v in solution.configuration)}")
+    values = zip(solution.joint_names, solution.configuration, solution.joint_units, strict=True)
+    typer.echo(f"  configuration: {', '.join(f'{n} {v:.3f} {u}' for n, v, u in values)}")
     typer.echo(f"  wall time: {solution.wall_time_s:.3f} s")
     if trace is not None:
         typer.echo(f"  trace: {sum(solution.message_counts.values())} messages written to {trace}")

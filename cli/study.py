@@ -23,7 +23,15 @@ from mmagents.study.figures import histogram
 from mmagents.study.grid import PAPER_CASES, TaskSpec
 from mmagents.tasks import paper_task
 
-from .app import EeFrameOpt, MobileBaseOpt, app, parse_names, parse_numbers, reports_errors
+from .app import (
+    EeFrameOpt,
+    MobileBaseOpt,
+    app,
+    check_output_folder,
+    parse_names,
+    parse_numbers,
+    reports_errors,
+)
 
 Text = str | None
 
@@ -80,7 +88,11 @@ def study(
     mobile_base: MobileBaseOpt = False,
     ee_frame: EeFrameOpt = None,
     footsteps: Annotated[
-        Text, typer.Option(help="The footstep set for all three footsteps (default 1 5 10).")
+        Text,
+        typer.Option(
+            help="The footstep set for all three footsteps: joint [deg], translation [mm], "
+            "rotation [deg] (default 1 5 10)."
+        ),
     ] = None,
     tasks: Annotated[
         Text, typer.Option(help="Task names or paper task numbers (default all).")
@@ -106,6 +118,7 @@ def study(
     ] = 0.1,
 ) -> None:
     """Run every footstep combination on every task and case; print Tables 3-6 and the choice."""
+    check_output_folder("--out", out)
     if workers is not None and workers < 1:
         raise InvalidInput("--workers", workers, "a whole number >= 1")
     if not 0 <= keep_within < 1:

@@ -10,7 +10,15 @@ import typer
 from mmagents.robot import Robot
 from mmagents.solution import Solution
 
-from .app import EeFrameOpt, MobileBaseOpt, RobotArg, app, parse_numbers, reports_errors
+from .app import (
+    EeFrameOpt,
+    MobileBaseOpt,
+    RobotArg,
+    app,
+    check_output_file,
+    parse_numbers,
+    reports_errors,
+)
 
 
 def _wait(viewer_url: str) -> None:
@@ -52,7 +60,7 @@ def view(
     config: Annotated[
         str | None, typer.Option(help="Q1 ... Qn [deg] ([mm] for prismatic joints).")
     ] = None,
-    base: Annotated[str | None, typer.Option(help="X Y THETA ([mm], [deg]).")] = None,
+    base: Annotated[str | None, typer.Option(help="X [mm] Y [mm] THETA [deg].")] = None,
     html: Annotated[
         Path | None, typer.Option(help="Write the scene as one HTML file and quit.")
     ] = None,
@@ -60,6 +68,7 @@ def view(
     """Show a robot in meshcat (127.0.0.1) in a given configuration."""
     from mmagents.viz import Viewer
 
+    check_output_file("--html", html)
     model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
     state = model.state(
         parse_numbers("--config", config, None, "[deg]"),

@@ -12,7 +12,14 @@ def _listing(choices: Iterable[str], limit: int = 40) -> str:
 
 
 class MMAgentsError(Exception):
-    """Root of every error mmagents raises on bad input."""
+    """Root of every error mmagents raises on bad input.
+
+    Attributes:
+        parameter: the name of the API parameter at fault, where one is (the CLI names its
+            option from it); else None.
+    """
+
+    parameter: str | None = None
 
 
 class UrdfError(MMAgentsError):
@@ -47,6 +54,19 @@ class FrameNotFound(MMAgentsError):
         )
 
 
+class AmbiguousFrame(MMAgentsError):
+    """No end-effector frame was named and several are equally plausible."""
+
+    parameter = "ee_frame"
+
+    def __init__(self, robot: str, frames: Iterable[str]) -> None:
+        self.frames = tuple(frames)
+        super().__init__(
+            f"{robot} has several plausible end-effector frames: {_listing(self.frames)}; "
+            "name the one to drive"
+        )
+
+
 class JointNotFound(MMAgentsError):
     """A joint name or 1-based index does not name an actuated joint of the robot."""
 
@@ -66,3 +86,7 @@ class InvalidInput(MMAgentsError):
         self.what = what
         self.value = value
         super().__init__(f"invalid {what}: {value!r}; expected {expected}")
+
+
+class UnitsWarning(UserWarning):
+    """An input's numbers look as if they were given in another unit than the one asked."""

@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mmagents.configuration import set_base
 from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
+from mmagents.frames import default_ee_frame
 from mmagents.joints import BaseInfo, JointInfo, JointKind, joint_info, joint_kind
 from mmagents.robots import bundled_names, bundled_path
 from mmagents.state import State
@@ -74,7 +75,7 @@ class Robot:
                 passive.append(PassiveJoint(joint_name, kind))
         self.joints: tuple[JointInfo, ...] = tuple(joints)
         self.passive_joints: tuple[PassiveJoint, ...] = tuple(passive)
-        self.ee_frame = ee_frame if ee_frame is not None else self._chain_tip()
+        self.ee_frame = ee_frame if ee_frame is not None else default_ee_frame(model, name)
         if not model.existFrame(self.ee_frame):
             raise FrameNotFound(self.ee_frame, name, self.frame_names)
         self.ee_frame_id = int(model.getFrameId(self.ee_frame))
@@ -100,13 +101,15 @@ class Robot:
         Args:
             path: the URDF file.
             mobile_base: put a planar base (x, y, theta on the floor) under the robot's root.
-            ee_frame: the end-effector frame; default the tip of the longest kinematic chain.
+            ee_frame: the end-effector frame; default the arm's tool-like frame
+                (:func:`mmagents.frames.default_ee_frame`).
             name: a display name; default the URDF's robot name.
 
         Raises:
             UrdfError: the file is missing or malformed, or the robot already has a planar
                 base and ``mobile_base`` asks for another.
             FrameNotFound: ``ee_frame`` is not a frame of the robot.
+            AmbiguousFrame: no ``ee_frame`` is given and several are equally plausible.
         """
         description = read_urdf(path)
         try:
@@ -172,37 +175,30 @@ class Robot:
         support = set(self.model.supports[parent])
         return tuple(j for j in self.joints if j.joint_id in support)
 
-    def _chain_tip(self) -> str:
-        """The frame at the end of the longest kinematic chain (first such frame on ties)."""
-        frames = self.model.frames
-
-        def frame_depth(index: int) -> int:
-            depth = 0
-            while index != 0 and frames[index].parentFrame != index:
-                index = frames[index].parentFrame
-                depth += 1
-            return depth
-
-        keys = [
-            (len(self.model.supports[f.parentJoint]), frame_depth(i), -i)
-            for i, f in enumerate(frames)
-        ]
-        return str(frames[keys.index(max(keys))].name)
-
     # --- configurations -------------------------------------------------------------
 
     def neutral_state(self) -> State:
-        """The zero configuration, with the base (if any) at the origin, heading +x."""
+        """The default start: each joint at zero, or mid-limit where zero is outside its limits.
+
+        The base (if any) is at the origin, heading +x.
+        """
         joints = tuple(
             0.0 if j.within_limits(0.0) else (j.lower + j.upper) / 2 for j in self.joints
         )
         return State(base=(0.0, 0.0, 0.0) if self.base else None, joints=joints)
 
+    @property
+    def mid_limit_joints(self) -> tuple[str, ...]:
+        """The joints the default start puts mid-limit, as zero lies outside their limits."""
+        return tuple(j.name for j in self.joints if not j.within_limits(0.0))
+
     def state(self, configuration: ArrayLike | None = None, base: ArrayLike | None = None) -> State:
         """A State from paper units: joints [deg] or [mm], base (x, y [mm], theta [deg]).
 
-        A joint value within 1e-9 [rad or m] of a limit (the round-off of a unit conversion) is
-        snapped onto it.
+        ``configuration`` holds one value per actuated joint, or one per joint of the
+        effector chain alone (:attr:`chain_joints`; the others then stay at their default,
+        :meth:`neutral_state`). A joint value within 1e-9 [rad or m] of a limit (the
+        round-off of a unit conversion) is snapped onto it.
 
         Raises:
             InvalidInput: a value is not finite or outside its joint's limits, the
@@ -212,17 +208,7 @@ class Robot:
         joints = neutral.joints
         if configuration is not None:
             values = finite_vector("configuration", configuration)
-            if values.shape != (len(self.joints),):
-                raise InvalidInput(
-                    "configuration",
-                    values.tolist(),
-                    f"{len(self.joints)} values, one per actuated joint "
-                    f"({', '.join(f'{j.name} [{j.unit}]' for j in self.joints)})",
-                )
-            joints = tuple(
-                _within_limits(j, joint_to_si(j.kind, float(v)), float(v))
-                for j, v in zip(self.joints, values, strict=True)
-            )
+            joints = self._joint_values(values, neutral.joints)
         base_si = neutral.base
         if base is not None:
             if self.base is None:
@@ -233,6 +219,29 @@ class Robot:
             x, y, theta = base_to_si(values)
             base_si = (float(x), float(y), float(theta))
         return State(base=base_si, joints=joints)
+
+    def _joint_values(
+        self, values: NDArray[np.float64], default: tuple[float, ...]
+    ) -> tuple[float, ...]:
+        """Every joint's value [rad or m] from all of them, or the chain's alone, in paper units."""
+        chain = self.chain_joints
+        if values.shape == (len(self.joints),):
+            given = dict(zip(self.joints, values.tolist(), strict=True))
+        elif values.shape == (len(chain),):
+            given = dict(zip(chain, values.tolist(), strict=True))
+        else:
+            listing = ", ".join(f"{j.name} [{j.unit}]" for j in self.joints)
+            expected = f"{len(self.joints)} values, one per actuated joint ({listing})"
+            if len(chain) != len(self.joints):
+                chain_listing = ", ".join(j.name for j in chain)
+                expected += (
+                    f", or {len(chain)}, one per joint of the effector chain ({chain_listing})"
+                )
+            raise InvalidInput("configuration", values.tolist(), expected)
+        return tuple(
+            _within_limits(j, joint_to_si(j.kind, given[j]), given[j]) if j in given else value
+            for j, value in zip(self.joints, default, strict=True)
+        )
 
     def state_from_q(self, q: ArrayLike) -> State:
         """The State of a Pinocchio configuration vector q, shape (nq,)."""

@@ -8,6 +8,7 @@ from typing import Any, NamedTuple
 
 from mmagents.agents.supervisor import AgentFailure, Status
 from mmagents.state import State
+from mmagents.units import labelled_base, labelled_joints
 
 
 class Step(NamedTuple):
@@ -30,7 +31,8 @@ class Solution:
         moves: accepted moves per agent name.
         effector_mm: final effector position (x, y, z) [mm].
         base: final base (x [mm], y [mm], theta [deg]), or None without a base.
-        configuration: final joint values [deg] ([mm] for prismatic joints).
+        configuration: final joint values, each in its unit (``joint_units``): [deg], or
+            [mm] for a prismatic joint.
         initial: the start state (SI).
         final: the final state (SI).
         trajectory: the state after each accepted move (SI).
@@ -45,6 +47,8 @@ class Solution:
         rounds: contract-net rounds run (more than ``iterations`` when a round ended
             without a move because its winner failed).
         wall_time_s: time the solve took [s]; not part of equality.
+        joint_names: the actuated joints, in the order of ``configuration``.
+        joint_units: each joint's unit in ``configuration``: "deg", or "mm" if prismatic.
         trace: every message, in order, as JSON-ready records (see
             :func:`mmagents.trace.message_record`) when recorded; else empty.
     """
@@ -70,6 +74,8 @@ class Solution:
     failed: tuple[AgentFailure, ...]
     rounds: int
     wall_time_s: float = field(compare=False)
+    joint_names: tuple[str, ...] = ()
+    joint_units: tuple[str, ...] = ()
     trace: tuple[dict[str, Any], ...] = ()
 
     @property
@@ -86,8 +92,10 @@ class Solution:
             "iterations": self.iterations,
             "moves": dict(self.moves),
             "effector_mm": list(self.effector_mm),
-            "base": list(self.base) if self.base is not None else None,
-            "configuration_deg": list(self.configuration),
+            "base": labelled_base(self.final.base),
+            "configuration": labelled_joints(
+                self.joint_names, self.joint_units, self.configuration
+            ),
             "epsilon_mm": self.epsilon_mm,
             "agents": list(self.agents),
             "broken": list(self.broken),

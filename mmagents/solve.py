@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Mapping
+import warnings
+from collections.abc import Callable, Iterable, Mapping
 
 from numpy.typing import ArrayLike
 
 from mmagents.agents.factory import spawn_agents
 from mmagents.agents.supervisor import Supervisor
 from mmagents.bus import Bus, LocalBus, ThreadedBus
-from mmagents.errors import InvalidInput
+from mmagents.errors import InvalidInput, UnitsWarning
 from mmagents.faults import Fault, FaultyAgent
 from mmagents.footsteps import PAPER_FOOTSTEPS, Breakdown, Footsteps
 from mmagents.kinematics import Kinematics
@@ -41,6 +42,7 @@ def solve(
     bus: Bus | None = None,
     round_timeout: float | None = None,
     faults: Mapping[str, Fault] | None = None,
+    progress: Callable[[int, float], None] | None = None,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
 
@@ -62,12 +64,19 @@ def solve(
             :class:`ThreadedBus` (one thread each); None (the default) uses the synchronous
             :class:`LocalBus`, where an agent cannot hang.
         faults: for tests, agents to make fail (see :mod:`mmagents.faults`).
+        progress: called after each accepted move with the iterations so far and f_Obj
+            [mm] (the CLI draws a progress bar with it).
 
     Raises:
         MMAgentsError: on any bad input (the subclass names the value and valid choices).
+
+    Warns:
+        UnitsWarning: the target looks as if it were given in metres (see
+            :func:`warn_if_metres`).
     """
     started = time.perf_counter()
-    target_m = tuple(float(v) for v in mm_to_m(finite_vector("target", target, size=3)))
+    x, y, z = (float(v) for v in mm_to_m(finite_vector("target", target, size=3)))
+    target_m = (x, y, z)
     steps_ = footsteps if isinstance(footsteps, Footsteps) else Footsteps.of(footsteps)
     if not (isinstance(epsilon, int | float) and math.isfinite(epsilon) and epsilon > 0):
         raise InvalidInput("epsilon", epsilon, "a finite number > 0 [mm]")
@@ -92,10 +101,20 @@ def solve(
     for agent in team.agents:
         if faults and agent.name in faults:
             FaultyAgent(agent, faults[agent.name], local)
-    heights = z_range(robot)
+    start_z = float(robot.effector(start)[2])
+    z_min, z_max = z_range(robot)
+    heights = (min(z_min, start_z), max(z_max, start_z))
+    warn_if_metres(target_m, heights)
     supervisor = Supervisor(Kinematics(robot), heights, names, team.controls, local, round_timeout)
+    on_move = None
+    if progress is not None:
+        report = progress
+
+        def on_move(iterations: int, f_obj: float) -> None:
+            report(iterations, f_obj * MM_PER_M)
+
     try:
-        outcome = supervisor.run(start, target_m, epsilon / MM_PER_M, max_iterations)  # type: ignore[arg-type]
+        outcome = supervisor.run(start, target_m, epsilon / MM_PER_M, max_iterations, on_move)
     finally:
         if isinstance(local, ThreadedBus) and bus is None:
             local.close()
@@ -122,5 +141,34 @@ def solve(
         failed=outcome.failures,
         rounds=outcome.rounds,
         wall_time_s=time.perf_counter() - started,
-        trace=tuple(message_record(i, m) for i, m in enumerate(getattr(local, "trace", ()), 1)),
+        joint_names=robot.joint_names,
+        joint_units=tuple(j.unit for j in robot.joints),
+        trace=tuple(
+            message_record(i, m, robot.joints) for i, m in enumerate(getattr(local, "trace", ()), 1)
+        ),
     )
+
+
+#: A target nearer the robot's base than this fraction of its height range looks like metres.
+METRES_FRACTION = 0.01
+
+
+def warn_if_metres(target: tuple[float, float, float], heights: tuple[float, float]) -> None:
+    """Warn when a target [m] looks as if its coordinates had been given in metres, not mm.
+
+    That is: each coordinate is within 1 % of the robot's height range, while the same
+    numbers read as metres give a height the robot reaches.
+    """
+    span = heights[1] - heights[0]
+    offset = max(abs(v) for v in target)
+    meant_z = target[2] * MM_PER_M
+    if span > 0 and offset < METRES_FRACTION * span and heights[0] <= meant_z <= heights[1]:
+        given = ", ".join(f"{v * MM_PER_M:g}" for v in target)
+        meant = ", ".join(f"{v * MM_PER_M * MM_PER_M:g}" for v in target)
+        warnings.warn(
+            f"the target ({given}) is in mm, within {offset * MM_PER_M:.3g} mm of the origin "
+            f"for a robot {span * MM_PER_M:.0f} mm high: if it was in metres, give "
+            f"({meant}) mm",
+            UnitsWarning,
+            stacklevel=3,
+        )

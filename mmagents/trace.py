@@ -8,26 +8,51 @@ from pathlib import Path
 from typing import Any
 
 from mmagents.files import atomic_write
-from mmagents.protocol import Message
+from mmagents.joints import JointInfo
+from mmagents.protocol import Ack, CallForProposal, Content, Failure, Inform, Message, Proposal
 from mmagents.state import State
+from mmagents.units import MM_PER_M, joint_from_si, labelled_base, labelled_joints
 
 
-def _plain(value: Any) -> Any:
-    if isinstance(value, State):
+def _state(joints: Sequence[JointInfo], state: State) -> dict[str, Any]:
+    values = [joint_from_si(j.kind, v) for j, v in zip(joints, state.joints, strict=True)]
+    return {
+        "base": labelled_base(state.base),
+        "configuration": labelled_joints(
+            [j.name for j in joints], [j.unit for j in joints], values
+        ),
+    }
+
+
+def _content(joints: Sequence[JointInfo], content: Content) -> dict[str, Any] | None:
+    """A message's content in mm and deg, each value labelled with its unit."""
+    if isinstance(content, Inform):
+        return {"state": _state(joints, content.state), "f_obj_mm": content.f_obj * MM_PER_M}
+    if isinstance(content, CallForProposal):
+        return {"target_mm": [v * MM_PER_M for v in content.target]}
+    if isinstance(content, Proposal):
+        state = content.state
         return {
-            "base": list(value.base) if value.base is not None else None,
-            "joints": list(value.joints),
+            "agent": content.agent,
+            "move": content.move,
+            "f_obj_mm": content.distance * MM_PER_M,
+            "state": _state(joints, state) if isinstance(state, State) else repr(state),
         }
-    if isinstance(value, tuple) and hasattr(value, "_asdict"):
-        # q repeats the state as Pinocchio's vector: the state alone is recorded.
-        return {k: _plain(v) for k, v in value._asdict().items() if k != "q"}
-    if isinstance(value, tuple | list):
-        return [_plain(v) for v in value]
-    return value
+    if isinstance(content, Ack):
+        return {"move": content.move, "state": _state(joints, content.state)}
+    if isinstance(content, Failure):
+        return {"reason": content.reason}
+    return None
 
 
-def message_record(sequence: int, message: Message) -> dict[str, Any]:
-    """A message as a JSON-ready dict. Content values are SI: [m], [rad]."""
+def message_record(sequence: int, message: Message, joints: Sequence[JointInfo]) -> dict[str, Any]:
+    """A message as a JSON-ready dict, its content in mm and deg with the units in the keys.
+
+    Args:
+        sequence: the message's place in the trace (1-based).
+        message: the message.
+        joints: the robot's actuated joints (their names and units label the states).
+    """
     return {
         "seq": sequence,
         "performative": message.performative.value,
@@ -35,7 +60,7 @@ def message_record(sequence: int, message: Message) -> dict[str, Any]:
         "receiver": message.receiver,
         "conversation_id": message.conversation_id,
         "round": message.round,
-        "content": _plain(message.content),
+        "content": _content(joints, message.content),
     }
 
 
@@ -84,9 +109,9 @@ def _label(record: dict[str, Any]) -> str:
     content = record["content"]
     performative = record["performative"]
     if performative == "INFORM":
-        return f"INFORM (f_Obj = {content['f_obj'] * 1000:.3f} mm)"
+        return f"INFORM (f_Obj = {content['f_obj_mm']:.3f} mm)"
     if performative == "PROPOSE":
-        return f"PROPOSE ({content['move']}, {content['distance'] * 1000:.3f} mm)"
+        return f"PROPOSE ({content['move']}, {content['f_obj_mm']:.3f} mm)"
     if performative == "ACK":
         return f"ACK ({content['move']})"
     return str(performative)

@@ -7,6 +7,8 @@ mmagents speak metres and radians. Every conversion goes through here.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,3 +49,26 @@ def base_from_si(base: ArrayLike) -> NDArray[np.float64]:
     """Base situation (x [m], y [m], theta [rad]) to (x [mm], y [mm], theta [deg])."""
     x, y, theta = np.asarray(base, dtype=float)
     return np.array([x * MM_PER_M, y * MM_PER_M, math.degrees(theta)])
+
+
+def joint_unit(kind: str) -> str:
+    """The unit of a joint value at the edges: "deg", or "mm" for a prismatic joint."""
+    return JOINT_UNITS[kind]
+
+
+def labelled_base(base: Sequence[float] | None) -> dict[str, float] | None:
+    """A base (x [m], y [m], theta [rad]) as ``{"x_mm", "y_mm", "theta_deg"}``, or None."""
+    if base is None:
+        return None
+    x, y, theta = (float(v) for v in base_from_si(base))
+    return {"x_mm": x, "y_mm": y, "theta_deg": theta}
+
+
+def labelled_joints(
+    names: Sequence[str], units: Sequence[str], values: Sequence[float]
+) -> list[dict[str, Any]]:
+    """Joint values at the edges: ``[{"joint", "value", "unit"}]``, value in its unit."""
+    return [
+        {"joint": name, "value": float(value), "unit": unit}
+        for name, unit, value in zip(names, units, values, strict=True)
+    ]

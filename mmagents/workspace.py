@@ -4,9 +4,11 @@ The paper's supervisor accepts a target only if z_T lies in [z_min, z_max], the 
 heights of the robot's workspace. On a flat floor the planar base does not change heights,
 so the range depends on the arm joints and their limits alone. It is found from the model:
 seeded random configurations within limits, then a coordinate search from the best of them
-with steps halving down to 1e-4 rad (or m), at most 20,000 evaluations a start.
-The result is an inner estimate of the true range:
-it can miss an extreme by the search's final resolution, never overshoot it.
+with steps halving down to 1e-9 rad (or m), at most 20,000 evaluations a start; the start
+configuration the supervisor is given also counts. The result is an inner estimate of the
+true range, found to within rounding at the extremes the search reaches (a step of 1e-9
+rad misses a smooth extreme by about 1e-18 m); the supervisor refuses only targets more
+than epsilon outside it.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from mmagents.robot import Robot
 SAMPLES = 1024
 STARTS = 3
 MAX_EVALUATIONS = 20_000
+#: The coordinate search's last step [rad or m].
+MIN_STEP = 1e-9
 _CACHE: weakref.WeakKeyDictionary[Robot, tuple[float, float]] = weakref.WeakKeyDictionary()
 
 
@@ -70,7 +74,7 @@ def _climb(
     values: list[float],
     sign: float,
 ) -> float:
-    """Coordinate search on sign * z from ``values``, with steps halving to 1e-4."""
+    """Coordinate search on sign * z from ``values``, with steps halving to ``MIN_STEP``."""
     q = neutral.copy()
     values = list(values)
     for (idx_q, continuous, _, _), value in zip(bounds, values, strict=True):
@@ -78,7 +82,7 @@ def _climb(
     current = sign * float(kinematics.effector(q)[2])
     step = 0.5
     budget = MAX_EVALUATIONS
-    while step > 1e-4 and budget > 0:
+    while step > MIN_STEP and budget > 0:
         improved = False
         for i, (idx_q, continuous, lower, upper) in enumerate(bounds):
             for candidate in (values[i] + step, values[i] - step):

@@ -43,8 +43,11 @@ def test_task_json_matches_api(robuter: Robot) -> None:
     assert summary["f_obj_mm"] == expected.f_obj_mm
     assert summary["iterations"] == expected.iterations
     assert summary["moves"] == dict(expected.moves)
-    assert summary["configuration_deg"] == list(expected.configuration)
-    assert summary["base"] == list(expected.base)
+    assert [c["value"] for c in summary["configuration"]] == list(expected.configuration)
+    assert [c["joint"] for c in summary["configuration"]] == list(robuter.joint_names)
+    assert {c["unit"] for c in summary["configuration"]} == {"deg"}
+    x, y, theta = expected.base
+    assert summary["base"] == {"x_mm": x, "y_mm": y, "theta_deg": theta}
     for key in ("f_obj_init_mm", "effector_mm", "wall_time_s"):
         assert key in summary
 
@@ -98,9 +101,9 @@ def test_trace_file_and_diagram(tmp_path) -> None:
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_unreachable_exits_1() -> None:
+def test_unreachable_exits_3() -> None:
     result = invoke("solve-target", "--target", "0", "0", "5000", "--json")
-    assert result.exit_code == 1
+    assert result.exit_code == 3
     assert json.loads(result.output)["status"] == "unreachable"
 
 
@@ -121,7 +124,7 @@ def test_fixed_base_robot_with_added_base() -> None:
     )
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output)
-    assert "base" in summary["agents"] and len(summary["configuration_deg"]) == 6
+    assert "base" in summary["agents"] and len(summary["configuration"]) == 6
 
 
 @pytest.mark.parametrize(

@@ -86,7 +86,7 @@ def test_winner_failing_before_ack_loses_nothing(robuter: Robot) -> None:
     assert all(s.base == solution.initial.base for s in solution.trajectory)
     # Round 2 starts from the untouched initial state.
     informs = [r for r in solution.trace if r["performative"] == "INFORM" and r["round"] == 2]
-    assert informs[0]["content"]["f_obj"] * 1000 == solution.f_obj_init_mm
+    assert informs[0]["content"]["f_obj_mm"] == pytest.approx(solution.f_obj_init_mm, rel=1e-15)
 
 
 def test_every_agent_failing_ends_with_no_improving_move(robuter: Robot) -> None:

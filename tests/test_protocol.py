@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import math
+
+import pytest
 
 from mmagents import Robot, paper_task, solve
 from mmagents.trace import mermaid, read_jsonl, write_jsonl
@@ -51,7 +54,7 @@ def test_trace_follows_figure_4(robuter: Robot) -> None:
         proposals = [
             r["content"] for r in trace if r["round"] == number and r["performative"] == "PROPOSE"
         ]
-        assert min(p["distance"] for p in proposals) * 1000 == step.f_obj_mm
+        assert min(p["f_obj_mm"] for p in proposals) == step.f_obj_mm
     assert solution.message_counts == {
         "INFORM": 21,
         "CFP": 7,
@@ -70,14 +73,21 @@ def test_inform_carries_state_and_f_obj(robuter: Robot) -> None:
     )
     informs = [r for r in solution.trace if r["performative"] == "INFORM" and r["round"] == 2]
     after_first = solution.trajectory[0]
+    # Values at the edge are in mm and deg, each labelled with its unit.
+    x, y, theta = after_first.base
     for record in informs:
-        assert record["content"]["state"] == {
-            "base": list(after_first.base),
-            "joints": list(after_first.joints),
-        }
-        assert record["content"]["f_obj"] * 1000 == solution.steps[0].f_obj_mm
+        state = record["content"]["state"]
+        assert state["base"] == pytest.approx(
+            {"x_mm": 1000 * x, "y_mm": 1000 * y, "theta_deg": math.degrees(theta)}, abs=1e-12
+        )
+        assert [c["joint"] for c in state["configuration"]] == list(robuter.joint_names)
+        assert [c["value"] for c in state["configuration"]] == pytest.approx(
+            [math.degrees(v) for v in after_first.joints], abs=1e-12
+        )
+        assert {c["unit"] for c in state["configuration"]} == {"deg"}
+        assert record["content"]["f_obj_mm"] == pytest.approx(solution.steps[0].f_obj_mm, rel=1e-15)
     cfp = [r for r in solution.trace if r["performative"] == "CFP"]
-    assert [c * 1000 for c in cfp[0]["content"]["target"]] == list(task.target)
+    assert cfp[0]["content"]["target_mm"] == pytest.approx(list(task.target), abs=1e-12)
 
 
 def test_jsonl_round_trip_and_mermaid(robuter: Robot, tmp_path) -> None:

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
+from mmagents.errors import AmbiguousFrame, FrameNotFound, InvalidInput, RobotNotFound, UrdfError
 from mmagents.robot import Robot
+from mmagents.robots import example_robot_data
 from mmagents.tasks import PAPER_TASKS
 from tests.conftest import THIRD_PARTY, third_party_path
 
@@ -132,11 +133,90 @@ def test_third_party_joint_kinds() -> None:
     assert chain == ["torso_lift_joint"] + [f"arm_{i}_joint" for i in range(1, 8)]
 
 
-def test_default_ee_frame_is_chain_tip() -> None:
-    ur5 = Robot.from_urdf(third_party_path("ur5"))
-    # ee_link and tool0 both end the chain at wrist_3_link; the first defined wins.
-    assert ur5.ee_frame == "ee_link"
-    assert ur5.model.frames[ur5.ee_frame_id].parentJoint == ur5.model.getJointId("wrist_3_joint")
+@pytest.mark.parametrize(
+    ("relative", "mobile_base", "frame", "last_joint"),
+    [
+        ("ur_description/urdf/ur5_robot.urdf", False, "tool0", "wrist_3_joint"),
+        ("panda_description/urdf/panda.urdf", False, "panda_hand_tcp", "panda_joint7"),
+        (
+            "kinova_description/robots/kinova.urdf",
+            False,
+            "j2s6s200_end_effector",
+            "j2s6s200_joint_6",
+        ),
+        ("tiago_description/robots/tiago.urdf", True, "hand_tool_link", "arm_7_joint"),
+        ("tiago_description/robots/tiago_no_hand.urdf", True, "wrist_ft_tool_link", "arm_7_joint"),
+        (
+            "talos_data/robots/talos_left_arm.urdf",
+            False,
+            "wrist_left_ft_tool_link",
+            "arm_left_7_joint",
+        ),
+    ],
+)
+def test_default_ee_frame_is_the_arms_tool(relative, mobile_base, frame, last_joint) -> None:
+    robot = Robot.from_urdf(example_robot_data(relative), mobile_base=mobile_base)
+    assert robot.ee_frame == frame
+    # The agents drive the arm up to its last joint, and no finger joint.
+    arm = set(robot.model.supports[robot.model.getJointId(last_joint)])
+    assert {j.joint_id for j in robot.chain_joints} == {j.joint_id for j in robot.joints} & arm
+
+
+@pytest.mark.parametrize(
+    ("relative", "mobile_base", "frames"),
+    [
+        ("pr2_description/urdf/pr2.urdf", True, ["l_gripper_tool_frame", "r_gripper_tool_frame"]),
+        (
+            "talos_data/robots/talos_full_v2.urdf",
+            False,
+            ["wrist_left_ft_tool_link", "wrist_right_ft_tool_link"],
+        ),
+        (
+            "tiago_pro_description/robots/tiago_pro.urdf",
+            True,
+            ["arm_left_tool_link", "arm_right_tool_link"],
+        ),
+        (
+            "solo_description/robots/solo12.urdf",
+            False,
+            ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
+        ),
+    ],
+)
+def test_several_arms_refuse_a_default_frame(relative, mobile_base, frames) -> None:
+    path = example_robot_data(relative)
+    with pytest.raises(AmbiguousFrame) as raised:
+        Robot.from_urdf(path, mobile_base=mobile_base)
+    assert list(raised.value.frames) == frames
+    assert ", ".join(frames) in str(raised.value)
+    assert (
+        Robot.from_urdf(path, mobile_base=mobile_base, ee_frame=frames[-1]).ee_frame == frames[-1]
+    )
+
+
+def test_configuration_of_the_chain_alone_or_of_every_joint() -> None:
+    panda = Robot.from_urdf(third_party_path("panda"))  # 7 arm joints, 1 finger off the chain
+    assert len(panda.joints) == 8 and len(panda.chain_joints) == 7
+    arm = [10, -20, 30, -60, 5, 90, 45]  # [deg]
+    finger = panda.neutral_state().joints[7]
+    chain_only = panda.state(arm)
+    np.testing.assert_allclose(chain_only.joints[:7], np.radians(arm), rtol=0, atol=1e-15)
+    assert chain_only.joints[7] == finger
+    assert panda.state([*arm, 20.0]).joints[7] == pytest.approx(0.02, abs=1e-15)  # [mm] -> [m]
+    with pytest.raises(
+        InvalidInput,
+        match=r"8 values, one per actuated joint .*or 7, one per joint of the effector chain",
+    ):
+        panda.state(arm[:5])
+
+
+def test_default_start_is_zero_or_mid_limit() -> None:
+    panda = Robot.from_urdf(third_party_path("panda"))
+    start = panda.neutral_state()
+    for joint, value in zip(panda.joints, start.joints, strict=True):
+        expected = 0.0 if joint.lower <= 0.0 <= joint.upper else (joint.lower + joint.upper) / 2
+        assert value == expected
+    assert panda.mid_limit_joints == ("panda_joint4",)
 
 
 def test_prismatic_configuration_is_in_mm() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from itertools import pairwise
 
 import numpy as np
@@ -19,6 +20,8 @@ from mmagents import (
     paper_task,
     solve,
 )
+from mmagents.errors import UnitsWarning
+from mmagents.robots import example_robot_data
 from mmagents.workspace import z_range
 from tests.conftest import THIRD_PARTY, third_party_path
 
@@ -91,10 +94,77 @@ def test_unknown_broken_joint_lists_joints(robuter: Robot) -> None:
 
 def test_unreachable_target_gets_no_iteration(robuter: Robot) -> None:
     z_min, z_max = z_range(robuter)
-    solution = solve(robuter, (0, 0, z_max * 1000 + 1.0))
+    solution = solve(robuter, (0, 0, z_max * 1000 + 1.001))
     assert solution.status is Status.UNREACHABLE
     assert solution.iterations == 0 and sum(solution.message_counts.values()) == 0
-    assert solve(robuter, (0, 0, z_min * 1000 - 1.0)).status is Status.UNREACHABLE
+    assert solve(robuter, (0, 0, z_min * 1000 - 1.001)).status is Status.UNREACHABLE
+
+
+WORKSPACE_ROBOTS = [
+    ("robuter_ulm", None, False),
+    ("ur_description/urdf/ur5_robot.urdf", "tool0", False),
+    ("panda_description/urdf/panda.urdf", "panda_hand_tcp", False),
+    ("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector", False),
+    ("tiago_description/robots/tiago_no_hand.urdf", "arm_tool_link", True),
+]
+
+
+def _load(relative: str, frame: str | None, mobile_base: bool) -> Robot:
+    if relative == "robuter_ulm":
+        return Robot.load(relative)
+    return Robot.from_urdf(example_robot_data(relative), ee_frame=frame, mobile_base=mobile_base)
+
+
+@pytest.mark.parametrize(("relative", "frame", "mobile_base"), WORKSPACE_ROBOTS)
+def test_reachable_heights_are_never_refused(relative, frame, mobile_base) -> None:
+    robot = _load(relative, frame, mobile_base)
+    z_min, z_max = z_range(robot)
+    # Seeded random states within limits: the estimate never lies inside their heights by
+    # more than rounding.
+    rng = np.random.default_rng(7)
+    heights = []
+    for _ in range(2000):
+        joints = tuple(
+            rng.uniform(-math.pi, math.pi)
+            if j.kind == "continuous"
+            else rng.uniform(j.lower, j.upper)
+            for j in robot.joints
+        )
+        heights.append(robot.effector(robot.neutral_state()._replace(joints=joints))[2])
+    assert z_min <= min(heights) + 1e-12 and max(heights) - 1e-12 <= z_max
+    # The start's own effector, and targets at and within epsilon of the extremes, are solved.
+    start = 1000 * robot.effector(robot.neutral_state())
+    for target in (start, (0, 0, 1000 * z_max + 0.99), (0, 0, 1000 * z_min - 0.99)):
+        solution = solve(robot, target, footsteps=Footsteps(policy="exact"), max_iterations=5)
+        assert solution.status is not Status.UNREACHABLE, target
+    assert solve(robot, (0, 0, 1000 * z_max + 1.01)).status is Status.UNREACHABLE
+    assert solve(robot, (0, 0, 1000 * z_min - 1.01)).status is Status.UNREACHABLE
+
+
+def test_kinova_upright_start_is_not_refused() -> None:
+    kinova = _load("kinova_description/robots/kinova.urdf", "j2s6s200_end_effector", False)
+    start = 1000 * kinova.effector(kinova.neutral_state())
+    solution = solve(kinova, start, epsilon=1e-6)
+    assert solution.status is Status.REACHED and solution.iterations == 0
+
+
+def test_a_target_in_metres_is_warned_about(robuter: Robot) -> None:
+    with pytest.warns(
+        UnitsWarning, match=r"the target \(-0.33, -0.63, 1.08\) is in mm.*\(-330, -630, 1080\) mm"
+    ):
+        solve(robuter, (-0.33, -0.63, 1.08), max_iterations=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        solve(robuter, (-330, -630, 1080), max_iterations=1)  # in mm: no warning
+        solve(robuter, (0, 0, 0.1), max_iterations=1)  # read as metres, still too low to reach
+
+
+def test_progress_is_told_every_accepted_move(robuter: Robot) -> None:
+    seen: list[tuple[int, float]] = []
+    solution = solve(
+        robuter, (-330, -630, 1080), max_iterations=30, progress=lambda i, f: seen.append((i, f))
+    )
+    assert seen == [(i, step.f_obj_mm) for i, step in enumerate(solution.steps, start=1)]
 
 
 def test_z_range_matches_hand_geometry(robuter: Robot) -> None:

@@ -6,7 +6,7 @@ import math
 import queue
 import time
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -112,7 +112,12 @@ class Supervisor:
         bus.register(self.name, self._inbox.put)
 
     def run(
-        self, state: State, target: tuple[float, float, float], epsilon: float, max_iterations: int
+        self,
+        state: State,
+        target: tuple[float, float, float],
+        epsilon: float,
+        max_iterations: int,
+        on_move: Callable[[int, float], None] | None = None,
     ) -> Outcome:
         """Drive the effector from ``state`` towards ``target`` [m] until f_Obj < ``epsilon`` [m].
 
@@ -121,12 +126,15 @@ class Supervisor:
         first agent in order) and REJECT_PROPOSAL all others, then wait for the winner's ACK.
         An agent that raises, does not answer in time or sends a malformed message is marked
         failed (a FAILURE message in the trace) and left out from then on; the round goes on
-        with the others from the same state.
+        with the others from the same state. A target whose height lies more than
+        ``epsilon`` outside the reachable heights is refused (``unreachable``) before any round.
+        ``on_move``, if given, is told the iterations and f_Obj [m] after each accepted move.
         """
         q = self._frozen_q(state)
         f_obj_init = self._kinematics.distance(q, target)
+        # A target within epsilon of the range's heights can still be met within epsilon.
         z_min, z_max = self._z_range
-        if not z_min <= target[2] <= z_max:
+        if not z_min - epsilon <= target[2] <= z_max + epsilon:
             return Outcome(Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {})
         f_obj = f_obj_init
         trajectory: list[State] = []
@@ -148,6 +156,8 @@ class Supervisor:
             trajectory.append(state)
             steps.append((best.agent, best.move, best.distance))
             moves[best.agent] += 1
+            if on_move is not None:
+                on_move(len(steps), f_obj)
         if f_obj < epsilon:
             status = Status.REACHED
         return Outcome(
