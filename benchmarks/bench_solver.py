@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents import Robot, State, paper_task, solve
-from mmagents.kinematics import Kinematics
+from mmagents.robot.kinematics import Kinematics
 
 FK_PER_ITERATION = 16
 

@@ -6,12 +6,12 @@ import math
 
 import typer
 
-from mmagents.agents import spawn_agents
-from mmagents.bus import LocalBus
-from mmagents.footsteps import PAPER_FOOTSTEPS
-from mmagents.robot import Robot
-from mmagents.tasks import PAPER_TASKS
-from mmagents.workspace import z_range
+from mmagents.agents.bus import LocalBus
+from mmagents.agents.factory import spawn_agents
+from mmagents.paper import PAPER_FOOTSTEPS, PAPER_TASKS
+from mmagents.robot.robot import Robot
+from mmagents.robot.workspace import z_range
+from mmagents.units import joint_from_si, m_to_mm
 
 from .app import EeFrameOpt, MobileBaseOpt, RobotArg, app, reports_errors
 
@@ -19,7 +19,7 @@ from .app import EeFrameOpt, MobileBaseOpt, RobotArg, app, reports_errors
 def _limit(value: float, unit: str) -> str:
     if math.isinf(value):
         return "-inf" if value < 0 else "inf"
-    return f"{value * 1000:.1f}" if unit == "mm" else f"{math.degrees(value):.1f}"
+    return f"{joint_from_si('prismatic' if unit == 'mm' else 'revolute', value):.1f}"
 
 
 @app.command()
@@ -57,7 +57,8 @@ def inspect(
     if team.idle:
         typer.echo(f"  off the effector chain, no agent: {', '.join(team.idle)}")
     z_min, z_max = z_range(model)
-    typer.echo(f"workspace heights: z in [{z_min * 1000:.1f}, {z_max * 1000:.1f}] mm")
+    low, high = m_to_mm((z_min, z_max))
+    typer.echo(f"workspace heights: z in [{low:.1f}, {high:.1f}] mm")
     typer.echo(f"frames ({len(model.frame_names)}): {', '.join(model.frame_names)}")
     start = model.neutral_state()
     how = "each joint at zero"
@@ -69,7 +70,7 @@ def inspect(
     )
     typer.echo(f"default start ({how}): {values or 'no joints'}")
     base = ", base at the origin" if model.base is not None else ""
-    x, y, z = 1000 * model.effector(start)
+    x, y, z = m_to_mm(model.effector(start))
     typer.echo(f"DKM at the default start{base}: ({x:.4f}, {y:.4f}, {z:.4f}) mm")
 
 

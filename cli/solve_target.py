@@ -8,12 +8,13 @@ from typing import Annotated
 
 import typer
 
+from mmagents.agents.policy import POLICIES
 from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
-from mmagents.robot import Robot
+from mmagents.paper import paper_task
+from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
-from mmagents.tasks import paper_task
 from mmagents.trace import write_jsonl
 
 from .app import (
@@ -132,22 +133,22 @@ def solve_target(
 
 
 def parse_footsteps(text: str | None) -> Footsteps:
-    """``J T R``, ``adaptive`` / ``fuzzy`` optionally followed by ``J T R``, or ``exact``."""
+    """``J T R``, or a policy name (:data:`POLICIES`), followed by ``J T R`` if it takes steps."""
     if text is None:
         return Footsteps()
     words = text.replace(",", " ").split()
-    if words and words[0] == "exact":
-        if len(words) > 1:
-            raise InvalidInput("--footsteps", text, "'exact' alone: it sizes every move itself")
-        return Footsteps(policy="exact")
-    if words and words[0] in ("adaptive", "fuzzy"):
-        policy = words[0]
-        numbers = parse_numbers("--footsteps", " ".join(words[1:]) or None, 3, f"{policy} [J T R]")
+    if words and words[0] in POLICIES:
+        kind = POLICIES[words[0]]
+        rest = " ".join(words[1:]) or None
+        if not kind.sized:
+            if rest is not None:
+                raise InvalidInput("--footsteps", text, f"{kind.name!r} alone: {kind.summary}")
+            return Footsteps(policy=kind.name)
+        numbers = parse_numbers("--footsteps", rest, 3, f"{kind.name} [J T R]")
         joint, translation, rotation = numbers or (1.0, 5.0, 1.0)
-        return Footsteps(joint, translation, rotation, policy=policy)
-    numbers = parse_numbers(
-        "--footsteps", text, 3, "J [deg] T [mm] R [deg], adaptive, fuzzy or exact"
-    )
+        return Footsteps(joint, translation, rotation, policy=kind.name)
+    names = ", ".join(POLICIES)
+    numbers = parse_numbers("--footsteps", text, 3, f"J [deg] T [mm] R [deg], or a policy: {names}")
     return Footsteps.of(numbers or ())
 
 

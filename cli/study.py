@@ -17,11 +17,10 @@ from rich.progress import (
 )
 
 from mmagents.errors import InvalidInput
-from mmagents.files import atomic_write
-from mmagents.study import RobotSpec, StudyConfig, load_config, report, run_study
-from mmagents.study.figures import histogram
-from mmagents.study.grid import PAPER_CASES, TaskSpec
-from mmagents.tasks import paper_task
+from mmagents.paper import PAPER_CASES, paper_task
+from mmagents.study import RobotSpec, StudyConfig, load_config, run_study
+from mmagents.study.grid import TaskSpec
+from mmagents.study.outputs import write_outputs
 
 from .app import (
     EeFrameOpt,
@@ -144,17 +143,8 @@ def study(
             resume=resume,
             progress=_RateBar(bar, task_id),
         )
-    text, _ = report(results, keep_within)
-    _write_text(out / "tables.md", text)
-    for case, number, title in (
-        ("none", 7, "without breakdown"),
-        ("joints_3_4", 8, "with joints 3 and 4 broken"),
-    ):
-        if case in study_config.cases:
-            histogram(
-                results, case, out / f"figure{number}.png", f"Figure {number}: final f_Obj {title}"
-            )
-    typer.echo(text)
+    outputs = write_outputs(results, study_config.cases, out, keep_within)
+    typer.echo(outputs.text)
     typer.echo(f"wrote {out / 'results.csv'}, {out / 'tables.md'} and the figures in {out}/")
 
 
@@ -177,8 +167,3 @@ class _RateBar:
             else ""
         )
         self.bar.update(self.task_id, completed=done, total=total, rate=rate)
-
-
-def _write_text(path: Path, text: str) -> None:
-    with atomic_write(path) as stream:
-        stream.write(text)

@@ -7,8 +7,9 @@ from typing import Annotated
 
 import typer
 
-from mmagents.robot import Robot
+from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
+from mmagents.units import m_to_mm
 
 from .app import (
     EeFrameOpt,
@@ -76,7 +77,7 @@ def view(
     )
     with Viewer(model) as viewer:
         viewer.show(state)
-        viewer.frame_view([1000 * model.effector(state)])
+        viewer.frame_view([m_to_mm(model.effector(state))])
         if html is not None:
             viewer.save_html(html)
             typer.echo(f"wrote {html}")

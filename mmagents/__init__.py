@@ -9,27 +9,36 @@ moves of fixed footsteps, agreed over a contract-net protocol.
     >>> solution = solve(robot, target=(-330, -630, 1080))   # [mm]
 """
 
-from mmagents.agents.supervisor import Status
+from mmagents.agents.breakdown import Breakdown
 from mmagents.errors import (
+    AmbiguousFrame,
     FrameNotFound,
     InvalidInput,
     JointNotFound,
     MMAgentsError,
     RobotNotFound,
+    UnitsWarning,
     UrdfError,
 )
-from mmagents.footsteps import BREAKDOWN_PRESETS, PAPER_FOOTSTEPS, Breakdown, Footsteps
-from mmagents.robot import Robot
-from mmagents.solution import Solution, Step
+from mmagents.footsteps import Footsteps
+from mmagents.paper import (
+    BREAKDOWN_PRESETS,
+    PAPER_FOOTSTEPS,
+    PAPER_TABLE6_ITERATIONS,
+    PAPER_TASKS,
+    PaperTask,
+    paper_task,
+)
+from mmagents.robot import Robot, State
+from mmagents.solution import Solution, Status, Step
 from mmagents.solve import solve
-from mmagents.state import State
-from mmagents.tasks import PAPER_TABLE6_ITERATIONS, PAPER_TASKS, PaperTask, paper_task
 
 __all__ = [
     "BREAKDOWN_PRESETS",
     "PAPER_FOOTSTEPS",
     "PAPER_TABLE6_ITERATIONS",
     "PAPER_TASKS",
+    "AmbiguousFrame",
     "Breakdown",
     "Footsteps",
     "FrameNotFound",
@@ -43,6 +52,7 @@ __all__ = [
     "State",
     "Status",
     "Step",
+    "UnitsWarning",
     "UrdfError",
     "paper_task",
     "solve",

@@ -17,11 +17,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from mmagents.agents.supervisor import Status
+from mmagents.agents.breakdown import Breakdown
 from mmagents.errors import InvalidInput
-from mmagents.footsteps import Breakdown
-from mmagents.robot import Robot, finite_vector
-from mmagents.state import State
+from mmagents.robot.joints import State
+from mmagents.robot.kinematics import effector_position
+from mmagents.robot.robot import Robot, finite_vector
+from mmagents.solution import Status
 from mmagents.units import MM_PER_M, mm_to_m
 
 #: Largest effector correction asked of one step [m]: keeps far targets in the linear range.
@@ -76,7 +77,7 @@ def solve_ik(
     active = _active_columns(robot, Breakdown.parse(robot, broken))
     clamp = [(j.idx_q, j.lower, j.upper) for j in robot.joints if j.kind != "continuous"]
     q = robot.q(start)
-    error = goal - _effector(model, data, frame, q)
+    error = goal - effector_position(model, data, frame, q)
     f_init = float(np.linalg.norm(error))
     best = f_init
     status, iterations, stalls = Status.ITERATION_LIMIT, 0, 0
@@ -93,7 +94,7 @@ def solve_ik(
         for idx_q, lower, upper in clamp:
             q[idx_q] = min(max(q[idx_q], lower), upper)
         iterations += 1
-        error = goal - _effector(model, data, frame, q)
+        error = goal - effector_position(model, data, frame, q)
         now = float(np.linalg.norm(error))
         stalls = stalls + 1 if now > best - 1e-9 else 0
         best = min(best, now)
@@ -112,11 +113,6 @@ def solve_ik(
         robot.state_from_q(q),
         time.perf_counter() - started,
     )
-
-
-def _effector(model: pin.Model, data: pin.Data, frame: int, q: np.ndarray) -> np.ndarray:
-    pin.forwardKinematics(model, data, q)
-    return pin.updateFramePlacement(model, data, frame).translation.copy()
 
 
 def _active_columns(robot: Robot, breakdown: Breakdown) -> np.ndarray:

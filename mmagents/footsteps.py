@@ -1,4 +1,4 @@
-"""Footsteps (the size of each agent's virtual moves) and breakdowns (agents that never move)."""
+"""Footsteps: the size of each agent's virtual moves, and the policy that sizes them."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
-from mmagents.errors import InvalidInput, JointNotFound
-from mmagents.robot import Robot
+from mmagents.agents.policy import POLICIES
+from mmagents.errors import InvalidInput
 
 
 @dataclass(frozen=True)
@@ -79,60 +79,3 @@ class Footsteps:
         return (
             "{" + ", ".join(f"{v:g}" for v in (self.joint, self.translation, self.rotation)) + "}"
         )
-
-
-#: Footstep policies by name.
-POLICIES = ("fixed", "adaptive", "fuzzy", "exact")
-
-#: The paper's chosen combination (its §3.2.4).
-PAPER_FOOTSTEPS = Footsteps(1.0, 5.0, 1.0)
-
-BASE = "base"
-
-#: The paper's three breakdown cases: none, joints 3 and 4 of the arm, the mobile base.
-BREAKDOWN_PRESETS: dict[str, tuple[str | int, ...]] = {
-    "none": (),
-    "joints_3_4": (3, 4),
-    "base": (BASE,),
-}
-
-
-@dataclass(frozen=True)
-class Breakdown:
-    """Which agents are broken: their joints (by name) and whether the base is."""
-
-    joints: frozenset[str] = frozenset()
-    base: bool = False
-
-    @classmethod
-    def parse(cls, robot: Robot, broken: Iterable[str | int] | str | None) -> Breakdown:
-        """Resolve joint names, 1-based joint indices, "base", or a preset name.
-
-        Raises:
-            JointNotFound: an item names no actuated joint of the robot.
-            InvalidInput: "base" is given for a robot without a planar base.
-        """
-        if broken is None:
-            return cls()
-        if isinstance(broken, str):
-            items: tuple[str | int, ...] = BREAKDOWN_PRESETS.get(broken, (broken,))
-        else:
-            items = tuple(broken)
-        names = robot.joint_names
-        joints: set[str] = set()
-        base = False
-        for item in items:
-            text = str(item).strip()
-            if text == BASE:
-                if robot.base is None:
-                    raise InvalidInput(
-                        "broken", text, f"joint names or indices: {robot.name} has no base"
-                    )
-                base = True
-            elif text in names:
-                joints.add(text)
-            elif text.isdigit() and 1 <= int(text) <= len(names):
-                joints.add(names[int(text) - 1])
-            else:
-                raise JointNotFound(text, robot.name, names)
-        return cls(frozenset(joints), base)

@@ -1,14 +1,48 @@
-"""The typed result of a solve."""
+"""The typed result of a solve: how it ended, the agents that failed, the Solution."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any, NamedTuple
 
-from mmagents.agents.supervisor import AgentFailure, Status
-from mmagents.state import State
+from mmagents.robot.joints import State
 from mmagents.units import labelled_base, labelled_joints
+
+
+class Status(StrEnum):
+    """How a solve ended."""
+
+    REACHED = "reached"
+    NO_IMPROVING_MOVE = "no_improving_move"
+    ITERATION_LIMIT = "iteration_limit"
+    UNREACHABLE = "unreachable"
+
+    @property
+    def description(self) -> str:
+        """The supervisor's message to the operator, e.g. "target reached"."""
+        return {
+            "reached": "target reached",
+            "no_improving_move": "no improving move",
+            "iteration_limit": "iteration limit",
+            "unreachable": "target unreachable",
+        }[self.value]
+
+
+@dataclass(frozen=True)
+class AgentFailure:
+    """A Control agent the supervisor stopped talking to.
+
+    Attributes:
+        agent: its name.
+        round: the contract-net round in which it failed (1-based).
+        reason: what went wrong: an exception, no answer in time, a malformed message.
+    """
+
+    agent: str
+    round: int
+    reason: str
 
 
 class Step(NamedTuple):

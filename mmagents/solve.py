@@ -9,18 +9,20 @@ from collections.abc import Callable, Iterable, Mapping
 
 from numpy.typing import ArrayLike
 
+from mmagents.agents.breakdown import Breakdown
+from mmagents.agents.bus import Bus, LocalBus, ThreadedBus
 from mmagents.agents.factory import spawn_agents
+from mmagents.agents.faults import Fault, FaultyAgent
 from mmagents.agents.supervisor import Supervisor
-from mmagents.bus import Bus, LocalBus, ThreadedBus
 from mmagents.errors import InvalidInput, UnitsWarning
-from mmagents.faults import Fault, FaultyAgent
-from mmagents.footsteps import PAPER_FOOTSTEPS, Breakdown, Footsteps
-from mmagents.kinematics import Kinematics
-from mmagents.robot import Robot, finite_vector
+from mmagents.footsteps import Footsteps
+from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.robot.kinematics import Kinematics
+from mmagents.robot.robot import Robot, finite_vector
+from mmagents.robot.workspace import z_range
 from mmagents.solution import Solution, Step
 from mmagents.trace import message_record
 from mmagents.units import MM_PER_M, m_to_mm, mm_to_m
-from mmagents.workspace import z_range
 
 #: Default stopping threshold on f_Obj [mm].
 DEFAULT_EPSILON_MM = 1.0
@@ -63,7 +65,7 @@ def solve(
             silent for longer is marked failed. Setting it runs the agents on a
             :class:`ThreadedBus` (one thread each); None (the default) uses the synchronous
             :class:`LocalBus`, where an agent cannot hang.
-        faults: for tests, agents to make fail (see :mod:`mmagents.faults`).
+        faults: for tests, agents to make fail (see :mod:`mmagents.agents.faults`).
         progress: called after each accepted move with the iterations so far and f_Obj
             [mm] (the CLI draws a progress bar with it).
 

@@ -7,10 +7,17 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from mmagents.agents.protocol import (
+    Ack,
+    CallForProposal,
+    Content,
+    Failure,
+    Inform,
+    Message,
+    Proposal,
+)
 from mmagents.files import atomic_write
-from mmagents.joints import JointInfo
-from mmagents.protocol import Ack, CallForProposal, Content, Failure, Inform, Message, Proposal
-from mmagents.state import State
+from mmagents.robot.joints import JointInfo, State
 from mmagents.units import MM_PER_M, joint_from_si, labelled_base, labelled_joints
 
 

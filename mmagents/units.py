@@ -1,7 +1,8 @@
 """The one place where the paper's units meet Pinocchio's.
 
 The paper and the CLI speak millimetres and degrees; Pinocchio and everything inside
-mmagents speak metres and radians. Every conversion goes through here.
+mmagents speak metres and radians. Every conversion goes through here, and so does every
+label of a value with its unit at the edges (JSON, traces).
 """
 
 from __future__ import annotations
@@ -27,6 +28,16 @@ def mm_to_m(value_mm: ArrayLike) -> NDArray[np.float64]:
 def m_to_mm(value_m: ArrayLike) -> NDArray[np.float64]:
     """Metres to millimetres."""
     return np.asarray(value_m, dtype=float) * MM_PER_M
+
+
+def deg_to_rad(value_deg: float) -> float:
+    """Degrees to radians."""
+    return math.radians(value_deg)
+
+
+def rad_to_deg(value_rad: float) -> float:
+    """Radians to degrees."""
+    return math.degrees(value_rad)
 
 
 def joint_to_si(kind: str, value: float) -> float:

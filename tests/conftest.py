@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
-from mmagents.robot import Robot
+from mmagents.robot.robot import Robot
 from mmagents.robots import example_robot_data
 
 #: Third-party URDFs this project did not write: (file under robots/, end-effector frame).
@@ -24,3 +26,17 @@ def third_party_path(key: str) -> Path:
 @pytest.fixture(scope="session")
 def robuter() -> Robot:
     return Robot.load("robuter_ulm")
+
+
+def run_cli(
+    *args: str, timeout: float = 300, cwd: Path | None = None
+) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m mmagents ARGS`` as a real subprocess; its output as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "mmagents", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+        cwd=cwd,
+    )

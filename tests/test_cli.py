@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import io
 import json
-import subprocess
-import sys
 
 import pytest
 from typer.testing import CliRunner
 
 from mmagents.cli.main import app, normalize_argv
-from mmagents.robot import Robot
+from mmagents.paper import PAPER_TASKS
+from mmagents.robot.robot import Robot
 from mmagents.robots import example_robot_data
-from mmagents.tasks import PAPER_TASKS
+from tests.conftest import run_cli
 
 runner = CliRunner()
 
@@ -157,24 +156,15 @@ def test_inspect_prints_the_default_start_and_its_dkm() -> None:
 
 
 def test_metres_warning_is_one_line_on_stderr() -> None:
-    completed = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mmagents",
-            "solve-target",
-            "--target",
-            "-0.33",
-            "-0.63",
-            "1.08",
-            "--json",
-            "--max-iterations",
-            "1",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
+    completed = run_cli(
+        "solve-target",
+        "--target",
+        "-0.33",
+        "-0.63",
+        "1.08",
+        "--json",
+        "--max-iterations",
+        "1",
     )
     assert completed.returncode == 3  # 1.08 mm high is below RobuTER/ULM's workspace
     assert completed.stderr.startswith("warning: the target (-0.33, -0.63, 1.08) is in mm")
@@ -209,13 +199,7 @@ def test_malformed_urdf_in_cli(tmp_path) -> None:
 
 
 def test_console_script_as_subprocess() -> None:
-    completed = subprocess.run(
-        [sys.executable, "-m", "mmagents", "inspect", "robuter_ulm", "--ee-frame", "nope"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
+    completed = run_cli("inspect", "robuter_ulm", "--ee-frame", "nope")
     assert completed.returncode == 2
     assert completed.stderr.startswith("error: 'nope' is not a frame of robuter_ulm")
     assert "Traceback" not in completed.stderr

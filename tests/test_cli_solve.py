@@ -4,15 +4,13 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 from typer.testing import CliRunner
 
 from mmagents import Robot, paper_task, solve
 from mmagents.cli.main import app, normalize_argv
-from tests.conftest import third_party_path
+from tests.conftest import run_cli, third_party_path
 
 runner = CliRunner()
 
@@ -179,13 +177,7 @@ def test_trace_diagram_bad_file(tmp_path) -> None:
 
 
 def test_solve_target_subprocess() -> None:
-    completed = subprocess.run(
-        [sys.executable, "-m", "mmagents", "solve-target", "--task", "4", "--json"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
+    completed = run_cli("solve-target", "--task", "4", "--json")
     assert completed.returncode == 0, completed.stderr
     summary = json.loads(completed.stdout)
     assert summary["status"] in ("reached", "no_improving_move")

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from mmagents import PAPER_TABLE6_ITERATIONS, PAPER_TASKS, Footsteps, Robot, State, Status, solve
-from mmagents.agents.base import BaseAgent
+from mmagents.agents.bus import LocalBus
 from mmagents.agents.joint import JointAgent
+from mmagents.agents.mobile_base import MobileBaseAgent
 from mmagents.agents.policy import ExactStep
 from mmagents.agents.sweep import slide_to, turn_to
-from mmagents.bus import LocalBus
-from mmagents.kinematics import Kinematics
+from mmagents.robot.kinematics import Kinematics
 from tests.conftest import THIRD_PARTY, third_party_path
 
 EXACT = Footsteps(policy="exact")
@@ -74,7 +74,7 @@ def _team_member(robot: Robot, name: str):
     kinematics = Kinematics(robot)
     if name == "base":
         assert robot.base is not None
-        return BaseAgent(
+        return MobileBaseAgent(
             robot.base.joint_id, robot.base.idx_q, ExactStep(), ExactStep(), kinematics, LocalBus()
         )
     index = robot.joint_names.index(name)

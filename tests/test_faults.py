@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from mmagents import InvalidInput, Robot, Status, paper_task, solve
-from mmagents.faults import Fault
+from mmagents.agents.faults import Fault
 
 TASK = paper_task(1)
 

@@ -9,9 +9,9 @@ import pytest
 import yourdfpy
 
 from mmagents.errors import AmbiguousFrame, FrameNotFound, InvalidInput, RobotNotFound, UrdfError
-from mmagents.robot import Robot
+from mmagents.paper import PAPER_TASKS
+from mmagents.robot.robot import Robot
 from mmagents.robots import example_robot_data
-from mmagents.tasks import PAPER_TASKS
 from tests.conftest import THIRD_PARTY, third_party_path
 
 
@@ -93,7 +93,7 @@ def _random_state(robot: Robot, rng: np.random.Generator):
             float(rng.uniform(-2, 2)),
             float(rng.uniform(-math.pi, math.pi)),
         )
-    from mmagents.state import State
+    from mmagents.robot.joints import State
 
     return State(base=base, joints=tuple(joints))
 

@@ -21,8 +21,8 @@ from mmagents import (
     solve,
 )
 from mmagents.errors import UnitsWarning
+from mmagents.robot.workspace import z_range
 from mmagents.robots import example_robot_data
-from mmagents.workspace import z_range
 from tests.conftest import THIRD_PARTY, third_party_path
 
 

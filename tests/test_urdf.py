@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from mmagents.errors import UrdfError
-from mmagents.robot import Robot
+from mmagents.robot.robot import Robot
 
 LINKS = '<link name="a"/><link name="b"/>'
 CASES = {

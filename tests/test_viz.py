@@ -20,8 +20,7 @@ from mmagents import Robot, paper_task, solve
 meshcat = pytest.importorskip("meshcat")  # the [viz] extra; make test installs it
 umsgpack = pytest.importorskip("umsgpack")
 
-from mmagents.geometry import MissingMeshWarning  # noqa: E402
-from mmagents.viz import Viewer  # noqa: E402
+from mmagents.viz import MissingMeshWarning, Viewer  # noqa: E402
 from tests.conftest import third_party_path  # noqa: E402
 
 
@@ -235,7 +234,7 @@ def test_server_ignores_a_mmagents_folder_in_the_working_directory(
 
 
 def test_server_failure_names_its_cause(robuter, monkeypatch) -> None:
-    import mmagents.viz as viz
+    import mmagents.viz.viewer as viz
 
     monkeypatch.setattr(viz, "SERVER_MODULE", "mmagents.no_such_server")
     with pytest.raises(

@@ -1,17 +1,13 @@
-"""The paper's agents: Joint agents, the Mobile base agent and the Supervisory agent."""
+"""The agents layer: messages, bus, the paper's Control and Supervisory agents, policies.
 
-from mmagents.agents.base import BaseAgent
-from mmagents.agents.control import ControlAgent
-from mmagents.agents.factory import Team, spawn_agents
-from mmagents.agents.joint import JointAgent
-from mmagents.agents.supervisor import Outcome, Supervisor
-
-__all__ = [
-    "BaseAgent",
-    "ControlAgent",
-    "JointAgent",
-    "Outcome",
-    "Supervisor",
-    "Team",
-    "spawn_agents",
-]
+- :mod:`~mmagents.agents.protocol` and :mod:`~mmagents.agents.bus`: the messages and how
+  they travel;
+- :mod:`~mmagents.agents.control` (the abstract Control agent),
+  :mod:`~mmagents.agents.joint`, :mod:`~mmagents.agents.mobile_base`: the Control agents;
+- :mod:`~mmagents.agents.policy` (footstep policies and their registry) and
+  :mod:`~mmagents.agents.sweep` (the exact policy's closed forms);
+- :mod:`~mmagents.agents.factory`: a team of agents for any robot;
+- :mod:`~mmagents.agents.supervisor` (the round loop) and :mod:`~mmagents.agents.checks`
+  (how it vets a proposal); :mod:`~mmagents.agents.breakdown` and
+  :mod:`~mmagents.agents.faults`: agents that never move, or that fail on purpose.
+"""

@@ -8,10 +8,10 @@ from typing import cast
 import numpy as np
 from numpy.typing import NDArray
 
-from mmagents.bus import Bus
-from mmagents.kinematics import Kinematics
-from mmagents.protocol import Ack, CallForProposal, Inform, Message, Performative, Proposal
-from mmagents.state import State
+from mmagents.agents.bus import Bus
+from mmagents.agents.protocol import Ack, CallForProposal, Inform, Message, Performative, Proposal
+from mmagents.robot.joints import State
+from mmagents.robot.kinematics import Kinematics
 
 INFORM = Performative.INFORM
 CFP = Performative.CFP
@@ -49,11 +49,15 @@ class ControlAgent(ABC):
         }
         bus.register(name, self.receive)
 
-    @abstractmethod
     def best_move(
         self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
     ) -> Proposal | None:
         """The best virtual move that improves on ``f_obj`` [m], or None if none does.
+
+        With fixed or adaptive footsteps the agent tries its elementary moves
+        (:meth:`_try`); when none improves, adaptive footsteps shrink and it tries again,
+        down to their smallest steps. Exact footsteps instead move straight to the minimum
+        of f_Obj along the agent's own axis (:meth:`_nearest`).
 
         Args:
             state: the current state.
@@ -61,6 +65,34 @@ class ControlAgent(ABC):
             f_obj: the current f_Obj [m].
             target: the target (x, y, z) [m].
         """
+        q = q.copy()
+        if self.exact:
+            return self._nearest(state, q, f_obj, target)
+        while True:
+            proposal = self._try(state, q, f_obj, target)
+            if proposal is not None or not self.shrink():
+                return proposal
+
+    @property
+    @abstractmethod
+    def exact(self) -> bool:
+        """Whether the agent's footsteps are the exact policy."""
+
+    @abstractmethod
+    def shrink(self) -> bool:
+        """Shrink the agent's footsteps after a miss; False when they cannot shrink."""
+
+    @abstractmethod
+    def _try(
+        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
+    ) -> Proposal | None:
+        """The best of the agent's elementary moves by its footsteps, if it improves."""
+
+    @abstractmethod
+    def _nearest(
+        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
+    ) -> Proposal | None:
+        """The exact policy's move to the minimum of f_Obj along the agent's axis, if any."""
 
     def accepted(self, proposal: Proposal) -> None:  # noqa: B027  (a hook; most agents keep it)
         """Hook: the agent's ``proposal`` was accepted and is being executed."""

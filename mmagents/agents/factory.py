@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from mmagents.agents.base import BASE_AGENT, BaseAgent
+from mmagents.agents.breakdown import Breakdown
+from mmagents.agents.bus import Bus
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.joint import JointAgent
-from mmagents.agents.policy import AdaptiveStep, ExactStep, FixedStep, FuzzyStep, StepPolicy
-from mmagents.bus import Bus
-from mmagents.footsteps import Breakdown, Footsteps
-from mmagents.kinematics import Kinematics
-from mmagents.robot import Robot
-from mmagents.units import MM_PER_M
+from mmagents.agents.mobile_base import BASE_AGENT, MobileBaseAgent
+from mmagents.agents.policy import POLICIES, StepPolicy
+from mmagents.footsteps import Footsteps
+from mmagents.robot.kinematics import Kinematics
+from mmagents.robot.robot import Robot
+from mmagents.units import deg_to_rad, joint_to_si, mm_to_m
 
 
 @dataclass(frozen=True)
@@ -38,21 +38,15 @@ class Team:
 
 
 #: The largest step an adaptive angular footstep may take [rad].
-MAX_ANGULAR_STEP = math.radians(45.0)
+MAX_ANGULAR_STEP = deg_to_rad(45.0)
 
 
 def _policy(footsteps: Footsteps, step: float, angular: bool = False) -> StepPolicy:
     """The footstep policy of one agent, starting at ``step`` [rad or m]."""
-    if footsteps.policy == "fixed":
-        return FixedStep(step)
-    if footsteps.policy == "exact":
-        return ExactStep()
     maximum = step * footsteps.maximum
     if angular:
         maximum = max(step, min(maximum, MAX_ANGULAR_STEP))
-    if footsteps.policy == "fuzzy":
-        return FuzzyStep(step, step * footsteps.minimum, maximum)
-    return AdaptiveStep(step, step * footsteps.minimum, maximum)
+    return POLICIES[footsteps.policy].make(step, step * footsteps.minimum, maximum)
 
 
 def spawn_agents(
@@ -76,20 +70,20 @@ def spawn_agents(
         else:
             step = footsteps.per_agent.get(joint.name)
             if joint.kind == "prismatic":
-                policy = _policy(
-                    footsteps, (step or footsteps.prismatic or footsteps.joint) / MM_PER_M
-                )
+                size = step or footsteps.prismatic or footsteps.joint
+                policy = _policy(footsteps, joint_to_si(joint.kind, size))
             else:
-                policy = _policy(footsteps, math.radians(step or footsteps.joint), angular=True)
+                size = step or footsteps.joint
+                policy = _policy(footsteps, joint_to_si(joint.kind, size), angular=True)
             agents.append(JointAgent(joint, index, policy, Kinematics(robot), bus))
     if robot.base is not None:
         if breakdown.base:
             broken.append(BASE_AGENT)
         else:
-            translation = footsteps.per_agent.get(BASE_AGENT, footsteps.translation) / MM_PER_M
-            rotation = math.radians(footsteps.rotation)
+            translation = float(mm_to_m(footsteps.per_agent.get(BASE_AGENT, footsteps.translation)))
+            rotation = deg_to_rad(footsteps.rotation)
             agents.append(
-                BaseAgent(
+                MobileBaseAgent(
                     robot.base.joint_id,
                     robot.base.idx_q,
                     _policy(footsteps, translation),

@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from mmagents.agents.bus import Bus
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.policy import ExactStep, StepPolicy, parabola_vertex
+from mmagents.agents.protocol import Proposal
 from mmagents.agents.sweep import MIN_GAIN, rotate, slide_to, turn_to
-from mmagents.bus import Bus
-from mmagents.joints import JointInfo
-from mmagents.kinematics import Kinematics, set_joint
-from mmagents.protocol import Proposal
-from mmagents.state import State
+from mmagents.robot.joints import JointInfo, State
+from mmagents.robot.kinematics import Kinematics, set_joint
 
 UP, DOWN = "MoveUp", "MoveDown"
 
@@ -37,22 +36,14 @@ class JointAgent(ControlAgent):
         self.footstep = footstep
         self._continuous = joint.kind == "continuous"
 
-    def best_move(
-        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
-    ) -> Proposal | None:
-        """Try MoveUp then MoveDown; keep the better if it lowers f_Obj and stays in limits.
+    @property
+    def exact(self) -> bool:
+        """Whether its footstep is the exact policy."""
+        return self.footstep.exact
 
-        On a tie between the two, MoveUp is kept. When neither improves, an adaptive
-        footstep shrinks and the agent tries again, down to its smallest step. An exact
-        footstep instead moves to the minimum of f_Obj along the joint (:meth:`_nearest`).
-        """
-        q = q.copy()
-        if self.footstep.exact:
-            return self._nearest(state, q, f_obj, target)
-        while True:
-            proposal = self._try(state, q, f_obj, target, self.footstep.step)
-            if proposal is not None or not self.footstep.shrink():
-                return proposal
+    def shrink(self) -> bool:
+        """Shrink the footstep after a miss; False when it cannot."""
+        return self.footstep.shrink()
 
     def _try(
         self,
@@ -60,9 +51,12 @@ class JointAgent(ControlAgent):
         q: NDArray[np.float64],
         f_obj: float,
         target: tuple[float, float, float],
-        step: float,
     ) -> Proposal | None:
-        joint = self.joint
+        """MoveUp then MoveDown by the footstep; the better if it lowers f_Obj in limits.
+
+        On a tie between the two, MoveUp is kept.
+        """
+        joint, step = self.joint, self.footstep.step
         value = state.joints[self.index]
         best_move, best_value, best_distance = "", value, f_obj
         seen = {}

@@ -12,6 +12,8 @@ minimum of f_Obj along its axis.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Protocol
 
 MAX_RELAXATION = 1.9
@@ -250,3 +252,50 @@ class ExactStep(_Streak):
     def accepted(self, direction: int) -> None:
         """Count accepted moves in a row the same way."""
         self._count(direction)
+
+
+@dataclass(frozen=True)
+class PolicyKind:
+    """One footstep policy of the registry.
+
+    Attributes:
+        name: how users name it (``Footsteps(policy=...)``, ``--footsteps NAME``).
+        make: builds one agent's policy from its starting step, smallest and largest step
+            [rad or m].
+        sized: whether footsteps (J T R) size it; the exact policy sizes every move itself.
+        summary: one line for help texts.
+    """
+
+    name: str
+    make: Callable[[float, float, float], StepPolicy]
+    sized: bool
+    summary: str
+
+
+#: Every footstep policy, by name: the one place a new policy is added.
+POLICIES: dict[str, PolicyKind] = {
+    kind.name: kind
+    for kind in (
+        PolicyKind(
+            "fixed", lambda step, _lo, _hi: FixedStep(step), True, "the paper's fixed steps"
+        ),
+        PolicyKind(
+            "adaptive",
+            lambda step, lo, hi: AdaptiveStep(step, lo, hi),
+            True,
+            "steps grow on a streak and halve on a miss",
+        ),
+        PolicyKind(
+            "fuzzy",
+            lambda step, lo, hi: FuzzyStep(step, lo, hi),
+            True,
+            "adaptive, with the factors from fuzzy rules",
+        ),
+        PolicyKind(
+            "exact",
+            lambda _step, _lo, _hi: ExactStep(),
+            False,
+            "each agent moves to the minimum of f_Obj along its own axis",
+        ),
+    )
+}

@@ -2,63 +2,53 @@
 
 from __future__ import annotations
 
-import math
 import queue
 import time
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from enum import StrEnum
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from mmagents.bus import Bus
-from mmagents.kinematics import Kinematics
-from mmagents.protocol import Ack, CallForProposal, Failure, Inform, Message, Performative, Proposal
-from mmagents.state import State
+from mmagents.agents.bus import Bus
+from mmagents.agents.checks import confirms, malformed
+from mmagents.agents.protocol import (
+    Ack,
+    CallForProposal,
+    Failure,
+    Inform,
+    Message,
+    Performative,
+    Proposal,
+)
+from mmagents.robot.joints import State
+from mmagents.robot.kinematics import Kinematics
+from mmagents.solution import AgentFailure, Status
 
 SUPERVISOR = "supervisor"
 INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE
 REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
 ACCEPT, REJECT = Performative.ACCEPT_PROPOSAL, Performative.REJECT_PROPOSAL
-#: A round whose winner failed before its ACK: nothing moved, the round is run again.
-RETRY = object()
 CONVERSATION = "cnp-1"
 
 
-class Status(StrEnum):
-    """How a solve ended."""
-
-    REACHED = "reached"
-    NO_IMPROVING_MOVE = "no_improving_move"
-    ITERATION_LIMIT = "iteration_limit"
-    UNREACHABLE = "unreachable"
-
-    @property
-    def description(self) -> str:
-        """The supervisor's message to the operator, e.g. "target reached"."""
-        return {
-            "reached": "target reached",
-            "no_improving_move": "no improving move",
-            "iteration_limit": "iteration limit",
-            "unreachable": "target unreachable",
-        }[self.value]
-
-
-@dataclass(frozen=True)
-class AgentFailure:
-    """A Control agent the supervisor stopped talking to.
+class RoundResult(NamedTuple):
+    """How one contract-net round ended.
 
     Attributes:
-        agent: its name.
-        round: the contract-net round in which it failed (1-based).
-        reason: what went wrong: an exception, no answer in time, a malformed message.
+        winner: the accepted, verified and acknowledged proposal; None when no agent
+            proposed an improving move, or when the winner failed before its ACK.
+        q: the winner's state as a read-only configuration vector, shape (nq,), for the
+            next INFORM; None without a winner.
+        retry: the winner failed before its ACK: nothing moved, the round is run again
+            with the others.
     """
 
-    agent: str
-    round: int
-    reason: str
+    winner: Proposal | None
+    q: NDArray[np.float64] | None = None
+    retry: bool = False
 
 
 @dataclass(frozen=True)
@@ -86,7 +76,7 @@ class Supervisor:
         controls: what each agent drives: its joint's index in the state, or None for the base.
         bus: the message bus the agents are registered on.
         timeout: how long to wait for the answers of a round [s]; None waits for the bus to
-            deliver (right for :class:`~mmagents.bus.LocalBus`, which cannot hang).
+            deliver (right for :class:`~mmagents.agents.bus.LocalBus`, which cannot hang).
     """
 
     def __init__(
@@ -108,7 +98,6 @@ class Supervisor:
         self._timeout = timeout
         self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
         self._failures: list[AgentFailure] = []
-        self._winner_q: NDArray[np.float64] | None = None
         bus.register(self.name, self._inbox.put)
 
     def run(
@@ -144,15 +133,14 @@ class Supervisor:
         number = 0
         while f_obj >= epsilon and len(steps) < max_iterations:
             number += 1
-            best = self._round(number, Inform(state, f_obj, q), target)
-            if best is RETRY:
+            result = self._round(number, Inform(state, f_obj, q), target)
+            if result.retry:
                 continue
-            if best is None:
+            best = result.winner
+            if best is None or result.q is None:
                 status = Status.NO_IMPROVING_MOVE
                 break
-            assert isinstance(best, Proposal)
-            assert self._winner_q is not None  # set when the winner was verified
-            state, f_obj, q = best.state, best.distance, self._winner_q
+            state, f_obj, q = best.state, best.distance, result.q
             trajectory.append(state)
             steps.append((best.agent, best.move, best.distance))
             moves[best.agent] += 1
@@ -177,7 +165,10 @@ class Supervisor:
         q.flags.writeable = False
         return q
 
-    def _round(self, number: int, inform: Inform, target: tuple[float, float, float]) -> object:
+    def _round(
+        self, number: int, inform: Inform, target: tuple[float, float, float]
+    ) -> RoundResult:
+        """One round: INFORM (and CFP), collect, accept the best verified proposal, ACK."""
         send, name = self._bus.send, self.name
         for agent in self._active:
             send(Message(INFORM, name, agent, CONVERSATION, number, inform))
@@ -189,14 +180,16 @@ class Supervisor:
         proposals = []
         for message in replies:
             if message.performative is PROPOSE:
-                problem = self._check(message, inform)
+                own = self._controls.get(message.sender)
+                problem = malformed(message, inform, own, self._joints)
                 if problem:
                     self._fail(message.sender, number, problem)
                 else:
                     proposals.append(message.content)
-        best = self._verified_best(proposals, number, target)  # type: ignore[arg-type]
-        if best is None:
-            return None
+        verified = self._verified_best(proposals, number, target)  # type: ignore[arg-type]
+        if verified is None:
+            return RoundResult(None)
+        best, q = verified
         winner = best.agent
         send(Message(ACCEPT, name, winner, CONVERSATION, number))
         for agent in self._active:
@@ -205,61 +198,27 @@ class Supervisor:
         acks = self._collect(number, (ACK,), only=winner)
         ack = acks[0].content if acks else None
         if winner not in self._active:
-            return RETRY
+            return RoundResult(None, retry=True)
         if not (isinstance(ack, Ack) and ack.state == best.state):
             self._fail(winner, number, f"malformed ACK: {ack!r:.80}")
-            return RETRY
-        return best
+            return RoundResult(None, retry=True)
+        return RoundResult(best, q)
 
     def _verified_best(
         self, proposals: list[Proposal], number: int, target: tuple[float, float, float]
-    ) -> Proposal | None:
-        """The lowest proposal whose f_Obj the supervisor's own DKM confirms."""
+    ) -> tuple[Proposal, NDArray[np.float64]] | None:
+        """The lowest proposal whose f_Obj the supervisor's own DKM confirms, and its q."""
         for proposal in sorted(proposals, key=_distance):  # stable: ties keep agent order
             q = self._frozen_q(proposal.state)
             checked = self._kinematics.distance(q, target)
-            if abs(checked - proposal.distance) <= 1e-9 * (1.0 + checked):
-                self._winner_q = q  # the next INFORM's configuration vector
-                return proposal
+            if confirms(proposal, checked):
+                return proposal, q
             self._fail(
                 proposal.agent,
                 number,
                 f"proposed f_Obj {proposal.distance!r} but the DKM gives {checked!r}",
             )
         return None
-
-    def _check(self, message: Message, inform: Inform) -> str:
-        """Why a PROPOSE is malformed, or "" when it is well formed."""
-        proposal, state = message.content, inform.state
-        if not isinstance(proposal, Proposal) or proposal.agent != message.sender:
-            return f"malformed PROPOSE content: {proposal!r:.80}"
-        if not (isinstance(proposal.distance, float) and math.isfinite(proposal.distance)):
-            return f"proposed f_Obj is not a finite number: {proposal.distance!r:.40}"
-        if not proposal.distance < inform.f_obj:
-            return "proposed a move that does not lower f_Obj"
-        moved = proposal.state
-        if not isinstance(moved, State) or len(moved.joints) != len(state.joints):
-            return f"proposed a malformed state: {moved!r:.80}"
-        own = self._controls.get(message.sender)
-        if own is None:
-            others_still = moved.joints == state.joints
-        else:
-            others_still = (
-                moved.base == state.base
-                and moved.joints[:own] == state.joints[:own]
-                and moved.joints[own + 1 :] == state.joints[own + 1 :]
-            )
-        if not others_still:
-            return "proposed to move what another agent drives"
-        if own is not None and not self._joints[own].within_limits(moved.joints[own]):
-            return "proposed a joint value outside its limits"
-        if own is None and not (
-            moved.base is not None
-            and len(moved.base) == 3
-            and all(math.isfinite(v) for v in moved.base)
-        ):
-            return f"proposed a malformed base: {moved.base!r:.80}"
-        return ""
 
     def _collect(
         self, number: int, expected: tuple[Performative, ...], only: str | None = None

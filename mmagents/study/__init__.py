@@ -1,6 +1,7 @@
 """The paper's footstep study (its §3.1-3.2), runnable locally or on a Dask cluster."""
 
 from mmagents.study.grid import Cell, RobotSpec, StudyConfig, TaskSpec, load_config
+from mmagents.study.outputs import StudyOutputs, write_outputs
 from mmagents.study.ranking import (
     ClassTable,
     Selection,
@@ -19,6 +20,7 @@ __all__ = [
     "RobotSpec",
     "Selection",
     "StudyConfig",
+    "StudyOutputs",
     "TaskSpec",
     "best_counts",
     "build_tables",
@@ -29,5 +31,6 @@ __all__ = [
     "report",
     "run_study",
     "select",
+    "write_outputs",
     "write_results",
 ]

@@ -11,14 +11,12 @@ from pathlib import Path
 from typing import Any
 
 from mmagents.errors import InvalidInput
-from mmagents.footsteps import BREAKDOWN_PRESETS
-from mmagents.robot import Robot
-from mmagents.tasks import PAPER_TASKS
+from mmagents.paper import BREAKDOWN_PRESETS, PAPER_CASES, PAPER_TASKS
+from mmagents.robot.robot import Robot
 
 #: The paper's footstep set (its §3.2): {1, 5, 10} for every footstep.
 PAPER_FOOTSTEP_SET = (1.0, 5.0, 10.0)
 #: The paper's breakdown cases, in its order.
-PAPER_CASES = ("none", "joints_3_4", "base")
 
 
 @dataclass(frozen=True)
@@ -205,7 +203,7 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
 
 def check_tasks(config: StudyConfig, robot: Robot, cases: Sequence[str] | None = None) -> None:
     """Fail early, in the calling process, on a task or case the robot cannot take."""
-    from mmagents.footsteps import Breakdown
+    from mmagents.agents.breakdown import Breakdown
 
     for task in config.tasks:
         robot.state(task.configuration, task.base if robot.base else None)

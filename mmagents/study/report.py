@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from mmagents.study.paper_tables import PAPER_TABLES, PAPER_TOTALS
+from mmagents.paper import PAPER_TABLE6_ITERATIONS, PAPER_TABLES, PAPER_TOTALS
 from mmagents.study.ranking import (
     RANKED_CASES,
     ClassTable,
@@ -15,7 +15,6 @@ from mmagents.study.ranking import (
     task_names,
 )
 from mmagents.study.runner import CellResult
-from mmagents.tasks import PAPER_TABLE6_ITERATIONS
 
 TITLES = {
     "joint": ("Table 3", "Joint footstep"),

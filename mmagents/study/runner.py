@@ -11,7 +11,7 @@ from pathlib import Path
 
 from mmagents.errors import InvalidInput
 from mmagents.files import atomic_write
-from mmagents.robot import Robot
+from mmagents.robot.robot import Robot
 from mmagents.solve import solve
 from mmagents.study.grid import Cell, RobotSpec, StudyConfig, check_tasks
 
@@ -189,14 +189,12 @@ def _execute_dask(config: StudyConfig, cells: list[Cell], scheduler: str) -> Ite
         from distributed import as_completed as dask_completed
     except ImportError:
         raise InvalidInput(
-            "--scheduler", scheduler, "Dask installed: pip install 'mmagents[dask]'"
+            "scheduler", scheduler, "Dask installed: pip install 'mmagents[dask]'"
         ) from None
     try:
         client = Client(scheduler, timeout=10)
     except (OSError, TimeoutError) as exc:
-        raise InvalidInput(
-            "--scheduler", scheduler, f"a reachable Dask scheduler ({exc})"
-        ) from None
+        raise InvalidInput("scheduler", scheduler, f"a reachable Dask scheduler ({exc})") from None
     with client:
         futures = client.map(run_cell, [config] * len(cells), cells, pure=False)
         for future in dask_completed(futures):

@@ -22,11 +22,11 @@ from numpy.typing import ArrayLike
 
 from mmagents.errors import MMAgentsError
 from mmagents.files import atomic_write
-from mmagents.geometry import visual_model
-from mmagents.robot import Robot
+from mmagents.robot.joints import State
+from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
-from mmagents.state import State
-from mmagents.units import mm_to_m
+from mmagents.units import m_to_mm, mm_to_m
+from mmagents.viz.meshes import visual_model
 
 INSTALL_HINT = "pip install 'mmagents[viz]'"
 #: Most frames an animation gets; longer solves are subsampled evenly.
@@ -51,8 +51,8 @@ def _meshcat() -> Any:
     return meshcat
 
 
-#: The module that runs meshcat's server (see :mod:`mmagents._meshcat_server`).
-SERVER_MODULE = "mmagents._meshcat_server"
+#: The module that runs meshcat's server (see :mod:`mmagents.viz._server`).
+SERVER_MODULE = "mmagents.viz._server"
 
 
 def _start_server(timeout_s: float = 30.0) -> tuple[subprocess.Popen[bytes], str]:
@@ -157,7 +157,7 @@ class Viewer:
         picks = np.unique(
             np.linspace(0, len(states) - 1, min(len(states), MAX_FRAMES)).round().astype(int)
         )
-        effector = [1000 * self.robot.effector(s) for s in states]
+        effector = [m_to_mm(self.robot.effector(s)) for s in states]
         self.show_target(target)
         self.show_path(effector)
         animation = self._meshcat.animation.Animation(default_framerate=fps)
@@ -205,8 +205,8 @@ class Viewer:
             nearest: the camera stays at least this far from the centre [m].
         """
         tf = self._meshcat.transformations
-        everything = (
-            np.vstack([np.asarray(points_mm, dtype=float).reshape(-1, 3), [[0.0, 0.0, 0.0]]]) / 1000
+        everything = mm_to_m(
+            np.vstack([np.asarray(points_mm, dtype=float).reshape(-1, 3), [[0.0, 0.0, 0.0]]])
         )
         centre = (everything.min(axis=0) + everything.max(axis=0)) / 2
         span = float(np.max(everything.max(axis=0) - everything.min(axis=0)))

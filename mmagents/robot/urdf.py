@@ -7,7 +7,7 @@ asked to validate it, so the error names the problem.
 URDF files come from anywhere, so the parse is closed: no DTD is loaded and none may be
 declared (so no entity is ever expanded or resolved), nothing is fetched from the network,
 and files over 10 MB or 200,000 elements are refused. Only this one file is read; meshes,
-read only for display, are vetted by :mod:`mmagents.geometry`.
+read only for display, are vetted by :mod:`mmagents.viz.meshes`.
 """
 
 from __future__ import annotations

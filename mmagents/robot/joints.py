@@ -1,10 +1,14 @@
-"""What mmagents knows of each joint of a Pinocchio model: kind, place in q, limits."""
+"""Joints and state: what mmagents knows of each joint of a Pinocchio model, and the State.
+
+A :class:`State` is where the robot is (base situation and joint values, in SI); the
+joint records say, for each joint of the model, its kind, place in q and limits.
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -60,6 +64,42 @@ class BaseInfo:
     joint_id: int
     idx_q: int
     added: bool
+
+
+class State(NamedTuple):
+    """Where the robot is: immutable, so it can travel in messages.
+
+    Attributes:
+        base: the mobile base (x [m], y [m], theta [rad]) on the floor, or None for a robot
+            without a planar base.
+        joints: one value per actuated joint, in the robot's joint order: [rad] for revolute
+            and continuous joints, [m] for prismatic ones.
+    """
+
+    base: tuple[float, float, float] | None
+    joints: tuple[float, ...]
+
+    def with_joint(self, index: int, value: float) -> State:
+        """This state with joint ``index`` (0-based) set to ``value`` [rad or m]."""
+        joints = self.joints
+        return State(self.base, (*joints[:index], value, *joints[index + 1 :]))
+
+    def with_base(self, base: tuple[float, float, float]) -> State:
+        """This state with the base moved to ``base`` (x [m], y [m], theta [rad])."""
+        return State(base, self.joints)
+
+
+@dataclass(frozen=True)
+class PassiveJoint:
+    """A joint of the model that no agent drives; it stays at its neutral value.
+
+    Attributes:
+        name: the joint's name.
+        reason: why it is not driven (its type, or "mimic").
+    """
+
+    name: str
+    reason: str
 
 
 def joint_kind(joint: pin.JointModel) -> str:

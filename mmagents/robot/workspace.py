@@ -18,8 +18,8 @@ import weakref
 
 import numpy as np
 
-from mmagents.kinematics import Kinematics, set_joint
-from mmagents.robot import Robot
+from mmagents.robot.kinematics import Kinematics, set_joint
+from mmagents.robot.robot import Robot
 
 SAMPLES = 1024
 STARTS = 3

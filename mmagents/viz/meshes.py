@@ -25,7 +25,7 @@ from pathlib import Path
 import pinocchio as pin
 from lxml import etree
 
-from mmagents.robot import Robot
+from mmagents.robot.robot import Robot
 
 #: Largest mesh file read [bytes].
 MAX_MESH_BYTES = 200_000_000

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import cast
 
@@ -12,27 +10,21 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from mmagents.configuration import set_base
 from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
-from mmagents.frames import default_ee_frame
-from mmagents.joints import BaseInfo, JointInfo, JointKind, joint_info, joint_kind
+from mmagents.robot.frames import default_ee_frame
+from mmagents.robot.joints import (
+    BaseInfo,
+    JointInfo,
+    JointKind,
+    PassiveJoint,
+    State,
+    joint_info,
+    joint_kind,
+)
+from mmagents.robot.kinematics import StateMap, effector_position
+from mmagents.robot.urdf import read_urdf
 from mmagents.robots import bundled_names, bundled_path
-from mmagents.state import State
 from mmagents.units import base_from_si, base_to_si, joint_from_si, joint_to_si, m_to_mm, mm_to_m
-from mmagents.urdf import read_urdf
-
-
-@dataclass(frozen=True)
-class PassiveJoint:
-    """A joint of the model that no agent drives; it stays at its neutral value.
-
-    Attributes:
-        name: the joint's name.
-        reason: why it is not driven (its type, or "mimic").
-    """
-
-    name: str
-    reason: str
 
 
 class Robot:
@@ -79,11 +71,7 @@ class Robot:
         if not model.existFrame(self.ee_frame):
             raise FrameNotFound(self.ee_frame, name, self.frame_names)
         self.ee_frame_id = int(model.getFrameId(self.ee_frame))
-        # Where each joint value goes in q: plain joints one coordinate, continuous two.
-        self._plain = [i for i, j in enumerate(self.joints) if j.kind != "continuous"]
-        self._plain_q = np.array([self.joints[i].idx_q for i in self._plain], dtype=int)
-        self._round = [i for i, j in enumerate(self.joints) if j.kind == "continuous"]
-        self._round_q = np.array([self.joints[i].idx_q for i in self._round], dtype=int)
+        self.state_map = StateMap(self.joints, self.base, self._neutral)
 
     # --- construction -------------------------------------------------------------
 
@@ -102,7 +90,7 @@ class Robot:
             path: the URDF file.
             mobile_base: put a planar base (x, y, theta on the floor) under the robot's root.
             ee_frame: the end-effector frame; default the arm's tool-like frame
-                (:func:`mmagents.frames.default_ee_frame`).
+                (:func:`mmagents.robot.frames.default_ee_frame`).
             name: a display name; default the URDF's robot name.
 
         Raises:
@@ -245,18 +233,7 @@ class Robot:
 
     def state_from_q(self, q: ArrayLike) -> State:
         """The State of a Pinocchio configuration vector q, shape (nq,)."""
-        q = np.asarray(q, dtype=float)
-        joints = []
-        for joint in self.joints:
-            if joint.kind == "continuous":
-                joints.append(math.atan2(q[joint.idx_q + 1], q[joint.idx_q]))
-            else:
-                joints.append(float(q[joint.idx_q]))
-        base = None
-        if self.base is not None:
-            i = self.base.idx_q
-            base = (float(q[i]), float(q[i + 1]), math.atan2(q[i + 3], q[i + 2]))
-        return State(base, tuple(joints))
+        return self.state_map.state(q)
 
     def configuration_deg(self, state: State) -> tuple[float, ...]:
         """The state's joint values in paper units: [deg], or [mm] for prismatic joints."""
@@ -273,17 +250,7 @@ class Robot:
 
     def q(self, state: State) -> NDArray[np.float64]:
         """The Pinocchio configuration vector of a state, shape (nq,)."""
-        q = self._neutral.copy()
-        values = state.joints
-        if self._plain:
-            q[self._plain_q] = [values[i] for i in self._plain]
-        if self._round:
-            angles = np.array([values[i] for i in self._round])
-            q[self._round_q] = np.cos(angles)
-            q[self._round_q + 1] = np.sin(angles)
-        if self.base is not None and state.base is not None:
-            set_base(q, self.base.idx_q, state.base)
-        return q
+        return self.state_map.q(state)
 
     # --- the direct kinematic model ---------------------------------------------------
 
@@ -295,8 +262,7 @@ class Robot:
             data: a Pinocchio data buffer to compute in; default the robot's own.
         """
         data = self._data if data is None else data
-        pin.forwardKinematics(self.model, data, self.q(state))
-        return pin.updateFramePlacement(self.model, data, self.ee_frame_id).translation.copy()
+        return effector_position(self.model, data, self.ee_frame_id, self.q(state)).copy()
 
     def dkm(
         self, base: ArrayLike | None = None, configuration: ArrayLike | None = None

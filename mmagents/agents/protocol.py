@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from mmagents.state import State
+from mmagents.robot.joints import State
 
 
 class Performative(StrEnum):

@@ -12,10 +12,10 @@ import math
 import time
 from dataclasses import dataclass
 
+from mmagents.agents.bus import Bus
 from mmagents.agents.control import ControlAgent
-from mmagents.bus import Bus
+from mmagents.agents.protocol import Message, Performative, Proposal
 from mmagents.errors import InvalidInput
-from mmagents.protocol import Message, Performative, Proposal
 
 KINDS = ("raise", "hang", "garble")
 

@@ -18,7 +18,7 @@ from collections import Counter, deque
 from collections.abc import Callable
 from typing import Protocol
 
-from mmagents.protocol import Message, Performative
+from mmagents.agents.protocol import Message, Performative
 
 Handler = Callable[[Message], None]
 

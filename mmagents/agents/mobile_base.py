@@ -8,20 +8,20 @@ from math import cos, sin
 import numpy as np
 from numpy.typing import NDArray
 
+from mmagents.agents.bus import Bus
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.policy import StepPolicy, parabola_vertex
+from mmagents.agents.protocol import Proposal
 from mmagents.agents.sweep import MIN_GAIN, slide_to, turn_to
-from mmagents.bus import Bus
-from mmagents.kinematics import Kinematics, set_base
-from mmagents.protocol import Proposal
-from mmagents.state import State
+from mmagents.robot.joints import State
+from mmagents.robot.kinematics import Kinematics, set_base
 
 #: The agent's name on the bus.
 BASE_AGENT = "base"
 FORWARD, BACKWARD, RIGHT, LEFT = "MoveForward", "MoveBackward", "TurnRight", "TurnLeft"
 
 
-class BaseAgent(ControlAgent):
+class MobileBaseAgent(ControlAgent):
     """Drives a differential-drive base: forward/backward along its heading, turn in place.
 
     Args:
@@ -49,25 +49,15 @@ class BaseAgent(ControlAgent):
         self.translation = translation
         self.rotation = rotation
 
-    def best_move(
-        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
-    ) -> Proposal | None:
-        """Try MoveForward, MoveBackward, TurnRight, TurnLeft; keep the best improving one.
+    @property
+    def exact(self) -> bool:
+        """Whether its footsteps are the exact policy."""
+        return self.translation.exact
 
-        On ties the earlier move in that order is kept. When none improves, adaptive
-        footsteps shrink and the agent tries again, down to their smallest steps. Exact
-        footsteps instead drive or turn to the minimum of f_Obj (:meth:`_nearest`).
-        """
-        q = q.copy()
-        if self.translation.exact:
-            return self._nearest(state, q, f_obj, target)
-        while True:
-            proposal = self._try(state, q, f_obj, target)
-            if proposal is not None:
-                return proposal
-            shrunk_translation = self.translation.shrink()
-            if not (self.rotation.shrink() or shrunk_translation):
-                return None
+    def shrink(self) -> bool:
+        """Shrink both footsteps after a miss; False when neither can."""
+        shrunk_translation = self.translation.shrink()
+        return self.rotation.shrink() or shrunk_translation
 
     def _try(
         self,
@@ -76,6 +66,10 @@ class BaseAgent(ControlAgent):
         f_obj: float,
         target: tuple[float, float, float],
     ) -> Proposal | None:
+        """MoveForward, MoveBackward, TurnRight, TurnLeft: the best improving one.
+
+        On ties the earlier move in that order is kept.
+        """
         assert state.base is not None  # a base agent is only spawned for a robot with a base
         x, y, theta = state.base
         step = self.translation.step

@@ -2,7 +2,7 @@
 
 meshcat's own server puts its URL on 127.0.0.1 but lets Tornado listen on every interface;
 this entry point pins the listening address. :class:`mmagents.viz.Viewer` runs it as
-``python -m mmagents._meshcat_server``.
+``python -m mmagents.viz._server``.
 """
 
 from __future__ import annotations

@@ -1,0 +1,51 @@
+"""Breakdowns: the agents declared broken for a solve, which never move (the paper's §3.2)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+from mmagents.errors import InvalidInput, JointNotFound
+from mmagents.paper import BASE, BREAKDOWN_PRESETS
+from mmagents.robot.robot import Robot
+
+
+@dataclass(frozen=True)
+class Breakdown:
+    """Which agents are broken: their joints (by name) and whether the base is."""
+
+    joints: frozenset[str] = frozenset()
+    base: bool = False
+
+    @classmethod
+    def parse(cls, robot: Robot, broken: Iterable[str | int] | str | None) -> Breakdown:
+        """Resolve joint names, 1-based joint indices, "base", or a preset name.
+
+        Raises:
+            JointNotFound: an item names no actuated joint of the robot.
+            InvalidInput: "base" is given for a robot without a planar base.
+        """
+        if broken is None:
+            return cls()
+        if isinstance(broken, str):
+            items: tuple[str | int, ...] = BREAKDOWN_PRESETS.get(broken, (broken,))
+        else:
+            items = tuple(broken)
+        names = robot.joint_names
+        joints: set[str] = set()
+        base = False
+        for item in items:
+            text = str(item).strip()
+            if text == BASE:
+                if robot.base is None:
+                    raise InvalidInput(
+                        "broken", text, f"joint names or indices: {robot.name} has no base"
+                    )
+                base = True
+            elif text in names:
+                joints.add(text)
+            elif text.isdigit() and 1 <= int(text) <= len(names):
+                joints.add(names[int(text) - 1])
+            else:
+                raise JointNotFound(text, robot.name, names)
+        return cls(frozenset(joints), base)

@@ -1,0 +1,65 @@
+"""How the Supervisory agent vets a proposal before it accepts it.
+
+A proposal must be well formed (:func:`malformed`): its own agent's, finite, lower than the
+round's f_Obj, moving only what the sender drives and within its limits. Then the
+supervisor recomputes its f_Obj with its own DKM (:func:`confirms`). A proposal that fails
+either marks its agent failed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from mmagents.agents.protocol import Inform, Message, Proposal
+from mmagents.robot.joints import JointInfo, State
+
+#: How far a proposal's f_Obj may differ from the supervisor's own DKM, relative to (1 + f_Obj).
+DKM_TOLERANCE = 1e-9
+
+
+def malformed(
+    message: Message, inform: Inform, own: int | None, joints: Sequence[JointInfo]
+) -> str:
+    """Why a PROPOSE is malformed, or "" when it is well formed.
+
+    Args:
+        message: the PROPOSE.
+        inform: this round's INFORM, whose state the proposal must start from.
+        own: what the sender drives: its joint's index in the state, or None for the base.
+        joints: the robot's actuated joints (their limits).
+    """
+    proposal, state = message.content, inform.state
+    if not isinstance(proposal, Proposal) or proposal.agent != message.sender:
+        return f"malformed PROPOSE content: {proposal!r:.80}"
+    if not (isinstance(proposal.distance, float) and math.isfinite(proposal.distance)):
+        return f"proposed f_Obj is not a finite number: {proposal.distance!r:.40}"
+    if not proposal.distance < inform.f_obj:
+        return "proposed a move that does not lower f_Obj"
+    moved = proposal.state
+    if not isinstance(moved, State) or len(moved.joints) != len(state.joints):
+        return f"proposed a malformed state: {moved!r:.80}"
+    if own is None:
+        others_still = moved.joints == state.joints
+    else:
+        others_still = (
+            moved.base == state.base
+            and moved.joints[:own] == state.joints[:own]
+            and moved.joints[own + 1 :] == state.joints[own + 1 :]
+        )
+    if not others_still:
+        return "proposed to move what another agent drives"
+    if own is not None and not joints[own].within_limits(moved.joints[own]):
+        return "proposed a joint value outside its limits"
+    if own is None and not (
+        moved.base is not None
+        and len(moved.base) == 3
+        and all(math.isfinite(v) for v in moved.base)
+    ):
+        return f"proposed a malformed base: {moved.base!r:.80}"
+    return ""
+
+
+def confirms(proposal: Proposal, checked: float) -> bool:
+    """Whether the supervisor's own f_Obj ``checked`` [m] confirms the proposal's."""
+    return abs(checked - proposal.distance) <= DKM_TOLERANCE * (1.0 + checked)

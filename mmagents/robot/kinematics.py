@@ -1,0 +1,141 @@
+"""The one State <-> q mapping and the one forward-kinematics routine (the paper's DKM).
+
+:class:`StateMap` turns a :class:`State` into Pinocchio's configuration vector q and back;
+:func:`effector_position` runs forward kinematics to the end-effector frame. Everything
+else calls these. :class:`Kinematics` is one agent's DKM evaluator, with its own Pinocchio
+data buffer, so no two agents share mutable state.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from mmagents.robot.joints import BaseInfo, JointInfo, State
+
+if TYPE_CHECKING:
+    from mmagents.robot.robot import Robot
+
+_forward_kinematics = pin.forwardKinematics
+_frame_placement = pin.updateFramePlacement
+_dist = math.dist
+
+
+def set_base(q: NDArray[np.float64], idx_q: int, base: tuple[float, float, float]) -> None:
+    """Write a base (x [m], y [m], theta [rad]) into a planar joint's four coordinates of q."""
+    x, y, theta = base
+    q[idx_q] = x
+    q[idx_q + 1] = y
+    q[idx_q + 2] = math.cos(theta)
+    q[idx_q + 3] = math.sin(theta)
+
+
+def set_joint(q: NDArray[np.float64], idx_q: int, continuous: bool, value: float) -> None:
+    """Write one joint value [rad or m] into q (cos and sin for a continuous joint)."""
+    if continuous:
+        q[idx_q] = math.cos(value)
+        q[idx_q + 1] = math.sin(value)
+    else:
+        q[idx_q] = value
+
+
+class StateMap:
+    """Where each value of a :class:`State` sits in Pinocchio's q, shape (nq,).
+
+    Args:
+        joints: the actuated joints, in the State's order.
+        base: the planar base joint, or None.
+        neutral: q for the joints the State does not hold (Pinocchio's neutral).
+    """
+
+    def __init__(
+        self, joints: Sequence[JointInfo], base: BaseInfo | None, neutral: NDArray[np.float64]
+    ) -> None:
+        self.joints = tuple(joints)
+        self.base = base
+        self.neutral = neutral
+        # Plain joints take one coordinate of q, continuous ones two (cos, sin).
+        self._plain = [i for i, j in enumerate(self.joints) if j.kind != "continuous"]
+        self._plain_q = np.array([self.joints[i].idx_q for i in self._plain], dtype=int)
+        self._round = [i for i, j in enumerate(self.joints) if j.kind == "continuous"]
+        self._round_q = np.array([self.joints[i].idx_q for i in self._round], dtype=int)
+
+    def q(self, state: State) -> NDArray[np.float64]:
+        """A fresh configuration vector for ``state``, shape (nq,)."""
+        q = self.neutral.copy()
+        values = state.joints
+        if self._plain:
+            q[self._plain_q] = [values[i] for i in self._plain]
+        if self._round:
+            angles = np.array([values[i] for i in self._round])
+            q[self._round_q] = np.cos(angles)
+            q[self._round_q + 1] = np.sin(angles)
+        if self.base is not None and state.base is not None:
+            set_base(q, self.base.idx_q, state.base)
+        return q
+
+    def state(self, q: ArrayLike) -> State:
+        """The State of a configuration vector q, shape (nq,)."""
+        q = np.asarray(q, dtype=float)
+        joints = []
+        for joint in self.joints:
+            if joint.kind == "continuous":
+                joints.append(math.atan2(q[joint.idx_q + 1], q[joint.idx_q]))
+            else:
+                joints.append(float(q[joint.idx_q]))
+        base = None
+        if self.base is not None:
+            i = self.base.idx_q
+            base = (float(q[i]), float(q[i + 1]), math.atan2(q[i + 3], q[i + 2]))
+        return State(base, tuple(joints))
+
+
+def effector_position(
+    model: pin.Model, data: pin.Data, frame_id: int, q: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Forward kinematics: frame ``frame_id``'s world position [m] at q, shape (3,).
+
+    The result is a view into ``data``: copy it to keep it past the next call.
+    """
+    _forward_kinematics(model, data, q)
+    return _frame_placement(model, data, frame_id).translation
+
+
+class Kinematics:
+    """The DKM of one robot, for one agent."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._frame = robot.ee_frame_id
+
+    def q(self, state: State) -> NDArray[np.float64]:
+        """A fresh configuration vector for ``state``, shape (nq,)."""
+        return self.robot.q(state)
+
+    def effector(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """End-effector position [m] at configuration ``q``, shape (3,)."""
+        return effector_position(self._model, self._data, self._frame, q)
+
+    def joint_frame(
+        self, q: NDArray[np.float64], joint_id: int
+    ) -> tuple[list[list[float]], list[float], list[float]]:
+        """Joint ``joint_id``'s frame and the effector's position at ``q``.
+
+        Returns:
+            The frame's rotation matrix (rows) and origin [m], and the effector [m], all in
+            the world frame.
+        """
+        effector = effector_position(self._model, self._data, self._frame, q).tolist()
+        placement = self._data.oMi[joint_id]
+        return placement.rotation.tolist(), placement.translation.tolist(), effector
+
+    def distance(self, q: NDArray[np.float64], target: Sequence[float]) -> float:
+        """f_Obj at ``q``: effector-to-target distance [m]."""
+        return _dist(effector_position(self._model, self._data, self._frame, q).tolist(), target)
