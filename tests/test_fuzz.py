@@ -121,7 +121,7 @@ def test_cli_never_shows_a_traceback(tokens: list[str]) -> None:
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         code = run(argv)
-    assert code in (0, 1, 2), (argv, code)
+    assert code in (0, 2, 3), (argv, code)  # ran, bad input, unreachable; never 1 (internal)
     assert "Traceback" not in out.getvalue() + err.getvalue()
     if code == 2:
         lines = err.getvalue().strip().splitlines()

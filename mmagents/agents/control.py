@@ -22,6 +22,10 @@ REJECT = Performative.REJECT_PROPOSAL
 ACK = Performative.ACK
 FAILURE = Performative.FAILURE
 
+#: A configuration vector q, shape (nq,), and a target (x, y, z) [m].
+Vector = NDArray[np.float64]
+Target = tuple[float, float, float]
+
 
 class ControlAgent(ABC):
     """A Control agent of the paper (§2.2): it drives one mechanical subset of the robot.
@@ -49,9 +53,7 @@ class ControlAgent(ABC):
         }
         bus.register(name, self.receive)
 
-    def best_move(
-        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
-    ) -> Proposal | None:
+    def best_move(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
         """The best virtual move that improves on ``f_obj`` [m], or None if none does.
 
         With fixed or adaptive footsteps the agent tries its elementary moves
@@ -83,15 +85,11 @@ class ControlAgent(ABC):
         """Shrink the agent's footsteps after a miss; False when they cannot shrink."""
 
     @abstractmethod
-    def _try(
-        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
-    ) -> Proposal | None:
+    def _try(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
         """The best of the agent's elementary moves by its footsteps, if it improves."""
 
     @abstractmethod
-    def _nearest(
-        self, state: State, q: NDArray[np.float64], f_obj: float, target: tuple[float, float, float]
-    ) -> Proposal | None:
+    def _nearest(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
         """The exact policy's move to the minimum of f_Obj along the agent's axis, if any."""
 
     def accepted(self, proposal: Proposal) -> None:  # noqa: B027  (a hook; most agents keep it)

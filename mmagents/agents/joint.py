@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
-
 from mmagents.agents.bus import Bus
-from mmagents.agents.control import ControlAgent
+from mmagents.agents.control import ControlAgent, Target, Vector
 from mmagents.agents.policy import ExactStep, StepPolicy, parabola_vertex
 from mmagents.agents.protocol import Proposal
 from mmagents.agents.sweep import MIN_GAIN, rotate, slide_to, turn_to
@@ -45,13 +42,7 @@ class JointAgent(ControlAgent):
         """Shrink the footstep after a miss; False when it cannot."""
         return self.footstep.shrink()
 
-    def _try(
-        self,
-        state: State,
-        q: NDArray[np.float64],
-        f_obj: float,
-        target: tuple[float, float, float],
-    ) -> Proposal | None:
+    def _try(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
         """MoveUp then MoveDown by the footstep; the better if it lowers f_Obj in limits.
 
         On a tie between the two, MoveUp is kept.
@@ -83,13 +74,7 @@ class JointAgent(ControlAgent):
             self.name, best_move, best_distance, state.with_joint(self.index, best_value)
         )
 
-    def _nearest(
-        self,
-        state: State,
-        q: NDArray[np.float64],
-        f_obj: float,
-        target: tuple[float, float, float],
-    ) -> Proposal | None:
+    def _nearest(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
         """The move to the point of the effector's sweep nearest the target (exact policy).
 
         When that point lies at or past a limit, only part of the way there (the policy's

@@ -5,11 +5,8 @@ from __future__ import annotations
 import math
 from math import cos, sin
 
-import numpy as np
-from numpy.typing import NDArray
-
 from mmagents.agents.bus import Bus
-from mmagents.agents.control import ControlAgent
+from mmagents.agents.control import ControlAgent, Target, Vector
 from mmagents.agents.policy import StepPolicy, parabola_vertex
 from mmagents.agents.protocol import Proposal
 from mmagents.agents.sweep import MIN_GAIN, slide_to, turn_to
@@ -59,13 +56,7 @@ class MobileBaseAgent(ControlAgent):
         shrunk_translation = self.translation.shrink()
         return self.rotation.shrink() or shrunk_translation
 
-    def _try(
-        self,
-        state: State,
-        q: NDArray[np.float64],
-        f_obj: float,
-        target: tuple[float, float, float],
-    ) -> Proposal | None:
+    def _try(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
         """MoveForward, MoveBackward, TurnRight, TurnLeft: the best improving one.
 
         On ties the earlier move in that order is kept.
@@ -115,13 +106,7 @@ class MobileBaseAgent(ControlAgent):
         set_base(q, self.idx_q, state.base)
         return Proposal(self.name, best[0], best_distance, state.with_base(best[1]))
 
-    def _nearest(
-        self,
-        state: State,
-        q: NDArray[np.float64],
-        f_obj: float,
-        target: tuple[float, float, float],
-    ) -> Proposal | None:
+    def _nearest(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
         """The better exact move, driving or turning, if it lowers f_Obj (exact policy).
 
         Driving slides the effector along the heading, to the point of that line nearest the
