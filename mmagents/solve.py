@@ -1,4 +1,4 @@
-"""``solve``: the whole method of the paper in one call."""
+"""``solve``: the whole method of the paper in one call; :class:`Solver` for many targets."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from mmagents.robot.robot import Robot, finite_vector
 from mmagents.robot.workspace import z_range
 from mmagents.solution import Solution, Step
 from mmagents.trace import message_record
-from mmagents.units import MM_PER_M, m_to_mm, mm_to_m
+from mmagents.units import MM_PER_M, point_from_si, point_to_si
 
 #: Default stopping threshold on f_Obj [mm].
 DEFAULT_EPSILON_MM = 1.0
@@ -47,6 +47,8 @@ def solve(
     progress: Callable[[int, float], None] | None = None,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
+
+    The agents are spawned for this one solve; :class:`Solver` keeps them for many.
 
     Args:
         robot: the robot, e.g. ``Robot.load("robuter_ulm")``.
@@ -77,78 +79,176 @@ def solve(
             :func:`warn_if_metres`).
     """
     started = time.perf_counter()
-    x, y, z = (float(v) for v in mm_to_m(finite_vector("target", target, size=3)))
-    target_m = (x, y, z)
-    steps_ = footsteps if isinstance(footsteps, Footsteps) else Footsteps.of(footsteps)
-    if not (isinstance(epsilon, int | float) and math.isfinite(epsilon) and epsilon > 0):
-        raise InvalidInput("epsilon", epsilon, "a finite number > 0 [mm]")
-    if (
-        isinstance(max_iterations, bool)
-        or not isinstance(max_iterations, int)
-        or max_iterations < 0
-    ):
-        raise InvalidInput("max_iterations", max_iterations, "a whole number >= 0")
-    breakdown = Breakdown.parse(robot, broken)
-    start = robot.state(configuration, base)
-    if round_timeout is not None and not (math.isfinite(round_timeout) and round_timeout > 0):
-        raise InvalidInput("round_timeout", round_timeout, "a finite number > 0 [s], or None")
-    if bus is not None:
-        local = bus
-    elif round_timeout is not None:
-        local = ThreadedBus(record=record_trace)
-    else:
-        local = LocalBus(record=record_trace)
-    team = spawn_agents(robot, steps_, local, breakdown)
-    names = tuple(agent.name for agent in team.agents)
-    for agent in team.agents:
-        if faults and agent.name in faults:
-            FaultyAgent(agent, faults[agent.name], local)
-    start_z = float(robot.effector(start)[2])
-    z_min, z_max = z_range(robot)
-    heights = (min(z_min, start_z), max(z_max, start_z))
-    warn_if_metres(target_m, heights)
-    supervisor = Supervisor(Kinematics(robot), heights, names, team.controls, local, round_timeout)
-    on_move = None
-    if progress is not None:
-        report = progress
+    target_m = _target_m(target)
+    with Solver(
+        robot,
+        footsteps=footsteps,
+        broken=broken,
+        record_trace=record_trace,
+        bus=bus,
+        round_timeout=round_timeout,
+        faults=faults,
+    ) as solver:
+        return solver._solve(
+            target_m, configuration, base, epsilon, max_iterations, progress, started
+        )
 
-        def on_move(iterations: int, f_obj: float) -> None:
-            report(iterations, f_obj * MM_PER_M)
 
-    try:
+class Solver:
+    """One robot's agents, spawned once, solving one target after another.
+
+    :func:`solve` makes one per call. Keep one to pay for the agents' setup once over many
+    targets (or use :func:`solve_many`); each :meth:`solve` starts from agents that have
+    forgotten the last one, so it returns what :func:`solve` returns for the same input::
+
+        with Solver(robot, footsteps=Footsteps(policy="exact")) as solver:
+            solutions = [solver.solve(target) for target in targets]
+
+    Args:
+        robot, footsteps, broken, record_trace, bus, round_timeout, faults: as for
+            :func:`solve`; they hold for every solve. A ``bus`` given is reset (counts,
+            trace) at each solve.
+
+    Raises:
+        MMAgentsError: on bad footsteps, breakdown or round timeout.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        footsteps: Footsteps | Iterable[float] = PAPER_FOOTSTEPS,
+        broken: Iterable[str | int] | str | None = None,
+        record_trace: bool = False,
+        bus: Bus | None = None,
+        round_timeout: float | None = None,
+        faults: Mapping[str, Fault] | None = None,
+    ) -> None:
+        steps = footsteps if isinstance(footsteps, Footsteps) else Footsteps.of(footsteps)
+        breakdown = Breakdown.parse(robot, broken)
+        if round_timeout is not None and not (
+            isinstance(round_timeout, int | float)
+            and math.isfinite(round_timeout)
+            and round_timeout > 0
+        ):
+            raise InvalidInput("round_timeout", round_timeout, "a finite number > 0 [s], or None")
+        self.robot = robot
+        self._round_timeout = round_timeout
+        self._own_bus = bus is None
+        if bus is not None:
+            self._bus = bus
+        elif round_timeout is not None:
+            self._bus = ThreadedBus(record=record_trace)
+        else:
+            self._bus = LocalBus(record=record_trace)
+        self._team = spawn_agents(robot, steps, self._bus, breakdown)
+        self._names = tuple(agent.name for agent in self._team.agents)
+        self._controls = self._team.controls
+        for agent in self._team.agents:
+            if faults and agent.name in faults:
+                FaultyAgent(agent, faults[agent.name], self._bus)
+        self._kinematics = Kinematics(robot)
+        self._z_range = z_range(robot)
+
+    def __enter__(self) -> Solver:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the agents' threads (on a threaded bus) and let go of them."""
+        if self._own_bus:
+            self._bus.close()
+
+    def solve(
+        self,
+        target: ArrayLike,
+        configuration: ArrayLike | None = None,
+        base: ArrayLike | None = None,
+        *,
+        epsilon: float = DEFAULT_EPSILON_MM,
+        max_iterations: int = DEFAULT_MAX_ITERATIONS,
+        progress: Callable[[int, float], None] | None = None,
+    ) -> Solution:
+        """Drive the effector to ``target``: :func:`solve`'s arguments of the same names."""
+        started = time.perf_counter()
+        return self._solve(
+            _target_m(target), configuration, base, epsilon, max_iterations, progress, started
+        )
+
+    def _solve(
+        self,
+        target_m: tuple[float, float, float],
+        configuration: ArrayLike | None,
+        base: ArrayLike | None,
+        epsilon: float,
+        max_iterations: int,
+        progress: Callable[[int, float], None] | None,
+        started: float,
+    ) -> Solution:
+        if not (isinstance(epsilon, int | float) and math.isfinite(epsilon) and epsilon > 0):
+            raise InvalidInput("epsilon", epsilon, "a finite number > 0 [mm]")
+        if (
+            isinstance(max_iterations, bool)
+            or not isinstance(max_iterations, int)
+            or max_iterations < 0
+        ):
+            raise InvalidInput("max_iterations", max_iterations, "a whole number >= 0")
+        robot, bus, team = self.robot, self._bus, self._team
+        start = robot.state(configuration, base)
+        start_z = float(robot.effector(start)[2])
+        z_min, z_max = self._z_range
+        heights = (min(z_min, start_z), max(z_max, start_z))
+        warn_if_metres(target_m, heights)
+        bus.reset()
+        team.reset()
+        supervisor = Supervisor(
+            self._kinematics, heights, self._names, self._controls, bus, self._round_timeout
+        )
+        on_move = None
+        if progress is not None:
+            report = progress
+
+            def on_move(iterations: int, f_obj: float) -> None:
+                report(iterations, f_obj * MM_PER_M)
+
         outcome = supervisor.run(start, target_m, epsilon / MM_PER_M, max_iterations, on_move)
-    finally:
-        if isinstance(local, ThreadedBus) and bus is None:
-            local.close()
-    effector = m_to_mm(robot.effector(outcome.state))
-    return Solution(
-        status=outcome.status,
-        f_obj_init_mm=outcome.f_obj_init * MM_PER_M,
-        f_obj_mm=outcome.f_obj * MM_PER_M,
-        iterations=len(outcome.steps),
-        moves=outcome.moves,
-        effector_mm=(float(effector[0]), float(effector[1]), float(effector[2])),
-        base=robot.base_paper(outcome.state),
-        configuration=robot.configuration_deg(outcome.state),
-        initial=start,
-        final=outcome.state,
-        trajectory=outcome.trajectory,
-        steps=tuple(Step(agent, move, f * MM_PER_M) for agent, move, f in outcome.steps),
-        message_counts={str(k): v for k, v in getattr(local, "counts", {}).items() if v},
-        agents=names,
-        broken=tuple(sorted(team.broken)),
-        idle=team.idle,
-        z_range_mm=(heights[0] * MM_PER_M, heights[1] * MM_PER_M),
-        epsilon_mm=float(epsilon),
-        failed=outcome.failures,
-        rounds=outcome.rounds,
-        wall_time_s=time.perf_counter() - started,
-        joint_names=robot.joint_names,
-        joint_units=tuple(j.unit for j in robot.joints),
-        trace=tuple(
-            message_record(i, m, robot.joints) for i, m in enumerate(getattr(local, "trace", ()), 1)
-        ),
-    )
+        effector = point_from_si(robot.effector(outcome.state).tolist())
+        return Solution(
+            status=outcome.status,
+            f_obj_init_mm=outcome.f_obj_init * MM_PER_M,
+            f_obj_mm=outcome.f_obj * MM_PER_M,
+            iterations=len(outcome.steps),
+            moves=outcome.moves,
+            effector_mm=effector,
+            base=robot.base_paper(outcome.state),
+            configuration=robot.configuration_deg(outcome.state),
+            initial=start,
+            final=outcome.state,
+            trajectory=outcome.trajectory,
+            steps=tuple(Step(agent, move, f * MM_PER_M) for agent, move, f in outcome.steps),
+            message_counts={str(k): v for k, v in getattr(bus, "counts", {}).items() if v},
+            agents=self._names,
+            broken=tuple(sorted(team.broken)),
+            idle=team.idle,
+            z_range_mm=(heights[0] * MM_PER_M, heights[1] * MM_PER_M),
+            epsilon_mm=float(epsilon),
+            failed=outcome.failures,
+            rounds=outcome.rounds,
+            wall_time_s=time.perf_counter() - started,
+            joint_names=robot.joint_names,
+            joint_units=tuple(j.unit for j in robot.joints),
+            trace=tuple(
+                message_record(i, m, robot.joints)
+                for i, m in enumerate(getattr(bus, "trace", ()), 1)
+            ),
+        )
+
+
+def _target_m(target: ArrayLike) -> tuple[float, float, float]:
+    """A target (x, y, z) [mm] in metres, checked."""
+    return point_to_si(finite_vector("target", target, size=3).tolist())
 
 
 #: A target nearer the robot's base than this fraction of its height range looks like metres.

@@ -30,6 +30,18 @@ def m_to_mm(value_m: ArrayLike) -> NDArray[np.float64]:
     return np.asarray(value_m, dtype=float) * MM_PER_M
 
 
+def point_to_si(point_mm: Sequence[float]) -> tuple[float, float, float]:
+    """A point (x, y, z) [mm] to metres, as plain floats."""
+    x, y, z = point_mm
+    return (x / MM_PER_M, y / MM_PER_M, z / MM_PER_M)
+
+
+def point_from_si(point_m: Sequence[float]) -> tuple[float, float, float]:
+    """A point (x, y, z) [m] to millimetres, as plain floats."""
+    x, y, z = point_m
+    return (x * MM_PER_M, y * MM_PER_M, z * MM_PER_M)
+
+
 def deg_to_rad(value_deg: float) -> float:
     """Degrees to radians."""
     return math.radians(value_deg)

@@ -12,7 +12,7 @@ from mmagents.agents.bus import LocalBus
 from mmagents.agents.joint import JointAgent
 from mmagents.agents.mobile_base import MobileBaseAgent
 from mmagents.agents.policy import ExactStep
-from mmagents.agents.sweep import slide_to, turn_to
+from mmagents.agents.sweep import bend, slid, slide_to, turn_to, turned
 from mmagents.robot.kinematics import Kinematics
 from tests.conftest import THIRD_PARTY, third_party_path
 
@@ -31,6 +31,15 @@ def _rodrigues(axis: np.ndarray, origin: np.ndarray, point: np.ndarray, angle: n
     )
 
 
+def _circle(axis, origin, effector, target):
+    """The (offset, velocity, bend) of a turn about ``axis`` through ``origin``."""
+    axis, origin, effector, target = (
+        np.asarray(v, dtype=float) for v in (axis, origin, effector, target)
+    )
+    velocity = np.cross(axis, effector - origin)
+    return (effector - target).tolist(), velocity.tolist(), bend(axis.tolist(), velocity.tolist())
+
+
 def test_turn_to_is_the_nearest_point_of_the_circle() -> None:
     rng = np.random.default_rng(3)
     for _ in range(300):
@@ -38,45 +47,52 @@ def test_turn_to_is_the_nearest_point_of_the_circle() -> None:
         axis /= np.linalg.norm(axis)
         origin, effector, target = rng.normal(size=(3, 3))
         lower, upper = -rng.uniform(0, 7), rng.uniform(0, 7)
-        turn = turn_to(
-            axis.tolist(), origin.tolist(), effector.tolist(), target.tolist(), lower, upper
-        )
+        circle = _circle(axis, origin, effector, target)
+        turn = turn_to(*circle, lower, upper)
         assert lower <= turn <= upper
         grid = np.linspace(lower, upper, 40_001)
         swept = np.linalg.norm(_rodrigues(axis, origin, effector, grid) - target, axis=1)
         reached = np.linalg.norm(_rodrigues(axis, origin, effector, np.array([turn]))[0] - target)
         assert reached <= swept.min() + 1e-12  # no sampled angle does better
         assert reached == pytest.approx(swept.min(), abs=1e-6)
+        # The closed-form f_Obj after a turn is the distance of the rotated point.
+        for angle in (turn, lower, upper, 0.3):
+            rotated = _rodrigues(axis, origin, effector, np.array([angle]))[0]
+            assert turned(*circle, angle) == pytest.approx(
+                float(np.linalg.norm(rotated - target)), rel=0, abs=1e-13
+            )
 
 
 def test_turn_to_prefers_the_shorter_of_two_equal_turns() -> None:
     # Effector at +x, target at -y, axis +z: -90 deg, or +270 deg when the range allows it.
-    args = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0))
-    assert turn_to(*args, -math.inf, math.inf) == pytest.approx(-math.pi / 2)
-    assert turn_to(*args, -0.1, 6.0) == pytest.approx(1.5 * math.pi)  # only +270 deg fits
-    assert turn_to(*args, -0.1, 1.0) == pytest.approx(-0.1)  # neither: the nearer bound
+    circle = _circle((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0))
+    assert turn_to(*circle, -math.inf, math.inf) == pytest.approx(-math.pi / 2)
+    assert turn_to(*circle, -0.1, 6.0) == pytest.approx(1.5 * math.pi)  # only +270 deg fits
+    assert turn_to(*circle, -0.1, 1.0) == pytest.approx(-0.1)  # neither: the nearer bound
 
 
 def test_turn_to_refuses_on_the_axis() -> None:
     axis, origin = (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
-    assert turn_to(axis, origin, (0.0, 0.0, 2.0), (1.0, 0.0, 0.0), -1, 1) == 0.0  # effector on it
-    assert turn_to(axis, origin, (1.0, 0.0, 0.0), (0.0, 0.0, 5.0), -1, 1) == 0.0  # target on it
+    on_axis = _circle(axis, origin, (0.0, 0.0, 2.0), (1.0, 0.0, 0.0))  # the effector on it
+    assert turn_to(*on_axis, -1, 1) == 0.0
+    aimed = _circle(axis, origin, (1.0, 0.0, 0.0), (0.0, 0.0, 5.0))  # the target on it
+    assert turn_to(*aimed, -1, 1) == 0.0
 
 
 def test_slide_to_projects_and_clamps() -> None:
     direction, effector, target = (0.6, 0.8, 0.0), (0.0, 0.0, 0.0), (3.0, 4.0, 7.0)
-    assert slide_to(direction, effector, target, -10, 10) == pytest.approx(5.0)
-    assert slide_to(direction, effector, target, -10, 2) == pytest.approx(2.0)
-    assert slide_to(direction, effector, (-3.0, -4.0, 0.0), -1, 10) == pytest.approx(-1.0)
+    offset = [e - t for e, t in zip(effector, target, strict=True)]
+    assert slide_to(offset, direction, -10, 10) == pytest.approx(5.0)
+    assert slide_to(offset, direction, -10, 2) == pytest.approx(2.0)
+    assert slide_to((3.0, 4.0, 0.0), direction, -1, 10) == pytest.approx(-1.0)
+    assert slid(offset, direction, 5.0) == pytest.approx(7.0)
 
 
 def _team_member(robot: Robot, name: str):
     kinematics = Kinematics(robot)
     if name == "base":
         assert robot.base is not None
-        return MobileBaseAgent(
-            robot.base.joint_id, robot.base.idx_q, ExactStep(), ExactStep(), kinematics, LocalBus()
-        )
+        return MobileBaseAgent(robot.base, ExactStep(), ExactStep(), kinematics, LocalBus())
     index = robot.joint_names.index(name)
     return JointAgent(robot.joints[index], index, ExactStep(), kinematics, LocalBus())
 
@@ -97,12 +113,12 @@ def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
     for _ in range(5):
         joints, goal = _within(rng, robot), _within(rng, robot)
         state, target = State(None, joints), tuple(robot.effector(State(None, goal)).tolist())
-        q = robot.q(state)
+        snapshot = Kinematics(robot).snapshot(robot.q(state))
         f_obj = math.dist(robot.effector(state).tolist(), target)
         for index, joint in enumerate(robot.joints):
             if joint not in robot.chain_joints:
                 continue
-            proposal = _team_member(robot, joint.name).best_move(state, q, f_obj, target)
+            proposal = _team_member(robot, joint.name).best_move(state, f_obj, target, snapshot)
             grid = np.linspace(joint.lower, joint.upper, 20_001)
             swept = [
                 math.dist(robot.effector(state.with_joint(index, float(v))).tolist(), target)
@@ -138,9 +154,9 @@ def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
 def test_first_exact_base_move_is_the_better_minimum_of_driving_and_turning(robuter: Robot) -> None:
     state = robuter.state([10, 40, -30, 20, 50, 0], [300, -200, 35])
     target = (-1.2, 0.7, 0.9)
-    q = robuter.q(state)
+    snapshot = Kinematics(robuter).snapshot(robuter.q(state))
     f_obj = math.dist(robuter.effector(state).tolist(), target)
-    proposal = _team_member(robuter, "base").best_move(state, q, f_obj, target)
+    proposal = _team_member(robuter, "base").best_move(state, f_obj, target, snapshot)
     assert state.base is not None and proposal is not None
     x, y, theta = state.base
     drives = [

@@ -6,6 +6,10 @@ thread, in first-in first-out order: the default, deterministic to the last mess
 :class:`ThreadedBus` gives every agent its own thread, so a supervisor can stop waiting for
 an agent that hangs; the agents run unchanged on either.
 
+A message addressed to a tuple of receivers is handed to each in turn, and counted and
+recorded once per receiver (in :attr:`counts` and :attr:`trace`), as a FIPA message with
+several receivers is.
+
 A bus never lets an agent's exception escape into another agent: it records it in
 ``errors`` (receiver -> description) and carries on, as a network would lose the reply.
 """
@@ -40,6 +44,14 @@ class Bus(Protocol):
         """Deliver what has been posted (a threaded bus delivers all the time)."""
         ...
 
+    def reset(self) -> None:
+        """Forget the counts, the trace and the errors, for a new solve."""
+        ...
+
+    def close(self) -> None:
+        """Let go of the receivers (and stop any threads serving them)."""
+        ...
+
 
 class _Recorder:
     def __init__(self, record: bool) -> None:
@@ -53,22 +65,34 @@ class _Recorder:
         """Deliver messages addressed to ``name`` to ``handler``."""
         self._handlers[name] = handler
 
+    def reset(self) -> None:
+        """Forget the counts, the trace and the errors, for a new solve."""
+        self.trace.clear()
+        self.counts = Counter({p: 0 for p in Performative})
+        self.errors.clear()
+
     def _note(self, message: Message) -> None:
-        self.counts[message.performative] += 1
+        receiver = message.receiver
+        if receiver.__class__ is str:
+            self.counts[message.performative] += 1
+            if self.record:
+                self.trace.append(message)
+            return
+        self.counts[message.performative] += len(receiver)
         if self.record:
-            self.trace.append(message)
+            self.trace.extend(message._replace(receiver=name) for name in receiver)
 
-    def _handle(self, message: Message) -> None:
+    def _handle(self, receiver: str, message: Message) -> None:
         try:
-            self._handlers[message.receiver](message)
+            self._handlers[receiver](message)
         except Exception as exc:  # an agent's failure must not take the others down
-            self._failed(message, exc)
+            self._failed(receiver, exc)
 
-    def _failed(self, message: Message, exc: Exception) -> None:
-        if message.receiver not in self._handlers:
-            self.errors[message.receiver] = "no such agent on the bus"
+    def _failed(self, receiver: str, exc: Exception) -> None:
+        if receiver not in self._handlers:
+            self.errors[receiver] = "no such agent on the bus"
         else:
-            self.errors[message.receiver] = f"{type(exc).__name__}: {exc}"
+            self.errors[receiver] = f"{type(exc).__name__}: {exc}"
 
 
 class LocalBus(_Recorder):
@@ -84,9 +108,10 @@ class LocalBus(_Recorder):
 
     def send(self, message: Message) -> None:
         """Count (and record) ``message`` and queue it for delivery."""
-        self.counts[message.performative] += 1
-        if self.record:
-            self.trace.append(message)
+        if self.record or message.receiver.__class__ is not str:
+            self._note(message)
+        else:  # the common case, inline: one receiver, no trace
+            self.counts[message.performative] += 1
         self._queue.append(message)
 
     def deliver(self) -> None:
@@ -94,10 +119,22 @@ class LocalBus(_Recorder):
         queue_, handlers = self._queue, self._handlers
         while queue_:
             message = queue_.popleft()
-            try:
-                handlers[message.receiver](message)
-            except Exception as exc:  # an agent's failure must not take the others down
-                self._failed(message, exc)
+            receiver = message.receiver
+            for name in (receiver,) if receiver.__class__ is str else receiver:
+                try:
+                    handlers[name](message)
+                except Exception as exc:  # an agent's failure must not take the others down
+                    self._failed(name, exc)
+
+    def reset(self) -> None:
+        """Drop anything undelivered and forget the counts, the trace and the errors."""
+        super().reset()
+        self._queue.clear()
+
+    def close(self) -> None:
+        """Let go of the receivers (it holds them, and they it)."""
+        self._queue.clear()
+        self._handlers.clear()
 
 
 class ThreadedBus(_Recorder):
@@ -119,22 +156,24 @@ class ThreadedBus(_Recorder):
             inbox: queue.SimpleQueue[Message | None] = queue.SimpleQueue()
             self._queues[name] = inbox
             threading.Thread(
-                target=self._serve, args=(inbox,), daemon=True, name=f"bus-{name}"
+                target=self._serve, args=(name, inbox), daemon=True, name=f"bus-{name}"
             ).start()
 
-    def _serve(self, inbox: queue.SimpleQueue[Message | None]) -> None:
+    def _serve(self, name: str, inbox: queue.SimpleQueue[Message | None]) -> None:
         while (message := inbox.get()) is not None:
-            self._handle(message)
+            self._handle(name, message)
 
     def send(self, message: Message) -> None:
-        """Count (and record) ``message`` and hand it to its receiver's thread."""
+        """Count (and record) ``message`` and hand it to each receiver's thread."""
         with self._lock:
             self._note(message)
-        target = self._queues.get(message.receiver)
-        if target is None:
-            self.errors[message.receiver] = "no such agent on the bus"
-        else:
-            target.put(message)
+        receiver = message.receiver
+        for name in (receiver,) if isinstance(receiver, str) else receiver:
+            target = self._queues.get(name)
+            if target is None:
+                self.errors[name] = "no such agent on the bus"
+            else:
+                target.put(message)
 
     def deliver(self) -> None:
         """Nothing to do: the receivers' threads deliver as messages arrive."""
@@ -143,3 +182,4 @@ class ThreadedBus(_Recorder):
         """Stop the receivers' threads once they finish what they hold."""
         for inbox in self._queues.values():
             inbox.put(None)
+        self._queues.clear()

@@ -5,13 +5,18 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import cast
 
-import numpy as np
-from numpy.typing import NDArray
-
 from mmagents.agents.bus import Bus
-from mmagents.agents.protocol import Ack, CallForProposal, Inform, Message, Performative, Proposal
+from mmagents.agents.protocol import (
+    Ack,
+    CallForProposal,
+    Inform,
+    Message,
+    Performative,
+    Proposal,
+    new,
+)
 from mmagents.robot.joints import State
-from mmagents.robot.kinematics import Kinematics
+from mmagents.robot.kinematics import Kinematics, Snapshot
 
 INFORM = Performative.INFORM
 CFP = Performative.CFP
@@ -22,9 +27,10 @@ REJECT = Performative.REJECT_PROPOSAL
 ACK = Performative.ACK
 FAILURE = Performative.FAILURE
 
-#: A configuration vector q, shape (nq,), and a target (x, y, z) [m].
-Vector = NDArray[np.float64]
+#: A target (x, y, z) [m]; the effector's offset from it [m]; a snapshot's Jacobian columns.
 Target = tuple[float, float, float]
+Offset = tuple[float, float, float]
+Columns = list[list[float]]
 
 
 class ControlAgent(ABC):
@@ -33,45 +39,45 @@ class ControlAgent(ABC):
     It knows only what messages told it: the state and f_Obj from the last INFORM, the
     target from the CFP. It answers each round with PROPOSE (its best improving virtual
     move) or REFUSE, and on ACCEPT_PROPOSAL executes the move and sends ACK.
+
+    Its moves are judged from one DKM pass of the round's state (a :class:`Snapshot`): the
+    one an in-process INFORM carries (computed once by the supervisor and shared read-only,
+    as a blackboard), or else its own, from its own :class:`Kinematics`.
     """
 
     def __init__(self, name: str, kinematics: Kinematics, bus: Bus) -> None:
         self.name = name
         self._kinematics = kinematics
         self._bus = bus
-        self._state: State | None = None
-        self._q: NDArray[np.float64] | None = None
-        self._f_obj = 0.0
-        self._target: tuple[float, float, float] | None = None
+        self._inform: Inform | None = None
+        self._target: Target | None = None
         self._proposal: Proposal | None = None
-        self._handlers = {
-            INFORM: self._on_inform,
-            CFP: self._on_cfp,
-            ACCEPT: self._on_accept,
-            REJECT: self._on_reject,
-            FAILURE: self._on_failure,
-        }
         bus.register(name, self.receive)
 
-    def best_move(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
+    def best_move(
+        self, state: State, f_obj: float, target: Target, snapshot: Snapshot
+    ) -> Proposal | None:
         """The best virtual move that improves on ``f_obj`` [m], or None if none does.
 
         With fixed or adaptive footsteps the agent tries its elementary moves
         (:meth:`_try`); when none improves, adaptive footsteps shrink and it tries again,
         down to their smallest steps. Exact footsteps instead move straight to the minimum
-        of f_Obj along the agent's own axis (:meth:`_nearest`).
+        of f_Obj along the agent's own axis (:meth:`_nearest`). Either way the f_Obj of
+        each move comes from ``snapshot`` in closed form (:mod:`mmagents.agents.sweep`).
 
         Args:
             state: the current state.
-            q: the same state as a read-only Pinocchio configuration vector, shape (nq,).
             f_obj: the current f_Obj [m].
             target: the target (x, y, z) [m].
+            snapshot: the DKM pass at ``state``.
         """
-        q = q.copy()
+        p = snapshot.effector
+        offset = (p[0] - target[0], p[1] - target[1], p[2] - target[2])
+        columns = snapshot.columns
         if self.exact:
-            return self._nearest(state, q, f_obj, target)
+            return self._nearest(state, f_obj, offset, columns)
         while True:
-            proposal = self._try(state, q, f_obj, target)
+            proposal = self._try(state, f_obj, offset, columns)
             if proposal is not None or not self.shrink():
                 return proposal
 
@@ -85,29 +91,46 @@ class ControlAgent(ABC):
         """Shrink the agent's footsteps after a miss; False when they cannot shrink."""
 
     @abstractmethod
-    def _try(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
-        """The best of the agent's elementary moves by its footsteps, if it improves."""
+    def _try(self, state: State, f_obj: float, offset: Offset, columns: Columns) -> Proposal | None:
+        """The best of the agent's elementary moves by its footsteps, if it improves.
+
+        Args:
+            state: the current state.
+            f_obj: the current f_Obj [m].
+            offset: the effector minus the target now [m].
+            columns: the snapshot's Jacobian columns (:class:`Snapshot`).
+        """
 
     @abstractmethod
-    def _nearest(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
-        """The exact policy's move to the minimum of f_Obj along the agent's axis, if any."""
+    def _nearest(
+        self, state: State, f_obj: float, offset: Offset, columns: Columns
+    ) -> Proposal | None:
+        """The exact policy's move to the minimum of f_Obj along the agent's axis, if any.
+
+        Takes what :meth:`_try` takes.
+        """
+
+    @abstractmethod
+    def reset(self) -> None:
+        """Forget the last solve (its messages and what the footsteps learnt) for a new one."""
+        self._inform, self._target, self._proposal = None, None, None
 
     def accepted(self, proposal: Proposal) -> None:  # noqa: B027  (a hook; most agents keep it)
         """Hook: the agent's ``proposal`` was accepted and is being executed."""
 
     def receive(self, message: Message) -> None:
         """Handle one message from the Supervisory agent."""
-        self._handlers[message.performative](message)
+        _HANDLERS[message.performative](self, message)
 
     def _on_inform(self, message: Message) -> None:
-        self._state, self._f_obj, self._q = cast(Inform, message.content)
+        self._inform = inform = cast(Inform, message.content)
         if self._target is not None:
-            self._answer(message)
+            self._answer(message, inform, self._target)
 
     def _on_cfp(self, message: Message) -> None:
-        self._target = cast(CallForProposal, message.content).target
-        if self._state is not None:
-            self._answer(message)
+        self._target = target = cast(CallForProposal, message.content).target
+        if self._inform is not None:
+            self._answer(message, self._inform, target)
 
     def _on_accept(self, message: Message) -> None:
         proposal = self._proposal
@@ -122,24 +145,35 @@ class ControlAgent(ABC):
         """The supervisor has left this agent out: it forgets its task."""
         self._proposal, self._target = None, None
 
-    def _answer(self, message: Message) -> None:
-        assert self._state is not None and self._q is not None and self._target is not None
-        self._proposal = self.best_move(self._state, self._q, self._f_obj, self._target)
-        if self._proposal is None:
-            self._reply(message, REFUSE, None)
-        else:
-            self._reply(message, PROPOSE, self._proposal)
+    def _answer(self, message: Message, inform: Inform, target: Target) -> None:
+        snapshot = inform.snapshot or self._kinematics.snapshot(inform.q)
+        self._proposal = proposal = self.best_move(inform.state, inform.f_obj, target, snapshot)
+        self._reply(message, REFUSE if proposal is None else PROPOSE, proposal)
 
     def _reply(
         self, message: Message, performative: Performative, content: Ack | Proposal | None
     ) -> None:
         self._bus.send(
-            Message(
-                performative,
-                self.name,
-                message.sender,
-                message.conversation_id,
-                message.round,
-                content,
+            new(
+                Message,
+                (
+                    performative,
+                    self.name,
+                    message.sender,
+                    message.conversation_id,
+                    message.round,
+                    content,
+                ),
             )
         )
+
+
+#: What a Control agent does on each performative it can receive (a table of functions, not
+#: of bound methods, so that an agent holds no reference to itself).
+_HANDLERS = {
+    INFORM: ControlAgent._on_inform,
+    CFP: ControlAgent._on_cfp,
+    ACCEPT: ControlAgent._on_accept,
+    REJECT: ControlAgent._on_reject,
+    FAILURE: ControlAgent._on_failure,
+}

@@ -36,6 +36,11 @@ class Team:
         """What each agent drives: its joint's index in the state, or None for the base."""
         return {a.name: a.index if isinstance(a, JointAgent) else None for a in self.agents}
 
+    def reset(self) -> None:
+        """Make every agent forget its last solve."""
+        for agent in self.agents:
+            agent.reset()
+
 
 #: The largest step an adaptive angular footstep may take [rad].
 MAX_ANGULAR_STEP = deg_to_rad(45.0)
@@ -84,8 +89,7 @@ def spawn_agents(
             rotation = deg_to_rad(footsteps.rotation)
             agents.append(
                 MobileBaseAgent(
-                    robot.base.joint_id,
-                    robot.base.idx_q,
+                    robot.base,
                     _policy(footsteps, translation),
                     _policy(footsteps, rotation, angular=True),
                     Kinematics(robot),

@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 from mmagents.agents.bus import Bus
-from mmagents.agents.control import ControlAgent, Target, Vector
+from mmagents.agents.control import Columns, ControlAgent, Offset
 from mmagents.agents.policy import ExactStep, StepPolicy, parabola_vertex
 from mmagents.agents.protocol import Proposal
-from mmagents.agents.sweep import MIN_GAIN, rotate, slide_to, turn_to
+from mmagents.agents.sweep import MIN_GAIN, slid, slide_to, turn_to, turned
 from mmagents.robot.joints import JointInfo, State
-from mmagents.robot.kinematics import Kinematics, set_joint
+from mmagents.robot.kinematics import Kinematics
 
 UP, DOWN = "MoveUp", "MoveDown"
+Vector3 = tuple[float, float, float]
 
 
 class JointAgent(ControlAgent):
@@ -31,7 +32,8 @@ class JointAgent(ControlAgent):
         self.joint = joint
         self.index = index
         self.footstep = footstep
-        self._continuous = joint.kind == "continuous"
+        self._prismatic = joint.kind == "prismatic"
+        self._column = joint.idx_v
 
     @property
     def exact(self) -> bool:
@@ -42,39 +44,39 @@ class JointAgent(ControlAgent):
         """Shrink the footstep after a miss; False when it cannot."""
         return self.footstep.shrink()
 
-    def _try(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
+    def _try(self, state: State, f_obj: float, offset: Offset, columns: Columns) -> Proposal | None:
         """MoveUp then MoveDown by the footstep; the better if it lowers f_Obj in limits.
 
         On a tie between the two, MoveUp is kept.
         """
         joint, step = self.joint, self.footstep.step
         value = state.joints[self.index]
+        velocity, bent = self._sweep(columns)
         best_move, best_value, best_distance = "", value, f_obj
         seen = {}
         for move, candidate in ((UP, value + step), (DOWN, value - step)):
             if not joint.lower <= candidate <= joint.upper:
                 continue
-            set_joint(q, joint.idx_q, self._continuous, candidate)
-            distance = seen[move] = self._kinematics.distance(q, target)
+            distance = seen[move] = _after(offset, velocity, bent, candidate - value)
             if distance < best_distance:
                 best_move, best_value, best_distance = move, candidate, distance
         if self.footstep.interpolate and len(seen) == 2:
-            offset = parabola_vertex(step, f_obj, seen[UP], seen[DOWN], self.footstep.relaxation)
-            candidate = value + offset if offset else value
-            if offset and joint.lower <= candidate <= joint.upper:
-                set_joint(q, joint.idx_q, self._continuous, candidate)
-                distance = self._kinematics.distance(q, target)
+            vertex = parabola_vertex(step, f_obj, seen[UP], seen[DOWN], self.footstep.relaxation)
+            candidate = value + vertex if vertex else value
+            if vertex and joint.lower <= candidate <= joint.upper:
+                distance = _after(offset, velocity, bent, candidate - value)
                 if distance < best_distance:
-                    best_move = UP if offset > 0 else DOWN
+                    best_move = UP if vertex > 0 else DOWN
                     best_value, best_distance = candidate, distance
-        set_joint(q, joint.idx_q, self._continuous, best_value)
         if not best_move:
             return None
         return Proposal(
             self.name, best_move, best_distance, state.with_joint(self.index, best_value)
         )
 
-    def _nearest(self, state: State, q: Vector, f_obj: float, target: Target) -> Proposal | None:
+    def _nearest(
+        self, state: State, f_obj: float, offset: Offset, columns: Columns
+    ) -> Proposal | None:
         """The move to the point of the effector's sweep nearest the target (exact policy).
 
         When that point lies at or past a limit, only part of the way there (the policy's
@@ -84,30 +86,49 @@ class JointAgent(ControlAgent):
         joint, policy = self.joint, self.footstep
         assert isinstance(policy, ExactStep)
         value = state.joints[self.index]
-        rows, origin, effector = self._kinematics.joint_frame(q, joint.joint_id)
-        axis = rotate(rows, joint.axis)
+        velocity, bent = self._sweep(columns)
         lower, upper = joint.lower - value, joint.upper - value
-        if joint.kind == "prismatic":
-            offset = slide_to(axis, effector, target, lower, upper)
+        if bent is None:
+            move_to = slide_to(offset, velocity, lower, upper)
         else:
-            offset = turn_to(axis, origin, effector, target, lower, upper)
-        partial = offset
-        if offset == lower or offset == upper:  # the minimum is at or past a limit
-            partial = offset * policy.to_limit
+            move_to = turn_to(offset, velocity, bent, lower, upper)
+        partial = move_to
+        if move_to == lower or move_to == upper:  # the minimum is at or past a limit
+            partial = move_to * policy.to_limit
         # The longer move first, then the plain one, then (past the sweep's farthest point a
         # part of the way can be worse than staying) the whole way to the limit.
-        for move_by in dict.fromkeys((policy.relaxation * partial, partial, offset)):
+        enough = f_obj * (1.0 - MIN_GAIN)
+        for move_by in dict.fromkeys((policy.relaxation * partial, partial, move_to)):
             candidate = min(max(value + move_by, joint.lower), joint.upper)
             if candidate == value:
                 return None
-            set_joint(q, joint.idx_q, self._continuous, candidate)
-            distance = self._kinematics.distance(q, target)
-            if distance < f_obj * (1.0 - MIN_GAIN):
+            if bent is None:
+                distance = slid(offset, velocity, candidate - value)
+            else:
+                distance = turned(offset, velocity, bent, candidate - value)
+            if distance < enough:
                 policy.step = abs(candidate - value)
                 move = UP if candidate > value else DOWN
                 return Proposal(self.name, move, distance, state.with_joint(self.index, candidate))
         return None
 
+    def _sweep(self, columns: Columns) -> tuple[Vector3, Vector3 | None]:
+        """The joint's column: the effector's velocity per unit move, and for a turn its bend."""
+        v0, v1, v2, a0, a1, a2 = columns[self._column]
+        if self._prismatic:
+            return (v0, v1, v2), None
+        return (v0, v1, v2), (a1 * v2 - a2 * v1, a2 * v0 - a0 * v2, a0 * v1 - a1 * v0)
+
+    def reset(self) -> None:
+        """Forget the last solve, footstep included."""
+        super().reset()
+        self.footstep.reset()
+
     def accepted(self, proposal: Proposal) -> None:
         """Tell the footstep policy which way the accepted move went."""
         self.footstep.accepted(1 if proposal.move == UP else -1)
+
+
+def _after(offset: Offset, velocity: Vector3, bent: Vector3 | None, by: float) -> float:
+    """f_Obj [m] after moving the joint by ``by`` [rad, or m when ``bent`` is None]."""
+    return slid(offset, velocity, by) if bent is None else turned(offset, velocity, bent, by)

@@ -72,6 +72,10 @@ class StepPolicy(Protocol):
         """Learn that a move in ``direction`` (+1 or -1) was accepted."""
         ...
 
+    def reset(self) -> None:
+        """Forget everything learnt: back to the policy as it was made, for a new solve."""
+        ...
+
 
 class FixedStep:
     """The paper's policy: the same footstep every round."""
@@ -90,6 +94,9 @@ class FixedStep:
     def accepted(self, direction: int) -> None:
         """A fixed step ignores what happens."""
 
+    def reset(self) -> None:
+        """A fixed step has nothing to forget."""
+
 
 class _Streak:
     """Counts an agent's accepted moves in a row the same way, and relaxes on that streak.
@@ -104,6 +111,11 @@ class _Streak:
     cap = MAX_RELAXATION
 
     def __init__(self) -> None:
+        self._last_direction = 0
+        self._streak = 0
+
+    def reset(self) -> None:
+        """Forget the streak."""
         self._last_direction = 0
         self._streak = 0
 
@@ -138,11 +150,16 @@ class AdaptiveStep(_Streak):
         self, step: float, minimum: float, maximum: float, grow: float = 2.0, shrink_by: float = 0.5
     ) -> None:
         super().__init__()
-        self.step = step
+        self.step = self._first = step
         self.minimum = minimum
         self.maximum = maximum
         self.grow = grow
         self.shrink_by = shrink_by
+
+    def reset(self) -> None:
+        """Back to the first step, with no streak."""
+        super().reset()
+        self.step = self._first
 
     def shrink(self) -> bool:
         """Halve the step (by default), down to the minimum."""
@@ -177,6 +194,11 @@ class FuzzyStep(AdaptiveStep):
 
     def __init__(self, step: float, minimum: float, maximum: float) -> None:
         super().__init__(step, minimum, maximum)
+        self._misses = 0
+
+    def reset(self) -> None:
+        """Back to the first step, with no streak and no misses."""
+        super().reset()
         self._misses = 0
 
     def factor(self, streak: int, misses: int) -> float:
@@ -252,6 +274,11 @@ class ExactStep(_Streak):
     def accepted(self, direction: int) -> None:
         """Count accepted moves in a row the same way."""
         self._count(direction)
+
+    def reset(self) -> None:
+        """No last move, and no streak."""
+        super().reset()
+        self.step = 0.0
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,10 @@
 """The contract-net messages agents exchange (the paper's §2.3 and Figure 4).
 
-A message carries a performative, its sender and receiver, a conversation id, the round it
-belongs to and an immutable content. Agents learn nothing except through these.
+A message carries a performative, its sender and receivers, a conversation id, the round
+it belongs to and an immutable content. Agents learn nothing except through these. As in
+FIPA ACL, one message may go to several receivers (the supervisor's INFORM, CFP and
+REJECT_PROPOSAL of a round): the bus hands it to each, and counts and records it once per
+receiver.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mmagents.robot.joints import State
+from mmagents.robot.kinematics import Snapshot
 
 
 class Performative(StrEnum):
@@ -32,12 +36,15 @@ class Inform(NamedTuple):
     """INFORM content: the robot's current state, f_Obj [m] and Pinocchio configuration.
 
     ``q`` is the same state as Pinocchio's read-only configuration vector, shape (nq,), so
-    that an agent need not convert the state itself.
+    that an agent need not convert the state itself. ``snapshot``, in process, is the
+    supervisor's DKM pass at that state, shared read-only by every agent (a blackboard); an
+    agent given none (one in another process) runs its own.
     """
 
     state: State
     f_obj: float
     q: NDArray[np.float64]
+    snapshot: Snapshot | None = None
 
 
 class CallForProposal(NamedTuple):
@@ -78,12 +85,18 @@ class Failure(NamedTuple):
 Content = Inform | CallForProposal | Proposal | Ack | Failure | None
 
 
+#: Builds a NamedTuple from all its fields in order, as ``new(Message, (...))``: a few times
+#: cheaper than calling the class (whose generated ``__new__`` handles keywords and
+#: defaults), for the messages sent every round.
+new = tuple.__new__
+
+
 class Message(NamedTuple):
-    """One message on the bus."""
+    """One message on the bus: to one receiver, or to each of a tuple of them."""
 
     performative: Performative
     sender: str
-    receiver: str
+    receiver: str | tuple[str, ...]
     conversation_id: str
     round: int
     content: Content = None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import queue
 import time
 from collections import Counter
@@ -24,7 +25,7 @@ from mmagents.agents.protocol import (
     Proposal,
 )
 from mmagents.robot.joints import State
-from mmagents.robot.kinematics import Kinematics
+from mmagents.robot.kinematics import Kinematics, set_base, set_joint
 from mmagents.solution import AgentFailure, Status
 
 SUPERVISOR = "supervisor"
@@ -32,6 +33,7 @@ INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPO
 REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
 ACCEPT, REJECT = Performative.ACCEPT_PROPOSAL, Performative.REJECT_PROPOSAL
 CONVERSATION = "cnp-1"
+_dist = math.dist
 
 
 class RoundResult(NamedTuple):
@@ -40,14 +42,14 @@ class RoundResult(NamedTuple):
     Attributes:
         winner: the accepted, verified and acknowledged proposal; None when no agent
             proposed an improving move, or when the winner failed before its ACK.
-        q: the winner's state as a read-only configuration vector, shape (nq,), for the
-            next INFORM; None without a winner.
+        after: the next round's INFORM content: the winner's state and f_Obj, and the
+            supervisor's own DKM pass there; None without a winner.
         retry: the winner failed before its ACK: nothing moved, the round is run again
             with the others.
     """
 
     winner: Proposal | None
-    q: NDArray[np.float64] | None = None
+    after: Inform | None = None
     retry: bool = False
 
 
@@ -91,6 +93,7 @@ class Supervisor:
         self.name = SUPERVISOR
         self._kinematics = kinematics
         self._joints = kinematics.robot.joints
+        self._base = kinematics.robot.base
         self._z_range = z_range
         self._active = list(agents)
         self._controls = dict(controls)
@@ -110,22 +113,23 @@ class Supervisor:
     ) -> Outcome:
         """Drive the effector from ``state`` towards ``target`` [m] until f_Obj < ``epsilon`` [m].
 
-        Each round: INFORM every active agent, CFP (first round only: the target is
-        stationary), collect PROPOSE/REFUSE, ACCEPT_PROPOSAL the lowest f_Obj (ties: the
-        first agent in order) and REJECT_PROPOSAL all others, then wait for the winner's ACK.
-        An agent that raises, does not answer in time or sends a malformed message is marked
-        failed (a FAILURE message in the trace) and left out from then on; the round goes on
-        with the others from the same state. A target whose height lies more than
-        ``epsilon`` outside the reachable heights is refused (``unreachable``) before any round.
-        ``on_move``, if given, is told the iterations and f_Obj [m] after each accepted move.
+        Each round: INFORM every active agent (the state, its f_Obj and the supervisor's DKM
+        pass there), CFP (first round only: the target is stationary), collect
+        PROPOSE/REFUSE, ACCEPT_PROPOSAL the lowest f_Obj (ties: the first agent in order)
+        once its own DKM confirms it, REJECT_PROPOSAL all others, then wait for the winner's
+        ACK. An agent that raises, does not answer in time or sends a malformed message is
+        marked failed (a FAILURE message in the trace) and left out from then on; the round
+        goes on with the others from the same state. A target whose height lies more than
+        ``epsilon`` outside the reachable heights is refused (``unreachable``) before any
+        round. ``on_move``, if given, is told the iterations and f_Obj [m] after each
+        accepted move.
         """
-        q = self._frozen_q(state)
-        f_obj_init = self._kinematics.distance(q, target)
+        inform = self._inform(state, self._frozen_q(state), target)
+        f_obj_init = f_obj = inform.f_obj
         # A target within epsilon of the range's heights can still be met within epsilon.
         z_min, z_max = self._z_range
         if not z_min - epsilon <= target[2] <= z_max + epsilon:
             return Outcome(Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {})
-        f_obj = f_obj_init
         trajectory: list[State] = []
         steps: list[tuple[str, str, float]] = []
         moves: Counter[str] = Counter()
@@ -133,16 +137,16 @@ class Supervisor:
         number = 0
         while f_obj >= epsilon and len(steps) < max_iterations:
             number += 1
-            result = self._round(number, Inform(state, f_obj, q), target)
+            result = self._round(number, inform, target)
             if result.retry:
                 continue
-            best = result.winner
-            if best is None or result.q is None:
+            best, after = result.winner, result.after
+            if best is None or after is None:
                 status = Status.NO_IMPROVING_MOVE
                 break
-            state, f_obj, q = best.state, best.distance, result.q
+            inform, state, f_obj = after, after.state, after.f_obj
             trajectory.append(state)
-            steps.append((best.agent, best.move, best.distance))
+            steps.append((best.agent, best.move, f_obj))
             moves[best.agent] += 1
             if on_move is not None:
                 on_move(len(steps), f_obj)
@@ -165,54 +169,69 @@ class Supervisor:
         q.flags.writeable = False
         return q
 
+    def _inform(
+        self, state: State, q: NDArray[np.float64], target: tuple[float, float, float]
+    ) -> Inform:
+        """The INFORM content for ``state`` at ``q``: its f_Obj and DKM pass by the own DKM."""
+        snapshot = self._kinematics.snapshot(q)
+        return Inform(state, _dist(snapshot.effector, target), q, snapshot)
+
     def _round(
         self, number: int, inform: Inform, target: tuple[float, float, float]
     ) -> RoundResult:
         """One round: INFORM (and CFP), collect, accept the best verified proposal, ACK."""
         send, name = self._bus.send, self.name
-        for agent in self._active:
-            send(Message(INFORM, name, agent, CONVERSATION, number, inform))
+        active = tuple(self._active)
+        send(Message(INFORM, name, active, CONVERSATION, number, inform))
         if number == 1:
-            cfp = CallForProposal(target)
-            for agent in self._active:
-                send(Message(CFP, name, agent, CONVERSATION, number, cfp))
-        replies = self._collect(number, (PROPOSE, REFUSE))
+            send(Message(CFP, name, active, CONVERSATION, number, CallForProposal(target)))
+        replies = self._collect(number, (PROPOSE, REFUSE), active)
         proposals = []
+        controls, joints = self._controls, self._joints
         for message in replies:
             if message.performative is PROPOSE:
-                own = self._controls.get(message.sender)
-                problem = malformed(message, inform, own, self._joints)
+                problem = malformed(message, inform, controls.get(message.sender), joints)
                 if problem:
                     self._fail(message.sender, number, problem)
                 else:
                     proposals.append(message.content)
-        verified = self._verified_best(proposals, number, target)  # type: ignore[arg-type]
+        verified = self._verified_best(proposals, inform, number, target)  # type: ignore[arg-type]
         if verified is None:
             return RoundResult(None)
-        best, q = verified
+        best, after = verified
         winner = best.agent
         send(Message(ACCEPT, name, winner, CONVERSATION, number))
-        for agent in self._active:
-            if agent != winner:
-                send(Message(REJECT, name, agent, CONVERSATION, number))
-        acks = self._collect(number, (ACK,), only=winner)
+        losers = tuple(agent for agent in self._active if agent != winner)
+        if losers:
+            send(Message(REJECT, name, losers, CONVERSATION, number))
+        acks = self._collect(number, (ACK,), (winner,))
         ack = acks[0].content if acks else None
         if winner not in self._active:
             return RoundResult(None, retry=True)
         if not (isinstance(ack, Ack) and ack.state == best.state):
             self._fail(winner, number, f"malformed ACK: {ack!r:.80}")
             return RoundResult(None, retry=True)
-        return RoundResult(best, q)
+        return RoundResult(best, after)
 
     def _verified_best(
-        self, proposals: list[Proposal], number: int, target: tuple[float, float, float]
-    ) -> tuple[Proposal, NDArray[np.float64]] | None:
-        """The lowest proposal whose f_Obj the supervisor's own DKM confirms, and its q."""
+        self,
+        proposals: list[Proposal],
+        inform: Inform,
+        number: int,
+        target: tuple[float, float, float],
+    ) -> tuple[Proposal, Inform] | None:
+        """The lowest proposal the supervisor's own DKM confirms, and the INFORM after it.
+
+        The proposals are well formed (:func:`malformed`): each moves its own agent's
+        coordinates alone, so its q is this round's with those rewritten.
+        """
         for proposal in sorted(proposals, key=_distance):  # stable: ties keep agent order
-            q = self._frozen_q(proposal.state)
-            checked = self._kinematics.distance(q, target)
+            q = self._moved(inform.q, proposal)
+            snapshot = self._kinematics.snapshot(q)
+            checked = _dist(snapshot.effector, target)
             if confirms(proposal, checked):
-                return proposal, q
+                # f_Obj stays the proposal's, confirmed: the decrease the agent proposed.
+                return proposal, Inform(proposal.state, proposal.distance, q, snapshot)
             self._fail(
                 proposal.agent,
                 number,
@@ -220,11 +239,24 @@ class Supervisor:
             )
         return None
 
+    def _moved(self, q: NDArray[np.float64], proposal: Proposal) -> NDArray[np.float64]:
+        """A read-only copy of ``q`` with the proposing agent's coordinates as it proposes."""
+        moved = q.copy()
+        own = self._controls[proposal.agent]
+        if own is None:
+            assert self._base is not None and proposal.state.base is not None
+            set_base(moved, self._base.idx_q, proposal.state.base)
+        else:
+            joint = self._joints[own]
+            continuous = joint.kind == "continuous"
+            set_joint(moved, joint.idx_q, continuous, proposal.state.joints[own])
+        moved.flags.writeable = False
+        return moved
+
     def _collect(
-        self, number: int, expected: tuple[Performative, ...], only: str | None = None
+        self, number: int, expected: tuple[Performative, ...], waiting: tuple[str, ...]
     ) -> list[Message]:
-        """The answers of this round, in agent order; agents that give none are failed."""
-        waiting = [only] if only is not None else list(self._active)
+        """The answers of this round from ``waiting``, in their order; the silent are failed."""
         asked = set(waiting)
         self._bus.deliver()
         deadline = None if self._timeout is None else time.monotonic() + self._timeout

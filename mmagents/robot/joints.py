@@ -25,6 +25,7 @@ class JointInfo:
         kind: revolute, continuous or prismatic.
         joint_id: the joint's index in the Pinocchio model.
         idx_q: where its coordinate starts in the configuration vector q.
+        idx_v: its column in velocity space (of a Jacobian).
         lower: lower limit [rad] or [m]; -inf for a continuous joint.
         upper: upper limit [rad] or [m]; +inf for a continuous joint.
         axis: unit vector in the joint's own frame: its rotation axis, or for a prismatic
@@ -35,6 +36,7 @@ class JointInfo:
     kind: JointKind
     joint_id: int
     idx_q: int
+    idx_v: int
     lower: float
     upper: float
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
@@ -57,12 +59,15 @@ class BaseInfo:
         name: the joint's name in the model ("root_joint" when mmagents added it).
         joint_id: the joint's index in the Pinocchio model.
         idx_q: where (x, y, cos theta, sin theta) start in q.
+        idx_v: where its velocity columns start: driving along its heading, sliding
+            sideways (never used: a differential drive cannot), turning.
         added: True when mmagents put this base under a fixed-base robot.
     """
 
     name: str
     joint_id: int
     idx_q: int
+    idx_v: int
     added: bool
 
 
@@ -82,11 +87,17 @@ class State(NamedTuple):
     def with_joint(self, index: int, value: float) -> State:
         """This state with joint ``index`` (0-based) set to ``value`` [rad or m]."""
         joints = self.joints
-        return State(self.base, (*joints[:index], value, *joints[index + 1 :]))
+        # Concatenation: faster here than unpacking into a new tuple.
+        return _new_state(State, (self.base, joints[:index] + (value,) + joints[index + 1 :]))  # noqa: RUF005
 
     def with_base(self, base: tuple[float, float, float]) -> State:
         """This state with the base moved to ``base`` (x [m], y [m], theta [rad])."""
         return State(base, self.joints)
+
+
+#: Builds a State from (base, joints) without the generated ``__new__``'s call overhead:
+#: agents make one per proposal, many thousands a second.
+_new_state = tuple.__new__
 
 
 @dataclass(frozen=True)
@@ -133,6 +144,7 @@ def joint_info(model: pin.Model, data: pin.Data, joint_id: int, kind: JointKind)
         kind=kind,
         joint_id=joint_id,
         idx_q=int(joint.idx_q),
+        idx_v=int(joint.idx_v),
         lower=lower,
         upper=upper,
         axis=_axis(data, joint_id, kind),

@@ -3,14 +3,16 @@
 :class:`StateMap` turns a :class:`State` into Pinocchio's configuration vector q and back;
 :func:`effector_position` runs forward kinematics to the end-effector frame. Everything
 else calls these. :class:`Kinematics` is one agent's DKM evaluator, with its own Pinocchio
-data buffer, so no two agents share mutable state.
+data buffer, so no two agents share mutable state; its :meth:`Kinematics.snapshot` is one
+DKM pass that also gives how the effector moves with each joint (a :class:`Snapshot`).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -23,7 +25,27 @@ if TYPE_CHECKING:
 
 _forward_kinematics = pin.forwardKinematics
 _frame_placement = pin.updateFramePlacement
+_frame_jacobian = pin.computeFrameJacobian
+_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
 _dist = math.dist
+
+
+class Snapshot(NamedTuple):
+    """One DKM pass at a configuration: where the effector is and how each joint moves it.
+
+    Read-only, so agents may share one: each still draws its own conclusions from it.
+
+    Attributes:
+        effector: the end-effector's world position (x, y, z) [m].
+        columns: for each velocity coordinate of the model, the effector's velocity
+            (linear [m per rad or m], then angular [rad per rad or m]) in world axes: the
+            columns of its LOCAL_WORLD_ALIGNED frame Jacobian. For a revolute joint that is
+            (a x r, a), a its axis and r the lever from the axis to the effector; for a
+            prismatic joint (a, 0).
+    """
+
+    effector: list[float]
+    columns: list[list[float]]
 
 
 def set_base(q: NDArray[np.float64], idx_q: int, base: tuple[float, float, float]) -> None:
@@ -107,13 +129,25 @@ def effector_position(
 
 
 class Kinematics:
-    """The DKM of one robot, for one agent."""
+    """The DKM of one robot, for one agent.
+
+    Its Pinocchio data buffer is made on first use: an agent that is always handed a
+    shared :class:`Snapshot` never needs one.
+    """
 
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
         self._model = robot.model
-        self._data = robot.model.createData()
         self._frame = robot.ee_frame_id
+
+    @functools.cached_property
+    def _data(self) -> pin.Data:
+        return self._model.createData()
+
+    @functools.cached_property
+    def _placement(self) -> pin.SE3:
+        """The effector frame's placement in :attr:`_data`, kept up to date by Pinocchio."""
+        return self._data.oMf[self._frame]
 
     def q(self, state: State) -> NDArray[np.float64]:
         """A fresh configuration vector for ``state``, shape (nq,)."""
@@ -123,18 +157,10 @@ class Kinematics:
         """End-effector position [m] at configuration ``q``, shape (3,)."""
         return effector_position(self._model, self._data, self._frame, q)
 
-    def joint_frame(
-        self, q: NDArray[np.float64], joint_id: int
-    ) -> tuple[list[list[float]], list[float], list[float]]:
-        """Joint ``joint_id``'s frame and the effector's position at ``q``.
-
-        Returns:
-            The frame's rotation matrix (rows) and origin [m], and the effector [m], all in
-            the world frame.
-        """
-        effector = effector_position(self._model, self._data, self._frame, q).tolist()
-        placement = self._data.oMi[joint_id]
-        return placement.rotation.tolist(), placement.translation.tolist(), effector
+    def snapshot(self, q: NDArray[np.float64]) -> Snapshot:
+        """One DKM pass at ``q``: the effector's position and its Jacobian's columns."""
+        jacobian = _frame_jacobian(self._model, self._data, q, self._frame, _WORLD_ALIGNED)
+        return Snapshot(self._placement.translation.tolist(), jacobian.T.tolist())
 
     def distance(self, q: NDArray[np.float64], target: Sequence[float]) -> float:
         """f_Obj at ``q``: effector-to-target distance [m]."""

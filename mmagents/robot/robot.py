@@ -59,8 +59,10 @@ class Robot:
             if joint_name in mimic_joints:
                 passive.append(PassiveJoint(joint_name, "mimic"))
             elif kind == "planar" and self.base is None and model.parents[joint_id] == 0:
-                idx_q = int(model.joints[joint_id].idx_q)
-                self.base = BaseInfo(joint_name, joint_id, idx_q, added=base_added)
+                joint = model.joints[joint_id]
+                self.base = BaseInfo(
+                    joint_name, joint_id, int(joint.idx_q), int(joint.idx_v), added=base_added
+                )
             elif kind in ("revolute", "continuous", "prismatic"):
                 joints.append(joint_info(model, self._data, joint_id, cast(JointKind, kind)))
             else:
@@ -72,6 +74,8 @@ class Robot:
             raise FrameNotFound(self.ee_frame, name, self.frame_names)
         self.ee_frame_id = int(model.getFrameId(self.ee_frame))
         self.state_map = StateMap(self.joints, self.base, self._neutral)
+        support = set(model.supports[model.frames[self.ee_frame_id].parentJoint])
+        self._chain = tuple(j for j in self.joints if j.joint_id in support)
 
     # --- construction -------------------------------------------------------------
 
@@ -159,9 +163,7 @@ class Robot:
     @property
     def chain_joints(self) -> tuple[JointInfo, ...]:
         """The actuated joints between the root and the end-effector frame."""
-        parent = self.model.frames[self.ee_frame_id].parentJoint
-        support = set(self.model.supports[parent])
-        return tuple(j for j in self.joints if j.joint_id in support)
+        return self._chain
 
     # --- configurations -------------------------------------------------------------
 
@@ -326,6 +328,15 @@ def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDAr
     Raises:
         InvalidInput: naming ``what``, for non-numbers, a wrong length, NaN or inf.
     """
+    items = values
+    if isinstance(values, np.ndarray) and values.ndim == 1 and values.dtype.kind == "f":
+        items = values.tolist()
+    if (
+        isinstance(items, tuple | list)
+        and (size is None or len(items) == size)
+        and all((type(v) is float or type(v) is int) and abs(v) <= MAX_COORDINATE_MM for v in items)
+    ):  # the common case (finite, as NaN compares False), checked without NumPy's overhead
+        return np.array(items, dtype=float)
     try:
         vector = np.asarray(values, dtype=float).reshape(-1)
     except (TypeError, ValueError):
