@@ -5,7 +5,6 @@ from __future__ import annotations
 import functools
 import os
 from collections.abc import Callable, Sequence
-from importlib.metadata import version as package_version
 from pathlib import Path
 from typing import Annotated, ParamSpec, TypeVar
 
@@ -37,6 +36,8 @@ OPTION_OF = {"ee_frame": "--ee-frame"}
 
 def _version(value: bool) -> None:
     if value:
+        from importlib.metadata import version as package_version
+
         typer.echo(f"mmagents {package_version('mmagents')}")
         raise typer.Exit()
 

@@ -5,10 +5,11 @@ from __future__ import annotations
 import sys
 import time
 from types import TracebackType
-from typing import IO
+from typing import IO, TYPE_CHECKING
 
-from rich.console import Console
-from rich.progress import Progress, SpinnerColumn, TaskID, TextColumn, TimeElapsedColumn
+if TYPE_CHECKING:  # rich is imported only once a line is drawn: most solves draw none
+    from rich.console import Console
+    from rich.progress import Progress, TaskID
 
 #: A solve shows progress once it has run this long [s].
 DELAY_S = 1.0
@@ -28,7 +29,7 @@ class SolveProgress:
     """
 
     def __init__(self, console: Console | None = None, delay_s: float = DELAY_S) -> None:
-        self.console = console or Console(stderr=True)
+        self.console = console
         self.delay_s = delay_s
         self._started = time.monotonic()
         self._drawn = 0.0
@@ -42,13 +43,16 @@ class SolveProgress:
             return
         self._drawn = now
         if self._bar is None:
+            from rich.console import Console
+            from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
             self._bar = Progress(
                 SpinnerColumn(),
                 TextColumn(
                     "solving: {task.fields[iterations]} iterations, f_Obj {task.fields[f_obj]}"
                 ),
                 TimeElapsedColumn(),
-                console=self.console,
+                console=self.console or Console(stderr=True),
                 transient=True,
             )
             self._bar.start()

@@ -4,23 +4,12 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TaskID,
-    TextColumn,
-    TimeRemainingColumn,
-)
 
 from mmagents.errors import InvalidInput
 from mmagents.paper import PAPER_CASES, paper_task
-from mmagents.study import RobotSpec, StudyConfig, load_config, run_study
-from mmagents.study.grid import TaskSpec
-from mmagents.study.outputs import write_outputs
 
 from .app import (
     EeFrameOpt,
@@ -31,6 +20,11 @@ from .app import (
     parse_numbers,
     reports_errors,
 )
+
+if TYPE_CHECKING:  # imported when the command runs: other commands need neither
+    from rich.progress import Progress, TaskID
+
+    from mmagents.study import StudyConfig
 
 Text = str | None
 
@@ -46,6 +40,9 @@ def _config(
     epsilon: float | None,
     max_iterations: int | None,
 ) -> StudyConfig:
+    from mmagents.study import RobotSpec, StudyConfig, load_config
+    from mmagents.study.grid import TaskSpec
+
     overrides: dict[str, object] = {"epsilon": epsilon, "max_iterations": max_iterations}
     steps = parse_numbers("--footsteps", footsteps, None, "[deg, mm, deg]")
     if steps:
@@ -117,6 +114,17 @@ def study(
     ] = 0.1,
 ) -> None:
     """Run every footstep combination on every task and case; print Tables 3-6 and the choice."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
+    from mmagents.study import run_study
+    from mmagents.study.outputs import write_outputs
+
     check_output_folder("--out", out)
     if workers is not None and workers < 1:
         raise InvalidInput("--workers", workers, "a whole number >= 1")

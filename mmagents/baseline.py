@@ -12,10 +12,10 @@ import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike
 
 from mmagents.agents.breakdown import Breakdown
 from mmagents.errors import InvalidInput
@@ -24,6 +24,9 @@ from mmagents.robot.kinematics import effector_position
 from mmagents.robot.robot import Robot, finite_vector
 from mmagents.solution import Status
 from mmagents.units import MM_PER_M, mm_to_m
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 #: Largest effector correction asked of one step [m]: keeps far targets in the linear range.
 MAX_CORRECTION = 0.2

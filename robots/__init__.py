@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-from importlib.resources import files
 from pathlib import Path
 
 #: Bundled robot name -> URDF file in this package.
@@ -20,7 +19,7 @@ def bundled_names() -> tuple[str, ...]:
 def bundled_path(name: str) -> Path | None:
     """The URDF file of a bundled robot, or None when ``name`` is not bundled."""
     filename = BUNDLED.get(name)
-    return Path(str(files(__name__).joinpath(filename))) if filename else None
+    return Path(__file__).with_name(filename) if filename else None
 
 
 def example_robot_data(relative: str) -> Path:

@@ -2,14 +2,20 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
 
 from mmagents.robot.robot import Robot
 from mmagents.robots import example_robot_data
+
+# The tests' own cache (workspace heights), away from the user's, shared with the CLI
+# subprocesses they start.
+os.environ["MMAGENTS_CACHE_DIR"] = tempfile.mkdtemp(prefix="mmagents-test-cache-")
 
 #: Third-party URDFs this project did not write: (file under robots/, end-effector frame).
 THIRD_PARTY = {

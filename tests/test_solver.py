@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from itertools import pairwise
@@ -265,3 +266,28 @@ def test_third_party_robots_reach_fk_targets(key: str, mobile_base: bool) -> Non
         reached += solution.status is Status.REACHED
     # Greedy fixed-footstep search can stall at a joint limit; most targets are reached.
     assert reached >= 8
+
+
+def test_z_range_is_cached_on_disk_and_a_bad_cache_is_ignored(tmp_path, monkeypatch) -> None:
+    from mmagents.robot import workspace
+
+    monkeypatch.setenv("MMAGENTS_CACHE_DIR", str(tmp_path / "cache"))
+    searched = Robot.load("robuter_ulm")
+    heights = z_range(searched)  # a new Robot: searched, then written to the cache
+    (cached,) = (tmp_path / "cache").glob("z_range-*.json")
+    assert json.loads(cached.read_text()) == {"z_min_m": heights[0], "z_max_m": heights[1]}
+    calls = []
+    monkeypatch.setattr(workspace, "_extreme", lambda robot, sign: calls.append(sign) or 0.0)
+    assert z_range(Robot.load("robuter_ulm")) == heights and calls == []  # read, not searched
+    # Another effector frame is another cache entry.
+    z_range(Robot.load("robuter_ulm", ee_frame="ulm_link6"))
+    assert calls == [-1.0, 1.0] and len(list((tmp_path / "cache").glob("*.json"))) == 2
+    # A damaged or nonsensical file is searched again (and rewritten); no error.
+    for damage in ("{not json", '{"z_min_m": 1.0, "z_max_m": 0.0}', '{"z_min_m": NaN}'):
+        cached.write_text(damage)
+        calls.clear()
+        assert z_range(Robot.load("robuter_ulm")) == (0.0, 0.0) and calls == [-1.0, 1.0]
+    # A cache that cannot be written is no cache, and no error either.
+    monkeypatch.setenv("MMAGENTS_CACHE_DIR", str(cached))  # a file, not a folder
+    calls.clear()
+    assert z_range(Robot.load("robuter_ulm")) == (0.0, 0.0) and calls == [-1.0, 1.0]

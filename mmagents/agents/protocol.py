@@ -10,13 +10,15 @@ receiver.
 from __future__ import annotations
 
 from enum import StrEnum
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Snapshot
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
 
 
 class Performative(StrEnum):

@@ -8,10 +8,9 @@ import time
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
 from mmagents.agents.bus import Bus
 from mmagents.agents.checks import confirms, malformed
@@ -27,6 +26,9 @@ from mmagents.agents.protocol import (
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, set_base, set_joint
 from mmagents.solution import AgentFailure, Status
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
 
 SUPERVISOR = "supervisor"
 INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE

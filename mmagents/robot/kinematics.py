@@ -16,11 +16,12 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
 
 from mmagents.robot.joints import BaseInfo, JointInfo, State
 
 if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
     from mmagents.robot.robot import Robot
 
 _forward_kinematics = pin.forwardKinematics

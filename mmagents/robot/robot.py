@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
 
 from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
 from mmagents.robot.frames import default_ee_frame
@@ -22,9 +21,12 @@ from mmagents.robot.joints import (
     joint_kind,
 )
 from mmagents.robot.kinematics import StateMap, effector_position
-from mmagents.robot.urdf import read_urdf
+from mmagents.robot.urdf import UrdfDescription, read_urdf
 from mmagents.robots import bundled_names, bundled_path
 from mmagents.units import base_from_si, base_to_si, joint_from_si, joint_to_si, m_to_mm, mm_to_m
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
 
 
 class Robot:
@@ -103,7 +105,18 @@ class Robot:
             FrameNotFound: ``ee_frame`` is not a frame of the robot.
             AmbiguousFrame: no ``ee_frame`` is given and several are equally plausible.
         """
-        description = read_urdf(path)
+        return cls._build(read_urdf(path), mobile_base, ee_frame, name)
+
+    @classmethod
+    def _build(
+        cls,
+        description: UrdfDescription,
+        mobile_base: bool,
+        ee_frame: str | None,
+        name: str | None,
+    ) -> Robot:
+        """The Robot of a checked URDF (see :meth:`from_urdf`)."""
+        path = description.path
         try:
             if mobile_base:
                 model = pin.buildModelFromXML(description.xml, pin.JointModelPlanar())
@@ -111,13 +124,12 @@ class Robot:
                 model = pin.buildModelFromXML(description.xml)
         except (ValueError, RuntimeError) as exc:
             raise UrdfError(str(path), f"Pinocchio cannot build a model: {exc}") from None
-        mimic = [j.name for j in description.urdf.robot.joints if j.mimic is not None]
         robot = cls(
             name or description.name,
             model,
             Path(path),
             ee_frame=ee_frame,
-            mimic_joints=mimic,
+            mimic_joints=description.mimic_joints,
             base_added=mobile_base,
             urdf_xml=description.xml,
         )
@@ -140,10 +152,9 @@ class Robot:
             RobotNotFound: ``robot`` is neither a bundled name nor an existing file.
         """
         bundled = bundled_path(str(robot))
-        if bundled is not None:
-            return cls.from_urdf(
-                bundled, mobile_base=mobile_base, ee_frame=ee_frame, name=str(robot)
-            )
+        if bundled is not None:  # ours, known valid: no yourdfpy validation needed
+            description = read_urdf(bundled, validate=False)
+            return cls._build(description, mobile_base, ee_frame, str(robot))
         if not Path(robot).is_file():
             raise RobotNotFound(str(robot), bundled_names())
         return cls.from_urdf(robot, mobile_base=mobile_base, ee_frame=ee_frame)

@@ -2,7 +2,9 @@
 
 Pinocchio's parser (urdfdom) reports a malformed file as a bare "does not contain a valid
 URDF model". Here the file is parsed strictly first, its structure checked, and yourdfpy
-asked to validate it, so the error names the problem.
+asked to validate it, so the error names the problem. (The robots bundled with mmagents are
+known good: they skip yourdfpy, whose import alone, with trimesh and SciPy, takes half a
+second.)
 
 URDF files come from anywhere, so the parse is closed: no DTD is loaded and none may be
 declared (so no entity is ever expanded or resolved), nothing is fetched from the network,
@@ -13,12 +15,10 @@ read only for display, are vetted by :mod:`mmagents.viz.meshes`.
 from __future__ import annotations
 
 import io
-import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import yourdfpy
 from lxml import etree
 
 from mmagents.errors import UrdfError
@@ -38,20 +38,27 @@ JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "plan
 
 @dataclass(frozen=True)
 class UrdfDescription:
-    """A validated URDF: its path, its text and yourdfpy's view of it."""
+    """A checked URDF.
+
+    Attributes:
+        path: where it was read from.
+        xml: its text, as parsed (no DOCTYPE, no entities).
+        name: the robot's name from the URDF.
+        mimic_joints: the joints that mimic another.
+    """
 
     path: Path
     xml: str
-    urdf: yourdfpy.URDF
-
-    @property
-    def name(self) -> str:
-        """The robot's name from the URDF."""
-        return str(self.urdf.robot.name)
+    name: str
+    mimic_joints: tuple[str, ...]
 
 
-def read_urdf(path: str | Path) -> UrdfDescription:
-    """Read, parse and validate a URDF file.
+def read_urdf(path: str | Path, *, validate: bool = True) -> UrdfDescription:
+    """Read, parse and check a URDF file.
+
+    Args:
+        path: the file.
+        validate: also have yourdfpy validate it (False only for the bundled robots).
 
     Raises:
         UrdfError: the file is missing, too large, not well-formed XML or not a valid URDF.
@@ -60,8 +67,12 @@ def read_urdf(path: str | Path) -> UrdfDescription:
     root = _parse_xml(path)
     _check_structure(root, path)
     xml = etree.tostring(root, encoding="unicode")
-    urdf = _yourdfpy_view(xml, path)
-    return UrdfDescription(path=path, xml=xml, urdf=urdf)
+    if validate:
+        _yourdfpy_validate(xml, path)
+    mimic = tuple(
+        str(joint.get("name")) for joint in root.findall("joint") if joint.find("mimic") is not None
+    )
+    return UrdfDescription(path=path, xml=xml, name=str(root.get("name", "")), mimic_joints=mimic)
 
 
 def _parse_xml(path: Path) -> etree._Element:
@@ -143,16 +154,19 @@ def _check_limit(joint: etree._Element, name: str, fail: Callable[[str], UrdfErr
         raise fail(f"joint {name!r} has lower limit {lower} above upper limit {upper}")
 
 
-class _Collect(logging.Handler):
-    def __init__(self) -> None:
-        super().__init__(level=logging.WARNING)
-        self.messages: list[str] = []
+def _yourdfpy_validate(xml: str, path: Path) -> None:
+    import logging  # only here, with yourdfpy, whose import takes half a second
 
-    def emit(self, record: logging.LogRecord) -> None:
-        self.messages.append(record.getMessage())
+    import yourdfpy
 
+    class _Collect(logging.Handler):
+        def __init__(self) -> None:
+            super().__init__(level=logging.WARNING)
+            self.messages: list[str] = []
 
-def _yourdfpy_view(xml: str, path: Path) -> yourdfpy.URDF:
+        def emit(self, record: logging.LogRecord) -> None:
+            self.messages.append(record.getMessage())
+
     collect = _Collect()
     logger = logging.getLogger("yourdfpy")
     logger.addHandler(collect)
@@ -172,4 +186,3 @@ def _yourdfpy_view(xml: str, path: Path) -> yourdfpy.URDF:
     if not valid:
         detail = collect.messages[0] if collect.messages else "validation failed"
         raise UrdfError(str(path), detail)
-    return urdf

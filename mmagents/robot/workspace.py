@@ -13,11 +13,16 @@ than epsilon outside it.
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import weakref
+from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
+from mmagents.files import atomic_write
 from mmagents.robot.kinematics import Kinematics, set_joint
 from mmagents.robot.robot import Robot
 
@@ -26,14 +31,72 @@ STARTS = 3
 MAX_EVALUATIONS = 20_000
 #: The coordinate search's last step [rad or m].
 MIN_STEP = 1e-9
+SEED = 20140901
+#: Changes whenever the search changes, so that older cached results are not used.
+SEARCH_VERSION = 1
 _CACHE: weakref.WeakKeyDictionary[Robot, tuple[float, float]] = weakref.WeakKeyDictionary()
 
 
 def z_range(robot: Robot) -> tuple[float, float]:
     """The lowest and highest end-effector heights (z_min, z_max) [m] within joint limits."""
-    if robot not in _CACHE:
-        _CACHE[robot] = (_extreme(robot, -1.0), _extreme(robot, +1.0))
-    return _CACHE[robot]
+    cached = _CACHE.get(robot)
+    if cached is None:
+        path = _cache_file(robot)
+        cached = _read(path) if path is not None else None
+        if cached is None:
+            cached = (_extreme(robot, -1.0), _extreme(robot, +1.0))
+            if path is not None:
+                _write(path, cached)
+        _CACHE[robot] = cached
+    return cached
+
+
+def cache_dir() -> Path:
+    """Where results worth keeping across processes go."""
+    configured = os.environ.get("MMAGENTS_CACHE_DIR")
+    if configured:
+        return Path(configured)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "mmagents"
+
+
+def _cache_file(robot: Robot) -> Path | None:
+    """The cache file for ``robot``'s heights; None for a robot without a URDF text."""
+    if not robot.urdf_xml:
+        return None
+    key = json.dumps(
+        [
+            SEARCH_VERSION,
+            robot.urdf_xml,
+            robot.ee_frame,
+            [SAMPLES, STARTS, MAX_EVALUATIONS, MIN_STEP, SEED],
+            pin.__version__,
+        ]
+    )
+    import hashlib  # here: the only user, and --help need not load it
+
+    digest = hashlib.sha256(key.encode()).hexdigest()[:32]
+    return cache_dir() / f"z_range-{digest}.json"
+
+
+def _read(path: Path) -> tuple[float, float] | None:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        z_min, z_max = float(data["z_min_m"]), float(data["z_max_m"])
+    except (OSError, ValueError, TypeError, KeyError):
+        return None
+    if not (math.isfinite(z_min) and math.isfinite(z_max) and z_min <= z_max):
+        return None
+    return z_min, z_max
+
+
+def _write(path: Path, heights: tuple[float, float]) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_write(path) as stream:
+            json.dump({"z_min_m": heights[0], "z_max_m": heights[1]}, stream)
+    except OSError:
+        pass  # a cache that cannot be written is no cache: the next process searches again
 
 
 def _bounds(robot: Robot) -> list[tuple[int, bool, float, float]]:
@@ -53,7 +116,7 @@ def _extreme(robot: Robot, sign: float) -> float:
     neutral = kinematics.q(robot.neutral_state())
     if not bounds:
         return float(kinematics.effector(neutral)[2])
-    rng = np.random.default_rng(20140901)
+    rng = np.random.default_rng(SEED)
 
     def height(values: list[float]) -> float:
         q = neutral.copy()

@@ -14,11 +14,10 @@ import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike
 
 from mmagents.errors import MMAgentsError
 from mmagents.files import atomic_write
@@ -27,6 +26,9 @@ from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
 from mmagents.units import m_to_mm, mm_to_m
 from mmagents.viz.meshes import visual_model
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 INSTALL_HINT = "pip install 'mmagents[viz]'"
 #: Most frames an animation gets; longer solves are subsampled evenly.
