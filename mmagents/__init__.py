@@ -7,9 +7,12 @@ moves of fixed footsteps, agreed over a contract-net protocol.
     >>> from mmagents import Robot, solve
     >>> robot = Robot.load("robuter_ulm")
     >>> solution = solve(robot, target=(-330, -630, 1080))   # [mm]
+
+Many targets: :func:`solve_many` (optionally over processes) or a :class:`Solver`.
 """
 
 from mmagents.agents.breakdown import Breakdown
+from mmagents.batch import solve_many
 from mmagents.errors import (
     AmbiguousFrame,
     FrameNotFound,
@@ -31,7 +34,7 @@ from mmagents.paper import (
 )
 from mmagents.robot import Robot, State
 from mmagents.solution import Solution, Status, Step
-from mmagents.solve import solve
+from mmagents.solve import Solver, solve
 
 __all__ = [
     "BREAKDOWN_PRESETS",
@@ -49,6 +52,7 @@ __all__ = [
     "Robot",
     "RobotNotFound",
     "Solution",
+    "Solver",
     "State",
     "Status",
     "Step",
@@ -56,4 +60,5 @@ __all__ = [
     "UrdfError",
     "paper_task",
     "solve",
+    "solve_many",
 ]

@@ -6,8 +6,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Iterable, Mapping
-
-from numpy.typing import ArrayLike
+from typing import TYPE_CHECKING
 
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.bus import Bus, LocalBus, ThreadedBus
@@ -23,6 +22,9 @@ from mmagents.robot.workspace import z_range
 from mmagents.solution import Solution, Step
 from mmagents.trace import message_record
 from mmagents.units import MM_PER_M, point_from_si, point_to_si
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 #: Default stopping threshold on f_Obj [mm].
 DEFAULT_EPSILON_MM = 1.0
@@ -104,10 +106,8 @@ class Solver:
         with Solver(robot, footsteps=Footsteps(policy="exact")) as solver:
             solutions = [solver.solve(target) for target in targets]
 
-    Args:
-        robot, footsteps, broken, record_trace, bus, round_timeout, faults: as for
-            :func:`solve`; they hold for every solve. A ``bus`` given is reset (counts,
-            trace) at each solve.
+    Its arguments are :func:`solve`'s of the same names, and hold for every solve; a
+    ``bus`` given is reset (counts, trace) at each solve.
 
     Raises:
         MMAgentsError: on bad footsteps, breakdown or round timeout.

@@ -309,9 +309,27 @@ class Robot:
         distance_m = np.linalg.norm(self.effector(self.state(configuration, base)) - target_m)
         return float(m_to_mm(distance_m))
 
+    def __reduce__(self) -> tuple[object, tuple[str, bool, str, str]]:
+        """Pickled as where it came from: it is loaded again on the other side.
+
+        So a Robot can go to worker processes (:func:`mmagents.solve_many`), which find the
+        same URDF file on this machine.
+        """
+        if not self.urdf_xml:
+            raise TypeError(f"{self!r} was not loaded from a URDF file: it cannot be pickled")
+        added = self.base is not None and self.base.added
+        return (_reload, (str(self.urdf_path), added, self.ee_frame, self.name))
+
     def __repr__(self) -> str:
         base = f", base={self.base.name!r}" if self.base else ""
         return f"Robot({self.name!r}, joints={len(self.joints)}{base}, ee_frame={self.ee_frame!r})"
+
+
+def _reload(path: str, mobile_base: bool, ee_frame: str, name: str) -> Robot:
+    """A pickled Robot, loaded again from its URDF (see :meth:`Robot.__reduce__`)."""
+    if bundled_path(name) == Path(path):
+        return Robot.load(name, mobile_base=mobile_base, ee_frame=ee_frame)
+    return Robot.from_urdf(path, mobile_base=mobile_base, ee_frame=ee_frame, name=name)
 
 
 #: How far past a joint limit a value may lie and be snapped onto it [rad or m].

@@ -1,0 +1,59 @@
+"""Many targets: a reusable Solver and solve_many give what one solve per target gives."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mmagents import Footsteps, InvalidInput, Robot, Solver, State, paper_task, solve, solve_many
+from tests.conftest import THIRD_PARTY, third_party_path
+
+
+def _targets(robot: Robot, n: int, seed: int) -> list[list[float]]:
+    """Reachable targets [mm]: the effector at seeded random joint values and bases."""
+    rng = np.random.default_rng(seed)
+    made = []
+    for _ in range(n):
+        joints = tuple(float(rng.uniform(j.lower, j.upper)) for j in robot.joints)
+        base = None if robot.base is None else (*rng.uniform(-1, 1, 2).tolist(), 0.5)
+        made.append((robot.effector(State(base, joints)) * 1000).tolist())
+    return made
+
+
+@pytest.mark.parametrize("policy", ["fixed", "adaptive", "fuzzy", "exact"])
+def test_a_solver_forgets_each_solve(robuter: Robot, policy: str) -> None:
+    footsteps = Footsteps(2, 10, 2, policy=policy)
+    goals = _targets(robuter, 4, seed=7)
+    task = paper_task(3)
+    one_by_one = [
+        solve(robuter, g, task.configuration, task.base, footsteps=footsteps, max_iterations=400)
+        for g in goals
+    ]
+    with Solver(robuter, footsteps=footsteps) as solver:
+        reused = [solver.solve(g, task.configuration, task.base, max_iterations=400) for g in goals]
+        again = solver.solve(goals[0], task.configuration, task.base, max_iterations=400)
+    assert reused == one_by_one and again == one_by_one[0]
+    assert len({s.iterations for s in reused}) > 1  # the targets differ: a real comparison
+
+
+def test_solve_many_equals_one_solve_per_target_in_and_out_of_process() -> None:
+    ur5 = Robot.from_urdf(third_party_path("ur5"), ee_frame=THIRD_PARTY["ur5"][1], mobile_base=True)
+    goals = _targets(ur5, 12, seed=3)
+    exact = Footsteps(policy="exact")
+    expected = [solve(ur5, g, footsteps=exact) for g in goals]
+    seen: list[tuple[int, int]] = []
+    here = solve_many(ur5, goals, footsteps=exact, progress=lambda d, t: seen.append((d, t)))
+    assert here == expected and seen[-1] == (12, 12) and len(seen) == 12
+    pooled = solve_many(ur5, goals, footsteps=exact, processes=2)
+    assert pooled == expected
+    assert [s.wall_time_s > 0 for s in pooled] == [True] * 12
+
+
+def test_solve_many_checks_its_input_first(robuter: Robot) -> None:
+    with pytest.raises(InvalidInput, match="processes"):
+        solve_many(robuter, [(0, 0, 500)], processes=-1)
+    with pytest.raises(InvalidInput, match="target"):
+        solve_many(robuter, [(0, 0, 500), (0, float("nan"), 500)])
+    with pytest.raises(InvalidInput, match="configuration"):
+        solve_many(robuter, [(0, 0, 500)], configuration=[1, 2])
+    assert solve_many(robuter, []) == []
