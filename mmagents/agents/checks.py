@@ -32,32 +32,39 @@ def malformed(
     proposal, state = message.content, inform.state
     if not isinstance(proposal, Proposal) or proposal.agent != message.sender:
         return f"malformed PROPOSE content: {proposal!r:.80}"
-    if not (isinstance(proposal.distance, float) and math.isfinite(proposal.distance)):
-        return f"proposed f_Obj is not a finite number: {proposal.distance!r:.40}"
-    if not proposal.distance < inform.f_obj:
+    distance = proposal.distance
+    if not (isinstance(distance, float) and math.isfinite(distance)):
+        return f"proposed f_Obj is not a finite number: {distance!r:.40}"
+    if not distance < inform.f_obj:
         return "proposed a move that does not lower f_Obj"
     moved = proposal.state
     if not isinstance(moved, State) or len(moved.joints) != len(state.joints):
         return f"proposed a malformed state: {moved!r:.80}"
+    after, before = moved.joints, state.joints
     if own is None:
-        others_still = moved.joints == state.joints
-    else:
-        others_still = (
-            moved.base == state.base
-            and moved.joints[:own] == state.joints[:own]
-            and moved.joints[own + 1 :] == state.joints[own + 1 :]
-        )
-    if not others_still:
-        return "proposed to move what another agent drives"
-    if own is not None and not joints[own].within_limits(moved.joints[own]):
-        return "proposed a joint value outside its limits"
-    if own is None and not (
-        moved.base is not None
-        and len(moved.base) == 3
-        and all(math.isfinite(v) for v in moved.base)
+        if after != before:
+            return "proposed to move what another agent drives"
+        base = moved.base
+        if not (isinstance(base, tuple) and len(base) == 3 and _finite(*base)):
+            return f"proposed a malformed base: {base!r:.80}"
+        return ""
+    if (
+        moved.base != state.base
+        or after[:own] != before[:own]
+        or after[own + 1 :] != before[own + 1 :]
     ):
-        return f"proposed a malformed base: {moved.base!r:.80}"
+        return "proposed to move what another agent drives"
+    joint = joints[own]
+    if not joint.lower <= after[own] <= joint.upper:
+        return "proposed a joint value outside its limits"
     return ""
+
+
+def _finite(x: object, y: object, theta: object) -> bool:
+    try:
+        return math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)  # type: ignore[arg-type]
+    except TypeError:
+        return False
 
 
 def confirms(proposal: Proposal, checked: float) -> bool:

@@ -124,8 +124,9 @@ class ControlAgent(ABC):
 
     def _on_inform(self, message: Message) -> None:
         self._inform = inform = cast(Inform, message.content)
-        if self._target is not None:
-            self._answer(message, inform, self._target)
+        target = self._target
+        if target is not None:
+            self._answer(message, inform, target)
 
     def _on_cfp(self, message: Message) -> None:
         self._target = target = cast(CallForProposal, message.content).target
@@ -146,9 +147,12 @@ class ControlAgent(ABC):
         self._proposal, self._target = None, None
 
     def _answer(self, message: Message, inform: Inform, target: Target) -> None:
+        """PROPOSE the best move from the INFORM's state, or REFUSE."""
         snapshot = inform.snapshot or self._kinematics.snapshot(inform.q)
         self._proposal = proposal = self.best_move(inform.state, inform.f_obj, target, snapshot)
-        self._reply(message, REFUSE if proposal is None else PROPOSE, proposal)
+        performative = REFUSE if proposal is None else PROPOSE
+        reply = (performative, self.name, message.sender, message.conversation_id, message.round)
+        self._bus.send(new(Message, (*reply, proposal)))
 
     def _reply(
         self, message: Message, performative: Performative, content: Ack | Proposal | None

@@ -5,7 +5,7 @@ from __future__ import annotations
 from mmagents.agents.bus import Bus
 from mmagents.agents.control import Columns, ControlAgent, Offset
 from mmagents.agents.policy import ExactStep, StepPolicy, parabola_vertex
-from mmagents.agents.protocol import Proposal
+from mmagents.agents.protocol import Proposal, new
 from mmagents.agents.sweep import MIN_GAIN, slid, slide_to, turn_to, turned
 from mmagents.robot.joints import JointInfo, State
 from mmagents.robot.kinematics import Kinematics
@@ -34,6 +34,7 @@ class JointAgent(ControlAgent):
         self.footstep = footstep
         self._prismatic = joint.kind == "prismatic"
         self._column = joint.idx_v
+        self._limits = (joint.lower, joint.upper)
 
     @property
     def exact(self) -> bool:
@@ -83,15 +84,18 @@ class JointAgent(ControlAgent):
         ``to_limit``); reached past by the policy's relaxation when that still lowers f_Obj;
         always within limits.
         """
-        joint, policy = self.joint, self.footstep
+        policy = self.footstep
         assert isinstance(policy, ExactStep)
         value = state.joints[self.index]
+        lowest, highest = self._limits
+        lower, upper = lowest - value, highest - value
         velocity, bent = self._sweep(columns)
-        lower, upper = joint.lower - value, joint.upper - value
         if bent is None:
             move_to = slide_to(offset, velocity, lower, upper)
         else:
             move_to = turn_to(offset, velocity, bent, lower, upper)
+        if not move_to:
+            return None
         partial = move_to
         if move_to == lower or move_to == upper:  # the minimum is at or past a limit
             partial = move_to * policy.to_limit
@@ -99,7 +103,7 @@ class JointAgent(ControlAgent):
         # part of the way can be worse than staying) the whole way to the limit.
         enough = f_obj * (1.0 - MIN_GAIN)
         for move_by in dict.fromkeys((policy.relaxation * partial, partial, move_to)):
-            candidate = min(max(value + move_by, joint.lower), joint.upper)
+            candidate = min(max(value + move_by, lowest), highest)
             if candidate == value:
                 return None
             if bent is None:
@@ -108,8 +112,8 @@ class JointAgent(ControlAgent):
                 distance = turned(offset, velocity, bent, candidate - value)
             if distance < enough:
                 policy.step = abs(candidate - value)
-                move = UP if candidate > value else DOWN
-                return Proposal(self.name, move, distance, state.with_joint(self.index, candidate))
+                moved = state.with_joint(self.index, candidate)
+                return new(Proposal, (self.name, UP if candidate > value else DOWN, distance, moved))
         return None
 
     def _sweep(self, columns: Columns) -> tuple[Vector3, Vector3 | None]:
