@@ -7,7 +7,11 @@ and with the same epsilon (1 mm), five solvers try each target: the agents with 
 fixed footsteps {1, 5, 1}, the agents with adaptive, fuzzy and exact footsteps, and
 Pinocchio damped least squares (``mmagents.baseline.solve_ik``). All in one run; medians and
 95th percentiles, and the median of solve time over iterations (setup included); then the
-agents' cost split into a fixed setup and a cost per round. The closing line per robot is
+agents' cost split into a fixed setup and a cost per round, and the throughput on all the
+targets of one call per target against :func:`mmagents.solve_many` (agents spawned once),
+in this process and over two. Every target is then solved again by the message-by-message
+path (a thread per agent, every message recorded, a fault injector on every agent armed for
+a round never reached), which must give the same Solution. The closing line per robot is
 for the agents with the footstep policy ``--policy`` (default exact).
 
     python benchmarks/bench_ik.py [--n 1000] [--seed 0] [--epsilon 1.0] [--policy exact]
@@ -18,12 +22,14 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from mmagents import Footsteps, Robot, State, Status, solve
+from mmagents import Footsteps, Robot, Solution, State, Status, solve, solve_many
+from mmagents.agents.faults import Fault
 from mmagents.baseline import solve_ik
 from mmagents.robots import example_robot_data
 
@@ -88,6 +94,60 @@ def baseline(robot: Robot, epsilon: float) -> Solver:
         return r.status, r.iterations, r.wall_time_s
 
     return one
+
+
+def throughput(robot: Robot, goals: list[np.ndarray], footsteps: Footsteps, eps: float) -> str:
+    """Targets solved per second: one solve() each, solve_many here, solve_many over two."""
+    rates = []
+    for run in (
+        lambda: [solve(robot, goal, footsteps=footsteps, epsilon=eps) for goal in goals],
+        lambda: solve_many(robot, goals, footsteps=footsteps, epsilon=eps),
+        lambda: solve_many(robot, goals, footsteps=footsteps, epsilon=eps, processes=2),
+    ):
+        started = time.perf_counter()
+        run()
+        rates.append(len(goals) / (time.perf_counter() - started))
+    return (
+        f"throughput [targets/s]: solve() each {rates[0]:.0f}, solve_many {rates[1]:.0f}, "
+        f"solve_many on 2 processes {rates[2]:.0f} (process start-up included)"
+    )
+
+
+def same_by_messages(
+    robot: Robot, goals: list[np.ndarray], footsteps: Footsteps, eps: float
+) -> str:
+    """Solve every target lean and message by message; they must agree (else it raises)."""
+    never = 10**9
+    for number, goal in enumerate(goals, start=1):
+        lean = solve(robot, goal, footsteps=footsteps, epsilon=eps)
+        faults = {name: Fault("raise", round=never) for name in (*lean.agents, *lean.broken)}
+        slow = solve(
+            robot,
+            goal,
+            footsteps=footsteps,
+            epsilon=eps,
+            round_timeout=30.0,
+            record_trace=True,
+            faults=faults,
+        )
+        if not _same(lean, slow):
+            raise AssertionError(f"target {number} {goal.tolist()}: the paths differ")
+    n = len(goals)
+    return f"message-by-message path (threads, trace, injectors): same Solution on {n}/{n} targets"
+
+
+def _same(lean: Solution, slow: Solution) -> bool:
+    def apart(a: State, b: State) -> float:
+        values = [*a.joints, *(a.base or ())], [*b.joints, *(b.base or ())]
+        return max((abs(x - y) for x, y in zip(*values, strict=True)), default=0.0)
+
+    return (lean.status, lean.iterations, lean.rounds, lean.steps, lean.failed) == (
+        slow.status,
+        slow.iterations,
+        slow.rounds,
+        slow.steps,
+        slow.failed,
+    ) and apart(lean.final, slow.final) <= 1e-12
 
 
 def percentile(values: Sequence[float], q: float) -> float:
@@ -159,6 +219,9 @@ def main() -> None:
             f"{1e3 * setup:.3f} ms + {1e6 * rounds:.1f} us per round; "
             f"DLS {1e6 * classic.per_iteration():.1f} us per iteration"
         )
+        chosen_footsteps = Footsteps(policy=args.policy)
+        print("  " + throughput(robot, goals, chosen_footsteps, args.epsilon), flush=True)
+        print("  " + same_by_messages(robot, goals, chosen_footsteps, args.epsilon), flush=True)
         summary.append(
             f"{name}: success agent={100 * np.mean(chosen.success):.1f}% "
             f"baseline={100 * np.mean(classic.success):.1f}% "

@@ -45,6 +45,9 @@ class ControlAgent(ABC):
     as a blackboard), or else its own, from its own :class:`Kinematics`.
     """
 
+    #: Whether the agent's footsteps are the exact policy (each subclass sets it).
+    exact: bool
+
     def __init__(self, name: str, kinematics: Kinematics, bus: Bus) -> None:
         self.name = name
         self._kinematics = kinematics
@@ -80,11 +83,6 @@ class ControlAgent(ABC):
             proposal = self._try(state, f_obj, offset, columns)
             if proposal is not None or not self.shrink():
                 return proposal
-
-    @property
-    @abstractmethod
-    def exact(self) -> bool:
-        """Whether the agent's footsteps are the exact policy."""
 
     @abstractmethod
     def shrink(self) -> bool:

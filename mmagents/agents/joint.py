@@ -32,14 +32,10 @@ class JointAgent(ControlAgent):
         self.joint = joint
         self.index = index
         self.footstep = footstep
+        self.exact = footstep.exact
         self._prismatic = joint.kind == "prismatic"
         self._column = joint.idx_v
         self._limits = (joint.lower, joint.upper)
-
-    @property
-    def exact(self) -> bool:
-        """Whether its footstep is the exact policy."""
-        return self.footstep.exact
 
     def shrink(self) -> bool:
         """Shrink the footstep after a miss; False when it cannot."""
@@ -112,8 +108,9 @@ class JointAgent(ControlAgent):
                 distance = turned(offset, velocity, bent, candidate - value)
             if distance < enough:
                 policy.step = abs(candidate - value)
+                move = UP if candidate > value else DOWN
                 moved = state.with_joint(self.index, candidate)
-                return new(Proposal, (self.name, UP if candidate > value else DOWN, distance, moved))
+                return new(Proposal, (self.name, move, distance, moved))
         return None
 
     def _sweep(self, columns: Columns) -> tuple[Vector3, Vector3 | None]:

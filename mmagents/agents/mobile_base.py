@@ -43,11 +43,7 @@ class MobileBaseAgent(ControlAgent):
         self._drive, self._turn = base.idx_v, base.idx_v + 2  # (drive, slide, turn) columns
         self.translation = translation
         self.rotation = rotation
-
-    @property
-    def exact(self) -> bool:
-        """Whether its footsteps are the exact policy."""
-        return self.translation.exact
+        self.exact = translation.exact
 
     def shrink(self) -> bool:
         """Shrink both footsteps after a miss; False when neither can."""

@@ -113,22 +113,21 @@ class _Streak:
     def __init__(self) -> None:
         self._last_direction = 0
         self._streak = 0
+        #: How far past its estimate of the minimum the agent reaches (1 = to it).
+        self.relaxation = min(self.cap, 1.0)
 
     def reset(self) -> None:
         """Forget the streak."""
         self._last_direction = 0
         self._streak = 0
-
-    @property
-    def relaxation(self) -> float:
-        """How far past its estimate of the minimum the agent reaches (1 = to it)."""
-        return min(self.cap, 1.0 + self.gain * self._streak)
+        self.relaxation = min(self.cap, 1.0)
 
     def _count(self, direction: int) -> bool:
         """Note an accepted move in ``direction``; True when it continues the streak."""
         same = direction == self._last_direction
         self._streak = self._streak + 1 if same else 0
         self._last_direction = direction
+        self.relaxation = min(self.cap, 1.0 + self.gain * self._streak)
         return same
 
 
@@ -266,6 +265,7 @@ class ExactStep(_Streak):
         self.gain = EXACT_RELAXATION_GAIN if gain is None else gain
         self.cap = EXACT_MAX_RELAXATION if cap is None else cap
         self.to_limit = EXACT_TO_LIMIT if to_limit is None else to_limit
+        self.relaxation = min(self.cap, 1.0)
 
     def shrink(self) -> bool:
         """An exact step has nothing to shrink: at the minimum, no move of its helps."""

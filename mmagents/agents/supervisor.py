@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import operator
 import queue
 import time
 from collections import Counter
@@ -22,6 +23,7 @@ from mmagents.agents.protocol import (
     Message,
     Performative,
     Proposal,
+    new,
 )
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, set_base, set_joint
@@ -184,13 +186,12 @@ class Supervisor:
         """One round: INFORM (and CFP), collect, accept the best verified proposal, ACK."""
         send, name = self._bus.send, self.name
         active = tuple(self._active)
-        send(Message(INFORM, name, active, CONVERSATION, number, inform))
+        send(new(Message, (INFORM, name, active, CONVERSATION, number, inform)))
         if number == 1:
             send(Message(CFP, name, active, CONVERSATION, number, CallForProposal(target)))
-        replies = self._collect(number, (PROPOSE, REFUSE), active)
         proposals = []
         controls, joints = self._controls, self._joints
-        for message in replies:
+        for message in self._collect(number, (PROPOSE, REFUSE), active):
             if message.performative is PROPOSE:
                 problem = malformed(message, inform, controls.get(message.sender), joints)
                 if problem:
@@ -202,10 +203,10 @@ class Supervisor:
             return RoundResult(None)
         best, after = verified
         winner = best.agent
-        send(Message(ACCEPT, name, winner, CONVERSATION, number))
+        send(new(Message, (ACCEPT, name, winner, CONVERSATION, number, None)))
         losers = tuple(agent for agent in self._active if agent != winner)
         if losers:
-            send(Message(REJECT, name, losers, CONVERSATION, number))
+            send(new(Message, (REJECT, name, losers, CONVERSATION, number, None)))
         acks = self._collect(number, (ACK,), (winner,))
         ack = acks[0].content if acks else None
         if winner not in self._active:
@@ -213,7 +214,7 @@ class Supervisor:
         if not (isinstance(ack, Ack) and ack.state == best.state):
             self._fail(winner, number, f"malformed ACK: {ack!r:.80}")
             return RoundResult(None, retry=True)
-        return RoundResult(best, after)
+        return new(RoundResult, (best, after, False))
 
     def _verified_best(
         self,
@@ -227,13 +228,13 @@ class Supervisor:
         The proposals are well formed (:func:`malformed`): each moves its own agent's
         coordinates alone, so its q is this round's with those rewritten.
         """
-        for proposal in sorted(proposals, key=_distance):  # stable: ties keep agent order
+        for proposal in sorted(proposals, key=_DISTANCE):  # stable: ties keep agent order
             q = self._moved(inform.q, proposal)
             snapshot = self._kinematics.snapshot(q)
             checked = _dist(snapshot.effector, target)
             if confirms(proposal, checked):
                 # f_Obj stays the proposal's, confirmed: the decrease the agent proposed.
-                return proposal, Inform(proposal.state, proposal.distance, q, snapshot)
+                return proposal, new(Inform, (proposal.state, proposal.distance, q, snapshot))
             self._fail(
                 proposal.agent,
                 number,
@@ -259,16 +260,17 @@ class Supervisor:
         self, number: int, expected: tuple[Performative, ...], waiting: tuple[str, ...]
     ) -> list[Message]:
         """The answers of this round from ``waiting``, in their order; the silent are failed."""
-        asked = set(waiting)
         self._bus.deliver()
-        deadline = None if self._timeout is None else time.monotonic() + self._timeout
+        inbox, timeout = self._inbox, self._timeout
+        deadline = None if timeout is None else time.monotonic() + timeout
+        asked = set(waiting)
         answers: dict[str, Message] = {}
-        while len(answers) < len(waiting):
+        while len(answers) < len(asked):
             try:
                 if deadline is None:
-                    message = self._inbox.get_nowait()
+                    message = inbox.get_nowait()
                 else:
-                    message = self._inbox.get(timeout=max(0.0, deadline - time.monotonic()))
+                    message = inbox.get(timeout=max(0.0, deadline - time.monotonic()))
             except queue.Empty:
                 break
             sender = message.sender
@@ -282,11 +284,13 @@ class Supervisor:
                 asked.discard(sender)
                 continue
             answers[sender] = message
-        for agent in waiting:
-            if agent not in answers and agent in self._active:
-                error = self._bus.errors.pop(agent, None)
-                waited = "" if self._timeout is None else f" within {self._timeout:g} s"
-                self._fail(agent, number, f"raised {error}" if error else f"no answer{waited}")
+        if len(answers) < len(waiting):
+            for agent in waiting:
+                if agent not in answers and agent in self._active:
+                    error = self._bus.errors.pop(agent, None)
+                    waited = "" if timeout is None else f" within {timeout:g} s"
+                    reason = f"raised {error}" if error else f"no answer{waited}"
+                    self._fail(agent, number, reason)
         return [answers[a] for a in waiting if a in answers]
 
     def _fail(self, agent: str, number: int, reason: str) -> None:
@@ -297,5 +301,5 @@ class Supervisor:
         self._bus.send(Message(FAILURE, self.name, agent, CONVERSATION, number, Failure(reason)))
 
 
-def _distance(proposal: Proposal) -> float:
-    return proposal.distance
+#: A proposal's f_Obj, as a sort key.
+_DISTANCE = operator.itemgetter(2)
