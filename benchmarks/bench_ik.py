@@ -108,8 +108,8 @@ def throughput(robot: Robot, goals: list[np.ndarray], footsteps: Footsteps, eps:
         run()
         rates.append(len(goals) / (time.perf_counter() - started))
     return (
-        f"throughput [targets/s]: solve() each {rates[0]:.0f}, solve_many {rates[1]:.0f}, "
-        f"solve_many on 2 processes {rates[2]:.0f} (process start-up included)"
+        f"targets/s: solve() each {rates[0]:.0f}, solve_many {rates[1]:.0f}, "
+        f"solve_many on 2 processes {rates[2]:.0f} (their start-up included)"
     )
 
 
@@ -220,7 +220,12 @@ def main() -> None:
             f"DLS {1e6 * classic.per_iteration():.1f} us per iteration"
         )
         chosen_footsteps = Footsteps(policy=args.policy)
-        print("  " + throughput(robot, goals, chosen_footsteps, args.epsilon), flush=True)
+        for label, footsteps, some in (
+            (args.policy, chosen_footsteps, goals),
+            ("{1,5,1}", Footsteps(1, 5, 1), goals[:300]),  # 20-40 times longer a target
+        ):
+            rates = throughput(robot, some, footsteps, args.epsilon)
+            print(f"  {label} on {len(some)} targets, {rates}", flush=True)
         print("  " + same_by_messages(robot, goals, chosen_footsteps, args.epsilon), flush=True)
         summary.append(
             f"{name}: success agent={100 * np.mean(chosen.success):.1f}% "

@@ -6,8 +6,10 @@ times, side by side in one run and over several repeats:
 
 - the solver's wall time per iteration (agents, 22 messages a round, the FK calls);
 - 16 bare ``pin.forwardKinematics`` + ``pin.updateFramePlacement`` calls;
-- 16 f_Obj evaluations as the agents make them (the same FK calls, plus reading the
-  effector position and the distance to the target), to show where the rest goes;
+- 16 f_Obj evaluations as a DKM call each would make them (FK, the effector's position,
+  its distance to the target), as the agents did before they shared one DKM pass a round;
+- the agents' decisions alone: each of the 7 agents' ``best_move`` on one shared snapshot,
+  without messages or checks: the floor of the agents' share of an iteration;
 
 and prints the medians and the ratio iteration / bare FK.
 
@@ -17,13 +19,16 @@ and prints the medians and the ratio iteration / bare FK.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import time
 
 import numpy as np
 import pinocchio as pin
 
-from mmagents import Robot, State, paper_task, solve
+from mmagents import Footsteps, Robot, State, paper_task, solve
+from mmagents.agents.bus import LocalBus
+from mmagents.agents.factory import spawn_agents
 from mmagents.robot.kinematics import Kinematics
 
 FK_PER_ITERATION = 16
@@ -69,19 +74,35 @@ def f_obj_evaluations_us(robot: Robot, iterations: int) -> float:
     return (time.perf_counter() - started) / iterations * 1e6
 
 
+def decisions_us(robot: Robot, iterations: int) -> float:
+    """The 7 agents' best_move on a snapshot of a round's state, per iteration [us]."""
+    task = paper_task(2)
+    state = robot.state(task.configuration, task.base)
+    target = tuple(float(v) / 1000 for v in task.target)
+    snapshot = Kinematics(robot).snapshot(robot.q(state))
+    f_obj = math.dist(snapshot.effector, target)
+    agents = spawn_agents(robot, Footsteps(1, 5, 1), LocalBus()).agents
+    started = time.perf_counter()
+    for _ in range(iterations):
+        for agent in agents:
+            agent.best_move(state, f_obj, target, snapshot)
+    return (time.perf_counter() - started) / iterations * 1e6
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=9)
     args = parser.parse_args()
     robot = Robot.load("robuter_ulm")
     solver_iteration_us(robot)  # warm-up: builds the cached workspace heights
-    solver, fk, f_obj = [], [], []
+    solver, fk, f_obj, decisions = [], [], [], []
     iterations = 0
     for _ in range(args.repeats):
         cost, iterations = solver_iteration_us(robot)
         solver.append(cost)
         fk.append(bare_fk_us(robot, iterations))
         f_obj.append(f_obj_evaluations_us(robot, iterations))
+        decisions.append(decisions_us(robot, iterations))
     ratios = [s / f for s, f in zip(solver, fk, strict=True)]
     print(f"RobuTER/ULM Task 2, {{1, 5, 1}}: {iterations} iterations; medians of {args.repeats}")
     print(f"solver cost per iteration:          {statistics.median(solver):8.2f} us")
@@ -89,8 +110,9 @@ def main() -> None:
     print(
         f"{FK_PER_ITERATION} f_Obj evaluations (FK + distance): {statistics.median(f_obj):8.2f} us"
     )
-    rest = statistics.median(solver) - statistics.median(f_obj)
-    print(f"agents and messages (the rest):     {rest:8.2f} us")
+    print(f"the 7 agents' decisions alone:      {statistics.median(decisions):8.2f} us")
+    rest = statistics.median(solver) - statistics.median(decisions)
+    print(f"one DKM pass, messages and checks:  {rest:8.2f} us")
     print(f"iteration/fk ratio: {statistics.median(ratios):.2f}")
 
 
