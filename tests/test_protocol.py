@@ -49,12 +49,15 @@ def test_trace_follows_figure_4(robuter: Robot) -> None:
         assert replies[step.agent] == "PROPOSE"
         expected += _expected_round(number, step.agent, replies)
     assert [(r["performative"], r["sender"], r["receiver"]) for r in trace] == expected
-    # The accepted proposal is the lowest f_Obj of its round.
+    # The accepted proposal is the lowest f_Obj of its round (the step's f_Obj is the
+    # supervisor's own DKM of it, equal to the agent's closed form but for rounding).
     for number, step in enumerate(solution.steps, start=1):
         proposals = [
             r["content"] for r in trace if r["round"] == number and r["performative"] == "PROPOSE"
         ]
-        assert min(p["f_obj_mm"] for p in proposals) == step.f_obj_mm
+        lowest = min(proposals, key=lambda p: p["f_obj_mm"])
+        assert lowest["agent"] == step.agent and lowest["move"] == step.move
+        assert lowest["f_obj_mm"] == pytest.approx(step.f_obj_mm, rel=1e-12)
     assert solution.message_counts == {
         "INFORM": 21,
         "CFP": 7,

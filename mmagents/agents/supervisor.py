@@ -46,8 +46,8 @@ class RoundResult(NamedTuple):
     Attributes:
         winner: the accepted, verified and acknowledged proposal; None when no agent
             proposed an improving move, or when the winner failed before its ACK.
-        after: the next round's INFORM content: the winner's state and f_Obj, and the
-            supervisor's own DKM pass there; None without a winner.
+        after: the next round's INFORM content: the winner's state, its f_Obj and DKM pass
+            by the supervisor's own DKM; None without a winner.
         retry: the winner failed before its ACK: nothing moved, the round is run again
             with the others.
     """
@@ -225,21 +225,24 @@ class Supervisor:
     ) -> tuple[Proposal, Inform] | None:
         """The lowest proposal the supervisor's own DKM confirms, and the INFORM after it.
 
-        The proposals are well formed (:func:`malformed`): each moves its own agent's
-        coordinates alone, so its q is this round's with those rewritten.
+        Confirmed: the DKM's f_Obj agrees with the agent's (:func:`confirms`) and is lower
+        than this round's; f_Obj is the DKM's from then on. The proposals are well formed
+        (:func:`malformed`): each moves its own agent's coordinates alone, so its q is this
+        round's with those rewritten.
         """
         for proposal in sorted(proposals, key=_DISTANCE):  # stable: ties keep agent order
             q = self._moved(inform.q, proposal)
             snapshot = self._kinematics.snapshot(q)
             checked = _dist(snapshot.effector, target)
-            if confirms(proposal, checked):
-                # f_Obj stays the proposal's, confirmed: the decrease the agent proposed.
-                return proposal, new(Inform, (proposal.state, proposal.distance, q, snapshot))
-            self._fail(
-                proposal.agent,
-                number,
-                f"proposed f_Obj {proposal.distance!r} but the DKM gives {checked!r}",
-            )
+            if not confirms(proposal, checked):
+                self._fail(
+                    proposal.agent,
+                    number,
+                    f"proposed f_Obj {proposal.distance!r} but the DKM gives {checked!r}",
+                )
+            elif checked < inform.f_obj:
+                return proposal, new(Inform, (proposal.state, checked, q, snapshot))
+            # Else the agent's gain was its rounding alone: by the DKM the move gains nothing.
         return None
 
     def _moved(self, q: NDArray[np.float64], proposal: Proposal) -> NDArray[np.float64]:
