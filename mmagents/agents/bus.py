@@ -6,6 +6,9 @@ thread, in first-in first-out order: the default, deterministic to the last mess
 :class:`ThreadedBus` gives every agent its own thread, so a supervisor can stop waiting for
 an agent that hangs; the agents run unchanged on either.
 
+A receiver registered as a ``mailbox`` (the supervisor's inbox) only stores what it gets:
+a bus may hand it its messages at once, in the order sent, instead of queueing them.
+
 A message addressed to a tuple of receivers is handed to each in turn, and counted and
 recorded once per receiver (in :attr:`counts` and :attr:`trace`), as a FIPA message with
 several receivers is.
@@ -32,8 +35,12 @@ class Bus(Protocol):
 
     errors: dict[str, str]
 
-    def register(self, name: str, handler: Handler) -> None:
-        """Deliver messages addressed to ``name`` to ``handler``."""
+    def register(self, name: str, handler: Handler, mailbox: bool = False) -> None:
+        """Deliver messages addressed to ``name`` to ``handler``.
+
+        ``mailbox``: the handler only stores messages (thread-safely), so they may be handed
+        to it as soon as they are sent.
+        """
         ...
 
     def send(self, message: Message) -> None:
@@ -60,10 +67,15 @@ class _Recorder:
         self.counts: Counter[str] = Counter({p: 0 for p in Performative})
         self.errors: dict[str, str] = {}
         self._handlers: dict[str, Handler] = {}
+        self._mailboxes: dict[str, Handler] = {}
 
-    def register(self, name: str, handler: Handler) -> None:
-        """Deliver messages addressed to ``name`` to ``handler``."""
+    def register(self, name: str, handler: Handler, mailbox: bool = False) -> None:
+        """Deliver messages addressed to ``name`` to ``handler`` (see :meth:`Bus.register`)."""
         self._handlers[name] = handler
+        if mailbox:
+            self._mailboxes[name] = handler
+        else:
+            self._mailboxes.pop(name, None)
 
     def reset(self) -> None:
         """Forget the counts, the trace and the errors, for a new solve."""
@@ -107,11 +119,16 @@ class LocalBus(_Recorder):
         self._queue: deque[Message] = deque()
 
     def send(self, message: Message) -> None:
-        """Count (and record) ``message`` and queue it for delivery."""
-        if self.record or message.receiver.__class__ is not str:
+        """Count (and record) ``message`` and queue it for delivery (a mailbox's: at once)."""
+        receiver = message.receiver
+        if self.record or receiver.__class__ is not str:
             self._note(message)
         else:  # the common case, inline: one receiver, no trace
             self.counts[message.performative] += 1
+            mailbox = self._mailboxes.get(receiver)
+            if mailbox is not None:
+                mailbox(message)
+                return
         self._queue.append(message)
 
     def deliver(self) -> None:
@@ -149,9 +166,14 @@ class ThreadedBus(_Recorder):
         self._queues: dict[str, queue.SimpleQueue[Message | None]] = {}
         self._lock = threading.Lock()
 
-    def register(self, name: str, handler: Handler) -> None:
-        """Deliver messages addressed to ``name`` to ``handler``, on a thread of its own."""
-        super().register(name, handler)
+    def register(self, name: str, handler: Handler, mailbox: bool = False) -> None:
+        """Deliver messages addressed to ``name`` to ``handler``, on a thread of its own.
+
+        A mailbox gets its messages at once, from the sender's thread.
+        """
+        super().register(name, handler, mailbox)
+        if mailbox:
+            return
         if name not in self._queues:
             inbox: queue.SimpleQueue[Message | None] = queue.SimpleQueue()
             self._queues[name] = inbox
@@ -169,8 +191,11 @@ class ThreadedBus(_Recorder):
             self._note(message)
         receiver = message.receiver
         for name in (receiver,) if isinstance(receiver, str) else receiver:
+            mailbox = self._mailboxes.get(name)
             target = self._queues.get(name)
-            if target is None:
+            if mailbox is not None:
+                mailbox(message)
+            elif target is None:
                 self.errors[name] = "no such agent on the bus"
             else:
                 target.put(message)

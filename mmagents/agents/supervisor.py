@@ -105,7 +105,7 @@ class Supervisor:
         self._timeout = timeout
         self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
         self._failures: list[AgentFailure] = []
-        bus.register(self.name, self._inbox.put)
+        bus.register(self.name, self._inbox.put, mailbox=True)
 
     def run(
         self,
