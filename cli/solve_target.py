@@ -84,6 +84,42 @@ def solve_target(
         Path | None,
         typer.Option(help="Write the scene and animation as one HTML file (needs the viz extra)."),
     ] = None,
+    runtime: Annotated[
+        str,
+        typer.Option(
+            help="Where the agents run: 'local' (objects in this process) or 'spade' (SPADE "
+            "agents over XMPP; needs the spade extra)."
+        ),
+    ] = "local",
+    xmpp: Annotated[
+        Text,
+        typer.Option(
+            help="With --runtime spade: the XMPP server HOST:PORT (default: an embedded one "
+            "on 127.0.0.1 for this solve). The password comes from $MMAGENTS_XMPP_PASSWORD "
+            "or --password-file."
+        ),
+    ] = None,
+    password_file: Annotated[
+        Path | None,
+        typer.Option(help="With --xmpp: a file holding the accounts' password (first line)."),
+    ] = None,
+    remote_agents: Annotated[
+        bool,
+        typer.Option(
+            help="With --xmpp: start no agent here; call those served by 'mmagents agents serve'."
+        ),
+    ] = False,
+    team: Annotated[
+        Text,
+        typer.Option(help="With --remote-agents: the served team's name (default: the robot's)."),
+    ] = None,
+    round_timeout: Annotated[
+        float | None,
+        typer.Option(
+            help="How long the supervisor waits for a round's answers [s] before it marks an "
+            "agent failed (default: none locally, 10 s with --runtime spade)."
+        ),
+    ] = None,
 ) -> None:
     """Drive the end-effector to a target with the paper's agents.
 
@@ -107,6 +143,7 @@ def solve_target(
         list(paper.base) if paper and model.base else None
     )
     steps = parse_footsteps(footsteps)
+    secret = read_password(password_file)
     with SolveProgress() as progress:
         solution = solve(
             model,
@@ -119,6 +156,12 @@ def solve_target(
             broken=parse_names(broken),
             record_trace=trace is not None,
             progress=None if as_json or not on_terminal() else progress,
+            round_timeout=round_timeout,
+            runtime=runtime,
+            xmpp=xmpp,
+            remote_agents=remote_agents,
+            team=team,
+            password=secret,
         )
     if trace is not None:
         write_jsonl(solution.trace, trace)
@@ -130,6 +173,21 @@ def solve_target(
         show_solution(model, solution, target_mm, view=view, html=html, quiet=as_json)
     if solution.status.value == "unreachable":
         raise typer.Exit(code=EXIT_UNREACHABLE)
+
+
+def read_password(path: Path | None) -> str | None:
+    """The first line of a password file, or None without one."""
+    if path is None:
+        return None
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise InvalidInput(
+            "--password-file", str(path), f"a readable file ({exc.strerror})"
+        ) from None
+    if not lines or not lines[0].strip():
+        raise InvalidInput("--password-file", str(path), "a file whose first line is the password")
+    return lines[0].strip()
 
 
 def parse_footsteps(text: str | None) -> Footsteps:

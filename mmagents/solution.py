@@ -85,6 +85,9 @@ class Solution:
         joint_units: each joint's unit in ``configuration``: "deg", or "mm" if prismatic.
         trace: every message, in order, as JSON-ready records (see
             :func:`mmagents.trace.message_record`) when recorded; else empty.
+        dropped: on an agent platform, the messages the supervisor dropped (from an agent
+            it did not call, or of another conversation): sender, performative,
+            conversation id and why.
     """
 
     status: Status
@@ -111,6 +114,7 @@ class Solution:
     joint_names: tuple[str, ...] = ()
     joint_units: tuple[str, ...] = ()
     trace: tuple[dict[str, Any], ...] = ()
+    dropped: tuple[dict[str, str], ...] = ()
 
     @property
     def f_obj_history_mm(self) -> tuple[float, ...]:
@@ -139,5 +143,6 @@ class Solution:
             "failed": [
                 {"agent": f.agent, "round": f.round, "reason": f.reason} for f in self.failed
             ],
+            "dropped": [dict(d) for d in self.dropped],
             "wall_time_s": self.wall_time_s,
         }

@@ -12,7 +12,7 @@ from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.bus import Bus, LocalBus, ThreadedBus
 from mmagents.agents.factory import spawn_agents
 from mmagents.agents.faults import Fault, FaultyAgent
-from mmagents.agents.supervisor import Supervisor
+from mmagents.agents.supervisor import CONVERSATION, Supervisor
 from mmagents.errors import InvalidInput, UnitsWarning
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
@@ -26,10 +26,14 @@ from mmagents.units import MM_PER_M, point_from_si, point_to_si
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
+    from mmagents.xmpp.platform import Platform
+
 #: Default stopping threshold on f_Obj [mm].
 DEFAULT_EPSILON_MM = 1.0
 #: Default cap on accepted moves.
 DEFAULT_MAX_ITERATIONS = 20_000
+#: Where the agents run: objects in this process, or SPADE agents over XMPP.
+RUNTIMES = ("local", "spade")
 
 
 def solve(
@@ -47,6 +51,11 @@ def solve(
     round_timeout: float | None = None,
     faults: Mapping[str, Fault] | None = None,
     progress: Callable[[int, float], None] | None = None,
+    runtime: str = "local",
+    xmpp: str | None = None,
+    remote_agents: bool = False,
+    team: str | None = None,
+    password: str | None = None,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
 
@@ -72,6 +81,16 @@ def solve(
         faults: for tests, agents to make fail (see :mod:`mmagents.agents.faults`).
         progress: called after each accepted move with the iterations so far and f_Obj
             [mm] (the CLI draws a progress bar with it).
+        runtime: "local" (the agents are objects on a bus in this process) or "spade"
+            (SPADE agents over XMPP: ``pip install 'mmagents[spade]'``; see
+            :mod:`mmagents.xmpp`). With "spade":
+        xmpp: the XMPP server, "HOST:PORT"; None starts an embedded one on 127.0.0.1 for
+            this solve.
+        remote_agents: start no Control agent here: call the ones served elsewhere
+            (``mmagents agents serve``).
+        team: the served team's name on the platform; default the robot's name.
+        password: the accounts' password on ``xmpp``; default the environment variable
+            ``MMAGENTS_XMPP_PASSWORD``.
 
     Raises:
         MMAgentsError: on any bad input (the subclass names the value and valid choices).
@@ -82,6 +101,13 @@ def solve(
     """
     started = time.perf_counter()
     target_m = _target_m(target)
+    platform = None
+    if runtime not in RUNTIMES:
+        raise InvalidInput("runtime", runtime, f"one of: {', '.join(RUNTIMES)}")
+    if runtime == "spade":
+        from mmagents.xmpp.platform import SpadePlatform  # needs the spade extra
+
+        platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
     with Solver(
         robot,
         footsteps=footsteps,
@@ -90,6 +116,7 @@ def solve(
         bus=bus,
         round_timeout=round_timeout,
         faults=faults,
+        platform=platform,
     ) as solver:
         return solver._solve(
             target_m, configuration, base, epsilon, max_iterations, progress, started
@@ -123,6 +150,7 @@ class Solver:
         bus: Bus | None = None,
         round_timeout: float | None = None,
         faults: Mapping[str, Fault] | None = None,
+        platform: Platform | None = None,
     ) -> None:
         steps = footsteps if isinstance(footsteps, Footsteps) else Footsteps.of(footsteps)
         breakdown = Breakdown.parse(robot, broken)
@@ -133,15 +161,26 @@ class Solver:
         ):
             raise InvalidInput("round_timeout", round_timeout, "a finite number > 0 [s], or None")
         self.robot = robot
+        self._footsteps = steps
         self._round_timeout = round_timeout
         self._own_bus = bus is None
-        if bus is not None:
+        self._platform = platform
+        if platform is not None:
+            if faults or bus is not None:
+                raise InvalidInput(
+                    "runtime", "spade", "no faults or bus of its own (faults are real)"
+                )
+            self._team = spawn_agents(robot, steps, LocalBus(), breakdown)  # names, not agents
+            self._round_timeout = round_timeout or platform.round_timeout
+            self._bus = platform.connect(self._team, record_trace)
+        elif bus is not None:
             self._bus = bus
         elif round_timeout is not None:
             self._bus = ThreadedBus(record=record_trace)
         else:
             self._bus = LocalBus(record=record_trace)
-        self._team = spawn_agents(robot, steps, self._bus, breakdown)
+        if platform is None:
+            self._team = spawn_agents(robot, steps, self._bus, breakdown)
         self._names = tuple(agent.name for agent in self._team.agents)
         self._controls = self._team.controls
         for agent in self._team.agents:
@@ -160,6 +199,8 @@ class Solver:
         """Stop the agents' threads (on a threaded bus) and let go of them."""
         if self._own_bus:
             self._bus.close()
+        if self._platform is not None:
+            self._platform.close()
 
     def solve(
         self,
@@ -204,7 +245,14 @@ class Solver:
         bus.reset()
         team.reset()
         supervisor = Supervisor(
-            self._kinematics, heights, self._names, self._controls, bus, self._round_timeout
+            self._kinematics,
+            heights,
+            self._names,
+            self._controls,
+            bus,
+            self._round_timeout,
+            footsteps=self._footsteps,
+            conversation=getattr(bus, "conversation", CONVERSATION),
         )
         on_move = None
         if progress is not None:
@@ -243,6 +291,7 @@ class Solver:
                 message_record(i, m, robot.joints)
                 for i, m in enumerate(getattr(bus, "trace", ()), 1)
             ),
+            dropped=tuple(getattr(bus, "dropped", ())),
         )
 
 

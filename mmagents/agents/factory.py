@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 
 from mmagents.agents.breakdown import Breakdown
@@ -55,12 +56,17 @@ def _policy(footsteps: Footsteps, step: float, angular: bool = False) -> StepPol
 
 
 def spawn_agents(
-    robot: Robot, footsteps: Footsteps, bus: Bus, breakdown: Breakdown | None = None
+    robot: Robot,
+    footsteps: Footsteps,
+    bus: Bus,
+    breakdown: Breakdown | None = None,
+    only: Collection[str] | None = None,
 ) -> Team:
     """One Joint agent per actuated joint on the effector chain, plus a base agent if any.
 
     Joints Pinocchio models as floating, spherical or planar (away from the root), and
-    mimic joints, are never driven: :attr:`Robot.passive_joints` lists them.
+    mimic joints, are never driven: :attr:`Robot.passive_joints` lists them. ``only``, if
+    given, names the agents to spawn (an agent host serves some of a team).
     """
     breakdown = breakdown or Breakdown()
     chain = {j.name for j in robot.chain_joints}
@@ -70,6 +76,8 @@ def spawn_agents(
     for index, joint in enumerate(robot.joints):
         if joint.name not in chain:
             idle.append(joint.name)
+        elif only is not None and joint.name not in only:
+            continue
         elif joint.name in breakdown.joints:
             broken.append(joint.name)
         else:
@@ -81,7 +89,7 @@ def spawn_agents(
                 size = step or footsteps.joint
                 policy = _policy(footsteps, joint_to_si(joint.kind, size), angular=True)
             agents.append(JointAgent(joint, index, policy, Kinematics(robot), bus))
-    if robot.base is not None:
+    if robot.base is not None and (only is None or BASE_AGENT in only):
         if breakdown.base:
             broken.append(BASE_AGENT)
         else:

@@ -20,6 +20,8 @@ from mmagents.robot.kinematics import Snapshot
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
+    from mmagents.footsteps import Footsteps
+
 
 class Performative(StrEnum):
     """FIPA performatives used by the paper's protocol."""
@@ -50,9 +52,14 @@ class Inform(NamedTuple):
 
 
 class CallForProposal(NamedTuple):
-    """CFP content: the target position (x, y, z) [m] in the world frame."""
+    """CFP content: the target position (x, y, z) [m] in the world frame.
+
+    ``footsteps``, when given, are the solve's :class:`~mmagents.Footsteps`: an agent served
+    for any solve (on an agent platform) sizes its moves by them.
+    """
 
     target: tuple[float, float, float]
+    footsteps: Footsteps | None = None
 
 
 class Proposal(NamedTuple):

@@ -32,6 +32,8 @@ from mmagents.solution import AgentFailure, Status
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
+    from mmagents.footsteps import Footsteps
+
 SUPERVISOR = "supervisor"
 INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE
 REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
@@ -83,6 +85,8 @@ class Supervisor:
         bus: the message bus the agents are registered on.
         timeout: how long to wait for the answers of a round [s]; None waits for the bus to
             deliver (right for :class:`~mmagents.agents.bus.LocalBus`, which cannot hang).
+        footsteps: the solve's footsteps, sent with the CFP (for agents served apart).
+        conversation: the conversation id of every message of this solve.
     """
 
     def __init__(
@@ -93,6 +97,8 @@ class Supervisor:
         controls: Mapping[str, int | None],
         bus: Bus,
         timeout: float | None = None,
+        footsteps: Footsteps | None = None,
+        conversation: str = CONVERSATION,
     ) -> None:
         self.name = SUPERVISOR
         self._kinematics = kinematics
@@ -103,6 +109,8 @@ class Supervisor:
         self._controls = dict(controls)
         self._bus = bus
         self._timeout = timeout
+        self._footsteps = footsteps
+        self._conversation = conversation
         self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
         self._failures: list[AgentFailure] = []
         bus.register(self.name, self._inbox.put, mailbox=True)
@@ -184,11 +192,12 @@ class Supervisor:
         self, number: int, inform: Inform, target: tuple[float, float, float]
     ) -> RoundResult:
         """One round: INFORM (and CFP), collect, accept the best verified proposal, ACK."""
-        send, name = self._bus.send, self.name
+        send, name, conversation = self._bus.send, self.name, self._conversation
         active = tuple(self._active)
-        send(new(Message, (INFORM, name, active, CONVERSATION, number, inform)))
+        send(new(Message, (INFORM, name, active, conversation, number, inform)))
         if number == 1:
-            send(Message(CFP, name, active, CONVERSATION, number, CallForProposal(target)))
+            cfp = CallForProposal(target, self._footsteps)
+            send(Message(CFP, name, active, conversation, number, cfp))
         proposals = []
         controls, joints = self._controls, self._joints
         for message in self._collect(number, (PROPOSE, REFUSE), active):
@@ -203,10 +212,10 @@ class Supervisor:
             return RoundResult(None)
         best, after = verified
         winner = best.agent
-        send(new(Message, (ACCEPT, name, winner, CONVERSATION, number, None)))
+        send(new(Message, (ACCEPT, name, winner, conversation, number, None)))
         losers = tuple(agent for agent in self._active if agent != winner)
         if losers:
-            send(new(Message, (REJECT, name, losers, CONVERSATION, number, None)))
+            send(new(Message, (REJECT, name, losers, conversation, number, None)))
         acks = self._collect(number, (ACK,), (winner,))
         ack = acks[0].content if acks else None
         if winner not in self._active:
@@ -301,7 +310,8 @@ class Supervisor:
             return
         self._active.remove(agent)
         self._failures.append(AgentFailure(agent, number, reason))
-        self._bus.send(Message(FAILURE, self.name, agent, CONVERSATION, number, Failure(reason)))
+        failure = Failure(reason)
+        self._bus.send(Message(FAILURE, self.name, agent, self._conversation, number, failure))
 
 
 #: A proposal's f_Obj, as a sort key.

@@ -1,0 +1,111 @@
+"""``mmagents agents serve``: a robot's Control agents on an agent platform, until interrupted."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mmagents.errors import InvalidInput
+
+from .app import EeFrameOpt, MobileBaseOpt, app, reports_errors
+from .solve_target import read_password
+
+agents_app = typer.Typer(
+    help="Control agents served apart from the solver (SPADE over XMPP).",
+    rich_markup_mode=None,
+    no_args_is_help=True,
+)
+app.add_typer(agents_app, name="agents")
+
+
+@agents_app.command("server")
+@reports_errors
+def server(
+    port: Annotated[int, typer.Option(help="The client port.")] = 5222,
+    host: Annotated[
+        str,
+        typer.Option(help="The one address to listen on; another machine's agents need a LAN one."),
+    ] = "127.0.0.1",
+) -> None:
+    """Run an XMPP server (SPADE's pyjabber, in-memory) for agents served apart, until Ctrl-C.
+
+    Accounts register themselves with the password their side is given
+    ($MMAGENTS_XMPP_PASSWORD or --password-file): give every side the same one.
+    """
+    import subprocess
+    import sys
+    import tempfile
+
+    from mmagents.xmpp.server import SERVER_MODULE, free_port
+
+    if not 0 < port < 65536:
+        raise InvalidInput("--port", port, "a TCP port, 1-65535")
+    with tempfile.TemporaryDirectory(prefix="mmagents-xmpp-") as certs:
+        command = [sys.executable, "-P", "-m", SERVER_MODULE, "--port", str(port)]
+        command += ["--server-port", str(free_port()), "--certs", certs, "--host", host]
+        typer.echo(f"XMPP server on {host}:{port} (Ctrl-C stops)")
+        try:
+            subprocess.run(command, check=False)
+        except KeyboardInterrupt:
+            typer.echo("stopped", err=True)
+
+
+@agents_app.command("serve")
+@reports_errors
+def serve(
+    xmpp: Annotated[str, typer.Option(help="The XMPP server, HOST:PORT.")],
+    robot: Annotated[
+        str, typer.Option(help="A bundled robot name or a URDF path.")
+    ] = "robuter_ulm",
+    mobile_base: MobileBaseOpt = False,
+    ee_frame: EeFrameOpt = None,
+    agent: Annotated[
+        list[str] | None,
+        typer.Option(help="Serve this agent (repeat the option); default: every agent."),
+    ] = None,
+    team: Annotated[
+        str | None, typer.Option(help="The team's name on the platform (default: the robot's).")
+    ] = None,
+    password_file: Annotated[
+        Path | None,
+        typer.Option(
+            help="A file holding the accounts' password (default: $MMAGENTS_XMPP_PASSWORD)."
+        ),
+    ] = None,
+) -> None:
+    """Serve a robot's Control agents (all, or those named) on the platform until Ctrl-C.
+
+    Each keeps its own robot model and DKM; the footsteps come with each solve's CFP, so one
+    served team serves any solve. Solve with: mmagents solve-target --runtime spade --xmpp
+    HOST:PORT --remote-agents.
+    """
+    from mmagents.agents.bus import LocalBus
+    from mmagents.agents.factory import spawn_agents
+    from mmagents.paper import PAPER_FOOTSTEPS
+    from mmagents.robot.robot import Robot
+    from mmagents.xmpp.platform import PASSWORD_VARIABLE
+    from mmagents.xmpp.runtime import serve as serve_agents
+    from mmagents.xmpp.server import check_reachable
+
+    model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
+    names = [a.name for a in spawn_agents(model, PAPER_FOOTSTEPS, LocalBus()).agents]
+    unknown = [name for name in agent or () if name not in names]
+    if unknown:
+        raise InvalidInput("--agent", unknown[0], f"one of: {', '.join(names)}")
+    secret = read_password(password_file) or os.environ.get(PASSWORD_VARIABLE)
+    if not secret:
+        raise InvalidInput(
+            "--password-file", "(none)", f"the accounts' password in a file or ${PASSWORD_VARIABLE}"
+        )
+    check_reachable(xmpp)
+
+    def ready(jids: list[str]) -> None:
+        typer.echo(f"serving {len(jids)} agents on {xmpp}: {', '.join(jids)} (Ctrl-C stops)")
+
+    try:
+        serve_agents(model, xmpp, secret, agent or names, team, ready=ready)
+    except KeyboardInterrupt:
+        typer.echo("stopped", err=True)

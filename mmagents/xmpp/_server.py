@@ -1,0 +1,95 @@
+"""The embedded XMPP server (pyjabber, as ``spade run`` starts it), on one address only.
+
+    python -P -m mmagents.xmpp._server --port P --server-port S --certs DIR [--host H]
+
+Differences from ``spade run --host H --memory``, each so that nothing reaches it but
+through the one address asked for (127.0.0.1 by default): pyjabber also listens on the
+host's LAN address, which is turned off here, and serves file uploads over HTTP (port 9090,
+every interface), which is not started; its certificates go to ``DIR``, not into its
+installed package, signed by a certificate authority made for this run (pyjabber would sign
+with the one it ships, whose private key is public). The database is in memory.
+``MMAGENTS_XMPP_LOG=DEBUG`` in the environment shows its log on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import datetime
+import os
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+
+def _make_authority(folder: Path) -> None:
+    """A certificate authority for this run only: ca_key.pem and ca_cert.pem in ``folder``."""
+    from cryptography import x509
+    from cryptography.hazmat.primitives import hashes, serialization
+    from cryptography.hazmat.primitives.asymmetric import rsa
+    from cryptography.x509.oid import NameOID
+
+    key = rsa.generate_private_key(public_exponent=65537, key_size=2048)
+    name = x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, "mmagents embedded XMPP server")])
+    now = datetime.datetime.now(datetime.UTC)
+    certificate = (
+        x509.CertificateBuilder()
+        .subject_name(name)
+        .issuer_name(name)
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now)
+        .not_valid_after(now + datetime.timedelta(days=2))
+        .add_extension(x509.BasicConstraints(ca=True, path_length=None), critical=True)
+        .sign(key, hashes.SHA256())
+    )
+    (folder / "ca_key.pem").write_bytes(
+        key.private_bytes(
+            serialization.Encoding.PEM,
+            serialization.PrivateFormat.TraditionalOpenSSL,
+            serialization.NoEncryption(),
+        )
+    )
+    (folder / "ca_cert.pem").write_bytes(certificate.public_bytes(serialization.Encoding.PEM))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--port", type=int, required=True, help="client-to-server port")
+    parser.add_argument("--server-port", type=int, required=True, help="server-to-server port")
+    parser.add_argument("--certs", required=True, help="folder for the TLS certificates")
+    parser.add_argument("--host", default="127.0.0.1", help="the one address to listen on")
+    args = parser.parse_args()
+    _make_authority(Path(args.certs))
+
+    import attrs
+    import pyjabber.AppConfig
+    import pyjabber.server
+    from loguru import logger
+    from pyjabber.server_parameters import Parameters
+
+    logger.remove()
+    logger.add(sys.stderr, level=os.environ.get("MMAGENTS_XMPP_LOG", "WARNING"))
+    parameters = Parameters(
+        host=args.host,
+        client_port=args.port,
+        server_port=args.server_port,
+        database_in_memory=True,
+        cert_path=args.certs,
+    )
+    server = pyjabber.server.Server(parameters)
+    server._public_ip = None  # it would also listen on the LAN address: --host alone
+    server._http_server = None  # and serve file uploads over HTTP on every interface
+    # It hashes passwords (PBKDF2) in a pool of forked processes; a fork of this threaded
+    # process now and then never answers, and every later login waits on it. Threads do the
+    # same work here (hashlib releases the GIL).
+    config = pyjabber.AppConfig.app_config
+    config.process_pool_exe.shutdown(wait=False)
+    pyjabber.AppConfig.app_config = attrs.evolve(
+        config, process_pool_exe=ThreadPoolExecutor(max_workers=4)
+    )
+    asyncio.run(server.start())
+
+
+if __name__ == "__main__":
+    main()

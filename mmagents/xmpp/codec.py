@@ -1,0 +1,180 @@
+"""Contract-net messages as XMPP messages: FIPA performatives in SPADE's metadata, JSON bodies.
+
+Every message carries, in its metadata, the FIPA ``performative``, the ``ontology``
+(:data:`ONTOLOGY`), the ``language`` (json), the ``conversation-id`` (one per solve) and
+the ``round``; its body is the content as JSON, states and distances in SI. The paper's
+performatives map onto FIPA's as follows:
+
+==================  ===================  ==============================================
+paper / mmagents    FIPA performative    content (JSON)
+==================  ===================  ==============================================
+INFORM              inform               ``{"state": S, "f_obj_m": f}``
+CFP                 cfp                  ``{"target_m": [x, y, z], "footsteps": F}``
+PROPOSE             propose              ``{"agent", "move", "f_obj_m", "state": S}``
+REFUSE              refuse               ``null``
+ACCEPT_PROPOSAL     accept-proposal      ``null``
+REJECT_PROPOSAL     reject-proposal      ``null``
+ACK                 inform (``step``     ``{"move", "state": S}``: FIPA's inform-done,
+                    "done")              the contract net's report of a task performed
+FAILURE             cancel               ``{"reason"}``: the initiator calls the task off
+==================  ===================  ==============================================
+
+``S`` is ``{"base": [x, y, theta] or null, "joints": [...]}`` [m, rad]; ``F`` the
+:class:`~mmagents.Footsteps`' fields, so that one served team serves solves with any
+footsteps. INFORM and ACK, both ``inform``, differ by the metadata ``step`` ("state" or
+"done"). Floats travel as JSON numbers written by ``repr``: they arrive bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from typing import TYPE_CHECKING, Any
+
+from mmagents.agents.protocol import (
+    Ack,
+    CallForProposal,
+    Content,
+    Failure,
+    Inform,
+    Message,
+    Performative,
+    Proposal,
+)
+from mmagents.footsteps import Footsteps
+from mmagents.robot.joints import State
+
+if TYPE_CHECKING:
+    from mmagents.robot.robot import Robot
+
+#: The ontology every message names.
+ONTOLOGY = "mmagents-contract-net-1"
+
+FIPA = {
+    Performative.INFORM: "inform",
+    Performative.CFP: "cfp",
+    Performative.PROPOSE: "propose",
+    Performative.REFUSE: "refuse",
+    Performative.ACCEPT_PROPOSAL: "accept-proposal",
+    Performative.REJECT_PROPOSAL: "reject-proposal",
+    Performative.ACK: "inform",
+    Performative.FAILURE: "cancel",
+}
+_STEP = {Performative.INFORM: "state", Performative.ACK: "done"}
+_OURS = {(fipa, _STEP.get(ours, "")): ours for ours, fipa in FIPA.items()}
+
+
+class Malformed(ValueError):
+    """An XMPP message that is not one of ours, or not well formed."""
+
+
+def metadata(message: Message) -> dict[str, str]:
+    """The metadata of ``message`` as an XMPP message."""
+    return {
+        "performative": FIPA[message.performative],
+        "step": _STEP.get(message.performative, ""),
+        "ontology": ONTOLOGY,
+        "language": "json",
+        "conversation-id": message.conversation_id,
+        "round": str(message.round),
+    }
+
+
+#: The metadata keys a message of ours carries.
+KEYS = ("performative", "step", "ontology", "language", "conversation-id", "round")
+
+
+def read_metadata(received: Any) -> dict[str, str]:
+    """The metadata of a SPADE message, by :data:`KEYS`."""
+    return {key: received.get_metadata(key) or "" for key in KEYS}
+
+
+def body(message: Message) -> str:
+    """The JSON body of ``message``."""
+    return json.dumps(_content(message.content))
+
+
+def decode(
+    meta: dict[str, str], text: str | None, sender: str, receiver: str, robot: Robot | None
+) -> Message:
+    """The Message an XMPP message carries.
+
+    Args:
+        meta: its metadata.
+        text: its body.
+        sender: the sending agent's name (already told from its JID).
+        receiver: the receiving agent's name.
+        robot: the receiver's robot, to give an INFORM's state its configuration vector;
+            None where no INFORM is expected (the supervisor).
+
+    Raises:
+        Malformed: not one of ours, or not well formed.
+    """
+    if meta.get("ontology") != ONTOLOGY:
+        raise Malformed(f"ontology {meta.get('ontology')!r}, not {ONTOLOGY!r}")
+    performative = _OURS.get((meta.get("performative", ""), meta.get("step", "")))
+    if performative is None:
+        raise Malformed(f"performative {meta.get('performative')!r}")
+    try:
+        number = int(meta.get("round", ""))
+        data = json.loads(text or "null")
+        content = _parse(performative, data, robot)
+    except (ValueError, TypeError, KeyError) as exc:
+        raise Malformed(f"{performative.value} content: {exc}") from None
+    return Message(performative, sender, receiver, meta.get("conversation-id", ""), number, content)
+
+
+def _state(state: State) -> dict[str, Any]:
+    return {"base": None if state.base is None else list(state.base), "joints": list(state.joints)}
+
+
+def _read_state(data: dict[str, Any]) -> State:
+    base = data["base"]
+    joints = tuple(float(v) for v in data["joints"])
+    if base is None:
+        return State(None, joints)
+    x, y, theta = (float(v) for v in base)
+    return State((x, y, theta), joints)
+
+
+def _content(content: Content) -> Any:
+    if isinstance(content, Inform):
+        return {"state": _state(content.state), "f_obj_m": content.f_obj}
+    if isinstance(content, CallForProposal):
+        footsteps = None if content.footsteps is None else dataclasses.asdict(content.footsteps)
+        return {"target_m": list(content.target), "footsteps": footsteps}
+    if isinstance(content, Proposal):
+        return {
+            "agent": content.agent,
+            "move": content.move,
+            "f_obj_m": content.distance,
+            "state": _state(content.state),
+        }
+    if isinstance(content, Ack):
+        return {"move": content.move, "state": _state(content.state)}
+    if isinstance(content, Failure):
+        return {"reason": content.reason}
+    return None
+
+
+def _parse(performative: Performative, data: Any, robot: Robot | None) -> Content:
+    if performative is Performative.INFORM:
+        state = _read_state(data["state"])
+        q = robot.q(state) if robot is not None else None
+        return Inform(state, float(data["f_obj_m"]), q)  # type: ignore[arg-type]
+    if performative is Performative.CFP:
+        x, y, z = (float(v) for v in data["target_m"])
+        steps = data["footsteps"]
+        return CallForProposal((x, y, z), None if steps is None else Footsteps(**steps))
+    if performative is Performative.PROPOSE:
+        distance = data["f_obj_m"]
+        return Proposal(
+            str(data["agent"]), str(data["move"]), float(distance), _read_state(data["state"])
+        )
+    if performative is Performative.ACK:
+        return Ack(str(data["move"]), _read_state(data["state"]))
+    if performative is Performative.FAILURE:
+        return Failure(str(data["reason"]))
+    if data is not None:
+        raise ValueError(f"{performative.value} carries no content, got {data!r:.60}")
+    return None

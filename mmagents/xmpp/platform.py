@@ -1,0 +1,114 @@
+"""Where a solve's agents live on SPADE: the server, the agents' hosts, the supervisor's bus."""
+
+from __future__ import annotations
+
+import os
+import uuid
+from typing import TYPE_CHECKING, Protocol
+
+from mmagents.errors import InvalidInput
+from mmagents.xmpp.runtime import AgentHost, XmppBus, agent_jid
+from mmagents.xmpp.server import EmbeddedServer, check_reachable, parse_address
+
+if TYPE_CHECKING:
+    from mmagents.agents.bus import Bus
+    from mmagents.agents.factory import Team
+    from mmagents.robot.robot import Robot
+
+#: The environment variable holding the accounts' password on a server given by address.
+PASSWORD_VARIABLE = "MMAGENTS_XMPP_PASSWORD"
+#: How long the supervisor waits for a round's answers on the platform, by default [s].
+ROUND_TIMEOUT_S = 10.0
+
+
+class Platform(Protocol):
+    """What a :class:`~mmagents.Solver` asks of an agent platform."""
+
+    round_timeout: float
+
+    def connect(self, team: Team, record: bool) -> Bus:
+        """The supervisor's bus to ``team``'s agents (started here, or served elsewhere)."""
+        ...
+
+    def close(self) -> None:
+        """Stop what this platform started."""
+        ...
+
+
+class SpadePlatform:
+    """SPADE agents over XMPP for one Solver.
+
+    Args:
+        robot: the robot.
+        xmpp: the XMPP server "HOST:PORT"; None starts an embedded one (127.0.0.1, a free
+            port, a random password) for as long as this platform lives.
+        remote_agents: call agents served elsewhere instead of starting them here.
+        team: the served team's name (default the robot's name).
+        password: the accounts' password on ``xmpp`` (default ``$MMAGENTS_XMPP_PASSWORD``).
+
+    Raises:
+        InvalidInput: a bad address, remote agents without a server, or no password.
+        PlatformUnreachable: nothing listens at ``xmpp``, or the embedded server did not start.
+    """
+
+    round_timeout = ROUND_TIMEOUT_S
+
+    def __init__(
+        self,
+        robot: Robot,
+        xmpp: str | None = None,
+        remote_agents: bool = False,
+        team: str | None = None,
+        password: str | None = None,
+    ) -> None:
+        self.robot = robot
+        self._server: EmbeddedServer | None = None
+        self._hosts: list[AgentHost] = []
+        self._bus: XmppBus | None = None
+        if xmpp is None:
+            if remote_agents:
+                raise InvalidInput(
+                    "remote_agents", True, "an XMPP server (xmpp=HOST:PORT) to find them on"
+                )
+            self._server = EmbeddedServer()
+            self.address, self.password = self._server.address, self._server.password
+        else:
+            parse_address(xmpp)
+            check_reachable(xmpp)
+            secret = password or os.environ.get(PASSWORD_VARIABLE)
+            if not secret:
+                raise InvalidInput(
+                    "password",
+                    "(none)",
+                    f"the accounts' password in ${PASSWORD_VARIABLE} or a file",
+                )
+            self.address, self.password = xmpp, secret
+        self.remote = remote_agents
+        self.team = team or robot.name
+
+    def connect(self, team: Team, record: bool) -> Bus:
+        """Start the team's hosts here (unless remote) and the supervisor's bus."""
+        conversation = uuid.uuid4().hex[:16]
+        host, _ = parse_address(self.address)
+        name = self.team if self.remote else f"{self.team}.{conversation}"
+        try:
+            if not self.remote:
+                for agent in team.agents:
+                    self._hosts.append(
+                        AgentHost(self.robot, agent.name, self.address, self.password, name)
+                    )
+            jids = {agent.name: agent_jid(name, agent.name, host) for agent in team.agents}
+            self._bus = XmppBus(self.address, self.password, conversation, jids, record)
+        except BaseException:
+            self.close()
+            raise
+        return self._bus
+
+    def close(self) -> None:
+        """Log every agent out and stop the embedded server."""
+        for host in self._hosts:
+            host.close()
+        self._hosts.clear()
+        if self._server is not None:
+            self._server.stop()
+            self._server = None

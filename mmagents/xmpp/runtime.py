@@ -1,0 +1,352 @@
+"""The agents on SPADE: a bus over XMPP for the supervisor, hosts serving Control agents.
+
+SPADE agents are asyncio coroutines; the supervisor's round loop is not. One event loop per
+process, on a thread of its own (:func:`_loop`), runs every SPADE agent of the process: the
+supervisor's :class:`XmppBus` posts to it and gets its messages back through the
+supervisor's mailbox, so the same :class:`~mmagents.agents.supervisor.Supervisor` runs over
+XMPP unchanged (with a round timeout, as on a threaded bus). An :class:`AgentHost` serves
+one Control agent of a robot: at each new conversation's CFP it makes a fresh agent with
+that solve's footsteps (the same factory, the same decision code as in process), hands it
+each message, and sends its answers. Agents of one process reach each other through SPADE's
+container, not the server.
+
+Agents are named on the platform ``TEAM.AGENT@HOST`` (the team is the robot's name unless
+given), the supervisor ``supervisor.CONVERSATION@HOST``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import re
+import threading
+import uuid
+from collections import OrderedDict
+from collections.abc import Callable, Collection
+from typing import TYPE_CHECKING, Any
+
+from mmagents.agents.bus import Handler, _Recorder
+from mmagents.agents.factory import spawn_agents
+from mmagents.agents.protocol import CallForProposal, Message, Performative
+from mmagents.agents.supervisor import SUPERVISOR
+from mmagents.xmpp import codec
+from mmagents.xmpp.server import PlatformUnreachable, parse_address
+
+if TYPE_CHECKING:
+    from mmagents.agents.control import ControlAgent
+    from mmagents.robot.robot import Robot
+
+#: How long one attempt to connect and log in may take [s], and how many are made.
+ATTEMPT_TIMEOUT_S = 4.0
+CONNECT_ATTEMPTS = 4
+#: How long starting an agent may take in all [s].
+CONNECT_TIMEOUT_S = ATTEMPT_TIMEOUT_S * CONNECT_ATTEMPTS + 10.0
+#: Conversations an agent host remembers (a served team may serve several solves at once).
+CONVERSATIONS_KEPT = 16
+
+
+class _Redact(logging.Filter):
+    """Keeps passwords out of slixmpp's debug log (it logs every stanza, registration too)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        text = record.getMessage()
+        if "<password>" in text or "<auth " in text:
+            record.msg, record.args = "(a stanza with credentials, not logged)", ()
+        return True
+
+
+logging.getLogger("slixmpp.xmlstream.xmlstream").addFilter(_Redact())
+
+_LOOP: asyncio.AbstractEventLoop | None = None
+_LOOP_LOCK = threading.Lock()
+
+
+def _loop() -> asyncio.AbstractEventLoop:
+    """This process's event loop for SPADE agents, running on a daemon thread."""
+    global _LOOP
+    with _LOOP_LOCK:
+        if _LOOP is None:
+            loop = asyncio.new_event_loop()
+            threading.Thread(target=loop.run_forever, daemon=True, name="spade-loop").start()
+            _LOOP = loop
+        return _LOOP
+
+
+def _run(coroutine: Any, timeout: float = CONNECT_TIMEOUT_S) -> Any:
+    """Run ``coroutine`` on the SPADE loop from another thread; its result."""
+    return asyncio.run_coroutine_threadsafe(coroutine, _loop()).result(timeout)
+
+
+def jid_name(name: str) -> str:
+    """``name`` as a JID local part: lower case, and [a-z0-9_.-] only."""
+    return re.sub(r"[^a-z0-9_.-]", "-", name.lower())
+
+
+def agent_jid(team: str, agent: str, host: str) -> str:
+    """The platform name of a team's agent."""
+    return f"{jid_name(team)}.{jid_name(agent)}@{host}"
+
+
+async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[Any], None]) -> Any:
+    """A SPADE agent that hands each message to ``on_message`` and sends what it is posted."""
+    from spade.agent import Agent
+    from spade.behaviour import CyclicBehaviour
+
+    class Mailroom(CyclicBehaviour):
+        async def run(self) -> None:
+            message = await self.receive(timeout=3600)
+            if message is not None:
+                on_message(message)
+
+    class Peer(Agent):
+        async def setup(self) -> None:
+            self.mailroom = Mailroom()
+            self.outbox: asyncio.Queue[Any] = asyncio.Queue()
+            self.add_behaviour(self.mailroom)
+            self.sender = asyncio.ensure_future(self._send_all())
+
+        async def _send_all(self) -> None:  # one sender: messages leave in order
+            while True:
+                message = await self.outbox.get()
+                await self.mailroom.send(message)
+
+        def post(self, to: str, meta: dict[str, str], body: str) -> None:
+            from spade.message import Message as SpadeMessage
+
+            self.outbox.put_nowait(SpadeMessage(to=to, body=body, metadata=meta))
+
+    why = ""
+    for _ in range(CONNECT_ATTEMPTS):
+        peer = Peer(jid, password, port=port)
+        try:
+            await asyncio.wait_for(peer.start(auto_register=True), ATTEMPT_TIMEOUT_S)
+            return peer
+        except TimeoutError:  # pyjabber now and then never answers a stream after TLS
+            why = f"no session within {ATTEMPT_TIMEOUT_S:g} s, {CONNECT_ATTEMPTS} times"
+        except Exception as exc:
+            why = str(exc) or type(exc).__name__
+            if "authenticate" in why:
+                why = "the server refused its password"
+        await peer.stop()
+        if "password" in why:
+            break
+    raise PlatformUnreachable(f"{jid.partition('@')[2]}:{port}", f"{jid}: {why}")
+
+
+class XmppBus(_Recorder):
+    """The supervisor's bus over XMPP: what it sends goes to agents' JIDs; answers come back.
+
+    Only messages of this conversation from the agents it calls reach the supervisor;
+    anything else is dropped and recorded in :attr:`dropped`.
+
+    Args:
+        address: the XMPP server, ``HOST:PORT``.
+        password: the supervisor account's password.
+        conversation: this solve's conversation id.
+        jids: each agent's JID, by agent name.
+        record: keep every message sent and received, in order, in :attr:`trace`.
+    """
+
+    def __init__(
+        self,
+        address: str,
+        password: str,
+        conversation: str,
+        jids: dict[str, str],
+        record: bool = False,
+    ) -> None:
+        super().__init__(record)
+        host, port = parse_address(address)
+        self.conversation = conversation
+        self._jids = dict(jids)
+        self._names = {jid: name for name, jid in jids.items()}
+        self._lock = threading.Lock()
+        self.dropped: list[dict[str, str]] = []
+        self._mailbox: Handler | None = None
+        jid = f"supervisor.{jid_name(conversation)}@{host}"
+        self._peer = _run(_start_peer(jid, password, port, self._arrived))
+
+    def register(self, name: str, handler: Handler, mailbox: bool = False) -> None:
+        """The supervisor's inbox: where the agents' answers go."""
+        super().register(name, handler, mailbox)
+        self._mailbox = handler
+
+    def send(self, message: Message) -> None:
+        """Count and record ``message`` and send it to each receiver's JID."""
+        with self._lock:
+            self._note(message)
+        meta, body = codec.metadata(message), codec.body(message)
+        receivers = (message.receiver,) if isinstance(message.receiver, str) else message.receiver
+        for name in receivers:
+            jid = self._jids.get(name)
+            if jid is None:
+                self.errors[name] = "no such agent on the platform"
+            else:
+                _loop().call_soon_threadsafe(self._peer.post, jid, meta, body)
+
+    def deliver(self) -> None:
+        """Nothing to do: messages travel as they are sent."""
+
+    def reset(self) -> None:
+        """A new solve: a new conversation, nothing counted, recorded or dropped yet."""
+        with self._lock:
+            super().reset()
+            self.conversation = uuid.uuid4().hex[:16]
+            self.dropped.clear()
+
+    def close(self) -> None:
+        """Log the supervisor out."""
+        _run(self._peer.stop())
+
+    def _arrived(self, received: Any) -> None:  # on the SPADE loop
+        sender = str(received.sender.bare)
+        meta = codec.read_metadata(received)
+        name = self._names.get(sender)
+        why = ""
+        if name is None:
+            why = "not from an agent of this solve"
+        elif meta.get("conversation-id") != self.conversation:
+            why = f"conversation {meta.get('conversation-id')!r}, not {self.conversation!r}"
+        if not why:
+            try:
+                message = codec.decode(meta, received.body, str(name), SUPERVISOR, None)
+            except codec.Malformed as exc:
+                why = str(exc)
+        if why:
+            with self._lock:
+                self.dropped.append(
+                    {
+                        "sender": sender,
+                        "performative": meta.get("performative", ""),
+                        "conversation_id": meta.get("conversation-id", ""),
+                        "reason": why,
+                    }
+                )
+            return
+        with self._lock:
+            self._note(message)
+        if self._mailbox is not None:
+            self._mailbox(message)
+
+
+class AgentHost:
+    """Serves one Control agent of ``robot`` on the platform, for any solve that calls it.
+
+    Args:
+        robot: its own robot model (its own DKM: it computes its own DKM pass each round).
+        agent: the agent's name (a joint's name, or "base").
+        address: the XMPP server, ``HOST:PORT``.
+        password: the account's password.
+        team: the team's name on the platform (default the robot's name).
+    """
+
+    def __init__(
+        self, robot: Robot, agent: str, address: str, password: str, team: str | None = None
+    ) -> None:
+        host, port = parse_address(address)
+        self.robot, self.agent = robot, agent
+        self.jid = agent_jid(team or robot.name, agent, host)
+        self._agents: OrderedDict[str, tuple[ControlAgent, _HostBus]] = OrderedDict()
+        self._waiting: OrderedDict[str, list[Message]] = OrderedDict()
+        self._peer = _run(_start_peer(self.jid, password, port, self._arrived))
+
+    def close(self) -> None:
+        """Log the agent out."""
+        _run(self._peer.stop())
+
+    def _arrived(self, received: Any) -> None:  # on the SPADE loop
+        meta = codec.read_metadata(received)
+        try:
+            message = codec.decode(meta, received.body, SUPERVISOR, self.agent, self.robot)
+        except codec.Malformed:
+            return  # not ours: an agent answers only its contract-net messages
+        conversation = message.conversation_id
+        if conversation not in self._agents:
+            if message.performative is not Performative.CFP:
+                self._remember(self._waiting, conversation, []).append(message)
+                return
+            content = message.content
+            assert isinstance(content, CallForProposal)
+            bus = _HostBus(self._peer, str(received.sender.bare))
+            footsteps = content.footsteps
+            if footsteps is None:
+                from mmagents.paper import PAPER_FOOTSTEPS
+
+                footsteps = PAPER_FOOTSTEPS
+            team = spawn_agents(self.robot, footsteps, bus, only={self.agent})
+            if not team.agents:
+                return  # not an agent of this robot's effector chain
+            self._remember(self._agents, conversation, (team.agents[0], bus))
+            for earlier in self._waiting.pop(conversation, []):
+                team.agents[0].receive(earlier)
+        control, _ = self._agents[conversation]
+        control.receive(message)
+
+    @staticmethod
+    def _remember(store: OrderedDict[str, Any], key: str, value: Any) -> Any:
+        store[key] = value
+        while len(store) > CONVERSATIONS_KEPT:
+            store.popitem(last=False)
+        return value
+
+
+class _HostBus(_Recorder):
+    """A hosted agent's bus: its answers go to the supervisor that called it."""
+
+    def __init__(self, peer: Any, supervisor: str) -> None:
+        super().__init__(record=False)
+        self._peer, self._supervisor = peer, supervisor
+
+    def send(self, message: Message) -> None:
+        self._peer.post(self._supervisor, codec.metadata(message), codec.body(message))
+
+    def deliver(self) -> None:
+        """Nothing to do: messages travel as they are sent."""
+
+    def close(self) -> None:
+        """Nothing to let go of."""
+
+
+def serve(
+    robot: Robot,
+    address: str,
+    password: str,
+    agents: Collection[str] | None = None,
+    team: str | None = None,
+    ready: Callable[[list[str]], None] | None = None,
+) -> None:
+    """Serve ``robot``'s Control agents (all, or those named) until interrupted.
+
+    ``ready``, if given, is told the JIDs once every agent is logged in.
+    """
+    names = agents or [a.name for a in spawn_agents(robot, _any_footsteps(), _Null()).agents]
+    hosts = [AgentHost(robot, name, address, password, team) for name in names]
+    try:
+        if ready is not None:
+            ready([host.jid for host in hosts])
+        threading.Event().wait()
+    finally:
+        for host in hosts:
+            host.close()
+
+
+def _any_footsteps() -> Any:
+    from mmagents.paper import PAPER_FOOTSTEPS
+
+    return PAPER_FOOTSTEPS
+
+
+class _Null(_Recorder):
+    """A bus that goes nowhere: to list a team's agents without serving them."""
+
+    def __init__(self) -> None:
+        super().__init__(record=False)
+
+    def send(self, message: Message) -> None:
+        """Dropped."""
+
+    def deliver(self) -> None:
+        """Nothing to deliver."""
+
+    def close(self) -> None:
+        """Nothing to close."""

@@ -1,0 +1,256 @@
+"""The agents on SPADE over XMPP: the same Solutions as in process, and real faults survived.
+
+Every server these tests use is started here (the embedded pyjabber), every served agent is
+a real ``mmagents agents serve`` process.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("spade")
+
+from mmagents import PAPER_TASKS, Footsteps, Robot, Solution, paper_task, solve
+from mmagents.agents.faults import Fault
+from mmagents.xmpp import runtime
+from mmagents.xmpp.server import EmbeddedServer
+from tests.conftest import run_cli
+
+POLICIES = {"{1,5,1}": Footsteps(1, 5, 1), "exact": Footsteps(policy="exact")}
+JOINTS = [f"ulm_joint{i}" for i in range(1, 7)]
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[EmbeddedServer]:
+    with EmbeddedServer() as embedded:
+        yield embedded
+
+
+def _same(local: Solution, spade: Solution) -> None:
+    assert (spade.status, spade.iterations, spade.rounds) == (
+        local.status,
+        local.iterations,
+        local.rounds,
+    )
+    assert [(s.agent, s.move) for s in spade.steps] == [(s.agent, s.move) for s in local.steps]
+    np.testing.assert_allclose(spade.final.joints, local.final.joints, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(spade.final.base, local.final.base, rtol=0, atol=1e-9)
+    assert spade.f_obj_mm == pytest.approx(local.f_obj_mm, abs=1e-6)
+
+
+def _on(server: EmbeddedServer, **options) -> dict:
+    return {"runtime": "spade", "xmpp": server.address, "password": server.password, **options}
+
+
+@pytest.mark.parametrize("policy", sorted(POLICIES))
+def test_agents_in_the_solvers_process(robuter: Robot, server: EmbeddedServer, policy) -> None:
+    footsteps = POLICIES[policy]
+    for task in PAPER_TASKS:
+        args = (robuter, task.target, task.configuration, task.base)
+        local = solve(*args, footsteps=footsteps)
+        _same(local, solve(*args, footsteps=footsteps, **_on(server)))
+
+
+def test_an_embedded_server_per_solve_and_the_figure_4_trace(robuter: Robot) -> None:
+    task = paper_task(1)
+    args = (robuter, task.target, task.configuration, task.base)
+    local = solve(*args, max_iterations=3, record_trace=True)
+    spade = solve(*args, max_iterations=3, record_trace=True, runtime="spade")
+    _same(local, spade)
+    sequence = [(r["performative"], r["sender"], r["receiver"], r["round"]) for r in spade.trace]
+    assert sorted(sequence) == sorted(
+        (r["performative"], r["sender"], r["receiver"], r["round"]) for r in local.trace
+    )
+    assert len({r["conversation_id"] for r in spade.trace}) == 1
+    assert spade.trace[0]["conversation_id"] != "cnp-1"  # one id per solve, not a constant
+
+
+def _serve(server: EmbeddedServer, agents: list[str], team: str) -> subprocess.Popen[str]:
+    command = [sys.executable, "-m", "mmagents", "agents", "serve", "--xmpp", server.address]
+    command += ["--team", team] + [arg for name in agents for arg in ("--agent", name)]
+    env = {**os.environ, "MMAGENTS_XMPP_PASSWORD": server.password}
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env)
+    assert process.stdout is not None
+    line = process.stdout.readline()  # "serving N agents on ...", once all are logged in
+    assert line.startswith(f"serving {len(agents)} agents"), line
+    return process
+
+
+@pytest.fixture
+def teams(server: EmbeddedServer) -> Iterator[dict[str, subprocess.Popen[str]]]:
+    """RobuTER/ULM's seven agents served by three other processes ("c" serves joint 2 alone)."""
+    team = f"team{uuid.uuid4().hex[:8]}"
+    split = {
+        "a": ["ulm_joint1", "ulm_joint3", "base"],
+        "b": ["ulm_joint4", "ulm_joint5", "ulm_joint6"],
+        "c": ["ulm_joint2"],
+    }
+    processes = {key: _serve(server, names, team) for key, names in split.items()}
+    try:
+        yield {"team": team, **processes}  # type: ignore[dict-item]
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                os.kill(process.pid, signal.SIGCONT)
+                process.kill()
+            process.wait()
+
+
+@pytest.mark.parametrize("policy", sorted(POLICIES))
+def test_agents_served_by_other_processes(robuter: Robot, server, teams, policy) -> None:
+    footsteps = POLICIES[policy]
+    for task in PAPER_TASKS:
+        args = (robuter, task.target, task.configuration, task.base)
+        local = solve(*args, footsteps=footsteps)
+        remote = solve(
+            *args, footsteps=footsteps, **_on(server, remote_agents=True, team=teams["team"])
+        )
+        _same(local, remote)
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGSTOP])
+def test_an_agents_process_killed_or_stopped_mid_solve(robuter: Robot, server, teams, how):
+    """The round timeout marks joint 2 failed; the solve goes on as if it broke then."""
+    task = paper_task(2)
+    args = (robuter, task.target, task.configuration, task.base)
+
+    def progress(iterations: int, f_obj_mm: float) -> None:
+        if iterations == 40:
+            os.kill(teams["c"].pid, how)
+
+    remote = solve(
+        *args,
+        progress=progress,
+        round_timeout=1.5,
+        **_on(server, remote_agents=True, team=teams["team"]),
+    )
+    (failure,) = remote.failed
+    assert failure.agent == "ulm_joint2" and failure.reason == "no answer within 1.5 s"
+    assert failure.round > 40
+    broken_then = solve(*args, faults={"ulm_joint2": Fault("raise", round=failure.round)})
+    _same(broken_then, remote)
+
+
+ROGUE = """
+import os, sys, time
+from mmagents.xmpp import runtime
+port, jid, to, conversation = sys.argv[1:]
+password = os.environ["ROGUE_PASSWORD"]
+peer = runtime._run(runtime._start_peer(jid, password, int(port), lambda m: None))
+meta = {"performative": "propose", "step": "", "ontology": "mmagents-contract-net-1",
+        "language": "json", "conversation-id": conversation, "round": "6"}
+body = '{"agent": "base", "move": "MoveForward", "f_obj_m": 0.0, "state": null}'
+runtime._loop().call_soon_threadsafe(peer.post, to, meta, body)
+time.sleep(0.5)
+runtime._run(peer.stop())
+"""
+
+
+def test_a_rogue_clients_messages_are_dropped_and_recorded(
+    robuter: Robot, server: EmbeddedServer, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A PROPOSE from a JID the supervisor did not call, and one from an agent's own account
+    (another session, in another process) under another conversation: both dropped and
+    recorded, the solve unchanged."""
+    task = paper_task(3)
+    args = (robuter, task.target, task.configuration, task.base)
+    buses: list[runtime.XmppBus] = []
+    original = runtime.XmppBus.__init__
+
+    def capture(self: runtime.XmppBus, *a: object, **k: object) -> None:
+        original(self, *a, **k)  # type: ignore[arg-type]
+        buses.append(self)
+
+    monkeypatch.setattr(runtime.XmppBus, "__init__", capture)
+    sent = threading.Event()
+
+    def progress(iterations: int, f_obj_mm: float) -> None:
+        if iterations != 5 or sent.is_set():
+            return
+        bus = buses[0]
+        supervisor = str(bus._peer.jid.bare)
+        for jid, password, conversation in (
+            ("rogue@127.0.0.1", "rogue-password", bus.conversation),
+            (bus._jids["base"], server.password, "someone-elses"),
+        ):
+            command = [sys.executable, "-c", ROGUE, str(server.port), jid, supervisor]
+            env = {**os.environ, "ROGUE_PASSWORD": password}
+            subprocess.run([*command, conversation], check=True, timeout=60, env=env)
+        time.sleep(0.5)  # they arrive while the solve waits
+        sent.set()
+
+    spade = solve(*args, footsteps=POLICIES["exact"], progress=progress, **_on(server))
+    _same(solve(*args, footsteps=POLICIES["exact"]), spade)
+    assert sent.is_set() and not spade.failed
+    reasons = sorted(d["reason"] for d in spade.dropped)
+    assert reasons == [
+        f"conversation 'someone-elses', not {buses[0].conversation!r}",
+        "not from an agent of this solve",
+    ]
+    assert {d["performative"] for d in spade.dropped} == {"propose"}
+
+
+def test_an_unreachable_server_is_one_line_and_exit_2(tmp_path: Path) -> None:
+    result = run_cli("solve-target", "--task", "3", "--runtime", "spade", "--xmpp", "127.0.0.1:9")
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "error: cannot reach the XMPP server at 127.0.0.1:9: Connection refused"
+    ]
+    password = tmp_path / "password"
+    password.write_text("x\n")
+    served = run_cli("agents", "serve", "--xmpp", "127.0.0.1:9", "--password-file", str(password))
+    assert served.returncode == 2 and "cannot reach the XMPP server" in served.stderr
+
+
+def _listening(pid: int) -> set[tuple[str, int]]:
+    """The (address, port) pairs process ``pid`` listens on, from /proc."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        target = os.readlink(fd)
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = set()
+    for table, width in (("tcp", 8), ("tcp6", 32)):
+        for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
+            fields = line.split()
+            local, state, inode = fields[1], fields[3], fields[9]
+            if state == "0A" and inode in inodes:  # 0A: LISTEN
+                address, port = local.split(":")
+                if width == 8:
+                    octets = bytes.fromhex(address)[::-1]
+                    found.add((".".join(str(b) for b in octets), int(port, 16)))
+                else:
+                    found.add((address, int(port, 16)))
+    return found
+
+
+def test_the_embedded_server_listens_on_127_0_0_1_only_with_a_fresh_password() -> None:
+    with EmbeddedServer() as one, EmbeddedServer() as two:
+        listening = _listening(one.process.pid)
+        assert listening and {address for address, _ in listening} == {"127.0.0.1"}
+        assert (("127.0.0.1", one.port)) in listening
+        assert one.password != two.password and len(one.password) >= 24
+        command_line = Path(f"/proc/{one.process.pid}/cmdline").read_bytes()
+        assert one.password.encode() not in command_line
+
+
+def test_passwords_stay_out_of_the_log(server: EmbeddedServer, caplog) -> None:
+    caplog.set_level("DEBUG")
+    peer = runtime._run(
+        runtime._start_peer("logged@127.0.0.1", server.password, server.port, lambda m: None)
+    )
+    runtime._run(peer.stop())
+    text = "\n".join(record.getMessage() for record in caplog.records)
+    assert "logged@127.0.0.1" in text  # the log was captured...
+    assert server.password not in text  # ...without the password
