@@ -36,9 +36,12 @@ if TYPE_CHECKING:
     from mmagents.agents.control import ControlAgent
     from mmagents.robot.robot import Robot
 
-#: How long one attempt to connect and log in may take [s], and how many are made.
-ATTEMPT_TIMEOUT_S = 4.0
-CONNECT_ATTEMPTS = 4
+#: How long one attempt to connect and log in may take [s], and how many are made. A login
+#: takes about 0.1 s; now and then pyjabber loses the stream header a client sends right
+#: after its TLS handshake (its parser is reset after the data arrived) and never answers:
+#: a new attempt gets through.
+ATTEMPT_TIMEOUT_S = 1.5
+CONNECT_ATTEMPTS = 10
 #: How long starting an agent may take in all [s].
 CONNECT_TIMEOUT_S = ATTEMPT_TIMEOUT_S * CONNECT_ATTEMPTS + 10.0
 #: Conversations an agent host remembers (a served team may serve several solves at once).
@@ -121,7 +124,7 @@ async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[
         try:
             await asyncio.wait_for(peer.start(auto_register=True), ATTEMPT_TIMEOUT_S)
             return peer
-        except TimeoutError:  # pyjabber now and then never answers a stream after TLS
+        except TimeoutError:  # the lost stream header (see ATTEMPT_TIMEOUT_S)
             why = f"no session within {ATTEMPT_TIMEOUT_S:g} s, {CONNECT_ATTEMPTS} times"
         except Exception as exc:
             why = str(exc) or type(exc).__name__

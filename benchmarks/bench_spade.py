@@ -1,0 +1,110 @@
+"""The agents in process against the agents on SPADE over XMPP, on the paper's Task 3.
+
+Three runtimes, side by side in one run, each on Task 3 with exact footsteps and {1, 5, 1}:
+
+- in process: the agents are objects on the synchronous LocalBus;
+- SPADE, agents in the solver's process: SPADE agents, the supervisor over XMPP (SPADE
+  delivers between agents of one process without the server);
+- SPADE, agents in two other processes (``mmagents agents serve``): every message crosses
+  the embedded XMPP server.
+
+One embedded server serves them all (started once, not timed). For each: the solve's wall
+time, the setup (a solve of 0 iterations: the agents' and the supervisor's logins) and the
+cost per round, ``(solve - setup) / rounds``; medians of ``--repeats``.
+
+    python benchmarks/bench_spade.py [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import uuid
+
+from mmagents import Footsteps, Robot, paper_task, solve
+from mmagents.xmpp.server import EmbeddedServer
+
+AGENTS = {
+    "a": ["ulm_joint1", "ulm_joint2", "ulm_joint3", "base"],
+    "b": ["ulm_joint4", "ulm_joint5", "ulm_joint6"],
+}
+
+
+def serve(server: EmbeddedServer, team: str) -> list[subprocess.Popen[str]]:
+    """RobuTER/ULM's agents served by two other processes, logged in."""
+    env = {**os.environ, "MMAGENTS_XMPP_PASSWORD": server.password}
+    processes = []
+    for names in AGENTS.values():
+        command = [sys.executable, "-m", "mmagents", "agents", "serve", "--xmpp", server.address]
+        command += ["--team", team] + [a for name in names for a in ("--agent", name)]
+        process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env)
+        assert process.stdout is not None and process.stdout.readline().startswith("serving")
+        processes.append(process)
+    return processes
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    robot, task = Robot.load("robuter_ulm"), paper_task(3)
+    with EmbeddedServer() as server:
+        team = f"bench{uuid.uuid4().hex[:6]}"
+        processes = serve(server, team)
+        spade = {"runtime": "spade", "xmpp": server.address, "password": server.password}
+        runtimes = {
+            "in process": {},
+            "SPADE, agents here": spade,
+            "SPADE, agents in 2 processes": {**spade, "remote_agents": True, "team": team},
+        }
+        try:
+            print(f"RobuTER/ULM Task 3; medians of {args.repeats}")
+            print(
+                f"  {'runtime':<30} {'footsteps':<9} {'rounds':>6} {'solve [s]':>10} "
+                f"{'setup [s]':>10} {'per round [ms]':>15}"
+            )
+            for label, options in runtimes.items():
+                for name, footsteps in (
+                    ("exact", Footsteps(policy="exact")),
+                    ("{1,5,1}", Footsteps(1, 5, 1)),
+                ):
+                    solves, setups, rounds = [], [], 0
+                    for _ in range(args.repeats):
+                        solution = solve(
+                            robot,
+                            task.target,
+                            task.configuration,
+                            task.base,
+                            footsteps=footsteps,
+                            **options,  # type: ignore[arg-type]
+                        )
+                        setup = solve(
+                            robot,
+                            task.target,
+                            task.configuration,
+                            task.base,
+                            footsteps=footsteps,
+                            max_iterations=0,
+                            **options,  # type: ignore[arg-type]
+                        )
+                        solves.append(solution.wall_time_s)
+                        setups.append(setup.wall_time_s)
+                        rounds = solution.rounds
+                    solve_s, setup_s = statistics.median(solves), statistics.median(setups)
+                    per_round = (solve_s - setup_s) / rounds * 1e3
+                    print(
+                        f"  {label:<30} {name:<9} {rounds:>6} {solve_s:>10.3f} "
+                        f"{setup_s:>10.3f} {per_round:>15.3f}",
+                        flush=True,
+                    )
+        finally:
+            for process in processes:
+                process.kill()
+                process.wait()
+
+
+if __name__ == "__main__":
+    main()
