@@ -15,8 +15,8 @@ from mmagents.errors import InvalidInput, MMAgentsError
 #: Exit codes of every command.
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_UNREACHABLE = 0, 1, 2, 3
 EXIT_CODES = (
-    "Exit codes: 0 the command ran (for solve-target: reached, no improving move or "
-    "iteration limit); 2 bad input (one line on stderr); 3 target unreachable; "
+    "Exit codes: 0 the command ran (for solve-target: reached, no improving move, "
+    "iteration limit or stalled); 2 bad input (one line on stderr); 3 target unreachable; "
     "1 an internal error."
 )
 

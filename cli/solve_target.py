@@ -123,7 +123,7 @@ def solve_target(
 ) -> None:
     """Drive the end-effector to a target with the paper's agents.
 
-    Exit codes: 0 the solve ran (reached, no improving move or iteration limit); 2 bad
+    Exit codes: 0 the solve ran (reached, no improving move, iteration limit, stalled); 2 bad
     input; 3 target unreachable (its height is outside the workspace's); 1 an internal
     error.
     """

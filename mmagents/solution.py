@@ -17,6 +17,7 @@ class Status(StrEnum):
     REACHED = "reached"
     NO_IMPROVING_MOVE = "no_improving_move"
     ITERATION_LIMIT = "iteration_limit"
+    STALLED = "stalled"
     UNREACHABLE = "unreachable"
 
     @property
@@ -26,6 +27,7 @@ class Status(StrEnum):
             "reached": "target reached",
             "no_improving_move": "no improving move",
             "iteration_limit": "iteration limit",
+            "stalled": "stalled (f_Obj no longer improves)",
             "unreachable": "target unreachable",
         }[self.value]
 
@@ -58,7 +60,9 @@ class Solution:
     """What :func:`mmagents.solve` returns. Equal inputs give equal Solutions (wall time aside).
 
     Attributes:
-        status: reached, no_improving_move, iteration_limit or unreachable.
+        status: reached, no_improving_move, iteration_limit, stalled (f_Obj improved by less
+            than :data:`~mmagents.agents.supervisor.STALL_GAIN` over the last
+            :data:`~mmagents.agents.supervisor.STALL_WINDOW` moves) or unreachable.
         f_obj_init_mm: effector-to-target distance at the start [mm].
         f_obj_mm: the distance at the end [mm]; the best state found.
         iterations: accepted moves (contract-net rounds that ended in a move).

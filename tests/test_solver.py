@@ -291,3 +291,24 @@ def test_z_range_is_cached_on_disk_and_a_bad_cache_is_ignored(tmp_path, monkeypa
     monkeypatch.setenv("MMAGENTS_CACHE_DIR", str(cached))  # a file, not a folder
     calls.clear()
     assert z_range(Robot.load("robuter_ulm")) == (0.0, 0.0) and calls == [-1.0, 1.0]
+
+
+def test_a_crawling_solve_ends_stalled(robuter: Robot) -> None:
+    from mmagents.agents.supervisor import STALL_GAIN, STALL_WINDOW
+
+    task = PAPER_TASKS[2]
+    crawl = solve(
+        robuter,
+        task.target,
+        task.configuration,
+        task.base,
+        footsteps=Footsteps(1e-6, 1e-6, 1e-6),  # [deg, mm, deg]: a hair a move
+    )
+    assert crawl.status is Status.STALLED and crawl.iterations == STALL_WINDOW
+    history = crawl.f_obj_history_mm
+    assert all(b < a for a, b in pairwise(history))  # it did improve...
+    assert (history[0] - history[-1]) / 1000 < STALL_GAIN  # ...by less than the stall gain
+    # The paper's tasks with {1, 5, 1} never stall (their least gain over 100 moves: 18 mm).
+    for paper in PAPER_TASKS:
+        solution = solve(robuter, paper.target, paper.configuration, paper.base)
+        assert solution.status is not Status.STALLED

@@ -39,6 +39,12 @@ INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPO
 REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
 ACCEPT, REJECT = Performative.ACCEPT_PROPOSAL, Performative.REJECT_PROPOSAL
 CONVERSATION = "cnp-1"
+#: A solve stalls, and ends, when its last STALL_WINDOW accepted moves together lowered f_Obj
+#: by less than STALL_GAIN [m] (0.01 mm): a base crawling back and forth a hair at a time.
+#: On the paper's tasks the least gain over any 100 moves is 18 mm ({1, 5, 1} and {1, 1, 1},
+#: both cases), so they end as they always did.
+STALL_WINDOW = 100
+STALL_GAIN = 1e-5
 _dist = math.dist
 
 
@@ -133,8 +139,9 @@ class Supervisor:
         marked failed (a FAILURE message in the trace) and left out from then on; the round
         goes on with the others from the same state. A target whose height lies more than
         ``epsilon`` outside the reachable heights is refused (``unreachable``) before any
-        round. ``on_move``, if given, is told the iterations and f_Obj [m] after each
-        accepted move.
+        round. A solve whose last :data:`STALL_WINDOW` moves gained less than
+        :data:`STALL_GAIN` ends ``stalled``. ``on_move``, if given, is told the iterations
+        and f_Obj [m] after each accepted move.
         """
         inform = self._inform(state, self._frozen_q(state), target)
         f_obj_init = f_obj = inform.f_obj
@@ -144,6 +151,7 @@ class Supervisor:
             return Outcome(Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {})
         trajectory: list[State] = []
         steps: list[tuple[str, str, float]] = []
+        history = [f_obj]
         moves: Counter[str] = Counter()
         status = Status.ITERATION_LIMIT
         number = 0
@@ -160,8 +168,12 @@ class Supervisor:
             trajectory.append(state)
             steps.append((best.agent, best.move, f_obj))
             moves[best.agent] += 1
+            history.append(f_obj)
             if on_move is not None:
                 on_move(len(steps), f_obj)
+            if len(history) > STALL_WINDOW and history[-STALL_WINDOW - 1] - f_obj < STALL_GAIN:
+                status = Status.STALLED
+                break
         if f_obj < epsilon:
             status = Status.REACHED
         return Outcome(
