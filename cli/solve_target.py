@@ -84,6 +84,15 @@ def solve_target(
         Path | None,
         typer.Option(help="Write the scene and animation as one HTML file (needs the viz extra)."),
     ] = None,
+    restarts: Annotated[
+        int | None,
+        typer.Option(
+            help="When a solve ends short of epsilon, start again from a random state within "
+            "the limits, up to N times, and keep the best (default: none for fixed "
+            "footsteps, 8 for exact)."
+        ),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="The restarts' random seed.")] = 0,
     runtime: Annotated[
         str,
         typer.Option(
@@ -157,6 +166,8 @@ def solve_target(
             record_trace=trace is not None,
             progress=None if as_json or not on_terminal() else progress,
             round_timeout=round_timeout,
+            restarts=restarts,
+            seed=seed,
             runtime=runtime,
             xmpp=xmpp,
             remote_agents=remote_agents,
@@ -221,6 +232,10 @@ def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None
         f"  f_Obj {solution.f_obj_init_mm:.4f} -> {solution.f_obj_mm:.4f} mm "
         f"(epsilon {solution.epsilon_mm:g} mm), {solution.iterations} iterations"
     )
+    if solution.restarts:
+        typer.echo(
+            f"  restarts: {solution.restarts} (the best attempt is shown; iterations count all)"
+        )
     moves = ", ".join(f"{name} {count}" for name, count in solution.moves.items()) or "none"
     typer.echo(f"  moves per agent: {moves}")
     if solution.broken:

@@ -55,6 +55,8 @@ def solve_ik(
     max_iterations: int = 1000,
     damping: float = 1e-4,
     broken: Iterable[str | int] | str | None = None,
+    restarts: int = 0,
+    seed: int = 0,
 ) -> IKResult:
     """Damped-least-squares closed-loop IK on the effector position.
 
@@ -67,6 +69,11 @@ def solve_ik(
         max_iterations: cap on iterations.
         damping: lambda^2 of the damped pseudo-inverse [m^2].
         broken: joints (and "base") held still, as for :func:`mmagents.solve`.
+        restarts: when a run ends short of epsilon, run again from a seeded random state
+            within the limits (the base and held joints as given), up to this many times,
+            and keep the best — as the agents' restarts (:func:`mmagents.solve`), for a
+            fair comparison. ``iterations`` counts every run's.
+        seed: the restarts' random seed.
 
     Returns:
         The result: reached, iteration_limit, or no_improving_move when a step stops helping.
@@ -79,7 +86,56 @@ def solve_ik(
     model, data, frame = robot.model, robot.model.createData(), robot.ee_frame_id
     active = _active_columns(robot, Breakdown.parse(robot, broken))
     clamp = [(j.idx_q, j.lower, j.upper) for j in robot.joints if j.kind != "continuous"]
-    q = robot.q(start)
+    if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 0:
+        raise InvalidInput("restarts", restarts, "a whole number >= 0")
+    rng = np.random.default_rng(seed)
+    attempt, total, best = start, 0, None
+    for run in range(restarts + 1):
+        if run:
+            attempt = _random_state(robot, start, active, rng)
+        status, distance_mm, iterations, f_init, q = _dls(
+            model,
+            data,
+            frame,
+            goal,
+            robot.q(attempt),
+            active,
+            clamp,
+            epsilon,
+            max_iterations,
+            damping,
+        )
+        total += iterations
+        if best is None or distance_mm < best[1]:
+            best = (status, distance_mm, f_init, q, attempt)
+        if status is Status.REACHED:
+            break
+    assert best is not None
+    status, final_distance, f_init, q, best_start = best
+    return IKResult(
+        status,
+        f_init * MM_PER_M,
+        final_distance,
+        total,
+        best_start,
+        robot.state_from_q(q),
+        time.perf_counter() - started,
+    )
+
+
+def _dls(
+    model: pin.Model,
+    data: pin.Data,
+    frame: int,
+    goal: np.ndarray,
+    q: np.ndarray,
+    active: np.ndarray,
+    clamp: list[tuple[int, float, float]],
+    epsilon: float,
+    max_iterations: int,
+    damping: float,
+) -> tuple[Status, float, int, float, np.ndarray]:
+    """One DLS run from ``q``: status, final distance [mm], iterations, first distance [m], q."""
     error = goal - effector_position(model, data, frame, q)
     f_init = float(np.linalg.norm(error))
     best = f_init
@@ -107,15 +163,23 @@ def solve_ik(
     final_distance = float(np.linalg.norm(error)) * MM_PER_M
     if final_distance < epsilon:
         status = Status.REACHED
-    return IKResult(
-        status,
-        f_init * MM_PER_M,
-        final_distance,
-        iterations,
-        start,
-        robot.state_from_q(q),
-        time.perf_counter() - started,
-    )
+    return status, final_distance, iterations, f_init, q
+
+
+def _random_state(
+    robot: Robot, start: State, active: np.ndarray, rng: np.random.Generator
+) -> State:
+    """A restart's start: every joint that may move uniform within its limits.
+
+    Continuous joints within +-180 deg; held joints and the base as in ``start`` (as the
+    agents' restarts do).
+    """
+    joints = list(start.joints)
+    for index, joint in enumerate(robot.joints):
+        if active[robot.model.joints[joint.joint_id].idx_v]:
+            lower, upper = max(joint.lower, -math.pi), min(joint.upper, math.pi)
+            joints[index] = float(rng.uniform(lower, upper)) if lower < upper else joint.lower
+    return State(start.base, tuple(joints))
 
 
 def _active_columns(robot: Robot, breakdown: Breakdown) -> np.ndarray:

@@ -92,6 +92,8 @@ class Solution:
         dropped: on an agent platform, the messages the supervisor dropped (from an agent
             it did not call, or of another conversation): sender, performative,
             conversation id and why.
+        restarts: how many restarts ran (see :func:`mmagents.solve`); 0 when the first
+            attempt sufficed or none were allowed.
     """
 
     status: Status
@@ -119,6 +121,7 @@ class Solution:
     joint_units: tuple[str, ...] = ()
     trace: tuple[dict[str, Any], ...] = ()
     dropped: tuple[dict[str, str], ...] = ()
+    restarts: int = 0
 
     @property
     def f_obj_history_mm(self) -> tuple[float, ...]:
@@ -148,5 +151,6 @@ class Solution:
                 {"agent": f.agent, "round": f.round, "reason": f.reason} for f in self.failed
             ],
             "dropped": [dict(d) for d in self.dropped],
+            "restarts": self.restarts,
             "wall_time_s": self.wall_time_s,
         }

@@ -5,21 +5,26 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from collections import Counter
 from collections.abc import Callable, Iterable, Mapping
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.bus import Bus, LocalBus, ThreadedBus
 from mmagents.agents.factory import spawn_agents
 from mmagents.agents.faults import Fault, FaultyAgent
+from mmagents.agents.protocol import Message
 from mmagents.agents.supervisor import CONVERSATION, Supervisor
 from mmagents.errors import InvalidInput, UnitsWarning
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot, finite_vector
 from mmagents.robot.workspace import z_range
-from mmagents.solution import Solution, Step
+from mmagents.solution import AgentFailure, Solution, Status, Step
 from mmagents.trace import message_record
 from mmagents.units import MM_PER_M, point_from_si, point_to_si
 
@@ -32,6 +37,9 @@ if TYPE_CHECKING:
 DEFAULT_EPSILON_MM = 1.0
 #: Default cap on accepted moves.
 DEFAULT_MAX_ITERATIONS = 20_000
+#: Restarts by footstep policy when none are asked for: the paper's fixed footsteps have
+#: none; exact footsteps, whose solves are short, restart (see benchmarks/bench_suite.py).
+DEFAULT_RESTARTS = {"exact": 8}
 #: Where the agents run: objects in this process, or SPADE agents over XMPP.
 RUNTIMES = ("local", "spade")
 
@@ -51,6 +59,8 @@ def solve(
     round_timeout: float | None = None,
     faults: Mapping[str, Fault] | None = None,
     progress: Callable[[int, float], None] | None = None,
+    restarts: int | None = None,
+    seed: int = 0,
     runtime: str = "local",
     xmpp: str | None = None,
     remote_agents: bool = False,
@@ -81,6 +91,14 @@ def solve(
         faults: for tests, agents to make fail (see :mod:`mmagents.agents.faults`).
         progress: called after each accepted move with the iterations so far and f_Obj
             [mm] (the CLI draws a progress bar with it).
+        restarts: when a solve ends short of epsilon (no improving move, or stalled), start
+            again from a random state within the joint limits (seeded by ``seed``; the base,
+            broken and idle joints stay as given), up to this many times, and keep the best
+            (as TRAC-IK does). Default :data:`DEFAULT_RESTARTS` for the policy: none for the
+            paper's fixed footsteps. ``Solution.restarts`` says how many ran;
+            ``Solution.initial`` is the best attempt's start; ``iterations`` and ``rounds``
+            count every attempt's.
+        seed: the restarts' random seed: equal seeds give equal Solutions.
         runtime: "local" (the agents are objects on a bus in this process) or "spade"
             (SPADE agents over XMPP: ``pip install 'mmagents[spade]'``; see
             :mod:`mmagents.xmpp`). With "spade":
@@ -119,7 +137,15 @@ def solve(
         platform=platform,
     ) as solver:
         return solver._solve(
-            target_m, configuration, base, epsilon, max_iterations, progress, started
+            target_m,
+            configuration,
+            base,
+            epsilon,
+            max_iterations,
+            progress,
+            started,
+            restarts,
+            seed,
         )
 
 
@@ -211,11 +237,21 @@ class Solver:
         epsilon: float = DEFAULT_EPSILON_MM,
         max_iterations: int = DEFAULT_MAX_ITERATIONS,
         progress: Callable[[int, float], None] | None = None,
+        restarts: int | None = None,
+        seed: int = 0,
     ) -> Solution:
         """Drive the effector to ``target``: :func:`solve`'s arguments of the same names."""
         started = time.perf_counter()
         return self._solve(
-            _target_m(target), configuration, base, epsilon, max_iterations, progress, started
+            _target_m(target),
+            configuration,
+            base,
+            epsilon,
+            max_iterations,
+            progress,
+            started,
+            restarts,
+            seed,
         )
 
     def _solve(
@@ -227,6 +263,8 @@ class Solver:
         max_iterations: int,
         progress: Callable[[int, float], None] | None,
         started: float,
+        restarts: int | None = None,
+        seed: int = 0,
     ) -> Solution:
         if not (isinstance(epsilon, int | float) and math.isfinite(epsilon) and epsilon > 0):
             raise InvalidInput("epsilon", epsilon, "a finite number > 0 [mm]")
@@ -236,24 +274,18 @@ class Solver:
             or max_iterations < 0
         ):
             raise InvalidInput("max_iterations", max_iterations, "a whole number >= 0")
+        if restarts is None:
+            restarts = DEFAULT_RESTARTS.get(self._footsteps.policy, 0)
+        if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 0:
+            raise InvalidInput("restarts", restarts, "a whole number >= 0")
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise InvalidInput("seed", seed, "a whole number >= 0")
         robot, bus, team = self.robot, self._bus, self._team
         start = robot.state(configuration, base)
         start_z = float(robot.effector(start)[2])
         z_min, z_max = self._z_range
         heights = (min(z_min, start_z), max(z_max, start_z))
         warn_if_metres(target_m, heights)
-        bus.reset()
-        team.reset()
-        supervisor = Supervisor(
-            self._kinematics,
-            heights,
-            self._names,
-            self._controls,
-            bus,
-            self._round_timeout,
-            footsteps=self._footsteps,
-            conversation=getattr(bus, "conversation", CONVERSATION),
-        )
         on_move = None
         if progress is not None:
             report = progress
@@ -261,38 +293,89 @@ class Solver:
             def on_move(iterations: int, f_obj: float) -> None:
                 report(iterations, f_obj * MM_PER_M)
 
-        outcome = supervisor.run(start, target_m, epsilon / MM_PER_M, max_iterations, on_move)
-        effector = point_from_si(robot.effector(outcome.state).tolist())
+        rng = np.random.default_rng(seed)
+        trace: list[Message] = []
+        counts: Counter[str] = Counter()
+        dropped: list[dict[str, str]] = []
+        failures: list[AgentFailure] = []
+        active = self._names
+        best, best_start, iterations, rounds, ran = None, start, 0, 0, 0
+        attempt_start = start
+        while True:
+            bus.reset()
+            team.reset()
+            supervisor = Supervisor(
+                self._kinematics,
+                heights,
+                active,
+                self._controls,
+                bus,
+                self._round_timeout,
+                footsteps=self._footsteps,
+                conversation=getattr(bus, "conversation", CONVERSATION),
+            )
+            outcome = supervisor.run(
+                attempt_start, target_m, epsilon / MM_PER_M, max_iterations, on_move
+            )
+            trace.extend(getattr(bus, "trace", ()))
+            counts.update(getattr(bus, "counts", {}))
+            dropped.extend(getattr(bus, "dropped", ()))
+            failures.extend(outcome.failures)
+            iterations, rounds = iterations + len(outcome.steps), rounds + outcome.rounds
+            if best is None or outcome.f_obj < best.f_obj:
+                best, best_start = outcome, attempt_start
+            if ran == restarts or outcome.status not in (Status.NO_IMPROVING_MOVE, Status.STALLED):
+                break
+            if best.f_obj < epsilon / MM_PER_M:
+                break
+            ran += 1
+            failed = {f.agent for f in failures}
+            active = tuple(name for name in active if name not in failed)
+            attempt_start = self._random_start(start, rng)
+        effector = point_from_si(robot.effector(best.state).tolist())
         return Solution(
-            status=outcome.status,
-            f_obj_init_mm=outcome.f_obj_init * MM_PER_M,
-            f_obj_mm=outcome.f_obj * MM_PER_M,
-            iterations=len(outcome.steps),
-            moves=outcome.moves,
+            status=best.status,
+            f_obj_init_mm=best.f_obj_init * MM_PER_M,
+            f_obj_mm=best.f_obj * MM_PER_M,
+            iterations=iterations,
+            moves=best.moves,
             effector_mm=effector,
-            base=robot.base_paper(outcome.state),
-            configuration=robot.configuration_deg(outcome.state),
-            initial=start,
-            final=outcome.state,
-            trajectory=outcome.trajectory,
-            steps=tuple(Step(agent, move, f * MM_PER_M) for agent, move, f in outcome.steps),
-            message_counts={str(k): v for k, v in getattr(bus, "counts", {}).items() if v},
+            base=robot.base_paper(best.state),
+            configuration=robot.configuration_deg(best.state),
+            initial=best_start,
+            final=best.state,
+            trajectory=best.trajectory,
+            steps=tuple(Step(agent, move, f * MM_PER_M) for agent, move, f in best.steps),
+            message_counts={str(k): v for k, v in counts.items() if v},
             agents=self._names,
             broken=tuple(sorted(team.broken)),
             idle=team.idle,
             z_range_mm=(heights[0] * MM_PER_M, heights[1] * MM_PER_M),
             epsilon_mm=float(epsilon),
-            failed=outcome.failures,
-            rounds=outcome.rounds,
+            failed=tuple(failures),
+            rounds=rounds,
             wall_time_s=time.perf_counter() - started,
             joint_names=robot.joint_names,
             joint_units=tuple(j.unit for j in robot.joints),
-            trace=tuple(
-                message_record(i, m, robot.joints)
-                for i, m in enumerate(getattr(bus, "trace", ()), 1)
-            ),
-            dropped=tuple(getattr(bus, "dropped", ())),
+            trace=tuple(message_record(i, m, robot.joints) for i, m in enumerate(trace, 1)),
+            dropped=tuple(dropped),
+            restarts=ran,
         )
+
+    def _random_start(self, start: State, rng: np.random.Generator) -> State:
+        """A restart's start: each agent's joint uniform within its limits.
+
+        Continuous joints within +-180 deg; broken and idle joints, and the base, stay where
+        ``start`` has them.
+        """
+        joints = list(start.joints)
+        for index in self._controls.values():
+            if index is None:
+                continue
+            joint = self.robot.joints[index]
+            lower, upper = max(joint.lower, -math.pi), min(joint.upper, math.pi)
+            joints[index] = float(rng.uniform(lower, upper)) if lower < upper else joint.lower
+        return State(start.base, tuple(joints))
 
 
 def _target_m(target: ArrayLike) -> tuple[float, float, float]:
