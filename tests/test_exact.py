@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -151,7 +152,7 @@ def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
     assert inside >= 10 and inside + on_limit >= 20  # the checks above did run
 
 
-def test_first_exact_base_move_is_the_better_minimum_of_driving_and_turning(robuter: Robot) -> None:
+def test_first_exact_base_move_beats_driving_and_turning_with_an_arc(robuter: Robot) -> None:
     state = robuter.state([10, 40, -30, 20, 50, 0], [300, -200, 35])
     target = (-1.2, 0.7, 0.9)
     snapshot = Kinematics(robuter).snapshot(robuter.q(state))
@@ -165,9 +166,49 @@ def test_first_exact_base_move_is_the_better_minimum_of_driving_and_turning(robu
     ]
     turns = [State((x, y, theta + a), state.joints) for a in np.linspace(-math.pi, math.pi, 20_001)]
     best = min(math.dist(robuter.effector(s).tolist(), target) for s in drives + turns)
-    assert proposal.distance <= best + 1e-9
-    assert proposal.distance == pytest.approx(best, abs=1e-6)
-    assert proposal.state.joints == state.joints
+    assert proposal.distance < best - 0.1  # no drive or turn comes near
+    assert proposal.move in ("ArcLeft", "ArcRight") and proposal.state.joints == state.joints
+    moved = robuter.effector(proposal.state)
+    # Its f_Obj is the DKM's at the proposed state, and the effector is right above or below
+    # the target: an arc cannot change the effector's height.
+    assert proposal.distance == pytest.approx(math.dist(moved.tolist(), target), abs=1e-12)
+    assert proposal.distance == pytest.approx(abs(moved[2] - target[2]), abs=1e-12)
+    assert moved[2] == pytest.approx(robuter.effector(state)[2], abs=1e-12)
+    assert _sideways(state.base, proposal.state.base) == pytest.approx(0.0, abs=1e-12)
+
+
+def _sideways(before, after) -> float:
+    """The lateral part of a base's displacement, against its heading midway [m].
+
+    A differential drive moves along arcs (a straight drive and a turn on the spot being
+    the limits): its chord always points along the heading halfway through the turn.
+    """
+    (x0, y0, t0), (x1, y1, t1) = before, after
+    middle = t0 + math.remainder(t1 - t0, 2 * math.pi) / 2
+    return -math.sin(middle) * (x1 - x0) + math.cos(middle) * (y1 - y0)
+
+
+@pytest.mark.parametrize("policy", ["fixed", "exact"])
+@pytest.mark.parametrize("key", ["robuter_ulm", "tiago"])
+def test_the_base_never_moves_sideways(key: str, policy: str) -> None:
+    robot = (
+        Robot.load(key)
+        if key == "robuter_ulm"
+        else Robot.from_urdf(third_party_path(key), ee_frame=THIRD_PARTY[key][1], mobile_base=True)
+    )
+    rng = np.random.default_rng(11)
+    footsteps = Footsteps(1, 5, 1, policy=policy)
+    checked = 0
+    for _ in range(6):
+        goal = State((*rng.uniform(-2, 2, 2).tolist(), 1.0), _within(rng, robot))
+        target = robot.effector(goal) * 1000
+        solution = solve(robot, target, footsteps=footsteps, max_iterations=300)
+        states = (solution.initial, *solution.trajectory)
+        for before, after in pairwise(states):
+            if before.base != after.base:
+                assert _sideways(before.base, after.base) == pytest.approx(0.0, abs=1e-9)
+                checked += 1
+    assert checked >= 10  # the base did move
 
 
 @pytest.mark.parametrize("case", ["none", "joints_3_4"])

@@ -9,13 +9,17 @@ from mmagents.agents.bus import Bus
 from mmagents.agents.control import Columns, ControlAgent, Offset
 from mmagents.agents.policy import StepPolicy, parabola_vertex
 from mmagents.agents.protocol import Proposal
-from mmagents.agents.sweep import MIN_GAIN, bend, slid, slide_to, turn_to, turned
+from mmagents.agents.sweep import MIN_GAIN, MIN_LEVER, bend, slid, slide_to, turn_to, turned
 from mmagents.robot.joints import BaseInfo, State
 from mmagents.robot.kinematics import Kinematics
 
 #: The agent's name on the bus.
 BASE_AGENT = "base"
 FORWARD, BACKWARD, RIGHT, LEFT = "MoveForward", "MoveBackward", "TurnRight", "TurnLeft"
+#: Exact footsteps' third move: both wheels at once, along an arc (never sideways).
+ARC_LEFT, ARC_RIGHT = "ArcLeft", "ArcRight"
+#: How far from vertical a base's turning axis may be for arcs to be tried [rad-ish].
+VERTICAL = 1e-9
 
 
 class MobileBaseAgent(ControlAgent):
@@ -108,18 +112,21 @@ class MobileBaseAgent(ControlAgent):
     def _nearest(
         self, state: State, f_obj: float, offset: Offset, columns: Columns
     ) -> Proposal | None:
-        """The better exact move, driving or turning, if it lowers f_Obj (exact policy).
+        """The best exact move, driving, turning or along an arc, if it lowers f_Obj.
 
         Driving slides the effector along the heading, to the point of that line nearest the
         target; turning swings it about the base's vertical axis, to the nearest point of
-        that circle. Each reached past by its policy's relaxation when that still lowers
-        f_Obj, else exactly.
+        that circle; each reached past by its policy's relaxation when that still lowers
+        f_Obj, else exactly. An arc (:meth:`_arc`) turns the base about a point of its own
+        lateral axis, as a differential drive does with its wheels at different speeds, and
+        brings the effector right above or below the target in one move.
         """
         assert state.base is not None
         x, y, theta = state.base
         heading, turning, bent = self._sweeps(columns)
         drive = slide_to(offset, heading, -math.inf, math.inf)
         turn = turn_to(offset, turning, bent, -math.pi, math.pi)
+        arc = self._arc(state, offset, columns)
         relaxed = (self.translation.relaxation, self.rotation.relaxation)
         enough = f_obj * (1.0 - MIN_GAIN)
         for drive_by, turn_by in dict.fromkeys((relaxed, (1.0, 1.0))):
@@ -139,11 +146,59 @@ class MobileBaseAgent(ControlAgent):
                     move = LEFT if t > 0 else RIGHT
                     best = Proposal(self.name, move, distance, state.with_base((x, y, theta + t)))
                     best_distance, best_size = distance, abs(t)
+            if arc is not None and arc[0] < best_distance:
+                distance, moved, angle = arc
+                move = ARC_LEFT if angle > 0 else ARC_RIGHT
+                best = Proposal(self.name, move, distance, state.with_base(moved))
+                best_distance, best_size = distance, abs(angle)
             if best is not None:
                 driving = best.move in (FORWARD, BACKWARD)
                 (self.translation if driving else self.rotation).step = best_size
                 return best
         return None
+
+    def _arc(
+        self, state: State, offset: Offset, columns: Columns
+    ) -> tuple[float, tuple[float, float, float], float] | None:
+        """The arc that puts the effector right above or below the target, if there is one.
+
+        A differential drive turning about a point ``c`` of its lateral axis (the wheels'
+        axle line) carries the effector along a circle about ``c``; the ``c`` equidistant
+        from the effector and the target (seen from above) takes it onto the target's
+        vertical. From the snapshot: the turn column ``ez x (p - o)`` gives the effector's
+        lever ``p - o`` from the base origin, the drive column the heading.
+
+        Returns:
+            f_Obj after the arc [m], the base after it (x, y, theta), and the turn [rad];
+            None when the base's turning axis is not vertical, or the target lies dead
+            sideways (no such ``c``).
+        """
+        assert state.base is not None
+        x, y, theta = state.base
+        h0, h1 = columns[self._drive][0], columns[self._drive][1]
+        v0, v1, _, a0, a1, a2 = columns[self._turn]
+        if abs(a0) > VERTICAL or abs(a1) > VERTICAL or abs(a2 - 1.0) > VERTICAL:
+            return None
+        if abs(h0 - cos(theta)) > VERTICAL or abs(h1 - sin(theta)) > VERTICAL:
+            return None  # a planar joint placed askew: its coordinates are not the world's
+        lateral = (-h1, h0)
+        ax, ay = v1, -v0  # the effector's lever from the base origin, seen from above
+        ex, ey, ez = offset
+        bx, by = ax - ex, ay - ey  # the target's
+        across = ex * lateral[0] + ey * lateral[1]
+        if abs(across) < MIN_LEVER:
+            return None
+        s = (ax * ax + ay * ay - bx * bx - by * by) / (2.0 * across)
+        cx, cy = s * lateral[0], s * lateral[1]  # the centre, from the base origin
+        ux, uy, wx, wy = ax - cx, ay - cy, bx - cx, by - cy
+        angle = math.atan2(ux * wy - uy * wx, ux * wx + uy * wy)
+        if not angle:
+            return None
+        c, sn = cos(angle), sin(angle)
+        px, py = cx + c * ux - sn * uy, cy + sn * ux + c * uy  # the effector after the arc
+        distance = math.hypot(px - bx, py - by, ez)
+        ox, oy = cx - (c * cx - sn * cy), cy - (sn * cx + c * cy)  # the base origin after it
+        return distance, (x + ox, y + oy, theta + angle), angle
 
     def reset(self) -> None:
         """Forget the last solve, both footsteps included."""
@@ -156,4 +211,4 @@ class MobileBaseAgent(ControlAgent):
         if proposal.move in (FORWARD, BACKWARD):
             self.translation.accepted(1 if proposal.move == FORWARD else -1)
         else:
-            self.rotation.accepted(1 if proposal.move == LEFT else -1)
+            self.rotation.accepted(1 if proposal.move in (LEFT, ARC_LEFT) else -1)
