@@ -5,7 +5,8 @@ within the joint limits (and, for a mobile robot, random base poses within 2 m o
 origin), so every target is reachable. From the same fixed start (the zero configuration)
 and with the same epsilon (1 mm), five solvers try each target: the agents with the paper's
 fixed footsteps {1, 5, 1}, the agents with adaptive, fuzzy and exact footsteps, and
-Pinocchio damped least squares (``mmagents.baseline.solve_ik``). All in one run; medians and
+Pinocchio damped least squares (``mmagents.baseline.solve_ik``), one attempt each (no
+restarts: ``bench_suite.py`` measures them). All in one run; medians and
 95th percentiles, and the median of solve time over iterations (setup included); then the
 agents' cost split into a fixed setup and a cost per round, and the throughput on all the
 targets of one call per target against :func:`mmagents.solve_many` (agents spawned once),
@@ -82,7 +83,7 @@ Solver = Callable[[np.ndarray], tuple[Status, int, float]]
 
 def agents(robot: Robot, footsteps: Footsteps, epsilon: float) -> Solver:
     def one(goal: np.ndarray) -> tuple[Status, int, float]:
-        s = solve(robot, goal, footsteps=footsteps, epsilon=epsilon)
+        s = solve(robot, goal, footsteps=footsteps, epsilon=epsilon, restarts=0)
         return s.status, s.iterations, s.wall_time_s
 
     return one
