@@ -40,8 +40,8 @@ if TYPE_CHECKING:
 #: takes about 0.1 s; now and then pyjabber loses the stream header a client sends right
 #: after its TLS handshake (its parser is reset after the data arrived) and never answers:
 #: a new attempt gets through.
-ATTEMPT_TIMEOUT_S = 1.5
-CONNECT_ATTEMPTS = 10
+ATTEMPT_TIMEOUT_S = 3.0
+CONNECT_ATTEMPTS = 8
 #: How long starting an agent may take in all [s].
 CONNECT_TIMEOUT_S = ATTEMPT_TIMEOUT_S * CONNECT_ATTEMPTS + 10.0
 #: Conversations an agent host remembers (a served team may serve several solves at once).
