@@ -126,27 +126,24 @@ def solve(
         from mmagents.xmpp.platform import SpadePlatform  # needs the spade extra
 
         platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
-    with Solver(
-        robot,
-        footsteps=footsteps,
-        broken=broken,
-        record_trace=record_trace,
-        bus=bus,
-        round_timeout=round_timeout,
-        faults=faults,
-        platform=platform,
-    ) as solver:
-        return solver._solve(
-            target_m,
-            configuration,
-            base,
-            epsilon,
-            max_iterations,
-            progress,
-            started,
-            restarts,
-            seed,
+    try:
+        solver = Solver(
+            robot,
+            footsteps=footsteps,
+            broken=broken,
+            record_trace=record_trace,
+            bus=bus,
+            round_timeout=round_timeout,
+            faults=faults,
+            platform=platform,
         )
+    except BaseException:
+        if platform is not None:  # the embedded server, the agents' hosts: stop them
+            platform.close()
+        raise
+    with solver:
+        settings = (epsilon, max_iterations, progress, started, restarts, seed)
+        return solver._solve(target_m, configuration, base, *settings)
 
 
 class Solver:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import uuid
 from typing import TYPE_CHECKING, Protocol
@@ -61,6 +62,12 @@ class SpadePlatform:
         team: str | None = None,
         password: str | None = None,
     ) -> None:
+        if importlib.util.find_spec("spade") is None:
+            raise InvalidInput(
+                "runtime",
+                "spade",
+                "'local', or install the spade extra: pip install 'mmagents[spade]'",
+            )
         self.robot = robot
         self._server: EmbeddedServer | None = None
         self._hosts: list[AgentHost] = []
