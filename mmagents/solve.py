@@ -290,7 +290,7 @@ class Solver:
             def on_move(iterations: int, f_obj: float) -> None:
                 report(iterations, f_obj * MM_PER_M)
 
-        rng = np.random.default_rng(seed)
+        rng: np.random.Generator | None = None  # made when a restart needs it
         trace: list[Message] = []
         counts: Counter[str] = Counter()
         dropped: list[dict[str, str]] = []
@@ -328,6 +328,7 @@ class Solver:
             ran += 1
             failed = {f.agent for f in failures}
             active = tuple(name for name in active if name not in failed)
+            rng = rng or np.random.default_rng(seed)
             attempt_start = self._random_start(start, rng)
         effector = point_from_si(robot.effector(best.state).tolist())
         return Solution(
