@@ -196,13 +196,13 @@ class Solver:
             self._team = spawn_agents(robot, steps, LocalBus(), breakdown)  # names, not agents
             self._round_timeout = round_timeout or platform.round_timeout
             self._bus = platform.connect(self._team, record_trace)
-        elif bus is not None:
-            self._bus = bus
-        elif round_timeout is not None:
-            self._bus = ThreadedBus(record=record_trace)
         else:
-            self._bus = LocalBus(record=record_trace)
-        if platform is None:
+            if bus is not None:
+                self._bus = bus
+            elif round_timeout is not None:
+                self._bus = ThreadedBus(record=record_trace)
+            else:
+                self._bus = LocalBus(record=record_trace)
             self._team = spawn_agents(robot, steps, self._bus, breakdown)
         self._names = tuple(agent.name for agent in self._team.agents)
         self._controls = self._team.controls
@@ -322,8 +322,6 @@ class Solver:
             if best is None or outcome.f_obj < best.f_obj:
                 best, best_start = outcome, attempt_start
             if ran == restarts or outcome.status not in (Status.NO_IMPROVING_MOVE, Status.STALLED):
-                break
-            if best.f_obj < epsilon / MM_PER_M:
                 break
             ran += 1
             failed = {f.agent for f in failures}

@@ -125,11 +125,11 @@ class LocalBus(_Recorder):
             self._note(message)
         else:  # the common case, inline: one receiver, no trace
             self.counts[message.performative] += 1
-            mailbox = self._mailboxes.get(receiver)
-            if mailbox is not None:
-                mailbox(message)
-                return
-        self._queue.append(message)
+        mailbox = self._mailboxes.get(receiver) if receiver.__class__ is str else None
+        if mailbox is None:
+            self._queue.append(message)
+        else:
+            mailbox(message)
 
     def deliver(self) -> None:
         """Hand queued messages to their receivers until the queue is empty."""

@@ -148,9 +148,7 @@ class ControlAgent(ABC):
         """PROPOSE the best move from the INFORM's state, or REFUSE."""
         snapshot = inform.snapshot or self._kinematics.snapshot(inform.q)
         self._proposal = proposal = self.best_move(inform.state, inform.f_obj, target, snapshot)
-        performative = REFUSE if proposal is None else PROPOSE
-        reply = (performative, self.name, message.sender, message.conversation_id, message.round)
-        self._bus.send(new(Message, (*reply, proposal)))
+        self._reply(message, REFUSE if proposal is None else PROPOSE, proposal)
 
     def _reply(
         self, message: Message, performative: Performative, content: Ack | Proposal | None

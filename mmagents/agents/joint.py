@@ -6,7 +6,7 @@ from mmagents.agents.bus import Bus
 from mmagents.agents.control import Columns, ControlAgent, Offset
 from mmagents.agents.policy import ExactStep, StepPolicy, parabola_vertex
 from mmagents.agents.protocol import Proposal, new
-from mmagents.agents.sweep import MIN_GAIN, slid, slide_to, turn_to, turned
+from mmagents.agents.sweep import MIN_GAIN, bend, slid, slide_to, turn_to, turned
 from mmagents.robot.joints import JointInfo, State
 from mmagents.robot.kinematics import Kinematics
 
@@ -102,10 +102,7 @@ class JointAgent(ControlAgent):
             candidate = min(max(value + move_by, lowest), highest)
             if candidate == value:
                 return None
-            if bent is None:
-                distance = slid(offset, velocity, candidate - value)
-            else:
-                distance = turned(offset, velocity, bent, candidate - value)
+            distance = _after(offset, velocity, bent, candidate - value)
             if distance < enough:
                 policy.step = abs(candidate - value)
                 move = UP if candidate > value else DOWN
@@ -116,9 +113,8 @@ class JointAgent(ControlAgent):
     def _sweep(self, columns: Columns) -> tuple[Vector3, Vector3 | None]:
         """The joint's column: the effector's velocity per unit move, and for a turn its bend."""
         v0, v1, v2, a0, a1, a2 = columns[self._column]
-        if self._prismatic:
-            return (v0, v1, v2), None
-        return (v0, v1, v2), (a1 * v2 - a2 * v1, a2 * v0 - a0 * v2, a0 * v1 - a1 * v0)
+        velocity = (v0, v1, v2)
+        return velocity, None if self._prismatic else bend((a0, a1, a2), velocity)
 
     def reset(self) -> None:
         """Forget the last solve, footstep included."""

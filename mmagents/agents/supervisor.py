@@ -151,7 +151,6 @@ class Supervisor:
             return Outcome(Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {})
         trajectory: list[State] = []
         steps: list[tuple[str, str, float]] = []
-        history = [f_obj]
         moves: Counter[str] = Counter()
         status = Status.ITERATION_LIMIT
         number = 0
@@ -168,12 +167,14 @@ class Supervisor:
             trajectory.append(state)
             steps.append((best.agent, best.move, f_obj))
             moves[best.agent] += 1
-            history.append(f_obj)
             if on_move is not None:
                 on_move(len(steps), f_obj)
-            if len(history) > STALL_WINDOW and history[-STALL_WINDOW - 1] - f_obj < STALL_GAIN:
-                status = Status.STALLED
-                break
+            if len(steps) >= STALL_WINDOW:
+                # f_Obj STALL_WINDOW moves ago: a step's, or the start's.
+                before = steps[-STALL_WINDOW - 1][2] if len(steps) > STALL_WINDOW else f_obj_init
+                if before - f_obj < STALL_GAIN:
+                    status = Status.STALLED
+                    break
         if f_obj < epsilon:
             status = Status.REACHED
         return Outcome(

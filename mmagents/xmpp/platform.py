@@ -71,7 +71,6 @@ class SpadePlatform:
         self.robot = robot
         self._server: EmbeddedServer | None = None
         self._hosts: list[AgentHost] = []
-        self._bus: XmppBus | None = None
         if xmpp is None:
             if remote_agents:
                 raise InvalidInput(
@@ -105,11 +104,10 @@ class SpadePlatform:
                         AgentHost(self.robot, agent.name, self.address, self.password, name)
                     )
             jids = {agent.name: agent_jid(name, agent.name, host) for agent in team.agents}
-            self._bus = XmppBus(self.address, self.password, conversation, jids, record)
+            return XmppBus(self.address, self.password, conversation, jids, record)
         except BaseException:
             self.close()
             raise
-        return self._bus
 
     def close(self) -> None:
         """Log every agent out and stop the embedded server."""

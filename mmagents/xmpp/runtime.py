@@ -25,10 +25,11 @@ from collections import OrderedDict
 from collections.abc import Callable, Collection
 from typing import TYPE_CHECKING, Any
 
-from mmagents.agents.bus import Handler, _Recorder
+from mmagents.agents.bus import Handler, LocalBus, _Recorder
 from mmagents.agents.factory import spawn_agents
 from mmagents.agents.protocol import CallForProposal, Message, Performative
 from mmagents.agents.supervisor import SUPERVISOR
+from mmagents.paper import PAPER_FOOTSTEPS
 from mmagents.xmpp import codec
 from mmagents.xmpp.server import PlatformUnreachable, parse_address
 
@@ -271,11 +272,7 @@ class AgentHost:
             content = message.content
             assert isinstance(content, CallForProposal)
             bus = _HostBus(self._peer, str(received.sender.bare))
-            footsteps = content.footsteps
-            if footsteps is None:
-                from mmagents.paper import PAPER_FOOTSTEPS
-
-                footsteps = PAPER_FOOTSTEPS
+            footsteps = content.footsteps or PAPER_FOOTSTEPS
             team = spawn_agents(self.robot, footsteps, bus, only={self.agent})
             if not team.agents:
                 return  # not an agent of this robot's effector chain
@@ -322,7 +319,7 @@ def serve(
 
     ``ready``, if given, is told the JIDs once every agent is logged in.
     """
-    names = agents or [a.name for a in spawn_agents(robot, _any_footsteps(), _Null()).agents]
+    names = agents or [a.name for a in spawn_agents(robot, PAPER_FOOTSTEPS, LocalBus()).agents]
     hosts = [AgentHost(robot, name, address, password, team) for name in names]
     try:
         if ready is not None:
@@ -331,25 +328,3 @@ def serve(
     finally:
         for host in hosts:
             host.close()
-
-
-def _any_footsteps() -> Any:
-    from mmagents.paper import PAPER_FOOTSTEPS
-
-    return PAPER_FOOTSTEPS
-
-
-class _Null(_Recorder):
-    """A bus that goes nowhere: to list a team's agents without serving them."""
-
-    def __init__(self) -> None:
-        super().__init__(record=False)
-
-    def send(self, message: Message) -> None:
-        """Dropped."""
-
-    def deliver(self) -> None:
-        """Nothing to deliver."""
-
-    def close(self) -> None:
-        """Nothing to close."""
