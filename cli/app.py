@@ -130,32 +130,6 @@ def normalize_argv(argv: Sequence[str]) -> list[str]:
     return result
 
 
-def parse_numbers(
-    option: str, text: str | None, count: int | None, unit: str
-) -> list[float] | None:
-    """Parse a list option's comma-separated values; None when the option was not given.
-
-    Raises:
-        InvalidInput: a value is not a number, or there are not ``count`` of them.
-    """
-    if text is None:
-        return None
-    parts = [p for p in text.replace(",", " ").split() if p]
-    expected = f"{count} numbers {unit}" if count else f"numbers {unit}"
-    try:
-        values = [float(p) for p in parts]
-    except ValueError:
-        raise InvalidInput(option, text, expected) from None
-    if not values or (count is not None and len(values) != count):
-        raise InvalidInput(option, text, expected)
-    return values
-
-
-def parse_names(text: str | None) -> list[str]:
-    """Split a comma-separated list of names; empty when not given."""
-    return [p for p in (text or "").replace(",", " ").split() if p]
-
-
 RobotArg = Annotated[
     str, typer.Argument(help="A bundled robot name (e.g. robuter_ulm) or a URDF path.")
 ]

@@ -8,10 +8,8 @@ from typing import Annotated
 
 import typer
 
-from mmagents.agents.policy import POLICIES
 from mmagents.errors import InvalidInput
-from mmagents.footsteps import Footsteps
-from mmagents.paper import paper_task
+from mmagents.inputs import SolveRequest
 from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
@@ -23,8 +21,6 @@ from .app import (
     MobileBaseOpt,
     app,
     check_output_file,
-    parse_names,
-    parse_numbers,
     reports_errors,
 )
 from .progress import SolveProgress, on_terminal
@@ -138,40 +134,35 @@ def solve_target(
     """
     check_output_file("--trace", trace)
     check_output_file("--html", html)
-    model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
-    paper = paper_task(task) if task is not None else None
-    target_mm = parse_numbers("--target", target, 3, "[mm]") or (
-        list(paper.target) if paper else None
+    request = SolveRequest(
+        robot=robot,
+        mobile_base=mobile_base,
+        ee_frame=ee_frame,
+        task=task,
+        target=target,
+        config=config,
+        base=base,
+        footsteps=footsteps,
+        epsilon=epsilon,
+        max_iterations=max_iterations,
+        broken=broken,
+        restarts=restarts,
+        seed=seed,
+        trace=trace is not None,
+        runtime=runtime,
+        xmpp=xmpp,
+        remote_agents=remote_agents,
+        team=team,
+        round_timeout=round_timeout,
     )
-    if target_mm is None:
-        raise InvalidInput("--target", None, "X Y Z [mm], or --task 1..5")
-    configuration = parse_numbers("--config", config, None, "[deg]") or (
-        list(paper.configuration) if paper else None
-    )
-    base_values = parse_numbers("--base", base, 3, "X [mm] Y [mm] THETA [deg]") or (
-        list(paper.base) if paper and model.base else None
-    )
-    steps = parse_footsteps(footsteps)
+    model = request.load_robot()
+    arguments = request.arguments(model)
     secret = read_password(password_file)
     with SolveProgress() as progress:
         solution = solve(
             model,
-            target_mm,
-            configuration,
-            base_values,
-            footsteps=steps,
-            epsilon=epsilon,
-            max_iterations=max_iterations,
-            broken=parse_names(broken),
-            record_trace=trace is not None,
+            **arguments,
             progress=None if as_json or not on_terminal() else progress,
-            round_timeout=round_timeout,
-            restarts=restarts,
-            seed=seed,
-            runtime=runtime,
-            xmpp=xmpp,
-            remote_agents=remote_agents,
-            team=team,
             password=secret,
         )
     if trace is not None:
@@ -181,7 +172,7 @@ def solve_target(
     else:
         _print_summary(model, solution, trace)
     if view or html is not None:
-        show_solution(model, solution, target_mm, view=view, html=html, quiet=as_json)
+        show_solution(model, solution, arguments["target"], view=view, html=html, quiet=as_json)
     if solution.status.value == "unreachable":
         raise typer.Exit(code=EXIT_UNREACHABLE)
 
@@ -199,26 +190,6 @@ def read_password(path: Path | None) -> str | None:
     if not lines or not lines[0].strip():
         raise InvalidInput("--password-file", str(path), "a file whose first line is the password")
     return lines[0].strip()
-
-
-def parse_footsteps(text: str | None) -> Footsteps:
-    """``J T R``, or a policy name (:data:`POLICIES`), followed by ``J T R`` if it takes steps."""
-    if text is None:
-        return Footsteps()
-    words = text.replace(",", " ").split()
-    if words and words[0] in POLICIES:
-        kind = POLICIES[words[0]]
-        rest = " ".join(words[1:]) or None
-        if not kind.sized:
-            if rest is not None:
-                raise InvalidInput("--footsteps", text, f"{kind.name!r} alone: {kind.summary}")
-            return Footsteps(policy=kind.name)
-        numbers = parse_numbers("--footsteps", rest, 3, f"{kind.name} [J T R]")
-        joint, translation, rotation = numbers or (1.0, 5.0, 1.0)
-        return Footsteps(joint, translation, rotation, policy=kind.name)
-    names = ", ".join(POLICIES)
-    numbers = parse_numbers("--footsteps", text, 3, f"J [deg] T [mm] R [deg], or a policy: {names}")
-    return Footsteps.of(numbers or ())
 
 
 def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None:

@@ -9,66 +9,22 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from mmagents.errors import InvalidInput
-from mmagents.paper import PAPER_CASES, paper_task
+from mmagents.inputs import StudyRequest
+from mmagents.paper import PAPER_CASES
 
 from .app import (
     EeFrameOpt,
     MobileBaseOpt,
     app,
     check_output_folder,
-    parse_names,
-    parse_numbers,
     reports_errors,
 )
 
 if TYPE_CHECKING:  # imported when the command runs: other commands need neither
     from rich.progress import Progress, TaskID
 
-    from mmagents.study import StudyConfig
 
 Text = str | None
-
-
-def _config(
-    config: Path | None,
-    robot: str | None,
-    mobile_base: bool,
-    ee_frame: str | None,
-    footsteps: Text,
-    tasks: Text,
-    cases: Text,
-    epsilon: float | None,
-    max_iterations: int | None,
-) -> StudyConfig:
-    from mmagents.study import RobotSpec, StudyConfig, load_config
-    from mmagents.study.grid import TaskSpec
-
-    overrides: dict[str, object] = {"epsilon": epsilon, "max_iterations": max_iterations}
-    steps = parse_numbers("--footsteps", footsteps, None, "[deg, mm, deg]")
-    if steps:
-        overrides.update(joint=tuple(steps), translation=tuple(steps), rotation=tuple(steps))
-    if cases:
-        overrides["cases"] = tuple(parse_names(cases))
-    base = load_config(config) if config is not None else StudyConfig()
-    if robot is not None or mobile_base or ee_frame is not None:
-        overrides["robot"] = RobotSpec(robot or base.robot.robot, mobile_base, ee_frame)
-    if tasks:
-        names = parse_names(tasks)
-        if config is not None:
-            overrides["tasks"] = tuple(base.task(n) for n in names)
-        else:
-            numbers = []
-            for name in names:
-                if not name.isdigit():
-                    raise InvalidInput(
-                        "--tasks", name, "paper task numbers 1-5 (other tasks come from --config)"
-                    )
-                numbers.append(paper_task(int(name)))
-            overrides["tasks"] = tuple(
-                TaskSpec(str(t.number), t.target, t.configuration, t.base) for t in numbers
-            )
-    fields = {k: v for k, v in overrides.items() if v is not None}
-    return StudyConfig(**{**base.__dict__, **fields})
 
 
 @app.command()
@@ -122,7 +78,7 @@ def study(
         TimeRemainingColumn,
     )
 
-    from mmagents.study import run_study
+    from mmagents.study import load_config, run_study
     from mmagents.study.outputs import write_outputs
 
     check_output_folder("--out", out)
@@ -130,9 +86,10 @@ def study(
         raise InvalidInput("--workers", workers, "a whole number >= 1")
     if not 0 <= keep_within < 1:
         raise InvalidInput("--keep-within", keep_within, "a fraction in [0, 1)")
-    study_config = _config(
-        config, robot, mobile_base, ee_frame, footsteps, tasks, cases, epsilon, max_iterations
+    request = StudyRequest(
+        robot, mobile_base, ee_frame, footsteps, tasks, cases, epsilon, max_iterations
     )
+    study_config = request.config(load_config(config) if config is not None else None)
     out.mkdir(parents=True, exist_ok=True)
     columns = (
         TextColumn("{task.description}"),

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from mmagents.inputs import parse_numbers
 from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
 from mmagents.units import m_to_mm
@@ -17,7 +18,6 @@ from .app import (
     RobotArg,
     app,
     check_output_file,
-    parse_numbers,
     reports_errors,
 )
 

@@ -6,7 +6,7 @@ import pytest
 
 from mmagents import Footsteps, InvalidInput
 from mmagents.agents.policy import POLICIES, AdaptiveStep, ExactStep, FixedStep, FuzzyStep
-from mmagents.cli.solve_target import parse_footsteps
+from mmagents.inputs import parse_footsteps
 
 
 def test_registry_builds_each_policy() -> None:
