@@ -11,6 +11,7 @@ from typing import Annotated, ParamSpec, TypeVar
 import typer
 
 from mmagents.errors import InvalidInput, MMAgentsError
+from mmagents.inputs import one_line
 
 #: Exit codes of every command.
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_UNREACHABLE = 0, 1, 2, 3
@@ -29,9 +30,6 @@ app = typer.Typer(
     help="Multi-agent kinematic control of mobile manipulators (Messous et al., ICINCO 2014).",
     epilog=EXIT_CODES,
 )
-
-#: The command-line option of each API parameter an error may name.
-OPTION_OF = {"ee_frame": "--ee-frame"}
 
 
 def _version(value: bool) -> None:
@@ -67,9 +65,7 @@ def reports_errors(command: Callable[P, R]) -> Callable[P, R]:
         try:
             return command(*args, **kwargs)
         except MMAgentsError as exc:
-            option = OPTION_OF.get(exc.parameter or "")
-            hint = f" with {option}" if option else ""
-            typer.echo(f"error: {' '.join(str(exc).split())}{hint}", err=True)
+            typer.echo(f"error: {one_line(exc)}", err=True)
             raise typer.Exit(code=EXIT_BAD_INPUT) from None
 
     return wrapper

@@ -12,7 +12,7 @@ import typer
 
 from mmagents.trace import mermaid, read_jsonl, sequence_png
 
-from . import agents, inspect, solve_target, study, view  # noqa: F401  (they register commands)
+from . import agents, inspect, solve_target, study, view, web  # noqa: F401  (they register commands)
 from .app import app, check_output_file, normalize_argv, reports_errors
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from mmagents.agents.policy import POLICIES
-from mmagents.errors import InvalidInput
+from mmagents.errors import InvalidInput, MMAgentsError
 from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task
 from mmagents.robot.robot import Robot
@@ -71,6 +71,17 @@ def parse_footsteps(text: str | None) -> Footsteps:
     names = ", ".join(POLICIES)
     numbers = parse_numbers("--footsteps", text, 3, f"J [deg] T [mm] R [deg], or a policy: {names}")
     return Footsteps.of(numbers or ())
+
+
+#: The command-line option of each API parameter an error may name.
+OPTION_OF = {"ee_frame": "--ee-frame"}
+
+
+def one_line(error: MMAgentsError) -> str:
+    """The error as the CLI prints it after ``error:`` (and the app answers it)."""
+    option = OPTION_OF.get(error.parameter or "")
+    hint = f" with {option}" if option else ""
+    return f"{' '.join(str(error).split())}{hint}"
 
 
 def option(field: str) -> str:
@@ -204,16 +215,17 @@ def _json_value(name: str, kind: str, value: Any) -> Any:
             raise InvalidInput(flag, value, "a number")
         return float(value)
     if isinstance(value, str):
-        return value
+        # As the shell splits it and the CLI joins it: "0 60 0" reads as --config 0 60 0.
+        return ",".join(value.replace(",", " ").split()) if name in LIST_FIELDS else value
     if name in LIST_FIELDS and isinstance(value, list):
         if name in NAME_LISTS:
             if all(isinstance(v, str | int) and not isinstance(v, bool) for v in value):
-                return " ".join(str(v) for v in value)
+                return ",".join(str(v) for v in value)
         elif all(
             isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
             for v in value
         ):
-            return " ".join(repr(float(v)) for v in value)
+            return ",".join(repr(v) for v in value)
     expected = "text or a list of numbers" if name in LIST_FIELDS else "text"
     raise InvalidInput(flag, value, expected)
 
@@ -329,6 +341,7 @@ __all__ = [
     "SolveRequest",
     "StudyRequest",
     "from_json",
+    "one_line",
     "option",
     "parse_footsteps",
     "parse_names",

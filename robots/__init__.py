@@ -22,6 +22,15 @@ def bundled_path(name: str) -> Path | None:
     return Path(__file__).with_name(filename) if filename else None
 
 
+def example_robot_data_root() -> Path | None:
+    """The ``robots/`` folder of the ``example-robot-data`` pip package, or None."""
+    for entry in sys.path:
+        root = Path(entry) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if root.is_dir():
+            return root
+    return None
+
+
 def example_robot_data(relative: str) -> Path:
     """A URDF of the ``example-robot-data`` pip package (UR, Panda, TIAGo, ...).
 
@@ -32,11 +41,18 @@ def example_robot_data(relative: str) -> Path:
     Raises:
         FileNotFoundError: the package is not installed, or has no such file.
     """
-    for entry in sys.path:
-        root = Path(entry) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if root.is_dir():
-            path = root / relative
-            if not path.is_file():
-                raise FileNotFoundError(f"example-robot-data has no {relative} (under {root})")
-            return path
-    raise FileNotFoundError("example-robot-data is not installed: pip install example-robot-data")
+    root = example_robot_data_root()
+    if root is None:
+        raise FileNotFoundError("example-robot-data is not installed: pip install example-robot-data")
+    path = root / relative
+    if not path.is_file():
+        raise FileNotFoundError(f"example-robot-data has no {relative} (under {root})")
+    return path
+
+
+def example_robot_data_urdfs() -> tuple[str, ...]:
+    """Every URDF of ``example-robot-data`` (paths below its ``robots/``); none without it."""
+    root = example_robot_data_root()
+    if root is None:
+        return ()
+    return tuple(sorted(str(p.relative_to(root)) for p in root.rglob("*.urdf")))

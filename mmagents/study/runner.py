@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import multiprocessing
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -115,6 +116,7 @@ def run_study(
     resume: bool = False,
     progress: Progress | None = None,
     snapshot_s: float = 2.0,
+    start_method: str | None = None,
 ) -> list[CellResult]:
     """Run every cell of ``config`` and write the results file.
 
@@ -128,6 +130,8 @@ def run_study(
         resume: skip the cells already in ``results_path``.
         progress: called with (cells done, cells in all) as cells finish.
         snapshot_s: how often the results file is rewritten while running [s].
+        start_method: how local worker processes start ("fork", "spawn", "forkserver");
+            default the platform's. A threaded caller (the app) should use "spawn".
 
     Returns:
         Every cell's result, in the config's cell order.
@@ -148,7 +152,7 @@ def run_study(
         progress(len(done), len(cells))
     last = time.monotonic()
     try:
-        for result in _execute(config, todo, workers, scheduler):
+        for result in _execute(config, todo, workers, scheduler, start_method):
             done[result.key] = result
             if progress:
                 progress(len(done), len(cells))
@@ -161,7 +165,11 @@ def run_study(
 
 
 def _execute(
-    config: StudyConfig, cells: list[Cell], workers: int | None, scheduler: str | None
+    config: StudyConfig,
+    cells: list[Cell],
+    workers: int | None,
+    scheduler: str | None,
+    start_method: str | None = None,
 ) -> Iterator[CellResult]:
     if not cells:
         return
@@ -172,7 +180,8 @@ def _execute(
         for cell in cells:
             yield run_cell(config, cell)
         return
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    context = multiprocessing.get_context(start_method)
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         futures = [pool.submit(run_cell, config, cell) for cell in cells]
         try:
             for future in as_completed(futures):

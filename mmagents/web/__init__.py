@@ -1,0 +1,76 @@
+"""``mmagents app``: the paper's simulator window (its Figure 6) as a local web page.
+
+Set a task up, run the agents, watch the robot in an embedded meshcat scene, plot f_Obj,
+run the footstep study, and download what came out. Served by Starlette on uvicorn, on
+127.0.0.1 only; needs ``pip install 'mmagents[app]'``.
+
+    >>> from mmagents.web import serve
+    >>> serve(port=8765)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import errno
+import socket
+from collections.abc import Callable
+
+from mmagents.errors import InvalidInput, MMAgentsError
+
+#: The only address the app listens on.
+HOST = "127.0.0.1"
+INSTALL_HINT = "pip install 'mmagents[app]'"
+
+
+class AppUnavailable(MMAgentsError):
+    """The app's packages (Starlette, uvicorn, meshcat) are not installed."""
+
+
+def bind(port: int) -> socket.socket:
+    """A listening TCP socket on 127.0.0.1:``port`` (0: a free port).
+
+    Raises:
+        InvalidInput: the port is not 0-65535, or it is taken.
+    """
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise InvalidInput("--port", port, "a TCP port, 1-65535 (0: any free port)")
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((HOST, port))
+    except OSError as exc:
+        sock.close()
+        reason = "in use" if exc.errno == errno.EADDRINUSE else exc.strerror
+        raise InvalidInput("--port", port, f"a free TCP port ({port} is {reason})") from None
+    sock.listen(128)
+    return sock
+
+
+def serve(port: int = 8765, on_ready: Callable[[str], None] | None = None) -> None:
+    """Serve the app on http://127.0.0.1:``port``/ until interrupted.
+
+    Args:
+        port: the TCP port; 0 picks a free one.
+        on_ready: called with the page's URL once the socket listens.
+
+    Raises:
+        AppUnavailable: Starlette or uvicorn is missing.
+        InvalidInput: the port is taken or out of range.
+    """
+    try:
+        import uvicorn
+
+        from mmagents.web.server import create_app
+    except ImportError as exc:
+        raise AppUnavailable(
+            f"the app needs {exc.name}, which is not installed: {INSTALL_HINT}"
+        ) from None
+    sock = bind(port)
+    url = f"http://{HOST}:{sock.getsockname()[1]}/"
+    config = uvicorn.Config(create_app(), log_level="warning", lifespan="on")
+    server = uvicorn.Server(config)
+    if on_ready is not None:
+        on_ready(url)
+    server.run(sockets=[sock])
+
+
+__all__ = ["HOST", "INSTALL_HINT", "AppUnavailable", "bind", "serve"]

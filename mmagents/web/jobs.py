@@ -1,0 +1,193 @@
+"""What the app keeps between requests: robots, each page's running job, finished runs.
+
+Every solve and study runs in a worker thread, never on the event loop. A page (a browser
+tab, named by the ``X-Page`` header it sends) runs one job at a time; the job's ``cancel``
+event stops it at its next accepted move (a solve) or finished cell (a study).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import secrets
+import threading
+from collections import OrderedDict
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mmagents.errors import MMAgentsError
+from mmagents.robot.robot import Robot
+
+#: Finished solves kept for their downloads; the oldest are forgotten first.
+KEPT_RUNS = 32
+#: Robots kept loaded (a third-party URDF takes about half a second to validate).
+KEPT_ROBOTS = 8
+
+
+class Cancelled(Exception):
+    """The page asked its job to stop."""
+
+
+class Busy(MMAgentsError):
+    """The page already runs a job."""
+
+    def __init__(self, kind: str) -> None:
+        super().__init__(
+            f"a {kind} is already running on this page; wait for it or cancel it first"
+        )
+
+
+@dataclass
+class Job:
+    """A page's running solve or study.
+
+    Attributes:
+        kind: "solve" or "study".
+        cancel: set to stop it.
+        progress: what it reports so far (iterations and f_Obj [mm], or cells done).
+    """
+
+    kind: str
+    cancel: threading.Event = field(default_factory=threading.Event)
+    progress: dict[str, Any] = field(default_factory=dict)
+
+    def check(self) -> None:
+        """Raise :class:`Cancelled` if the page asked to stop."""
+        if self.cancel.is_set():
+            raise Cancelled
+
+
+class Pages:
+    """The job each page runs, at most one a page."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._jobs: dict[str, Job] = {}
+
+    @contextlib.contextmanager
+    def job(self, page: str, kind: str) -> Iterator[Job]:
+        """Run a job for ``page`` inside the block.
+
+        Raises:
+            Busy: the page runs one already.
+        """
+        with self._lock:
+            running = self._jobs.get(page)
+            if running is not None:
+                raise Busy(running.kind)
+            job = self._jobs[page] = Job(kind)
+        try:
+            yield job
+        finally:
+            with self._lock:
+                self._jobs.pop(page, None)
+
+    def start(self, page: str, kind: str) -> Job:
+        """Register a job that a thread of its own runs; :meth:`finish` it there.
+
+        Raises:
+            Busy: the page runs one already.
+        """
+        with self._lock:
+            running = self._jobs.get(page)
+            if running is not None:
+                raise Busy(running.kind)
+            job = self._jobs[page] = Job(kind)
+            return job
+
+    def finish(self, page: str, job: Job) -> None:
+        """Forget ``job`` as ``page``'s running job."""
+        with self._lock:
+            if self._jobs.get(page) is job:
+                del self._jobs[page]
+
+    def cancel(self, page: str) -> str | None:
+        """Ask ``page``'s job to stop; the kind of job asked, or None when it runs none."""
+        with self._lock:
+            job = self._jobs.get(page)
+        if job is None:
+            return None
+        job.cancel.set()
+        return job.kind
+
+    def progress(self, page: str) -> dict[str, Any]:
+        """``page``'s running job and its progress, or ``{"kind": None}``."""
+        with self._lock:
+            job = self._jobs.get(page)
+        if job is None:
+            return {"kind": None}
+        return {"kind": job.kind, **job.progress}
+
+
+class Robots:
+    """Loaded robots, each used by one thread at a time (a Robot's DKM data is shared)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._robots: OrderedDict[tuple[Any, ...], tuple[Robot, threading.Lock]] = OrderedDict()
+
+    @contextlib.contextmanager
+    def use(self, name: str, mobile_base: bool, ee_frame: str | None) -> Iterator[Robot]:
+        """The robot ``name`` (bundled, or a URDF path, read as untrusted), held in the block.
+
+        A URDF file is loaded again when it changed on disk.
+
+        Raises:
+            MMAgentsError: the loader's errors (no such robot, a bad URDF, a bad frame).
+        """
+        key = (name, mobile_base, ee_frame, _stamp(name))
+        with self._lock:
+            entry = self._robots.get(key)
+            if entry is not None:
+                self._robots.move_to_end(key)
+        if entry is None:
+            robot = Robot.load(name, mobile_base=mobile_base, ee_frame=ee_frame)
+            with self._lock:
+                entry = self._robots.setdefault(key, (robot, threading.Lock()))
+                while len(self._robots) > KEPT_ROBOTS:
+                    self._robots.popitem(last=False)
+        robot, lock = entry
+        with lock:
+            yield robot
+
+
+def _stamp(name: str) -> tuple[int, int] | None:
+    """A URDF file's size and modification time, or None for a name."""
+    try:
+        stat = Path(name).stat()
+    except (OSError, ValueError):
+        return None
+    return (stat.st_size, stat.st_mtime_ns)
+
+
+class Store:
+    """Finished runs or studies by id, the oldest forgotten past ``keep``."""
+
+    def __init__(self, keep: int = KEPT_RUNS) -> None:
+        self._lock = threading.Lock()
+        self._items: OrderedDict[str, Any] = OrderedDict()
+        self.keep = keep
+
+    def add(self, item: Any) -> str:
+        """Keep ``item``; return its new id."""
+        key = secrets.token_hex(8)
+        with self._lock:
+            self._items[key] = item
+            while len(self._items) > self.keep:
+                self._items.popitem(last=False)
+        return key
+
+    def get(self, key: str) -> Any | None:
+        """The item of id ``key``, or None."""
+        with self._lock:
+            return self._items.get(key)
+
+    def __len__(self) -> int:
+        with self._lock:
+            return len(self._items)
+
+    def keys(self) -> list[str]:
+        """The ids kept, oldest first."""
+        with self._lock:
+            return list(self._items)

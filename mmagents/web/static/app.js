@@ -1,0 +1,383 @@
+// The app's page: it talks to the JSON API of mmagents.web.server and nothing else.
+
+const PAGE = crypto.randomUUID();
+const $ = (selector, root = document) => root.querySelector(selector);
+const $$ = (selector, root = document) => [...root.querySelectorAll(selector)];
+
+const state = { tasks: [], robot: null, solving: false, study: null };
+
+async function api(path, body) {
+  const options = { headers: { "X-Page": PAGE } };
+  if (body !== undefined) {
+    options.method = "POST";
+    options.headers["Content-Type"] = "application/json";
+    options.body = JSON.stringify(body);
+  }
+  const response = await fetch(path, options);
+  const data = await response.json();
+  return { ok: response.ok, status: response.status, data, headers: response.headers };
+}
+
+// --- errors beside their fields ---------------------------------------------------
+
+function clearErrors(form) {
+  for (const element of $$(`.error[data-form="${form}"]`)) element.textContent = "";
+}
+
+function showError(form, answer) {
+  const field = answer.headers.get("X-Error-Field") || "";
+  const slot =
+    $(`.error[data-form="${form}"][data-field="${field}"]`) ||
+    $(`.error[data-form="robot"][data-field="${field}"]`) ||
+    $(`.error[data-form="${form}"][data-field=""]`);
+  slot.textContent = answer.data.error;
+}
+
+// A number field's text goes as a number when it is one, else as typed (the server
+// names the bad value in its error).
+function numberOrText(text) {
+  const trimmed = text.trim();
+  return trimmed !== "" && Number.isFinite(Number(trimmed)) ? Number(trimmed) : trimmed;
+}
+
+// --- the robot --------------------------------------------------------------------
+
+function robotFields() {
+  const path = $("#robot-path").value.trim();
+  const fields = {
+    robot: path || $("#robot-choice").value,
+    mobile_base: $("#mobile-base").checked,
+  };
+  const frame = $("#ee-frame").value.trim();
+  if (frame) fields.ee_frame = frame;
+  return fields;
+}
+
+async function loadRobots() {
+  const { data } = await api("/api/robots");
+  const select = $("#robot-choice");
+  const bundled = document.createElement("optgroup");
+  bundled.label = "bundled";
+  for (const name of data.bundled) bundled.append(new Option(name, name));
+  select.append(bundled);
+  if (data.example_robot_data.length) {
+    const group = document.createElement("optgroup");
+    group.label = "example-robot-data";
+    for (const robot of data.example_robot_data) group.append(new Option(robot.name, robot.path));
+    select.append(group);
+  }
+  const tasks = await api("/api/tasks");
+  state.tasks = tasks.data;
+  for (const task of state.tasks) {
+    $("#task").append(new Option(`Task ${task.number}: target ${task.target.join(", ")} mm`, task.number));
+    const label = document.createElement("label");
+    label.className = "check";
+    label.innerHTML = `<input type="checkbox" name="task" value="${task.number}" checked> ${task.number}`;
+    $("#study-tasks").append(label);
+  }
+  $("#task").value = "3";
+  showTask();
+}
+
+async function loadRobot() {
+  clearErrors("robot");
+  const answer = await api("/api/robot", robotFields());
+  if (!answer.ok) {
+    showError("robot", answer);
+    $("#robot-summary").textContent = "";
+    state.robot = null;
+    return;
+  }
+  const robot = (state.robot = answer.data);
+  const frames = $("#frames");
+  frames.replaceChildren(...robot.frames.map((name) => new Option(name)));
+  const chain = robot.joints.filter((j) => j.chain);
+  const joints = robot.joints
+    .map((j) => `${j.name} ${fmt(j.default, 1)} ${j.unit}`)
+    .join(", ");
+  $("#robot-summary").textContent =
+    `${robot.name}: ${robot.joints.length} actuated joints (${chain.length} on the effector chain), ` +
+    `${robot.base ? "a planar base" : "no base"}; effector frame ${robot.ee_frame}; ` +
+    `default start: ${joints}.`;
+  $('#solve-form [name="config"]').placeholder = robot.joints.map((j) => fmt(j.default, 1)).join(" ");
+  $('#solve-form [name="base"]').disabled = !robot.base;
+  showScene();
+}
+
+function showScene() {
+  if (!state.robot) return;
+  const form = $("#solve-form");
+  const query = new URLSearchParams({ ...robotFields(), mobile_base: String($("#mobile-base").checked) });
+  const config = form.config.value.trim() || taskValue("configuration");
+  const base = form.base.value.trim() || taskValue("base");
+  if (config) query.set("config", config);
+  if (base && state.robot.base) query.set("base", base);
+  $("#scene").src = `/api/scene.html?${query}`;
+}
+
+function taskValue(key) {
+  const task = state.tasks.find((t) => String(t.number) === $("#task").value);
+  return task ? task[key].join(" ") : "";
+}
+
+function showTask() {
+  const form = $("#solve-form");
+  form.target.placeholder = taskValue("target") || "x y z";
+  form.config.placeholder = taskValue("configuration") || (state.robot ? state.robot.joints.map((j) => fmt(j.default, 1)).join(" ") : "default start");
+  form.base.placeholder = taskValue("base") || "0 0 0";
+}
+
+// --- solving ----------------------------------------------------------------------
+
+function solveFields() {
+  const form = $("#solve-form");
+  const fields = robotFields();
+  if (form.task.value) fields.task = Number(form.task.value);
+  for (const name of ["target", "config", "base", "broken"]) {
+    const text = form[name].value.trim();
+    if (text && !form[name].disabled) fields[name] = text;
+  }
+  const policy = form.policy.value;
+  const steps = form.steps.value.trim();
+  fields.footsteps = policy === "exact" ? "exact" : policy === "fixed" ? steps : `${policy} ${steps}`;
+  for (const name of ["epsilon", "max_iterations", "seed"]) fields[name] = numberOrText(form[name].value);
+  if (form.restarts.value.trim()) fields.restarts = numberOrText(form.restarts.value);
+  fields.trace = form.trace.checked;
+  return fields;
+}
+
+async function runSolve(event) {
+  event.preventDefault();
+  if (state.solving) return;
+  clearErrors("solve");
+  clearErrors("robot");
+  state.solving = true;
+  $("#run").disabled = true;
+  $("#cancel").disabled = false;
+  $("#solve-progress").textContent = "solving...";
+  const poll = setInterval(pollSolve, 300);
+  try {
+    const answer = await api("/api/solve", solveFields());
+    if (!answer.ok) {
+      showError("solve", answer);
+      $("#solve-progress").textContent = "";
+      return;
+    }
+    const run = answer.headers.get("X-Run");
+    const details = (await api(`/api/runs/${run}`)).data;
+    showResult(answer.data, details, run);
+    plot(details.f_obj_history_mm, answer.data.epsilon_mm);
+    $("#scene").src = `/api/runs/${run}/animation.html`;
+    $("#solve-progress").textContent = `done: ${details.status_text}`;
+  } finally {
+    clearInterval(poll);
+    state.solving = false;
+    $("#run").disabled = false;
+    $("#cancel").disabled = true;
+  }
+}
+
+async function pollSolve() {
+  const { data } = await api("/api/progress");
+  if (state.solving && data.kind === "solve" && data.iterations !== undefined) {
+    $("#solve-progress").textContent = `solving: ${data.iterations} iterations, f_Obj ${fmt(data.f_obj_mm, 3)} mm`;
+  }
+}
+
+async function cancel() {
+  await api("/api/cancel", {});
+}
+
+function fmt(value, digits) {
+  return value === null || value === undefined ? "-" : Number(value).toFixed(digits);
+}
+
+function showResult(summary, details, run) {
+  const rows = [
+    ["Status", `${summary.status} (${details.status_text})`],
+    ["f_Obj", `${fmt(summary.f_obj_init_mm, 3)} mm → ${fmt(summary.f_obj_mm, 3)} mm (ε ${summary.epsilon_mm} mm)`],
+    ["Iterations", `${summary.iterations} accepted moves in ${details.rounds} rounds` + (summary.restarts ? `, ${summary.restarts} restarts` : "")],
+    ["Moves per agent", Object.entries(summary.moves).map(([a, n]) => `${a} ${n}`).join(", ") || "none"],
+    ["Failed agents", summary.failed.map((f) => `${f.agent} (round ${f.round}: ${f.reason})`).join("; ") || "none"],
+    ["Broken agents", summary.broken.join(", ") || "none"],
+    ["Effector", summary.effector_mm.map((v) => fmt(v, 3)).join(", ") + " mm"],
+    ["Base", summary.base ? `x ${fmt(summary.base.x_mm, 3)} mm, y ${fmt(summary.base.y_mm, 3)} mm, θ ${fmt(summary.base.theta_deg, 3)} deg` : "no base"],
+    ["Configuration", summary.configuration.map((j) => `${j.joint} ${fmt(j.value, 3)} ${j.unit}`).join(", ")],
+    ["Workspace heights", `${fmt(summary.z_range_mm[0], 1)} to ${fmt(summary.z_range_mm[1], 1)} mm`],
+    ["Wall time", `${fmt(summary.wall_time_s, 3)} s`],
+  ];
+  for (const warning of details.warnings) rows.push(["Warning", warning]);
+  const table = $("#result-table");
+  table.replaceChildren(
+    ...rows.map(([name, value]) => {
+      const row = document.createElement("tr");
+      row.dataset.row = name;
+      const head = document.createElement("th");
+      head.textContent = name;
+      const cell = document.createElement("td");
+      cell.textContent = value;
+      row.append(head, cell);
+      return row;
+    }),
+  );
+  const links = [
+    [`/api/runs/${run}/solution.json`, "Solution (JSON)"],
+    [`/api/runs/${run}/animation.html?download=1`, "animation (HTML)"],
+  ];
+  if (details.trace) links.push([`/api/runs/${run}/trace.jsonl`, "trace (JSON lines)"]);
+  $("#downloads").replaceChildren(
+    "Download: ",
+    ...links.flatMap(([href, text], i) => {
+      const a = document.createElement("a");
+      a.href = href;
+      a.textContent = text;
+      a.download = "";
+      return i ? [", ", a] : [a];
+    }),
+  );
+  $("#result").hidden = false;
+}
+
+// f_Obj [mm] against the iterations, on a log axis, with epsilon dashed.
+function plot(history, epsilon) {
+  const width = 640, height = 260, left = 64, right = 16, top = 12, bottom = 40;
+  const positive = history.map((v) => Math.max(v, 1e-6));
+  const low = Math.floor(Math.log10(Math.min(...positive, epsilon)));
+  const high = Math.ceil(Math.log10(Math.max(...positive, epsilon)));
+  const span = Math.max(high - low, 1);
+  const last = Math.max(history.length - 1, 1);
+  const x = (i) => left + (i / last) * (width - left - right);
+  const y = (v) => top + ((high - Math.log10(Math.max(v, 1e-6))) / span) * (height - top - bottom);
+  const step = Math.max(1, Math.floor(history.length / 2000));
+  const points = [];
+  for (let i = 0; i < history.length; i += step) points.push(`${x(i).toFixed(1)},${y(positive[i]).toFixed(1)}`);
+  points.push(`${x(history.length - 1).toFixed(1)},${y(positive[history.length - 1]).toFixed(1)}`);
+  const ticks = [];
+  for (let k = low; k <= high; k++) {
+    ticks.push(`<line class="grid" x1="${left}" x2="${width - right}" y1="${y(10 ** k)}" y2="${y(10 ** k)}"/>`);
+    ticks.push(`<text class="tick" x="${left - 6}" y="${y(10 ** k) + 4}" text-anchor="end">${10 ** k >= 1 ? 10 ** k : (10 ** k).toPrecision(1)}</text>`);
+  }
+  for (const i of [0, Math.round(last / 2), last]) {
+    ticks.push(`<text class="tick" x="${x(i)}" y="${height - bottom + 16}" text-anchor="middle">${i}</text>`);
+  }
+  $("#plot").innerHTML = `
+    <svg id="fobj-plot" viewBox="0 0 ${width} ${height}" role="img" aria-label="f_Obj over the iterations">
+      ${ticks.join("")}
+      <line class="epsilon" x1="${left}" x2="${width - right}" y1="${y(epsilon)}" y2="${y(epsilon)}"/>
+      <text class="tick" x="${width - right}" y="${y(epsilon) - 4}" text-anchor="end">ε = ${epsilon} mm</text>
+      <polyline class="fobj" points="${points.join(" ")}"/>
+      <text class="axis" x="${(left + width - right) / 2}" y="${height - 6}" text-anchor="middle">iteration (accepted moves)</text>
+      <text class="axis" transform="translate(14 ${(top + height - bottom) / 2}) rotate(-90)" text-anchor="middle">f_Obj [mm], log scale</text>
+    </svg>`;
+}
+
+// --- the study --------------------------------------------------------------------
+
+function studyFields() {
+  const form = $("#study-form");
+  const fields = robotFields();
+  fields.footsteps = form.footsteps.value.trim();
+  fields.tasks = $$('input[name="task"]:checked', form).map((e) => e.value);
+  fields.cases = $$('input[name="case"]:checked', form).map((e) => e.value);
+  if (!fields.tasks.length) delete fields.tasks;
+  if (!fields.cases.length) delete fields.cases;
+  for (const name of ["epsilon", "max_iterations", "workers"]) fields[name] = numberOrText(form[name].value);
+  return fields;
+}
+
+async function runStudy(event) {
+  event.preventDefault();
+  clearErrors("study");
+  clearErrors("robot");
+  const answer = await api("/api/study", studyFields());
+  if (!answer.ok) {
+    showError("study", answer);
+    return;
+  }
+  state.study = answer.data.id;
+  $("#run-study").disabled = true;
+  $("#cancel-study").disabled = false;
+  $("#study-results").hidden = true;
+  const bar = $("#study-progress");
+  bar.hidden = false;
+  bar.max = answer.data.total;
+  bar.value = 0;
+  const started = performance.now();
+  while (true) {
+    await new Promise((resolve) => setTimeout(resolve, 400));
+    const info = (await api(`/api/studies/${state.study}`)).data;
+    bar.value = info.done;
+    const rate = info.done / ((performance.now() - started) / 1000);
+    $("#study-status").textContent = `${info.done} / ${info.total} cells (${rate.toFixed(1)} cells/s)`;
+    if (info.state === "running") continue;
+    $("#run-study").disabled = false;
+    $("#cancel-study").disabled = true;
+    if (info.state === "done") showStudy(info);
+    else if (info.state === "cancelled") $("#study-status").textContent = `cancelled after ${info.done} / ${info.total} cells`;
+    else $('.error.general[data-form="study"]').textContent = info.error;
+    return;
+  }
+}
+
+function showStudy(info) {
+  const base = `/api/studies/${state.study}`;
+  $("#study-status").textContent =
+    `done: ${info.total} cells; selected {${info.selected.join(", ")}} (the paper selects {1, 5, 1})`;
+  $("#study-tables").innerHTML = info.tables_html;
+  $("#study-figures").replaceChildren(
+    ...info.figures.map((name) => {
+      const img = document.createElement("img");
+      img.src = `${base}/${name}`;
+      img.alt = name;
+      return img;
+    }),
+  );
+  const links = [["results.csv", "results (CSV)"], ["tables.md", "tables (Markdown)"], ...info.figures.map((n) => [n, n])];
+  $("#study-downloads").replaceChildren(
+    "Download: ",
+    ...links.flatMap(([name, text], i) => {
+      const a = document.createElement("a");
+      a.href = `${base}/${name}?download=1`;
+      a.textContent = text;
+      a.download = name;
+      return i ? [", ", a] : [a];
+    }),
+  );
+  $("#study-results").hidden = false;
+}
+
+// --- wiring -----------------------------------------------------------------------
+
+function selectTab(name) {
+  for (const tab of ["solve", "study"]) {
+    $(`#tab-${tab}`).setAttribute("aria-selected", String(tab === name));
+    $(`#${tab}-tab`).hidden = tab !== name;
+  }
+}
+
+window.addEventListener("DOMContentLoaded", async () => {
+  $("#tab-solve").addEventListener("click", () => selectTab("solve"));
+  $("#tab-study").addEventListener("click", () => selectTab("study"));
+  $("#solve-form").addEventListener("submit", runSolve);
+  $("#study-form").addEventListener("submit", runStudy);
+  $("#cancel").addEventListener("click", cancel);
+  $("#cancel-study").addEventListener("click", cancel);
+  $("#load-robot").addEventListener("click", loadRobot);
+  $("#robot-choice").addEventListener("change", () => {
+    $("#robot-path").value = "";
+    $("#ee-frame").value = "";
+    loadRobot();
+  });
+  $("#mobile-base").addEventListener("change", loadRobot);
+  const form = $("#solve-form");
+  form.policy.addEventListener("change", () => {
+    form.steps.disabled = form.policy.value === "exact";
+  });
+  $("#task").addEventListener("change", () => {
+    showTask();
+    showScene();
+  });
+  await loadRobots();
+  await loadRobot();
+  document.body.dataset.ready = "true";
+});
