@@ -34,7 +34,8 @@ lint: $(STAMP)
 test: lint check-install browser
 	$(BIN)/python -m pytest
 
-# The viewer's rendering test takes screenshots with Debian's headless Chromium.
+# The viewer's rendering test and the app's page tests (Playwright, from the test extra)
+# drive Debian's headless Chromium: Playwright's own browser download is not used.
 browser:
 	@command -v chromium >/dev/null 2>&1 || { \
 	  if [ "$$(id -u)" = 0 ]; then \
@@ -49,9 +50,10 @@ clean:
 check-install:
 	rm -rf .install-check
 	$(PYTHON) -m venv .install-check
-	.install-check/bin/python -m pip install --quiet '.[viz]'
+	.install-check/bin/python -m pip install --quiet '.[app]'
 	cd /tmp && $(CURDIR)/.install-check/bin/mmagents inspect robuter_ulm > /dev/null
 	cd /tmp && $(CURDIR)/.install-check/bin/mmagents check-tasks
 	.install-check/bin/mmagents solve-target --task 3 --html .install-check/task3.html
 	test -s .install-check/task3.html
+	cd /tmp && $(CURDIR)/.install-check/bin/mmagents app --help > /dev/null
 	rm -rf .install-check

@@ -43,7 +43,9 @@ def example_robot_data(relative: str) -> Path:
     """
     root = example_robot_data_root()
     if root is None:
-        raise FileNotFoundError("example-robot-data is not installed: pip install example-robot-data")
+        raise FileNotFoundError(
+            "example-robot-data is not installed: pip install example-robot-data"
+        )
     path = root / relative
     if not path.is_file():
         raise FileNotFoundError(f"example-robot-data has no {relative} (under {root})")

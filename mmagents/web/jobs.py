@@ -21,8 +21,10 @@ from mmagents.robot.robot import Robot
 
 #: Finished solves kept for their downloads; the oldest are forgotten first.
 KEPT_RUNS = 32
-#: Robots kept loaded (a third-party URDF takes about half a second to validate).
+#: Robots kept loaded (a third-party URDF takes about half a second to validate), and
+#: idle instances kept of each.
 KEPT_ROBOTS = 8
+IDLE_PER_ROBOT = 2
 
 
 class Cancelled(Exception):
@@ -121,15 +123,18 @@ class Pages:
 
 
 class Robots:
-    """Loaded robots, each used by one thread at a time (a Robot's DKM data is shared)."""
+    """Loaded robots, each lent to one thread at a time (a Robot's DKM data is its own).
+
+    Two jobs on the same robot get two instances: one waits for neither.
+    """
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
-        self._robots: OrderedDict[tuple[Any, ...], tuple[Robot, threading.Lock]] = OrderedDict()
+        self._idle: OrderedDict[tuple[Any, ...], list[Robot]] = OrderedDict()
 
     @contextlib.contextmanager
     def use(self, name: str, mobile_base: bool, ee_frame: str | None) -> Iterator[Robot]:
-        """The robot ``name`` (bundled, or a URDF path, read as untrusted), held in the block.
+        """The robot ``name`` (bundled, or a URDF path, read as untrusted), lent in the block.
 
         A URDF file is loaded again when it changed on disk.
 
@@ -138,18 +143,20 @@ class Robots:
         """
         key = (name, mobile_base, ee_frame, _stamp(name))
         with self._lock:
-            entry = self._robots.get(key)
-            if entry is not None:
-                self._robots.move_to_end(key)
-        if entry is None:
+            idle = self._idle.get(key)
+            robot = idle.pop() if idle else None
+        if robot is None:
             robot = Robot.load(name, mobile_base=mobile_base, ee_frame=ee_frame)
-            with self._lock:
-                entry = self._robots.setdefault(key, (robot, threading.Lock()))
-                while len(self._robots) > KEPT_ROBOTS:
-                    self._robots.popitem(last=False)
-        robot, lock = entry
-        with lock:
+        try:
             yield robot
+        finally:
+            with self._lock:
+                idle = self._idle.setdefault(key, [])
+                self._idle.move_to_end(key)
+                if len(idle) < IDLE_PER_ROBOT:
+                    idle.append(robot)
+                while len(self._idle) > KEPT_ROBOTS:
+                    self._idle.popitem(last=False)
 
 
 def _stamp(name: str) -> tuple[int, int] | None:

@@ -252,6 +252,10 @@ class App:
             raise AppError("no such run (the app keeps the last 32)", status=404)
         return run
 
+    async def runs_list(self, request: Request) -> Response:
+        """GET /api/runs: the ids of the runs kept, oldest first."""
+        return JSONResponse({"runs": self.runs.keys()})
+
     async def run_info(self, request: Request) -> Response:
         """GET /api/runs/ID: a run's f_Obj history [mm], rounds, warnings, trace kept."""
         run = self._run(request)
@@ -550,6 +554,7 @@ def create_app(workdir: Path | None = None) -> Starlette:
         Route("/api/tasks", _handled(state.tasks)),
         Route("/api/robot", _handled(state.robot_info), methods=["POST"]),
         Route("/api/solve", _handled(state.solve), methods=["POST"]),
+        Route("/api/runs", _handled(state.runs_list)),
         Route("/api/runs/{run}", _handled(state.run_info)),
         Route("/api/runs/{run}/solution.json", _handled(state.run_solution)),
         Route("/api/runs/{run}/trace.jsonl", _handled(state.run_trace)),

@@ -251,7 +251,8 @@ function plot(history, epsilon) {
   const step = Math.max(1, Math.floor(history.length / 2000));
   const points = [];
   for (let i = 0; i < history.length; i += step) points.push(`${x(i).toFixed(1)},${y(positive[i]).toFixed(1)}`);
-  points.push(`${x(history.length - 1).toFixed(1)},${y(positive[history.length - 1]).toFixed(1)}`);
+  const end = history.length - 1;
+  if (end % step) points.push(`${x(end).toFixed(1)},${y(positive[end]).toFixed(1)}`);
   const ticks = [];
   for (let k = low; k <= high; k++) {
     ticks.push(`<line class="grid" x1="${left}" x2="${width - right}" y1="${y(10 ** k)}" y2="${y(10 ** k)}"/>`);

@@ -1,0 +1,297 @@
+"""The app's HTTP API against the CLI, on a real server: `mmagents app` as a subprocess."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+httpx = pytest.importorskip("httpx")
+pytest.importorskip("starlette")  # the app extra; make test installs it
+
+from mmagents.inputs import SolveRequest  # noqa: E402
+from tests.conftest import run_cli, third_party_path  # noqa: E402
+
+
+class AppServer:
+    """`mmagents app --port 0` in a subprocess, and an HTTP client for it."""
+
+    def __init__(self) -> None:
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "mmagents", "app", "--port", "0"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        assert self.process.stdout is not None
+        line = self.process.stdout.readline()
+        assert line.startswith("mmagents app: http://127.0.0.1:"), line + self.process.stderr.read()
+        self.url = line.split()[2]
+        self.port = int(self.url.rsplit(":", 1)[1].strip("/"))
+        self.client = httpx.Client(base_url=self.url, timeout=120)
+
+    def solve(self, page: str = "api", **fields: object) -> httpx.Response:
+        return self.client.post("/api/solve", json=fields, headers={"X-Page": page})
+
+    def close(self) -> None:
+        self.client.close()
+        self.process.terminate()
+        self.process.wait(timeout=30)
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[AppServer]:
+    app = AppServer()
+    yield app
+    app.close()
+
+
+def cli_json(*args: str) -> dict:
+    result = run_cli("solve-target", *args, "--json")
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+def without_time(summary: dict) -> dict:
+    """A Solution's JSON without wall_time_s, the one field two equal solves differ in."""
+    assert summary["wall_time_s"] >= 0
+    return {k: v for k, v in summary.items() if k != "wall_time_s"}
+
+
+@pytest.mark.parametrize("task", [1, 2, 3, 4, 5])
+def test_api_solve_is_solve_target_json_on_the_paper_tasks(server, task) -> None:
+    response = server.solve(task=task)
+    assert response.status_code == 200
+    assert response.headers["content-type"] == "application/json"
+    assert without_time(response.json()) == without_time(cli_json("--task", str(task)))
+
+
+def test_api_solve_takes_the_cli_fields_as_text_or_lists(server) -> None:
+    expected = cli_json(
+        "--task", "3", "--footsteps", "exact", "--broken", "4", "--epsilon", "0.5",
+        "--config", "0", "60", "0", "0", "32", "0", "--restarts", "2", "--seed", "7",
+    )  # fmt: skip
+    as_text = server.solve(
+        task=3, footsteps="exact", broken="4", epsilon=0.5, config="0 60 0 0 32 0",
+        restarts=2, seed=7,
+    )  # fmt: skip
+    as_lists = server.solve(
+        **{"task": 3, "footsteps": "exact", "broken": [4], "epsilon": 0.5,
+           "config": [0, 60, 0, 0, 32, 0], "restarts": 2, "seed": 7},
+    )  # fmt: skip
+    assert without_time(as_text.json()) == without_time(expected)
+    assert without_time(as_lists.json()) == without_time(expected)
+    assert expected["broken"] == ["ulm_joint4"]
+
+
+def test_api_solve_on_a_third_party_robot_with_an_added_base(server) -> None:
+    urdf = str(third_party_path("ur5"))
+    args = ["--robot", urdf, "--mobile-base", "--target", "600", "300", "500"]
+    expected = cli_json(*args, "--footsteps", "exact")
+    response = server.solve(robot=urdf, mobile_base=True, target=[600, 300, 500], footsteps="exact")
+    assert without_time(response.json()) == without_time(expected)
+    assert expected["status"] == "reached" and expected["base"] is not None
+
+
+@pytest.mark.parametrize(
+    ("fields", "args", "field"),
+    [
+        ({"target": "1 2"}, ["--target", "1", "2"], "target"),
+        ({"task": 9}, ["--task", "9"], "task"),
+        ({"task": 3, "footsteps": "greedy"}, ["--task", "3", "--footsteps", "greedy"], "footsteps"),
+        (
+            {"task": 3, "footsteps": "1 0 1"},
+            ["--task", "3", "--footsteps", "1", "0", "1"],
+            "footsteps",
+        ),
+        ({"task": 3, "epsilon": -1}, ["--task", "3", "--epsilon", "-1"], "epsilon"),
+        ({"task": 3, "config": "0 0"}, ["--task", "3", "--config", "0", "0"], "config"),
+        ({"task": 3, "broken": "wheel"}, ["--task", "3", "--broken", "wheel"], "broken"),
+        ({"task": 3, "ee_frame": "nope"}, ["--task", "3", "--ee-frame", "nope"], "ee_frame"),
+        ({"robot": "nope", "task": 3}, ["--robot", "nope", "--task", "3"], "robot"),
+        ({"robot": "/dev/zero", "task": 3}, ["--robot", "/dev/zero", "--task", "3"], "robot"),
+    ],
+)
+def test_api_errors_are_the_cli_lines(server, fields, args, field) -> None:
+    cli = run_cli("solve-target", *args, "--json")
+    assert cli.returncode == 2 and cli.stdout == ""
+    (line,) = cli.stderr.splitlines()
+    response = server.solve(**fields)
+    assert response.status_code == 400
+    assert response.json() == {"error": line.removeprefix("error: ")}
+    assert response.headers["x-error-field"] == field
+
+
+def test_api_refuses_what_the_cli_has_no_option_for(server) -> None:
+    response = server.solve(task=3, html="/tmp/x.html")
+    assert response.status_code == 400
+    error = response.json()["error"]
+    assert error.startswith("invalid field: 'html'; expected one of: robot, mobile_base,")
+    assert server.solve(task="3").json() == {
+        "error": "invalid --task: '3'; expected a whole number"
+    }
+    assert server.solve(mobile_base="yes").json()["error"].endswith("expected true or false")
+    not_json = server.client.post("/api/solve", content="task=3")
+    assert not_json.status_code == 415
+    assert set(not_json.json()) == {"error"}
+
+
+def test_untrusted_urdf_paths_get_the_hardened_reading(server, tmp_path) -> None:
+    entity = tmp_path / "entity.urdf"
+    entity.write_text(
+        '<?xml version="1.0"?><!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]>'
+        '<robot name="r"><link name="a"><visual><geometry><box size="&x;"/></geometry>'
+        "</visual></link></robot>"
+    )
+    huge = tmp_path / "huge.urdf"
+    huge.write_bytes(b'<robot name="r">' + b" " * 10_000_001 + b"</robot>")
+    for path in (entity, huge):
+        cli = run_cli("solve-target", "--robot", str(path), "--target", "1", "2", "3")
+        response = server.solve(robot=str(path), target=[1, 2, 3])
+        assert response.status_code == 400
+        assert response.json() == {"error": cli.stderr.strip().removeprefix("error: ")}
+        assert "root:" not in response.text
+    assert "DOCTYPE or an ENTITY" in server.solve(robot=str(entity), target=[1, 2, 3]).text
+    scene = server.client.get("/api/scene.html", params={"robot": str(entity)})
+    assert scene.status_code == 400 and "DOCTYPE" in scene.json()["error"]
+
+
+def _listening(port: int) -> set[tuple[str, str]]:
+    found = set()
+    for table in ("tcp", "tcp6"):
+        for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
+            local, status = line.split()[1], line.split()[3]
+            address, hex_port = local.rsplit(":", 1)
+            if status == "0A" and int(hex_port, 16) == port:
+                found.add((table, address))
+    return found
+
+
+def test_the_app_listens_on_127_0_0_1_only(server) -> None:
+    assert _listening(server.port) == {("tcp", "0100007F")}
+    # Another host name (DNS rebinding) and another site's page are refused.
+    rebound = server.client.get("/api/robots", headers={"Host": f"evil.example:{server.port}"})
+    assert rebound.status_code == 400
+    foreign = server.client.post(
+        "/api/solve", json={"task": 3}, headers={"Origin": "http://evil.example"}
+    )
+    assert foreign.status_code == 403 and "evil.example" in foreign.json()["error"]
+
+
+def test_a_taken_port_is_one_line_exit_2(server) -> None:
+    result = run_cli("app", "--port", str(server.port), timeout=60)
+    assert result.returncode == 2
+    assert result.stderr.strip() == (
+        f"error: invalid --port: {server.port}; expected a free TCP port ({server.port} is in use)"
+    )
+
+
+def test_downloads_of_a_run(server) -> None:
+    response = server.solve(task=3, footsteps="exact", trace=True)
+    summary = response.json()
+    run = response.headers["x-run"]
+    details = server.client.get(f"/api/runs/{run}").json()
+    assert details["f_obj_history_mm"][0] == summary["f_obj_init_mm"]
+    assert details["f_obj_history_mm"][-1] == summary["f_obj_mm"]
+    assert len(details["f_obj_history_mm"]) == summary["iterations"] + 1
+    solution = server.client.get(f"/api/runs/{run}/solution.json")
+    assert solution.headers["content-disposition"] == 'attachment; filename="solution.json"'
+    assert solution.json() == summary
+    trace = server.client.get(f"/api/runs/{run}/trace.jsonl").text.splitlines()
+    assert len(trace) == sum(summary["message_counts"].values())
+    assert {json.loads(line)["performative"] for line in trace} >= {"INFORM", "ACCEPT_PROPOSAL"}
+    page = server.client.get(f"/api/runs/{run}/animation.html").text
+    assert f"f_Obj {summary['f_obj_init_mm']:.3f} mm &rarr; {summary['f_obj_mm']:.3f} mm" in page
+    assert "<script" in page
+    no_trace = server.solve(task=3, footsteps="exact").headers["x-run"]
+    missing = server.client.get(f"/api/runs/{no_trace}/trace.jsonl")
+    assert missing.status_code == 400 and "no trace" in missing.json()["error"]
+    assert server.client.get("/api/runs/0000/solution.json").status_code == 404
+
+
+def test_a_page_runs_one_job_at_a_time_and_can_cancel_it(server) -> None:
+    # The base drives 4.7 m in steps of 0.01 mm: some 470,000 rounds, over half a minute.
+    long_solve = {"task": 2, "footsteps": "0.001 0.01 0.001", "max_iterations": 1_000_000}
+    first: dict[str, httpx.Response] = {}
+    worker = threading.Thread(target=lambda: first.update(r=server.solve("tab-1", **long_solve)))
+    worker.start()
+    deadline = time.monotonic() + 60
+    progress: dict = {}
+    while time.monotonic() < deadline:
+        progress = server.client.get("/api/progress", headers={"X-Page": "tab-1"}).json()
+        if progress.get("iterations", 0) > 0:
+            break
+        time.sleep(0.02)
+    assert progress["kind"] == "solve" and progress["iterations"] > 0
+    # The event loop still answers (the solve runs in a thread); the same page is refused a
+    # second job, another page is not.
+    second = server.solve("tab-1", task=3)
+    assert second.status_code == 409
+    assert second.json() == {
+        "error": "a solve is already running on this page; wait for it or cancel it first"
+    }
+    other = server.solve("tab-2", task=3, footsteps="exact")
+    assert other.status_code == 200 and other.json()["status"] == "reached"
+    cancel = server.client.post("/api/cancel", json={}, headers={"X-Page": "tab-1"})
+    assert cancel.json() == {"cancelled": "solve"}
+    worker.join(timeout=60)
+    assert first["r"].status_code == 409
+    assert first["r"].json() == {"error": "the solve was cancelled"}
+    assert server.client.get("/api/progress", headers={"X-Page": "tab-1"}).json() == {"kind": None}
+    assert server.solve("tab-1", task=3, footsteps="exact").status_code == 200
+
+
+def test_a_study_matches_the_cli_study(server, tmp_path) -> None:
+    fields = {"tasks": [1, 4], "cases": ["none", "joints_3_4"], "footsteps": "1 5", "workers": 1}
+    started = server.client.post("/api/study", json=fields, headers={"X-Page": "study"})
+    assert started.status_code == 202
+    study, total = started.json()["id"], started.json()["total"]
+    assert total == 2**3 * 2 * 2
+    deadline = time.monotonic() + 300
+    while (info := server.client.get(f"/api/studies/{study}").json())["state"] == "running":
+        assert time.monotonic() < deadline
+        time.sleep(0.2)
+    assert info["state"] == "done", info
+    assert info["done"] == total and info["figures"] == ["figure7.png", "figure8.png"]
+    assert info["tables_html"].count("<table>") == 4
+    out = tmp_path / "cli"
+    cli = run_cli(
+        "study", "--out", str(out), "--tasks", "1", "4", "--cases", "none", "joints_3_4",
+        "--footsteps", "1", "5", "--workers", "1",
+    )  # fmt: skip
+    assert cli.returncode == 0, cli.stderr
+    tables = server.client.get(f"/api/studies/{study}/tables.md").text
+    assert tables == (out / "tables.md").read_text()
+    rows = list(
+        csv.DictReader(server.client.get(f"/api/studies/{study}/results.csv").text.splitlines())
+    )
+    cli_rows = list(csv.DictReader((out / "results.csv").read_text().splitlines()))
+    assert [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows] == [
+        {k: v for k, v in r.items() if k != "wall_time_s"} for r in cli_rows
+    ]
+    figure = server.client.get(f"/api/studies/{study}/figure7.png")
+    assert figure.content[:8] == b"\x89PNG\r\n\x1a\n"
+    refused = server.client.get(f"/api/studies/{study}/..%2F..%2Fetc%2Fpasswd")
+    assert refused.status_code == 404
+
+
+def test_a_bad_study_is_refused_before_it_starts(server) -> None:
+    response = server.client.post("/api/study", json={"cases": ["wheels"]})
+    assert response.status_code == 400
+    cli = run_cli("study", "--cases", "wheels", "--out", "/tmp/mmagents-unused-study")
+    assert response.json() == {"error": cli.stderr.strip().removeprefix("error: ")}
+    assert not Path("/tmp/mmagents-unused-study/results.csv").exists()
+
+
+def test_solve_request_from_json_names_the_option() -> None:
+    assert SolveRequest.from_json({"max-iterations": 5}).max_iterations == 5
+    assert SolveRequest.from_json({"target": [1, 2.5, -3]}).target == "1,2.5,-3"
+    with pytest.raises(Exception, match=r"invalid --target: \[1, True, 3\]"):
+        SolveRequest.from_json({"target": [1, True, 3]})

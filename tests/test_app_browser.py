@@ -1,0 +1,124 @@
+"""The app's page end to end: Playwright driving Debian's chromium against `mmagents app`."""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterator
+
+import pytest
+
+playwright = pytest.importorskip("playwright.sync_api")
+pytest.importorskip("starlette")
+
+from tests.conftest import run_cli  # noqa: E402
+from tests.test_app import AppServer, cli_json  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def server() -> Iterator[AppServer]:
+    app = AppServer()
+    yield app
+    app.close()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    assert chromium, "the page's tests need Chromium: make test installs Debian's chromium package"
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        yield browser
+        browser.close()
+
+
+@pytest.fixture
+def page(browser, server):
+    """The app's page, loaded, with every console error and uncaught exception collected."""
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    tab = context.new_page()
+    tab.problems = []
+    tab.on("console", lambda m: tab.problems.append(m.text) if m.type == "error" else None)
+    tab.on("pageerror", lambda e: tab.problems.append(f"uncaught: {e}"))
+    tab.goto(server.url)
+    tab.wait_for_selector("body[data-ready=true]", timeout=60_000)
+    yield tab
+    context.close()
+
+
+def test_task_3_with_exact_footsteps(page, server) -> None:
+    expected = cli_json("--task", "3", "--footsteps", "exact")
+    assert page.input_value("#task") == "3"
+    page.select_option('select[name="policy"]', "exact")
+    page.click("#run")
+    page.wait_for_selector("#result:not([hidden])", timeout=120_000)
+    row = page.inner_text('#result-table tr[data-row="Status"] td')
+    assert row == f"{expected['status']} (target reached)"
+    f_obj = page.inner_text('#result-table tr[data-row="f_Obj"] td')
+    assert f_obj == (f"{expected['f_obj_init_mm']:.3f} mm → {expected['f_obj_mm']:.3f} mm (ε 1 mm)")
+    moves = page.inner_text('#result-table tr[data-row="Moves per agent"] td')
+    assert moves == ", ".join(f"{a} {n}" for a, n in expected["moves"].items())
+    assert page.inner_text('#result-table tr[data-row="Failed agents"] td') == "none"
+    # The plot: one point at the start and one after each accepted move.
+    points = page.get_attribute("#fobj-plot polyline.fobj", "points").split()
+    assert len(points) == expected["iterations"] + 1
+    assert page.locator("#fobj-plot line.epsilon").count() == 1
+    # The embedded meshcat scene plays this run's animation and draws into a canvas.
+    run = server.client.get("/api/runs").json()["runs"][-1]
+    assert page.get_attribute("#scene", "src") == f"/api/runs/{run}/animation.html"
+    scene = page.frame_locator("#scene")
+    scene.locator("canvas").first.wait_for(timeout=60_000)
+    assert "target reached" in scene.locator("#mmagents-banner").inner_text()
+    links = page.locator("#downloads a")
+    assert [links.nth(i).inner_text() for i in range(links.count())] == [
+        "Solution (JSON)",
+        "animation (HTML)",
+        "trace (JSON lines)",
+    ]
+    with page.expect_download() as download:
+        links.nth(0).click()
+    assert download.value.suggested_filename == "solution.json"
+    page.wait_for_timeout(500)
+    assert page.problems == []
+
+
+def test_a_bad_target_shows_its_error_and_nothing_runs(page, server) -> None:
+    runs_before = server.client.get("/api/runs").json()["runs"]
+    page.fill('#solve-form input[name="target"]', "1 2")
+    page.click("#run")
+    error = page.locator('.error[data-form="solve"][data-field="target"]')
+    error.wait_for(state="visible", timeout=30_000)
+    cli = run_cli("solve-target", "--target", "1", "2")
+    assert error.inner_text() == cli.stderr.strip().removeprefix("error: ")
+    assert page.is_hidden("#result")
+    assert server.client.get("/api/runs").json()["runs"] == runs_before
+    # Fixed, the same form runs.
+    page.fill('#solve-form input[name="target"]', "-330 -630 1080")
+    page.select_option('select[name="policy"]', "exact")
+    page.click("#run")
+    page.wait_for_selector("#result:not([hidden])", timeout=120_000)
+    assert page.inner_text('.error[data-form="solve"][data-field="target"]') == ""
+
+
+def test_a_small_study_finishes_and_shows_its_tables(page) -> None:
+    page.click("#tab-study")
+    page.fill('#study-form input[name="footsteps"]', "1 5")
+    for task in ("2", "3", "4", "5"):
+        page.uncheck(f'#study-form input[name="task"][value="{task}"]')
+    page.uncheck('#study-form input[name="case"][value="base"]')
+    page.fill('#study-form input[name="workers"]', "1")
+    page.click("#run-study")
+    page.wait_for_selector("#study-results:not([hidden])", timeout=300_000)
+    status = page.inner_text("#study-status")
+    assert status.startswith("done: 16 cells; selected {")
+    tables = page.locator("#study-tables table")
+    assert tables.count() == 4  # Tables 3, 4, 5 and 6
+    assert "Table 3: Selection of the best Joint footstep" in page.inner_text("#study-tables")
+    header = [t.strip() for t in tables.nth(0).locator("th").all_inner_texts()]
+    assert header[:4] == ["Footsteps", "", "Task 1", "Sub-total"]
+    widths = page.eval_on_selector_all("#study-figures img", "els => els.map(e => e.naturalWidth)")
+    assert len(widths) == 2 and min(widths) > 100
+    csv_link = page.locator("#study-downloads a", has_text="results (CSV)")
+    with page.expect_download() as download:
+        csv_link.click()
+    assert download.value.suggested_filename == "results.csv"
+    assert page.problems == []
