@@ -56,4 +56,6 @@ check-install:
 	.install-check/bin/mmagents solve-target --task 3 --html .install-check/task3.html
 	test -s .install-check/task3.html
 	cd /tmp && $(CURDIR)/.install-check/bin/mmagents app --help > /dev/null
+	cd /tmp && $(CURDIR)/.install-check/bin/python -c "from importlib.resources import files; \
+	  assert all((files('mmagents.web') / 'static' / f).is_file() for f in ('index.html', 'app.js', 'app.css'))"
 	rm -rf .install-check

@@ -122,3 +122,23 @@ def test_a_small_study_finishes_and_shows_its_tables(page) -> None:
         csv_link.click()
     assert download.value.suggested_filename == "results.csv"
     assert page.problems == []
+
+
+def test_a_long_solve_shows_progress_and_cancels(page, server) -> None:
+    page.select_option("#task", "2")
+    page.fill('#solve-form input[name="steps"]', "0.001 0.01 0.001")  # some 470,000 rounds
+    page.fill('#solve-form input[name="max_iterations"]', "1000000")
+    page.uncheck('#solve-form input[name="trace"]')
+    page.click("#run")
+    page.wait_for_function(
+        "document.querySelector('#solve-progress').textContent.startsWith('solving: ')",
+        timeout=60_000,
+    )
+    assert page.is_disabled("#run") and page.is_enabled("#cancel")
+    assert " iterations, f_Obj " in page.inner_text("#solve-progress")
+    page.click("#cancel")
+    general = page.locator('.error.general[data-form="solve"]')
+    general.wait_for(state="visible", timeout=30_000)
+    assert general.inner_text() == "the solve was cancelled"
+    assert page.is_enabled("#run") and page.is_disabled("#cancel")
+    assert server.client.get("/api/progress").json() == {"kind": None}
