@@ -74,16 +74,11 @@ class Pages:
         Raises:
             Busy: the page runs one already.
         """
-        with self._lock:
-            running = self._jobs.get(page)
-            if running is not None:
-                raise Busy(running.kind)
-            job = self._jobs[page] = Job(kind)
+        job = self.start(page, kind)
         try:
             yield job
         finally:
-            with self._lock:
-                self._jobs.pop(page, None)
+            self.finish(page, job)
 
     def start(self, page: str, kind: str) -> Job:
         """Register a job that a thread of its own runs; :meth:`finish` it there.
@@ -112,6 +107,13 @@ class Pages:
             return None
         job.cancel.set()
         return job.kind
+
+    def cancel_all(self) -> None:
+        """Ask every page's job to stop (the app is stopping)."""
+        with self._lock:
+            jobs = list(self._jobs.values())
+        for job in jobs:
+            job.cancel.set()
 
     def progress(self, page: str) -> dict[str, Any]:
         """``page``'s running job and its progress, or ``{"kind": None}``."""

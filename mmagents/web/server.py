@@ -247,10 +247,7 @@ class App:
         return Run(request, solution, target, solution.summary(), _units_warnings(solution, target))
 
     def _run(self, request: Request) -> Run:
-        run = self.runs.get(request.path_params["run"])
-        if run is None:
-            raise AppError("no such run (the app keeps the last 32)", status=404)
-        return run
+        return _kept(self.runs, request.path_params["run"], "run")
 
     async def runs_list(self, request: Request) -> Response:
         """GET /api/runs: the ids of the runs kept, oldest first."""
@@ -403,10 +400,7 @@ class App:
             self.pages.finish(page, job)
 
     def _study(self, request: Request) -> Study:
-        study = self.studies.get(request.path_params["study"])
-        if study is None:
-            raise AppError("no such study (the app keeps the last 8)", status=404)
-        return study
+        return _kept(self.studies, request.path_params["study"], "study")
 
     async def study_info(self, request: Request) -> Response:
         """GET /api/studies/ID: a study's progress and, once done, its tables."""
@@ -433,6 +427,18 @@ class App:
             raise AppError(f"no file {name!r}; files are: {', '.join(sorted(allowed))}", 404)
         headers = _attachment(name) if "download" in request.query_params else None
         return FileResponse(study.folder / name, headers=headers)
+
+
+def _kept(store: Store, key: str, what: str) -> Any:
+    """The run or study ``key``.
+
+    Raises:
+        AppError: 404, the app never had it or has forgotten it.
+    """
+    item = store.get(key)
+    if item is None:
+        raise AppError(f"no such {what} (the app keeps the last {store.keep})", status=404)
+    return item
 
 
 def _checked_study(request: StudyRequest) -> Any:
@@ -542,8 +548,7 @@ def create_app(workdir: Path | None = None) -> Starlette:
         try:
             yield
         finally:
-            for page in list(state.pages._jobs):
-                state.pages.cancel(page)
+            state.pages.cancel_all()
             if own:
                 shutil.rmtree(folder, ignore_errors=True)
 
