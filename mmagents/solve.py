@@ -79,7 +79,7 @@ def solve(
         footsteps: a :class:`Footsteps` or a (joint [deg], translation [mm], rotation [deg])
             triple; default the paper's {1, 5, 1}.
         epsilon: stop when f_Obj < epsilon [mm].
-        max_iterations: stop after this many accepted moves.
+        max_iterations: stop after this many accepted moves, restarts' moves included.
         broken: agents that never move: joint names, 1-based joint indices, "base", or a
             preset name ("none", "joints_3_4", "base").
         record_trace: keep every message in ``Solution.trace``.
@@ -284,11 +284,12 @@ class Solver:
         heights = (min(z_min, start_z), max(z_max, start_z))
         warn_if_metres(target_m, heights)
         on_move = None
+        done_before = [0]  # the earlier attempts' moves: progress counts every attempt's
         if progress is not None:
             report = progress
 
-            def on_move(iterations: int, f_obj: float) -> None:
-                report(iterations, f_obj * MM_PER_M)
+            def on_move(moves: int, f_obj: float) -> None:
+                report(done_before[0] + moves, f_obj * MM_PER_M)
 
         rng: np.random.Generator | None = None  # made when a restart needs it
         trace: list[Message] = []
@@ -311,17 +312,27 @@ class Solver:
                 footsteps=self._footsteps,
                 conversation=getattr(bus, "conversation", CONVERSATION),
             )
+            # The iteration limit holds for all the attempts together.
             outcome = supervisor.run(
-                attempt_start, target_m, epsilon / MM_PER_M, max_iterations, on_move
+                attempt_start,
+                target_m,
+                epsilon / MM_PER_M,
+                max_iterations - iterations,
+                on_move,
             )
             trace.extend(getattr(bus, "trace", ()))
             counts.update(getattr(bus, "counts", {}))
             dropped.extend(getattr(bus, "dropped", ()))
             failures.extend(outcome.failures)
             iterations, rounds = iterations + len(outcome.steps), rounds + outcome.rounds
+            done_before[0] = iterations
             if best is None or outcome.f_obj < best.f_obj:
                 best, best_start = outcome, attempt_start
-            if ran == restarts or outcome.status not in (Status.NO_IMPROVING_MOVE, Status.STALLED):
+            if (
+                ran == restarts
+                or iterations >= max_iterations
+                or outcome.status not in (Status.NO_IMPROVING_MOVE, Status.STALLED)
+            ):
                 break
             ran += 1
             failed = {f.agent for f in failures}

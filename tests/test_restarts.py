@@ -64,3 +64,23 @@ def test_cli_restarts() -> None:
     result = run_cli("solve-target", "--task", "3", "--restarts", "2", "--seed", "5", "--json")
     assert result.returncode == 0, result.stderr
     assert '"restarts": ' in result.stdout
+
+
+def test_the_iteration_limit_holds_for_all_attempts_together(robuter: Robot) -> None:
+    # Found by test_fuzz: each restart was given the whole limit again (57 moves for 29).
+    call = dict(
+        target=(0.0, 0.0, 132.0),
+        configuration=[0.0] * 6,
+        base=(0.0, 666.0, 79.0),
+        footsteps=Footsteps(policy="exact"),
+        epsilon=100.0,
+        broken="base",
+    )
+    unlimited = solve(robuter, **call)
+    assert unlimited.restarts >= 1 and unlimited.iterations > 29  # restarts ran, and moved
+    seen: list[int] = []
+    limited = solve(robuter, **call, max_iterations=29, progress=lambda i, f: seen.append(i))
+    assert limited.iterations <= 29
+    assert seen == sorted(seen) and seen[-1] == limited.iterations  # counted over attempts
+    for limit in (0, 1, 5, 12):
+        assert solve(robuter, **call, max_iterations=limit).iterations <= limit
