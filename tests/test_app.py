@@ -210,9 +210,10 @@ def test_downloads_of_a_run(server) -> None:
     page = server.client.get(f"/api/runs/{run}/animation.html").text
     assert f"f_Obj {summary['f_obj_init_mm']:.3f} mm &rarr; {summary['f_obj_mm']:.3f} mm" in page
     assert "<script" in page
+    # A run made without the trace gets it on demand: the same solve, run again.
     no_trace = server.solve(task=3, footsteps="exact").headers["x-run"]
-    missing = server.client.get(f"/api/runs/{no_trace}/trace.jsonl")
-    assert missing.status_code == 400 and "no trace" in missing.json()["error"]
+    again = server.client.get(f"/api/runs/{no_trace}/trace.jsonl").text.splitlines()
+    assert [json.loads(line) for line in again] == [json.loads(line) for line in trace]
     assert server.client.get("/api/runs/0000/solution.json").status_code == 404
 
 
@@ -295,3 +296,26 @@ def test_solve_request_from_json_names_the_option() -> None:
     assert SolveRequest.from_json({"target": [1, 2.5, -3]}).target == "1,2.5,-3"
     with pytest.raises(Exception, match=r"invalid --target: \[1, True, 3\]"):
         SolveRequest.from_json({"target": [1, True, 3]})
+
+
+def test_a_study_can_be_cancelled_and_keeps_its_finished_cells(server) -> None:
+    page = {"X-Page": "study-cancel"}
+    started = server.client.post("/api/study", json={"workers": 1}, headers=page).json()
+    assert started["total"] == 27 * 5 * 3  # the paper's grid: {1, 5, 10}^3, 5 tasks, 3 cases
+    busy = server.solve("study-cancel", task=3)
+    assert busy.status_code == 409
+    assert busy.json() == {
+        "error": "a study is already running on this page; wait for it or cancel it first"
+    }
+    deadline = time.monotonic() + 120
+    while server.client.get(f"/api/studies/{started['id']}").json()["done"] < 2:
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    assert server.client.post("/api/cancel", json={}, headers=page).json() == {"cancelled": "study"}
+    while (info := server.client.get(f"/api/studies/{started['id']}").json())["state"] == "running":
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    assert info["state"] == "cancelled" and 2 <= info["done"] < info["total"]
+    rows = server.client.get(f"/api/studies/{started['id']}/results.csv").text.splitlines()
+    assert len(rows) == 1 + info["done"]  # the header and every finished cell
+    assert server.solve("study-cancel", task=3, footsteps="exact").status_code == 200

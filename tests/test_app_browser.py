@@ -128,7 +128,6 @@ def test_a_long_solve_shows_progress_and_cancels(page, server) -> None:
     page.select_option("#task", "2")
     page.fill('#solve-form input[name="steps"]', "0.001 0.01 0.001")  # some 470,000 rounds
     page.fill('#solve-form input[name="max_iterations"]', "1000000")
-    page.uncheck('#solve-form input[name="trace"]')
     page.click("#run")
     page.wait_for_function(
         "document.querySelector('#solve-progress').textContent.startsWith('solving: ')",

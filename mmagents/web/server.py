@@ -22,6 +22,7 @@ page cannot drive it.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import tempfile
@@ -264,7 +265,7 @@ class App:
                 "rounds": solution.rounds,
                 "target_mm": run.target_mm,
                 "warnings": run.warnings,
-                "trace": bool(solution.trace),
+                "trace": bool(solution.trace) or run.request.runtime == "local",
                 "status_text": solution.status.description,
             }
         )
@@ -279,12 +280,31 @@ class App:
         )
 
     async def run_trace(self, request: Request) -> Response:
-        """GET /api/runs/ID/trace.jsonl: every message, as solve-target --trace writes."""
+        """GET /api/runs/ID/trace.jsonl: every message, as solve-target --trace writes.
+
+        A run made without ``trace`` is run again with it (equal inputs give equal
+        Solutions), so no trace is held in memory unless asked for.
+        """
         run = self._run(request)
-        if not run.solution.trace:
-            raise AppError("this run kept no trace: run it with 'trace' on", field="trace")
-        text = "".join(json.dumps(record) + "\n" for record in run.solution.trace)
+        records = run.solution.trace or await anyio.to_thread.run_sync(self._replay, run)
+        text = "".join(json.dumps(record) + "\n" for record in records)
         return Response(text, media_type="application/x-ndjson", headers=_attachment("trace.jsonl"))
+
+    def _replay(self, run: Run) -> tuple[dict[str, Any], ...]:
+        """The trace of ``run``, from the same solve run again with the trace on."""
+        req = run.request
+        if req.runtime != "local":
+            raise AppError(
+                "a trace of agents on a platform is kept only when the solve asks for it: "
+                "run it again with 'trace' on",
+                field="trace",
+            )
+        with self.robots.use(req.robot, req.mobile_base, req.ee_frame) as robot:
+            again = dataclasses.replace(req, trace=True).run(robot)
+        same = _timeless(again.summary()) == _timeless(run.summary)
+        if not same or again.steps != run.solution.steps:
+            raise AppError("the solve ran differently a second time; its trace is not this run's")
+        return again.trace
 
     async def run_animation(self, request: Request) -> Response:
         """GET /api/runs/ID/animation.html: the solve played in a meshcat page."""
@@ -448,6 +468,10 @@ def _checked_study(request: StudyRequest) -> Any:
     config = request.config()
     check_tasks(config, config.robot.load())
     return config
+
+
+def _timeless(summary: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in summary.items() if k != "wall_time_s"}
 
 
 def _finite(value: float) -> float | None:

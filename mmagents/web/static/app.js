@@ -142,7 +142,6 @@ function solveFields() {
   fields.footsteps = policy === "exact" ? "exact" : policy === "fixed" ? steps : `${policy} ${steps}`;
   for (const name of ["epsilon", "max_iterations", "seed"]) fields[name] = numberOrText(form[name].value);
   if (form.restarts.value.trim()) fields.restarts = numberOrText(form.restarts.value);
-  fields.trace = form.trace.checked;
   return fields;
 }
 
