@@ -141,3 +141,20 @@ def test_a_long_solve_shows_progress_and_cancels(page, server) -> None:
     assert general.inner_text() == "the solve was cancelled"
     assert page.is_enabled("#run") and page.is_disabled("#cancel")
     assert server.client.get("/api/progress").json() == {"kind": None}
+
+
+def test_a_robot_with_two_arms_asks_for_its_frame(page) -> None:
+    page.select_option("#robot-choice", label="pr2_description/urdf/pr2.urdf")
+    error = page.locator('.error[data-form="robot"][data-field="ee_frame"]')
+    error.wait_for(state="visible", timeout=60_000)
+    assert error.inner_text().startswith("pr2 has several plausible end-effector frames: ")
+    offered = page.eval_on_selector_all("#frames option", "els => els.map(e => e.value)")
+    assert offered == ["l_gripper_tool_frame", "r_gripper_tool_frame"]
+    page.fill("#ee-frame", "r_gripper_tool_frame")
+    page.press("#ee-frame", "Enter")
+    page.wait_for_function(
+        "document.querySelector('#robot-summary').textContent.startsWith('pr2: ')",
+        timeout=60_000,
+    )
+    assert "effector frame r_gripper_tool_frame" in page.inner_text("#robot-summary")
+    assert error.inner_text() == ""

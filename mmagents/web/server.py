@@ -191,12 +191,21 @@ class App:
         )
 
     async def robot_info(self, request: Request) -> Response:
-        """POST /api/robot: a robot's joints (units, limits, default start), frames, base."""
+        """POST /api/robot: a robot's joints (units, limits, default start), frames, base.
+
+        When the robot has several plausible effector frames, the error also lists them as
+        ``candidates``, for the page to offer.
+        """
         fields = await _json_body(request)
         solve_request = SolveRequest.from_json(
             {k: v for k, v in fields.items() if k in ("robot", "mobile_base", "ee_frame")}
         )
-        return JSONResponse(await anyio.to_thread.run_sync(self._robot_info, solve_request))
+        try:
+            info = await anyio.to_thread.run_sync(self._robot_info, solve_request)
+        except AmbiguousFrame as exc:
+            body = {"error": one_line(exc), "candidates": list(exc.frames)}
+            return JSONResponse(body, status_code=400, headers={"X-Error-Field": "ee_frame"})
+        return JSONResponse(info)
 
     def _robot_info(self, request: SolveRequest) -> dict[str, Any]:
         with self.robots.use(request.robot, request.mobile_base, request.ee_frame) as robot:

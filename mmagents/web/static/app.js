@@ -84,6 +84,7 @@ async function loadRobot() {
   const answer = await api("/api/robot", robotFields());
   if (!answer.ok) {
     showError("robot", answer);
+    $("#frames").replaceChildren(...(answer.data.candidates || []).map((name) => new Option(name)));
     $("#robot-summary").textContent = "";
     state.robot = null;
     return;
@@ -369,6 +370,8 @@ window.addEventListener("DOMContentLoaded", async () => {
     loadRobot();
   });
   $("#mobile-base").addEventListener("change", loadRobot);
+  $("#robot-path").addEventListener("change", loadRobot);
+  $("#ee-frame").addEventListener("change", loadRobot);
   const form = $("#solve-form");
   form.policy.addEventListener("change", () => {
     form.steps.disabled = form.policy.value === "exact";
