@@ -319,3 +319,26 @@ def test_a_study_can_be_cancelled_and_keeps_its_finished_cells(server) -> None:
     rows = server.client.get(f"/api/studies/{started['id']}/results.csv").text.splitlines()
     assert len(rows) == 1 + info["done"]  # the header and every finished cell
     assert server.solve("study-cancel", task=3, footsteps="exact").status_code == 200
+
+
+def test_a_solve_on_spade_answers_as_the_cli_and_cancels(server) -> None:
+    pytest.importorskip("spade")
+    fields = {"task": 3, "footsteps": "exact", "runtime": "spade"}
+    expected = cli_json("--task", "3", "--footsteps", "exact", "--runtime", "spade")
+    assert without_time(server.solve("spade", **fields).json()) == without_time(expected)
+    # Task 2 with {1, 1, 1} takes some 3,500 rounds over XMPP: cancelled after a few.
+    first: dict[str, httpx.Response] = {}
+    long_solve = {"task": 2, "footsteps": "1 1 1", "runtime": "spade"}
+    worker = threading.Thread(target=lambda: first.update(r=server.solve("spade", **long_solve)))
+    worker.start()
+    deadline = time.monotonic() + 120
+    while (
+        server.client.get("/api/progress", headers={"X-Page": "spade"}).json().get("iterations", 0)
+        < 5
+    ):
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    server.client.post("/api/cancel", json={}, headers={"X-Page": "spade"})
+    worker.join(timeout=60)
+    assert first["r"].json() == {"error": "the solve was cancelled"}
+    assert server.solve("spade", **fields).status_code == 200  # the platform was stopped cleanly
