@@ -3,7 +3,7 @@
 ``mmagents solve-target`` and the app's ``POST /api/solve`` take the same fields and reach
 :func:`mmagents.solve` through :class:`SolveRequest`, so equal fields give equal Solutions
 and equal errors. List values are text as typed on the command line (``"0 60 0 0 32 0"``,
-commas allowed); :meth:`SolveRequest.from_json` also takes JSON lists of numbers.
+commas allowed); :func:`from_json` also takes JSON lists of numbers.
 Errors name the CLI's option (``--target``), whichever side the fields came from.
 """
 
@@ -132,15 +132,6 @@ class SolveRequest:
     remote_agents: bool = False
     team: str | None = None
     round_timeout: float | None = None
-
-    @classmethod
-    def from_json(cls, fields: Mapping[str, Any]) -> SolveRequest:
-        """A request from JSON fields named as the options (see :func:`from_json`).
-
-        Raises:
-            InvalidInput: an unknown field, or a value of the wrong type.
-        """
-        return from_json(cls, fields)
 
     def load_robot(self) -> Robot:
         """The robot this request names (bundled, or a URDF read as untrusted)."""
@@ -301,15 +292,6 @@ class StudyRequest:
                 )
         fields = {k: v for k, v in overrides.items() if v is not None}
         return StudyConfig(**{**base.__dict__, **fields})
-
-    @classmethod
-    def from_json(cls, fields: Mapping[str, Any]) -> StudyRequest:
-        """A request from JSON fields named as the options (see :func:`from_json`).
-
-        Raises:
-            InvalidInput: an unknown field, or a value of the wrong type.
-        """
-        return from_json(cls, fields)
 
 
 Request = TypeVar("Request", SolveRequest, StudyRequest)

@@ -7,15 +7,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from mmagents.agents.protocol import (
-    Ack,
-    CallForProposal,
-    Content,
-    Failure,
-    Inform,
-    Message,
-    Proposal,
-)
+from mmagents.agents import protocol
+from mmagents.agents.protocol import Content, Message
 from mmagents.files import atomic_write
 from mmagents.robot.joints import JointInfo, State
 from mmagents.units import MM_PER_M, joint_from_si, labelled_base, labelled_joints
@@ -33,11 +26,11 @@ def _state(joints: Sequence[JointInfo], state: State) -> dict[str, Any]:
 
 def _content(joints: Sequence[JointInfo], content: Content) -> dict[str, Any] | None:
     """A message's content in mm and deg, each value labelled with its unit."""
-    if isinstance(content, Inform):
+    if isinstance(content, protocol.Inform):
         return {"state": _state(joints, content.state), "f_obj_mm": content.f_obj * MM_PER_M}
-    if isinstance(content, CallForProposal):
+    if isinstance(content, protocol.CallForProposal):
         return {"target_mm": [v * MM_PER_M for v in content.target]}
-    if isinstance(content, Proposal):
+    if isinstance(content, protocol.Proposal):
         state = content.state
         return {
             "agent": content.agent,
@@ -45,9 +38,9 @@ def _content(joints: Sequence[JointInfo], content: Content) -> dict[str, Any] | 
             "f_obj_mm": content.distance * MM_PER_M,
             "state": _state(joints, state) if isinstance(state, State) else repr(state),
         }
-    if isinstance(content, Ack):
+    if isinstance(content, protocol.Ack):
         return {"move": content.move, "state": _state(joints, content.state)}
-    if isinstance(content, Failure):
+    if isinstance(content, protocol.Failure):
         return {"reason": content.reason}
     return None
 

@@ -16,7 +16,7 @@ import pytest
 httpx = pytest.importorskip("httpx")
 pytest.importorskip("starlette")  # the app extra; make test installs it
 
-from mmagents.inputs import SolveRequest  # noqa: E402
+from mmagents.inputs import SolveRequest, from_json  # noqa: E402
 from tests.conftest import run_cli, third_party_path  # noqa: E402
 
 
@@ -292,10 +292,10 @@ def test_a_bad_study_is_refused_before_it_starts(server) -> None:
 
 
 def test_solve_request_from_json_names_the_option() -> None:
-    assert SolveRequest.from_json({"max-iterations": 5}).max_iterations == 5
-    assert SolveRequest.from_json({"target": [1, 2.5, -3]}).target == "1,2.5,-3"
+    assert from_json(SolveRequest, {"max-iterations": 5}).max_iterations == 5
+    assert from_json(SolveRequest, {"target": [1, 2.5, -3]}).target == "1,2.5,-3"
     with pytest.raises(Exception, match=r"invalid --target: \[1, True, 3\]"):
-        SolveRequest.from_json({"target": [1, True, 3]})
+        from_json(SolveRequest, {"target": [1, True, 3]})
 
 
 def test_a_study_can_be_cancelled_and_keeps_its_finished_cells(server) -> None:

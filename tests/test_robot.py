@@ -87,12 +87,8 @@ def _random_state(robot: Robot, rng: np.random.Generator):
         )
         joints.append(float(rng.uniform(lower, upper)))
     base = None
-    if robot.base is not None:
-        base = (
-            float(rng.uniform(-2, 2)),
-            float(rng.uniform(-2, 2)),
-            float(rng.uniform(-math.pi, math.pi)),
-        )
+    if robot.base is not None:  # x, y [m] within 2 m, any heading
+        base = tuple(rng.uniform((-2, -2, -math.pi), (2, 2, math.pi)).tolist())
     from mmagents.robot.joints import State
 
     return State(base=base, joints=tuple(joints))

@@ -45,16 +45,9 @@ from starlette.responses import FileResponse, HTMLResponse, JSONResponse, Respon
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
-from mmagents.errors import (
-    AmbiguousFrame,
-    FrameNotFound,
-    InvalidInput,
-    JointNotFound,
-    MMAgentsError,
-    RobotNotFound,
-    UrdfError,
-)
-from mmagents.inputs import SolveRequest, StudyRequest, one_line, parse_numbers
+from mmagents import errors
+from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError
+from mmagents.inputs import SolveRequest, StudyRequest, from_json, one_line, parse_numbers
 from mmagents.solution import Solution
 from mmagents.solve import warn_if_metres
 from mmagents.units import MM_PER_M, joint_from_si, m_to_mm, point_to_si
@@ -91,11 +84,11 @@ def field_of(error: MMAgentsError) -> str | None:
     """The form field an error is about, or None."""
     if isinstance(error, AppError):
         return error.field
-    if isinstance(error, RobotNotFound | UrdfError):
+    if isinstance(error, errors.RobotNotFound | errors.UrdfError):
         return "robot"
-    if isinstance(error, FrameNotFound | AmbiguousFrame):
+    if isinstance(error, errors.FrameNotFound | AmbiguousFrame):
         return "ee_frame"
-    if isinstance(error, JointNotFound):
+    if isinstance(error, errors.JointNotFound):
         return "broken"
     if isinstance(error, InvalidInput):
         what = error.what.removeprefix("--").replace("-", "_")
@@ -197,8 +190,9 @@ class App:
         ``candidates``, for the page to offer.
         """
         fields = await _json_body(request)
-        solve_request = SolveRequest.from_json(
-            {k: v for k, v in fields.items() if k in ("robot", "mobile_base", "ee_frame")}
+        solve_request = from_json(
+            SolveRequest,
+            {k: v for k, v in fields.items() if k in ("robot", "mobile_base", "ee_frame")},
         )
         try:
             info = await anyio.to_thread.run_sync(self._robot_info, solve_request)
@@ -235,7 +229,7 @@ class App:
 
     async def solve(self, request: Request) -> Response:
         """POST /api/solve: solve-target's options; answers solve-target --json's output."""
-        solve_request = SolveRequest.from_json(await _json_body(request))
+        solve_request = from_json(SolveRequest, await _json_body(request))
         with self.pages.job(_page(request), "solve") as job:
             try:
                 run = await anyio.to_thread.run_sync(self._solve, solve_request, job)
@@ -335,14 +329,15 @@ class App:
     async def scene(self, request: Request) -> Response:
         """GET /api/scene.html?robot=&mobile_base=&ee_frame=&config=&base=: a start state."""
         query = request.query_params
-        req = SolveRequest.from_json(
+        req = from_json(
+            SolveRequest,
             {
                 "robot": query.get("robot", "robuter_ulm"),
                 "mobile_base": query.get("mobile_base") == "true",
                 "ee_frame": query.get("ee_frame") or None,
                 "config": query.get("config") or None,
                 "base": query.get("base") or None,
-            }
+            },
         )
         return HTMLResponse(await anyio.to_thread.run_sync(self._scene, req))
 
@@ -381,7 +376,7 @@ class App:
         processes = fields.pop("workers", 1)
         if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
             raise InvalidInput("--workers", processes, "a whole number >= 1")
-        study_request = StudyRequest.from_json(fields)
+        study_request = from_json(StudyRequest, fields)
         config = await anyio.to_thread.run_sync(_checked_study, study_request)
         page = _page(request)
         job = self.pages.start(page, "study")
@@ -570,6 +565,27 @@ def _handled(
     return wrapper
 
 
+#: Every route: its path, the App method that answers it, and its HTTP method.
+ROUTES = (
+    ("/", "index", "GET"),
+    ("/api/robots", "robots_list", "GET"),
+    ("/api/tasks", "tasks", "GET"),
+    ("/api/robot", "robot_info", "POST"),
+    ("/api/solve", "solve", "POST"),
+    ("/api/runs", "runs_list", "GET"),
+    ("/api/runs/{run}", "run_info", "GET"),
+    ("/api/runs/{run}/solution.json", "run_solution", "GET"),
+    ("/api/runs/{run}/trace.jsonl", "run_trace", "GET"),
+    ("/api/runs/{run}/animation.html", "run_animation", "GET"),
+    ("/api/scene.html", "scene", "GET"),
+    ("/api/progress", "progress", "GET"),
+    ("/api/cancel", "cancel", "POST"),
+    ("/api/study", "study", "POST"),
+    ("/api/studies/{study}", "study_info", "GET"),
+    ("/api/studies/{study}/{file}", "study_file", "GET"),
+)
+
+
 def create_app(workdir: Path | None = None) -> Starlette:
     """The app; a study's files go to ``workdir`` (default: a temporary folder it removes)."""
     own = workdir is None
@@ -585,25 +601,11 @@ def create_app(workdir: Path | None = None) -> Starlette:
             if own:
                 shutil.rmtree(folder, ignore_errors=True)
 
-    routes = [
-        Route("/", _handled(state.index)),
-        Mount("/static", StaticFiles(directory=STATIC), name="static"),
-        Route("/api/robots", _handled(state.robots_list)),
-        Route("/api/tasks", _handled(state.tasks)),
-        Route("/api/robot", _handled(state.robot_info), methods=["POST"]),
-        Route("/api/solve", _handled(state.solve), methods=["POST"]),
-        Route("/api/runs", _handled(state.runs_list)),
-        Route("/api/runs/{run}", _handled(state.run_info)),
-        Route("/api/runs/{run}/solution.json", _handled(state.run_solution)),
-        Route("/api/runs/{run}/trace.jsonl", _handled(state.run_trace)),
-        Route("/api/runs/{run}/animation.html", _handled(state.run_animation)),
-        Route("/api/scene.html", _handled(state.scene)),
-        Route("/api/progress", _handled(state.progress)),
-        Route("/api/cancel", _handled(state.cancel), methods=["POST"]),
-        Route("/api/study", _handled(state.study), methods=["POST"]),
-        Route("/api/studies/{study}", _handled(state.study_info)),
-        Route("/api/studies/{study}/{file}", _handled(state.study_file)),
+    routes: list[Route | Mount] = [
+        Route(path, _handled(getattr(state, name)), methods=[method])
+        for path, name, method in ROUTES
     ]
+    routes.append(Mount("/static", StaticFiles(directory=STATIC), name="static"))
     app = Starlette(
         routes=routes,
         middleware=[Middleware(TrustedHostMiddleware, allowed_hosts=list(HOSTS))],
