@@ -342,3 +342,14 @@ def test_a_solve_on_spade_answers_as_the_cli_and_cancels(server) -> None:
     worker.join(timeout=60)
     assert first["r"].json() == {"error": "the solve was cancelled"}
     assert server.solve("spade", **fields).status_code == 200  # the platform was stopped cleanly
+
+
+def test_a_target_in_metres_is_warned_about_on_the_page(server) -> None:
+    cli = run_cli("solve-target", "--target", "-0.33", "-0.63", "1.08", "--json")
+    (warning,) = cli.stderr.splitlines()
+    response = server.solve(target=[-0.33, -0.63, 1.08])
+    assert without_time(response.json()) == without_time(json.loads(cli.stdout))
+    details = server.client.get(f"/api/runs/{response.headers['x-run']}").json()
+    assert details["warnings"] == [warning.removeprefix("warning: ")]
+    fine = server.solve(task=3, footsteps="exact").headers["x-run"]
+    assert server.client.get(f"/api/runs/{fine}").json()["warnings"] == []

@@ -50,7 +50,7 @@ from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError
 from mmagents.inputs import SolveRequest, StudyRequest, from_json, one_line, parse_numbers
 from mmagents.solution import Solution
 from mmagents.solve import warn_if_metres
-from mmagents.units import MM_PER_M, joint_from_si, m_to_mm, point_to_si
+from mmagents.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
 from mmagents.web.jobs import Busy, Cancelled, Job, Pages, Robots, Store
 
 STATIC = Path(__file__).with_name("static")
@@ -484,10 +484,10 @@ def _finite(value: float) -> float | None:
 
 def _units_warnings(solution: Solution, target_mm: list[float]) -> list[str]:
     """The warning the CLI prints when the target looks as if it were in metres."""
-    heights = tuple(v / MM_PER_M for v in solution.z_range_mm)
+    low, high = mm_to_m(solution.z_range_mm).tolist()
     with _WARNINGS_LOCK, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        warn_if_metres(point_to_si(target_mm), heights)  # type: ignore[arg-type]
+        warn_if_metres(point_to_si(target_mm), (low, high))
     return [" ".join(str(w.message).split()) for w in caught]
 
 
