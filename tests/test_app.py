@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import subprocess
 import sys
 import threading
@@ -353,3 +354,52 @@ def test_a_target_in_metres_is_warned_about_on_the_page(server) -> None:
     assert details["warnings"] == [warning.removeprefix("warning: ")]
     fine = server.solve(task=3, footsteps="exact").headers["x-run"]
     assert server.client.get(f"/api/runs/{fine}").json()["warnings"] == []
+
+
+def test_a_urdf_from_anywhere_shows_only_meshes_of_its_own_folders(server, tmp_path) -> None:
+    pytest.importorskip("umsgpack")
+    from tests.test_viz import commands
+
+    stl = "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid s\n"
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "secret.stl").write_text(stl)
+    (tmp_path / "arm" / "meshes").mkdir(parents=True)
+    (tmp_path / "arm" / "meshes" / "own.stl").write_text(stl)
+    (tmp_path / "arm" / "urdf").mkdir()
+    urdf = tmp_path / "arm" / "urdf" / "arm.urdf"
+    visual = '<visual><geometry><mesh filename="{}"/></geometry></visual>'
+    urdf.write_text(
+        f'<robot name="arm"><link name="a">{visual.format(tmp_path / "elsewhere" / "secret.stl")}'
+        f'</link><link name="b">{visual.format("../meshes/own.stl")}</link>'
+        '<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    scene = server.client.get("/api/scene.html", params={"robot": str(urdf)})
+    assert scene.status_code == 200
+    objects = {c["path"] for c in commands(scene.text) if c["type"] == "set_object"}
+    assert "/meshcat/arm/visuals/b_0" in objects  # its own mesh
+    assert not any("visuals/a_" in path for path in objects)  # the one outside: left out
+
+
+def test_open_shows_the_page_in_the_users_browser(tmp_path) -> None:
+    opened = tmp_path / "opened.txt"
+    script = f"import sys; open({str(opened)!r}, 'w').write(sys.argv[1])"
+    env = {**os.environ, "BROWSER": f'{sys.executable} -c "{script}" %s'}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "mmagents", "app", "--port", "0", "--open"],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    try:
+        assert process.stdout is not None
+        url = process.stdout.readline().split()[2]
+        deadline = time.monotonic() + 30
+        while not opened.exists() or not opened.read_text():
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        assert opened.read_text() == url
+        assert httpx.get(url).status_code == 200
+    finally:
+        process.terminate()
+        process.wait(timeout=30)
