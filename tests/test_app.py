@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import subprocess
 import sys
@@ -13,6 +14,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
 
 httpx = pytest.importorskip("httpx")
 pytest.importorskip("starlette")  # the app extra; make test installs it
@@ -403,3 +406,42 @@ def test_open_shows_the_page_in_the_users_browser(tmp_path) -> None:
     finally:
         process.terminate()
         process.wait(timeout=30)
+
+
+JSON_VALUE = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**6), 10**6),
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.text(max_size=12),
+    st.lists(
+        st.one_of(st.integers(-3000, 3000), st.floats(-3000, 3000), st.text(max_size=4)), max_size=7
+    ),
+)
+#: Mostly the options' own names (some misspelt), with values of every JSON type, and the
+#: kinds of text the options take.
+KEYS = st.sampled_from(
+    ["robot", "mobile_base", "ee_frame", "task", "target", "config", "base", "footsteps",
+     "epsilon", "broken", "restarts", "seed", "trace", "max-iterations"]
+)  # fmt: skip
+TEXTS = st.sampled_from(["robuter_ulm", "exact", "adaptive 2 4 3", "1 5 1", "0 60 0 0 32 0", "3"])
+FIELDS = st.dictionaries(
+    st.one_of(KEYS, KEYS, KEYS, st.text(max_size=8)),
+    st.one_of(JSON_VALUE, TEXTS),
+    max_size=2,
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(fields=FIELDS, task=st.integers(1, 5))
+def test_the_app_answers_any_json_with_a_solution_or_one_error(server, fields, task) -> None:
+    # A paper task, with up to two fields of any name and JSON type on top of it.
+    fields = {"task": task, **fields, "max_iterations": 40}  # each solve short
+    response = server.client.post("/api/solve", json=fields)
+    event(f"HTTP {response.status_code}")
+    assert response.status_code in (200, 400), response.text
+    body = response.json()
+    if response.status_code == 400:
+        assert set(body) == {"error"} and body["error"] and "\n" not in body["error"]
+    else:
+        assert body["iterations"] <= 40 and math.isfinite(body["f_obj_mm"])
