@@ -10,7 +10,7 @@ import pytest
 playwright = pytest.importorskip("playwright.sync_api")
 pytest.importorskip("starlette")
 
-from tests.conftest import run_cli  # noqa: E402
+from tests.conftest import run_cli, third_party_path  # noqa: E402
 from tests.test_app import AppServer, cli_json  # noqa: E402
 
 
@@ -158,3 +158,29 @@ def test_a_robot_with_two_arms_asks_for_its_frame(page) -> None:
     )
     assert "effector frame r_gripper_tool_frame" in page.inner_text("#robot-summary")
     assert error.inner_text() == ""
+
+
+def test_a_urdf_path_with_an_added_base_solves_on_the_page(page) -> None:
+    urdf = str(third_party_path("ur5"))
+    expected = cli_json(
+        "--robot", urdf, "--mobile-base", "--target", "600", "300", "500", "--footsteps", "exact"
+    )  # fmt: skip
+    page.fill("#robot-path", urdf)
+    page.check("#mobile-base")
+    page.wait_for_function(
+        "document.querySelector('#robot-summary').textContent.startsWith('ur5: ')",
+        timeout=60_000,
+    )
+    assert "a planar base; effector frame tool0" in page.inner_text("#robot-summary")
+    page.select_option("#task", "")
+    page.fill('#solve-form input[name="target"]', "600 300 500")
+    page.select_option('select[name="policy"]', "exact")
+    page.click("#run")
+    page.wait_for_selector("#result:not([hidden])", timeout=120_000)
+    moves = page.inner_text('#result-table tr[data-row="Moves per agent"] td')
+    assert moves == ", ".join(f"{a} {n}" for a, n in expected["moves"].items())
+    base = page.inner_text('#result-table tr[data-row="Base"] td')
+    b = expected["base"]
+    assert base == f"x {b['x_mm']:.3f} mm, y {b['y_mm']:.3f} mm, θ {b['theta_deg']:.3f} deg"
+    page.frame_locator("#scene").locator("canvas").first.wait_for(timeout=60_000)
+    assert page.problems == []
