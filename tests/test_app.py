@@ -445,3 +445,16 @@ def test_the_app_answers_any_json_with_a_solution_or_one_error(server, fields, t
         assert set(body) == {"error"} and body["error"] and "\n" not in body["error"]
     else:
         assert body["iterations"] <= 40 and math.isfinite(body["f_obj_mm"])
+
+
+def test_without_the_app_extra_the_command_says_what_to_install() -> None:
+    # As on a plain install: uvicorn cannot be imported.
+    code = (
+        "import sys; sys.modules['uvicorn'] = None; from mmagents.cli.main import run; "
+        "sys.exit(run(['app', '--port', '0']))"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 2 and result.stdout == ""
+    assert result.stderr == (
+        "error: the app needs uvicorn, which is not installed: pip install 'mmagents[app]'\n"
+    )
