@@ -49,7 +49,7 @@ from mmagents import errors
 from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError
 from mmagents.inputs import SolveRequest, StudyRequest, from_json, one_line, parse_numbers
 from mmagents.solution import Solution
-from mmagents.solve import warn_if_metres
+from mmagents.solve import solve, warn_if_metres
 from mmagents.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
 from mmagents.web.jobs import Busy, Cancelled, Job, Pages, Robots, Store
 
@@ -128,7 +128,6 @@ class Study:
     tables_html: str = ""
     figures: list[str] = field(default_factory=list)
     selected: list[float] | None = None
-    job: Job | None = None
 
 
 class App:
@@ -227,7 +226,7 @@ class App:
 
     # --- solving ----------------------------------------------------------------------
 
-    async def solve(self, request: Request) -> Response:
+    async def solve_target(self, request: Request) -> Response:
         """POST /api/solve: solve-target's options; answers solve-target --json's output."""
         solve_request = from_json(SolveRequest, await _json_body(request))
         with self.pages.job(_page(request), "solve") as job:
@@ -245,8 +244,7 @@ class App:
 
         with self.robots.use(request.robot, request.mobile_base, request.ee_frame) as robot:
             arguments = request.arguments(robot)
-            job.check()
-            solution = request.run(robot, progress=progress)
+            solution = solve(robot, **arguments, progress=progress)  # as solve-target runs it
         target = arguments["target"]
         return Run(request, solution, target, solution.summary(), _units_warnings(solution, target))
 
@@ -381,7 +379,7 @@ class App:
         page = _page(request)
         job = self.pages.start(page, "study")
         folder = Path(tempfile.mkdtemp(prefix="study-", dir=self.workdir))
-        study = Study(study_request, folder, total=len(config.cells()), job=job)
+        study = Study(study_request, folder, total=len(config.cells()))
         key = self.studies.add(study)
         thread = threading.Thread(
             target=self._run_study,
@@ -571,7 +569,7 @@ ROUTES = (
     ("/api/robots", "robots_list", "GET"),
     ("/api/tasks", "tasks", "GET"),
     ("/api/robot", "robot_info", "POST"),
-    ("/api/solve", "solve", "POST"),
+    ("/api/solve", "solve_target", "POST"),
     ("/api/runs", "runs_list", "GET"),
     ("/api/runs/{run}", "run_info", "GET"),
     ("/api/runs/{run}/solution.json", "run_solution", "GET"),
