@@ -168,9 +168,11 @@ def test_a_urdf_path_with_an_added_base_solves_on_the_page(page) -> None:
     page.fill("#robot-path", urdf)
     page.check("#mobile-base")
     page.wait_for_function(
-        "document.querySelector('#robot-summary').textContent.startsWith('ur5: ')",
+        "(t => t.startsWith('ur5: ') && t.includes('a planar base'))"
+        "(document.querySelector('#robot-summary').textContent)",
         timeout=60_000,
     )
+    assert page.inner_text("#robot-summary").startswith("ur5: 6 actuated joints")
     assert "a planar base; effector frame tool0" in page.inner_text("#robot-summary")
     page.select_option("#task", "")
     page.fill('#solve-form input[name="target"]', "600 300 500")

@@ -4,7 +4,7 @@ const PAGE = crypto.randomUUID();
 const $ = (selector, root = document) => root.querySelector(selector);
 const $$ = (selector, root = document) => [...root.querySelectorAll(selector)];
 
-const state = { tasks: [], robot: null, solving: false, study: null };
+const state = { tasks: [], robot: null, robotRequests: 0, solving: false, study: null };
 
 async function api(path, body) {
   const options = { headers: { "X-Page": PAGE } };
@@ -14,7 +14,13 @@ async function api(path, body) {
     options.body = JSON.stringify(body);
   }
   const response = await fetch(path, options);
-  const data = await response.json();
+  const text = await response.text();
+  let data;
+  try {
+    data = JSON.parse(text);
+  } catch {
+    data = { error: `the app answered ${response.status}: ${text.slice(0, 200)}` };
+  }
   return { ok: response.ok, status: response.status, data, headers: response.headers };
 }
 
@@ -80,8 +86,11 @@ async function loadRobots() {
 }
 
 async function loadRobot() {
-  clearErrors("robot");
+  // Only the latest request counts: an older answer arriving late is dropped.
+  const asked = ++state.robotRequests;
   const answer = await api("/api/robot", robotFields());
+  if (asked !== state.robotRequests) return;
+  clearErrors("robot");
   if (!answer.ok) {
     showError("robot", answer);
     $("#frames").replaceChildren(...(answer.data.candidates || []).map((name) => new Option(name)));
