@@ -214,6 +214,9 @@ def test_downloads_of_a_run(server) -> None:
     page = server.client.get(f"/api/runs/{run}/animation.html").text
     assert f"f_Obj {summary['f_obj_init_mm']:.3f} mm &rarr; {summary['f_obj_mm']:.3f} mm" in page
     assert "<script" in page
+    figure = server.client.get(f"/api/runs/{run}/figure4.png")
+    assert figure.headers["content-type"] == "image/png"
+    assert figure.content[:8] == b"\x89PNG\r\n\x1a\n"
     # A run made without the trace gets it on demand: the same solve, run again.
     no_trace = server.solve(task=3, footsteps="exact").headers["x-run"]
     again = server.client.get(f"/api/runs/{no_trace}/trace.jsonl").text.splitlines()

@@ -73,7 +73,14 @@ def test_task_3_with_exact_footsteps(page, server) -> None:
         "Solution (JSON)",
         "animation (HTML)",
         "trace (JSON lines)",
+        "Figure 4 (PNG)",
     ]
+    # Under the plot, the agent of every accepted move; the legend names them in order.
+    assert page.locator("#agent-strip rect").count() == expected["iterations"]
+    legend = page.locator("#plot .legend .agent").all_inner_texts()
+    assert sorted(legend) == sorted(expected["moves"])
+    page.click("#messages summary")
+    page.wait_for_function("document.querySelector('#figure4').naturalWidth > 100", timeout=60_000)
     with page.expect_download() as download:
         links.nth(0).click()
     assert download.value.suggested_filename == "solution.json"

@@ -9,7 +9,7 @@ an ``X-Error-Field`` header naming the form field at fault):
 - ``POST /api/robot``: a robot's joints (units, limits, default start), frames and agents.
 - ``POST /api/solve``: solve-target's options as JSON; the answer is exactly what
   ``mmagents solve-target --json`` prints. Its ``X-Run`` header names the run, whose
-  f_Obj history, trace, Solution and animation are at ``/api/runs/<id>/...``.
+  f_Obj history, trace, Solution, animation and Figure 4 are at ``/api/runs/<id>/...``.
 - ``POST /api/study``, ``GET /api/studies/<id>[/<file>]``: a footstep study, run in the
   background; its progress, tables, figures and results.csv.
 - ``GET /api/progress``, ``POST /api/cancel``: the page's running job (header ``X-Page``).
@@ -56,8 +56,8 @@ from mmagents.web.jobs import Busy, Cancelled, Job, Pages, Robots, Store
 STATIC = Path(__file__).with_name("static")
 #: Host names the app answers to: its own address only.
 HOSTS = ("127.0.0.1", "localhost")
-#: The viewer (meshcat's server, matplotlib's label) makes one scene at a time.
-_VIEWER_LOCK = threading.Lock()
+#: One drawing at a time: pyplot (the viewer's label, Figure 4) is not thread-safe.
+_DRAWING_LOCK = threading.Lock()
 _WARNINGS_LOCK = threading.Lock()
 
 #: The form field of an InvalidInput's ``what``, where it is not the field's own name.
@@ -291,6 +291,24 @@ class App:
         text = "".join(json.dumps(record) + "\n" for record in records)
         return Response(text, media_type="application/x-ndjson", headers=_attachment("trace.jsonl"))
 
+    async def run_figure4(self, request: Request) -> Response:
+        """GET /api/runs/ID/figure4.png: the first two rounds' messages (the paper's Figure 4)."""
+        run = self._run(request)
+        png = await anyio.to_thread.run_sync(self._figure4, run)
+        headers = _attachment("figure4.png") if "download" in request.query_params else None
+        return Response(png, media_type="image/png", headers=headers)
+
+    def _figure4(self, run: Run) -> bytes:
+        from mmagents.trace import sequence_png
+
+        records = run.solution.trace or self._replay(run)
+        if not records:
+            raise AppError("this run sent no messages (its target was unreachable)")
+        with tempfile.TemporaryDirectory(dir=self.workdir) as folder, _DRAWING_LOCK:
+            path = Path(folder) / "figure4.png"
+            sequence_png(records, path, max_rounds=2)
+            return path.read_bytes()
+
     def _replay(self, run: Run) -> tuple[dict[str, Any], ...]:
         """The trace of ``run``, from the same solve run again with the trace on."""
         req = run.request
@@ -319,7 +337,7 @@ class App:
         from mmagents.viz import Viewer
 
         req = run.request
-        with self.robots.use(req.robot, req.mobile_base, req.ee_frame) as robot, _VIEWER_LOCK:
+        with self.robots.use(req.robot, req.mobile_base, req.ee_frame) as robot, _DRAWING_LOCK:
             with Viewer(robot) as viewer:
                 viewer.play(run.solution, run.target_mm)
                 return viewer.html()
@@ -342,7 +360,7 @@ class App:
     def _scene(self, req: SolveRequest) -> str:
         from mmagents.viz import Viewer
 
-        with self.robots.use(req.robot, req.mobile_base, req.ee_frame) as robot, _VIEWER_LOCK:
+        with self.robots.use(req.robot, req.mobile_base, req.ee_frame) as robot, _DRAWING_LOCK:
             state = robot.state(
                 parse_numbers("--config", req.config, None, "[deg]"),
                 parse_numbers("--base", req.base, 3, "X [mm] Y [mm] THETA [deg]")
@@ -575,6 +593,7 @@ ROUTES = (
     ("/api/runs/{run}/solution.json", "run_solution", "GET"),
     ("/api/runs/{run}/trace.jsonl", "run_trace", "GET"),
     ("/api/runs/{run}/animation.html", "run_animation", "GET"),
+    ("/api/runs/{run}/figure4.png", "run_figure4", "GET"),
     ("/api/scene.html", "scene", "GET"),
     ("/api/progress", "progress", "GET"),
     ("/api/cancel", "cancel", "POST"),

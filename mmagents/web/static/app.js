@@ -175,7 +175,7 @@ async function runSolve(event) {
     const run = answer.headers.get("X-Run");
     const details = (await api(`/api/runs/${run}`)).data;
     showResult(answer.data, details, run);
-    plot(details.f_obj_history_mm, answer.data.epsilon_mm);
+    plot(details.f_obj_history_mm, answer.data.epsilon_mm, details.agents_of_steps);
     $("#scene").src = `/api/runs/${run}/animation.html`;
     $("#solve-progress").textContent = `done: ${details.status_text}`;
   } finally {
@@ -233,7 +233,10 @@ function showResult(summary, details, run) {
     [`/api/runs/${run}/solution.json`, "Solution (JSON)"],
     [`/api/runs/${run}/animation.html?download=1`, "animation (HTML)"],
   ];
-  if (details.trace) links.push([`/api/runs/${run}/trace.jsonl`, "trace (JSON lines)"]);
+  if (details.trace) {
+    links.push([`/api/runs/${run}/trace.jsonl`, "trace (JSON lines)"]);
+    links.push([`/api/runs/${run}/figure4.png?download=1`, "Figure 4 (PNG)"]);
+  }
   $("#downloads").replaceChildren(
     "Download: ",
     ...links.flatMap(([href, text], i) => {
@@ -244,11 +247,19 @@ function showResult(summary, details, run) {
       return i ? [", ", a] : [a];
     }),
   );
+  const messages = $("#messages");
+  messages.hidden = !details.trace || summary.iterations === 0;
+  messages.open = false;
+  messages.dataset.src = `/api/runs/${run}/figure4.png`;
+  $("#figure4").removeAttribute("src");
   $("#result").hidden = false;
 }
 
-// f_Obj [mm] against the iterations, on a log axis, with epsilon dashed.
-function plot(history, epsilon) {
+const PALETTE = ["#1060ff", "#e8710a", "#1e8e3e", "#d93025", "#9334e6", "#12b5cb", "#b06000", "#5f6368"];
+
+// f_Obj [mm] against the iterations, on a log axis, with epsilon dashed; under it, which
+// agent's move was accepted at each iteration.
+function plot(history, epsilon, agents) {
   const width = 640, height = 260, left = 64, right = 16, top = 12, bottom = 40;
   const positive = history.map((v) => Math.max(v, 1e-6));
   const low = Math.floor(Math.log10(Math.min(...positive, epsilon)));
@@ -270,6 +281,18 @@ function plot(history, epsilon) {
   for (const i of [0, Math.round(last / 2), last]) {
     ticks.push(`<text class="tick" x="${x(i)}" y="${height - bottom + 16}" text-anchor="middle">${i}</text>`);
   }
+  const names = [...new Set(agents)];
+  const colour = (name) => PALETTE[names.indexOf(name) % PALETTE.length];
+  const strip = [];
+  const columns = Math.min(agents.length, 600);
+  for (let c = 0; c < columns; c++) {
+    const i = Math.floor((c * agents.length) / columns);
+    const x0 = x(i), x1 = x(Math.floor(((c + 1) * agents.length) / columns));
+    strip.push(`<rect x="${x0.toFixed(1)}" y="0" width="${Math.max(x1 - x0, 0.6).toFixed(1)}" height="10" fill="${colour(agents[i])}"/>`);
+  }
+  const legend = names
+    .map((name) => `<span class="agent"><span class="swatch" style="background:${colour(name)}"></span>${name}</span>`)
+    .join("");
   $("#plot").innerHTML = `
     <svg id="fobj-plot" viewBox="0 0 ${width} ${height}" role="img" aria-label="f_Obj over the iterations">
       ${ticks.join("")}
@@ -278,7 +301,9 @@ function plot(history, epsilon) {
       <polyline class="fobj" points="${points.join(" ")}"/>
       <text class="axis" x="${(left + width - right) / 2}" y="${height - 6}" text-anchor="middle">iteration (accepted moves)</text>
       <text class="axis" transform="translate(14 ${(top + height - bottom) / 2}) rotate(-90)" text-anchor="middle">f_Obj [mm], log scale</text>
-    </svg>`;
+    </svg>
+    <svg id="agent-strip" viewBox="0 0 ${width} 10" aria-label="the agent whose move was accepted, by iteration">${strip.join("")}</svg>
+    <p class="legend">Accepted moves by agent: ${legend || "none"}</p>`;
 }
 
 // --- the study --------------------------------------------------------------------
@@ -367,6 +392,9 @@ function selectTab(name) {
 
 window.addEventListener("DOMContentLoaded", async () => {
   $("#tab-solve").addEventListener("click", () => selectTab("solve"));
+  $("#messages").addEventListener("toggle", (event) => {
+    if (event.target.open && !$("#figure4").src) $("#figure4").src = event.target.dataset.src;
+  });
   $("#tab-study").addEventListener("click", () => selectTab("study"));
   $("#solve-form").addEventListener("submit", runSolve);
   $("#study-form").addEventListener("submit", runStudy);
