@@ -10,6 +10,7 @@ Errors name the CLI's option (``--target``), whichever side the fields came from
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -197,14 +198,8 @@ def _json_value(name: str, kind: str, value: Any) -> Any:
         if not isinstance(value, bool):
             raise InvalidInput(flag, value, "true or false")
         return value
-    if kind.startswith("int"):
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise InvalidInput(flag, value, "a whole number")
-        return value
-    if kind.startswith("float"):
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise InvalidInput(flag, value, "a number")
-        return float(value)
+    if kind.startswith(("int", "float")):
+        return read_number(flag, value, int if kind.startswith("int") else float)
     if isinstance(value, str):
         # As the shell splits it and the CLI joins it: "0 60 0" reads as --config 0 60 0.
         return ",".join(value.replace(",", " ").split()) if name in LIST_FIELDS else value
@@ -219,6 +214,33 @@ def _json_value(name: str, kind: str, value: Any) -> Any:
             return ",".join(repr(v) for v in value)
     expected = "text or a list of numbers" if name in LIST_FIELDS else "text"
     raise InvalidInput(flag, value, expected)
+
+
+class NotANumber(InvalidInput):
+    """A number option's value is not a number of its kind: the CLI's own words for it."""
+
+    def __init__(self, flag: str, value: object, kind: str) -> None:
+        text = value if isinstance(value, str) else json.dumps(value)
+        MMAgentsError.__init__(self, f"Invalid value for {flag!r}: {text!r} is not a valid {kind}.")
+        self.what, self.value = flag, value
+
+
+def read_number(flag: str, value: Any, kind: type[int] | type[float]) -> int | float:
+    """A number option's value, read as the CLI reads its text (``"0.5"`` is 0.5).
+
+    Raises:
+        NotANumber: the value is not a number of that kind (as the CLI words it).
+    """
+    if isinstance(value, str):
+        try:
+            return kind(value)
+        except ValueError:
+            pass
+    elif isinstance(value, int) and not isinstance(value, bool):
+        return kind(value)
+    elif isinstance(value, float) and kind is float:
+        return value
+    raise NotANumber(flag, value, kind.__name__)
 
 
 #: Fields that hold several values; of them, those that hold names (or numbers as names).
@@ -320,6 +342,7 @@ def from_json(kind: type[Request], fields: Any) -> Request:
 
 __all__ = [
     "LIST_FIELDS",
+    "NotANumber",
     "SolveRequest",
     "StudyRequest",
     "from_json",
@@ -328,4 +351,5 @@ __all__ = [
     "parse_footsteps",
     "parse_names",
     "parse_numbers",
+    "read_number",
 ]

@@ -121,6 +121,14 @@ def test_api_solve_on_a_third_party_robot_with_an_added_base(server) -> None:
         ({"task": 3, "ee_frame": "nope"}, ["--task", "3", "--ee-frame", "nope"], "ee_frame"),
         ({"robot": "nope", "task": 3}, ["--robot", "nope", "--task", "3"], "robot"),
         ({"robot": "/dev/zero", "task": 3}, ["--robot", "/dev/zero", "--task", "3"], "robot"),
+        ({"task": "abc"}, ["--task", "abc"], "task"),
+        ({"task": 3, "epsilon": "abc"}, ["--task", "3", "--epsilon", "abc"], "epsilon"),
+        (
+            {"task": 3, "max_iterations": 1.5},
+            ["--task", "3", "--max-iterations", "1.5"],
+            "max_iterations",
+        ),
+        ({"task": 3, "seed": "-1"}, ["--task", "3", "--seed", "-1"], "seed"),
     ],
 )
 def test_api_errors_are_the_cli_lines(server, fields, args, field) -> None:
@@ -138,8 +146,12 @@ def test_api_refuses_what_the_cli_has_no_option_for(server) -> None:
     assert response.status_code == 400
     error = response.json()["error"]
     assert error.startswith("invalid field: 'html'; expected one of: robot, mobile_base,")
-    assert server.solve(task="3").json() == {
-        "error": "invalid --task: '3'; expected a whole number"
+    # Numbers may come as the text the CLI reads ("3", "0.5"), as JSON numbers, not as others.
+    assert without_time(server.solve(task="3", epsilon="0.5").json()) == without_time(
+        server.solve(task=3, epsilon=0.5).json()
+    )
+    assert server.solve(task=[3]).json() == {
+        "error": "Invalid value for '--task': '[3]' is not a valid int."
     }
     assert server.solve(mobile_base="yes").json()["error"].endswith("expected true or false")
     not_json = server.client.post("/api/solve", content="task=3")

@@ -193,3 +193,16 @@ def test_a_urdf_path_with_an_added_base_solves_on_the_page(page) -> None:
     assert base == f"x {b['x_mm']:.3f} mm, y {b['y_mm']:.3f} mm, θ {b['theta_deg']:.3f} deg"
     page.frame_locator("#scene").locator("canvas").first.wait_for(timeout=60_000)
     assert page.problems == []
+
+
+def test_a_bad_number_shows_the_clis_words_beside_its_field(page, server) -> None:
+    runs_before = server.client.get("/api/runs").json()["runs"]
+    page.fill('#solve-form input[name="epsilon"]', "abc")
+    page.click("#run")
+    error = page.locator('.error[data-form="solve"][data-field="epsilon"]')
+    error.wait_for(state="visible", timeout=30_000)
+    cli = run_cli("solve-target", "--task", "3", "--epsilon", "abc")
+    assert cli.returncode == 2
+    assert error.inner_text() == cli.stderr.strip().removeprefix("error: ")
+    assert error.inner_text() == "Invalid value for '--epsilon': 'abc' is not a valid float."
+    assert server.client.get("/api/runs").json()["runs"] == runs_before

@@ -47,7 +47,14 @@ from starlette.staticfiles import StaticFiles
 
 from mmagents import errors
 from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError
-from mmagents.inputs import SolveRequest, StudyRequest, from_json, one_line, parse_numbers
+from mmagents.inputs import (
+    SolveRequest,
+    StudyRequest,
+    from_json,
+    one_line,
+    parse_numbers,
+    read_number,
+)
 from mmagents.solution import Solution
 from mmagents.solve import solve, warn_if_metres
 from mmagents.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
@@ -389,8 +396,8 @@ class App:
     async def study(self, request: Request) -> Response:
         """POST /api/study: start a footstep study (study's options and "workers")."""
         fields = await _json_body(request)
-        processes = fields.pop("workers", 1)
-        if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        processes = read_number("--workers", fields.pop("workers", 1), int)
+        if processes < 1:
             raise InvalidInput("--workers", processes, "a whole number >= 1")
         study_request = from_json(StudyRequest, fields)
         config = await anyio.to_thread.run_sync(_checked_study, study_request)
