@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from mmagents.errors import MMAgentsError
+from mmagents.inputs import SolveRequest
 from mmagents.robot.robot import Robot
 
 #: Finished solves kept for their downloads; the oldest are forgotten first.
@@ -135,20 +136,20 @@ class Robots:
         self._idle: OrderedDict[tuple[Any, ...], list[Robot]] = OrderedDict()
 
     @contextlib.contextmanager
-    def use(self, name: str, mobile_base: bool, ee_frame: str | None) -> Iterator[Robot]:
-        """The robot ``name`` (bundled, or a URDF path, read as untrusted), lent in the block.
+    def use(self, request: SolveRequest) -> Iterator[Robot]:
+        """The robot ``request`` names, lent in the block (a URDF path is read as untrusted).
 
         A URDF file is loaded again when it changed on disk.
 
         Raises:
             MMAgentsError: the loader's errors (no such robot, a bad URDF, a bad frame).
         """
-        key = (name, mobile_base, ee_frame, _stamp(name))
+        key = (request.robot, request.mobile_base, request.ee_frame, _stamp(request.robot))
         with self._lock:
             idle = self._idle.get(key)
             robot = idle.pop() if idle else None
         if robot is None:
-            robot = Robot.load(name, mobile_base=mobile_base, ee_frame=ee_frame)
+            robot = request.load_robot()
         try:
             yield robot
         finally:
@@ -191,10 +192,6 @@ class Store:
         """The item of id ``key``, or None."""
         with self._lock:
             return self._items.get(key)
-
-    def __len__(self) -> int:
-        with self._lock:
-            return len(self._items)
 
     def keys(self) -> list[str]:
         """The ids kept, oldest first."""

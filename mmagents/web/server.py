@@ -208,7 +208,7 @@ class App:
         return JSONResponse(info)
 
     def _robot_info(self, request: SolveRequest) -> dict[str, Any]:
-        with self.robots.use(request.robot, request.mobile_base, request.ee_frame) as robot:
+        with self.robots.use(request) as robot:
             start = robot.neutral_state()
             chain = {j.name for j in robot.chain_joints}
             joints = [
@@ -249,7 +249,7 @@ class App:
             job.progress = {"iterations": iterations, "f_obj_mm": f_obj_mm}
             job.check()
 
-        with self.robots.use(request.robot, request.mobile_base, request.ee_frame) as robot:
+        with self.robots.use(request) as robot:
             arguments = request.arguments(robot)
             solution = solve(robot, **arguments, progress=progress)  # as solve-target runs it
         target = arguments["target"]
@@ -325,7 +325,7 @@ class App:
                 "run it again with 'trace' on",
                 field="trace",
             )
-        with self.robots.use(req.robot, req.mobile_base, req.ee_frame) as robot:
+        with self.robots.use(req) as robot:
             again = dataclasses.replace(req, trace=True).run(robot)
         same = _timeless(again.summary()) == _timeless(run.summary)
         if not same or again.steps != run.solution.steps:
@@ -344,7 +344,7 @@ class App:
         from mmagents.viz import Viewer
 
         req = run.request
-        with self.robots.use(req.robot, req.mobile_base, req.ee_frame) as robot, _DRAWING_LOCK:
+        with self.robots.use(req) as robot, _DRAWING_LOCK:
             with Viewer(robot) as viewer:
                 viewer.play(run.solution, run.target_mm)
                 return viewer.html()
@@ -367,7 +367,7 @@ class App:
     def _scene(self, req: SolveRequest) -> str:
         from mmagents.viz import Viewer
 
-        with self.robots.use(req.robot, req.mobile_base, req.ee_frame) as robot, _DRAWING_LOCK:
+        with self.robots.use(req) as robot, _DRAWING_LOCK:
             state = robot.state(
                 parse_numbers("--config", req.config, None, "[deg]"),
                 parse_numbers("--base", req.base, 3, "X [mm] Y [mm] THETA [deg]")

@@ -109,8 +109,8 @@ async function loadRobot() {
     `${robot.name}: ${robot.joints.length} actuated joints (${chain.length} on the effector chain), ` +
     `${robot.base ? "a planar base" : "no base"}; effector frame ${robot.ee_frame}; ` +
     `default start: ${joints}.`;
-  $('#solve-form [name="config"]').placeholder = robot.joints.map((j) => fmt(j.default, 1)).join(" ");
   $('#solve-form [name="base"]').disabled = !robot.base;
+  showTask();
   showScene();
 }
 
