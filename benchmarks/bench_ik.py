@@ -33,6 +33,7 @@ from mmagents import Footsteps, Robot, Solution, State, Status, solve, solve_man
 from mmagents.agents.faults import Fault
 from mmagents.baseline import solve_ik
 from mmagents.robots import example_robot_data
+from mmagents.runtimes.messages import BusRuntime
 
 
 @dataclass
@@ -127,9 +128,7 @@ def same_by_messages(
             goal,
             footsteps=footsteps,
             epsilon=eps,
-            round_timeout=30.0,
-            record_trace=True,
-            faults=faults,
+            runtime=BusRuntime(record=True, timeout=30.0, faults=faults),
         )
         if not _same(lean, slow):
             raise AssertionError(f"target {number} {goal.tolist()}: the paths differ")

@@ -27,8 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents import Footsteps, Robot, State, paper_task, solve
-from mmagents.agents.bus import LocalBus
-from mmagents.agents.factory import spawn_agents
+from mmagents.agents.team import TeamPlan, spawn
 from mmagents.robot.kinematics import Kinematics
 
 FK_PER_ITERATION = 16
@@ -81,7 +80,7 @@ def decisions_us(robot: Robot, iterations: int) -> float:
     target = tuple(float(v) / 1000 for v in task.target)
     snapshot = Kinematics(robot).snapshot(robot.q(state))
     f_obj = math.dist(snapshot.effector, target)
-    agents = spawn_agents(robot, Footsteps(1, 5, 1), LocalBus()).agents
+    agents = spawn(robot, TeamPlan.of(robot), Footsteps(1, 5, 1)).agents
     started = time.perf_counter()
     for _ in range(iterations):
         for agent in agents:

@@ -82,16 +82,14 @@ def serve(
     served team serves any solve. Solve with: mmagents solve-target --runtime spade --xmpp
     HOST:PORT --remote-agents.
     """
-    from mmagents.agents.bus import LocalBus
-    from mmagents.agents.factory import spawn_agents
-    from mmagents.paper import PAPER_FOOTSTEPS
+    from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
     from mmagents.xmpp.platform import PASSWORD_VARIABLE
     from mmagents.xmpp.runtime import serve as serve_agents
     from mmagents.xmpp.server import check_reachable
 
     model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
-    names = [a.name for a in spawn_agents(model, PAPER_FOOTSTEPS, LocalBus()).agents]
+    names = TeamPlan.of(model).names
     unknown = [name for name in agent or () if name not in names]
     if unknown:
         raise InvalidInput("--agent", unknown[0], f"one of: {', '.join(names)}")

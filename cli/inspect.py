@@ -6,9 +6,8 @@ import math
 
 import typer
 
-from mmagents.agents.bus import LocalBus
-from mmagents.agents.factory import spawn_agents
-from mmagents.paper import PAPER_FOOTSTEPS, PAPER_TASKS
+from mmagents.agents.team import TeamPlan
+from mmagents.paper import PAPER_TASKS
 from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
 from mmagents.units import joint_from_si, m_to_mm
@@ -51,9 +50,9 @@ def inspect(
     for passive in model.passive_joints:
         typer.echo(f"  not driven: {passive.name} ({passive.reason}), held at its neutral value")
     typer.echo(f"end-effector frame: {model.ee_frame}")
-    team = spawn_agents(model, PAPER_FOOTSTEPS, LocalBus())
-    names = ", ".join(a.name for a in team.agents)
-    typer.echo(f"agents: supervisor + {len(team.agents)} control agents: {names}")
+    team = TeamPlan.of(model)
+    names = ", ".join(team.names)
+    typer.echo(f"agents: supervisor + {len(team.names)} control agents: {names}")
     if team.idle:
         typer.echo(f"  off the effector chain, no agent: {', '.join(team.idle)}")
     z_min, z_max = z_range(model)

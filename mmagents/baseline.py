@@ -8,7 +8,6 @@ are respected by clamping after each step. Same start, target and epsilon as the
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -18,7 +17,8 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents.agents.breakdown import Breakdown
-from mmagents.errors import InvalidInput
+from mmagents.problem.spec import positive, whole
+from mmagents.restarts import random_start
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import effector_position
 from mmagents.robot.robot import Robot, finite_vector
@@ -79,20 +79,22 @@ def solve_ik(
         The result: reached, iteration_limit, or no_improving_move when a step stops helping.
     """
     started = time.perf_counter()
-    if not (math.isfinite(epsilon) and epsilon > 0):
-        raise InvalidInput("epsilon", epsilon, "a finite number > 0 [mm]")
+    positive("epsilon", epsilon, "[mm]")
     goal = mm_to_m(finite_vector("target", target, size=3))
     start = robot.state(configuration, base)
     model, data, frame = robot.model, robot.model.createData(), robot.ee_frame_id
     active = _active_columns(robot, Breakdown.parse(robot, broken))
     clamp = [(j.idx_q, j.lower, j.upper) for j in robot.joints if j.kind != "continuous"]
-    if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 0:
-        raise InvalidInput("restarts", restarts, "a whole number >= 0")
+    whole("restarts", restarts)
+    whole("seed", seed)
+    movable = [
+        i for i, j in enumerate(robot.joints) if active[robot.model.joints[j.joint_id].idx_v]
+    ]
     rng = np.random.default_rng(seed)
     attempt, total, best = start, 0, None
     for run in range(restarts + 1):
         if run:
-            attempt = _random_state(robot, start, active, rng)
+            attempt = random_start(robot, start, movable, rng)
         status, distance_mm, iterations, f_init, q = _dls(
             model,
             data,
@@ -164,22 +166,6 @@ def _dls(
     if final_distance < epsilon:
         status = Status.REACHED
     return status, final_distance, iterations, f_init, q
-
-
-def _random_state(
-    robot: Robot, start: State, active: np.ndarray, rng: np.random.Generator
-) -> State:
-    """A restart's start: every joint that may move uniform within its limits.
-
-    Continuous joints within +-180 deg; held joints and the base as in ``start`` (as the
-    agents' restarts do).
-    """
-    joints = list(start.joints)
-    for index, joint in enumerate(robot.joints):
-        if active[robot.model.joints[joint.joint_id].idx_v]:
-            lower, upper = max(joint.lower, -math.pi), min(joint.upper, math.pi)
-            joints[index] = float(rng.uniform(lower, upper)) if lower < upper else joint.lower
-    return State(start.base, tuple(joints))
 
 
 def _active_columns(robot: Robot, breakdown: Breakdown) -> np.ndarray:

@@ -1,8 +1,15 @@
-"""The exceptions mmagents raises: one root, each subclass naming the bad value and the choices."""
+"""The exceptions mmagents raises: one root, each subclass naming the bad value and the choices.
+
+Every error of bad input names the field at fault as data (:attr:`MMAgentsError.field`, a
+path such as ``target`` or ``footsteps.joint``), never as an adapter's words: the CLI says
+``--target``, the app its form field. Every one survives pickling (worker processes, Dask)
+with its message and attributes.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 
 def _listing(choices: Iterable[str], limit: int = 40) -> str:
@@ -11,19 +18,33 @@ def _listing(choices: Iterable[str], limit: int = 40) -> str:
     return shown + (f", ... ({len(items) - limit} more)" if len(items) > limit else "")
 
 
+def _rebuilt(kind: type[MMAgentsError], args: tuple[Any, ...], state: dict[str, Any]) -> Any:
+    """An error as it was pickled: its class, message arguments and attributes."""
+    error = kind.__new__(kind)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
+
+
 class MMAgentsError(Exception):
     """Root of every error mmagents raises on bad input.
 
     Attributes:
-        parameter: the name of the API parameter at fault, where one is (the CLI names its
-            option from it); else None.
+        field: the path of the input field at fault, where one is (``target``,
+            ``footsteps.joint``, ``epsilon``); each adapter names it in its own words.
     """
 
-    parameter: str | None = None
+    field: str | None = None
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Subclasses take other arguments than their message: rebuild them from their state.
+        return (_rebuilt, (type(self), self.args, dict(self.__dict__)))
 
 
 class UrdfError(MMAgentsError):
     """A URDF file is missing, malformed, or describes a model Pinocchio cannot build."""
+
+    field = "robot"
 
     def __init__(self, path: str, problem: str) -> None:
         self.path = path
@@ -33,6 +54,8 @@ class UrdfError(MMAgentsError):
 
 class RobotNotFound(MMAgentsError):
     """A robot name is neither bundled nor a path to an existing file."""
+
+    field = "robot"
 
     def __init__(self, name: str, bundled: Iterable[str]) -> None:
         self.name = name
@@ -46,6 +69,8 @@ class RobotNotFound(MMAgentsError):
 class FrameNotFound(MMAgentsError):
     """An end-effector frame name is not a frame of the robot."""
 
+    field = "ee_frame"
+
     def __init__(self, frame: str, robot: str, frames: Iterable[str]) -> None:
         self.frame = frame
         self.frames = tuple(frames)
@@ -57,7 +82,7 @@ class FrameNotFound(MMAgentsError):
 class AmbiguousFrame(MMAgentsError):
     """No end-effector frame was named and several are equally plausible."""
 
-    parameter = "ee_frame"
+    field = "ee_frame"
 
     def __init__(self, robot: str, frames: Iterable[str]) -> None:
         self.frames = tuple(frames)
@@ -70,6 +95,8 @@ class AmbiguousFrame(MMAgentsError):
 class JointNotFound(MMAgentsError):
     """A joint name or 1-based index does not name an actuated joint of the robot."""
 
+    field = "broken"
+
     def __init__(self, joint: str, robot: str, joints: Iterable[str]) -> None:
         self.joint = joint
         self.joints = tuple(joints)
@@ -80,13 +107,68 @@ class JointNotFound(MMAgentsError):
 
 
 class InvalidInput(MMAgentsError):
-    """A numeric input has the wrong length, is not finite, or is out of its valid range."""
+    """An input has the wrong type or length, is not finite, or is out of its valid range.
 
-    def __init__(self, what: str, value: object, expected: str) -> None:
+    Args:
+        what: what the value is, in words (``"footstep policy"``).
+        value: the value given.
+        expected: what is valid instead.
+        field: the field's path (default ``what``).
+    """
+
+    def __init__(self, what: str, value: object, expected: str, field: str | None = None) -> None:
         self.what = what
         self.value = value
-        super().__init__(f"invalid {what}: {value!r}; expected {expected}")
+        self.expected = expected
+        self.field = field or what
+        super().__init__(f"invalid {what}: {_shown(value)}; expected {expected}")
+
+
+def _shown(value: object, limit: int = 120) -> str:
+    """``repr(value)``, cut to ``limit`` characters (a hostile value may be huge)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[: limit - 5]}...{text[-2:]}"
 
 
 class UnitsWarning(UserWarning):
     """An input's numbers look as if they were given in another unit than the one asked."""
+
+
+class PlatformUnreachable(MMAgentsError):
+    """The XMPP server cannot be reached (or the embedded one did not start)."""
+
+    field = "xmpp"
+
+    def __init__(self, address: str, why: str) -> None:
+        super().__init__(f"cannot reach the XMPP server at {address}: {why}")
+        self.address = address
+
+
+class ViewerUnavailable(MMAgentsError):
+    """meshcat is not installed, or its server could not start."""
+
+
+class AppUnavailable(MMAgentsError):
+    """The app's packages (Starlette, uvicorn, meshcat) are not installed."""
+
+
+class AppError(MMAgentsError):
+    """A request the app cannot answer (not a bad value of the solve's own).
+
+    Attributes:
+        status: the HTTP status to answer with.
+    """
+
+    def __init__(self, message: str, status: int = 400, field: str | None = None) -> None:
+        super().__init__(message)
+        self.status = status
+        self.field = field
+
+
+class Busy(MMAgentsError):
+    """The app's page already runs a job."""
+
+    def __init__(self, kind: str) -> None:
+        super().__init__(
+            f"a {kind} is already running on this page; wait for it or cancel it first"
+        )

@@ -80,7 +80,7 @@ OPTION_OF = {"ee_frame": "--ee-frame"}
 
 def one_line(error: MMAgentsError) -> str:
     """The error as the CLI prints it after ``error:`` (and the app answers it)."""
-    option = OPTION_OF.get(error.parameter or "")
+    option = OPTION_OF.get(error.field or "")
     hint = f" with {option}" if option else ""
     return f"{' '.join(str(error).split())}{hint}"
 

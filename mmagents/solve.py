@@ -2,46 +2,60 @@
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from collections import Counter
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mmagents.agents.breakdown import Breakdown
-from mmagents.agents.bus import Bus, LocalBus, ThreadedBus
-from mmagents.agents.factory import spawn_agents
-from mmagents.agents.faults import Fault, FaultyAgent
-from mmagents.agents.protocol import Message
-from mmagents.agents.supervisor import CONVERSATION, Supervisor
+from mmagents.agents.supervisor import Outcome, Supervisor
+from mmagents.agents.team import TeamPlan
 from mmagents.errors import InvalidInput, UnitsWarning
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.problem.spec import (
+    DEFAULT_EPSILON_MM,
+    DEFAULT_MAX_ITERATIONS,
+    DEFAULT_RESTARTS,
+    SolveSpec,
+    footsteps_of,
+    positive,
+)
+from mmagents.restarts import random_start
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
-from mmagents.robot.robot import Robot, finite_vector
+from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
-from mmagents.solution import AgentFailure, Solution, Status, Step
+from mmagents.runtimes.direct import DirectRuntime
+from mmagents.runtimes.messages import BusRuntime
+from mmagents.solution import AgentFailure, Solution, Step
 from mmagents.trace import message_record
-from mmagents.units import MM_PER_M, point_from_si, point_to_si
+from mmagents.units import MM_PER_M, length_from_si, point_from_si
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-    from mmagents.xmpp.platform import Platform
+    from mmagents.agents.protocol import Message
+    from mmagents.runtimes.runtime import Runtime
 
-#: Default stopping threshold on f_Obj [mm].
-DEFAULT_EPSILON_MM = 1.0
-#: Default cap on accepted moves.
-DEFAULT_MAX_ITERATIONS = 20_000
-#: Restarts by footstep policy when none are asked for: the paper's fixed footsteps have
-#: none; exact footsteps, whose solves are short, restart (see benchmarks/bench_suite.py).
-DEFAULT_RESTARTS = {"exact": 8}
+__all__ = [
+    "DEFAULT_EPSILON_MM",
+    "DEFAULT_MAX_ITERATIONS",
+    "DEFAULT_RESTARTS",
+    "RUNTIMES",
+    "Solver",
+    "make_runtime",
+    "solve",
+    "warn_if_metres",
+]
+
 #: Where the agents run: objects in this process, or SPADE agents over XMPP.
 RUNTIMES = ("local", "spade")
+#: Statuses after which a restart may follow.
+_SHORT = ("no_improving_move", "stalled")
 
 
 def solve(
@@ -50,18 +64,16 @@ def solve(
     configuration: ArrayLike | None = None,
     base: ArrayLike | None = None,
     *,
-    footsteps: Footsteps | Iterable[float] = PAPER_FOOTSTEPS,
+    footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
     epsilon: float = DEFAULT_EPSILON_MM,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     broken: Iterable[str | int] | str | None = None,
     record_trace: bool = False,
-    bus: Bus | None = None,
     round_timeout: float | None = None,
-    faults: Mapping[str, Fault] | None = None,
     progress: Callable[[int, float], None] | None = None,
     restarts: int | None = None,
     seed: int = 0,
-    runtime: str = "local",
+    runtime: str | Runtime = "local",
     xmpp: str | None = None,
     remote_agents: bool = False,
     team: str | None = None,
@@ -69,26 +81,26 @@ def solve(
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
 
-    The agents are spawned for this one solve; :class:`Solver` keeps them for many.
+    The agents are spawned for this one solve; :class:`Solver` keeps them for many. The
+    arguments make a :class:`~mmagents.problem.SolveSpec` (:meth:`SolveSpec.from_paper`)
+    and a runtime (:func:`make_runtime`).
 
     Args:
         robot: the robot, e.g. ``Robot.load("robuter_ulm")``.
         target: (x, y, z) [mm] in the world frame.
         configuration: initial joint values [deg] ([mm] for prismatic); default zero.
         base: initial base (x [mm], y [mm], theta [deg]); default the origin.
-        footsteps: a :class:`Footsteps` or a (joint [deg], translation [mm], rotation [deg])
-            triple; default the paper's {1, 5, 1}.
+        footsteps: a :class:`Footsteps`, a (joint [deg], translation [mm], rotation [deg])
+            triple, or a policy's name; default the paper's {1, 5, 1}.
         epsilon: stop when f_Obj < epsilon [mm].
         max_iterations: stop after this many accepted moves, restarts' moves included.
         broken: agents that never move: joint names, 1-based joint indices, "base", or a
             preset name ("none", "joints_3_4", "base").
         record_trace: keep every message in ``Solution.trace``.
-        bus: a message bus to use instead of a fresh one.
         round_timeout: how long the supervisor waits for a round's answers [s]; an agent
             silent for longer is marked failed. Setting it runs the agents on a
-            :class:`ThreadedBus` (one thread each); None (the default) uses the synchronous
-            :class:`LocalBus`, where an agent cannot hang.
-        faults: for tests, agents to make fail (see :mod:`mmagents.agents.faults`).
+            :class:`~mmagents.agents.bus.ThreadedBus` (one thread each); None (the default)
+            runs them in this thread, where an agent cannot hang.
         progress: called after each accepted move with the iterations so far and f_Obj
             [mm] (the CLI draws a progress bar with it).
         restarts: when a solve ends short of epsilon (no improving move, or stalled), start
@@ -99,9 +111,9 @@ def solve(
             ``Solution.initial`` is the best attempt's start; ``iterations`` and ``rounds``
             count every attempt's.
         seed: the restarts' random seed: equal seeds give equal Solutions.
-        runtime: "local" (the agents are objects on a bus in this process) or "spade"
-            (SPADE agents over XMPP: ``pip install 'mmagents[spade]'``; see
-            :mod:`mmagents.xmpp`). With "spade":
+        runtime: "local" (the agents are objects in this process), "spade" (SPADE agents
+            over XMPP: ``pip install 'mmagents[spade]'``; see :mod:`mmagents.xmpp`), or a
+            runtime object (:mod:`mmagents.runtimes`). With "spade":
         xmpp: the XMPP server, "HOST:PORT"; None starts an embedded one on 127.0.0.1 for
             this solve.
         remote_agents: start no Control agent here: call the ones served elsewhere
@@ -118,32 +130,57 @@ def solve(
             :func:`warn_if_metres`).
     """
     started = time.perf_counter()
-    target_m = _target_m(target)
-    platform = None
-    if runtime not in RUNTIMES:
-        raise InvalidInput("runtime", runtime, f"one of: {', '.join(RUNTIMES)}")
-    if runtime == "spade":
-        from mmagents.xmpp.platform import SpadePlatform  # needs the spade extra
-
-        platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
-    try:
-        solver = Solver(
-            robot,
-            footsteps=footsteps,
-            broken=broken,
-            record_trace=record_trace,
-            bus=bus,
-            round_timeout=round_timeout,
-            faults=faults,
-            platform=platform,
+    spec = SolveSpec.from_paper(
+        robot,
+        target,
+        configuration,
+        base,
+        footsteps=footsteps,
+        broken=broken,
+        epsilon=epsilon,
+        max_iterations=max_iterations,
+        restarts=restarts,
+        seed=seed,
+    )
+    if isinstance(runtime, str):
+        runtime = make_runtime(
+            robot, runtime, record_trace, round_timeout, xmpp, remote_agents, team, password
         )
-    except BaseException:
-        if platform is not None:  # the embedded server, the agents' hosts: stop them
-            platform.close()
-        raise
-    with solver:
-        settings = (epsilon, max_iterations, progress, started, restarts, seed)
-        return solver._solve(target_m, configuration, base, *settings)
+    with Solver(robot, footsteps=spec.footsteps, broken=spec.breakdown, runtime=runtime) as solver:
+        return solver.run(spec, progress, started)
+
+
+def make_runtime(
+    robot: Robot,
+    kind: str = "local",
+    record_trace: bool = False,
+    round_timeout: float | None = None,
+    xmpp: str | None = None,
+    remote_agents: bool = False,
+    team: str | None = None,
+    password: str | None = None,
+) -> Runtime:
+    """The runtime :func:`solve`'s arguments of these names ask for.
+
+    "local" without a trace or a round timeout: rounds as direct calls
+    (:class:`~mmagents.runtimes.direct.DirectRuntime`); with either, message by message
+    (:class:`~mmagents.runtimes.messages.BusRuntime`, a thread per agent when timed).
+    "spade": :class:`~mmagents.xmpp.platform.SpadeRuntime`.
+
+    Raises:
+        InvalidInput: an unknown runtime, or a round timeout that is not > 0 [s].
+    """
+    if kind not in RUNTIMES:
+        raise InvalidInput("runtime", kind, f"one of: {', '.join(RUNTIMES)}")
+    if round_timeout is not None:
+        positive("round_timeout", round_timeout, "[s], or None")
+    if kind == "spade":
+        from mmagents.xmpp.platform import SpadeRuntime  # needs the spade extra
+
+        return SpadeRuntime(robot, xmpp, remote_agents, team, password, record_trace, round_timeout)
+    if record_trace or round_timeout is not None:
+        return BusRuntime(record=record_trace, timeout=round_timeout)
+    return DirectRuntime()
 
 
 class Solver:
@@ -156,59 +193,35 @@ class Solver:
         with Solver(robot, footsteps=Footsteps(policy="exact")) as solver:
             solutions = [solver.solve(target) for target in targets]
 
-    Its arguments are :func:`solve`'s of the same names, and hold for every solve; a
-    ``bus`` given is reset (counts, trace) at each solve.
+    Args:
+        robot: the robot.
+        footsteps: as for :func:`solve`.
+        broken: as for :func:`solve`, or a :class:`Breakdown`.
+        runtime: where the agents live (:mod:`mmagents.runtimes`); default rounds as
+            direct calls in this process. The Solver connects it and closes it.
 
     Raises:
-        MMAgentsError: on bad footsteps, breakdown or round timeout.
+        MMAgentsError: on bad footsteps or breakdown.
     """
 
     def __init__(
         self,
         robot: Robot,
         *,
-        footsteps: Footsteps | Iterable[float] = PAPER_FOOTSTEPS,
-        broken: Iterable[str | int] | str | None = None,
-        record_trace: bool = False,
-        bus: Bus | None = None,
-        round_timeout: float | None = None,
-        faults: Mapping[str, Fault] | None = None,
-        platform: Platform | None = None,
+        footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
+        broken: Breakdown | Iterable[str | int] | str | None = None,
+        runtime: Runtime | None = None,
     ) -> None:
-        steps = footsteps if isinstance(footsteps, Footsteps) else Footsteps.of(footsteps)
-        breakdown = Breakdown.parse(robot, broken)
-        if round_timeout is not None and not (
-            isinstance(round_timeout, int | float)
-            and math.isfinite(round_timeout)
-            and round_timeout > 0
-        ):
-            raise InvalidInput("round_timeout", round_timeout, "a finite number > 0 [s], or None")
         self.robot = robot
-        self._footsteps = steps
-        self._round_timeout = round_timeout
-        self._own_bus = bus is None
-        self._platform = platform
-        if platform is not None:
-            if faults or bus is not None:
-                raise InvalidInput(
-                    "runtime", "spade", "no faults or bus of its own (faults are real)"
-                )
-            self._team = spawn_agents(robot, steps, LocalBus(), breakdown)  # names, not agents
-            self._round_timeout = round_timeout or platform.round_timeout
-            self._bus = platform.connect(self._team, record_trace)
-        else:
-            if bus is not None:
-                self._bus = bus
-            elif round_timeout is not None:
-                self._bus = ThreadedBus(record=record_trace)
-            else:
-                self._bus = LocalBus(record=record_trace)
-            self._team = spawn_agents(robot, steps, self._bus, breakdown)
-        self._names = tuple(agent.name for agent in self._team.agents)
-        self._controls = self._team.controls
-        for agent in self._team.agents:
-            if faults and agent.name in faults:
-                FaultyAgent(agent, faults[agent.name], self._bus)
+        self.footsteps = footsteps_of(footsteps)
+        self.breakdown = broken if isinstance(broken, Breakdown) else Breakdown.parse(robot, broken)
+        self.plan = TeamPlan.of(robot, self.breakdown)
+        self.runtime: Runtime = runtime or DirectRuntime()
+        try:
+            self.runtime.connect(robot, self.plan, self.footsteps)
+        except BaseException:
+            self.runtime.close()  # the embedded server, the agents' hosts: stop them
+            raise
         self._kinematics = Kinematics(robot)
         self._z_range = z_range(robot)
 
@@ -219,11 +232,8 @@ class Solver:
         self.close()
 
     def close(self) -> None:
-        """Stop the agents' threads (on a threaded bus) and let go of them."""
-        if self._own_bus:
-            self._bus.close()
-        if self._platform is not None:
-            self._platform.close()
+        """Stop the runtime (its threads, server or hosts) and let go of the agents."""
+        self.runtime.close()
 
     def solve(
         self,
@@ -239,155 +249,160 @@ class Solver:
     ) -> Solution:
         """Drive the effector to ``target``: :func:`solve`'s arguments of the same names."""
         started = time.perf_counter()
-        return self._solve(
-            _target_m(target),
+        spec = self.spec(
+            target,
             configuration,
             base,
-            epsilon,
-            max_iterations,
-            progress,
-            started,
-            restarts,
-            seed,
+            epsilon=epsilon,
+            max_iterations=max_iterations,
+            restarts=restarts,
+            seed=seed,
+        )
+        return self.run(spec, progress, started)
+
+    def spec(
+        self,
+        target: ArrayLike,
+        configuration: ArrayLike | None = None,
+        base: ArrayLike | None = None,
+        **stopping: object,
+    ) -> SolveSpec:
+        """A :class:`SolveSpec` from the paper's units, with this Solver's team."""
+        return SolveSpec.from_paper(
+            self.robot,
+            target,
+            configuration,
+            base,
+            footsteps=self.footsteps,
+            broken=self.breakdown,
+            **stopping,  # type: ignore[arg-type]
         )
 
-    def _solve(
+    def run(
         self,
-        target_m: tuple[float, float, float],
-        configuration: ArrayLike | None,
-        base: ArrayLike | None,
-        epsilon: float,
-        max_iterations: int,
-        progress: Callable[[int, float], None] | None,
-        started: float,
-        restarts: int | None = None,
-        seed: int = 0,
+        spec: SolveSpec,
+        progress: Callable[[int, float], None] | None = None,
+        started: float | None = None,
     ) -> Solution:
-        if not (isinstance(epsilon, int | float) and math.isfinite(epsilon) and epsilon > 0):
-            raise InvalidInput("epsilon", epsilon, "a finite number > 0 [mm]")
-        if (
-            isinstance(max_iterations, bool)
-            or not isinstance(max_iterations, int)
-            or max_iterations < 0
-        ):
-            raise InvalidInput("max_iterations", max_iterations, "a whole number >= 0")
-        if restarts is None:
-            restarts = DEFAULT_RESTARTS.get(self._footsteps.policy, 0)
-        if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 0:
-            raise InvalidInput("restarts", restarts, "a whole number >= 0")
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise InvalidInput("seed", seed, "a whole number >= 0")
-        robot, bus, team = self.robot, self._bus, self._team
-        start = robot.state(configuration, base)
-        start_z = float(robot.effector(start)[2])
-        z_min, z_max = self._z_range
-        heights = (min(z_min, start_z), max(z_max, start_z))
-        warn_if_metres(target_m, heights)
-        on_move = None
-        done_before = [0]  # the earlier attempts' moves: progress counts every attempt's
-        if progress is not None:
-            report = progress
+        """Solve ``spec``, whose footsteps and breakdown must be this Solver's.
 
-            def on_move(moves: int, f_obj: float) -> None:
-                report(done_before[0] + moves, f_obj * MM_PER_M)
+        Args:
+            spec: the problem.
+            progress: called after each accepted move with the iterations so far (every
+                attempt's) and f_Obj [mm].
+            started: when the solve began, as :func:`time.perf_counter` (default now).
 
-        rng: np.random.Generator | None = None  # made when a restart needs it
-        trace: list[Message] = []
-        counts: Counter[str] = Counter()
-        dropped: list[dict[str, str]] = []
-        failures: list[AgentFailure] = []
-        active = self._names
-        best, best_start, iterations, rounds, ran = None, start, 0, 0, 0
-        attempt_start = start
-        while True:
-            bus.reset()
-            team.reset()
-            supervisor = Supervisor(
-                self._kinematics,
-                heights,
-                active,
-                self._controls,
-                bus,
-                self._round_timeout,
-                footsteps=self._footsteps,
-                conversation=getattr(bus, "conversation", CONVERSATION),
+        Raises:
+            InvalidInput: the spec's team is not this Solver's.
+        """
+        started = time.perf_counter() if started is None else started
+        if spec.footsteps != self.footsteps or spec.breakdown != self.breakdown:
+            raise InvalidInput(
+                "spec", spec.footsteps.label(), "the footsteps and breakdown of this Solver"
             )
+        robot, runtime = self.robot, self.runtime
+        start = spec.start
+        start_z = float(robot.effector(start)[2])
+        heights = (min(self._z_range[0], start_z), max(self._z_range[1], start_z))
+        warn_if_metres(spec.target, heights)
+        attempts = _Attempts(progress)
+        active, attempt_start = self.plan.names, start
+        rng: np.random.Generator | None = None  # made when a restart needs it
+        while True:
+            runtime.begin()
+            supervisor = Supervisor(self._kinematics, heights, active, self.plan.controls, runtime)
             # The iteration limit holds for all the attempts together.
             outcome = supervisor.run(
                 attempt_start,
-                target_m,
-                epsilon / MM_PER_M,
-                max_iterations - iterations,
-                on_move,
+                spec.target,
+                spec.epsilon,
+                spec.max_iterations - attempts.iterations,
+                attempts.on_move,
             )
-            trace.extend(getattr(bus, "trace", ()))
-            counts.update(getattr(bus, "counts", {}))
-            dropped.extend(getattr(bus, "dropped", ()))
-            failures.extend(outcome.failures)
-            iterations, rounds = iterations + len(outcome.steps), rounds + outcome.rounds
-            done_before[0] = iterations
-            if best is None or outcome.f_obj < best.f_obj:
-                best, best_start = outcome, attempt_start
+            attempts.add(outcome, attempt_start, runtime)
             if (
-                ran == restarts
-                or iterations >= max_iterations
-                or outcome.status not in (Status.NO_IMPROVING_MOVE, Status.STALLED)
+                attempts.restarts == spec.restarts
+                or attempts.iterations >= spec.max_iterations
+                or outcome.status.value not in _SHORT
             ):
                 break
-            ran += 1
-            failed = {f.agent for f in failures}
+            failed = {f.agent for f in attempts.failures}
             active = tuple(name for name in active if name not in failed)
-            rng = rng or np.random.default_rng(seed)
-            attempt_start = self._random_start(start, rng)
-        effector = point_from_si(robot.effector(best.state).tolist())
+            rng = rng or np.random.default_rng(spec.seed)
+            movable = [i for name, i in self.plan.controls.items() if i is not None]
+            attempt_start = random_start(robot, start, movable, rng)
+            attempts.restarts += 1
+        return self._solution(spec, attempts, heights, started)
+
+    def _solution(
+        self,
+        spec: SolveSpec,
+        attempts: _Attempts,
+        heights: tuple[float, float],
+        started: float,
+    ) -> Solution:
+        robot, best = self.robot, attempts.best
+        assert best is not None
         return Solution(
             status=best.status,
-            f_obj_init_mm=best.f_obj_init * MM_PER_M,
-            f_obj_mm=best.f_obj * MM_PER_M,
-            iterations=iterations,
+            f_obj_init_mm=length_from_si(best.f_obj_init),
+            f_obj_mm=length_from_si(best.f_obj),
+            iterations=attempts.iterations,
             moves=best.moves,
-            effector_mm=effector,
+            effector_mm=point_from_si(robot.effector(best.state).tolist()),
             base=robot.base_paper(best.state),
             configuration=robot.configuration_deg(best.state),
-            initial=best_start,
+            initial=attempts.best_start or spec.start,
             final=best.state,
             trajectory=best.trajectory,
-            steps=tuple(Step(agent, move, f * MM_PER_M) for agent, move, f in best.steps),
-            message_counts={str(k): v for k, v in counts.items() if v},
-            agents=self._names,
-            broken=tuple(sorted(team.broken)),
-            idle=team.idle,
-            z_range_mm=(heights[0] * MM_PER_M, heights[1] * MM_PER_M),
-            epsilon_mm=float(epsilon),
-            failed=tuple(failures),
-            rounds=rounds,
+            steps=tuple(Step(agent, move, length_from_si(f)) for agent, move, f in best.steps),
+            message_counts={k: v for k, v in attempts.counts.items() if v},
+            agents=self.plan.names,
+            broken=tuple(sorted(self.plan.broken)),
+            idle=self.plan.idle,
+            z_range_mm=(length_from_si(heights[0]), length_from_si(heights[1])),
+            epsilon_mm=length_from_si(spec.epsilon),
+            failed=tuple(attempts.failures),
+            rounds=attempts.rounds,
             wall_time_s=time.perf_counter() - started,
             joint_names=robot.joint_names,
             joint_units=tuple(j.unit for j in robot.joints),
-            trace=tuple(message_record(i, m, robot.joints) for i, m in enumerate(trace, 1)),
-            dropped=tuple(dropped),
-            restarts=ran,
+            trace=tuple(
+                message_record(i, m, robot.joints) for i, m in enumerate(attempts.trace, 1)
+            ),
+            dropped=tuple(attempts.dropped),
+            restarts=attempts.restarts,
         )
 
-    def _random_start(self, start: State, rng: np.random.Generator) -> State:
-        """A restart's start: each agent's joint uniform within its limits.
 
-        Continuous joints within +-180 deg; broken and idle joints, and the base, stay where
-        ``start`` has them.
-        """
-        joints = list(start.joints)
-        for index in self._controls.values():
-            if index is None:
-                continue
-            joint = self.robot.joints[index]
-            lower, upper = max(joint.lower, -math.pi), min(joint.upper, math.pi)
-            joints[index] = float(rng.uniform(lower, upper)) if lower < upper else joint.lower
-        return State(start.base, tuple(joints))
+class _Attempts:
+    """What a solve's attempts (the first and its restarts) add up to."""
 
+    def __init__(self, progress: Callable[[int, float], None] | None) -> None:
+        self.iterations = self.rounds = self.restarts = 0
+        self.best: Outcome | None = None
+        self.best_start: State | None = None
+        self.trace: list[Message] = []
+        self.counts: Counter[str] = Counter()
+        self.dropped: list[dict[str, str]] = []
+        self.failures: list[AgentFailure] = []
+        self._progress = progress
+        self.on_move = None if progress is None else self._moved
 
-def _target_m(target: ArrayLike) -> tuple[float, float, float]:
-    """A target (x, y, z) [mm] in metres, checked."""
-    return point_to_si(finite_vector("target", target, size=3).tolist())
+    def _moved(self, moves: int, f_obj: float) -> None:
+        assert self._progress is not None
+        self._progress(self.iterations + moves, length_from_si(f_obj))
+
+    def add(self, outcome: Outcome, start: State, runtime: Runtime) -> None:
+        record = runtime.report()
+        self.trace.extend(record.trace)
+        self.counts.update(record.counts)
+        self.dropped.extend(record.dropped)
+        self.failures.extend(outcome.failures)
+        self.iterations += len(outcome.steps)
+        self.rounds += outcome.rounds
+        if self.best is None or outcome.f_obj < self.best.f_obj:
+            self.best, self.best_start = outcome, start
 
 
 #: A target nearer the robot's base than this fraction of its height range looks like metres.

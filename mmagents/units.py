@@ -18,9 +18,6 @@ if TYPE_CHECKING:
 
 MM_PER_M = 1000.0
 
-#: Unit of a joint value at the edges, by joint kind.
-JOINT_UNITS = {"revolute": "deg", "continuous": "deg", "prismatic": "mm"}
-
 
 def mm_to_m(value_mm: ArrayLike) -> NDArray[np.float64]:
     """Millimetres to metres."""
@@ -30,6 +27,16 @@ def mm_to_m(value_mm: ArrayLike) -> NDArray[np.float64]:
 def m_to_mm(value_m: ArrayLike) -> NDArray[np.float64]:
     """Metres to millimetres."""
     return np.asarray(value_m, dtype=float) * MM_PER_M
+
+
+def length_to_si(value_mm: float) -> float:
+    """A length [mm] in metres."""
+    return value_mm / MM_PER_M
+
+
+def length_from_si(value_m: float) -> float:
+    """A length [m] in millimetres."""
+    return value_m * MM_PER_M
 
 
 def point_to_si(point_mm: Sequence[float]) -> tuple[float, float, float]:
@@ -47,11 +54,6 @@ def point_from_si(point_m: Sequence[float]) -> tuple[float, float, float]:
 def deg_to_rad(value_deg: float) -> float:
     """Degrees to radians."""
     return math.radians(value_deg)
-
-
-def rad_to_deg(value_rad: float) -> float:
-    """Radians to degrees."""
-    return math.degrees(value_rad)
 
 
 def joint_to_si(kind: str, value: float) -> float:
@@ -74,11 +76,6 @@ def base_from_si(base: ArrayLike) -> NDArray[np.float64]:
     """Base situation (x [m], y [m], theta [rad]) to (x [mm], y [mm], theta [deg])."""
     x, y, theta = np.asarray(base, dtype=float)
     return np.array([x * MM_PER_M, y * MM_PER_M, math.degrees(theta)])
-
-
-def joint_unit(kind: str) -> str:
-    """The unit of a joint value at the edges: "deg", or "mm" for a prismatic joint."""
-    return JOINT_UNITS[kind]
 
 
 def labelled_base(base: Sequence[float] | None) -> dict[str, float] | None:

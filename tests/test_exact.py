@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from mmagents import PAPER_TABLE6_ITERATIONS, PAPER_TASKS, Footsteps, Robot, State, Status, solve
-from mmagents.agents.bus import LocalBus
 from mmagents.agents.joint import JointAgent
 from mmagents.agents.mobile_base import MobileBaseAgent
 from mmagents.agents.policy import ExactStep
@@ -93,9 +92,9 @@ def _team_member(robot: Robot, name: str):
     kinematics = Kinematics(robot)
     if name == "base":
         assert robot.base is not None
-        return MobileBaseAgent(robot.base, ExactStep(), ExactStep(), kinematics, LocalBus())
+        return MobileBaseAgent(robot.base, ExactStep(), ExactStep(), kinematics)
     index = robot.joint_names.index(name)
-    return JointAgent(robot.joints[index], index, ExactStep(), kinematics, LocalBus())
+    return JointAgent(robot.joints[index], index, ExactStep(), kinematics)
 
 
 def _within(rng: np.random.Generator, robot: Robot) -> tuple[float, ...]:

@@ -6,11 +6,17 @@ import pytest
 
 from mmagents import InvalidInput, Robot, Status, paper_task, solve
 from mmagents.agents.faults import Fault
+from mmagents.runtimes.messages import BusRuntime
 
 TASK = paper_task(1)
 
 
-def _solve(robot: Robot, **kwargs):
+def _solve(robot: Robot, faults=None, record_trace=False, round_timeout=None, **kwargs):
+    """Task 1; with faults, on a bus whose agents are behind fault injectors."""
+    if faults is None:
+        kwargs.update(record_trace=record_trace, round_timeout=round_timeout)
+    else:
+        kwargs["runtime"] = BusRuntime(record=record_trace, timeout=round_timeout, faults=faults)
     return solve(robot, TASK.target, TASK.configuration, TASK.base, **kwargs)
 
 

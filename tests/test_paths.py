@@ -1,6 +1,6 @@
 """The lean path and the message-by-message path are one method: the same Solution.
 
-Lean: the synchronous LocalBus, no trace, agents sharing the supervisor's DKM pass.
+Lean: rounds as direct calls on the agents (DirectRuntime), no trace, one shared DKM pass.
 Message by message: every agent on a thread of its own (ThreadedBus), every message
 recorded, every agent behind a fault injector (armed for a round never reached).
 """
@@ -15,6 +15,7 @@ import pytest
 from mmagents import PAPER_TASKS, Footsteps, Robot, Solution, State, solve
 from mmagents.agents.faults import Fault
 from mmagents.agents.policy import POLICIES
+from mmagents.runtimes.messages import BusRuntime
 from tests.conftest import THIRD_PARTY, third_party_path
 
 NEVER = 10**9
@@ -28,9 +29,11 @@ def _both(robot: Robot, target, configuration=None, base=None, **options) -> tup
         target,
         configuration,
         base,
-        round_timeout=30.0,
-        record_trace=True,
-        faults={name: Fault("raise", round=NEVER) for name in agents},
+        runtime=BusRuntime(
+            record=True,
+            timeout=30.0,
+            faults={name: Fault("raise", round=NEVER) for name in agents},
+        ),
         **options,
     )
     return lean, slow
@@ -51,6 +54,7 @@ def _assert_same(lean: Solution, slow: Solution) -> None:
         if mine.base is not None:
             np.testing.assert_allclose(mine.base, theirs.base, rtol=0, atol=1e-12)
     assert slow.trace and not lean.trace
+    assert slow.message_counts == lean.message_counts
     assert sum(r["performative"] == "PROPOSE" for r in slow.trace) >= slow.iterations
 
 

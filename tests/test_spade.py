@@ -23,6 +23,7 @@ pytest.importorskip("spade")
 
 from mmagents import PAPER_TASKS, Footsteps, Robot, Solution, paper_task, solve
 from mmagents.agents.faults import Fault
+from mmagents.runtimes.messages import BusRuntime
 from mmagents.xmpp import runtime
 from mmagents.xmpp.server import EmbeddedServer
 from tests.conftest import run_cli
@@ -138,7 +139,8 @@ def test_an_agents_process_killed_or_stopped_mid_solve(robuter: Robot, server, t
     (failure,) = remote.failed
     assert failure.agent == "ulm_joint2" and failure.reason == "no answer within 1.5 s"
     assert failure.round > 40
-    broken_then = solve(*args, faults={"ulm_joint2": Fault("raise", round=failure.round)})
+    faults = {"ulm_joint2": Fault("raise", round=failure.round)}
+    broken_then = solve(*args, runtime=BusRuntime(faults=faults))
     _same(broken_then, remote)
 
 

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from mmagents import Robot, Status
+from mmagents import Footsteps, Robot, Status
 from mmagents.agents.bus import LocalBus
 from mmagents.agents.checks import confirms, malformed
 from mmagents.agents.protocol import Ack, Inform, Message, Performative, Proposal
 from mmagents.agents.supervisor import Supervisor
+from mmagents.agents.team import TeamPlan
 from mmagents.robot.kinematics import Kinematics
+from mmagents.runtimes.messages import BusRuntime
 
 
 def test_refusing_agents_end_the_run_without_a_move(robuter: Robot) -> None:
@@ -21,8 +23,10 @@ def test_refusing_agents_end_the_run_without_a_move(robuter: Robot) -> None:
                 )
             )
 
+    runtime = BusRuntime(bus)
+    runtime.connect(robuter, TeamPlan(()), Footsteps())  # no agent of its own: "a" below
     bus.register("a", refuse)
-    supervisor = Supervisor(Kinematics(robuter), (-10.0, 10.0), ("a",), {"a": 0}, bus)
+    supervisor = Supervisor(Kinematics(robuter), (-10.0, 10.0), ("a",), {"a": 0}, runtime)
     start = robuter.neutral_state()
     outcome = supervisor.run(start, (1.0, 0.0, 0.5), 1e-3, 10)
     assert outcome.status is Status.NO_IMPROVING_MOVE
@@ -34,15 +38,15 @@ def test_checks_catch_what_the_agent_does_not_drive(robuter: Robot) -> None:
     inform = Inform(start, 1.0, robuter.q(start))
     moved_two = start._replace(joints=(0.1, 0.1, 0.0, 0.0, 0.0, 0.0))
     proposal = Proposal("ulm_joint1", "MoveUp", 0.5, moved_two)
-    message = Message(Performative.PROPOSE, "ulm_joint1", "supervisor", "c", 1, proposal)
     assert (
-        malformed(message, inform, 0, robuter.joints)
+        malformed("ulm_joint1", proposal, inform, 0, robuter.joints)
         == "proposed to move what another agent drives"
     )
     good = proposal._replace(state=start.with_joint(0, 0.1))
-    assert malformed(message._replace(content=good), inform, 0, robuter.joints) == ""
-    assert malformed(
-        message._replace(content=good._replace(distance=2.0)), inform, 0, robuter.joints
-    ) == ("proposed a move that does not lower f_Obj")
+    assert malformed("ulm_joint1", good, inform, 0, robuter.joints) == ""
+    assert malformed("ulm_joint2", good, inform, 0, robuter.joints).startswith("malformed")
+    assert malformed("ulm_joint1", good._replace(distance=2.0), inform, 0, robuter.joints) == (
+        "proposed a move that does not lower f_Obj"
+    )
     assert confirms(good, 0.5) and not confirms(good, 0.5 + 1e-6)
     assert Ack("MoveUp", start).state == start

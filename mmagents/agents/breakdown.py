@@ -18,8 +18,10 @@ class Breakdown:
     base: bool = False
 
     @classmethod
-    def parse(cls, robot: Robot, broken: Iterable[str | int] | str | None) -> Breakdown:
+    def parse(cls, robot: Robot, broken: Breakdown | Iterable[str | int] | str | None) -> Breakdown:
         """Resolve joint names, 1-based joint indices, "base", or a preset name.
+
+        A :class:`Breakdown` is taken as it is.
 
         Raises:
             JointNotFound: an item names no actuated joint of the robot.
@@ -27,6 +29,8 @@ class Breakdown:
         """
         if broken is None:
             return cls()
+        if isinstance(broken, Breakdown):
+            return broken
         if isinstance(broken, str):
             items: tuple[str | int, ...] = BREAKDOWN_PRESETS.get(broken, (broken,))
         else:

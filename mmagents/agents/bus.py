@@ -28,12 +28,27 @@ from typing import Protocol
 from mmagents.agents.protocol import Message, Performative
 
 Handler = Callable[[Message], None]
+#: The conversation id of a solve's messages on an in-process bus.
+CONVERSATION = "cnp-1"
 
 
 class Bus(Protocol):
-    """The interface agents and the supervisor see."""
+    """The interface agents and the supervisor's runtime see.
+
+    Attributes:
+        errors: receivers whose handler raised (or that do not exist), with a description.
+        conversation: the conversation id of this solve's messages.
+        trace: every message sent (and, over a network, received), when recording.
+        counts: messages by performative, each receiver of a message counted once.
+        dropped: messages that reached the supervisor but were not of this solve, each as
+            ``{"sender", "performative", "conversation_id", "reason"}``.
+    """
 
     errors: dict[str, str]
+    conversation: str
+    trace: list[Message]
+    counts: Counter[str]
+    dropped: list[dict[str, str]]
 
     def register(self, name: str, handler: Handler, mailbox: bool = False) -> None:
         """Deliver messages addressed to ``name`` to ``handler``.
@@ -60,12 +75,20 @@ class Bus(Protocol):
         ...
 
 
-class _Recorder:
+class Recorder:
+    """What every bus keeps: its receivers, the counts, the trace and the errors.
+
+    Args:
+        record: keep every message, in the order sent, in :attr:`trace`.
+    """
+
     def __init__(self, record: bool) -> None:
         self.record = record
+        self.conversation = CONVERSATION
         self.trace: list[Message] = []
         self.counts: Counter[str] = Counter({p: 0 for p in Performative})
         self.errors: dict[str, str] = {}
+        self.dropped: list[dict[str, str]] = []
         self._handlers: dict[str, Handler] = {}
         self._mailboxes: dict[str, Handler] = {}
 
@@ -82,6 +105,7 @@ class _Recorder:
         self.trace.clear()
         self.counts = Counter({p: 0 for p in Performative})
         self.errors.clear()
+        self.dropped.clear()
 
     def _note(self, message: Message) -> None:
         receiver = message.receiver
@@ -107,7 +131,7 @@ class _Recorder:
             self.errors[receiver] = f"{type(exc).__name__}: {exc}"
 
 
-class LocalBus(_Recorder):
+class LocalBus(Recorder):
     """In-process, synchronous delivery in first-in, first-out order.
 
     Args:
@@ -154,7 +178,7 @@ class LocalBus(_Recorder):
         self._handlers.clear()
 
 
-class ThreadedBus(_Recorder):
+class ThreadedBus(Recorder):
     """One thread per receiver: a hanging agent blocks only itself.
 
     Messages to one receiver keep their order; across receivers the trace's order may vary

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from mmagents.agents.protocol import Inform, Message, Proposal
+from mmagents.agents.protocol import Inform, Proposal
 from mmagents.robot.joints import JointInfo, State
 
 #: How far a proposal's f_Obj may differ from the supervisor's own DKM, relative to (1 + f_Obj).
@@ -19,18 +19,19 @@ DKM_TOLERANCE = 1e-9
 
 
 def malformed(
-    message: Message, inform: Inform, own: int | None, joints: Sequence[JointInfo]
+    sender: str, proposal: object, inform: Inform, own: int | None, joints: Sequence[JointInfo]
 ) -> str:
-    """Why a PROPOSE is malformed, or "" when it is well formed.
+    """Why a PROPOSE's content is malformed, or "" when it is well formed.
 
     Args:
-        message: the PROPOSE.
+        sender: who sent it.
+        proposal: the PROPOSE's content, as received.
         inform: this round's INFORM, whose state the proposal must start from.
         own: what the sender drives: its joint's index in the state, or None for the base.
         joints: the robot's actuated joints (their limits).
     """
-    proposal, state = message.content, inform.state
-    if not isinstance(proposal, Proposal) or proposal.agent != message.sender:
+    state = inform.state
+    if not isinstance(proposal, Proposal) or proposal.agent != sender:
         return f"malformed PROPOSE content: {proposal!r:.80}"
     distance = proposal.distance
     if not (isinstance(distance, float) and math.isfinite(distance)):

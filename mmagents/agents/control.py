@@ -38,7 +38,8 @@ class ControlAgent(ABC):
 
     It knows only what messages told it: the state and f_Obj from the last INFORM, the
     target from the CFP. It answers each round with PROPOSE (its best improving virtual
-    move) or REFUSE, and on ACCEPT_PROPOSAL executes the move and sends ACK.
+    move) or REFUSE, and on ACCEPT_PROPOSAL executes the move and sends ACK. A runtime
+    that delivers the round as calls asks the same of :meth:`decide` and :meth:`execute`.
 
     Its moves are judged from one DKM pass of the round's state (a :class:`Snapshot`): the
     one an in-process INFORM carries (computed once by the supervisor and shared read-only,
@@ -48,14 +49,35 @@ class ControlAgent(ABC):
     #: Whether the agent's footsteps are the exact policy (each subclass sets it).
     exact: bool
 
-    def __init__(self, name: str, kinematics: Kinematics, bus: Bus) -> None:
+    def __init__(self, name: str, kinematics: Kinematics) -> None:
         self.name = name
         self._kinematics = kinematics
-        self._bus = bus
+        self._bus: Bus | None = None
         self._inform: Inform | None = None
         self._target: Target | None = None
         self._proposal: Proposal | None = None
-        bus.register(name, self.receive)
+
+    def attach(self, bus: Bus) -> None:
+        """Take messages from ``bus`` and answer on it (the message-by-message runtimes)."""
+        self._bus = bus
+        bus.register(self.name, self.receive)
+
+    def decide(self, inform: Inform, target: Target) -> Proposal | None:
+        """This round's answer to the INFORM and CFP contents: a proposal, or None (REFUSE).
+
+        The agent keeps its proposal until it is accepted (:meth:`execute`) or the next round.
+        """
+        snapshot = inform.snapshot or self._kinematics.snapshot(inform.q)
+        self._proposal = proposal = self.best_move(inform.state, inform.f_obj, target, snapshot)
+        return proposal
+
+    def execute(self) -> Ack | None:
+        """ACCEPT_PROPOSAL: execute the kept proposal; the ACK content, None without one."""
+        proposal = self._proposal
+        if proposal is None:
+            return None
+        self.accepted(proposal)
+        return new(Ack, (proposal.move, proposal.state))
 
     def best_move(
         self, state: State, f_obj: float, target: Target, snapshot: Snapshot
@@ -132,10 +154,9 @@ class ControlAgent(ABC):
             self._answer(message, self._inform, target)
 
     def _on_accept(self, message: Message) -> None:
-        proposal = self._proposal
-        if proposal is not None:
-            self.accepted(proposal)
-            self._reply(message, ACK, Ack(proposal.move, proposal.state))
+        ack = self.execute()
+        if ack is not None:
+            self._reply(message, ACK, ack)
 
     def _on_reject(self, message: Message) -> None:
         self._proposal = None
@@ -146,13 +167,13 @@ class ControlAgent(ABC):
 
     def _answer(self, message: Message, inform: Inform, target: Target) -> None:
         """PROPOSE the best move from the INFORM's state, or REFUSE."""
-        snapshot = inform.snapshot or self._kinematics.snapshot(inform.q)
-        self._proposal = proposal = self.best_move(inform.state, inform.f_obj, target, snapshot)
+        proposal = self.decide(inform, target)
         self._reply(message, REFUSE if proposal is None else PROPOSE, proposal)
 
     def _reply(
         self, message: Message, performative: Performative, content: Ack | Proposal | None
     ) -> None:
+        assert self._bus is not None, "attach() the agent to a bus first"
         self._bus.send(
             new(
                 Message,

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from mmagents.agents.bus import Bus
 from mmagents.agents.control import Columns, ControlAgent, Offset
 from mmagents.agents.policy import ExactStep, StepPolicy, parabola_vertex
 from mmagents.agents.protocol import Proposal, new
@@ -22,13 +21,12 @@ class JointAgent(ControlAgent):
         index: the joint's place in the state's joint values (0-based).
         footstep: its Joint footstep policy, in [rad] ([m] for a prismatic joint).
         kinematics: its own DKM evaluator.
-        bus: where its messages go.
     """
 
     def __init__(
-        self, joint: JointInfo, index: int, footstep: StepPolicy, kinematics: Kinematics, bus: Bus
+        self, joint: JointInfo, index: int, footstep: StepPolicy, kinematics: Kinematics
     ) -> None:
-        super().__init__(joint.name, kinematics, bus)
+        super().__init__(joint.name, kinematics)
         self.joint = joint
         self.index = index
         self.footstep = footstep

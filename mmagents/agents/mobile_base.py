@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from math import cos, sin
 
-from mmagents.agents.bus import Bus
 from mmagents.agents.control import Columns, ControlAgent, Offset
 from mmagents.agents.policy import StepPolicy, parabola_vertex
 from mmagents.agents.protocol import Proposal
@@ -31,7 +30,6 @@ class MobileBaseAgent(ControlAgent):
         rotation: Base rotation footstep policy [rad]; TurnLeft is counter-clockwise seen
             from above.
         kinematics: its own DKM evaluator.
-        bus: where its messages go.
     """
 
     def __init__(
@@ -40,9 +38,8 @@ class MobileBaseAgent(ControlAgent):
         translation: StepPolicy,
         rotation: StepPolicy,
         kinematics: Kinematics,
-        bus: Bus,
     ) -> None:
-        super().__init__(BASE_AGENT, kinematics, bus)
+        super().__init__(BASE_AGENT, kinematics)
         self.base = base
         self._drive, self._turn = base.idx_v, base.idx_v + 2  # (drive, slide, turn) columns
         self.translation = translation

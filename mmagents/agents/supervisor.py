@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 import operator
-import queue
-import time
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -13,18 +11,8 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from mmagents.agents.bus import Bus
 from mmagents.agents.checks import confirms, malformed
-from mmagents.agents.protocol import (
-    Ack,
-    CallForProposal,
-    Failure,
-    Inform,
-    Message,
-    Performative,
-    Proposal,
-    new,
-)
+from mmagents.agents.protocol import Ack, Inform, Proposal, new
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, set_base, set_joint
 from mmagents.solution import AgentFailure, Status
@@ -32,13 +20,9 @@ from mmagents.solution import AgentFailure, Status
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from mmagents.footsteps import Footsteps
+    from mmagents.runtimes.runtime import Failures, Runtime
 
 SUPERVISOR = "supervisor"
-INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE
-REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
-ACCEPT, REJECT = Performative.ACCEPT_PROPOSAL, Performative.REJECT_PROPOSAL
-CONVERSATION = "cnp-1"
 #: A solve stalls, and ends, when its last STALL_WINDOW accepted moves together lowered f_Obj
 #: by less than STALL_GAIN [m] (0.01 mm): a base crawling back and forth a hair at a time.
 #: On the paper's tasks the least gain over any 100 moves is 18 mm ({1, 5, 1} and {1, 1, 1},
@@ -88,11 +72,7 @@ class Supervisor:
         z_range: the reachable heights (z_min, z_max) [m].
         agents: names of the active Control agents, in tie-break order.
         controls: what each agent drives: its joint's index in the state, or None for the base.
-        bus: the message bus the agents are registered on.
-        timeout: how long to wait for the answers of a round [s]; None waits for the bus to
-            deliver (right for :class:`~mmagents.agents.bus.LocalBus`, which cannot hang).
-        footsteps: the solve's footsteps, sent with the CFP (for agents served apart).
-        conversation: the conversation id of every message of this solve.
+        runtime: how the rounds reach the agents (connected to them).
     """
 
     def __init__(
@@ -101,10 +81,7 @@ class Supervisor:
         z_range: tuple[float, float],
         agents: tuple[str, ...],
         controls: Mapping[str, int | None],
-        bus: Bus,
-        timeout: float | None = None,
-        footsteps: Footsteps | None = None,
-        conversation: str = CONVERSATION,
+        runtime: Runtime,
     ) -> None:
         self.name = SUPERVISOR
         self._kinematics = kinematics
@@ -113,13 +90,8 @@ class Supervisor:
         self._z_range = z_range
         self._active = list(agents)
         self._controls = dict(controls)
-        self._bus = bus
-        self._timeout = timeout
-        self._footsteps = footsteps
-        self._conversation = conversation
-        self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
+        self._runtime = runtime
         self._failures: list[AgentFailure] = []
-        bus.register(self.name, self._inbox.put, mailbox=True)
 
     def run(
         self,
@@ -205,32 +177,26 @@ class Supervisor:
         self, number: int, inform: Inform, target: tuple[float, float, float]
     ) -> RoundResult:
         """One round: INFORM (and CFP), collect, accept the best verified proposal, ACK."""
-        send, name, conversation = self._bus.send, self.name, self._conversation
-        active = tuple(self._active)
-        send(new(Message, (INFORM, name, active, conversation, number, inform)))
-        if number == 1:
-            cfp = CallForProposal(target, self._footsteps)
-            send(Message(CFP, name, active, conversation, number, cfp))
+        runtime = self._runtime
+        answers, failures = runtime.call(number, inform, target, tuple(self._active))
+        self._fail_all(failures, number)
         proposals = []
         controls, joints = self._controls, self._joints
-        for message in self._collect(number, (PROPOSE, REFUSE), active):
-            if message.performative is PROPOSE:
-                problem = malformed(message, inform, controls.get(message.sender), joints)
+        for agent, proposal in answers:
+            if proposal is not None:
+                problem = malformed(agent, proposal, inform, controls.get(agent), joints)
                 if problem:
-                    self._fail(message.sender, number, problem)
+                    self._fail(agent, number, problem)
                 else:
-                    proposals.append(message.content)
+                    proposals.append(proposal)
         verified = self._verified_best(proposals, inform, number, target)  # type: ignore[arg-type]
         if verified is None:
             return RoundResult(None)
         best, after = verified
         winner = best.agent
-        send(new(Message, (ACCEPT, name, winner, conversation, number, None)))
         losers = tuple(agent for agent in self._active if agent != winner)
-        if losers:
-            send(new(Message, (REJECT, name, losers, conversation, number, None)))
-        acks = self._collect(number, (ACK,), (winner,))
-        ack = acks[0].content if acks else None
+        ack, failures = runtime.award(number, winner, losers)
+        self._fail_all(failures, number)
         if winner not in self._active:
             return RoundResult(None, retry=True)
         if not (isinstance(ack, Ack) and ack.state == best.state):
@@ -281,50 +247,16 @@ class Supervisor:
         moved.flags.writeable = False
         return moved
 
-    def _collect(
-        self, number: int, expected: tuple[Performative, ...], waiting: tuple[str, ...]
-    ) -> list[Message]:
-        """The answers of this round from ``waiting``, in their order; the silent are failed."""
-        self._bus.deliver()
-        inbox, timeout = self._inbox, self._timeout
-        deadline = None if timeout is None else time.monotonic() + timeout
-        asked = set(waiting)
-        answers: dict[str, Message] = {}
-        while len(answers) < len(asked):
-            try:
-                if deadline is None:
-                    message = inbox.get_nowait()
-                else:
-                    message = inbox.get(timeout=max(0.0, deadline - time.monotonic()))
-            except queue.Empty:
-                break
-            sender = message.sender
-            if message.round != number or sender not in asked or sender in answers:
-                continue  # late, unasked or repeated: ignored
-            if message.performative not in expected:
-                wanted = " or ".join(p.value for p in expected)
-                self._fail(
-                    sender, number, f"answered {message.performative.value}, expected {wanted}"
-                )
-                asked.discard(sender)
-                continue
-            answers[sender] = message
-        if len(answers) < len(waiting):
-            for agent in waiting:
-                if agent not in answers and agent in self._active:
-                    error = self._bus.errors.pop(agent, None)
-                    waited = "" if timeout is None else f" within {timeout:g} s"
-                    reason = f"raised {error}" if error else f"no answer{waited}"
-                    self._fail(agent, number, reason)
-        return [answers[a] for a in waiting if a in answers]
+    def _fail_all(self, failures: Failures, number: int) -> None:
+        for agent, reason in failures:
+            self._fail(agent, number, reason)
 
     def _fail(self, agent: str, number: int, reason: str) -> None:
         if agent not in self._active:
             return
         self._active.remove(agent)
         self._failures.append(AgentFailure(agent, number, reason))
-        failure = Failure(reason)
-        self._bus.send(Message(FAILURE, self.name, agent, self._conversation, number, failure))
+        self._runtime.fail(agent, number, reason)
 
 
 #: A proposal's f_Obj, as a sort key.

@@ -344,6 +344,7 @@ def _within_limits(joint: JointInfo, value: float, given: float) -> float:
         f"configuration value for {joint.name}",
         given,
         f"within its limits [{lower:g}, {upper:g}] {joint.unit}",
+        field="configuration",
     )
 
 
@@ -357,6 +358,9 @@ def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDAr
     Raises:
         InvalidInput: naming ``what``, for non-numbers, a wrong length, NaN or inf.
     """
+    numbers = f"a sequence of {size} numbers" if size else "a sequence of numbers"
+    if values is None or isinstance(values, str | bytes | int | float | dict):
+        raise InvalidInput(what, values, numbers)
     items = values
     if isinstance(values, np.ndarray) and values.ndim == 1 and values.dtype.kind == "f":
         items = values.tolist()
@@ -369,7 +373,7 @@ def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDAr
     try:
         vector = np.asarray(values, dtype=float).reshape(-1)
     except (TypeError, ValueError):
-        raise InvalidInput(what, values, "a sequence of numbers") from None
+        raise InvalidInput(what, values, numbers) from None
     if size is not None and vector.shape != (size,):
         raise InvalidInput(what, vector.tolist(), f"{size} values")
     if not np.all(np.isfinite(vector)):

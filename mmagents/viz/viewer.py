@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from mmagents.errors import MMAgentsError
+from mmagents.errors import ViewerUnavailable
 from mmagents.files import atomic_write
 from mmagents.robot.joints import State
 from mmagents.robot.robot import Robot
@@ -34,10 +34,6 @@ INSTALL_HINT = "pip install 'mmagents[viz]'"
 #: Most frames an animation gets; longer solves are subsampled evenly.
 MAX_FRAMES = 300
 LOCALHOST = "127.0.0.1"
-
-
-class ViewerUnavailable(MMAgentsError):
-    """meshcat is not installed, or its server could not start."""
 
 
 def _meshcat() -> Any:

@@ -14,15 +14,11 @@ import errno
 import socket
 from collections.abc import Callable
 
-from mmagents.errors import InvalidInput, MMAgentsError
+from mmagents.errors import AppUnavailable, InvalidInput
 
 #: The only address the app listens on.
 HOST = "127.0.0.1"
 INSTALL_HINT = "pip install 'mmagents[app]'"
-
-
-class AppUnavailable(MMAgentsError):
-    """The app's packages (Starlette, uvicorn, meshcat) are not installed."""
 
 
 def bind(port: int) -> socket.socket:

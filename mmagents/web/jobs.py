@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mmagents.errors import MMAgentsError
+from mmagents.errors import Busy
 from mmagents.inputs import SolveRequest
 from mmagents.robot.robot import Robot
 
@@ -30,15 +30,6 @@ IDLE_PER_ROBOT = 2
 
 class Cancelled(Exception):
     """The page asked its job to stop."""
-
-
-class Busy(MMAgentsError):
-    """The page already runs a job."""
-
-    def __init__(self, kind: str) -> None:
-        super().__init__(
-            f"a {kind} is already running on this page; wait for it or cancel it first"
-        )
 
 
 @dataclass

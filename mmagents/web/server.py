@@ -46,7 +46,7 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from mmagents import errors
-from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError
+from mmagents.errors import AmbiguousFrame, AppError, InvalidInput, MMAgentsError
 from mmagents.inputs import (
     SolveRequest,
     StudyRequest,
@@ -76,15 +76,6 @@ FIELD_OF = {
     "footstep policy": "footsteps",
     "fuzzy footsteps": "footsteps",
 }
-
-
-class AppError(MMAgentsError):
-    """A request the app cannot answer (not a bad value of the solve's own)."""
-
-    def __init__(self, message: str, status: int = 400, field: str | None = None) -> None:
-        super().__init__(message)
-        self.status = status
-        self.field = field
 
 
 def field_of(error: MMAgentsError) -> str | None:

@@ -5,35 +5,22 @@ from __future__ import annotations
 import importlib.util
 import os
 import uuid
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 from mmagents.errors import InvalidInput
+from mmagents.runtimes.messages import BusRuntime
 from mmagents.xmpp.runtime import AgentHost, XmppBus, agent_jid
 from mmagents.xmpp.server import EmbeddedServer, check_reachable, parse_address
 
 if TYPE_CHECKING:
-    from mmagents.agents.bus import Bus
-    from mmagents.agents.factory import Team
+    from mmagents.agents.team import TeamPlan
+    from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
 
 #: The environment variable holding the accounts' password on a server given by address.
 PASSWORD_VARIABLE = "MMAGENTS_XMPP_PASSWORD"
 #: How long the supervisor waits for a round's answers on the platform, by default [s].
 ROUND_TIMEOUT_S = 10.0
-
-
-class Platform(Protocol):
-    """What a :class:`~mmagents.Solver` asks of an agent platform."""
-
-    round_timeout: float
-
-    def connect(self, team: Team, record: bool) -> Bus:
-        """The supervisor's bus to ``team``'s agents (started here, or served elsewhere)."""
-        ...
-
-    def close(self) -> None:
-        """Stop what this platform started."""
-        ...
 
 
 class SpadePlatform:
@@ -92,18 +79,18 @@ class SpadePlatform:
         self.remote = remote_agents
         self.team = team or robot.name
 
-    def connect(self, team: Team, record: bool) -> Bus:
-        """Start the team's hosts here (unless remote) and the supervisor's bus."""
+    def connect(self, plan: TeamPlan, record: bool) -> XmppBus:
+        """Start the plan's hosts here (unless remote) and the supervisor's bus."""
         conversation = uuid.uuid4().hex[:16]
         host, _ = parse_address(self.address)
         name = self.team if self.remote else f"{self.team}.{conversation}"
         try:
             if not self.remote:
-                for agent in team.agents:
+                for agent in plan.names:
                     self._hosts.append(
-                        AgentHost(self.robot, agent.name, self.address, self.password, name)
+                        AgentHost(self.robot, agent, self.address, self.password, name)
                     )
-            jids = {agent.name: agent_jid(name, agent.name, host) for agent in team.agents}
+            jids = {agent: agent_jid(name, agent, host) for agent in plan.names}
             return XmppBus(self.address, self.password, conversation, jids, record)
         except BaseException:
             self.close()
@@ -117,3 +104,45 @@ class SpadePlatform:
         if self._server is not None:
             self._server.stop()
             self._server = None
+
+
+class SpadeRuntime(BusRuntime):
+    """The rounds message by message over XMPP, the agents SPADE agents (:class:`SpadePlatform`).
+
+    Args:
+        robot, xmpp, remote_agents, team, password: as for :class:`SpadePlatform`.
+        record: keep every message sent and received in the trace.
+        timeout: how long the supervisor waits for a round's answers [s]; default
+            :data:`ROUND_TIMEOUT_S`.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        xmpp: str | None = None,
+        remote_agents: bool = False,
+        team: str | None = None,
+        password: str | None = None,
+        record: bool = False,
+        timeout: float | None = None,
+    ) -> None:
+        self.platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
+        self._record = record
+        self.timeout = timeout or ROUND_TIMEOUT_S
+        self._bus: XmppBus | None = None
+
+    def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
+        """Start (or find) the plan's agents on the platform, and the supervisor's bus."""
+        self._bus = self.platform.connect(plan, self._record)
+        BusRuntime.__init__(self, self._bus, timeout=self.timeout, spawn_agents=False)
+        self._own_bus = True
+        super().connect(robot, plan, footsteps)
+
+    def close(self) -> None:
+        """Log the supervisor and every agent out; stop the embedded server."""
+        try:
+            if self._bus is not None:
+                super().close()
+        finally:
+            self._bus = None
+            self.platform.close()

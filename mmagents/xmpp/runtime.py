@@ -25,10 +25,10 @@ from collections import OrderedDict
 from collections.abc import Callable, Collection
 from typing import TYPE_CHECKING, Any
 
-from mmagents.agents.bus import Handler, LocalBus, _Recorder
-from mmagents.agents.factory import spawn_agents
+from mmagents.agents.bus import Handler, Recorder
 from mmagents.agents.protocol import CallForProposal, Message, Performative
 from mmagents.agents.supervisor import SUPERVISOR
+from mmagents.agents.team import TeamPlan, spawn
 from mmagents.paper import PAPER_FOOTSTEPS
 from mmagents.xmpp import codec
 from mmagents.xmpp.server import PlatformUnreachable, parse_address
@@ -137,7 +137,7 @@ async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[
     raise PlatformUnreachable(f"{jid.partition('@')[2]}:{port}", f"{jid}: {why}")
 
 
-class XmppBus(_Recorder):
+class XmppBus(Recorder):
     """The supervisor's bus over XMPP: what it sends goes to agents' JIDs; answers come back.
 
     Only messages of this conversation from the agents it calls reach the supervisor;
@@ -165,7 +165,6 @@ class XmppBus(_Recorder):
         self._jids = dict(jids)
         self._names = {jid: name for name, jid in jids.items()}
         self._lock = threading.Lock()
-        self.dropped: list[dict[str, str]] = []
         self._mailbox: Handler | None = None
         jid = f"supervisor.{jid_name(conversation)}@{host}"
         self._peer = _run(_start_peer(jid, password, port, self._arrived))
@@ -196,7 +195,6 @@ class XmppBus(_Recorder):
         with self._lock:
             super().reset()
             self.conversation = uuid.uuid4().hex[:16]
-            self.dropped.clear()
 
     def close(self) -> None:
         """Log the supervisor out."""
@@ -249,6 +247,7 @@ class AgentHost:
     ) -> None:
         host, port = parse_address(address)
         self.robot, self.agent = robot, agent
+        self._plan = TeamPlan.of(robot, only={agent})
         self.jid = agent_jid(team or robot.name, agent, host)
         self._agents: OrderedDict[str, tuple[ControlAgent, _HostBus]] = OrderedDict()
         self._waiting: OrderedDict[str, list[Message]] = OrderedDict()
@@ -273,12 +272,14 @@ class AgentHost:
             assert isinstance(content, CallForProposal)
             bus = _HostBus(self._peer, str(received.sender.bare))
             footsteps = content.footsteps or PAPER_FOOTSTEPS
-            team = spawn_agents(self.robot, footsteps, bus, only={self.agent})
+            team = spawn(self.robot, self._plan, footsteps)
             if not team.agents:
                 return  # not an agent of this robot's effector chain
-            self._remember(self._agents, conversation, (team.agents[0], bus))
+            agent = team.agents[0]
+            agent.attach(bus)
+            self._remember(self._agents, conversation, (agent, bus))
             for earlier in self._waiting.pop(conversation, []):
-                team.agents[0].receive(earlier)
+                agent.receive(earlier)
         control, _ = self._agents[conversation]
         control.receive(message)
 
@@ -290,7 +291,7 @@ class AgentHost:
         return value
 
 
-class _HostBus(_Recorder):
+class _HostBus(Recorder):
     """A hosted agent's bus: its answers go to the supervisor that called it."""
 
     def __init__(self, peer: Any, supervisor: str) -> None:
@@ -319,7 +320,7 @@ def serve(
 
     ``ready``, if given, is told the JIDs once every agent is logged in.
     """
-    names = agents or [a.name for a in spawn_agents(robot, PAPER_FOOTSTEPS, LocalBus()).agents]
+    names = agents or TeamPlan.of(robot).names
     hosts = [AgentHost(robot, name, address, password, team) for name in names]
     try:
         if ready is not None:

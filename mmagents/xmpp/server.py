@@ -20,22 +20,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from mmagents.errors import MMAgentsError
+from mmagents.errors import PlatformUnreachable
 
 #: How long the embedded server may take to start [s].
 START_TIMEOUT_S = 30.0
 #: The module the server process runs.
 SERVER_MODULE = "mmagents.xmpp._server"
-
-
-class PlatformUnreachable(MMAgentsError):
-    """The XMPP server cannot be reached (or the embedded one did not start)."""
-
-    parameter = "xmpp"
-
-    def __init__(self, address: str, why: str) -> None:
-        super().__init__(f"cannot reach the XMPP server at {address}: {why}")
-        self.address = address
 
 
 def parse_address(address: str) -> tuple[str, int]:

@@ -1,0 +1,188 @@
+"""One solve as one frozen value, checked once, SI inside.
+
+:class:`SolveSpec` holds what a solve is given: the target, the start, the footsteps, the
+breakdown and when to stop. Each adapter (the Python call, the CLI, the app, a study or
+:func:`~mmagents.solve_many`) builds one, through :meth:`SolveSpec.from_paper` where its
+words are the paper's units (mm, deg), and never checks a field itself. An error names the
+field at fault as data (:attr:`~mmagents.MMAgentsError.field`): ``target``,
+``configuration``, ``base``, ``footsteps`` (or ``footsteps.joint`` and the like),
+``broken``, ``epsilon``, ``max_iterations``, ``restarts``, ``seed``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from mmagents.agents.breakdown import Breakdown
+from mmagents.agents.policy import POLICIES
+from mmagents.errors import InvalidInput
+from mmagents.footsteps import Footsteps
+from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.robot.joints import State
+from mmagents.robot.robot import finite_vector
+from mmagents.units import MM_PER_M, length_to_si, point_to_si
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from mmagents.robot.robot import Robot
+
+#: Default stopping threshold on f_Obj [mm].
+DEFAULT_EPSILON_MM = 1.0
+#: Default cap on accepted moves.
+DEFAULT_MAX_ITERATIONS = 20_000
+#: Restarts by footstep policy when none are asked for: the paper's fixed footsteps have
+#: none; exact footsteps, whose solves are short, restart (see benchmarks/bench_suite.py).
+DEFAULT_RESTARTS = {"exact": 8}
+
+
+def whole(name: str, value: object, minimum: int = 0, expected: str = "") -> int:
+    """``value`` if it is a whole number >= ``minimum`` (not a bool).
+
+    Raises:
+        InvalidInput: naming the field ``name``.
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise InvalidInput(name, value, expected or f"a whole number >= {minimum}")
+    return value
+
+
+def positive(name: str, value: object, unit: str) -> float:
+    """``value`` as a float if it is a finite number > 0 (not a bool).
+
+    Raises:
+        InvalidInput: naming the field ``name``, and the ``unit`` it is in.
+    """
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise InvalidInput(name, value, f"a finite number > 0 {unit}".rstrip())
+    return float(value)
+
+
+def footsteps_of(value: Footsteps | Iterable[float] | str) -> Footsteps:
+    """Footsteps from a :class:`Footsteps`, a (J [deg], T [mm], R [deg]) triple or a policy.
+
+    Raises:
+        InvalidInput: naming ``footsteps`` and the valid forms, policies listed.
+    """
+    if isinstance(value, Footsteps):
+        return value
+    if isinstance(value, str):
+        if value in POLICIES:
+            return Footsteps(policy=value)
+        raise InvalidInput(
+            "footsteps",
+            value,
+            f"a policy ({', '.join(POLICIES)}), a Footsteps or a (J [deg], T [mm], R [deg]) triple",
+        )
+    try:
+        values = tuple(value)
+    except TypeError:
+        raise InvalidInput(
+            "footsteps", value, "a Footsteps or a (J [deg], T [mm], R [deg]) triple"
+        ) from None
+    return Footsteps.of(values)
+
+
+@dataclass(frozen=True)
+class SolveSpec:
+    """One solve: what to reach, from where, with which agents, and when to stop.
+
+    Build it with :meth:`from_paper` from the paper's units, or directly in SI: it checks
+    itself on construction.
+
+    Attributes:
+        target: (x, y, z) [m] in the world frame.
+        start: the robot's start (SI: joints [rad] or [m], base (x [m], y [m], theta [rad])).
+        footsteps: the agents' footsteps and policy.
+        breakdown: the agents that never move.
+        epsilon: stop when f_Obj < epsilon [m].
+        max_iterations: stop after this many accepted moves, restarts' moves included.
+        restarts: how many random restarts may follow an attempt that ends short of epsilon.
+        seed: the restarts' random seed.
+    """
+
+    target: tuple[float, float, float]
+    start: State
+    footsteps: Footsteps = PAPER_FOOTSTEPS
+    breakdown: Breakdown = field(default_factory=Breakdown)
+    epsilon: float = DEFAULT_EPSILON_MM / MM_PER_M
+    max_iterations: int = DEFAULT_MAX_ITERATIONS
+    restarts: int = 0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        target = finite_vector("target", self.target, size=3).tolist()
+        object.__setattr__(self, "target", (target[0], target[1], target[2]))
+        if not isinstance(self.start, State):
+            raise InvalidInput("start", self.start, "a State (Robot.state builds one)")
+        if not isinstance(self.footsteps, Footsteps):
+            raise InvalidInput("footsteps", self.footsteps, "a Footsteps")
+        if not isinstance(self.breakdown, Breakdown):
+            raise InvalidInput("broken", self.breakdown, "a Breakdown")
+        object.__setattr__(self, "epsilon", positive("epsilon", self.epsilon, "[m]"))
+        whole("max_iterations", self.max_iterations)
+        whole("restarts", self.restarts)
+        whole("seed", self.seed)
+
+    @classmethod
+    def from_paper(
+        cls,
+        robot: Robot,
+        target: ArrayLike,
+        configuration: ArrayLike | None = None,
+        base: ArrayLike | None = None,
+        *,
+        footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
+        broken: Breakdown | Iterable[str | int] | str | None = None,
+        epsilon: float = DEFAULT_EPSILON_MM,
+        max_iterations: int = DEFAULT_MAX_ITERATIONS,
+        restarts: int | None = None,
+        seed: int = 0,
+    ) -> SolveSpec:
+        """A spec from the paper's units: :func:`mmagents.solve`'s arguments of these names.
+
+        Args:
+            robot: the robot the start and the breakdown are read for.
+            target: (x, y, z) [mm] in the world frame.
+            configuration: initial joint values [deg] ([mm] for prismatic); default zero.
+            base: initial base (x [mm], y [mm], theta [deg]); default the origin.
+            footsteps: a :class:`Footsteps`, a (joint [deg], translation [mm], rotation
+                [deg]) triple, or a policy's name.
+            broken: joint names, 1-based joint indices, "base", or a preset name.
+            epsilon: stop when f_Obj < epsilon [mm].
+            max_iterations: the cap on accepted moves.
+            restarts: random restarts; None: the policy's default (:data:`DEFAULT_RESTARTS`).
+            seed: the restarts' seed.
+
+        Raises:
+            MMAgentsError: on any bad value, naming its field.
+        """
+        steps = footsteps_of(footsteps)
+        if restarts is None:
+            restarts = DEFAULT_RESTARTS.get(steps.policy, 0)
+        return cls(
+            target=_point_m(target),
+            start=robot.state(configuration, base),
+            footsteps=steps,
+            breakdown=Breakdown.parse(robot, broken),
+            epsilon=length_to_si(positive("epsilon", epsilon, "[mm]")),
+            max_iterations=max_iterations,
+            restarts=restarts,
+            seed=seed,
+        )
+
+
+def _point_m(target: ArrayLike) -> tuple[float, float, float]:
+    """A target (x, y, z) [mm] in metres, checked."""
+    return point_to_si(finite_vector("target", target, size=3).tolist())
+
+
+__all__ = ["DEFAULT_EPSILON_MM", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "SolveSpec"]
