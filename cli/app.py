@@ -11,6 +11,7 @@ from typing import Annotated, ParamSpec, TypeVar
 import typer
 
 from mmagents.errors import InvalidInput, MMAgentsError
+from mmagents.files import unwritable
 from mmagents.inputs import one_line
 
 #: Exit codes of every command.
@@ -72,22 +73,16 @@ def reports_errors(command: Callable[P, R]) -> Callable[P, R]:
 
 
 def check_output_file(option: str, path: Path | None) -> None:
-    """Check, before any work, that ``path`` can be written as a file.
+    """Check, before any work, that ``path`` can be written as a file (:func:`unwritable`).
 
     Raises:
         InvalidInput: ``path`` is a folder, or its folder does not exist or is not writable.
     """
     if path is None:
         return
-    folder = path.parent
-    if path.is_dir():
-        raise InvalidInput(option, str(path), "a file name, not a folder")
-    if not folder.is_dir():
-        raise InvalidInput(
-            option, str(path), f"a file in an existing folder (there is no folder {folder})"
-        )
-    if not os.access(folder, os.W_OK):
-        raise InvalidInput(option, str(path), f"a file in a writable folder ({folder} is not)")
+    why = unwritable(path)
+    if why:
+        raise InvalidInput(option, str(path), why)
 
 
 def check_output_folder(option: str, path: Path) -> None:

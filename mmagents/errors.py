@@ -61,7 +61,7 @@ class RobotNotFound(MMAgentsError):
         self.name = name
         self.bundled = tuple(bundled)
         super().__init__(
-            f"{name!r} is not a bundled robot nor an existing URDF file; "
+            f"{_shown(name)} is not a bundled robot nor an existing URDF file; "
             f"bundled robots are: {_listing(self.bundled)}"
         )
 
@@ -172,3 +172,15 @@ class Busy(MMAgentsError):
         super().__init__(
             f"a {kind} is already running on this page; wait for it or cancel it first"
         )
+
+
+class OutputError(MMAgentsError):
+    """An output file cannot be written: nothing was replaced or half-written.
+
+    Attributes:
+        path: the path as given.
+    """
+
+    def __init__(self, path: str, why: str) -> None:
+        super().__init__(f"cannot write {path}: {why}")
+        self.path = path

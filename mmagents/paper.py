@@ -19,6 +19,10 @@ from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 
 
+#: The paper's footstep set (its §3.2): {1, 5, 10} for every footstep.
+PAPER_FOOTSTEP_SET = (1.0, 5.0, 10.0)
+
+
 @dataclass(frozen=True)
 class PaperTask:
     """One task of the paper's Table 2, in the paper's units.

@@ -155,7 +155,7 @@ class Robot:
         if bundled is not None:  # ours, known valid: no yourdfpy validation needed
             description = read_urdf(bundled, validate=False)
             return cls._build(description, mobile_base, ee_frame, str(robot))
-        if not Path(robot).is_file():
+        if not _is_file(robot):
             raise RobotNotFound(str(robot), bundled_names())
         return cls.from_urdf(robot, mobile_base=mobile_base, ee_frame=ee_frame)
 
@@ -330,6 +330,14 @@ def _reload(path: str, mobile_base: bool, ee_frame: str, name: str) -> Robot:
     if bundled_path(name) == Path(path):
         return Robot.load(name, mobile_base=mobile_base, ee_frame=ee_frame)
     return Robot.from_urdf(path, mobile_base=mobile_base, ee_frame=ee_frame, name=name)
+
+
+def _is_file(path: str | Path) -> bool:
+    """Whether ``path`` names a file; False for any path the system refuses (too long)."""
+    try:
+        return Path(path).is_file()
+    except OSError:
+        return False
 
 
 #: How far past a joint limit a value may lie and be snapped onto it [rad or m].

@@ -76,12 +76,17 @@ def read_urdf(path: str | Path, *, validate: bool = True) -> UrdfDescription:
 
 
 def _parse_xml(path: Path) -> etree._Element:
-    if not path.is_file():
-        raise UrdfError(str(path), "no such file")
-    size = path.stat().st_size
-    if size > MAX_URDF_BYTES:
-        raise UrdfError(str(path), f"file is {size} bytes, more than the {MAX_URDF_BYTES} allowed")
-    data = path.read_bytes()
+    try:
+        if not path.is_file():
+            raise UrdfError(str(path), "no such file")
+        size = path.stat().st_size
+        if size > MAX_URDF_BYTES:
+            raise UrdfError(
+                str(path), f"file is {size} bytes, more than the {MAX_URDF_BYTES} allowed"
+            )
+        data = path.read_bytes()
+    except OSError as exc:  # a name too long, no permission
+        raise UrdfError(str(path), exc.strerror or str(exc)) from None
     if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
         raise UrdfError(str(path), DOCTYPE_REFUSED)
     parser = etree.XMLParser(

@@ -11,12 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from mmagents.errors import InvalidInput
-from mmagents.paper import BREAKDOWN_PRESETS, PAPER_CASES, PAPER_TASKS
+from mmagents.paper import BREAKDOWN_PRESETS, PAPER_CASES, PAPER_FOOTSTEP_SET, PAPER_TASKS
+from mmagents.problem.spec import positive, whole
 from mmagents.robot.robot import Robot
-
-#: The paper's footstep set (its §3.2): {1, 5, 10} for every footstep.
-PAPER_FOOTSTEP_SET = (1.0, 5.0, 10.0)
-#: The paper's breakdown cases, in its order.
 
 
 @dataclass(frozen=True)
@@ -97,6 +94,8 @@ class StudyConfig:
             raise InvalidInput("case", unknown[0], f"one of: {', '.join(self.breakdowns)}")
         if not self.tasks:
             raise InvalidInput("tasks", [], "at least one task")
+        positive("epsilon", self.epsilon, "[mm]")
+        whole("max_iterations", self.max_iterations)
 
     def cells(self) -> list[Cell]:
         """Every cell, in a fixed order: combination, then task, then case."""
@@ -124,7 +123,7 @@ def _floats(value: Any, what: str) -> tuple[float, ...]:
 
 
 def _task(entry: Mapping[str, Any], index: int) -> TaskSpec:
-    if "target" not in entry:
+    if not isinstance(entry, Mapping) or "target" not in entry:
         raise InvalidInput(f"tasks[{index}]", dict(entry), "a table with target = [x, y, z] [mm]")
     target = _floats(entry["target"], f"tasks[{index}].target")
     if len(target) != 3:
@@ -187,16 +186,22 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
         elif common is not None:
             fields[what] = common
     if "tasks" in data:
+        if not isinstance(data["tasks"], list):
+            raise InvalidInput("tasks", data["tasks"], "[[tasks]] tables")
         fields["tasks"] = tuple(_task(entry, i) for i, entry in enumerate(data["tasks"]))
     breakdowns = dict(BREAKDOWN_PRESETS)
-    breakdowns.update({str(k): tuple(v) for k, v in data.get("breakdowns", {}).items()})
+    given = data.get("breakdowns", {})
+    if not isinstance(given, Mapping) or not all(isinstance(v, list) for v in given.values()):
+        raise InvalidInput("breakdowns", given, "a table: case name = [joint names or indices]")
+    breakdowns.update({str(k): tuple(v) for k, v in given.items()})
     fields["breakdowns"] = breakdowns
-    for key in ("cases",):
+    if "cases" in data:
+        if not isinstance(data["cases"], list):
+            raise InvalidInput("cases", data["cases"], "a list of case names")
+        fields["cases"] = tuple(str(c) for c in data["cases"])
+    for key in ("epsilon", "max_iterations"):
         if key in data:
-            fields[key] = tuple(str(c) for c in data[key])
-    for key, cast in (("epsilon", float), ("max_iterations", int)):
-        if key in data:
-            fields[key] = cast(data[key])
+            fields[key] = data[key]  # checked, with the rest, by StudyConfig
     fields.update({k: v for k, v in overrides.items() if v is not None})
     return StudyConfig(**fields)
 
