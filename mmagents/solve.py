@@ -222,7 +222,7 @@ class Solver:
         except BaseException:
             self.runtime.close()  # the embedded server, the agents' hosts: stop them
             raise
-        self._kinematics = Kinematics(robot)
+        self._kinematics = Kinematics.of_thread(robot)
         self._z_range = z_range(robot)
 
     def __enter__(self) -> Solver:

@@ -7,8 +7,9 @@ from mmagents.agents.bus import LocalBus
 from mmagents.agents.checks import confirms, malformed
 from mmagents.agents.protocol import Ack, Inform, Message, Performative, Proposal
 from mmagents.agents.supervisor import Supervisor
-from mmagents.agents.team import TeamPlan
+from mmagents.agents.team import Member, TeamPlan
 from mmagents.robot.kinematics import Kinematics
+from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
 
 
@@ -50,3 +51,29 @@ def test_checks_catch_what_the_agent_does_not_drive(robuter: Robot) -> None:
     )
     assert confirms(good, 0.5) and not confirms(good, 0.5 + 1e-6)
     assert Ack("MoveUp", start).state == start
+
+
+class _Rogue:
+    """An in-process agent that proposes to move a joint it does not drive."""
+
+    name = "ulm_joint1"
+
+    def decide(self, inform: Inform, target) -> Proposal:
+        return Proposal(self.name, "MoveUp", inform.f_obj / 2, inform.state.with_joint(1, 0.1))
+
+    def reset(self) -> None:
+        pass
+
+
+def test_direct_calls_vet_the_proposal_they_examine(robuter: Robot) -> None:
+    runtime = DirectRuntime()
+    runtime.connect(robuter, TeamPlan(()), Footsteps())
+    runtime._agents["ulm_joint1"] = _Rogue()  # type: ignore[assignment]
+    plan = TeamPlan((Member("ulm_joint1", 0),))
+    supervisor = Supervisor(Kinematics(robuter), (-10.0, 10.0), plan.names, plan.controls, runtime)
+    outcome = supervisor.run(robuter.neutral_state(), (1.0, 0.0, 0.5), 1e-3, 10)
+    assert outcome.status is Status.NO_IMPROVING_MOVE and outcome.state == robuter.neutral_state()
+    (failure,) = outcome.failures
+    assert (failure.agent, failure.round) == ("ulm_joint1", 1)
+    assert failure.reason == "proposed to move what another agent drives"
+    assert runtime.report().counts["FAILURE"] == 1

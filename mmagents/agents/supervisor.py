@@ -181,15 +181,16 @@ class Supervisor:
         answers, failures = runtime.call(number, inform, target, tuple(self._active))
         self._fail_all(failures, number)
         proposals = []
-        controls, joints = self._controls, self._joints
-        for agent, proposal in answers:
-            if proposal is not None:
-                problem = malformed(agent, proposal, inform, controls.get(agent), joints)
-                if problem:
-                    self._fail(agent, number, problem)
-                else:
-                    proposals.append(proposal)
-        verified = self._verified_best(proposals, inform, number, target)  # type: ignore[arg-type]
+        if runtime.trusted:  # vetted as examined, in _verified_best
+            proposals = [proposal for _, proposal in answers if proposal is not None]
+        else:
+            for agent, proposal in answers:
+                if proposal is not None:
+                    if problem := self._malformed(agent, proposal, inform):
+                        self._fail(agent, number, problem)
+                    else:
+                        proposals.append(proposal)
+        verified = self._verified_best(proposals, inform, number, target, runtime.trusted)  # type: ignore[arg-type]
         if verified is None:
             return RoundResult(None)
         best, after = verified
@@ -210,15 +211,19 @@ class Supervisor:
         inform: Inform,
         number: int,
         target: tuple[float, float, float],
+        vet: bool = False,
     ) -> tuple[Proposal, Inform] | None:
         """The lowest proposal the supervisor's own DKM confirms, and the INFORM after it.
 
         Confirmed: the DKM's f_Obj agrees with the agent's (:func:`confirms`) and is lower
         than this round's; f_Obj is the DKM's from then on. The proposals are well formed
-        (:func:`malformed`): each moves its own agent's coordinates alone, so its q is this
-        round's with those rewritten.
+        (:func:`malformed`; checked here as each is examined when ``vet``): each moves its
+        own agent's coordinates alone, so its q is this round's with those rewritten.
         """
         for proposal in sorted(proposals, key=_DISTANCE):  # stable: ties keep agent order
+            if vet and (problem := self._malformed(proposal.agent, proposal, inform)):
+                self._fail(proposal.agent, number, problem)
+                continue
             q = self._moved(inform.q, proposal)
             snapshot = self._kinematics.snapshot(q)
             checked = _dist(snapshot.effector, target)
@@ -232,6 +237,9 @@ class Supervisor:
                 return proposal, new(Inform, (proposal.state, checked, q, snapshot))
             # Else the agent's gain was its rounding alone: by the DKM the move gains nothing.
         return None
+
+    def _malformed(self, agent: str, proposal: object, inform: Inform) -> str:
+        return malformed(agent, proposal, inform, self._controls.get(agent), self._joints)
 
     def _moved(self, q: NDArray[np.float64], proposal: Proposal) -> NDArray[np.float64]:
         """A read-only copy of ``q`` with the proposing agent's coordinates as it proposes."""

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
+import weakref
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -129,6 +131,9 @@ def effector_position(
     return _frame_placement(model, data, frame_id).translation
 
 
+_THREAD = threading.local()
+
+
 class Kinematics:
     """The DKM of one robot, for one agent.
 
@@ -140,6 +145,21 @@ class Kinematics:
         self.robot = robot
         self._model = robot.model
         self._frame = robot.ee_frame_id
+
+    @classmethod
+    def of_thread(cls, robot: Robot) -> Kinematics:
+        """This thread's evaluator for ``robot``, made once (its data buffer costs ~30 us).
+
+        For a caller that uses it only while it runs, in one thread (the supervisor).
+        """
+        kept: weakref.WeakKeyDictionary[Robot, Kinematics] | None
+        kept = getattr(_THREAD, "kinematics", None)
+        if kept is None:
+            kept = _THREAD.kinematics = weakref.WeakKeyDictionary()
+        found = kept.get(robot)
+        if found is None:
+            found = kept[robot] = cls(robot)
+        return found
 
     @functools.cached_property
     def _data(self) -> pin.Data:

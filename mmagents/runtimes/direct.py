@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from mmagents.agents.protocol import Performative
+from mmagents.agents.protocol import Performative, new
 from mmagents.agents.team import Team, spawn
 from mmagents.runtimes.runtime import Answer, Failures, Record, Target
 
@@ -30,6 +30,8 @@ _ORDER = tuple(Performative)
 
 class DirectRuntime:
     """The agents as objects in this process, each round's exchanges as method calls."""
+
+    trusted = True
 
     def __init__(self) -> None:
         self._team: Team | None = None
@@ -64,7 +66,7 @@ class DirectRuntime:
             except Exception as exc:  # an agent's failure must not take the others down
                 failures.append((name, f"raised {type(exc).__name__}: {exc}"))
                 continue
-            answers.append(Answer(name, proposal))
+            answers.append(new(Answer, (name, proposal)))
             if proposal is not None:
                 proposed += 1
         counts[Performative.PROPOSE] += proposed

@@ -46,6 +46,8 @@ class BusRuntime:
             and the bus reaches them (SPADE).
     """
 
+    trusted = False
+
     def __init__(
         self,
         bus: Bus | None = None,

@@ -55,7 +55,16 @@ class Record(NamedTuple):
 
 
 class Runtime(Protocol):
-    """Where a solve's agents live and how its rounds reach them."""
+    """Where a solve's agents live and how its rounds reach them.
+
+    Attributes:
+        trusted: the runtime spawned the agents itself and calls them in this process, so
+            an answer is the agent's own: the supervisor vets a proposal (well formed,
+            confirmed by its DKM) when it examines it for acceptance. Else it vets every
+            proposal as it arrives, and fails the senders of malformed ones at once.
+    """
+
+    trusted: bool
 
     def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
         """Spawn (or find) the plan's agents, sized by ``footsteps``."""
