@@ -10,9 +10,8 @@ from typing import Annotated, ParamSpec, TypeVar
 
 import typer
 
-from mmagents.errors import InvalidInput, MMAgentsError
+from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError, shown
 from mmagents.files import unwritable
-from mmagents.inputs import one_line
 
 #: Exit codes of every command.
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_UNREACHABLE = 0, 1, 2, 3
@@ -58,6 +57,33 @@ R = TypeVar("R")
 LIST_OPTIONS = ("--target", "--config", "--base", "--footsteps", "--broken", "--tasks", "--cases")
 
 
+#: The option of each field an error may name, where it is not ``--field``.
+OPTION_OF = {"configuration": "--config", "workers": "--processes"}
+
+
+def option_of(field: str) -> str:
+    """The command-line option of a field path: ``footsteps.joint`` -> ``--footsteps``."""
+    if field.startswith("--"):  # a command's own option, named as such
+        return field
+    root = field.split(".")[0].split("[")[0]
+    return OPTION_OF.get(root, "--" + root.replace("_", "-"))
+
+
+def error_line(error: MMAgentsError) -> str:
+    """The error in the CLI's words, on one line: the field named by its option.
+
+    An :class:`InvalidInput` about a field as a whole (``invalid target: ...``) names the
+    option (``invalid --target: ...``); an ambiguous frame asks for ``--ee-frame``.
+    """
+    if isinstance(error, InvalidInput) and error.field and error.what == error.field:
+        text = f"invalid {option_of(error.field)}: {shown(error.value)}; expected {error.expected}"
+    else:
+        text = str(error)
+        if isinstance(error, AmbiguousFrame):
+            text += " with --ee-frame"
+    return " ".join(text.split())
+
+
 def reports_errors(command: Callable[P, R]) -> Callable[P, R]:
     """Turn an MMAgentsError into one line on stderr and exit code 2, never a traceback."""
 
@@ -66,7 +92,7 @@ def reports_errors(command: Callable[P, R]) -> Callable[P, R]:
         try:
             return command(*args, **kwargs)
         except MMAgentsError as exc:
-            typer.echo(f"error: {one_line(exc)}", err=True)
+            typer.echo(f"error: {error_line(exc)}", err=True)
             raise typer.Exit(code=EXIT_BAD_INPUT) from None
 
     return wrapper

@@ -61,7 +61,7 @@ class RobotNotFound(MMAgentsError):
         self.name = name
         self.bundled = tuple(bundled)
         super().__init__(
-            f"{_shown(name)} is not a bundled robot nor an existing URDF file; "
+            f"{shown(name)} is not a bundled robot nor an existing URDF file; "
             f"bundled robots are: {_listing(self.bundled)}"
         )
 
@@ -121,11 +121,11 @@ class InvalidInput(MMAgentsError):
         self.value = value
         self.expected = expected
         self.field = field or what
-        super().__init__(f"invalid {what}: {_shown(value)}; expected {expected}")
+        super().__init__(f"invalid {what}: {shown(value)}; expected {expected}")
 
 
-def _shown(value: object, limit: int = 120) -> str:
-    """``repr(value)``, cut to ``limit`` characters (a hostile value may be huge)."""
+def shown(value: object, limit: int = 120) -> str:
+    """``repr(value)`` cut to ``limit`` characters, as errors show it (a hostile one is huge)."""
     text = repr(value)
     return text if len(text) <= limit else f"{text[: limit - 5]}...{text[-2:]}"
 

@@ -46,15 +46,29 @@ class Footsteps:
         values = {"joint": self.joint, "translation": self.translation, "rotation": self.rotation}
         if self.prismatic is not None:
             values["prismatic"] = self.prismatic
-        values.update({f"footstep of {k}": v for k, v in self.per_agent.items()})
-        for what, value in values.items():
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise InvalidInput(f"{what} footstep", value, "a finite number > 0")
+        values.update({f"per_agent.{k}": v for k, v in self.per_agent.items()})
+        for name, value in values.items():
+            if not (
+                isinstance(value, int | float)
+                and not isinstance(value, bool)
+                and math.isfinite(value)
+                and value > 0
+            ):
+                what = f"footstep of {name[10:]}" if "." in name else f"{name} footstep"
+                raise InvalidInput(what, value, "a finite number > 0", field=f"footsteps.{name}")
         if self.policy not in POLICIES:
-            raise InvalidInput("footstep policy", self.policy, f"one of: {', '.join(POLICIES)}")
+            raise InvalidInput(
+                "footstep policy",
+                self.policy,
+                f"one of: {', '.join(POLICIES)}",
+                field="footsteps.policy",
+            )
         if not 0 < self.minimum <= 1 <= self.maximum < math.inf:
             raise InvalidInput(
-                "adaptive bounds", (self.minimum, self.maximum), "0 < minimum <= 1 <= maximum"
+                "adaptive bounds",
+                (self.minimum, self.maximum),
+                "0 < minimum <= 1 <= maximum",
+                field="footsteps.minimum",
             )
 
     @classmethod

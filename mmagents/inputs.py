@@ -1,23 +1,23 @@
-"""A solve or a study as the command line's options: parsed once for the CLI and the app.
+"""A solve or a study as text fields: read once for the CLI and the app.
 
 ``mmagents solve-target`` and the app's ``POST /api/solve`` take the same fields and reach
 :func:`mmagents.solve` through :class:`SolveRequest`, so equal fields give equal Solutions
-and equal errors. List values are text as typed on the command line (``"0 60 0 0 32 0"``,
-commas allowed); :func:`from_json` also takes JSON lists of numbers.
-Errors name the CLI's option (``--target``), whichever side the fields came from.
+and equal errors. List values are text (``"0 60 0 0 32 0"``, commas allowed);
+:func:`from_json` also takes JSON lists of numbers. Errors name the field at fault as data
+(:attr:`~mmagents.MMAgentsError.field`: ``target``, ``configuration``, ``footsteps``...);
+the CLI says its option, the app its form field.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from mmagents.agents.policy import POLICIES
-from mmagents.errors import InvalidInput, MMAgentsError
+from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task
 from mmagents.robot.robot import Robot
@@ -28,13 +28,11 @@ if TYPE_CHECKING:
     from mmagents.study import StudyConfig
 
 
-def parse_numbers(
-    option: str, text: str | None, count: int | None, unit: str
-) -> list[float] | None:
-    """Parse a list option's comma- or space-separated values; None when it was not given.
+def parse_numbers(field: str, text: str | None, count: int | None, unit: str) -> list[float] | None:
+    """Parse a list field's comma- or space-separated values; None when it was not given.
 
     Raises:
-        InvalidInput: a value is not a number, or there are not ``count`` of them.
+        InvalidInput: naming ``field``: a value is not a number, or there are not ``count``.
     """
     if text is None:
         return None
@@ -43,9 +41,9 @@ def parse_numbers(
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise InvalidInput(option, text, expected) from None
+        raise InvalidInput(field, text, expected) from None
     if not values or (count is not None and len(values) != count):
-        raise InvalidInput(option, text, expected)
+        raise InvalidInput(field, text, expected)
     return values
 
 
@@ -64,30 +62,14 @@ def parse_footsteps(text: str | None) -> Footsteps:
         rest = " ".join(words[1:]) or None
         if not kind.sized:
             if rest is not None:
-                raise InvalidInput("--footsteps", text, f"{kind.name!r} alone: {kind.summary}")
+                raise InvalidInput("footsteps", text, f"{kind.name!r} alone: {kind.summary}")
             return Footsteps(policy=kind.name)
-        numbers = parse_numbers("--footsteps", rest, 3, f"{kind.name} [J T R]")
+        numbers = parse_numbers("footsteps", rest, 3, f"{kind.name} [J T R]")
         joint, translation, rotation = numbers or (1.0, 5.0, 1.0)
         return Footsteps(joint, translation, rotation, policy=kind.name)
     names = ", ".join(POLICIES)
-    numbers = parse_numbers("--footsteps", text, 3, f"J [deg] T [mm] R [deg], or a policy: {names}")
+    numbers = parse_numbers("footsteps", text, 3, f"J [deg] T [mm] R [deg], or a policy: {names}")
     return Footsteps.of(numbers or ())
-
-
-#: The command-line option of each API parameter an error may name.
-OPTION_OF = {"ee_frame": "--ee-frame"}
-
-
-def one_line(error: MMAgentsError) -> str:
-    """The error as the CLI prints it after ``error:`` (and the app answers it)."""
-    option = OPTION_OF.get(error.field or "")
-    hint = f" with {option}" if option else ""
-    return f"{' '.join(str(error).split())}{hint}"
-
-
-def option(field: str) -> str:
-    """The CLI option of a request field: ``max_iterations`` -> ``--max-iterations``."""
-    return "--" + field.replace("_", "-")
 
 
 @dataclass(frozen=True)
@@ -145,15 +127,15 @@ class SolveRequest:
             InvalidInput: a list value that does not parse, or no target nor task.
         """
         paper = paper_task(self.task) if self.task is not None else None
-        target = parse_numbers("--target", self.target, 3, "[mm]") or (
+        target = parse_numbers("target", self.target, 3, "[mm]") or (
             list(paper.target) if paper else None
         )
         if target is None:
-            raise InvalidInput("--target", None, "X Y Z [mm], or --task 1..5")
-        configuration = parse_numbers("--config", self.config, None, "[deg]") or (
+            raise InvalidInput("target", None, "X Y Z [mm], or a paper task 1..5")
+        configuration = parse_numbers("configuration", self.config, None, "[deg]") or (
             list(paper.configuration) if paper else None
         )
-        base = parse_numbers("--base", self.base, 3, "X [mm] Y [mm] THETA [deg]") or (
+        base = parse_numbers("base", self.base, 3, "X [mm] Y [mm] THETA [deg]") or (
             list(paper.base) if paper and robot.base else None
         )
         return {
@@ -188,18 +170,17 @@ class SolveRequest:
 
 
 def _json_value(name: str, kind: str, value: Any) -> Any:
-    """Check one JSON field against its type; list fields become the CLI's text."""
-    flag = option(name)
+    """Check one JSON field against its type; list fields become text."""
     if value is None:
         if "None" not in kind:
-            raise InvalidInput(flag, value, f"a value ({kind})")
+            raise InvalidInput(name, value, f"a value ({kind})")
         return None
     if kind.startswith("bool"):
         if not isinstance(value, bool):
-            raise InvalidInput(flag, value, "true or false")
+            raise InvalidInput(name, value, "true or false")
         return value
     if kind.startswith(("int", "float")):
-        return read_number(flag, value, int if kind.startswith("int") else float)
+        return read_number(name, value, int if kind.startswith("int") else float)
     if isinstance(value, str):
         # As the shell splits it and the CLI joins it: "0 60 0" reads as --config 0 60 0.
         return ",".join(value.replace(",", " ").split()) if name in LIST_FIELDS else value
@@ -213,23 +194,14 @@ def _json_value(name: str, kind: str, value: Any) -> Any:
         ):
             return ",".join(repr(v) for v in value)
     expected = "text or a list of numbers" if name in LIST_FIELDS else "text"
-    raise InvalidInput(flag, value, expected)
+    raise InvalidInput(name, value, expected)
 
 
-class NotANumber(InvalidInput):
-    """A number option's value is not a number of its kind: the CLI's own words for it."""
-
-    def __init__(self, flag: str, value: object, kind: str) -> None:
-        text = value if isinstance(value, str) else json.dumps(value)
-        MMAgentsError.__init__(self, f"Invalid value for {flag!r}: {text!r} is not a valid {kind}.")
-        self.what, self.value = flag, value
-
-
-def read_number(flag: str, value: Any, kind: type[int] | type[float]) -> int | float:
-    """A number option's value, read as the CLI reads its text (``"0.5"`` is 0.5).
+def read_number(field: str, value: Any, kind: type[int] | type[float]) -> int | float:
+    """A number field's value, a number or its text (``"0.5"`` is 0.5).
 
     Raises:
-        NotANumber: the value is not a number of that kind (as the CLI words it).
+        InvalidInput: naming ``field``: the value is not a number of that kind.
     """
     if isinstance(value, str):
         try:
@@ -240,7 +212,7 @@ def read_number(flag: str, value: Any, kind: type[int] | type[float]) -> int | f
         return kind(value)
     elif isinstance(value, float) and kind is float:
         return value
-    raise NotANumber(flag, value, kind.__name__)
+    raise InvalidInput(field, value, "a whole number" if kind is int else "a number")
 
 
 #: Fields that hold several values; of them, those that hold names (or numbers as names).
@@ -284,7 +256,7 @@ class StudyRequest:
             "epsilon": self.epsilon,
             "max_iterations": self.max_iterations,
         }
-        steps = parse_numbers("--footsteps", self.footsteps, None, "[deg, mm, deg]")
+        steps = parse_numbers("footsteps", self.footsteps, None, "[deg, mm, deg]")
         if steps:
             overrides.update(joint=tuple(steps), translation=tuple(steps), rotation=tuple(steps))
         if self.cases:
@@ -304,9 +276,9 @@ class StudyRequest:
                 for name in names:
                     if not name.isdigit():
                         raise InvalidInput(
-                            "--tasks",
+                            "tasks",
                             name,
-                            "paper task numbers 1-5 (other tasks come from --config)",
+                            "paper task numbers 1-5 (other tasks come from a study file)",
                         )
                     numbers.append(paper_task(int(name)))
                 overrides["tasks"] = tuple(
@@ -342,12 +314,9 @@ def from_json(kind: type[Request], fields: Any) -> Request:
 
 __all__ = [
     "LIST_FIELDS",
-    "NotANumber",
     "SolveRequest",
     "StudyRequest",
     "from_json",
-    "one_line",
-    "option",
     "parse_footsteps",
     "parse_names",
     "parse_numbers",

@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 httpx = pytest.importorskip("httpx")
 pytest.importorskip("starlette")  # the app extra; make test installs it
 
+from mmagents.errors import InvalidInput  # noqa: E402
 from mmagents.inputs import SolveRequest, from_json  # noqa: E402
 from tests.conftest import run_cli, third_party_path  # noqa: E402
 
@@ -121,24 +122,36 @@ def test_api_solve_on_a_third_party_robot_with_an_added_base(server) -> None:
         ({"task": 3, "ee_frame": "nope"}, ["--task", "3", "--ee-frame", "nope"], "ee_frame"),
         ({"robot": "nope", "task": 3}, ["--robot", "nope", "--task", "3"], "robot"),
         ({"robot": "/dev/zero", "task": 3}, ["--robot", "/dev/zero", "--task", "3"], "robot"),
-        ({"task": "abc"}, ["--task", "abc"], "task"),
-        ({"task": 3, "epsilon": "abc"}, ["--task", "3", "--epsilon", "abc"], "epsilon"),
-        (
-            {"task": 3, "max_iterations": 1.5},
-            ["--task", "3", "--max-iterations", "1.5"],
-            "max_iterations",
-        ),
         ({"task": 3, "seed": "-1"}, ["--task", "3", "--seed", "-1"], "seed"),
     ],
 )
-def test_api_errors_are_the_cli_lines(server, fields, args, field) -> None:
+def test_api_errors_are_the_cli_lines_in_their_own_words(server, fields, args, field) -> None:
+    """The same complaint: the CLI names its option (--config), the API its field (config)."""
     cli = run_cli("solve-target", *args, "--json")
     assert cli.returncode == 2 and cli.stdout == ""
     (line,) = cli.stderr.splitlines()
     response = server.solve(**fields)
-    assert response.status_code == 400
-    assert response.json() == {"error": line.removeprefix("error: ")}
-    assert response.headers["x-error-field"] == field
+    assert response.status_code == 400 and set(response.json()) == {"error"}
+    error = response.json()["error"]
+    assert response.headers["x-error-field"] == field and "--" not in error
+    named = {"config": "configuration"}.get(field, field)
+    in_cli_words = error.replace(f"invalid {named}:", f"invalid --{field.replace('_', '-')}:")
+    assert line == f"error: {in_cli_words}"
+
+
+@pytest.mark.parametrize(
+    ("fields", "field", "error"),
+    [
+        ({"task": "abc"}, "task", "invalid task: 'abc'; expected a whole number"),
+        ({"task": 3, "epsilon": "abc"}, "epsilon", "invalid epsilon: 'abc'; expected a number"),
+        ({"task": 3, "max_iterations": 1.5}, "max_iterations", "invalid max_iterations: 1.5;"),
+        ({"task": [3]}, "task", "invalid task: [3]; expected a whole number"),
+    ],
+)
+def test_api_numbers_are_read_as_numbers_or_their_text(server, fields, field, error) -> None:
+    response = server.solve(**fields)
+    assert response.status_code == 400 and response.headers["x-error-field"] == field
+    assert response.json()["error"].startswith(error)
 
 
 def test_api_refuses_what_the_cli_has_no_option_for(server) -> None:
@@ -150,9 +163,6 @@ def test_api_refuses_what_the_cli_has_no_option_for(server) -> None:
     assert without_time(server.solve(task="3", epsilon="0.5").json()) == without_time(
         server.solve(task=3, epsilon=0.5).json()
     )
-    assert server.solve(task=[3]).json() == {
-        "error": "Invalid value for '--task': '[3]' is not a valid int."
-    }
     assert server.solve(mobile_base="yes").json()["error"].endswith("expected true or false")
     not_json = server.client.post("/api/solve", content="task=3")
     assert not_json.status_code == 415
@@ -310,11 +320,12 @@ def test_a_bad_study_is_refused_before_it_starts(server) -> None:
     assert not Path("/tmp/mmagents-unused-study/results.csv").exists()
 
 
-def test_solve_request_from_json_names_the_option() -> None:
+def test_solve_request_from_json_names_the_field() -> None:
     assert from_json(SolveRequest, {"max-iterations": 5}).max_iterations == 5
     assert from_json(SolveRequest, {"target": [1, 2.5, -3]}).target == "1,2.5,-3"
-    with pytest.raises(Exception, match=r"invalid --target: \[1, True, 3\]"):
+    with pytest.raises(InvalidInput, match=r"invalid target: \[1, True, 3\]") as caught:
         from_json(SolveRequest, {"target": [1, True, 3]})
+    assert caught.value.field == "target"
 
 
 def test_a_study_can_be_cancelled_and_keeps_its_finished_cells(server) -> None:

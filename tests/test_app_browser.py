@@ -88,23 +88,23 @@ def test_task_3_with_exact_footsteps(page, server) -> None:
     assert page.problems == []
 
 
-def refused(page, server, field: str, text: str, *cli_args: str) -> str:
-    """Type ``text`` into ``field`` and Run: the error shown beside it, checked to be the
-    CLI's line for ``cli_args``, with no run made."""
+def refused(page, server, field: str, text: str) -> str:
+    """Type ``text`` into ``field`` and Run: the error shown beside it, with no run made."""
     runs_before = server.client.get("/api/runs").json()["runs"]
     page.fill(f'#solve-form input[name="{field}"]', text)
     page.click("#run")
     error = page.locator(f'.error[data-form="solve"][data-field="{field}"]')
     error.wait_for(state="visible", timeout=30_000)
-    cli = run_cli("solve-target", *cli_args)
-    assert cli.returncode == 2
-    assert error.inner_text() == cli.stderr.strip().removeprefix("error: ")
     assert server.client.get("/api/runs").json()["runs"] == runs_before
     return error.inner_text()
 
 
 def test_a_bad_target_shows_its_error_and_nothing_runs(page, server) -> None:
-    refused(page, server, "target", "1 2", "--target", "1", "2")
+    error = refused(page, server, "target", "1 2")
+    cli = run_cli("solve-target", "--target", "1", "2")
+    assert cli.returncode == 2  # the same complaint, in the CLI's words
+    assert cli.stderr == f"error: {error.replace('invalid target:', 'invalid --target:')}\n"
+    assert error == "invalid target: '1,2'; expected 3 numbers [mm]"
     assert page.is_hidden("#result")
     # Fixed, the same form runs.
     page.fill('#solve-form input[name="target"]', "-330 -630 1080")
@@ -203,6 +203,6 @@ def test_a_urdf_path_with_an_added_base_solves_on_the_page(page) -> None:
     assert page.problems == []
 
 
-def test_a_bad_number_shows_the_clis_words_beside_its_field(page, server) -> None:
-    error = refused(page, server, "epsilon", "abc", "--task", "3", "--epsilon", "abc")
-    assert error == "Invalid value for '--epsilon': 'abc' is not a valid float."
+def test_a_bad_number_shows_its_error_beside_its_field(page, server) -> None:
+    error = refused(page, server, "epsilon", "abc")
+    assert error == "invalid epsilon: 'abc'; expected a number"

@@ -147,8 +147,11 @@ def test_fixed_base_robot_with_added_base() -> None:
         (["--target", "a", "b", "c"], "invalid --target"),
         (["--task", "1", "--footsteps", "0", "5", "1"], "joint footstep"),
         (["--task", "1", "--footsteps", "1", "-5", "1"], "translation footstep"),
-        (["--task", "1", "--epsilon", "0"], "invalid epsilon"),
-        (["--task", "1", "--epsilon", "-1"], "invalid epsilon"),
+        (
+            ["--task", "1", "--epsilon", "0"],
+            "invalid --epsilon: 0.0; expected a finite number > 0 [mm]",
+        ),
+        (["--task", "1", "--epsilon", "-1"], "invalid --epsilon: -1.0"),
         (["--task", "9"], "one of 1, 2, 3, 4, 5"),
         (["--config", "0", "0", "0", "0", "0", "0"], "--target"),
     ],

@@ -91,7 +91,9 @@ class StudyConfig:
                 )
         unknown = [c for c in self.cases if c not in self.breakdowns]
         if unknown:
-            raise InvalidInput("case", unknown[0], f"one of: {', '.join(self.breakdowns)}")
+            raise InvalidInput(
+                "case", unknown[0], f"one of: {', '.join(self.breakdowns)}", field="cases"
+            )
         if not self.tasks:
             raise InvalidInput("tasks", [], "at least one task")
         positive("epsilon", self.epsilon, "[mm]")

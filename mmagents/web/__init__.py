@@ -28,7 +28,7 @@ def bind(port: int) -> socket.socket:
         InvalidInput: the port is not 0-65535, or it is taken.
     """
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
-        raise InvalidInput("--port", port, "a TCP port, 1-65535 (0: any free port)")
+        raise InvalidInput("port", port, "a TCP port, 1-65535 (0: any free port)")
     sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:
@@ -36,7 +36,7 @@ def bind(port: int) -> socket.socket:
     except OSError as exc:
         sock.close()
         reason = "in use" if exc.errno == errno.EADDRINUSE else exc.strerror
-        raise InvalidInput("--port", port, f"a free TCP port ({port} is {reason})") from None
+        raise InvalidInput("port", port, f"a free TCP port ({port} is {reason})") from None
     sock.listen(128)
     return sock
 

@@ -45,13 +45,11 @@ from starlette.responses import FileResponse, HTMLResponse, JSONResponse, Respon
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
-from mmagents import errors
 from mmagents.errors import AmbiguousFrame, AppError, InvalidInput, MMAgentsError
 from mmagents.inputs import (
     SolveRequest,
     StudyRequest,
     from_json,
-    one_line,
     parse_numbers,
     read_number,
 )
@@ -67,38 +65,28 @@ HOSTS = ("127.0.0.1", "localhost")
 _DRAWING_LOCK = threading.Lock()
 _WARNINGS_LOCK = threading.Lock()
 
-#: The form field of an InvalidInput's ``what``, where it is not the field's own name.
-FIELD_OF = {
-    "configuration": "config",
-    "joint footstep": "footsteps",
-    "translation footstep": "footsteps",
-    "rotation footstep": "footsteps",
-    "footstep policy": "footsteps",
-    "fuzzy footsteps": "footsteps",
-}
+#: The form field of an error's field, where it is not the field's own name.
+FORM_FIELD_OF = {"configuration": "config"}
 
 
 def field_of(error: MMAgentsError) -> str | None:
-    """The form field an error is about, or None."""
-    if isinstance(error, AppError):
-        return error.field
-    if isinstance(error, errors.RobotNotFound | errors.UrdfError):
-        return "robot"
-    if isinstance(error, errors.FrameNotFound | AmbiguousFrame):
-        return "ee_frame"
-    if isinstance(error, errors.JointNotFound):
-        return "broken"
-    if isinstance(error, InvalidInput):
-        what = error.what.removeprefix("--").replace("-", "_")
-        return FIELD_OF.get(what, what)
-    return None
+    """The form field an error is about (``footsteps.joint`` -> ``footsteps``), or None."""
+    if error.field is None:
+        return None
+    root = error.field.split(".")[0].split("[")[0]
+    return FORM_FIELD_OF.get(root, root)
+
+
+def error_text(error: MMAgentsError) -> str:
+    """The error on one line, in the library's words (the page shows it by its field)."""
+    return " ".join(str(error).split())
 
 
 def error_response(error: MMAgentsError) -> JSONResponse:
     """``{"error": ...}``, the CLI's line; the field in the ``X-Error-Field`` header."""
     status = error.status if isinstance(error, AppError) else 400
     headers = {"X-Error-Field": name} if (name := field_of(error)) else None
-    return JSONResponse({"error": one_line(error)}, status_code=status, headers=headers)
+    return JSONResponse({"error": error_text(error)}, status_code=status, headers=headers)
 
 
 @dataclass
@@ -194,7 +182,7 @@ class App:
         try:
             info = await anyio.to_thread.run_sync(self._robot_info, solve_request)
         except AmbiguousFrame as exc:
-            body = {"error": one_line(exc), "candidates": list(exc.frames)}
+            body = {"error": error_text(exc), "candidates": list(exc.frames)}
             return JSONResponse(body, status_code=400, headers={"X-Error-Field": "ee_frame"})
         return JSONResponse(info)
 
@@ -360,8 +348,8 @@ class App:
 
         with self.robots.use(req) as robot, _DRAWING_LOCK:
             state = robot.state(
-                parse_numbers("--config", req.config, None, "[deg]"),
-                parse_numbers("--base", req.base, 3, "X [mm] Y [mm] THETA [deg]")
+                parse_numbers("configuration", req.config, None, "[deg]"),
+                parse_numbers("base", req.base, 3, "X [mm] Y [mm] THETA [deg]")
                 if robot.base
                 else None,
             )
@@ -387,9 +375,9 @@ class App:
     async def study(self, request: Request) -> Response:
         """POST /api/study: start a footstep study (study's options and "workers")."""
         fields = await _json_body(request)
-        processes = read_number("--workers", fields.pop("workers", 1), int)
+        processes = read_number("workers", fields.pop("workers", 1), int)
         if processes < 1:
-            raise InvalidInput("--workers", processes, "a whole number >= 1")
+            raise InvalidInput("workers", processes, "a whole number >= 1")
         study_request = from_json(StudyRequest, fields)
         config = await anyio.to_thread.run_sync(_checked_study, study_request)
         page = _page(request)
@@ -431,7 +419,7 @@ class App:
         except Cancelled:
             study.state = "cancelled"
         except MMAgentsError as exc:
-            study.state, study.error = "failed", one_line(exc)
+            study.state, study.error = "failed", error_text(exc)
         except Exception as exc:  # reported to the page, not lost in a thread
             study.state, study.error = "failed", f"internal error: {exc!r}"
         finally:
@@ -613,7 +601,7 @@ def _handled(
         try:
             return await handler(request)
         except Busy as exc:
-            return JSONResponse({"error": one_line(exc)}, status_code=409)
+            return JSONResponse({"error": error_text(exc)}, status_code=409)
         except MMAgentsError as exc:
             return error_response(exc)
 

@@ -38,7 +38,7 @@ def parse_address(address: str) -> tuple[str, int]:
 
     host, _, port = address.rpartition(":")
     if not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise InvalidInput("--xmpp", address, "HOST:PORT, e.g. 127.0.0.1:5222")
+        raise InvalidInput("xmpp", address, "HOST:PORT, e.g. 127.0.0.1:5222")
     return host, int(port)
 
 
