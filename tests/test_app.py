@@ -484,3 +484,43 @@ def test_without_the_app_extra_the_command_says_what_to_install() -> None:
     assert result.stderr == (
         "error: the app needs uvicorn, which is not installed: pip install 'mmagents[app]'\n"
     )
+
+
+def test_a_body_over_the_limit_is_refused_before_it_is_read(server) -> None:
+    json_type = {"Content-Type": "application/json"}
+    big = b'{"task": 3, "seed": "' + b"1" * (2 << 20) + b'"}'
+    response = server.client.post("/api/solve", content=big, headers=json_type)
+    assert response.status_code == 413
+    assert response.json() == {"error": "the request body is over 1048576 bytes"}
+
+    def chunks() -> Iterator[bytes]:  # sent without a length: refused as it grows
+        yield b'{"task": 3, "seed": "'
+        for _ in range(40):
+            yield b"1" * 65536
+        yield b'"}'
+
+    response = server.client.post("/api/solve", content=chunks(), headers=json_type)
+    assert response.status_code == 413 and "over 1048576 bytes" in response.json()["error"]
+
+
+def test_json_nested_too_deep_is_one_error(server) -> None:
+    json_type = {"Content-Type": "application/json"}
+    deep = "[" * 100_000 + "]" * 100_000
+    response = server.client.post("/api/solve", content=deep, headers=json_type)
+    assert response.status_code == 400
+    assert response.json() == {"error": "the request body is nested more than 16 deep"}
+    target: object = [1, 2, 3]
+    for _ in range(20):
+        target = [target]
+    response = server.solve(task=3, target=target)
+    assert response.status_code == 400 and "nested more than 16 deep" in response.json()["error"]
+
+
+def test_a_name_the_system_refuses_is_one_error(server, tmp_path) -> None:
+    for name in ("a" * 300, str(tmp_path / ("b" * 300 + ".urdf")), "x/" * 3000):
+        response = server.solve(robot=name, task=3)
+        assert response.status_code == 400 and response.headers["x-error-field"] == "robot"
+        assert "is not a bundled robot nor an existing URDF file" in response.json()["error"]
+        cli = run_cli("solve-target", "--robot", name, "--task", "3")
+        assert cli.returncode == 2 and len(cli.stderr.splitlines()) == 1
+        assert "Traceback" not in cli.stderr and cli.stderr.startswith("error: ")

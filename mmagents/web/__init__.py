@@ -55,7 +55,7 @@ def serve(port: int = 8765, on_ready: Callable[[str], None] | None = None) -> No
     try:
         import uvicorn
 
-        from mmagents.web.server import create_app
+        from mmagents.web.routes import create_app
     except ImportError as exc:
         raise AppUnavailable(
             f"the app needs {exc.name}, which is not installed: {INSTALL_HINT}"

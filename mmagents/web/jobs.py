@@ -16,9 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mmagents.errors import Busy
-from mmagents.inputs import SolveRequest
+from mmagents.errors import AppError, Busy
+from mmagents.inputs import SolveRequest, StudyRequest
 from mmagents.robot.robot import Robot
+from mmagents.solution import Solution
 
 #: Finished solves kept for their downloads; the oldest are forgotten first.
 KEPT_RUNS = 32
@@ -188,3 +189,42 @@ class Store:
         """The ids kept, oldest first."""
         with self._lock:
             return list(self._items)
+
+
+@dataclass
+class Run:
+    """A finished solve, kept for the page's plot and downloads."""
+
+    request: SolveRequest
+    solution: Solution
+    target_mm: list[float]
+    summary: dict[str, Any]
+    warnings: list[str]
+    html: str | None = None
+
+
+@dataclass
+class Study:
+    """A study the app runs or ran, in a folder of its own."""
+
+    request: StudyRequest
+    folder: Path
+    total: int
+    done: int = 0
+    state: str = "running"  # running, done, cancelled, failed
+    error: str | None = None
+    tables_html: str = ""
+    figures: list[str] = field(default_factory=list)
+    selected: list[float] | None = None
+
+
+def kept(store: Store, key: str, what: str) -> Any:
+    """The run or study ``key``.
+
+    Raises:
+        AppError: 404, the app never had it or has forgotten it.
+    """
+    item = store.get(key)
+    if item is None:
+        raise AppError(f"no such {what} (the app keeps the last {store.keep})", status=404)
+    return item

@@ -1,0 +1,77 @@
+"""How the app reads a request: the page it comes from, and its JSON body within limits."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+from urllib.parse import urlsplit
+
+from starlette.requests import Request
+
+from mmagents.errors import AppError
+
+
+def page_of(request: Request) -> str:
+    """The page a request comes from (its ``X-Page`` header); API clients share one."""
+    return request.headers.get("x-page", "api")[:64]
+
+
+#: The largest request body the app reads [bytes], and the deepest JSON it takes.
+MAX_BODY_BYTES = 1 << 20
+MAX_JSON_DEPTH = 16
+
+
+async def _body(request: Request) -> bytes:
+    """The request's body, refused (413) past :data:`MAX_BODY_BYTES` before it is read."""
+    too_large = AppError(f"the request body is over {MAX_BODY_BYTES} bytes", 413)
+    declared = request.headers.get("content-length", "")
+    if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
+        raise too_large
+    chunks, size = [], 0
+    async for chunk in request.stream():
+        size += len(chunk)
+        if size > MAX_BODY_BYTES:  # sent without a length, or with a false one
+            raise too_large
+        chunks.append(chunk)
+    return b"".join(chunks)
+
+
+def _depth(value: object) -> int:
+    """How deeply a parsed JSON value nests (a scalar: 0), without recursion."""
+    deepest, level = 0, [(value, 1)]
+    while level:
+        item, depth = level.pop()
+        children = (
+            item.values() if isinstance(item, dict) else item if isinstance(item, list) else ()
+        )
+        for child in children:
+            if isinstance(child, dict | list):
+                if depth + 1 > MAX_JSON_DEPTH:
+                    return depth + 1
+                level.append((child, depth + 1))
+        deepest = max(deepest, depth)
+    return deepest
+
+
+async def json_body(request: Request) -> dict[str, Any]:
+    """The request's JSON object; only JSON from this origin is taken.
+
+    Raises:
+        AppError: not JSON, or sent from another site's page.
+    """
+    origin = request.headers.get("origin")
+    if origin is not None and urlsplit(origin).netloc != request.headers.get("host"):
+        raise AppError(f"requests from {origin!r} are refused; use the app's own page", 403)
+    if request.headers.get("content-type", "").split(";")[0].strip() != "application/json":
+        raise AppError("the request body must be JSON (Content-Type: application/json)", 415)
+    try:
+        data = json.loads(await _body(request) or b"{}")
+    except ValueError as exc:
+        raise AppError(f"the request body is not JSON: {exc}") from None
+    except RecursionError:
+        raise AppError(f"the request body is nested more than {MAX_JSON_DEPTH} deep") from None
+    if _depth(data) > MAX_JSON_DEPTH:
+        raise AppError(f"the request body is nested more than {MAX_JSON_DEPTH} deep")
+    if not isinstance(data, dict):
+        raise AppError(f"the request body must be a JSON object, not {type(data).__name__}")
+    return data

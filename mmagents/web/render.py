@@ -1,0 +1,131 @@
+"""How the app renders: errors as JSON beside their form field, the study's Markdown as HTML."""
+
+from __future__ import annotations
+
+import tempfile
+import threading
+import warnings
+from pathlib import Path
+from typing import Any
+
+from markdown_it import MarkdownIt
+from starlette.responses import JSONResponse
+
+from mmagents.errors import AppError, MMAgentsError
+from mmagents.robot.joints import State
+from mmagents.robot.robot import Robot
+from mmagents.solution import Solution
+from mmagents.solve import warn_if_metres
+from mmagents.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
+
+_WARNINGS_LOCK = threading.Lock()
+#: One drawing at a time: pyplot (the viewer's label, Figure 4) is not thread-safe.
+_DRAWING_LOCK = threading.Lock()
+#: CommonMark with pipe tables; HTML in the text is escaped, never passed through.
+_MARKDOWN = MarkdownIt("commonmark", {"html": False}).enable("table")
+
+#: The form field of an error's field, where it is not the field's own name.
+FORM_FIELD_OF = {"configuration": "config"}
+
+
+def field_of(error: MMAgentsError) -> str | None:
+    """The form field an error is about (``footsteps.joint`` -> ``footsteps``), or None."""
+    if error.field is None:
+        return None
+    root = error.field.split(".")[0].split("[")[0]
+    return FORM_FIELD_OF.get(root, root)
+
+
+def error_text(error: MMAgentsError) -> str:
+    """The error on one line, in the library's words (the page shows it by its field)."""
+    return " ".join(str(error).split())
+
+
+def error_response(error: MMAgentsError) -> JSONResponse:
+    """``{"error": ...}``, the CLI's line; the field in the ``X-Error-Field`` header."""
+    status = error.status if isinstance(error, AppError) else 400
+    headers = {"X-Error-Field": name} if (name := field_of(error)) else None
+    return JSONResponse({"error": error_text(error)}, status_code=status, headers=headers)
+
+
+def markdown_html(text: str) -> str:
+    """The study report's Markdown (pipe tables, bold, lists) as HTML, its own HTML escaped."""
+    return _MARKDOWN.render(text)
+
+
+def timeless(summary: dict[str, Any]) -> dict[str, Any]:
+    """A Solution's JSON summary without its wall time (equal runs compare equal)."""
+    return {k: v for k, v in summary.items() if k != "wall_time_s"}
+
+
+def finite(value: float) -> float | None:
+    """``value``, or None for an infinite one (JSON has no infinity)."""
+    return value if abs(value) != float("inf") else None
+
+
+def units_warnings(solution: Solution, target_mm: list[float]) -> list[str]:
+    """The warning the CLI prints when the target looks as if it were in metres."""
+    low, high = mm_to_m(solution.z_range_mm).tolist()
+    with _WARNINGS_LOCK, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warn_if_metres(point_to_si(target_mm), (low, high))
+    return [" ".join(str(w.message).split()) for w in caught]
+
+
+def attachment(name: str) -> dict[str, str]:
+    """The header that makes a response a download named ``name``."""
+    return {"Content-Disposition": f'attachment; filename="{name}"'}
+
+
+def robot_json(robot: Robot) -> dict[str, Any]:
+    """A robot as the page shows it: joints (units, limits, default start), frames, base."""
+    start = robot.neutral_state()
+    chain = {j.name for j in robot.chain_joints}
+    joints = [
+        {
+            "name": j.name,
+            "unit": j.unit,
+            "lower": finite(joint_from_si(j.kind, j.lower)),
+            "upper": finite(joint_from_si(j.kind, j.upper)),
+            "default": joint_from_si(j.kind, value),
+            "chain": j.name in chain,
+        }
+        for j, value in zip(robot.joints, start.joints, strict=True)
+    ]
+    return {
+        "name": robot.name,
+        "ee_frame": robot.ee_frame,
+        "frames": list(robot.frame_names),
+        "joints": joints,
+        "base": robot.base is not None,
+        "effector_mm": m_to_mm(robot.effector(start)).tolist(),
+    }
+
+
+def figure4_png(records: tuple[dict[str, Any], ...], workdir: Path) -> bytes:
+    """The first two rounds of a trace as the paper's Figure 4, a PNG drawn in ``workdir``."""
+    from mmagents.trace import sequence_png
+
+    with tempfile.TemporaryDirectory(dir=workdir) as folder, _DRAWING_LOCK:
+        path = Path(folder) / "figure4.png"
+        sequence_png(records, path, max_rounds=2)
+        return path.read_bytes()
+
+
+def animation_html(robot: Robot, solution: Solution, target_mm: list[float]) -> str:
+    """A solve played in a self-contained meshcat page."""
+    from mmagents.viz import Viewer
+
+    with _DRAWING_LOCK, Viewer(robot) as viewer:
+        viewer.play(solution, target_mm)
+        return viewer.html()
+
+
+def scene_html(robot: Robot, state: State) -> str:
+    """The robot at ``state``, in a self-contained meshcat page."""
+    from mmagents.viz import Viewer
+
+    with _DRAWING_LOCK, Viewer(robot) as viewer:
+        viewer.show(state)
+        viewer.frame_view([m_to_mm(robot.effector(state))])
+        return viewer.html()
