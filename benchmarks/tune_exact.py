@@ -21,7 +21,7 @@ import numpy as np
 from bench_ik import robots, targets
 
 from mmagents import PAPER_TASKS, Footsteps, Status, solve
-from mmagents.agents import policy
+from mmagents.agents.policies import exact as policy
 
 GAINS = (0.3, 0.5, 0.7, 1.0)
 CAPS = (1.3, 1.5, 1.7, 1.9)

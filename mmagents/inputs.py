@@ -16,7 +16,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeVar
 
-from mmagents.agents.policy import POLICIES
+from mmagents.agents.policies import POLICIES
 from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task

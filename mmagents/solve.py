@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 import warnings
 from collections import Counter
@@ -426,5 +428,14 @@ def warn_if_metres(target: tuple[float, float, float], heights: tuple[float, flo
             f"for a robot {span * MM_PER_M:.0f} mm high: if it was in metres, give "
             f"({meant}) mm",
             UnitsWarning,
-            stacklevel=3,
+            stacklevel=_outside_level(),
         )
+
+
+def _outside_level() -> int:
+    """The stack level of the first caller outside mmagents (where a warning points)."""
+    package = os.path.dirname(os.path.abspath(__file__))
+    frame, level = sys._getframe(2), 2  # the caller of warn_if_metres
+    while frame is not None and frame.f_code.co_filename.startswith(package):
+        frame, level = frame.f_back, level + 1
+    return level

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mmagents import PAPER_TASKS, Footsteps, InvalidInput, Robot, State, Status, paper_task, solve
-from mmagents.agents.policy import AdaptiveStep, parabola_vertex
+from mmagents.agents.policies import AdaptiveStep, parabola_vertex
 from mmagents.baseline import solve_ik
 from tests.conftest import THIRD_PARTY, third_party_path
 
@@ -132,7 +132,7 @@ def test_cli_adaptive_footsteps() -> None:
 
 
 def test_fuzzy_rules_by_hand() -> None:
-    from mmagents.agents.policy import FuzzyStep
+    from mmagents.agents.policies import FuzzyStep
 
     policy = FuzzyStep(1.0, minimum=1e-3, maximum=100.0)
     # No streak, no miss: only "short and few" fires -> x1.

@@ -11,7 +11,7 @@ import pytest
 from mmagents import PAPER_TABLE6_ITERATIONS, PAPER_TASKS, Footsteps, Robot, State, Status, solve
 from mmagents.agents.joint import JointAgent
 from mmagents.agents.mobile_base import MobileBaseAgent
-from mmagents.agents.policy import ExactStep
+from mmagents.agents.policies import ExactStep
 from mmagents.agents.sweep import bend, slid, slide_to, turn_to, turned
 from mmagents.robot.kinematics import Kinematics
 from tests.conftest import THIRD_PARTY, third_party_path
@@ -242,7 +242,6 @@ def test_relaxation_grows_on_a_streak_and_resets_on_a_turn() -> None:
     assert policy.relaxation == 1.8  # 2.0, capped
     policy.accepted(-1)
     assert policy.relaxation == 1.0
-    assert policy.shrink() is False
 
 
 def test_exact_is_deterministic_and_reported(robuter: Robot) -> None:

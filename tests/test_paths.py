@@ -14,7 +14,7 @@ import pytest
 
 from mmagents import PAPER_TASKS, Footsteps, Robot, Solution, State, solve
 from mmagents.agents.faults import Fault
-from mmagents.agents.policy import POLICIES
+from mmagents.agents.policies import POLICIES
 from mmagents.runtimes.messages import BusRuntime
 from tests.conftest import THIRD_PARTY, third_party_path
 

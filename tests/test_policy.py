@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from mmagents import Footsteps, InvalidInput
-from mmagents.agents.policy import POLICIES, AdaptiveStep, ExactStep, FixedStep, FuzzyStep
+from mmagents.agents.policies import POLICIES, AdaptiveStep, ExactStep, FixedStep, FuzzyStep
 from mmagents.inputs import parse_footsteps
 
 

@@ -27,10 +27,8 @@ REJECT = Performative.REJECT_PROPOSAL
 ACK = Performative.ACK
 FAILURE = Performative.FAILURE
 
-#: A target (x, y, z) [m]; the effector's offset from it [m]; a snapshot's Jacobian columns.
+#: A target (x, y, z) [m].
 Target = tuple[float, float, float]
-Offset = tuple[float, float, float]
-Columns = list[list[float]]
 
 
 class ControlAgent(ABC):
@@ -45,9 +43,6 @@ class ControlAgent(ABC):
     one an in-process INFORM carries (computed once by the supervisor and shared read-only,
     as a blackboard), or else its own, from its own :class:`Kinematics`.
     """
-
-    #: Whether the agent's footsteps are the exact policy (each subclass sets it).
-    exact: bool
 
     def __init__(self, name: str, kinematics: Kinematics) -> None:
         self.name = name
@@ -79,55 +74,21 @@ class ControlAgent(ABC):
         self.accepted(proposal)
         return new(Ack, (proposal.move, proposal.state))
 
+    @abstractmethod
     def best_move(
         self, state: State, f_obj: float, target: Target, snapshot: Snapshot
     ) -> Proposal | None:
         """The best virtual move that improves on ``f_obj`` [m], or None if none does.
 
-        With fixed or adaptive footsteps the agent tries its elementary moves
-        (:meth:`_try`); when none improves, adaptive footsteps shrink and it tries again,
-        down to their smallest steps. Exact footsteps instead move straight to the minimum
-        of f_Obj along the agent's own axis (:meth:`_nearest`). Either way the f_Obj of
-        each move comes from ``snapshot`` in closed form (:mod:`mmagents.agents.sweep`).
+        The agent's footstep policy chooses it (:mod:`mmagents.agents.policies`) from the
+        sweep of the agent's own axis, which ``snapshot`` gives in closed form
+        (:mod:`mmagents.agents.sweep`): no DKM evaluation per move.
 
         Args:
             state: the current state.
             f_obj: the current f_Obj [m].
             target: the target (x, y, z) [m].
             snapshot: the DKM pass at ``state``.
-        """
-        p = snapshot.effector
-        offset = (p[0] - target[0], p[1] - target[1], p[2] - target[2])
-        columns = snapshot.columns
-        if self.exact:
-            return self._nearest(state, f_obj, offset, columns)
-        while True:
-            proposal = self._try(state, f_obj, offset, columns)
-            if proposal is not None or not self.shrink():
-                return proposal
-
-    @abstractmethod
-    def shrink(self) -> bool:
-        """Shrink the agent's footsteps after a miss; False when they cannot shrink."""
-
-    @abstractmethod
-    def _try(self, state: State, f_obj: float, offset: Offset, columns: Columns) -> Proposal | None:
-        """The best of the agent's elementary moves by its footsteps, if it improves.
-
-        Args:
-            state: the current state.
-            f_obj: the current f_Obj [m].
-            offset: the effector minus the target now [m].
-            columns: the snapshot's Jacobian columns (:class:`Snapshot`).
-        """
-
-    @abstractmethod
-    def _nearest(
-        self, state: State, f_obj: float, offset: Offset, columns: Columns
-    ) -> Proposal | None:
-        """The exact policy's move to the minimum of f_Obj along the agent's axis, if any.
-
-        Takes what :meth:`_try` takes.
         """
 
     @abstractmethod

@@ -115,3 +115,8 @@ def turn_to(offset: Vector, velocity: Vector, bent: Vector, lower: float, upper:
     if lower <= other <= upper:
         return other
     return lower if _cos(lower - best) >= _cos(upper - best) else upper
+
+
+def moved_by(offset: Vector, velocity: Vector, bent: Vector | None, by: float) -> float:
+    """f_Obj [m] after moving one joint by ``by`` [rad, or m when ``bent`` is None]."""
+    return slid(offset, velocity, by) if bent is None else turned(offset, velocity, bent, by)

@@ -14,7 +14,7 @@ from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.joint import JointAgent
 from mmagents.agents.mobile_base import BASE_AGENT, MobileBaseAgent
-from mmagents.agents.policy import POLICIES, StepPolicy
+from mmagents.agents.policies import POLICIES, StepPolicy
 from mmagents.footsteps import Footsteps
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from mmagents.agents.breakdown import Breakdown
-from mmagents.agents.policy import POLICIES
+from mmagents.agents.policies import POLICIES
 from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
