@@ -38,6 +38,8 @@ from mmagents.trace import message_record
 from mmagents.units import MM_PER_M, length_from_si, point_from_si
 
 if TYPE_CHECKING:
+    from types import FrameType
+
     from numpy.typing import ArrayLike
 
     from mmagents.agents.protocol import Message
@@ -435,7 +437,8 @@ def warn_if_metres(target: tuple[float, float, float], heights: tuple[float, flo
 def _outside_level() -> int:
     """The stack level of the first caller outside mmagents (where a warning points)."""
     package = os.path.dirname(os.path.abspath(__file__))
-    frame, level = sys._getframe(2), 2  # the caller of warn_if_metres
+    frame: FrameType | None = sys._getframe(2)  # the caller of warn_if_metres
+    level = 2
     while frame is not None and frame.f_code.co_filename.startswith(package):
         frame, level = frame.f_back, level + 1
     return level
