@@ -8,10 +8,12 @@ moves of fixed footsteps, agreed over a contract-net protocol.
     >>> robot = Robot.load("robuter_ulm")
     >>> solution = solve(robot, target=(-330, -630, 1080))   # [mm]
 
-Many targets: :func:`solve_many` (optionally over processes) or a :class:`Solver`.
+Many targets: :func:`solve_many` (optionally over processes) or a :class:`Solver`. The
+problem as one value: :class:`SolveSpec`; the agents a robot gets: :class:`TeamPlan`.
 """
 
 from mmagents.agents.breakdown import Breakdown
+from mmagents.agents.team import TeamPlan
 from mmagents.batch import solve_many
 from mmagents.errors import (
     AmbiguousFrame,
@@ -32,6 +34,7 @@ from mmagents.paper import (
     PaperTask,
     paper_task,
 )
+from mmagents.problem import SolveSpec
 from mmagents.robot import Robot, State
 from mmagents.solution import Solution, Status, Step
 from mmagents.solve import Solver, solve
@@ -52,10 +55,12 @@ __all__ = [
     "Robot",
     "RobotNotFound",
     "Solution",
+    "SolveSpec",
     "Solver",
     "State",
     "Status",
     "Step",
+    "TeamPlan",
     "UnitsWarning",
     "UrdfError",
     "paper_task",

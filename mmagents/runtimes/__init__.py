@@ -1,0 +1,13 @@
+"""Runtimes: how a solve's contract-net rounds reach its agents (:mod:`~.runtime`).
+
+- :class:`DirectRuntime`: the agents in this process, each round's exchanges as calls;
+- :class:`BusRuntime`: message by message on a bus, in this thread or a thread per agent
+  (a trace, a round timeout, fault injection);
+- :class:`~mmagents.xmpp.platform.SpadeRuntime`: SPADE agents over XMPP (the spade extra).
+"""
+
+from mmagents.runtimes.direct import DirectRuntime
+from mmagents.runtimes.messages import BusRuntime
+from mmagents.runtimes.runtime import Answer, Record, Runtime
+
+__all__ = ["Answer", "BusRuntime", "DirectRuntime", "Record", "Runtime"]
