@@ -1,23 +1,26 @@
-"""``solve_many``: many targets for one robot, the agents spawned once (per process)."""
+"""``solve_many``: many targets for one robot, the agents spawned once (per worker)."""
 
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Iterable, Sequence
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Iterable
+from typing import TYPE_CHECKING, Any, NamedTuple
 
-from mmagents.errors import InvalidInput
+from mmagents.agents.breakdown import Breakdown
+from mmagents.executor import run_each, worker_solver
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.problem.spec import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, footsteps_of, whole
 from mmagents.robot.robot import Robot, finite_vector
+from mmagents.robot.source import RobotSpec
 from mmagents.solution import Solution
-from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, Solver
+from mmagents.solve import Solver
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-#: Chunks of targets per worker process: enough to keep every worker busy to the end.
+#: Chunks of targets per worker: enough to keep every worker busy to the end.
 CHUNKS_PER_PROCESS = 4
 
 
@@ -27,21 +30,22 @@ def solve_many(
     configuration: ArrayLike | None = None,
     base: ArrayLike | None = None,
     *,
-    footsteps: Footsteps | Iterable[float] = PAPER_FOOTSTEPS,
+    footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
     epsilon: float = DEFAULT_EPSILON_MM,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
     broken: Iterable[str | int] | str | None = None,
     processes: int = 1,
+    scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[Solution]:
     """Solve each target from the same start, with agents spawned once.
 
     Equal to ``[solve(robot, t, configuration, base, ...) for t in targets]`` (wall times
-    aside), for less: one :class:`~mmagents.Solver` per process serves every target.
+    aside), for less: one :class:`~mmagents.Solver` per worker serves every target.
 
     Args:
-        robot: the robot. With ``processes`` > 1 it travels to the workers as its URDF file
-            (see :meth:`Robot.__reduce__`), which they load again.
+        robot: the robot. Off this process it travels as its URDF file (see
+            :meth:`Robot.__reduce__`), which each worker loads once.
         targets: the targets, each (x, y, z) [mm].
         configuration: the start's joint values [deg] ([mm] for prismatic), for every target.
         base: the start's base (x [mm], y [mm], theta [deg]), for every target.
@@ -49,8 +53,10 @@ def solve_many(
         epsilon: stop each solve when f_Obj < epsilon [mm].
         max_iterations: the cap on each solve's accepted moves.
         broken: agents that never move, as for :func:`~mmagents.solve`.
-        processes: worker processes; 1 (the default) solves in this process, 0 uses one per
-            CPU core.
+        processes: local worker processes; 1 (the default) solves in this process, 0 uses
+            one per CPU core.
+        scheduler: a Dask distributed scheduler address (``tcp://host:8786``) to solve on
+            instead of local processes (``pip install 'mmagents[dask]'``).
         progress: called with (targets done, targets in all) as solutions come in.
 
     Returns:
@@ -60,70 +66,49 @@ def solve_many(
         MMAgentsError: on any bad input, before anything is solved.
     """
     goals = [finite_vector("target", target, size=3).tolist() for target in targets]
-    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 0:
-        raise InvalidInput("processes", processes, "a whole number >= 0 (0: one per CPU core)")
+    whole("processes", processes, expected="a whole number >= 0 (0: one per CPU core)")
     workers = processes or os.cpu_count() or 1
-    options: dict[str, Any] = {"footsteps": footsteps, "broken": broken}
+    steps, breakdown = footsteps_of(footsteps), Breakdown.parse(robot, broken)
     settings: dict[str, Any] = {"epsilon": epsilon, "max_iterations": max_iterations}
-    with Solver(robot, **options) as solver:  # also checks the options, here and now
-        robot.state(configuration, base)  # and the start
-        if workers == 1 or len(goals) <= 1:
+    with Solver(robot, footsteps=steps, broken=breakdown) as solver:
+        # Every value checked here and now, before any worker starts.
+        solver.spec(goals[0] if goals else (0.0, 0.0, 0.0), configuration, base, **settings)
+        if scheduler is None and (workers == 1 or len(goals) <= 1):
             solutions = []
             for goal in goals:
                 solutions.append(solver.solve(goal, configuration, base, **settings))
                 if progress is not None:
                     progress(len(solutions), len(goals))
             return solutions
-    return _in_processes(
-        robot, goals, (configuration, base), options, settings, min(workers, len(goals)), progress
-    )
-
-
-def _in_processes(
-    robot: Robot,
-    goals: list[list[float]],
-    start: tuple[ArrayLike | None, ArrayLike | None],
-    options: dict[str, Any],
-    settings: dict[str, Any],
-    workers: int,
-    progress: Callable[[int, int], None] | None,
-) -> list[Solution]:
-    import multiprocessing  # here: a plain solve needs neither
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
+    if scheduler is None:
+        workers = min(workers, len(goals))
     size = math.ceil(len(goals) / (workers * CHUNKS_PER_PROCESS))
-    chunks = [(first, goals[first : first + size]) for first in range(0, len(goals), size)]
-    solutions: list[Solution | None] = [None] * len(goals)
+    start = (configuration, base)
+    chunks = [
+        _Chunk(robot.spec, steps, breakdown, goals[i : i + size], start, settings)
+        for i in range(0, len(goals), size)
+    ]
+    solved: list[list[Solution] | None] = [None] * len(chunks)
     done = 0
-    context = multiprocessing.get_context("spawn")  # no fork of this process's threads
-    with ProcessPoolExecutor(
-        workers, mp_context=context, initializer=_start_worker, initargs=(robot, options)
-    ) as pool:
-        futures = {
-            pool.submit(_solve_chunk, chunk, start, settings): first for first, chunk in chunks
-        }
-        for future in as_completed(futures):
-            first, solved = futures[future], future.result()
-            solutions[first : first + len(solved)] = solved
-            done += len(solved)
-            if progress is not None:
-                progress(done, len(goals))
-    return [solution for solution in solutions if solution is not None]
+    for index, solutions in run_each(_solve_chunk, chunks, processes=workers, scheduler=scheduler):
+        solved[index] = solutions
+        done += len(solutions)
+        if progress is not None:
+            progress(done, len(goals))
+    return [solution for chunk in solved for solution in chunk or ()]
 
 
-#: The worker process's Solver, made once by :func:`_start_worker`.
-_worker_solver: Solver | None = None
+class _Chunk(NamedTuple):
+    """Some targets for a worker, with what its Solver needs."""
+
+    robot: RobotSpec
+    footsteps: Footsteps
+    breakdown: Breakdown
+    goals: list[list[float]]
+    start: tuple[Any, Any]
+    settings: dict[str, Any]
 
 
-def _start_worker(robot: Robot, options: dict[str, Any]) -> None:
-    global _worker_solver
-    _worker_solver = Solver(robot, **options)
-
-
-def _solve_chunk(
-    goals: Sequence[list[float]],
-    start: tuple[ArrayLike | None, ArrayLike | None],
-    settings: dict[str, Any],
-) -> list[Solution]:
-    assert _worker_solver is not None
-    return [_worker_solver.solve(goal, *start, **settings) for goal in goals]
+def _solve_chunk(chunk: _Chunk) -> list[Solution]:
+    solver = worker_solver(chunk.robot, chunk.footsteps, chunk.breakdown)
+    return [solver.solve(goal, *chunk.start, **chunk.settings) for goal in chunk.goals]

@@ -21,6 +21,7 @@ from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task
 from mmagents.robot.robot import Robot
+from mmagents.robot.source import RobotSpec
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 
 if TYPE_CHECKING:
@@ -116,9 +117,14 @@ class SolveRequest:
     team: str | None = None
     round_timeout: float | None = None
 
-    def load_robot(self) -> Robot:
+    @property
+    def robot_spec(self) -> RobotSpec:
         """The robot this request names (bundled, or a URDF read as untrusted)."""
-        return Robot.load(self.robot, mobile_base=self.mobile_base, ee_frame=self.ee_frame)
+        return RobotSpec(self.robot, self.mobile_base, self.ee_frame)
+
+    def load_robot(self) -> Robot:
+        """Load the robot this request names."""
+        return self.robot_spec.load()
 
     def arguments(self, robot: Robot) -> dict[str, Any]:
         """:func:`mmagents.solve`'s arguments for ``robot``, the target's among them.

@@ -57,3 +57,30 @@ def test_solve_many_checks_its_input_first(robuter: Robot) -> None:
     with pytest.raises(InvalidInput, match="configuration"):
         solve_many(robuter, [(0, 0, 500)], configuration=[1, 2])
     assert solve_many(robuter, []) == []
+
+
+def test_solve_many_on_a_dask_cluster_equals_one_solve_per_target(robuter: Robot) -> None:
+    distributed = pytest.importorskip("distributed")
+    goals = _targets(robuter, 6, seed=11)
+    exact = Footsteps(policy="exact")
+    expected = [solve(robuter, g, footsteps=exact) for g in goals]
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        seen: list[int] = []
+        on_dask = solve_many(
+            robuter,
+            goals,
+            footsteps=exact,
+            scheduler=cluster.scheduler_address,
+            progress=lambda done, _: seen.append(done),
+        )
+    assert on_dask == expected and seen[-1] == 6
+
+
+def test_a_bad_start_is_refused_before_any_worker_starts(robuter: Robot) -> None:
+    with pytest.raises(InvalidInput, match="configuration") as caught:
+        solve_many(robuter, [(0, 0, 500)] * 4, configuration=[999] * 6, processes=2)
+    assert caught.value.field == "configuration"
+    with pytest.raises(InvalidInput, match="epsilon"):
+        solve_many(robuter, [(0, 0, 500)] * 4, epsilon=-1.0, processes=2)

@@ -21,6 +21,7 @@ from mmagents.robot.joints import (
     joint_kind,
 )
 from mmagents.robot.kinematics import StateMap, effector_position
+from mmagents.robot.source import RobotSpec
 from mmagents.robot.urdf import UrdfDescription, read_urdf
 from mmagents.robots import bundled_names, bundled_path
 from mmagents.units import base_from_si, base_to_si, joint_from_si, joint_to_si, m_to_mm, mm_to_m
@@ -309,27 +310,25 @@ class Robot:
         distance_m = np.linalg.norm(self.effector(self.state(configuration, base)) - target_m)
         return float(m_to_mm(distance_m))
 
-    def __reduce__(self) -> tuple[object, tuple[str, bool, str, str]]:
-        """Pickled as where it came from: it is loaded again on the other side.
+    @property
+    def spec(self) -> RobotSpec:
+        """Where this robot came from, as a value that loads it again in any process."""
+        added = self.base is not None and self.base.added
+        return RobotSpec(str(self.urdf_path), added, self.ee_frame, self.name)
+
+    def __reduce__(self) -> tuple[object, tuple[RobotSpec]]:
+        """Pickled as where it came from (:attr:`spec`): it is loaded again on the other side.
 
         So a Robot can go to worker processes (:func:`mmagents.solve_many`), which find the
         same URDF file on this machine.
         """
         if not self.urdf_xml:
             raise TypeError(f"{self!r} was not loaded from a URDF file: it cannot be pickled")
-        added = self.base is not None and self.base.added
-        return (_reload, (str(self.urdf_path), added, self.ee_frame, self.name))
+        return (RobotSpec.load, (self.spec,))
 
     def __repr__(self) -> str:
         base = f", base={self.base.name!r}" if self.base else ""
         return f"Robot({self.name!r}, joints={len(self.joints)}{base}, ee_frame={self.ee_frame!r})"
-
-
-def _reload(path: str, mobile_base: bool, ee_frame: str, name: str) -> Robot:
-    """A pickled Robot, loaded again from its URDF (see :meth:`Robot.__reduce__`)."""
-    if bundled_path(name) == Path(path):
-        return Robot.load(name, mobile_base=mobile_base, ee_frame=ee_frame)
-    return Robot.from_urdf(path, mobile_base=mobile_base, ee_frame=ee_frame, name=name)
 
 
 def _is_file(path: str | Path) -> bool:

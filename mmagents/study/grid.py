@@ -14,6 +14,7 @@ from mmagents.errors import InvalidInput
 from mmagents.paper import BREAKDOWN_PRESETS, PAPER_CASES, PAPER_FOOTSTEP_SET, PAPER_TASKS
 from mmagents.problem.spec import positive, whole
 from mmagents.robot.robot import Robot
+from mmagents.robot.source import RobotSpec
 
 
 @dataclass(frozen=True)
@@ -24,19 +25,6 @@ class TaskSpec:
     target: tuple[float, float, float]
     configuration: tuple[float, ...] | None = None
     base: tuple[float, float, float] | None = None
-
-
-@dataclass(frozen=True)
-class RobotSpec:
-    """How to load the robot in any process: a bundled name or a URDF path."""
-
-    robot: str = "robuter_ulm"
-    mobile_base: bool = False
-    ee_frame: str | None = None
-
-    def load(self) -> Robot:
-        """Load the robot (raises the loader's errors on a bad spec)."""
-        return Robot.load(self.robot, mobile_base=self.mobile_base, ee_frame=self.ee_frame)
 
 
 @dataclass(frozen=True)

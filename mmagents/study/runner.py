@@ -3,18 +3,18 @@
 from __future__ import annotations
 
 import csv
-import multiprocessing
+import os
 import time
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from mmagents.agents.breakdown import Breakdown
 from mmagents.errors import InvalidInput
+from mmagents.executor import run_each, worker_robot, worker_solver
 from mmagents.files import atomic_write
-from mmagents.robot.robot import Robot
-from mmagents.solve import solve
-from mmagents.study.grid import Cell, RobotSpec, StudyConfig, check_tasks
+from mmagents.footsteps import Footsteps
+from mmagents.study.grid import Cell, StudyConfig, check_tasks
 
 
 @dataclass(frozen=True)
@@ -29,24 +29,20 @@ class CellResult(Cell):
 
 
 COLUMNS = tuple(CellResult.__dataclass_fields__)
-_ROBOTS: dict[RobotSpec, Robot] = {}
 
 
 def run_cell(config: StudyConfig, cell: Cell) -> CellResult:
-    """Solve one cell. Each process loads the robot once and keeps it."""
-    if config.robot not in _ROBOTS:
-        _ROBOTS[config.robot] = config.robot.load()
-    robot = _ROBOTS[config.robot]
+    """Solve one cell, on this worker's Solver for its footsteps and breakdown case."""
+    robot = worker_robot(config.robot)
+    breakdown = Breakdown.parse(robot, config.breakdowns[cell.case])
+    solver = worker_solver(config.robot, Footsteps.of(cell.combination), breakdown)
     task = config.task(cell.task)
-    solution = solve(
-        robot,
+    solution = solver.solve(
         task.target,
         task.configuration,
         task.base if robot.base is not None else None,
-        footsteps=cell.combination,
         epsilon=config.epsilon,
         max_iterations=config.max_iterations,
-        broken=config.breakdowns[cell.case],
     )
     return CellResult(
         *cell.key,
@@ -171,40 +167,13 @@ def _execute(
     scheduler: str | None,
     start_method: str | None = None,
 ) -> Iterator[CellResult]:
-    if not cells:
-        return
-    if scheduler is not None:
-        yield from _execute_dask(config, cells, scheduler)
-        return
-    if workers == 1:
-        for cell in cells:
-            yield run_cell(config, cell)
-        return
-    context = multiprocessing.get_context(start_method)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = [pool.submit(run_cell, config, cell) for cell in cells]
-        try:
-            for future in as_completed(futures):
-                yield future.result()
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
+    jobs = [(config, cell) for cell in cells]
+    processes = workers or os.cpu_count() or 1
+    for _, result in run_each(
+        _run_job, jobs, processes=processes, scheduler=scheduler, start_method=start_method
+    ):
+        yield result
 
 
-def _execute_dask(config: StudyConfig, cells: list[Cell], scheduler: str) -> Iterator[CellResult]:
-    try:
-        from distributed import Client
-        from distributed import as_completed as dask_completed
-    except ImportError:
-        raise InvalidInput(
-            "scheduler", scheduler, "Dask installed: pip install 'mmagents[dask]'"
-        ) from None
-    try:
-        client = Client(scheduler, timeout=10)
-    except (OSError, TimeoutError) as exc:
-        raise InvalidInput("scheduler", scheduler, f"a reachable Dask scheduler ({exc})") from None
-    with client:
-        futures = client.map(run_cell, [config] * len(cells), cells, pure=False)
-        for future in dask_completed(futures):
-            yield future.result()
+def _run_job(job: tuple[StudyConfig, Cell]) -> CellResult:
+    return run_cell(*job)

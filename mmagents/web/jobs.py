@@ -19,6 +19,7 @@ from typing import Any
 from mmagents.errors import AppError, Busy
 from mmagents.inputs import SolveRequest, StudyRequest
 from mmagents.robot.robot import Robot
+from mmagents.robot.source import RobotSpec
 from mmagents.solution import Solution
 
 #: Finished solves kept for their downloads; the oldest are forgotten first.
@@ -125,7 +126,7 @@ class Robots:
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
-        self._idle: OrderedDict[tuple[Any, ...], list[Robot]] = OrderedDict()
+        self._idle: OrderedDict[tuple[RobotSpec, Any], list[Robot]] = OrderedDict()
 
     @contextlib.contextmanager
     def use(self, request: SolveRequest) -> Iterator[Robot]:
@@ -136,12 +137,13 @@ class Robots:
         Raises:
             MMAgentsError: the loader's errors (no such robot, a bad URDF, a bad frame).
         """
-        key = (request.robot, request.mobile_base, request.ee_frame, _stamp(request.robot))
+        spec = request.robot_spec
+        key = (spec, _stamp(spec.robot))
         with self._lock:
             idle = self._idle.get(key)
             robot = idle.pop() if idle else None
         if robot is None:
-            robot = request.load_robot()
+            robot = spec.load()
         try:
             yield robot
         finally:

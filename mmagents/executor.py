@@ -1,0 +1,117 @@
+"""One executor for many independent jobs: this process, local processes, or a Dask cluster.
+
+:func:`solve_many` and the footstep study hand it their jobs. A job's function runs in a
+worker, where :func:`worker_solver` keeps one :class:`~mmagents.Solver` per robot, footsteps
+and breakdown (and :func:`worker_robot` one robot per spec), so the agents are spawned once
+per worker, not once per job.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import TYPE_CHECKING, TypeVar
+
+from mmagents.errors import InvalidInput
+
+if TYPE_CHECKING:
+    from mmagents.agents.breakdown import Breakdown
+    from mmagents.footsteps import Footsteps
+    from mmagents.robot.robot import Robot
+    from mmagents.robot.source import RobotSpec
+    from mmagents.solve import Solver
+
+Job = TypeVar("Job")
+Result = TypeVar("Result")
+
+#: How long a Dask scheduler may take to answer [s].
+SCHEDULER_TIMEOUT_S = 10
+
+
+def run_each(
+    function: Callable[[Job], Result],
+    jobs: Sequence[Job],
+    *,
+    processes: int = 1,
+    scheduler: str | None = None,
+    start_method: str | None = "spawn",
+) -> Iterator[tuple[int, Result]]:
+    """``function`` applied to each job; yields (the job's index, its result) as each ends.
+
+    Args:
+        function: a module-level function (it travels to the workers by name).
+        jobs: the jobs, each picklable.
+        processes: local worker processes; 1 runs here, in order.
+        scheduler: a Dask distributed scheduler address (``tcp://host:8786``) instead of
+            local processes; needs ``pip install 'mmagents[dask]'``.
+        start_method: how local workers start ("spawn", "fork", "forkserver"; None: the
+            platform's). "spawn", the default, forks no thread of the caller.
+
+    Raises:
+        InvalidInput: the scheduler cannot be reached, or Dask is not installed.
+        MMAgentsError: a job's own error, as the job raised it (errors pickle intact).
+    """
+    if not jobs:
+        return
+    if scheduler is not None:
+        yield from _on_dask(function, jobs, scheduler)
+    elif processes == 1:
+        for index, job in enumerate(jobs):
+            yield index, function(job)
+    else:
+        context = multiprocessing.get_context(start_method)
+        with ProcessPoolExecutor(min(processes, len(jobs)), mp_context=context) as pool:
+            futures = {pool.submit(function, job): index for index, job in enumerate(jobs)}
+            try:
+                for future in as_completed(futures):
+                    yield futures[future], future.result()
+            except BaseException:
+                for future in futures:
+                    future.cancel()
+                raise
+
+
+def _on_dask(
+    function: Callable[[Job], Result], jobs: Sequence[Job], scheduler: str
+) -> Iterator[tuple[int, Result]]:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_completed
+    except ImportError:
+        raise InvalidInput(
+            "scheduler", scheduler, "Dask installed: pip install 'mmagents[dask]'"
+        ) from None
+    try:
+        client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, TimeoutError) as exc:
+        raise InvalidInput("scheduler", scheduler, f"a reachable Dask scheduler ({exc})") from None
+    with client:
+        futures = client.map(function, list(jobs), pure=False)
+        index = {future.key: i for i, future in enumerate(futures)}
+        for future in dask_completed(futures):
+            yield index[future.key], future.result()
+
+
+#: This worker's robots and Solvers, made on first use.
+_ROBOTS: dict[RobotSpec, Robot] = {}
+_SOLVERS: dict[tuple[RobotSpec, str, Breakdown], Solver] = {}
+
+
+def worker_robot(spec: RobotSpec) -> Robot:
+    """This worker's robot for ``spec``, loaded once."""
+    robot = _ROBOTS.get(spec)
+    if robot is None:
+        robot = _ROBOTS[spec] = spec.load()
+    return robot
+
+
+def worker_solver(spec: RobotSpec, footsteps: Footsteps, breakdown: Breakdown) -> Solver:
+    """This worker's Solver for the robot, footsteps and breakdown, its agents spawned once."""
+    from mmagents.solve import Solver
+
+    key = (spec, repr(footsteps), breakdown)
+    solver = _SOLVERS.get(key)
+    if solver is None:
+        solver = _SOLVERS[key] = Solver(worker_robot(spec), footsteps=footsteps, broken=breakdown)
+    return solver
