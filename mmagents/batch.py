@@ -11,7 +11,13 @@ from mmagents.agents.breakdown import Breakdown
 from mmagents.executor import run_each, worker_solver
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
-from mmagents.problem.spec import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, footsteps_of, whole
+from mmagents.problem.spec import (
+    DEFAULT_EPSILON_MM,
+    DEFAULT_MAX_ITERATIONS,
+    SolveSpec,
+    footsteps_of,
+    whole,
+)
 from mmagents.robot.robot import Robot, finite_vector
 from mmagents.robot.source import RobotSpec
 from mmagents.solution import Solution
@@ -72,7 +78,7 @@ def solve_many(
     settings: dict[str, Any] = {"epsilon": epsilon, "max_iterations": max_iterations}
     with Solver(robot, footsteps=steps, broken=breakdown) as solver:
         # Every value checked here and now, before any worker starts.
-        solver.spec(goals[0] if goals else (0.0, 0.0, 0.0), configuration, base, **settings)
+        SolveSpec.from_paper(robot, (0.0, 0.0, 0.0), configuration, base, **settings)
         if scheduler is None and (workers == 1 or len(goals) <= 1):
             solutions = []
             for goal in goals:

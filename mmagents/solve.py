@@ -179,9 +179,11 @@ def make_runtime(
     if round_timeout is not None:
         positive("round_timeout", round_timeout, "[s], or None")
     if kind == "spade":
-        from mmagents.xmpp.platform import SpadeRuntime  # needs the spade extra
+        # SPADE needs the spade extra: imported only when asked for.
+        from mmagents.xmpp.platform import SpadePlatform, SpadeRuntime
 
-        return SpadeRuntime(robot, xmpp, remote_agents, team, password, record_trace, round_timeout)
+        platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
+        return SpadeRuntime(platform, record_trace, round_timeout)
     if record_trace or round_timeout is not None:
         return BusRuntime(record=record_trace, timeout=round_timeout)
     return DirectRuntime()
@@ -253,34 +255,19 @@ class Solver:
     ) -> Solution:
         """Drive the effector to ``target``: :func:`solve`'s arguments of the same names."""
         started = time.perf_counter()
-        spec = self.spec(
-            target,
-            configuration,
-            base,
-            epsilon=epsilon,
-            max_iterations=max_iterations,
-            restarts=restarts,
-            seed=seed,
-        )
-        return self.run(spec, progress, started)
-
-    def spec(
-        self,
-        target: ArrayLike,
-        configuration: ArrayLike | None = None,
-        base: ArrayLike | None = None,
-        **stopping: object,
-    ) -> SolveSpec:
-        """A :class:`SolveSpec` from the paper's units, with this Solver's team."""
-        return SolveSpec.from_paper(
+        spec = SolveSpec.from_paper(
             self.robot,
             target,
             configuration,
             base,
             footsteps=self.footsteps,
             broken=self.breakdown,
-            **stopping,  # type: ignore[arg-type]
+            epsilon=epsilon,
+            max_iterations=max_iterations,
+            restarts=restarts,
+            seed=seed,
         )
+        return self.run(spec, progress, started)
 
     def run(
         self,

@@ -129,25 +129,22 @@ def test_third_party_joint_kinds() -> None:
     assert chain == ["torso_lift_joint"] + [f"arm_{i}_joint" for i in range(1, 8)]
 
 
+#: Robot, whether a base is added, its default effector frame and the chain's last joint.
+DEFAULT_FRAMES = """
+ur_description/urdf/ur5_robot.urdf             fixed  tool0                    wrist_3_joint
+panda_description/urdf/panda.urdf              fixed  panda_hand_tcp           panda_joint7
+kinova_description/robots/kinova.urdf          fixed  j2s6s200_end_effector    j2s6s200_joint_6
+tiago_description/robots/tiago.urdf            base   hand_tool_link           arm_7_joint
+tiago_description/robots/tiago_no_hand.urdf    base   wrist_ft_tool_link       arm_7_joint
+talos_data/robots/talos_left_arm.urdf          fixed  wrist_left_ft_tool_link  arm_left_7_joint
+"""
+
+
 @pytest.mark.parametrize(
     ("relative", "mobile_base", "frame", "last_joint"),
     [
-        ("ur_description/urdf/ur5_robot.urdf", False, "tool0", "wrist_3_joint"),
-        ("panda_description/urdf/panda.urdf", False, "panda_hand_tcp", "panda_joint7"),
-        (
-            "kinova_description/robots/kinova.urdf",
-            False,
-            "j2s6s200_end_effector",
-            "j2s6s200_joint_6",
-        ),
-        ("tiago_description/robots/tiago.urdf", True, "hand_tool_link", "arm_7_joint"),
-        ("tiago_description/robots/tiago_no_hand.urdf", True, "wrist_ft_tool_link", "arm_7_joint"),
-        (
-            "talos_data/robots/talos_left_arm.urdf",
-            False,
-            "wrist_left_ft_tool_link",
-            "arm_left_7_joint",
-        ),
+        (relative, added == "base", frame, last)
+        for relative, added, frame, last in map(str.split, DEFAULT_FRAMES.strip().splitlines())
     ],
 )
 def test_default_ee_frame_is_the_arms_tool(relative, mobile_base, frame, last_joint) -> None:

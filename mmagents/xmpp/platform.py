@@ -107,26 +107,20 @@ class SpadePlatform:
 
 
 class SpadeRuntime(BusRuntime):
-    """The rounds message by message over XMPP, the agents SPADE agents (:class:`SpadePlatform`).
+    """The rounds message by message over XMPP, the agents SPADE agents on ``platform``.
 
     Args:
-        robot, xmpp, remote_agents, team, password: as for :class:`SpadePlatform`.
+        platform: where the agents are (started here, or served elsewhere); closed with
+            this runtime.
         record: keep every message sent and received in the trace.
         timeout: how long the supervisor waits for a round's answers [s]; default
             :data:`ROUND_TIMEOUT_S`.
     """
 
     def __init__(
-        self,
-        robot: Robot,
-        xmpp: str | None = None,
-        remote_agents: bool = False,
-        team: str | None = None,
-        password: str | None = None,
-        record: bool = False,
-        timeout: float | None = None,
+        self, platform: SpadePlatform, record: bool = False, timeout: float | None = None
     ) -> None:
-        self.platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
+        self.platform = platform
         self._record = record
         self.timeout = timeout or ROUND_TIMEOUT_S
         self._bus: XmppBus | None = None
