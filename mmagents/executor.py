@@ -8,9 +8,7 @@ per worker, not once per job.
 
 from __future__ import annotations
 
-import multiprocessing
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import TYPE_CHECKING, TypeVar
 
 from mmagents.errors import InvalidInput
@@ -60,16 +58,28 @@ def run_each(
         for index, job in enumerate(jobs):
             yield index, function(job)
     else:
-        context = multiprocessing.get_context(start_method)
-        with ProcessPoolExecutor(min(processes, len(jobs)), mp_context=context) as pool:
-            futures = {pool.submit(function, job): index for index, job in enumerate(jobs)}
-            try:
-                for future in as_completed(futures):
-                    yield futures[future], future.result()
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+        yield from _on_processes(function, jobs, processes, start_method)
+
+
+def _on_processes(
+    function: Callable[[Job], Result],
+    jobs: Sequence[Job],
+    processes: int,
+    start_method: str | None,
+) -> Iterator[tuple[int, Result]]:
+    import multiprocessing  # here: a solve in this process needs neither
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    context = multiprocessing.get_context(start_method)
+    with ProcessPoolExecutor(min(processes, len(jobs)), mp_context=context) as pool:
+        futures = {pool.submit(function, job): index for index, job in enumerate(jobs)}
+        try:
+            for future in as_completed(futures):
+                yield futures[future], future.result()
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
 
 
 def _on_dask(
