@@ -7,42 +7,10 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from mmagents.agents import protocol
-from mmagents.agents.protocol import Content, Message
+from mmagents.agents import schema
+from mmagents.agents.protocol import Message
 from mmagents.files import atomic_write
-from mmagents.robot.joints import JointInfo, State
-from mmagents.units import MM_PER_M, joint_from_si, labelled_base, labelled_joints
-
-
-def _state(joints: Sequence[JointInfo], state: State) -> dict[str, Any]:
-    values = [joint_from_si(j.kind, v) for j, v in zip(joints, state.joints, strict=True)]
-    return {
-        "base": labelled_base(state.base),
-        "configuration": labelled_joints(
-            [j.name for j in joints], [j.unit for j in joints], values
-        ),
-    }
-
-
-def _content(joints: Sequence[JointInfo], content: Content) -> dict[str, Any] | None:
-    """A message's content in mm and deg, each value labelled with its unit."""
-    if isinstance(content, protocol.Inform):
-        return {"state": _state(joints, content.state), "f_obj_mm": content.f_obj * MM_PER_M}
-    if isinstance(content, protocol.CallForProposal):
-        return {"target_mm": [v * MM_PER_M for v in content.target]}
-    if isinstance(content, protocol.Proposal):
-        state = content.state
-        return {
-            "agent": content.agent,
-            "move": content.move,
-            "f_obj_mm": content.distance * MM_PER_M,
-            "state": _state(joints, state) if isinstance(state, State) else repr(state),
-        }
-    if isinstance(content, protocol.Ack):
-        return {"move": content.move, "state": _state(joints, content.state)}
-    if isinstance(content, protocol.Failure):
-        return {"reason": content.reason}
-    return None
+from mmagents.robot.joints import JointInfo
 
 
 def message_record(sequence: int, message: Message, joints: Sequence[JointInfo]) -> dict[str, Any]:
@@ -60,7 +28,7 @@ def message_record(sequence: int, message: Message, joints: Sequence[JointInfo])
         "receiver": message.receiver,
         "conversation_id": message.conversation_id,
         "round": message.round,
-        "content": _content(joints, message.content),
+        "content": schema.to_dict(message.content, schema.paper_units(joints)),
     }
 
 

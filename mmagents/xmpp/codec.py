@@ -27,22 +27,11 @@ footsteps. INFORM and ACK, both ``inform``, differ by the metadata ``step`` ("st
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from typing import TYPE_CHECKING, Any
 
-from mmagents.agents.protocol import (
-    Ack,
-    CallForProposal,
-    Content,
-    Failure,
-    Inform,
-    Message,
-    Performative,
-    Proposal,
-)
-from mmagents.footsteps import Footsteps
-from mmagents.robot.joints import State
+from mmagents.agents import schema
+from mmagents.agents.protocol import Message, Performative
 
 if TYPE_CHECKING:
     from mmagents.robot.robot import Robot
@@ -91,7 +80,7 @@ def read_metadata(received: Any) -> dict[str, str]:
 
 def body(message: Message) -> str:
     """The JSON body of ``message``."""
-    return json.dumps(_content(message.content))
+    return json.dumps(schema.to_dict(message.content, schema.SI))
 
 
 def decode(
@@ -118,63 +107,7 @@ def decode(
     try:
         number = int(meta.get("round", ""))
         data = json.loads(text or "null")
-        content = _parse(performative, data, robot)
+        content = schema.from_dict(performative, data, robot)
     except (ValueError, TypeError, KeyError) as exc:
         raise Malformed(f"{performative.value} content: {exc}") from None
     return Message(performative, sender, receiver, meta.get("conversation-id", ""), number, content)
-
-
-def _state(state: State) -> dict[str, Any]:
-    return {"base": None if state.base is None else list(state.base), "joints": list(state.joints)}
-
-
-def _read_state(data: dict[str, Any]) -> State:
-    base = data["base"]
-    joints = tuple(float(v) for v in data["joints"])
-    if base is None:
-        return State(None, joints)
-    x, y, theta = (float(v) for v in base)
-    return State((x, y, theta), joints)
-
-
-def _content(content: Content) -> Any:
-    if isinstance(content, Inform):
-        return {"state": _state(content.state), "f_obj_m": content.f_obj}
-    if isinstance(content, CallForProposal):
-        footsteps = None if content.footsteps is None else dataclasses.asdict(content.footsteps)
-        return {"target_m": list(content.target), "footsteps": footsteps}
-    if isinstance(content, Proposal):
-        return {
-            "agent": content.agent,
-            "move": content.move,
-            "f_obj_m": content.distance,
-            "state": _state(content.state),
-        }
-    if isinstance(content, Ack):
-        return {"move": content.move, "state": _state(content.state)}
-    if isinstance(content, Failure):
-        return {"reason": content.reason}
-    return None
-
-
-def _parse(performative: Performative, data: Any, robot: Robot | None) -> Content:
-    if performative is Performative.INFORM:
-        state = _read_state(data["state"])
-        q = robot.q(state) if robot is not None else None
-        return Inform(state, float(data["f_obj_m"]), q)  # type: ignore[arg-type]
-    if performative is Performative.CFP:
-        x, y, z = (float(v) for v in data["target_m"])
-        steps = data["footsteps"]
-        return CallForProposal((x, y, z), None if steps is None else Footsteps(**steps))
-    if performative is Performative.PROPOSE:
-        distance = data["f_obj_m"]
-        return Proposal(
-            str(data["agent"]), str(data["move"]), float(distance), _read_state(data["state"])
-        )
-    if performative is Performative.ACK:
-        return Ack(str(data["move"]), _read_state(data["state"]))
-    if performative is Performative.FAILURE:
-        return Failure(str(data["reason"]))
-    if data is not None:
-        raise ValueError(f"{performative.value} carries no content, got {data!r:.60}")
-    return None

@@ -1,0 +1,136 @@
+"""One schema for a message's content: to a dict and back, the units a parameter.
+
+The trace writes contents in the paper's units, each value labelled with its unit
+(``f_obj_mm``, states as ``{"base": {"x_mm", ...}, "configuration": [...]}``); the SPADE
+codec sends them in SI (``f_obj_m``, states as ``{"base": [x, y, theta], "joints": [...]}``)
+so that floats arrive bit for bit. Both go through :func:`to_dict`; the codec reads SI
+contents back with :func:`from_dict`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from mmagents.agents.protocol import (
+    Ack,
+    CallForProposal,
+    Content,
+    Failure,
+    Inform,
+    Performative,
+    Proposal,
+)
+from mmagents.footsteps import Footsteps
+from mmagents.robot.joints import JointInfo, State
+from mmagents.units import joint_from_si, labelled_base, labelled_joints, length_from_si
+
+if TYPE_CHECKING:
+    from mmagents.robot.robot import Robot
+
+
+@dataclass(frozen=True)
+class Units:
+    """How a content's numbers are written.
+
+    Attributes:
+        suffix: the length unit in the keys (``f_obj_m``, ``target_mm``).
+        length: a length [m] in that unit.
+        state: a State as written.
+    """
+
+    suffix: str
+    length: Callable[[float], float]
+    state: Callable[[State], Any]
+
+
+def _si_state(state: State) -> dict[str, Any]:
+    return {"base": None if state.base is None else list(state.base), "joints": list(state.joints)}
+
+
+#: SI, as the wire carries it: states as SI lists.
+SI = Units("m", float, _si_state)
+
+
+def paper_units(joints: Sequence[JointInfo]) -> Units:
+    """The paper's units, as the trace writes them: each joint value labelled with its unit."""
+    names, units = [j.name for j in joints], [j.unit for j in joints]
+
+    def state(value: State) -> dict[str, Any]:
+        values = [joint_from_si(j.kind, v) for j, v in zip(joints, value.joints, strict=True)]
+        return {
+            "base": labelled_base(value.base),
+            "configuration": labelled_joints(names, units, values),
+        }
+
+    return Units("mm", length_from_si, state)
+
+
+def to_dict(content: Content, units: Units) -> dict[str, Any] | None:
+    """A message's content as a JSON-ready dict in ``units``; None for none."""
+    key, length, state = units.suffix, units.length, units.state
+    if isinstance(content, Inform):
+        return {"state": state(content.state), f"f_obj_{key}": length(content.f_obj)}
+    if isinstance(content, CallForProposal):
+        steps = None if content.footsteps is None else dataclasses.asdict(content.footsteps)
+        return {f"target_{key}": [length(v) for v in content.target], "footsteps": steps}
+    if isinstance(content, Proposal):
+        moved = content.state
+        return {
+            "agent": content.agent,
+            "move": content.move,
+            f"f_obj_{key}": length(content.distance),
+            "state": state(moved) if isinstance(moved, State) else repr(moved),
+        }
+    if isinstance(content, Ack):
+        return {"move": content.move, "state": state(content.state)}
+    if isinstance(content, Failure):
+        return {"reason": content.reason}
+    return None
+
+
+def from_dict(performative: Performative, data: Any, robot: Robot | None) -> Content:
+    """The content of a ``performative`` message from its SI dict (:data:`SI`).
+
+    Args:
+        performative: the message's performative.
+        data: the dict (None for a content-less message).
+        robot: the receiver's robot, to give an INFORM's state its configuration vector;
+            None where no INFORM is expected (the supervisor).
+
+    Raises:
+        ValueError, TypeError, KeyError: not a well-formed content of that performative.
+    """
+    if performative is Performative.INFORM:
+        state = _read_state(data["state"])
+        q = robot.q(state) if robot is not None else None
+        return Inform(state, float(data["f_obj_m"]), q)  # type: ignore[arg-type]
+    if performative is Performative.CFP:
+        x, y, z = (float(v) for v in data["target_m"])
+        steps = data["footsteps"]
+        return CallForProposal((x, y, z), None if steps is None else Footsteps(**steps))
+    if performative is Performative.PROPOSE:
+        return Proposal(
+            str(data["agent"]),
+            str(data["move"]),
+            float(data["f_obj_m"]),
+            _read_state(data["state"]),
+        )
+    if performative is Performative.ACK:
+        return Ack(str(data["move"]), _read_state(data["state"]))
+    if performative is Performative.FAILURE:
+        return Failure(str(data["reason"]))
+    if data is not None:
+        raise ValueError(f"{performative.value} carries no content, got {data!r:.60}")
+    return None
+
+
+def _read_state(data: dict[str, Any]) -> State:
+    base = data["base"]
+    joints = tuple(float(v) for v in data["joints"])
+    if base is None:
+        return State(None, joints)
+    x, y, theta = (float(v) for v in base)
+    return State((x, y, theta), joints)
