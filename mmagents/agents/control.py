@@ -136,16 +136,13 @@ class ControlAgent(ABC):
     ) -> None:
         assert self._bus is not None, "attach() the agent to a bus first"
         self._bus.send(
-            new(
-                Message,
-                (
-                    performative,
-                    self.name,
-                    message.sender,
-                    message.conversation_id,
-                    message.round,
-                    content,
-                ),
+            Message(
+                performative,
+                self.name,
+                message.sender,
+                message.conversation_id,
+                message.round,
+                content,
             )
         )
 

@@ -94,9 +94,9 @@ class Failure(NamedTuple):
 Content = Inform | CallForProposal | Proposal | Ack | Failure | None
 
 
-#: Builds a NamedTuple from all its fields in order, as ``new(Message, (...))``: a few times
-#: cheaper than calling the class (whose generated ``__new__`` handles keywords and
-#: defaults), for the messages sent every round.
+#: Builds a NamedTuple from all its fields in order, as ``new(Proposal, (...))``: about half
+#: the cost of calling the class (whose generated ``__new__`` handles keywords and
+#: defaults), for the contents made every round by every agent on the direct path.
 new = tuple.__new__
 
 

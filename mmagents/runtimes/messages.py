@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 from mmagents.agents.bus import Bus, LocalBus, ThreadedBus
 from mmagents.agents.faults import Fault, FaultyAgent
-from mmagents.agents.protocol import CallForProposal, Failure, Message, Performative, new
+from mmagents.agents.protocol import CallForProposal, Failure, Message, Performative
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import Team, spawn
 from mmagents.runtimes.runtime import Answer, Failures, Record, Target
@@ -97,7 +97,7 @@ class BusRuntime:
     ) -> tuple[list[Answer], Failures]:
         """INFORM (and CFP on round 1) to ``active``; their PROPOSE or REFUSE, in order."""
         send, conversation = self.bus.send, self.bus.conversation
-        send(new(Message, (INFORM, SUPERVISOR, active, conversation, number, inform)))
+        send(Message(INFORM, SUPERVISOR, active, conversation, number, inform))
         if number == 1:
             cfp = CallForProposal(target, self._footsteps)
             send(Message(CFP, SUPERVISOR, active, conversation, number, cfp))
@@ -112,9 +112,9 @@ class BusRuntime:
     ) -> tuple[object | None, Failures]:
         """ACCEPT_PROPOSAL and REJECT_PROPOSAL; the winner's ACK content."""
         send, conversation = self.bus.send, self.bus.conversation
-        send(new(Message, (ACCEPT, SUPERVISOR, winner, conversation, number, None)))
+        send(Message(ACCEPT, SUPERVISOR, winner, conversation, number, None))
         if losers:
-            send(new(Message, (REJECT, SUPERVISOR, losers, conversation, number, None)))
+            send(Message(REJECT, SUPERVISOR, losers, conversation, number, None))
         acks, failures = self._collect(number, (ACK,), (winner,))
         return (acks[0].content if acks else None), failures
 
