@@ -85,6 +85,19 @@ def _label(record: dict[str, Any]) -> str:
     return str(performative)
 
 
+#: Each performative's colour in the Figure 4 diagram.
+COLOURS = {
+    "INFORM": "tab:blue",
+    "CFP": "tab:purple",
+    "PROPOSE": "tab:green",
+    "REFUSE": "tab:gray",
+    "ACCEPT_PROPOSAL": "tab:orange",
+    "REJECT_PROPOSAL": "tab:red",
+    "ACK": "black",
+    "FAILURE": "magenta",
+}
+
+
 def sequence_png(records: Sequence[dict[str, Any]], path: str | Path, max_rounds: int = 1) -> None:
     """Draw the first rounds of a trace as a sequence diagram PNG (the paper's Figure 4)."""
     import matplotlib
@@ -103,19 +116,9 @@ def sequence_png(records: Sequence[dict[str, Any]], path: str | Path, max_rounds
     for i, name in enumerate(names):
         axes.plot([i, i], [0, len(shown) + 1], color="0.75", linewidth=1, zorder=0)
         axes.text(i, -0.4, name, ha="center", va="bottom", fontsize=9, weight="bold")
-    colours = {
-        "INFORM": "tab:blue",
-        "CFP": "tab:purple",
-        "PROPOSE": "tab:green",
-        "REFUSE": "tab:gray",
-        "ACCEPT_PROPOSAL": "tab:orange",
-        "REJECT_PROPOSAL": "tab:red",
-        "ACK": "black",
-        "FAILURE": "magenta",
-    }
     for row, record in enumerate(shown, start=1):
         start, end = column[record["sender"]], column[record["receiver"]]
-        colour = colours.get(record["performative"], "black")
+        colour = COLOURS.get(record["performative"], "black")
         axes.annotate(
             "",
             xy=(end, row),

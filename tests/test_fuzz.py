@@ -18,7 +18,15 @@ NASTY = st.one_of(
     st.sampled_from([0.0, -0.0, 1e308, -1e308, 5e-324, 1e9, 1e10, -1.0]),
     st.integers(-(10**12), 10**12),
 )
-VECTOR = st.one_of(st.lists(NASTY, max_size=8), st.none(), st.just("abc"), st.just([]))
+VECTOR = st.one_of(
+    st.lists(NASTY, max_size=8),
+    st.none(),
+    st.just("abc"),
+    st.just([]),
+    st.just({"x": 1}),
+    st.just([[1, 2, 3]]),
+    st.just("z" * 10_000),
+)
 BROKEN = st.one_of(
     st.none(),
     st.sampled_from(["none", "joints_3_4", "base", "everything"]),
@@ -45,7 +53,9 @@ HOSTILE = {
     "target": VECTOR,
     "configuration": VECTOR,
     "base": VECTOR,
-    "footsteps": st.lists(NASTY, min_size=0, max_size=4),
+    "footsteps": st.one_of(
+        st.lists(NASTY, min_size=0, max_size=4), st.sampled_from(["fast", "", "exact " * 50])
+    ),
     "epsilon": NASTY,
     "broken": BROKEN,
 }
@@ -110,6 +120,12 @@ TOKENS = st.sampled_from(
         "9",
         "-1",
         "1.5",
+        "a" * 300,  # a name the file system refuses
+        "/tmp/" + "b" * 300 + ".urdf",
+        "x/" * 2000,
+        "/dev/full",
+        "/proc/version",
+        "-",
     ]
 )
 

@@ -13,7 +13,7 @@ from mmagents.cli.main import app, normalize_argv
 from mmagents.study import StudyConfig, load_config, read_results, run_study, write_results
 from mmagents.study.figures import histogram
 from mmagents.study.grid import TaskSpec
-from tests.conftest import third_party_path
+from tests.conftest import run_cli, third_party_path
 
 SMALL = dict(
     joint=(5.0, 10.0),
@@ -197,3 +197,24 @@ def test_cli_study_bad_input(tmp_path, args, match: str) -> None:
     result = CliRunner().invoke(app, normalize_argv(["study", "--out", str(tmp_path), *args]))
     assert result.exit_code == 2, result.output
     assert match in result.output and "Traceback" not in result.output
+
+
+@pytest.mark.parametrize(
+    ("text", "error"),
+    [
+        ("epsilon = -1", "error: invalid epsilon in {file}: -1; expected a finite number > 0 [mm]"),
+        ("max_iterations = -3", "error: invalid max_iterations in {file}: -3; expected a whole"),
+        ('epsilon = "abc"', "error: invalid epsilon in {file}: 'abc'; expected a finite number"),
+        ("tasks = 3", "error: invalid tasks in {file}: 3; expected [[tasks]] tables"),
+        ("breakdowns = 3", "error: invalid breakdowns in {file}: 3; expected a table"),
+    ],
+)
+def test_a_bad_study_file_is_one_error_before_any_work(tmp_path, text: str, error: str) -> None:
+    study = tmp_path / "study.toml"
+    study.write_text(text + "\n")
+    out = tmp_path / "out"
+    result = run_cli("study", "--config", str(study), "--out", str(out), "--workers", "2")
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.startswith(error.format(file=study)), result.stderr
+    assert len(result.stderr.splitlines()) == 1 and "Traceback" not in result.stderr
+    assert not (out / "results.csv").exists()

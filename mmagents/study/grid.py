@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import tomllib
@@ -137,7 +138,38 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
     for all three) or ``joint`` / ``translation`` / ``rotation``, ``cases``, ``epsilon``,
     ``max_iterations``, a ``[breakdowns]`` table (case name -> broken joints), and
     ``[[tasks]]`` entries with ``name``, ``target``, ``configuration``, ``base``.
+
+    Raises:
+        InvalidInput: the file cannot be read, or a value of it is bad (field ``config``,
+            the key and the file named in the message); or an override is bad (its field).
     """
+    try:
+        config = _from_file(path)
+    except InvalidInput as error:
+        where = f"{error.what} in {path}" if error.what != "study file" else error.what
+        raise InvalidInput(where, error.value, error.expected, field="config") from None
+    given = {k: v for k, v in overrides.items() if v is not None}
+    return dataclasses.replace(config, **given) if given else config
+
+
+#: The keys a study file may hold.
+STUDY_KEYS = (
+    "robot",
+    "mobile_base",
+    "ee_frame",
+    "footsteps",
+    "joint",
+    "translation",
+    "rotation",
+    "cases",
+    "epsilon",
+    "max_iterations",
+    "breakdowns",
+    "tasks",
+)
+
+
+def _from_file(path: str | Path) -> StudyConfig:
     try:
         data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
@@ -146,23 +178,9 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
         ) from None
     except tomllib.TOMLDecodeError as exc:
         raise InvalidInput("study file", str(path), f"valid TOML ({exc})") from None
-    known = {
-        "robot",
-        "mobile_base",
-        "ee_frame",
-        "footsteps",
-        "joint",
-        "translation",
-        "rotation",
-        "cases",
-        "epsilon",
-        "max_iterations",
-        "breakdowns",
-        "tasks",
-    }
-    unknown = sorted(set(data) - known)
+    unknown = sorted(set(data) - set(STUDY_KEYS))
     if unknown:
-        raise InvalidInput("study file key", unknown[0], f"one of: {', '.join(sorted(known))}")
+        raise InvalidInput("study file key", unknown[0], f"one of: {', '.join(sorted(STUDY_KEYS))}")
     fields: dict[str, Any] = {}
     fields["robot"] = RobotSpec(
         str(data.get("robot", "robuter_ulm")),
@@ -192,7 +210,6 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
     for key in ("epsilon", "max_iterations"):
         if key in data:
             fields[key] = data[key]  # checked, with the rest, by StudyConfig
-    fields.update({k: v for k, v in overrides.items() if v is not None})
     return StudyConfig(**fields)
 
 
