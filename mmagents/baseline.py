@@ -23,7 +23,7 @@ from mmagents.robot.joints import State
 from mmagents.robot.kinematics import effector_position
 from mmagents.robot.robot import Robot, finite_vector
 from mmagents.solution import Status
-from mmagents.units import MM_PER_M, mm_to_m
+from mmagents.units import length_from_si, mm_to_m
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -116,7 +116,7 @@ def solve_ik(
     status, final_distance, f_init, q, best_start = best
     return IKResult(
         status,
-        f_init * MM_PER_M,
+        length_from_si(f_init),
         final_distance,
         total,
         best_start,
@@ -144,7 +144,7 @@ def _dls(
     status, iterations, stalls = Status.ITERATION_LIMIT, 0, 0
     while iterations < max_iterations:
         distance = float(np.linalg.norm(error))
-        if distance * MM_PER_M < epsilon:
+        if length_from_si(distance) < epsilon:
             status = Status.REACHED
             break
         jacobian = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
@@ -162,7 +162,7 @@ def _dls(
         if stalls >= 20:
             status = Status.NO_IMPROVING_MOVE
             break
-    final_distance = float(np.linalg.norm(error)) * MM_PER_M
+    final_distance = length_from_si(float(np.linalg.norm(error)))
     if final_distance < epsilon:
         status = Status.REACHED
     return status, final_distance, iterations, f_init, q

@@ -35,7 +35,7 @@ from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
 from mmagents.solution import AgentFailure, Solution, Step
 from mmagents.trace import message_record
-from mmagents.units import MM_PER_M, length_from_si, point_from_si
+from mmagents.units import length_from_si, point_from_si
 
 if TYPE_CHECKING:
     from types import FrameType
@@ -408,13 +408,14 @@ def warn_if_metres(target: tuple[float, float, float], heights: tuple[float, flo
     """
     span = heights[1] - heights[0]
     offset = max(abs(v) for v in target)
-    meant_z = target[2] * MM_PER_M
+    numbers = [length_from_si(v) for v in target]  # as given [mm]
+    meant_z = numbers[2]  # the height [m] if the numbers were metres
     if span > 0 and offset < METRES_FRACTION * span and heights[0] <= meant_z <= heights[1]:
-        given = ", ".join(f"{v * MM_PER_M:g}" for v in target)
-        meant = ", ".join(f"{v * MM_PER_M * MM_PER_M:g}" for v in target)
+        given = ", ".join(f"{v:g}" for v in numbers)
+        meant = ", ".join(f"{length_from_si(v):g}" for v in numbers)
         warnings.warn(
-            f"the target ({given}) is in mm, within {offset * MM_PER_M:.3g} mm of the origin "
-            f"for a robot {span * MM_PER_M:.0f} mm high: if it was in metres, give "
+            f"the target ({given}) is in mm, within {length_from_si(offset):.3g} mm of the "
+            f"origin for a robot {length_from_si(span):.0f} mm high: if it was in metres, give "
             f"({meant}) mm",
             UnitsWarning,
             stacklevel=_outside_level(),

@@ -23,7 +23,7 @@ from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
 from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
-from mmagents.units import MM_PER_M, length_to_si, point_to_si
+from mmagents.units import length_to_si, point_to_si
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -113,7 +113,7 @@ class SolveSpec:
     start: State
     footsteps: Footsteps = PAPER_FOOTSTEPS
     breakdown: Breakdown = field(default_factory=Breakdown)
-    epsilon: float = DEFAULT_EPSILON_MM / MM_PER_M
+    epsilon: float = length_to_si(DEFAULT_EPSILON_MM)
     max_iterations: int = DEFAULT_MAX_ITERATIONS
     restarts: int = 0
     seed: int = 0
