@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -14,8 +16,9 @@ from mmagents.robot.robot import Robot
 from mmagents.robots import example_robot_data
 
 # The tests' own cache (workspace heights), away from the user's, shared with the CLI
-# subprocesses they start.
-os.environ["MMAGENTS_CACHE_DIR"] = tempfile.mkdtemp(prefix="mmagents-test-cache-")
+# subprocesses they start, and removed when the session ends.
+os.environ["MMAGENTS_CACHE_DIR"] = _CACHE = tempfile.mkdtemp(prefix="mmagents-test-cache-")
+atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 
 #: Third-party URDFs this project did not write: (file under robots/, end-effector frame).
 THIRD_PARTY = {
