@@ -4,9 +4,10 @@
   they travel;
 - :mod:`~mmagents.agents.control` (the abstract Control agent),
   :mod:`~mmagents.agents.joint`, :mod:`~mmagents.agents.mobile_base`: the Control agents;
-- :mod:`~mmagents.agents.policy` (footstep policies and their registry) and
-  :mod:`~mmagents.agents.sweep` (the exact policy's closed forms);
-- :mod:`~mmagents.agents.factory`: a team of agents for any robot;
+- :mod:`~mmagents.agents.policies` (footstep policies, each holding its move rule, and their
+  registry) and :mod:`~mmagents.agents.sweep` (the closed forms of a move along one axis);
+- :mod:`~mmagents.agents.team`: what a robot's team is (a plan) and spawning it;
+- :mod:`~mmagents.agents.schema`: message contents to and from dicts (traces, the wire);
 - :mod:`~mmagents.agents.supervisor` (the round loop) and :mod:`~mmagents.agents.checks`
   (how it vets a proposal); :mod:`~mmagents.agents.breakdown` and
   :mod:`~mmagents.agents.faults`: agents that never move, or that fail on purpose.

@@ -1,6 +1,6 @@
 """Fault injection for tests: make an agent raise, hang or garble from a given round on.
 
-    solve(robot, target, faults={"ulm_joint2": Fault("raise", round=5)})
+    solve(robot, target, runtime=BusRuntime(faults={"ulm_joint2": Fault("raise", round=5)}))
 
 The wrapper sits between the bus and the agent: until ``round`` it passes every message
 through; from then on it misbehaves as asked. Nothing here is used by a normal solve.
