@@ -77,3 +77,27 @@ def test_direct_calls_vet_the_proposal_they_examine(robuter: Robot) -> None:
     assert (failure.agent, failure.round) == ("ulm_joint1", 1)
     assert failure.reason == "proposed to move what another agent drives"
     assert runtime.report().counts["FAILURE"] == 1
+
+
+class _Raising(_Rogue):
+    def decide(self, inform: Inform, target) -> Proposal:
+        raise RuntimeError("boom")
+
+
+def test_direct_calls_fail_an_agent_that_raises_and_go_on(robuter: Robot) -> None:
+    runtime = DirectRuntime()
+    plan = TeamPlan.of(robuter)
+    runtime.connect(robuter, plan, Footsteps(policy="exact"))
+    runtime._agents["ulm_joint1"] = _Raising()  # type: ignore[assignment]
+    supervisor = Supervisor(Kinematics(robuter), (-10.0, 10.0), plan.names, plan.controls, runtime)
+    start = robuter.neutral_state()
+    target = tuple(robuter.effector(start.with_joint(1, 0.4)).tolist())
+    outcome = supervisor.run(start, target, 1e-3, 50)
+    (failure,) = outcome.failures
+    assert (failure.agent, failure.round, failure.reason) == (
+        "ulm_joint1",
+        1,
+        "raised RuntimeError: boom",
+    )
+    assert outcome.status is Status.REACHED  # the others carry on
+    assert all(state.joints[0] == 0.0 for state in outcome.trajectory)
