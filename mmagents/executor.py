@@ -8,6 +8,7 @@ per worker, not once per job.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, TypeVar
 
@@ -103,16 +104,24 @@ def _on_dask(
             yield index[future.key], future.result()
 
 
+#: How many robots and Solvers a worker keeps (the latest used): a study's grid of 27
+#: combinations x 3 cases fits; a long-lived process (the app) does not grow without end.
+KEPT_ROBOTS = 8
+KEPT_SOLVERS = 128
+
 #: This worker's robots and Solvers, made on first use.
-_ROBOTS: dict[RobotSpec, Robot] = {}
-_SOLVERS: dict[tuple[RobotSpec, str, Breakdown], Solver] = {}
+_ROBOTS: OrderedDict[RobotSpec, Robot] = OrderedDict()
+_SOLVERS: OrderedDict[tuple[RobotSpec, str, Breakdown], Solver] = OrderedDict()
 
 
 def worker_robot(spec: RobotSpec) -> Robot:
-    """This worker's robot for ``spec``, loaded once."""
+    """This worker's robot for ``spec``, loaded once (while it is among the latest used)."""
     robot = _ROBOTS.get(spec)
     if robot is None:
         robot = _ROBOTS[spec] = spec.load()
+        while len(_ROBOTS) > KEPT_ROBOTS:
+            _ROBOTS.popitem(last=False)
+    _ROBOTS.move_to_end(spec)
     return robot
 
 
@@ -124,4 +133,7 @@ def worker_solver(spec: RobotSpec, footsteps: Footsteps, breakdown: Breakdown) -
     solver = _SOLVERS.get(key)
     if solver is None:
         solver = _SOLVERS[key] = Solver(worker_robot(spec), footsteps=footsteps, broken=breakdown)
+        while len(_SOLVERS) > KEPT_SOLVERS:
+            _SOLVERS.popitem(last=False)[1].close()
+    _SOLVERS.move_to_end(key)
     return solver

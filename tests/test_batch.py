@@ -84,3 +84,18 @@ def test_a_bad_start_is_refused_before_any_worker_starts(robuter: Robot) -> None
     assert caught.value.field == "configuration"
     with pytest.raises(InvalidInput, match="epsilon"):
         solve_many(robuter, [(0, 0, 500)] * 4, epsilon=-1.0, processes=2)
+
+
+def test_a_worker_keeps_a_bounded_number_of_solvers(robuter: Robot, monkeypatch) -> None:
+    from mmagents import executor
+    from mmagents.agents.breakdown import Breakdown
+
+    monkeypatch.setattr(executor, "KEPT_SOLVERS", 2)
+    monkeypatch.setattr(executor, "_SOLVERS", executor.OrderedDict())
+    spec, none = robuter.spec, Breakdown()
+    first = executor.worker_solver(spec, Footsteps(1, 5, 1), none)
+    assert executor.worker_solver(spec, Footsteps(1, 5, 1), none) is first  # kept
+    for joint in (2, 3, 4):
+        executor.worker_solver(spec, Footsteps(joint, 5, 1), none)
+    assert len(executor._SOLVERS) == 2
+    assert executor.worker_solver(spec, Footsteps(1, 5, 1), none) is not first  # made again
