@@ -6,7 +6,6 @@ from mmagents.agents.control import ControlAgent, Target
 from mmagents.agents.moves import DOWN, UP
 from mmagents.agents.policies.policy import JointSweep, StepPolicy
 from mmagents.agents.protocol import Proposal, new
-from mmagents.agents.sweep import bend
 from mmagents.robot.joints import JointInfo, State
 from mmagents.robot.kinematics import Kinematics, Snapshot
 
@@ -46,9 +45,12 @@ class JointAgent(ControlAgent):
         offset = (p[0] - target[0], p[1] - target[1], p[2] - target[2])
         v0, v1, v2, a0, a1, a2 = snapshot.columns[self._column]
         velocity = (v0, v1, v2)
-        bent = None if self._prismatic else bend((a0, a1, a2), velocity)
+        # For a turn, axis x velocity (:func:`~mmagents.agents.sweep.bend`), written out.
+        bent = (
+            None if self._prismatic else (a1 * v2 - a2 * v1, a2 * v0 - a0 * v2, a0 * v1 - a1 * v0)
+        )
         lower, upper = self._limits
-        sweep = JointSweep(state.joints[self.index], lower, upper, offset, velocity, bent)
+        sweep = new(JointSweep, (state.joints[self.index], lower, upper, offset, velocity, bent))
         move = self.footstep.joint_move(sweep, f_obj)
         if move is None:
             return None

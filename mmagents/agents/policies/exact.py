@@ -22,7 +22,7 @@ from math import cos, sin
 from mmagents.agents.moves import ARC_LEFT, ARC_RIGHT, BACKWARD, DOWN, FORWARD, LEFT, RIGHT, UP
 from mmagents.agents.policies.policy import BaseMove, BaseSweep, JointMove, JointSweep, StepPolicy
 from mmagents.agents.policies.streak import Streak
-from mmagents.agents.sweep import MIN_GAIN, MIN_LEVER, moved_by, slid, slide_to, turn_to, turned
+from mmagents.agents.sweep import MIN_GAIN, MIN_LEVER, slid, slide_to, turn_to, turned
 
 #: The over-relaxation's gain per accepted move in a row the same way and its cap. Chosen by
 #: ``benchmarks/tune_exact.py`` (fewest rounds on held-out random targets), not on the
@@ -92,7 +92,10 @@ class ExactStep(Streak, StepPolicy):
             candidate = min(max(value + move_by, lowest), highest)
             if candidate == value:
                 return None
-            distance = moved_by(offset, velocity, bent, candidate - value)
+            by = candidate - value
+            distance = (
+                slid(offset, velocity, by) if bent is None else turned(offset, velocity, bent, by)
+            )
             if distance < enough:
                 self.step = abs(candidate - value)
                 return (UP if candidate > value else DOWN), candidate, distance

@@ -60,15 +60,22 @@ class SteppedPolicy(StepPolicy):
         value, lower, upper, offset, velocity, bent = sweep
         step = self.step
         best_move, best_value, best_distance = "", value, f_obj
-        seen = {}
+        up = down = None
         for move, candidate in ((UP, value + step), (DOWN, value - step)):
             if not lower <= candidate <= upper:
                 continue
-            distance = seen[move] = moved_by(offset, velocity, bent, candidate - value)
+            by = candidate - value
+            distance = (
+                slid(offset, velocity, by) if bent is None else turned(offset, velocity, bent, by)
+            )
+            if move is UP:
+                up = distance
+            else:
+                down = distance
             if distance < best_distance:
                 best_move, best_value, best_distance = move, candidate, distance
-        if self.interpolate and len(seen) == 2:
-            vertex = parabola_vertex(step, f_obj, seen[UP], seen[DOWN], self.relaxation)
+        if self.interpolate and up is not None and down is not None:
+            vertex = parabola_vertex(step, f_obj, up, down, self.relaxation)
             candidate = value + vertex if vertex else value
             if vertex and lower <= candidate <= upper:
                 distance = moved_by(offset, velocity, bent, candidate - value)
