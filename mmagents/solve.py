@@ -219,11 +219,11 @@ class Solver:
         runtime: Runtime | None = None,
     ) -> None:
         self.robot = robot
-        self.footsteps = footsteps_of(footsteps)
-        self.breakdown = broken if isinstance(broken, Breakdown) else Breakdown.parse(robot, broken)
-        self.plan = TeamPlan.of(robot, self.breakdown)
         self.runtime: Runtime = runtime or DirectRuntime()
         try:
+            self.footsteps = footsteps_of(footsteps)
+            self.breakdown = Breakdown.parse(robot, broken)
+            self.plan = TeamPlan.of(robot, self.breakdown)
             self.runtime.connect(robot, self.plan, self.footsteps)
         except BaseException:
             self.runtime.close()  # the embedded server, the agents' hosts: stop them
