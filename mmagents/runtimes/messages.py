@@ -57,12 +57,9 @@ class BusRuntime:
         faults: Mapping[str, Fault] | None = None,
         spawn_agents: bool = True,
     ) -> None:
-        if bus is None:
-            bus = LocalBus(record) if timeout is None else ThreadedBus(record)
-            self._own_bus = True
-        else:
-            self._own_bus = False
-        self.bus = bus
+        self._given = bus
+        self._bus: Bus | None = None
+        self._record = record
         self.timeout = timeout
         self._faults = dict(faults or {})
         self._spawn = spawn_agents
@@ -70,8 +67,22 @@ class BusRuntime:
         self._footsteps: Footsteps | None = None
         self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
 
+    @property
+    def bus(self) -> Bus:
+        """The bus the rounds travel on (from :meth:`connect` on)."""
+        if self._bus is None:
+            raise RuntimeError("connect() the runtime first")
+        return self._bus
+
+    def _open_bus(self, plan: TeamPlan) -> Bus:
+        """The bus to connect ``plan`` on: the one given, else a fresh one of its own."""
+        if self._given is not None:
+            return self._given
+        return LocalBus(self._record) if self.timeout is None else ThreadedBus(self._record)
+
     def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
         """Spawn the plan's agents on the bus (unless served elsewhere), faults wrapped."""
+        self._bus = self._open_bus(plan)
         self._footsteps = footsteps
         if self._spawn:
             self._team = spawn(robot, plan, footsteps)
@@ -167,6 +178,6 @@ class BusRuntime:
 
     def close(self) -> None:
         """Stop the bus's threads (a bus of its own) and let go of the agents."""
-        if self._own_bus:
-            self.bus.close()
-        self._team = None
+        if self._bus is not None and self._given is None:
+            self._bus.close()
+        self._bus, self._team = None, None

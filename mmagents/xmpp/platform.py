@@ -14,7 +14,6 @@ from mmagents.xmpp.server import EmbeddedServer, check_reachable, parse_address
 
 if TYPE_CHECKING:
     from mmagents.agents.team import TeamPlan
-    from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
 
 #: The environment variable holding the accounts' password on a server given by address.
@@ -120,23 +119,16 @@ class SpadeRuntime(BusRuntime):
     def __init__(
         self, platform: SpadePlatform, record: bool = False, timeout: float | None = None
     ) -> None:
+        super().__init__(record=record, timeout=timeout or ROUND_TIMEOUT_S, spawn_agents=False)
         self.platform = platform
-        self._record = record
-        self.timeout = timeout or ROUND_TIMEOUT_S
-        self._bus: XmppBus | None = None
 
-    def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
-        """Start (or find) the plan's agents on the platform, and the supervisor's bus."""
-        self._bus = self.platform.connect(plan, self._record)
-        BusRuntime.__init__(self, self._bus, timeout=self.timeout, spawn_agents=False)
-        self._own_bus = True
-        super().connect(robot, plan, footsteps)
+    def _open_bus(self, plan: TeamPlan) -> XmppBus:
+        """The supervisor's bus to the plan's agents, started here (unless remote)."""
+        return self.platform.connect(plan, self._record)
 
     def close(self) -> None:
         """Log the supervisor and every agent out; stop the embedded server."""
         try:
-            if self._bus is not None:
-                super().close()
+            super().close()
         finally:
-            self._bus = None
             self.platform.close()
