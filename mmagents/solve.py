@@ -33,7 +33,7 @@ from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
-from mmagents.solution import AgentFailure, Solution, Step
+from mmagents.solution import AgentFailure, Solution, Status, Step
 from mmagents.trace import message_record
 from mmagents.units import length_from_si, point_from_si
 
@@ -59,7 +59,7 @@ __all__ = [
 #: Where the agents run: objects in this process, or SPADE agents over XMPP.
 RUNTIMES = ("local", "spade")
 #: Statuses after which a restart may follow.
-_SHORT = ("no_improving_move", "stalled")
+_SHORT = (Status.NO_IMPROVING_MOVE, Status.STALLED)
 
 
 def solve(
@@ -314,13 +314,13 @@ class Solver:
             if (
                 attempts.restarts == spec.restarts
                 or attempts.iterations >= spec.max_iterations
-                or outcome.status.value not in _SHORT
+                or outcome.status not in _SHORT
             ):
                 break
             failed = {f.agent for f in attempts.failures}
             active = tuple(name for name in active if name not in failed)
             rng = rng or np.random.default_rng(spec.seed)
-            movable = [i for name, i in self.plan.controls.items() if i is not None]
+            movable = [m.joint for m in self.plan.members if m.joint is not None]
             attempt_start = random_start(robot, start, movable, rng)
             attempts.restarts += 1
         return self._solution(spec, attempts, heights, started)
