@@ -34,9 +34,9 @@ from mmagents.paper import (
     PaperTask,
     paper_task,
 )
-from mmagents.problem import SolveSpec
+from mmagents.problem import Orientation, SolveSpec
 from mmagents.robot import Robot, State
-from mmagents.solution import Solution, Status, Step
+from mmagents.solution import PoseResult, Solution, Status, Step
 from mmagents.solve import Solver, solve
 
 __all__ = [
@@ -51,7 +51,9 @@ __all__ = [
     "InvalidInput",
     "JointNotFound",
     "MMAgentsError",
+    "Orientation",
     "PaperTask",
+    "PoseResult",
     "Robot",
     "RobotNotFound",
     "Solution",

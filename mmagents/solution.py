@@ -48,11 +48,49 @@ class AgentFailure:
 
 
 class Step(NamedTuple):
-    """One accepted move: which agent, which elementary move, f_Obj after it [mm]."""
+    """One accepted move: which agent, which elementary move, f_Obj after it [mm].
+
+    For a pose target, also the orientation error after it [deg]; else None.
+    """
 
     agent: str
     move: str
     f_obj_mm: float
+    orientation_error_deg: float | None = None
+
+
+@dataclass(frozen=True)
+class PoseResult:
+    """A pose target's part of a :class:`Solution`.
+
+    Attributes:
+        target: the target orientation (an :class:`~mmagents.Orientation`).
+        orientation_error_init_deg: the geodesic angle between the effector's orientation
+            and the target's at the start [deg].
+        orientation_error_deg: the same at the end [deg].
+        effector_rpy_deg: the effector's final roll, pitch, yaw [deg].
+        epsilon_rot_deg: the threshold on the orientation error [deg].
+        weight_mm_per_rad: rho, the pose cost's weight of orientation against position
+            [mm per rad].
+    """
+
+    target: Any
+    orientation_error_init_deg: float
+    orientation_error_deg: float
+    effector_rpy_deg: tuple[float, float, float]
+    epsilon_rot_deg: float
+    weight_mm_per_rad: float
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON keys a pose target adds to :meth:`Solution.summary`."""
+        return {
+            "orientation_error_init_deg": self.orientation_error_init_deg,
+            "orientation_error_deg": self.orientation_error_deg,
+            "effector_rpy_deg": list(self.effector_rpy_deg),
+            "target_orientation": self.target.label(),
+            "epsilon_rot_deg": self.epsilon_rot_deg,
+            "pose_weight_mm_per_rad": self.weight_mm_per_rad,
+        }
 
 
 @dataclass(frozen=True)
@@ -94,6 +132,8 @@ class Solution:
             conversation id and why.
         restarts: how many restarts ran (see :func:`mmagents.solve`); 0 when the first
             attempt sufficed or none were allowed.
+        pose: for a pose target, its orientations and errors (``f_obj_mm`` is then the
+            position error, and the agents lowered the pose cost); None for a position.
     """
 
     status: Status
@@ -122,11 +162,27 @@ class Solution:
     trace: tuple[dict[str, Any], ...] = ()
     dropped: tuple[dict[str, str], ...] = ()
     restarts: int = 0
+    pose: PoseResult | None = None
 
     @property
     def f_obj_history_mm(self) -> tuple[float, ...]:
         """f_Obj [mm] at the start and after each accepted move."""
         return (self.f_obj_init_mm, *(step.f_obj_mm for step in self.steps))
+
+    @property
+    def orientation_error_deg(self) -> float | None:
+        """For a pose target, the final orientation error [deg]; None for a position."""
+        return None if self.pose is None else self.pose.orientation_error_deg
+
+    @property
+    def orientation_history_deg(self) -> tuple[float, ...]:
+        """For a pose target, the orientation error [deg] at the start and after each move."""
+        if self.pose is None:
+            return ()
+        return (
+            self.pose.orientation_error_init_deg,
+            *(step.orientation_error_deg or 0.0 for step in self.steps),
+        )
 
     def summary(self) -> dict[str, Any]:
         """The JSON-ready summary the CLI prints with ``--json``."""
@@ -153,4 +209,5 @@ class Solution:
             "dropped": [dict(d) for d in self.dropped],
             "restarts": self.restarts,
             "wall_time_s": self.wall_time_s,
+            **({} if self.pose is None else self.pose.summary()),
         }

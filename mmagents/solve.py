@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import os
-import sys
+import math
 import time
-import warnings
 from collections import Counter
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
@@ -15,11 +13,14 @@ import numpy as np
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.supervisor import Outcome, Supervisor
 from mmagents.agents.team import TeamPlan
-from mmagents.errors import InvalidInput, UnitsWarning
+from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.problem.metres import warn_if_metres
+from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import (
     DEFAULT_EPSILON_MM,
+    DEFAULT_EPSILON_ROT_DEG,
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_RESTARTS,
     SolveSpec,
@@ -30,16 +31,15 @@ from mmagents.restarts import random_start
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
+from mmagents.robot.rotations import rpy_deg
 from mmagents.robot.workspace import z_range
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
-from mmagents.solution import AgentFailure, Solution, Status, Step
+from mmagents.solution import AgentFailure, PoseResult, Solution, Status, Step
 from mmagents.trace import message_record
 from mmagents.units import length_from_si, point_from_si
 
 if TYPE_CHECKING:
-    from types import FrameType
-
     from numpy.typing import ArrayLike
 
     from mmagents.agents.protocol import Message
@@ -82,6 +82,9 @@ def solve(
     remote_agents: bool = False,
     team: str | None = None,
     password: str | None = None,
+    orientation: Orientation | ArrayLike | None = None,
+    epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
+    pose_weight: float | None = None,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
 
@@ -125,6 +128,14 @@ def solve(
         team: the served team's name on the platform; default the robot's name.
         password: the accounts' password on ``xmpp``; default the environment variable
             ``MMAGENTS_XMPP_PASSWORD``.
+        orientation: make the target a pose: the effector's orientation, as roll, pitch,
+            yaw [deg] (URDF's rpy: R = Rz(yaw) Ry(pitch) Rx(roll)), a quaternion (w, x, y,
+            z), a 3x3 rotation matrix or an :class:`~mmagents.Orientation`. The agents then
+            lower the pose cost ``sqrt(d^2 + rho^2 (3 - tr(R_target^T R)))`` and the solve is
+            reached when f_Obj < epsilon and the orientation error < ``epsilon_rot``.
+        epsilon_rot: with an orientation, its threshold [deg].
+        pose_weight: with an orientation, rho [mm per rad]; default the robot's own
+            (:func:`~mmagents.problem.pose.default_weight`).
 
     Raises:
         MMAgentsError: on any bad input (the subclass names the value and valid choices).
@@ -145,6 +156,9 @@ def solve(
         max_iterations=max_iterations,
         restarts=restarts,
         seed=seed,
+        orientation=orientation,
+        epsilon_rot=epsilon_rot,
+        pose_weight=pose_weight,
     )
     if isinstance(runtime, str):
         runtime = make_runtime(
@@ -252,6 +266,9 @@ class Solver:
         progress: Callable[[int, float], None] | None = None,
         restarts: int | None = None,
         seed: int = 0,
+        orientation: Orientation | ArrayLike | None = None,
+        epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
+        pose_weight: float | None = None,
     ) -> Solution:
         """Drive the effector to ``target``: :func:`solve`'s arguments of the same names."""
         started = time.perf_counter()
@@ -266,6 +283,9 @@ class Solver:
             max_iterations=max_iterations,
             restarts=restarts,
             seed=seed,
+            orientation=orientation,
+            epsilon_rot=epsilon_rot,
+            pose_weight=pose_weight,
         )
         return self.run(spec, progress, started)
 
@@ -299,9 +319,18 @@ class Solver:
         attempts = _Attempts(progress)
         active, attempt_start = self.plan.names, start
         rng: np.random.Generator | None = None  # made when a restart needs it
+        aim = spec.aim
         while True:
             runtime.begin()
-            supervisor = Supervisor(self._kinematics, heights, active, self.plan.controls, runtime)
+            supervisor = Supervisor(
+                self._kinematics,
+                heights,
+                active,
+                self.plan.controls,
+                runtime,
+                aim,
+                spec.epsilon_rot,
+            )
             # The iteration limit holds for all the attempts together.
             outcome = supervisor.run(
                 attempt_start,
@@ -334,10 +363,15 @@ class Solver:
     ) -> Solution:
         robot, best = self.robot, attempts.best
         assert best is not None
+        distances = [best.f_obj_init, *(f for _, _, f in best.steps)]
+        angles: list[float | None] = [None] * len(distances)
+        if best.errors:  # a pose target: its f_Obj was the pose cost
+            distances = [position for position, _ in best.errors]
+            angles = [math.degrees(angle) for _, angle in best.errors]
         return Solution(
             status=best.status,
-            f_obj_init_mm=length_from_si(best.f_obj_init),
-            f_obj_mm=length_from_si(best.f_obj),
+            f_obj_init_mm=length_from_si(distances[0]),
+            f_obj_mm=length_from_si(distances[-1]),
             iterations=attempts.iterations,
             moves=best.moves,
             effector_mm=point_from_si(robot.effector(best.state).tolist()),
@@ -346,7 +380,12 @@ class Solver:
             initial=attempts.best_start or spec.start,
             final=best.state,
             trajectory=best.trajectory,
-            steps=tuple(Step(agent, move, length_from_si(f)) for agent, move, f in best.steps),
+            steps=tuple(
+                Step(agent, move, length_from_si(f), angle)
+                for (agent, move, _), f, angle in zip(
+                    best.steps, distances[1:], angles[1:], strict=True
+                )
+            ),
             message_counts={k: v for k, v in attempts.counts.items() if v},
             agents=self.plan.names,
             broken=tuple(sorted(self.plan.broken)),
@@ -363,6 +402,7 @@ class Solver:
             ),
             dropped=tuple(attempts.dropped),
             restarts=attempts.restarts,
+            pose=None if spec.orientation is None else _pose(robot, spec, best, angles),
         )
 
 
@@ -392,41 +432,27 @@ class _Attempts:
         self.failures.extend(outcome.failures)
         self.iterations += len(outcome.steps)
         self.rounds += outcome.rounds
-        if self.best is None or outcome.f_obj < self.best.f_obj:
+        if self.best is None or _better(outcome, self.best):
             self.best, self.best_start = outcome, start
 
 
-#: A target nearer the robot's base than this fraction of its height range looks like metres.
-METRES_FRACTION = 0.01
+def _better(outcome: Outcome, best: Outcome) -> bool:
+    """Whether ``outcome`` beats ``best``: reached where it is not, else a lower f_Obj."""
+    reached, was = outcome.status is Status.REACHED, best.status is Status.REACHED
+    return reached > was or (reached == was and outcome.f_obj < best.f_obj)
 
 
-def warn_if_metres(target: tuple[float, float, float], heights: tuple[float, float]) -> None:
-    """Warn when a target [m] looks as if its coordinates had been given in metres, not mm.
-
-    That is: each coordinate is within 1 % of the robot's height range, while the same
-    numbers read as metres give a height the robot reaches.
-    """
-    span = heights[1] - heights[0]
-    offset = max(abs(v) for v in target)
-    numbers = [length_from_si(v) for v in target]  # as given [mm]
-    meant_z = numbers[2]  # the height [m] if the numbers were metres
-    if span > 0 and offset < METRES_FRACTION * span and heights[0] <= meant_z <= heights[1]:
-        given = ", ".join(f"{v:g}" for v in numbers)
-        meant = ", ".join(f"{length_from_si(v):g}" for v in numbers)
-        warnings.warn(
-            f"the target ({given}) is in mm, within {length_from_si(offset):.3g} mm of the "
-            f"origin for a robot {length_from_si(span):.0f} mm high: if it was in metres, give "
-            f"({meant}) mm",
-            UnitsWarning,
-            stacklevel=_outside_level(),
-        )
-
-
-def _outside_level() -> int:
-    """The stack level of the first caller outside mmagents (where a warning points)."""
-    package = os.path.dirname(os.path.abspath(__file__))
-    frame: FrameType | None = sys._getframe(2)  # the caller of warn_if_metres
-    level = 2
-    while frame is not None and frame.f_code.co_filename.startswith(package):
-        frame, level = frame.f_back, level + 1
-    return level
+def _pose(robot: Robot, spec: SolveSpec, best: Outcome, angles: list[float | None]) -> PoseResult:
+    """A pose target's Solution part: the orientations and their errors."""
+    assert spec.orientation is not None and spec.weight is not None
+    first, last = angles[0], angles[-1]
+    assert first is not None and last is not None
+    rotation = Kinematics.of_thread(robot).rotation(robot.q(best.state))
+    return PoseResult(
+        target=spec.orientation,
+        orientation_error_init_deg=first,
+        orientation_error_deg=last,
+        effector_rpy_deg=rpy_deg(rotation),
+        epsilon_rot_deg=math.degrees(spec.epsilon_rot),
+        weight_mm_per_rad=length_from_si(spec.weight),
+    )

@@ -58,7 +58,7 @@ class _Rogue:
 
     name = "ulm_joint1"
 
-    def decide(self, inform: Inform, target) -> Proposal:
+    def decide(self, inform: Inform, target, aim=None) -> Proposal:
         return Proposal(self.name, "MoveUp", inform.f_obj / 2, inform.state.with_joint(1, 0.1))
 
     def reset(self) -> None:
@@ -80,7 +80,7 @@ def test_direct_calls_vet_the_proposal_they_examine(robuter: Robot) -> None:
 
 
 class _Raising(_Rogue):
-    def decide(self, inform: Inform, target) -> Proposal:
+    def decide(self, inform: Inform, target, aim=None) -> Proposal:
         raise RuntimeError("boom")
 
 

@@ -17,6 +17,7 @@ from mmagents.agents.protocol import (
 )
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, Snapshot
+from mmagents.robot.rotations import Aim
 
 INFORM = Performative.INFORM
 CFP = Performative.CFP
@@ -50,6 +51,7 @@ class ControlAgent(ABC):
         self._bus: Bus | None = None
         self._inform: Inform | None = None
         self._target: Target | None = None
+        self._aim: Aim | None = None
         self._proposal: Proposal | None = None
 
     def attach(self, bus: Bus) -> None:
@@ -57,12 +59,14 @@ class ControlAgent(ABC):
         self._bus = bus
         bus.register(self.name, self.receive)
 
-    def decide(self, inform: Inform, target: Target) -> Proposal | None:
+    def decide(self, inform: Inform, target: Target, aim: Aim | None = None) -> Proposal | None:
         """This round's answer to the INFORM and CFP contents: a proposal, or None (REFUSE).
 
-        The agent keeps its proposal until it is accepted (:meth:`execute`) or the next round.
+        ``aim``: a pose target's orientation (the CFP's); the agent then lowers the pose
+        cost. The agent keeps its proposal until it is accepted (:meth:`execute`) or the
+        next round.
         """
-        snapshot = inform.snapshot or self._kinematics.snapshot(inform.q)
+        snapshot = inform.snapshot or self._kinematics.snapshot(inform.q, aim)
         self._proposal = proposal = self.best_move(inform.state, inform.f_obj, target, snapshot)
         return proposal
 
@@ -88,13 +92,13 @@ class ControlAgent(ABC):
             state: the current state.
             f_obj: the current f_Obj [m].
             target: the target (x, y, z) [m].
-            snapshot: the DKM pass at ``state``.
+            snapshot: the DKM pass at ``state`` (with the alignment, for a pose target).
         """
 
     @abstractmethod
     def reset(self) -> None:
         """Forget the last solve (its messages and what the footsteps learnt) for a new one."""
-        self._inform, self._target, self._proposal = None, None, None
+        self._inform, self._target, self._proposal, self._aim = None, None, None, None
 
     def accepted(self, proposal: Proposal) -> None:  # noqa: B027  (a hook; most agents keep it)
         """Hook: the agent's ``proposal`` was accepted and is being executed."""
@@ -110,7 +114,9 @@ class ControlAgent(ABC):
             self._answer(message, inform, target)
 
     def _on_cfp(self, message: Message) -> None:
-        self._target = target = cast(CallForProposal, message.content).target
+        cfp = cast(CallForProposal, message.content)
+        self._target = target = cfp.target
+        self._aim = cfp.aim
         if self._inform is not None:
             self._answer(message, self._inform, target)
 
@@ -128,7 +134,7 @@ class ControlAgent(ABC):
 
     def _answer(self, message: Message, inform: Inform, target: Target) -> None:
         """PROPOSE the best move from the INFORM's state, or REFUSE."""
-        proposal = self.decide(inform, target)
+        proposal = self.decide(inform, target, self._aim)
         self._reply(message, REFUSE if proposal is None else PROPOSE, proposal)
 
     def _reply(

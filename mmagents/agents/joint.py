@@ -50,7 +50,11 @@ class JointAgent(ControlAgent):
             None if self._prismatic else (a1 * v2 - a2 * v1, a2 * v0 - a0 * v2, a0 * v1 - a1 * v0)
         )
         lower, upper = self._limits
-        sweep = new(JointSweep, (state.joints[self.index], lower, upper, offset, velocity, bent))
+        alignment = snapshot.alignment
+        twist = None if alignment is None else alignment.about((a0, a1, a2))
+        sweep = new(
+            JointSweep, (state.joints[self.index], lower, upper, offset, velocity, bent, twist)
+        )
         move = self.footstep.joint_move(sweep, f_obj)
         if move is None:
             return None

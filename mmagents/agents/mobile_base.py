@@ -58,7 +58,11 @@ class MobileBaseAgent(ControlAgent):
         t0, t1, t2, a0, a1, a2 = columns[self._turn]
         turning, axis = (t0, t1, t2), (a0, a1, a2)
         heading = (drive[0], drive[1], drive[2])
-        sweep = new(BaseSweep, (state.base, offset, heading, turning, bend(axis, turning), axis))
+        alignment = snapshot.alignment
+        twist = None if alignment is None else alignment.about(axis)
+        sweep = new(
+            BaseSweep, (state.base, offset, heading, turning, bend(axis, turning), axis, twist)
+        )
         move = self.translation.base_move(self.rotation, sweep, f_obj)
         if move is None:
             return None

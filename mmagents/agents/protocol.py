@@ -16,6 +16,7 @@ import numpy as np
 
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Snapshot
+from mmagents.robot.rotations import Aim
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -39,6 +40,8 @@ class Performative(StrEnum):
 class Inform(NamedTuple):
     """INFORM content: the robot's current state, f_Obj [m] and Pinocchio configuration.
 
+    For a pose target ``f_obj`` is the pose cost [m] the agents lower.
+
     ``q`` is the same state as Pinocchio's read-only configuration vector, shape (nq,), so
     that an agent need not convert the state itself. ``snapshot``, in process, is the
     supervisor's DKM pass at that state, shared read-only by every agent (a blackboard); an
@@ -55,11 +58,14 @@ class CallForProposal(NamedTuple):
     """CFP content: the target position (x, y, z) [m] in the world frame.
 
     ``footsteps``, when given, are the solve's :class:`~mmagents.Footsteps`: an agent served
-    for any solve (on an agent platform) sizes its moves by them.
+    for any solve (on an agent platform) sizes its moves by them. ``aim``, for a pose
+    target, is its orientation and the pose cost's weight (the agents then minimise the
+    pose cost, :mod:`mmagents.agents.sweep`).
     """
 
     target: tuple[float, float, float]
     footsteps: Footsteps | None = None
+    aim: Aim | None = None
 
 
 class Proposal(NamedTuple):

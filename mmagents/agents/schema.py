@@ -10,6 +10,7 @@ contents back with :func:`from_dict`.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -25,6 +26,7 @@ from mmagents.agents.protocol import (
 )
 from mmagents.footsteps import Footsteps
 from mmagents.robot.joints import JointInfo, State
+from mmagents.robot.rotations import Aim, rpy_deg
 from mmagents.units import joint_from_si, labelled_base, labelled_joints, length_from_si
 
 if TYPE_CHECKING:
@@ -39,19 +41,30 @@ class Units:
         suffix: the length unit in the keys (``f_obj_m``, ``target_mm``).
         length: a length [m] in that unit.
         state: a State as written.
+        aim: a pose target's :class:`~mmagents.robot.rotations.Aim` as written.
     """
 
     suffix: str
     length: Callable[[float], float]
     state: Callable[[State], Any]
+    aim: Callable[[Aim], dict[str, Any]]
 
 
 def _si_state(state: State) -> dict[str, Any]:
     return {"base": None if state.base is None else list(state.base), "joints": list(state.joints)}
 
 
-#: SI, as the wire carries it: states as SI lists.
-SI = Units("m", float, _si_state)
+def _si_aim(aim: Aim) -> dict[str, Any]:
+    return {"rotation": list(aim.rotation), "weight_m_per_rad": aim.weight}
+
+
+def _paper_aim(aim: Aim) -> dict[str, Any]:
+    rotation = [aim.rotation[0:3], aim.rotation[3:6], aim.rotation[6:9]]
+    return {"rpy_deg": list(rpy_deg(rotation)), "weight_mm_per_rad": length_from_si(aim.weight)}
+
+
+#: SI, as the wire carries it: states as SI lists, rotations as matrices row by row.
+SI = Units("m", float, _si_state, _si_aim)
 
 
 def paper_units(joints: Sequence[JointInfo]) -> Units:
@@ -65,7 +78,7 @@ def paper_units(joints: Sequence[JointInfo]) -> Units:
             "configuration": labelled_joints(names, units, values),
         }
 
-    return Units("mm", length_from_si, state)
+    return Units("mm", length_from_si, state, _paper_aim)
 
 
 def to_dict(content: Content, units: Units) -> dict[str, Any] | None:
@@ -75,7 +88,10 @@ def to_dict(content: Content, units: Units) -> dict[str, Any] | None:
         return {"state": state(content.state), f"f_obj_{key}": length(content.f_obj)}
     if isinstance(content, CallForProposal):
         steps = None if content.footsteps is None else dataclasses.asdict(content.footsteps)
-        return {f"target_{key}": [length(v) for v in content.target], "footsteps": steps}
+        cfp = {f"target_{key}": [length(v) for v in content.target], "footsteps": steps}
+        if content.aim is not None:  # a pose target
+            cfp["aim"] = units.aim(content.aim)
+        return cfp
     if isinstance(content, Proposal):
         moved = content.state
         return {
@@ -110,7 +126,10 @@ def from_dict(performative: Performative, data: Any, robot: Robot | None) -> Con
     if performative is Performative.CFP:
         x, y, z = (float(v) for v in data["target_m"])
         steps = data["footsteps"]
-        return CallForProposal((x, y, z), None if steps is None else Footsteps(**steps))
+        aim = data.get("aim")
+        return CallForProposal(
+            (x, y, z), None if steps is None else Footsteps(**steps), _read_aim(aim)
+        )
     if performative is Performative.PROPOSE:
         return Proposal(
             str(data["agent"]),
@@ -125,6 +144,16 @@ def from_dict(performative: Performative, data: Any, robot: Robot | None) -> Con
     if data is not None:
         raise ValueError(f"{performative.value} carries no content, got {data!r:.60}")
     return None
+
+
+def _read_aim(data: dict[str, Any] | None) -> Aim | None:
+    if data is None:
+        return None
+    rotation = tuple(float(v) for v in data["rotation"])
+    weight = float(data["weight_m_per_rad"])
+    if len(rotation) != 9 or not all(math.isfinite(v) for v in (*rotation, weight)):
+        raise ValueError(f"aim: {data!r:.80}")
+    return Aim(rotation, weight)  # type: ignore[arg-type]
 
 
 def _read_state(data: dict[str, Any]) -> State:

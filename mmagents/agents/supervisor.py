@@ -14,7 +14,8 @@ import numpy as np
 from mmagents.agents.checks import confirms, malformed
 from mmagents.agents.protocol import Ack, Inform, Proposal, new
 from mmagents.robot.joints import State
-from mmagents.robot.kinematics import Kinematics, set_base, set_joint
+from mmagents.robot.kinematics import Kinematics, Snapshot, set_base, set_joint
+from mmagents.robot.rotations import Aim
 from mmagents.solution import AgentFailure, Status
 
 if TYPE_CHECKING:
@@ -51,7 +52,12 @@ class RoundResult(NamedTuple):
 
 @dataclass(frozen=True)
 class Outcome:
-    """What the supervisor ends a run with (SI units)."""
+    """What the supervisor ends a run with (SI units).
+
+    ``f_obj_init``, ``f_obj`` and the steps' f_Obj are what the agents lowered: the distance
+    [m], or for a pose target the pose cost [m]. For a pose target ``errors`` holds the
+    position error [m] and the orientation error [rad] at the start, then after each step.
+    """
 
     status: Status
     f_obj_init: float
@@ -62,6 +68,7 @@ class Outcome:
     moves: dict[str, int]
     failures: tuple[AgentFailure, ...] = ()
     rounds: int = 0
+    errors: tuple[tuple[float, float], ...] = ()
 
 
 class Supervisor:
@@ -82,8 +89,11 @@ class Supervisor:
         agents: tuple[str, ...],
         controls: Mapping[str, int | None],
         runtime: Runtime,
+        aim: Aim | None = None,
+        epsilon_rot: float = math.pi,
     ) -> None:
         self.name = SUPERVISOR
+        self._aim, self._epsilon_rot = aim, epsilon_rot
         self._kinematics = kinematics
         self._joints = kinematics.robot.joints
         self._base = kinematics.robot.base
@@ -114,19 +124,27 @@ class Supervisor:
         round. A solve whose last :data:`STALL_WINDOW` moves gained less than
         :data:`STALL_GAIN` ends ``stalled``. ``on_move``, if given, is told the iterations
         and f_Obj [m] after each accepted move.
+
+        With an aim (a pose target), f_Obj is the pose cost, and the solve is reached once
+        the position error is below ``epsilon`` and the orientation error below the
+        supervisor's ``epsilon_rot`` [rad].
         """
         inform = self._inform(state, self._frozen_q(state), target)
         f_obj_init = f_obj = inform.f_obj
+        errors = [self._errors(inform, target)] if self._aim is not None else []
         # A target within epsilon of the range's heights can still be met within epsilon.
         z_min, z_max = self._z_range
         if not z_min - epsilon <= target[2] <= z_max + epsilon:
-            return Outcome(Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {})
+            return Outcome(
+                Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {}, errors=(*errors,)
+            )
         trajectory: list[State] = []
         steps: list[tuple[str, str, float]] = []
         moves: Counter[str] = Counter()
         status = Status.ITERATION_LIMIT
         number = 0
-        while f_obj >= epsilon and len(steps) < max_iterations:
+        met = self._met(errors, f_obj, epsilon)
+        while not met and len(steps) < max_iterations:
             number += 1
             result = self._round(number, inform, target)
             if result.retry:
@@ -139,15 +157,18 @@ class Supervisor:
             trajectory.append(state)
             steps.append((best.agent, best.move, f_obj))
             moves[best.agent] += 1
+            if errors:
+                errors.append(self._errors(inform, target))
+            met = self._met(errors, f_obj, epsilon)
             if on_move is not None:
                 on_move(len(steps), f_obj)
             if len(steps) >= STALL_WINDOW:
                 # f_Obj STALL_WINDOW moves ago: a step's, or the start's.
                 before = steps[-STALL_WINDOW - 1][2] if len(steps) > STALL_WINDOW else f_obj_init
-                if before - f_obj < STALL_GAIN:
+                if before - f_obj < STALL_GAIN and not met:
                     status = Status.STALLED
                     break
-        if f_obj < epsilon:
+        if met:
             status = Status.REACHED
         return Outcome(
             status,
@@ -159,7 +180,30 @@ class Supervisor:
             dict(moves),
             tuple(self._failures),
             number,
+            tuple(errors),
         )
+
+    def _met(self, errors: list[tuple[float, float]], f_obj: float, epsilon: float) -> bool:
+        """Whether the target is met: f_Obj < epsilon, or both errors within theirs."""
+        if not errors:
+            return f_obj < epsilon
+        position, angle = errors[-1]
+        return position < epsilon and angle < self._epsilon_rot
+
+    @staticmethod
+    def _errors(inform: Inform, target: tuple[float, float, float]) -> tuple[float, float]:
+        """A pose target's position error [m] and orientation error [rad] at ``inform``."""
+        snapshot = inform.snapshot
+        assert snapshot is not None and snapshot.alignment is not None
+        return _dist(snapshot.effector, target), snapshot.alignment.angle
+
+    def _cost(self, snapshot: Snapshot, target: tuple[float, float, float]) -> float:
+        """f_Obj at ``snapshot``: the distance [m], or the pose cost [m] for a pose target."""
+        distance = _dist(snapshot.effector, target)
+        alignment = snapshot.alignment
+        if alignment is None:
+            return distance
+        return math.sqrt(distance * distance + alignment.term)
 
     def _frozen_q(self, state: State) -> NDArray[np.float64]:
         q = self._kinematics.q(state)
@@ -170,15 +214,15 @@ class Supervisor:
         self, state: State, q: NDArray[np.float64], target: tuple[float, float, float]
     ) -> Inform:
         """The INFORM content for ``state`` at ``q``: its f_Obj and DKM pass by the own DKM."""
-        snapshot = self._kinematics.snapshot(q)
-        return Inform(state, _dist(snapshot.effector, target), q, snapshot)
+        snapshot = self._kinematics.snapshot(q, self._aim)
+        return Inform(state, self._cost(snapshot, target), q, snapshot)
 
     def _round(
         self, number: int, inform: Inform, target: tuple[float, float, float]
     ) -> RoundResult:
         """One round: INFORM (and CFP), collect, accept the best verified proposal, ACK."""
         runtime = self._runtime
-        answers, failures = runtime.call(number, inform, target, tuple(self._active))
+        answers, failures = runtime.call(number, inform, target, tuple(self._active), self._aim)
         self._fail_all(failures, number)
         proposals = []
         if runtime.trusted:  # vetted as examined, in _verified_best
@@ -225,8 +269,8 @@ class Supervisor:
                 self._fail(proposal.agent, number, problem)
                 continue
             q = self._moved(inform.q, proposal)
-            snapshot = self._kinematics.snapshot(q)
-            checked = _dist(snapshot.effector, target)
+            snapshot = self._kinematics.snapshot(q, self._aim)
+            checked = self._cost(snapshot, target)
             if not confirms(proposal, checked):
                 self._fail(
                     proposal.agent,

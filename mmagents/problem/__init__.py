@@ -1,5 +1,9 @@
-"""The problem a solve is given, as one validated value: :class:`SolveSpec`."""
+"""The problem a solve is given, as one validated value: :class:`SolveSpec`.
 
+A pose target's orientation is an :class:`Orientation` (:mod:`mmagents.problem.pose`).
+"""
+
+from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import SolveSpec
 
-__all__ = ["SolveSpec"]
+__all__ = ["Orientation", "SolveSpec"]

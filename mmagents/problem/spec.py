@@ -6,7 +6,8 @@ breakdown and when to stop. Each adapter (the Python call, the CLI, the app, a s
 words are the paper's units (mm, deg), and never checks a field itself. An error names the
 field at fault as data (:attr:`~mmagents.MMAgentsError.field`): ``target``,
 ``configuration``, ``base``, ``footsteps`` (or ``footsteps.joint`` and the like),
-``broken``, ``epsilon``, ``max_iterations``, ``restarts``, ``seed``.
+``broken``, ``epsilon``, ``max_iterations``, ``restarts``, ``seed``, and for a pose target
+``orientation``, ``epsilon_rot`` and ``pose_weight``.
 """
 
 from __future__ import annotations
@@ -21,8 +22,10 @@ from mmagents.agents.policies import POLICIES
 from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.problem.pose import Orientation, default_weight
 from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
+from mmagents.robot.rotations import Aim
 from mmagents.units import length_to_si, point_to_si
 
 if TYPE_CHECKING:
@@ -32,6 +35,8 @@ if TYPE_CHECKING:
 
 #: Default stopping threshold on f_Obj [mm].
 DEFAULT_EPSILON_MM = 1.0
+#: Default stopping threshold on a pose target's orientation error [deg].
+DEFAULT_EPSILON_ROT_DEG = 1.0
 #: Default cap on accepted moves.
 DEFAULT_MAX_ITERATIONS = 20_000
 #: Restarts by footstep policy when none are asked for: the paper's fixed footsteps have
@@ -107,6 +112,12 @@ class SolveSpec:
         max_iterations: stop after this many accepted moves, restarts' moves included.
         restarts: how many random restarts may follow an attempt that ends short of epsilon.
         seed: the restarts' random seed.
+        orientation: for a pose target, the effector's orientation in the world frame; None
+            for a position target (the paper's).
+        epsilon_rot: with an orientation, stop once the orientation error is below this
+            too [rad].
+        weight: with an orientation, the pose cost's rho [m per rad]; None: the robot's
+            own (:func:`~mmagents.problem.pose.pose_weight`).
     """
 
     target: tuple[float, float, float]
@@ -117,6 +128,9 @@ class SolveSpec:
     max_iterations: int = DEFAULT_MAX_ITERATIONS
     restarts: int = 0
     seed: int = 0
+    orientation: Orientation | None = None
+    epsilon_rot: float = math.radians(DEFAULT_EPSILON_ROT_DEG)
+    weight: float | None = None
 
     def __post_init__(self) -> None:
         target = finite_vector("target", self.target, size=3).tolist()
@@ -131,6 +145,23 @@ class SolveSpec:
         whole("max_iterations", self.max_iterations)
         whole("restarts", self.restarts)
         whole("seed", self.seed)
+        if self.orientation is not None and not isinstance(self.orientation, Orientation):
+            object.__setattr__(self, "orientation", Orientation.of(self.orientation))
+        object.__setattr__(self, "epsilon_rot", positive("epsilon_rot", self.epsilon_rot, "[rad]"))
+        if self.weight is not None:
+            object.__setattr__(self, "weight", positive("pose_weight", self.weight, "[m/rad]"))
+
+    @property
+    def aim(self) -> Aim | None:
+        """The orientation half of the target as the agents take it; None for a position.
+
+        Needs an explicit ``weight`` (:meth:`from_paper` sets the robot's own).
+        """
+        if self.orientation is None:
+            return None
+        if self.weight is None:
+            raise InvalidInput("pose_weight", None, "a finite number > 0 [m/rad]")
+        return Aim(self.orientation.matrix, self.weight)
 
     @classmethod
     def from_paper(
@@ -146,6 +177,9 @@ class SolveSpec:
         max_iterations: int = DEFAULT_MAX_ITERATIONS,
         restarts: int | None = None,
         seed: int = 0,
+        orientation: Orientation | ArrayLike | None = None,
+        epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
+        pose_weight: float | None = None,
     ) -> SolveSpec:
         """A spec from the paper's units: :func:`mmagents.solve`'s arguments of these names.
 
@@ -161,6 +195,12 @@ class SolveSpec:
             max_iterations: the cap on accepted moves.
             restarts: random restarts; None: the policy's default (:data:`DEFAULT_RESTARTS`).
             seed: the restarts' seed.
+            orientation: a pose target's orientation: roll, pitch, yaw [deg] (URDF's rpy), a
+                quaternion (w, x, y, z), a 3x3 rotation matrix or an :class:`Orientation`;
+                None for a position target.
+            epsilon_rot: with an orientation, stop when its error < epsilon_rot [deg] too.
+            pose_weight: with an orientation, the pose cost's rho [mm per rad]; None: the
+                robot's own at the start (:func:`~mmagents.problem.pose.pose_weight`).
 
         Raises:
             MMAgentsError: on any bad value, naming its field.
@@ -168,15 +208,26 @@ class SolveSpec:
         steps = footsteps_of(footsteps)
         if restarts is None:
             restarts = DEFAULT_RESTARTS.get(steps.policy, 0)
+        start = robot.state(configuration, base)
+        aimed = None if orientation is None else Orientation.of(orientation)
+        weight = None
+        if aimed is not None:
+            if pose_weight is None:
+                weight = default_weight(robot, start)
+            else:
+                weight = length_to_si(positive("pose_weight", pose_weight, "[mm/rad]"))
         return cls(
             target=_point_m(target),
-            start=robot.state(configuration, base),
+            start=start,
             footsteps=steps,
             breakdown=Breakdown.parse(robot, broken),
             epsilon=length_to_si(positive("epsilon", epsilon, "[mm]")),
             max_iterations=max_iterations,
             restarts=restarts,
             seed=seed,
+            orientation=aimed,
+            epsilon_rot=math.radians(positive("epsilon_rot", epsilon_rot, "[deg]")),
+            weight=weight,
         )
 
 
@@ -185,4 +236,10 @@ def _point_m(target: ArrayLike) -> tuple[float, float, float]:
     return point_to_si(finite_vector("target", target, size=3).tolist())
 
 
-__all__ = ["DEFAULT_EPSILON_MM", "DEFAULT_MAX_ITERATIONS", "DEFAULT_RESTARTS", "SolveSpec"]
+__all__ = [
+    "DEFAULT_EPSILON_MM",
+    "DEFAULT_EPSILON_ROT_DEG",
+    "DEFAULT_MAX_ITERATIONS",
+    "DEFAULT_RESTARTS",
+    "SolveSpec",
+]

@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents.robot.joints import BaseInfo, JointInfo, State
+from mmagents.robot.rotations import Aim, Alignment, align
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -45,10 +46,13 @@ class Snapshot(NamedTuple):
             columns of its LOCAL_WORLD_ALIGNED frame Jacobian. For a revolute joint that is
             (a x r, a), a its axis and r the lever from the axis to the effector; for a
             prismatic joint (a, 0).
+        alignment: for a pose target, the effector's rotation against the target's
+            (:class:`~mmagents.robot.rotations.Alignment`); None for a position target.
     """
 
     effector: list[float]
     columns: list[list[float]]
+    alignment: Alignment | None = None
 
 
 def set_base(q: NDArray[np.float64], idx_q: int, base: tuple[float, float, float]) -> None:
@@ -178,10 +182,22 @@ class Kinematics:
         """End-effector position [m] at configuration ``q``, shape (3,)."""
         return effector_position(self._model, self._data, self._frame, q)
 
-    def snapshot(self, q: NDArray[np.float64]) -> Snapshot:
-        """One DKM pass at ``q``: the effector's position and its Jacobian's columns."""
+    def snapshot(self, q: NDArray[np.float64], aim: Aim | None = None) -> Snapshot:
+        """One DKM pass at ``q``: the effector's position and its Jacobian's columns.
+
+        With an ``aim`` (a pose target's orientation), also the effector's alignment with it.
+        """
         jacobian = _frame_jacobian(self._model, self._data, q, self._frame, _WORLD_ALIGNED)
-        return Snapshot(self._placement.translation.tolist(), jacobian.T.tolist())
+        placement = self._placement
+        if aim is None:
+            return Snapshot(placement.translation.tolist(), jacobian.T.tolist())
+        alignment = align(placement.rotation.reshape(-1).tolist(), aim)
+        return Snapshot(placement.translation.tolist(), jacobian.T.tolist(), alignment)
+
+    def rotation(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The effector's rotation in the world at ``q``, shape (3, 3) (a fresh array)."""
+        _forward_kinematics(self._model, self._data, q)
+        return np.array(_frame_placement(self._model, self._data, self._frame).rotation)
 
     def distance(self, q: NDArray[np.float64], target: Sequence[float]) -> float:
         """f_Obj at ``q``: effector-to-target distance [m]."""

@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from mmagents.agents.team import TeamPlan
     from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
+    from mmagents.robot.rotations import Aim
 
 _ORDER = tuple(Performative)
 
@@ -50,7 +51,12 @@ class DirectRuntime:
         self._counts = dict.fromkeys(_ORDER, 0)
 
     def call(
-        self, number: int, inform: Inform, target: Target, active: tuple[str, ...]
+        self,
+        number: int,
+        inform: Inform,
+        target: Target,
+        active: tuple[str, ...],
+        aim: Aim | None = None,
     ) -> tuple[list[Answer], Failures]:
         """Each active agent's :meth:`decide`; an agent that raises has failed."""
         counts, agents = self._counts, self._agents
@@ -62,7 +68,7 @@ class DirectRuntime:
         proposed = 0
         for name in active:
             try:
-                proposal = agents[name].decide(inform, target)
+                proposal = agents[name].decide(inform, target, aim)
             except Exception as exc:  # an agent's failure must not take the others down
                 failures.append((name, f"raised {type(exc).__name__}: {exc}"))
                 continue

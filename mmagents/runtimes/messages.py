@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from mmagents.agents.team import TeamPlan
     from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
+    from mmagents.robot.rotations import Aim
 
 INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE
 REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
@@ -104,13 +105,18 @@ class BusRuntime:
         self._listen()
 
     def call(
-        self, number: int, inform: Inform, target: Target, active: tuple[str, ...]
+        self,
+        number: int,
+        inform: Inform,
+        target: Target,
+        active: tuple[str, ...],
+        aim: Aim | None = None,
     ) -> tuple[list[Answer], Failures]:
         """INFORM (and CFP on round 1) to ``active``; their PROPOSE or REFUSE, in order."""
         send, conversation = self.bus.send, self.bus.conversation
         send(Message(INFORM, SUPERVISOR, active, conversation, number, inform))
         if number == 1:
-            cfp = CallForProposal(target, self._footsteps)
+            cfp = CallForProposal(target, self._footsteps, aim)
             send(Message(CFP, SUPERVISOR, active, conversation, number, cfp))
         messages, failures = self._collect(number, (PROPOSE, REFUSE), active)
         answers = [

@@ -17,6 +17,7 @@ if TYPE_CHECKING:
     from mmagents.agents.team import TeamPlan
     from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
+    from mmagents.robot.rotations import Aim
 
 #: A target (x, y, z) [m].
 Target = tuple[float, float, float]
@@ -75,9 +76,16 @@ class Runtime(Protocol):
         ...
 
     def call(
-        self, number: int, inform: Inform, target: Target, active: tuple[str, ...]
+        self,
+        number: int,
+        inform: Inform,
+        target: Target,
+        active: tuple[str, ...],
+        aim: Aim | None = None,
     ) -> tuple[list[Answer], Failures]:
         """Round ``number``'s INFORM (and on round 1 the CFP) to ``active``; their answers.
+
+        ``aim``: a pose target's orientation, which the CFP carries.
 
         Returns:
             the answers in ``active``'s order, and the agents that failed to answer.

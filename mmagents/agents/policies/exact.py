@@ -22,7 +22,7 @@ from math import cos, sin
 from mmagents.agents.moves import ARC_LEFT, ARC_RIGHT, BACKWARD, DOWN, FORWARD, LEFT, RIGHT, UP
 from mmagents.agents.policies.policy import BaseMove, BaseSweep, JointMove, JointSweep, StepPolicy
 from mmagents.agents.policies.streak import Streak
-from mmagents.agents.sweep import MIN_GAIN, MIN_LEVER, slid, slide_to, turn_to, turned
+from mmagents.agents.sweep import MIN_GAIN, MIN_LEVER, moved_by, moved_to, slide_to
 
 #: The over-relaxation's gain per accepted move in a row the same way and its cap. Chosen by
 #: ``benchmarks/tune_exact.py`` (fewest rounds on held-out random targets), not on the
@@ -72,14 +72,12 @@ class ExactStep(Streak, StepPolicy):
         """The move to the point of the effector's sweep nearest the target.
 
         When that point lies at or past a limit, only ``to_limit`` of the way there; reached
-        past by the relaxation when that still lowers f_Obj; always within limits.
+        past by the relaxation when that still lowers f_Obj; always within limits. For a
+        pose target, the least pose cost along the sweep, the same way.
         """
-        value, lowest, highest, offset, velocity, bent = sweep
+        value, lowest, highest, offset, velocity, bent, twist = sweep
         lower, upper = lowest - value, highest - value
-        if bent is None:
-            move_to = slide_to(offset, velocity, lower, upper)
-        else:
-            move_to = turn_to(offset, velocity, bent, lower, upper)
+        move_to = moved_to(offset, velocity, bent, twist, lower, upper)
         if not move_to:
             return None
         partial = move_to
@@ -92,10 +90,7 @@ class ExactStep(Streak, StepPolicy):
             candidate = min(max(value + move_by, lowest), highest)
             if candidate == value:
                 return None
-            by = candidate - value
-            distance = (
-                slid(offset, velocity, by) if bent is None else turned(offset, velocity, bent, by)
-            )
+            distance = moved_by(offset, velocity, bent, candidate - value, twist)
             if distance < enough:
                 self.step = abs(candidate - value)
                 return (UP if candidate > value else DOWN), candidate, distance
@@ -111,9 +106,9 @@ class ExactStep(Streak, StepPolicy):
         the target in one move.
         """
         assert isinstance(rotation, ExactStep)  # the factory pairs one kind
-        (x, y, theta), offset, heading, turning, bent, _ = sweep
+        (x, y, theta), offset, heading, turning, bent, _, twist = sweep
         drive = slide_to(offset, heading, -math.inf, math.inf)
-        turn = turn_to(offset, turning, bent, -math.pi, math.pi)
+        turn = moved_to(offset, turning, bent, twist, -math.pi, math.pi)
         along_arc = arc(sweep)
         relaxed = (self.relaxation, rotation.relaxation)
         enough = f_obj * (1.0 - MIN_GAIN)
@@ -122,13 +117,13 @@ class ExactStep(Streak, StepPolicy):
             best_distance, best_size = enough, 0.0
             d, t = drive * drive_by, turn * turn_by
             if d:
-                distance = slid(offset, heading, d)
+                distance = moved_by(offset, heading, None, d, twist)
                 if distance < best_distance:
                     moved = (x + d * cos(theta), y + d * sin(theta), theta)
                     best = (FORWARD if d > 0 else BACKWARD), moved, distance
                     best_distance, best_size = distance, abs(d)
             if t:
-                distance = turned(offset, turning, bent, t)
+                distance = moved_by(offset, turning, bent, t, twist)
                 if distance < best_distance:
                     best = (LEFT if t > 0 else RIGHT), (x, y, theta + t), distance
                     best_distance, best_size = distance, abs(t)
@@ -155,9 +150,10 @@ def arc(sweep: BaseSweep) -> tuple[float, tuple[float, float, float], float] | N
     Returns:
         f_Obj after the arc [m], the base after it (x, y, theta), and the turn [rad]; None
         when the base's turning axis is not vertical, or the target lies dead sideways (no
-        such ``c``).
+        such ``c``). For a pose target the first is the pose cost after the arc, whose turn
+        changes the orientation as a turn in place does.
     """
-    (x, y, theta), offset, heading, turning, _, axis = sweep
+    (x, y, theta), offset, heading, turning, _, axis, twist = sweep
     h0, h1 = heading[0], heading[1]
     v0, v1 = turning[0], turning[1]
     a0, a1, a2 = axis
@@ -181,5 +177,10 @@ def arc(sweep: BaseSweep) -> tuple[float, tuple[float, float, float], float] | N
     c, sn = cos(angle), sin(angle)
     px, py = cx + c * ux - sn * uy, cy + sn * ux + c * uy  # the effector after the arc
     distance = math.hypot(px - bx, py - by, ez)
+    if twist is not None:
+        now, along, across = twist
+        half = sin(0.5 * angle)
+        turned_term = now + 2.0 * half * half * along - sn * across
+        distance = math.sqrt(max(0.0, distance * distance + turned_term))
     ox, oy = cx - (c * cx - sn * cy), cy - (sn * cx + c * cy)  # the base origin after it
     return distance, (x + ox, y + oy, theta + angle), angle

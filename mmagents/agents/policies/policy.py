@@ -14,6 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from mmagents.agents.sweep import Twist
+
 #: A vector (x, y, z) [m, or m per rad or per m of a move].
 Vector3 = tuple[float, float, float]
 
@@ -29,6 +31,8 @@ class JointSweep(NamedTuple):
         velocity: the effector's velocity per unit move of the joint [m per rad or m].
         bent: for a turn, ``axis x velocity`` (:func:`~mmagents.agents.sweep.bend`); None
             for a prismatic joint, which slides the effector along a line.
+        twist: for a pose target, the orientation terms of the pose cost along the move
+            (:data:`~mmagents.agents.sweep.Twist`); None for a position target.
     """
 
     value: float
@@ -37,6 +41,7 @@ class JointSweep(NamedTuple):
     offset: Vector3
     velocity: Vector3
     bent: Vector3 | None
+    twist: Twist | None = None
 
 
 class BaseSweep(NamedTuple):
@@ -49,6 +54,8 @@ class BaseSweep(NamedTuple):
         turning: the effector's velocity per radian turned (counter-clockwise).
         bent: ``axis x turning``.
         axis: the base's turning axis in the world.
+        twist: for a pose target, the orientation terms of the pose cost along a turn
+            (driving keeps only ``now``); None for a position target.
     """
 
     base: Vector3
@@ -57,6 +64,7 @@ class BaseSweep(NamedTuple):
     turning: Vector3
     bent: Vector3
     axis: Vector3
+    twist: Twist | None = None
 
 
 #: A joint's chosen move: its name, the joint's new value [rad or m], f_Obj after it [m].

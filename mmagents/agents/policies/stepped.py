@@ -16,7 +16,7 @@ from abc import abstractmethod
 
 from mmagents.agents.moves import BACKWARD, DOWN, FORWARD, LEFT, RIGHT, UP
 from mmagents.agents.policies.policy import BaseMove, BaseSweep, JointMove, JointSweep, StepPolicy
-from mmagents.agents.sweep import moved_by, slid, turned
+from mmagents.agents.sweep import moved_by
 
 
 def parabola_vertex(
@@ -57,17 +57,14 @@ class SteppedPolicy(StepPolicy):
                 return move
 
     def _joint_try(self, sweep: JointSweep, f_obj: float) -> JointMove | None:
-        value, lower, upper, offset, velocity, bent = sweep
+        value, lower, upper, offset, velocity, bent, twist = sweep
         step = self.step
         best_move, best_value, best_distance = "", value, f_obj
         up = down = None
         for move, candidate in ((UP, value + step), (DOWN, value - step)):
             if not lower <= candidate <= upper:
                 continue
-            by = candidate - value
-            distance = (
-                slid(offset, velocity, by) if bent is None else turned(offset, velocity, bent, by)
-            )
+            distance = moved_by(offset, velocity, bent, candidate - value, twist)
             if move is UP:
                 up = distance
             else:
@@ -78,7 +75,7 @@ class SteppedPolicy(StepPolicy):
             vertex = parabola_vertex(step, f_obj, up, down, self.relaxation)
             candidate = value + vertex if vertex else value
             if vertex and lower <= candidate <= upper:
-                distance = moved_by(offset, velocity, bent, candidate - value)
+                distance = moved_by(offset, velocity, bent, candidate - value, twist)
                 if distance < best_distance:
                     best_move = UP if vertex > 0 else DOWN
                     best_value, best_distance = candidate, distance
@@ -99,14 +96,22 @@ class SteppedPolicy(StepPolicy):
                 return None
 
     def _base_try(self, rotation: SteppedPolicy, sweep: BaseSweep, f_obj: float) -> BaseMove | None:
-        (x, y, theta), offset, heading, turning, bent, _ = sweep
+        (x, y, theta), offset, heading, turning, bent, _, twist = sweep
         step, turn = self.step, rotation.step
         step_x, step_y = step * math.cos(theta), step * math.sin(theta)
         candidates = (
-            (FORWARD, (x + step_x, y + step_y, theta), slid(offset, heading, step)),
-            (BACKWARD, (x - step_x, y - step_y, theta), slid(offset, heading, -step)),
-            (RIGHT, (x, y, theta - turn), turned(offset, turning, bent, -turn)),
-            (LEFT, (x, y, theta + turn), turned(offset, turning, bent, turn)),
+            (
+                FORWARD,
+                (x + step_x, y + step_y, theta),
+                moved_by(offset, heading, None, step, twist),
+            ),
+            (
+                BACKWARD,
+                (x - step_x, y - step_y, theta),
+                moved_by(offset, heading, None, -step, twist),
+            ),
+            (RIGHT, (x, y, theta - turn), moved_by(offset, turning, bent, -turn, twist)),
+            (LEFT, (x, y, theta + turn), moved_by(offset, turning, bent, turn, twist)),
         )
         best: BaseMove | None = None
         best_distance = f_obj
@@ -123,11 +128,11 @@ class SteppedPolicy(StepPolicy):
             if policy is self:
                 move = FORWARD if vertex > 0 else BACKWARD
                 base = (x + vertex * math.cos(theta), y + vertex * math.sin(theta), theta)
-                distance = slid(offset, heading, vertex)
+                distance = moved_by(offset, heading, None, vertex, twist)
             else:
                 move = LEFT if vertex > 0 else RIGHT
                 base = (x, y, theta + vertex)
-                distance = turned(offset, turning, bent, vertex)
+                distance = moved_by(offset, turning, bent, vertex, twist)
             if distance < best_distance:
                 best, best_distance = (move, base, distance), distance
         return best
