@@ -12,6 +12,7 @@ from mmagents.errors import InvalidInput
 from mmagents.inputs import SolveRequest
 from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
+from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 from mmagents.trace import write_jsonl
 
@@ -40,6 +41,28 @@ def solve_target(
         int | None, typer.Option(help="A paper task, 1-5: its target, configuration and base.")
     ] = None,
     target: Annotated[Text, typer.Option(help="X Y Z [mm], in the world frame.")] = None,
+    rpy: Annotated[
+        Text,
+        typer.Option(
+            help="ROLL PITCH YAW [deg]: make the target a pose, the effector turned so "
+            "(URDF's rpy, R = Rz(yaw) Ry(pitch) Rx(roll), in the world frame)."
+        ),
+    ] = None,
+    quat: Annotated[
+        Text, typer.Option(help="W X Y Z: the pose target's orientation as a quaternion.")
+    ] = None,
+    epsilon_rot: Annotated[
+        float,
+        typer.Option(help="With --rpy or --quat: stop when the orientation error < this [deg]."),
+    ] = DEFAULT_EPSILON_ROT_DEG,
+    pose_weight: Annotated[
+        float | None,
+        typer.Option(
+            help="With --rpy or --quat: how many mm of position error weigh as one radian of "
+            "orientation error in the agents' cost [mm/rad] (default: the robot's own, the "
+            "longest lever of its last three revolute joints)."
+        ),
+    ] = None,
     config: Annotated[
         Text,
         typer.Option(
@@ -140,6 +163,10 @@ def solve_target(
         ee_frame=ee_frame,
         task=task,
         target=target,
+        rpy=rpy,
+        quat=quat,
+        epsilon_rot=epsilon_rot,
+        pose_weight=pose_weight,
         config=config,
         base=base,
         footsteps=footsteps,
@@ -203,6 +230,13 @@ def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None
         f"  f_Obj {solution.f_obj_init_mm:.4f} -> {solution.f_obj_mm:.4f} mm "
         f"(epsilon {solution.epsilon_mm:g} mm), {solution.iterations} iterations"
     )
+    if solution.pose is not None:
+        pose = solution.pose
+        typer.echo(
+            f"  orientation error {pose.orientation_error_init_deg:.4f} -> "
+            f"{pose.orientation_error_deg:.4f} deg (epsilon {pose.epsilon_rot_deg:g} deg; "
+            f"weight {pose.weight_mm_per_rad:.1f} mm/rad)"
+        )
     if solution.restarts:
         typer.echo(
             f"  restarts: {solution.restarts} (the best attempt is shown; iterations count all)"
@@ -213,6 +247,9 @@ def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None
         typer.echo(f"  broken (never moved): {', '.join(solution.broken)}")
     x, y, z = solution.effector_mm
     typer.echo(f"  effector: ({x:.3f}, {y:.3f}, {z:.3f}) mm")
+    if solution.pose is not None:
+        roll, pitch, yaw = solution.pose.effector_rpy_deg
+        typer.echo(f"  effector rpy: ({roll:.3f}, {pitch:.3f}, {yaw:.3f}) deg")
     if solution.base is not None:
         bx, by, bt = solution.base
         typer.echo(f"  base: x {bx:.3f} mm, y {by:.3f} mm, theta {bt:.3f} deg")

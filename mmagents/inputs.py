@@ -22,6 +22,8 @@ from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
+from mmagents.problem.pose import Orientation
+from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 
 if TYPE_CHECKING:
@@ -92,6 +94,11 @@ class SolveRequest:
         restarts: random restarts when a solve ends short of epsilon; None: the policy's
             default.
         seed: the restarts' seed.
+        rpy: for a pose target, "ROLL PITCH YAW" [deg] (URDF's rpy).
+        quat: for a pose target, "W X Y Z" (a quaternion; instead of ``rpy``).
+        epsilon_rot: with an orientation, its stopping threshold [deg].
+        pose_weight: with an orientation, the pose cost's weight [mm/rad]; None: the
+            robot's own.
         trace: keep every message (``Solution.trace``).
         runtime, xmpp, remote_agents, team, round_timeout: where the agents run (see
             :func:`mmagents.solve`).
@@ -110,6 +117,10 @@ class SolveRequest:
     broken: str | None = None
     restarts: int | None = None
     seed: int = 0
+    rpy: str | None = None
+    quat: str | None = None
+    epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG
+    pose_weight: float | None = None
     trace: bool = False
     runtime: str = "local"
     xmpp: str | None = None
@@ -146,6 +157,9 @@ class SolveRequest:
         )
         return {
             "target": target,
+            "orientation": self.orientation(),
+            "epsilon_rot": self.epsilon_rot,
+            "pose_weight": self.pose_weight,
             "configuration": configuration,
             "base": base,
             "footsteps": parse_footsteps(self.footsteps),
@@ -161,6 +175,27 @@ class SolveRequest:
             "remote_agents": self.remote_agents,
             "team": self.team,
         }
+
+    def orientation(self) -> Orientation | None:
+        """The pose target's orientation from ``rpy`` or ``quat``; None for a position.
+
+        Raises:
+            InvalidInput: naming ``rpy`` or ``quat``: both given, or not an orientation.
+        """
+        if self.rpy is not None and self.quat is not None:
+            raise InvalidInput("quat", self.quat, "no --quat with --rpy (one orientation)")
+        for field, text, count, make in (
+            ("rpy", self.rpy, 3, Orientation.from_rpy),
+            ("quat", self.quat, 4, Orientation.from_quaternion),
+        ):
+            unit = "ROLL PITCH YAW [deg]" if field == "rpy" else "W X Y Z"
+            numbers = parse_numbers(field, text, count, unit)
+            if numbers is not None:
+                try:
+                    return make(numbers)
+                except InvalidInput as error:
+                    raise InvalidInput(field, error.value, error.expected) from None
+        return None
 
     def run(
         self,
@@ -222,7 +257,7 @@ def read_number(field: str, value: Any, kind: type[int] | type[float]) -> int | 
 
 
 #: Fields that hold several values; of them, those that hold names (or numbers as names).
-LIST_FIELDS = ("target", "config", "base", "footsteps", "broken", "tasks", "cases")
+LIST_FIELDS = ("target", "rpy", "quat", "config", "base", "footsteps", "broken", "tasks", "cases")
 NAME_LISTS = ("broken", "tasks", "cases")
 
 

@@ -173,11 +173,12 @@ WRIST_JOINTS = 3
 def default_weight(robot: Robot, state: State) -> float:
     """The robot's own pose weight rho [m/rad]: how far its effector moves per radian at the wrist.
 
-    The mean lever (the effector's distance from the axis) of the last
+    The longest lever (the effector's distance from the axis) of the last
     :data:`WRIST_JOINTS` revolute joints of the effector chain at ``state``, within
     [:data:`MIN_WEIGHT`, :data:`MAX_WEIGHT`]. Turning the wrist by one radian moves the
-    effector by about rho, so weighing a radian of orientation error as rho metres of
-    position error asks as much of the wrist for either.
+    effector by up to rho, so weighing a radian of orientation error as rho metres of
+    position error asks as much of the wrist for either. (Measured on UR5, UR10 and Panda,
+    it needs fewer rounds than the levers' mean or fixed weights; see the README.)
     """
     snapshot = Kinematics(robot).snapshot(robot.q(state))
     levers = [
@@ -185,8 +186,7 @@ def default_weight(robot: Robot, state: State) -> float:
         for joint in robot.chain_joints
         if joint.kind != "prismatic"
     ][-WRIST_JOINTS:]
-    mean = sum(levers) / len(levers) if levers else MIN_WEIGHT
-    return min(max(mean, MIN_WEIGHT), MAX_WEIGHT)
+    return min(max(max(levers, default=MIN_WEIGHT), MIN_WEIGHT), MAX_WEIGHT)
 
 
 __all__ = ["MIN_QUATERNION_NORM", "ROTATION_TOLERANCE", "Orientation", "default_weight"]
