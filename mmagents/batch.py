@@ -8,11 +8,14 @@ from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from mmagents.agents.breakdown import Breakdown
+from mmagents.errors import InvalidInput
 from mmagents.executor import run_each, worker_solver
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import (
     DEFAULT_EPSILON_MM,
+    DEFAULT_EPSILON_ROT_DEG,
     DEFAULT_MAX_ITERATIONS,
     SolveSpec,
     footsteps_of,
@@ -43,6 +46,9 @@ def solve_many(
     processes: int = 1,
     scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    orientations: Iterable[Orientation | ArrayLike | None] | None = None,
+    epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
+    pose_weight: float | None = None,
 ) -> list[Solution]:
     """Solve each target from the same start, with agents spawned once.
 
@@ -64,6 +70,10 @@ def solve_many(
         scheduler: a Dask distributed scheduler address (``tcp://host:8786``) to solve on
             instead of local processes (``pip install 'mmagents[dask]'``).
         progress: called with (targets done, targets in all) as solutions come in.
+        orientations: for pose targets, one orientation per target (any form
+            :func:`~mmagents.solve` takes, or None for a position there).
+        epsilon_rot: with orientations, their threshold [deg].
+        pose_weight: with orientations, rho [mm per rad]; default the robot's own.
 
     Returns:
         One Solution per target, in the targets' order.
@@ -71,25 +81,39 @@ def solve_many(
     Raises:
         MMAgentsError: on any bad input, before anything is solved.
     """
-    goals = [finite_vector("target", target, size=3).tolist() for target in targets]
+    points = [finite_vector("target", target, size=3).tolist() for target in targets]
+    aims = [None] * len(points) if orientations is None else list(orientations)
+    if len(aims) != len(points):
+        raise InvalidInput("orientations", len(aims), f"one per target ({len(points)})")
+    goals = [
+        _Goal(point, None if aim is None else Orientation.of(aim))
+        for point, aim in zip(points, aims, strict=True)
+    ]
     whole("processes", processes, expected="a whole number >= 0 (0: one per CPU core)")
     workers = processes or os.cpu_count() or 1
     steps, breakdown = footsteps_of(footsteps), Breakdown.parse(robot, broken)
-    settings: dict[str, Any] = {"epsilon": epsilon, "max_iterations": max_iterations}
+    settings: dict[str, Any] = {
+        "epsilon": epsilon,
+        "max_iterations": max_iterations,
+        "epsilon_rot": epsilon_rot,
+        "pose_weight": pose_weight,
+    }
+    start = (configuration, base)
     with Solver(robot, footsteps=steps, broken=breakdown) as solver:
         # Every value checked here and now, before any worker starts.
-        SolveSpec.from_paper(robot, (0.0, 0.0, 0.0), configuration, base, **settings)
+        SolveSpec.from_paper(
+            robot, (0.0, 0.0, 0.0), configuration, base, orientation=(0, 0, 0), **settings
+        )
         if scheduler is None and (workers == 1 or len(goals) <= 1):
             solutions = []
             for goal in goals:
-                solutions.append(solver.solve(goal, configuration, base, **settings))
+                solutions.append(_solve_goal(solver, goal, start, settings))
                 if progress is not None:
                     progress(len(solutions), len(goals))
             return solutions
     if scheduler is None:
         workers = min(workers, len(goals))
     size = math.ceil(len(goals) / (workers * CHUNKS_PER_PROCESS))
-    start = (configuration, base)
     chunks = [
         _Chunk(robot.spec, steps, breakdown, goals[i : i + size], start, settings)
         for i in range(0, len(goals), size)
@@ -104,17 +128,30 @@ def solve_many(
     return [solution for chunk in solved for solution in chunk or ()]
 
 
+class _Goal(NamedTuple):
+    """One target: its point [mm] and, for a pose, its orientation."""
+
+    point: list[float]
+    orientation: Orientation | None
+
+
+def _solve_goal(
+    solver: Solver, goal: _Goal, start: tuple[Any, Any], settings: dict[str, Any]
+) -> Solution:
+    return solver.solve(goal.point, *start, orientation=goal.orientation, **settings)
+
+
 class _Chunk(NamedTuple):
     """Some targets for a worker, with what its Solver needs."""
 
     robot: RobotSpec
     footsteps: Footsteps
     breakdown: Breakdown
-    goals: list[list[float]]
+    goals: list[_Goal]
     start: tuple[Any, Any]
     settings: dict[str, Any]
 
 
 def _solve_chunk(chunk: _Chunk) -> list[Solution]:
     solver = worker_solver(chunk.robot, chunk.footsteps, chunk.breakdown)
-    return [solver.solve(goal, *chunk.start, **chunk.settings) for goal in chunk.goals]
+    return [_solve_goal(solver, goal, chunk.start, chunk.settings) for goal in chunk.goals]

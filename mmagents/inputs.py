@@ -20,10 +20,10 @@ from mmagents.agents.policies import POLICIES
 from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task
-from mmagents.robot.robot import Robot
-from mmagents.robot.source import RobotSpec
 from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG
+from mmagents.robot.robot import Robot
+from mmagents.robot.source import RobotSpec
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 
 if TYPE_CHECKING:
