@@ -1,6 +1,8 @@
-"""A classical position-IK baseline, for comparison with the agents only.
+"""A classical IK baseline, for comparison with the agents only.
 
-Damped least squares on the end-effector position with Pinocchio's frame Jacobian: the
+Damped least squares on the end-effector position (or, for a pose target, its position and
+orientation: the 6-D error ``(p_target - p, log3(R_target R^T))`` in world axes, with the
+LOCAL_WORLD_ALIGNED frame Jacobian's six rows) with Pinocchio's frame Jacobian: the
 planar base is one more joint (Pinocchio's planar joint moves x, y and heading together, so
 unlike the paper's differential-drive base agent it may also slide sideways), joint limits
 are respected by clamping after each step. Same start, target and epsilon as the agents.
@@ -8,33 +10,38 @@ are respected by clamping after each step. Same start, target and epsilon as the
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from mmagents.agents.breakdown import Breakdown
-from mmagents.problem.spec import positive, whole
+from mmagents.problem.pose import Orientation
+from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, positive, whole
 from mmagents.restarts import random_start
 from mmagents.robot.joints import State
-from mmagents.robot.kinematics import effector_position
 from mmagents.robot.robot import Robot, finite_vector
 from mmagents.solution import Status
-from mmagents.units import length_from_si, mm_to_m
+from mmagents.units import length_from_si, length_to_si, mm_to_m
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 #: Largest effector correction asked of one step [m]: keeps far targets in the linear range.
 MAX_CORRECTION = 0.2
+#: Largest orientation correction asked of one step [rad], for the same reason.
+MAX_TURN = 0.5
+#: A run that has not lowered its error for this many steps has stopped helping.
+STALL_STEPS = 20
 
 
 @dataclass(frozen=True)
 class IKResult:
-    """What :func:`solve_ik` returns (distances [mm])."""
+    """What :func:`solve_ik` returns (distances [mm]; for a pose, the orientation error [deg])."""
 
     status: Status
     f_obj_init_mm: float
@@ -43,6 +50,7 @@ class IKResult:
     initial: State
     final: State
     wall_time_s: float = field(compare=False)
+    orientation_error_deg: float | None = None
 
 
 def solve_ik(
@@ -57,8 +65,10 @@ def solve_ik(
     broken: Iterable[str | int] | str | None = None,
     restarts: int = 0,
     seed: int = 0,
+    orientation: Orientation | ArrayLike | None = None,
+    epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
 ) -> IKResult:
-    """Damped-least-squares closed-loop IK on the effector position.
+    """Damped-least-squares closed-loop IK on the effector position, or its pose.
 
     Args:
         robot: the robot.
@@ -74,6 +84,9 @@ def solve_ik(
             and keep the best — as the agents' restarts (:func:`mmagents.solve`), for a
             fair comparison. ``iterations`` counts every run's.
         seed: the restarts' random seed.
+        orientation: for a pose target, the effector's orientation (any form
+            :func:`mmagents.solve` takes).
+        epsilon_rot: with an orientation, stop when its error < epsilon_rot [deg] too.
 
     Returns:
         The result: reached, iteration_limit, or no_improving_move when a step stops helping.
@@ -81,6 +94,13 @@ def solve_ik(
     started = time.perf_counter()
     positive("epsilon", epsilon, "[mm]")
     goal = mm_to_m(finite_vector("target", target, size=3))
+    aim = None if orientation is None else Orientation.of(orientation).rotation
+    limits = _Limits(
+        epsilon,
+        math.radians(positive("epsilon_rot", epsilon_rot, "[deg]")),
+        max_iterations,
+        damping,
+    )
     start = robot.state(configuration, base)
     model, data, frame = robot.model, robot.model.createData(), robot.ee_frame_id
     active = _active_columns(robot, Breakdown.parse(robot, broken))
@@ -95,77 +115,118 @@ def solve_ik(
     for run in range(restarts + 1):
         if run:
             attempt = random_start(robot, start, movable, rng)
-        status, distance_mm, iterations, f_init, q = _dls(
-            model,
-            data,
-            frame,
-            goal,
-            robot.q(attempt),
-            active,
-            clamp,
-            epsilon,
-            max_iterations,
-            damping,
-        )
-        total += iterations
-        if best is None or distance_mm < best[1]:
-            best = (status, distance_mm, f_init, q, attempt)
+        run_ = _Run(model, data, frame, goal, aim, active, clamp, limits)
+        status, q = run_.solve(robot.q(attempt))
+        total += run_.iterations
+        if best is None or run_.score < best[0].score:
+            best = (run_, status, q, attempt)
         if status is Status.REACHED:
             break
     assert best is not None
-    status, final_distance, f_init, q, best_start = best
+    run_, status, q, best_start = best
     return IKResult(
         status,
-        length_from_si(f_init),
-        final_distance,
+        length_from_si(run_.first),
+        length_from_si(run_.distance),
         total,
         best_start,
         robot.state_from_q(q),
         time.perf_counter() - started,
+        None if aim is None else math.degrees(run_.angle),
     )
 
 
-def _dls(
-    model: pin.Model,
-    data: pin.Data,
-    frame: int,
-    goal: np.ndarray,
-    q: np.ndarray,
-    active: np.ndarray,
-    clamp: list[tuple[int, float, float]],
-    epsilon: float,
-    max_iterations: int,
-    damping: float,
-) -> tuple[Status, float, int, float, np.ndarray]:
-    """One DLS run from ``q``: status, final distance [mm], iterations, first distance [m], q."""
-    error = goal - effector_position(model, data, frame, q)
-    f_init = float(np.linalg.norm(error))
-    best = f_init
-    status, iterations, stalls = Status.ITERATION_LIMIT, 0, 0
-    while iterations < max_iterations:
-        distance = float(np.linalg.norm(error))
-        if length_from_si(distance) < epsilon:
-            status = Status.REACHED
-            break
-        jacobian = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-        jacobian[:, ~active] = 0.0
-        correction = error if distance <= MAX_CORRECTION else error * (MAX_CORRECTION / distance)
-        dq = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping * np.eye(3), correction)
-        q = pin.integrate(model, q, dq)
-        for idx_q, lower, upper in clamp:
-            q[idx_q] = min(max(q[idx_q], lower), upper)
-        iterations += 1
-        error = goal - effector_position(model, data, frame, q)
-        now = float(np.linalg.norm(error))
-        stalls = stalls + 1 if now > best - 1e-9 else 0
-        best = min(best, now)
-        if stalls >= 20:
-            status = Status.NO_IMPROVING_MOVE
-            break
-    final_distance = length_from_si(float(np.linalg.norm(error)))
-    if final_distance < epsilon:
-        status = Status.REACHED
-    return status, final_distance, iterations, f_init, q
+class _Limits(NamedTuple):
+    """When a run stops: epsilon [mm], epsilon_rot [rad], the iterations; the damping [m^2]."""
+
+    epsilon_mm: float
+    epsilon_rot: float
+    max_iterations: int
+    damping: float
+
+
+class _Run:
+    """One DLS run towards a point ``goal`` [m] and, with ``aim`` (3x3), an orientation."""
+
+    def __init__(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        frame: int,
+        goal: np.ndarray,
+        aim: np.ndarray | None,
+        active: np.ndarray,
+        clamp: list[tuple[int, float, float]],
+        limits: _Limits,
+    ) -> None:
+        self.model, self.data, self.frame = model, data, frame
+        self.goal, self.aim, self.active, self.clamp, self.limits = goal, aim, active, clamp, limits
+        self.rows = 3 if aim is None else 6
+        self.iterations = 0
+        self.first = self.distance = self.angle = 0.0
+
+    @property
+    def score(self) -> float:
+        """How far the run is from the target [m], lower is better.
+
+        Its distance; for a pose, plus its angle weighed as epsilon [m] per epsilon_rot.
+        """
+        if self.aim is None:
+            return self.distance
+        epsilon = length_to_si(self.limits.epsilon_mm)
+        return self.distance + self.angle * epsilon / self.limits.epsilon_rot
+
+    def error(self, q: np.ndarray) -> np.ndarray:
+        """The effector's error at q: (p_target - p), then log3(R_target R^T) for a pose."""
+        pin.forwardKinematics(self.model, self.data, q)
+        placement = pin.updateFramePlacement(self.model, self.data, self.frame)
+        position = self.goal - placement.translation
+        self.distance = float(np.linalg.norm(position))
+        if self.aim is None:
+            return position
+        turn = pin.log3(self.aim @ placement.rotation.T)
+        self.angle = float(np.linalg.norm(turn))
+        return np.concatenate([position, turn])
+
+    def solve(self, q: np.ndarray) -> tuple[Status, np.ndarray]:
+        """Run from ``q``; the status and the final q."""
+        model, limits = self.model, self.limits
+        error = self.error(q)
+        self.first = self.distance
+        best, stalls = self.score, 0
+        while self.iterations < limits.max_iterations:
+            if self.met():
+                return Status.REACHED, q
+            jacobian = pin.computeFrameJacobian(
+                model, self.data, q, self.frame, pin.LOCAL_WORLD_ALIGNED
+            )[: self.rows]
+            jacobian[:, ~self.active] = 0.0
+            correction = _capped(error[:3], MAX_CORRECTION)
+            if self.aim is not None:
+                correction = np.concatenate([correction, _capped(error[3:], MAX_TURN)])
+            normal = jacobian @ jacobian.T + limits.damping * np.eye(self.rows)
+            q = pin.integrate(model, q, jacobian.T @ np.linalg.solve(normal, correction))
+            for idx_q, lower, upper in self.clamp:
+                q[idx_q] = min(max(q[idx_q], lower), upper)
+            self.iterations += 1
+            error = self.error(q)
+            now = self.score
+            stalls = stalls + 1 if now > best - 1e-9 else 0
+            best = min(best, now)
+            if stalls >= STALL_STEPS:
+                return (Status.REACHED if self.met() else Status.NO_IMPROVING_MOVE), q
+        return (Status.REACHED if self.met() else Status.ITERATION_LIMIT), q
+
+    def met(self) -> bool:
+        """Whether the last error is within epsilon (and epsilon_rot for a pose)."""
+        return length_from_si(self.distance) < self.limits.epsilon_mm and (
+            self.aim is None or self.angle < self.limits.epsilon_rot
+        )
+
+
+def _capped(vector: np.ndarray, largest: float) -> np.ndarray:
+    norm = float(np.linalg.norm(vector))
+    return vector if norm <= largest else vector * (largest / norm)
 
 
 def _active_columns(robot: Robot, breakdown: Breakdown) -> np.ndarray:

@@ -21,6 +21,7 @@ from mmagents.agents.policies.exact import arc
 from mmagents.agents.policies.policy import BaseSweep
 from mmagents.agents.protocol import CallForProposal
 from mmagents.agents.sweep import bend, slid_pose, turn_to_pose, turned_pose
+from mmagents.baseline import solve_ik
 from mmagents.problem.pose import default_weight
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.rotations import Aim
@@ -388,3 +389,17 @@ def test_a_pose_on_the_command_line(ur5: Robot) -> None:
     np.testing.assert_allclose(
         summary["effector_rpy_deg"], np.degrees(pin.rpy.matrixToRpy(placement_after.rotation))
     )
+
+
+def test_the_dls_baseline_takes_poses(ur5: Robot) -> None:
+    rng = np.random.default_rng(29)
+    for _ in range(10):
+        placement = _placement(ur5, _random_state(ur5, rng))
+        result = solve_ik(
+            ur5, placement.translation * 1000, orientation=placement.rotation, restarts=8
+        )
+        assert result.status is Status.REACHED
+        after = _placement(ur5, result.final)
+        assert np.linalg.norm(after.translation - placement.translation) * 1000 < 1.0
+        angle = math.degrees(np.linalg.norm(pin.log3(placement.rotation.T @ after.rotation)))
+        assert angle < 1.0 and result.orientation_error_deg == pytest.approx(angle, abs=1e-6)
