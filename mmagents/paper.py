@@ -18,6 +18,9 @@ from dataclasses import dataclass
 from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 
+#: The paper's robot, bundled under this name: RobuTER/ULM, whose tasks these are.
+PAPER_ROBOT = "robuter_ulm"
+
 #: The paper's footstep set (its §3.2): {1, 5, 10} for every footstep.
 PAPER_FOOTSTEP_SET = (1.0, 5.0, 10.0)
 

@@ -13,6 +13,8 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
@@ -20,6 +22,7 @@ from hypothesis import strategies as st
 httpx = pytest.importorskip("httpx")
 pytest.importorskip("starlette")  # the app extra; make test installs it
 
+from mmagents import Robot  # noqa: E402
 from mmagents.errors import InvalidInput  # noqa: E402
 from mmagents.inputs import SolveRequest, from_json  # noqa: E402
 from tests.conftest import run_cli, third_party_path  # noqa: E402
@@ -105,6 +108,31 @@ def test_api_solve_on_a_third_party_robot_with_an_added_base(server) -> None:
     assert expected["status"] == "reached" and expected["base"] is not None
 
 
+def test_api_sample_is_a_reachable_pose_and_solves(server) -> None:
+    urdf = str(third_party_path("ur5"))
+    answers = [
+        server.client.post("/api/sample", json={"robot": urdf, "seed": seed}).json()
+        for seed in (0, 1, 0)
+    ]
+    assert answers[0] == answers[2] != answers[1]  # seeded
+    robot = Robot.from_urdf(urdf)
+    state = robot.state(answers[0]["configuration"])
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.q(state))
+    placement = data.oMf[robot.ee_frame_id]
+    np.testing.assert_allclose(answers[0]["target_mm"], placement.translation * 1000, atol=1e-9)
+    rotation = pin.rpy.rpyToMatrix(*np.radians(answers[0]["rpy_deg"]))
+    np.testing.assert_allclose(rotation, placement.rotation, atol=1e-9)
+    target, rpy = answers[0]["target_mm"], answers[0]["rpy_deg"]
+    response = server.solve(robot=urdf, target=target, rpy=rpy, footsteps="exact")
+    numbers = [repr(float(v)) for v in (*target, *rpy)]
+    expected = cli_json(
+        "--robot", urdf, "--target", *numbers[:3], "--rpy", *numbers[3:], "--footsteps", "exact"
+    )  # fmt: skip
+    assert without_time(response.json()) == without_time(expected)
+    assert expected["status"] == "reached" and expected["orientation_error_deg"] < 1.0
+
+
 @pytest.mark.parametrize(
     ("fields", "args", "field"),
     [
@@ -123,6 +151,13 @@ def test_api_solve_on_a_third_party_robot_with_an_added_base(server) -> None:
         ({"robot": "nope", "task": 3}, ["--robot", "nope", "--task", "3"], "robot"),
         ({"robot": "/dev/zero", "task": 3}, ["--robot", "/dev/zero", "--task", "3"], "robot"),
         ({"task": 3, "seed": "-1"}, ["--task", "3", "--seed", "-1"], "seed"),
+        ({"task": 3, "rpy": "1 2"}, ["--task", "3", "--rpy", "1", "2"], "rpy"),
+        ({"task": 3, "quat": "0 0 0 0"}, ["--task", "3", "--quat", "0", "0", "0", "0"], "quat"),
+        (
+            {"task": 3, "rpy": "0 0 0", "epsilon_rot": 0},
+            ["--task", "3", "--rpy", "0", "0", "0", "--epsilon-rot", "0"],
+            "epsilon_rot",
+        ),
     ],
 )
 def test_api_errors_are_the_cli_lines_in_their_own_words(server, fields, args, field) -> None:

@@ -206,3 +206,54 @@ def test_a_urdf_path_with_an_added_base_solves_on_the_page(page) -> None:
 def test_a_bad_number_shows_its_error_beside_its_field(page, server) -> None:
     error = refused(page, server, "epsilon", "abc")
     assert error == "invalid epsilon: 'abc'; expected a number"
+
+
+def test_ur5_with_a_sampled_pose_reaches_it(page, server) -> None:
+    urdf = str(third_party_path("ur5"))
+    page.fill("#robot-path", urdf)
+    page.dispatch_event("#robot-path", "change")
+    page.wait_for_function(
+        "document.querySelector('#robot-summary').textContent.startsWith('ur5: ')",
+        timeout=60_000,
+    )
+    # The paper's tasks are RobuTER/ULM's: a UR5 starts from its own default start.
+    assert page.input_value("#task") == ""
+    page.click("#sample")
+    page.wait_for_function(
+        "document.querySelector('#solve-form [name=rpy]').value !== ''", timeout=30_000
+    )
+    target = page.input_value('#solve-form input[name="target"]')
+    rpy = page.input_value('#solve-form input[name="rpy"]')
+    assert len(target.split()) == 3 and len(rpy.split()) == 3
+    page.select_option('select[name="policy"]', "exact")
+    page.click("#run")
+    page.wait_for_selector("#result:not([hidden])", timeout=120_000)
+    expected = cli_json(
+        "--robot", urdf, "--target", *target.split(), "--rpy", *rpy.split(),
+        "--footsteps", "exact",
+    )  # fmt: skip
+    assert expected["status"] == "reached"
+    status = page.inner_text('#result-table tr[data-row="Status"] td')
+    assert status == "reached (target reached)"
+    f_obj = page.inner_text('#result-table tr[data-row="f_Obj"] td')
+    assert f_obj.endswith(f"→ {expected['f_obj_mm']:.3f} mm (ε 1 mm)")
+    turned = page.inner_text('#result-table tr[data-row="Orientation error"] td')
+    assert turned == (
+        f"{expected['orientation_error_init_deg']:.3f} deg → "
+        f"{expected['orientation_error_deg']:.3f} deg (ε 1 deg)"
+    )
+    assert expected["orientation_error_deg"] < 1.0 and expected["f_obj_mm"] < 1.0
+    # Both errors plotted, one point each at the start and after each accepted move.
+    lengths = {
+        len(page.get_attribute(f"#fobj-plot polyline.{line}", "points").split())
+        for line in ("fobj", "orientation")
+    }
+    if expected["restarts"] == 0:
+        assert lengths == {expected["iterations"] + 1}
+    else:  # the best attempt's moves alone
+        (length,) = lengths
+        assert 2 <= length <= expected["iterations"] + 1
+    scene = page.frame_locator("#scene")
+    scene.locator("canvas").first.wait_for(timeout=60_000)
+    assert "orientation error" in scene.locator("#mmagents-banner").inner_text()
+    assert page.problems == []

@@ -28,11 +28,15 @@ from mmagents.units import m_to_mm, mm_to_m
 from mmagents.viz.meshes import visual_model
 
 if TYPE_CHECKING:
-    from numpy.typing import ArrayLike
+    from numpy.typing import ArrayLike, NDArray
 
 INSTALL_HINT = "pip install 'mmagents[viz]'"
 #: Most frames an animation gets; longer solves are subsampled evenly.
 MAX_FRAMES = 300
+#: A pose target's triad: each axis this long [m].
+TRIAD_LENGTH = 0.1
+#: The camera stands at least this far from what it frames [m].
+NEAREST = 0.6
 LOCALHOST = "127.0.0.1"
 
 
@@ -131,12 +135,35 @@ class Viewer:
             f'<div><iframe srcdoc="{page}" style="width:100%;height:480px;border:0"></iframe></div>'
         )
 
-    def show_target(self, target: ArrayLike, radius: float = 0.03) -> None:
-        """A red sphere at the target (x, y, z) [mm]."""
+    def show_target(
+        self, target: ArrayLike, radius: float = 0.03, orientation: ArrayLike | None = None
+    ) -> None:
+        """A red sphere at the target (x, y, z) [mm]; for a pose, its frame as a triad.
+
+        Args:
+            target: the target's position [mm].
+            radius: the sphere's radius [m].
+            orientation: a pose target's rotation (3x3): x red, y green, z blue, 0.1 m long.
+        """
         g, tf = self._meshcat.geometry, self._meshcat.transformations
         node = self.viewer["mmagents/target"]
         node.set_object(g.Sphere(radius), g.MeshLambertMaterial(color=0xE02020))
-        node.set_transform(tf.translation_matrix(mm_to_m(target)))
+        placement = tf.translation_matrix(mm_to_m(target))
+        node.set_transform(placement)
+        if orientation is not None:
+            placement[:3, :3] = np.asarray(orientation, dtype=float)
+            triad = self.viewer["mmagents/target_frame"]
+            triad.set_object(g.triad(TRIAD_LENGTH))
+            triad.set_transform(placement)
+
+    def body_points(self, state: State) -> NDArray[np.float64]:
+        """Every joint's and the effector's world position at ``state`` [mm], shape (N, 3)."""
+        model = self.robot.model
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, self.robot.q(state))
+        points = [data.oMi[i].translation for i in range(model.njoints)]
+        points.append(data.oMf[self.robot.ee_frame_id].translation)
+        return np.asarray(m_to_mm(np.array(points)))
 
     def show_path(self, points_mm: ArrayLike) -> None:
         """The end-effector path, a line through ``points_mm`` of shape (N, 3) [mm]."""
@@ -156,7 +183,8 @@ class Viewer:
             np.linspace(0, len(states) - 1, min(len(states), MAX_FRAMES)).round().astype(int)
         )
         effector = [m_to_mm(self.robot.effector(s)) for s in states]
-        self.show_target(target)
+        pose = solution.pose
+        self.show_target(target, orientation=None if pose is None else pose.target.rotation)
         self.show_path(effector)
         animation = self._meshcat.animation.Animation(default_framerate=fps)
         for frame_index, state_index in enumerate(picks):
@@ -173,8 +201,16 @@ class Viewer:
             f"f_Obj {solution.f_obj_init_mm:.3f} mm &rarr; {solution.f_obj_mm:.3f} mm "
             f"in {solution.iterations} iterations"
         )
-        self.show_label(f"f_Obj = {solution.f_obj_mm:.3f} mm", np.asarray(target, dtype=float))
-        self.frame_view([*effector, np.asarray(target, dtype=float)])
+        label = f"f_Obj = {solution.f_obj_mm:.3f} mm"
+        if pose is not None:
+            self._overlay += (
+                f"; orientation error {pose.orientation_error_init_deg:.3f} deg &rarr; "
+                f"{pose.orientation_error_deg:.3f} deg"
+            )
+            label += f", {pose.orientation_error_deg:.2f} deg"
+        self.show_label(label, np.asarray(target, dtype=float))
+        bodies = [*self.body_points(solution.initial), *self.body_points(solution.final)]
+        self.frame_view([*effector, *bodies, np.asarray(target, dtype=float)])
         return len(picks)
 
     def show_label(self, text: str, at_mm: np.ndarray) -> None:
@@ -195,8 +231,11 @@ class Viewer:
         node.set_object(g.Box([0.9, 0.002, 0.18]), g.MeshBasicMaterial(map=texture))
         node.set_transform(tf.translation_matrix(mm_to_m(at_mm) + np.array([0.0, 0.0, 0.2])))
 
-    def frame_view(self, points_mm: ArrayLike, nearest: float = 1.5) -> None:
+    def frame_view(self, points_mm: ArrayLike, nearest: float = NEAREST) -> None:
         """Aim the camera at the middle of ``points_mm`` (N, 3) [mm] and the origin.
+
+        The camera stands back by the points' extent: a small arm fills the view as a large
+        mobile manipulator does (pass the robot's :meth:`body_points`).
 
         Args:
             points_mm: points that must be in view [mm].
@@ -209,9 +248,7 @@ class Viewer:
         centre = (everything.min(axis=0) + everything.max(axis=0)) / 2
         span = float(np.max(everything.max(axis=0) - everything.min(axis=0)))
         distance = max(nearest, 1.1 * span)
-        self.viewer["/Cameras/default"].set_transform(
-            tf.translation_matrix([centre[0], centre[1], 0.5])
-        )
+        self.viewer["/Cameras/default"].set_transform(tf.translation_matrix(centre))
         # In three.js camera coordinates (y up, z = -world y): from the side, a little above.
         self.viewer["/Cameras/default/rotated/<object>"].set_property(
             "position", [0.3 * distance, 0.45 * distance, distance]

@@ -2,18 +2,25 @@
 
 from __future__ import annotations
 
+import math
 import tempfile
 import threading
 import warnings
+from collections.abc import Awaitable, Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from markdown_it import MarkdownIt
-from starlette.responses import JSONResponse
+from starlette.requests import Request
+from starlette.responses import JSONResponse, Response
 
-from mmagents.errors import AppError, MMAgentsError
+from mmagents.errors import AppError, Busy, MMAgentsError
+from mmagents.paper import PAPER_ROBOT
 from mmagents.robot.joints import State
+from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
+from mmagents.robot.rotations import rpy_deg
 from mmagents.solution import Solution
 from mmagents.solve import warn_if_metres
 from mmagents.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
@@ -99,6 +106,27 @@ def robot_json(robot: Robot) -> dict[str, Any]:
         "joints": joints,
         "base": robot.base is not None,
         "effector_mm": m_to_mm(robot.effector(start)).tolist(),
+        "paper": robot.name == PAPER_ROBOT,
+    }
+
+
+def sample_pose(robot: Robot, seed: int) -> dict[str, Any]:
+    """A reachable pose: FK of random joint values within the limits (continuous: +-pi).
+
+    The base, if any, stays at the default start's. Target [mm] and roll, pitch, yaw [deg].
+    """
+    rng = np.random.default_rng(seed)
+    start = robot.neutral_state()
+    joints = tuple(
+        float(rng.uniform(max(j.lower, -math.pi), min(j.upper, math.pi))) for j in robot.joints
+    )
+    state = State(start.base, joints)
+    q = robot.q(state)
+    rotation = Kinematics(robot).rotation(q)
+    return {
+        "target_mm": m_to_mm(robot.effector(state)).tolist(),
+        "rpy_deg": list(rpy_deg(rotation)),
+        "configuration": list(robot.configuration_deg(state)),
     }
 
 
@@ -127,5 +155,21 @@ def scene_html(robot: Robot, state: State) -> str:
 
     with _DRAWING_LOCK, Viewer(robot) as viewer:
         viewer.show(state)
-        viewer.frame_view([m_to_mm(robot.effector(state))])
+        viewer.frame_view(viewer.body_points(state))
         return viewer.html()
+
+
+def handled(
+    handler: Callable[[Request], Awaitable[Response]],
+) -> Callable[[Request], Awaitable[Response]]:
+    """``handler``, answering the library's errors as JSON (a busy page's with 409)."""
+
+    async def wrapper(request: Request) -> Response:
+        try:
+            return await handler(request)
+        except Busy as exc:
+            return JSONResponse({"error": error_text(exc)}, status_code=409)
+        except MMAgentsError as exc:
+            return error_response(exc)
+
+    return wrapper

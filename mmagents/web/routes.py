@@ -28,7 +28,7 @@ import json
 import shutil
 import tempfile
 import threading
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
@@ -51,16 +51,17 @@ from mmagents.inputs import (
     read_number,
 )
 from mmagents.solve import solve
-from mmagents.web.jobs import Busy, Cancelled, Job, Pages, Robots, Run, Store, Study, kept
+from mmagents.web.jobs import Cancelled, Job, Pages, Robots, Run, Store, Study, kept
 from mmagents.web.reading import json_body, page_of
 from mmagents.web.render import (
     animation_html,
     attachment,
-    error_response,
     error_text,
     figure4_png,
+    handled,
     markdown_html,
     robot_json,
+    sample_pose,
     scene_html,
     timeless,
     units_warnings,
@@ -69,7 +70,6 @@ from mmagents.web.render import (
 STATIC = Path(__file__).with_name("static")
 #: Host names the app answers to: its own address only.
 HOSTS = ("127.0.0.1", "localhost")
-#: One drawing at a time: pyplot (the viewer's label, Figure 4) is not thread-safe.
 
 
 class App:
@@ -146,6 +146,17 @@ class App:
         with self.robots.use(request) as robot:
             return robot_json(robot)
 
+    async def sample(self, request: Request) -> Response:
+        """POST /api/sample: a reachable pose, FK of a random configuration (``seed``)."""
+        fields = await json_body(request)
+        seed = int(read_number("seed", fields.pop("seed", 0), int))
+        solve_request = from_json(SolveRequest, fields)
+        return JSONResponse(await anyio.to_thread.run_sync(self._sample, solve_request, seed))
+
+    def _sample(self, request: SolveRequest, seed: int) -> dict[str, Any]:
+        with self.robots.use(request) as robot:
+            return sample_pose(robot, seed)
+
     # --- solving ----------------------------------------------------------------------
 
     async def solve_target(self, request: Request) -> Response:
@@ -184,6 +195,7 @@ class App:
         return JSONResponse(
             {
                 "f_obj_history_mm": list(solution.f_obj_history_mm),
+                "orientation_history_deg": list(solution.orientation_history_deg),
                 "agents_of_steps": [step.agent for step in solution.steps],
                 "rounds": solution.rounds,
                 "target_mm": run.target_mm,
@@ -385,26 +397,13 @@ def _checked_study(request: StudyRequest) -> Any:
     return config
 
 
-def _handled(
-    handler: Callable[[Request], Awaitable[Response]],
-) -> Callable[[Request], Awaitable[Response]]:
-    async def wrapper(request: Request) -> Response:
-        try:
-            return await handler(request)
-        except Busy as exc:
-            return JSONResponse({"error": error_text(exc)}, status_code=409)
-        except MMAgentsError as exc:
-            return error_response(exc)
-
-    return wrapper
-
-
 #: Every route: its path, the App method that answers it, and its HTTP method.
 ROUTES = (
     ("/", "index", "GET"),
     ("/api/robots", "robots_list", "GET"),
     ("/api/tasks", "tasks", "GET"),
     ("/api/robot", "robot_info", "POST"),
+    ("/api/sample", "sample", "POST"),
     ("/api/solve", "solve_target", "POST"),
     ("/api/runs", "runs_list", "GET"),
     ("/api/runs/{run}", "run_info", "GET"),
@@ -437,7 +436,7 @@ def create_app(workdir: Path | None = None) -> Starlette:
                 shutil.rmtree(folder, ignore_errors=True)
 
     routes: list[Route | Mount] = [
-        Route(path, _handled(getattr(state, name)), methods=[method])
+        Route(path, handled(getattr(state, name)), methods=[method])
         for path, name, method in ROUTES
     ]
     routes.append(Mount("/static", StaticFiles(directory=STATIC), name="static"))

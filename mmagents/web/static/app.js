@@ -4,7 +4,7 @@ const PAGE = crypto.randomUUID();
 const $ = (selector, root = document) => root.querySelector(selector);
 const $$ = (selector, root = document) => [...root.querySelectorAll(selector)];
 
-const state = { tasks: [], robot: null, robotRequests: 0, solving: false, study: null };
+const state = { tasks: [], robot: null, robotRequests: 0, solving: false, study: null, samples: 0, taskCleared: false };
 
 async function api(path, body) {
   const options = { headers: { "X-Page": PAGE } };
@@ -110,6 +110,14 @@ async function loadRobot() {
     `${robot.base ? "a planar base" : "no base"}; effector frame ${robot.ee_frame}; ` +
     `default start: ${joints}.`;
   $('#solve-form [name="base"]').disabled = !robot.base;
+  // The paper's tasks are RobuTER/ULM's: another robot starts from its own default start.
+  if (!robot.paper && $("#task").value) {
+    $("#task").value = "";
+    state.taskCleared = true;
+  } else if (robot.paper && state.taskCleared) {
+    $("#task").value = "3";
+    state.taskCleared = false;
+  }
   showTask();
   showScene();
 }
@@ -143,14 +151,14 @@ function solveFields() {
   const form = $("#solve-form");
   const fields = robotFields();
   if (form.task.value) fields.task = Number(form.task.value);
-  for (const name of ["target", "config", "base", "broken"]) {
+  for (const name of ["target", "rpy", "quat", "config", "base", "broken"]) {
     const text = form[name].value.trim();
     if (text && !form[name].disabled) fields[name] = text;
   }
   const policy = form.policy.value;
   const steps = form.steps.value.trim();
   fields.footsteps = policy === "exact" ? "exact" : policy === "fixed" ? steps : `${policy} ${steps}`;
-  for (const name of ["epsilon", "max_iterations", "seed"]) fields[name] = numberOrText(form[name].value);
+  for (const name of ["epsilon", "epsilon_rot", "max_iterations", "seed"]) fields[name] = numberOrText(form[name].value);
   if (form.restarts.value.trim()) fields.restarts = numberOrText(form.restarts.value);
   return fields;
 }
@@ -175,7 +183,7 @@ async function runSolve(event) {
     const run = answer.headers.get("X-Run");
     const details = (await api(`/api/runs/${run}`)).data;
     showResult(answer.data, details, run);
-    plot(details.f_obj_history_mm, answer.data.epsilon_mm, details.agents_of_steps);
+    plot(details.f_obj_history_mm, answer.data.epsilon_mm, details.agents_of_steps, details.orientation_history_deg, answer.data.epsilon_rot_deg);
     $("#scene").src = `/api/runs/${run}/animation.html`;
     $("#solve-progress").textContent = `done: ${details.status_text}`;
   } finally {
@@ -184,6 +192,24 @@ async function runSolve(event) {
     $("#run").disabled = false;
     $("#cancel").disabled = true;
   }
+}
+
+// A reachable target for the loaded robot: FK of a random configuration, with its orientation.
+async function sampleTarget() {
+  if (!state.robot) return;
+  const answer = await api("/api/sample", { ...robotFields(), seed: state.samples++ });
+  clearErrors("solve");
+  if (!answer.ok) {
+    showError("solve", answer);
+    return;
+  }
+  const form = $("#solve-form");
+  form.target.value = answer.data.target_mm.map((v) => fmt(v, 3)).join(" ");
+  form.rpy.value = answer.data.rpy_deg.map((v) => fmt(v, 3)).join(" ");
+  form.quat.value = "";
+  $("#task").value = "";
+  showTask();
+  $("#sample-note").textContent = `FK of ${answer.data.configuration.map((v) => fmt(v, 1)).join(" ")}`;
 }
 
 async function pollSolve() {
@@ -210,6 +236,11 @@ function showResult(summary, details, run) {
     ["Failed agents", summary.failed.map((f) => `${f.agent} (round ${f.round}: ${f.reason})`).join("; ") || "none"],
     ["Broken agents", summary.broken.join(", ") || "none"],
     ["Effector", summary.effector_mm.map((v) => fmt(v, 3)).join(", ") + " mm"],
+    ...(summary.orientation_error_deg === undefined ? [] : [
+      ["Orientation error", `${fmt(summary.orientation_error_init_deg, 3)} deg → ${fmt(summary.orientation_error_deg, 3)} deg (ε ${summary.epsilon_rot_deg} deg)`],
+      ["Effector rpy", summary.effector_rpy_deg.map((v) => fmt(v, 3)).join(", ") + " deg"],
+      ["Target rpy", summary.target_orientation.rpy_deg.map((v) => fmt(v, 3)).join(", ") + " deg"],
+    ]),
     ["Base", summary.base ? `x ${fmt(summary.base.x_mm, 3)} mm, y ${fmt(summary.base.y_mm, 3)} mm, θ ${fmt(summary.base.theta_deg, 3)} deg` : "no base"],
     ["Configuration", summary.configuration.map((j) => `${j.joint} ${fmt(j.value, 3)} ${j.unit}`).join(", ")],
     ["Workspace heights", `${fmt(summary.z_range_mm[0], 1)} to ${fmt(summary.z_range_mm[1], 1)} mm`],
@@ -259,11 +290,13 @@ const PALETTE = ["#1060ff", "#e8710a", "#1e8e3e", "#d93025", "#9334e6", "#12b5cb
 
 // f_Obj [mm] against the iterations, on a log axis, with epsilon dashed; under it, which
 // agent's move was accepted at each iteration.
-function plot(history, epsilon, agents) {
+function plot(history, epsilon, agents, orientation = [], epsilonRot = null) {
   const width = 640, height = 260, left = 64, right = 16, top = 12, bottom = 40;
   const positive = history.map((v) => Math.max(v, 1e-6));
-  const low = Math.floor(Math.log10(Math.min(...positive, epsilon)));
-  const high = Math.ceil(Math.log10(Math.max(...positive, epsilon)));
+  const turned = orientation.map((v) => Math.max(v, 1e-6));
+  const both = [...positive, ...turned, epsilon, ...(turned.length ? [epsilonRot] : [])];
+  const low = Math.floor(Math.log10(Math.min(...both)));
+  const high = Math.ceil(Math.log10(Math.max(...both)));
   const span = Math.max(high - low, 1);
   const last = Math.max(history.length - 1, 1);
   const x = (i) => left + (i / last) * (width - left - right);
@@ -273,6 +306,13 @@ function plot(history, epsilon, agents) {
   for (let i = 0; i < history.length; i += step) points.push(`${x(i).toFixed(1)},${y(positive[i]).toFixed(1)}`);
   const end = history.length - 1;
   if (end % step) points.push(`${x(end).toFixed(1)},${y(positive[end]).toFixed(1)}`);
+  const angles = [];
+  for (let i = 0; i < turned.length; i += step) angles.push(`${x(i).toFixed(1)},${y(turned[i]).toFixed(1)}`);
+  if (turned.length && end % step) angles.push(`${x(end).toFixed(1)},${y(turned[end]).toFixed(1)}`);
+  const rotation = turned.length ? `
+      <line class="epsilon rot" x1="${left}" x2="${width - right}" y1="${y(epsilonRot)}" y2="${y(epsilonRot)}"/>
+      <text class="tick" x="${left + 4}" y="${y(epsilonRot) - 4}">ε_rot = ${epsilonRot} deg</text>
+      <polyline class="orientation" points="${angles.join(" ")}"/>` : "";
   const ticks = [];
   for (let k = low; k <= high; k++) {
     ticks.push(`<line class="grid" x1="${left}" x2="${width - right}" y1="${y(10 ** k)}" y2="${y(10 ** k)}"/>`);
@@ -298,12 +338,12 @@ function plot(history, epsilon, agents) {
       ${ticks.join("")}
       <line class="epsilon" x1="${left}" x2="${width - right}" y1="${y(epsilon)}" y2="${y(epsilon)}"/>
       <text class="tick" x="${width - right}" y="${y(epsilon) - 4}" text-anchor="end">ε = ${epsilon} mm</text>
-      <polyline class="fobj" points="${points.join(" ")}"/>
+      <polyline class="fobj" points="${points.join(" ")}"/>${rotation}
       <text class="axis" x="${(left + width - right) / 2}" y="${height - 6}" text-anchor="middle">iteration (accepted moves)</text>
-      <text class="axis" transform="translate(14 ${(top + height - bottom) / 2}) rotate(-90)" text-anchor="middle">f_Obj [mm], log scale</text>
+      <text class="axis" transform="translate(14 ${(top + height - bottom) / 2}) rotate(-90)" text-anchor="middle">${turned.length ? "f_Obj [mm], orientation error [deg]" : "f_Obj [mm]"}, log scale</text>
     </svg>
     <svg id="agent-strip" viewBox="0 0 ${width} 10" aria-label="the agent whose move was accepted, by iteration">${strip.join("")}</svg>
-    <p class="legend">Accepted moves by agent: ${legend || "none"}</p>`;
+    <p class="legend">${turned.length ? '<span class="agent"><span class="swatch fobj"></span>f_Obj [mm]</span><span class="agent"><span class="swatch orientation"></span>orientation error [deg]</span> · ' : ""}Accepted moves by agent: ${legend || "none"}</p>`;
 }
 
 // --- the study --------------------------------------------------------------------
@@ -401,6 +441,7 @@ window.addEventListener("DOMContentLoaded", async () => {
   $("#cancel").addEventListener("click", cancel);
   $("#cancel-study").addEventListener("click", cancel);
   $("#load-robot").addEventListener("click", loadRobot);
+  $("#sample").addEventListener("click", sampleTarget);
   $("#robot-choice").addEventListener("change", () => {
     $("#robot-path").value = "";
     $("#ee-frame").value = "";
