@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 pytest.importorskip("spade")
@@ -118,6 +119,23 @@ def test_agents_served_by_other_processes(robuter: Robot, server, teams, policy)
             *args, footsteps=footsteps, **_on(server, remote_agents=True, team=teams["team"])
         )
         _same(local, remote)
+
+
+def test_served_agents_get_the_orientation_with_the_cfp(robuter: Robot, server, teams) -> None:
+    # A pose made by forward kinematics of a configuration of the arm and a base pose.
+    start = robuter.state([20, 50, -30, 10, 40, 15], [300, -200, 25])
+    position = robuter.effector(start) * 1000
+    data = robuter.model.createData()
+    pin.framesForwardKinematics(robuter.model, data, robuter.q(start))
+    orientation = data.oMf[robuter.ee_frame_id].rotation.copy()
+    args = {"orientation": orientation, "footsteps": "exact", "record_trace": True}
+    local = solve(robuter, position, **args)
+    remote = solve(robuter, position, **args, **_on(server, remote_agents=True, team=teams["team"]))
+    _same(local, remote)
+    assert remote.status == "reached" and remote.orientation_error_deg < 1.0
+    assert remote.orientation_error_deg == pytest.approx(local.orientation_error_deg, abs=1e-9)
+    cfp = next(r for r in remote.trace if r["performative"] == "CFP")
+    assert "aim" in cfp["content"]
 
 
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGSTOP])
