@@ -54,7 +54,17 @@ P = ParamSpec("P")
 R = TypeVar("R")
 
 #: Options that take several values (``--config 0 60 0 0 32 0``); see :func:`normalize_argv`.
-LIST_OPTIONS = ("--target", "--rpy", "--quat", "--config", "--base", "--footsteps", "--broken", "--tasks", "--cases")
+LIST_OPTIONS = (
+    "--target",
+    "--rpy",
+    "--quat",
+    "--config",
+    "--base",
+    "--footsteps",
+    "--broken",
+    "--tasks",
+    "--cases",
+)
 
 
 #: The option of each field an error may name, where it is not ``--field``.

@@ -10,9 +10,9 @@ import typer
 
 from mmagents.errors import InvalidInput
 from mmagents.inputs import SolveRequest
+from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG
 from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
-from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 from mmagents.trace import write_jsonl
 
