@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import math
 import time
-from collections import Counter
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mmagents.agents.breakdown import Breakdown
-from mmagents.agents.supervisor import Outcome, Supervisor
+from mmagents.agents.supervisor import Supervisor
 from mmagents.agents.team import TeamPlan
+from mmagents.attempts import Attempts, pose_result
 from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import PAPER_FOOTSTEPS
@@ -28,21 +28,18 @@ from mmagents.problem.spec import (
     positive,
 )
 from mmagents.restarts import random_start
-from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
-from mmagents.robot.rotations import rpy_deg
 from mmagents.robot.workspace import z_range
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
-from mmagents.solution import AgentFailure, PoseResult, Solution, Status, Step
+from mmagents.solution import Solution, Status, Step
 from mmagents.trace import message_record
 from mmagents.units import length_from_si, point_from_si
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-    from mmagents.agents.protocol import Message
     from mmagents.runtimes.runtime import Runtime
 
 __all__ = [
@@ -316,7 +313,7 @@ class Solver:
         start_z = float(robot.effector(start)[2])
         heights = (min(self._z_range[0], start_z), max(self._z_range[1], start_z))
         warn_if_metres(spec.target, heights)
-        attempts = _Attempts(progress)
+        attempts = Attempts(progress)
         active, attempt_start = self.plan.names, start
         rng: np.random.Generator | None = None  # made when a restart needs it
         aim = spec.aim
@@ -357,7 +354,7 @@ class Solver:
     def _solution(
         self,
         spec: SolveSpec,
-        attempts: _Attempts,
+        attempts: Attempts,
         heights: tuple[float, float],
         started: float,
     ) -> Solution:
@@ -402,57 +399,5 @@ class Solver:
             ),
             dropped=tuple(attempts.dropped),
             restarts=attempts.restarts,
-            pose=None if spec.orientation is None else _pose(robot, spec, best, angles),
+            pose=None if spec.orientation is None else pose_result(robot, spec, best, angles),
         )
-
-
-class _Attempts:
-    """What a solve's attempts (the first and its restarts) add up to."""
-
-    def __init__(self, progress: Callable[[int, float], None] | None) -> None:
-        self.iterations = self.rounds = self.restarts = 0
-        self.best: Outcome | None = None
-        self.best_start: State | None = None
-        self.trace: list[Message] = []
-        self.counts: Counter[str] = Counter()
-        self.dropped: list[dict[str, str]] = []
-        self.failures: list[AgentFailure] = []
-        self._progress = progress
-        self.on_move = None if progress is None else self._moved
-
-    def _moved(self, moves: int, f_obj: float) -> None:
-        assert self._progress is not None
-        self._progress(self.iterations + moves, length_from_si(f_obj))
-
-    def add(self, outcome: Outcome, start: State, runtime: Runtime) -> None:
-        record = runtime.report()
-        self.trace.extend(record.trace)
-        self.counts.update(record.counts)
-        self.dropped.extend(record.dropped)
-        self.failures.extend(outcome.failures)
-        self.iterations += len(outcome.steps)
-        self.rounds += outcome.rounds
-        if self.best is None or _better(outcome, self.best):
-            self.best, self.best_start = outcome, start
-
-
-def _better(outcome: Outcome, best: Outcome) -> bool:
-    """Whether ``outcome`` beats ``best``: reached where it is not, else a lower f_Obj."""
-    reached, was = outcome.status is Status.REACHED, best.status is Status.REACHED
-    return reached > was or (reached == was and outcome.f_obj < best.f_obj)
-
-
-def _pose(robot: Robot, spec: SolveSpec, best: Outcome, angles: list[float | None]) -> PoseResult:
-    """A pose target's Solution part: the orientations and their errors."""
-    assert spec.orientation is not None and spec.weight is not None
-    first, last = angles[0], angles[-1]
-    assert first is not None and last is not None
-    rotation = Kinematics.of_thread(robot).rotation(robot.q(best.state))
-    return PoseResult(
-        target=spec.orientation,
-        orientation_error_init_deg=first,
-        orientation_error_deg=last,
-        effector_rpy_deg=rpy_deg(rotation),
-        epsilon_rot_deg=math.degrees(spec.epsilon_rot),
-        weight_mm_per_rad=length_from_si(spec.weight),
-    )

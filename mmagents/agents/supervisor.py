@@ -162,12 +162,9 @@ class Supervisor:
             met = self._met(errors, f_obj, epsilon)
             if on_move is not None:
                 on_move(len(steps), f_obj)
-            if len(steps) >= STALL_WINDOW:
-                # f_Obj STALL_WINDOW moves ago: a step's, or the start's.
-                before = steps[-STALL_WINDOW - 1][2] if len(steps) > STALL_WINDOW else f_obj_init
-                if before - f_obj < STALL_GAIN and not met:
-                    status = Status.STALLED
-                    break
+            if not met and _stalled(steps, f_obj_init):
+                status = Status.STALLED
+                break
         if met:
             status = Status.REACHED
         return Outcome(
@@ -309,6 +306,15 @@ class Supervisor:
         self._active.remove(agent)
         self._failures.append(AgentFailure(agent, number, reason))
         self._runtime.fail(agent, number, reason)
+
+
+def _stalled(steps: list[tuple[str, str, float]], f_obj_init: float) -> bool:
+    """Whether the last :data:`STALL_WINDOW` moves lowered f_Obj by less than STALL_GAIN."""
+    if len(steps) < STALL_WINDOW:
+        return False
+    # f_Obj STALL_WINDOW moves ago: a step's, or the start's.
+    before = steps[-STALL_WINDOW - 1][2] if len(steps) > STALL_WINDOW else f_obj_init
+    return before - steps[-1][2] < STALL_GAIN
 
 
 #: A proposal's f_Obj, as a sort key.

@@ -1,0 +1,79 @@
+"""What a solve's attempts add up to: the first attempt and its restarts, and the best one."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from mmagents.agents.supervisor import Outcome
+from mmagents.robot.joints import State
+from mmagents.robot.kinematics import Kinematics
+from mmagents.robot.rotations import rpy_deg
+from mmagents.solution import AgentFailure, PoseResult, Status
+from mmagents.units import length_from_si
+
+if TYPE_CHECKING:
+    from mmagents.agents.protocol import Message
+    from mmagents.problem.spec import SolveSpec
+    from mmagents.robot.robot import Robot
+    from mmagents.runtimes.runtime import Runtime
+
+
+class Attempts:
+    """What a solve's attempts (the first and its restarts) add up to."""
+
+    def __init__(self, progress: Callable[[int, float], None] | None) -> None:
+        self.iterations = self.rounds = self.restarts = 0
+        self.best: Outcome | None = None
+        self.best_start: State | None = None
+        self.trace: list[Message] = []
+        self.counts: Counter[str] = Counter()
+        self.dropped: list[dict[str, str]] = []
+        self.failures: list[AgentFailure] = []
+        self._progress = progress
+        self.on_move = None if progress is None else self._moved
+
+    def _moved(self, moves: int, f_obj: float) -> None:
+        assert self._progress is not None
+        self._progress(self.iterations + moves, length_from_si(f_obj))
+
+    def add(self, outcome: Outcome, start: State, runtime: Runtime) -> None:
+        """Count one attempt from ``start``, and keep it if it is the best so far."""
+        record = runtime.report()
+        self.trace.extend(record.trace)
+        self.counts.update(record.counts)
+        self.dropped.extend(record.dropped)
+        self.failures.extend(outcome.failures)
+        self.iterations += len(outcome.steps)
+        self.rounds += outcome.rounds
+        if self.best is None or _better(outcome, self.best):
+            self.best, self.best_start = outcome, start
+
+
+def _better(outcome: Outcome, best: Outcome) -> bool:
+    """Whether ``outcome`` beats ``best``: reached where it is not, else a lower f_Obj."""
+    reached, was = outcome.status is Status.REACHED, best.status is Status.REACHED
+    return reached > was or (reached == was and outcome.f_obj < best.f_obj)
+
+
+def pose_result(
+    robot: Robot, spec: SolveSpec, best: Outcome, angles: list[float | None]
+) -> PoseResult:
+    """A pose target's Solution part: the orientations and their errors."""
+    assert spec.orientation is not None and spec.weight is not None
+    first, last = angles[0], angles[-1]
+    assert first is not None and last is not None
+    rotation = Kinematics.of_thread(robot).rotation(robot.q(best.state))
+    return PoseResult(
+        target=spec.orientation,
+        orientation_error_init_deg=first,
+        orientation_error_deg=last,
+        effector_rpy_deg=rpy_deg(rotation),
+        epsilon_rot_deg=math.degrees(spec.epsilon_rot),
+        weight_mm_per_rad=length_from_si(spec.weight),
+    )
+
+
+__all__ = ["Attempts", "pose_result"]
