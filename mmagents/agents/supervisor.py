@@ -159,10 +159,10 @@ class Supervisor:
             moves[best.agent] += 1
             if errors:
                 errors.append(self._errors(inform, target))
-            met = self._met(errors, f_obj, epsilon)
+            met = f_obj < epsilon if not errors else self._met(errors, f_obj, epsilon)
             if on_move is not None:
                 on_move(len(steps), f_obj)
-            if not met and _stalled(steps, f_obj_init):
+            if not met and len(steps) >= STALL_WINDOW and _stalled(steps, f_obj_init):
                 status = Status.STALLED
                 break
         if met:
@@ -266,8 +266,12 @@ class Supervisor:
                 self._fail(proposal.agent, number, problem)
                 continue
             q = self._moved(inform.q, proposal)
-            snapshot = self._kinematics.snapshot(q, self._aim)
-            checked = self._cost(snapshot, target)
+            if self._aim is None:
+                snapshot = self._kinematics.snapshot(q)
+                checked = _dist(snapshot.effector, target)
+            else:
+                snapshot = self._kinematics.snapshot(q, self._aim)
+                checked = self._cost(snapshot, target)
             if not confirms(proposal, checked):
                 self._fail(
                     proposal.agent,

@@ -119,7 +119,13 @@ def turn_to(offset: Vector, velocity: Vector, bent: Vector, lower: float, upper:
     cosine = e0 * bent[0] + e1 * bent[1] + e2 * bent[2] + lever
     if lever < MIN_LEVER * MIN_LEVER or _hypot(cosine, sine) < MIN_LEVER * MIN_LEVER:
         return 0.0
-    return _within(_atan2(-sine, cosine), lower, upper)
+    best = _atan2(-sine, cosine)  # in [-pi, pi]: nearer zero than best +- 2 pi
+    if lower <= best <= upper:  # (written out, not _within: this runs every round)
+        return best
+    other = best - TWO_PI if best > 0 else best + TWO_PI
+    if lower <= other <= upper:
+        return other
+    return lower if _cos(lower - best) >= _cos(upper - best) else upper
 
 
 def _within(best: float, lower: float, upper: float) -> float:

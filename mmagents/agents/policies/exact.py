@@ -22,7 +22,16 @@ from math import cos, sin
 from mmagents.agents.moves import ARC_LEFT, ARC_RIGHT, BACKWARD, DOWN, FORWARD, LEFT, RIGHT, UP
 from mmagents.agents.policies.policy import BaseMove, BaseSweep, JointMove, JointSweep, StepPolicy
 from mmagents.agents.policies.streak import Streak
-from mmagents.agents.sweep import MIN_GAIN, MIN_LEVER, moved_by, moved_to, slide_to
+from mmagents.agents.sweep import (
+    MIN_GAIN,
+    MIN_LEVER,
+    moved_by,
+    moved_to,
+    slid,
+    slide_to,
+    turn_to,
+    turned,
+)
 
 #: The over-relaxation's gain per accepted move in a row the same way and its cap. Chosen by
 #: ``benchmarks/tune_exact.py`` (fewest rounds on held-out random targets), not on the
@@ -77,7 +86,12 @@ class ExactStep(Streak, StepPolicy):
         """
         value, lowest, highest, offset, velocity, bent, twist = sweep
         lower, upper = lowest - value, highest - value
-        move_to = moved_to(offset, velocity, bent, twist, lower, upper)
+        if twist is not None:
+            move_to = moved_to(offset, velocity, bent, twist, lower, upper)
+        elif bent is None:  # the position's own, inline: position solves stay as fast
+            move_to = slide_to(offset, velocity, lower, upper)
+        else:
+            move_to = turn_to(offset, velocity, bent, lower, upper)
         if not move_to:
             return None
         partial = move_to
@@ -90,7 +104,13 @@ class ExactStep(Streak, StepPolicy):
             candidate = min(max(value + move_by, lowest), highest)
             if candidate == value:
                 return None
-            distance = moved_by(offset, velocity, bent, candidate - value, twist)
+            by = candidate - value
+            if twist is not None:
+                distance = moved_by(offset, velocity, bent, by, twist)
+            elif bent is None:
+                distance = slid(offset, velocity, by)
+            else:
+                distance = turned(offset, velocity, bent, by)
             if distance < enough:
                 self.step = abs(candidate - value)
                 return (UP if candidate > value else DOWN), candidate, distance

@@ -16,7 +16,7 @@ from abc import abstractmethod
 
 from mmagents.agents.moves import BACKWARD, DOWN, FORWARD, LEFT, RIGHT, UP
 from mmagents.agents.policies.policy import BaseMove, BaseSweep, JointMove, JointSweep, StepPolicy
-from mmagents.agents.sweep import moved_by
+from mmagents.agents.sweep import moved_by, slid, turned
 
 
 def parabola_vertex(
@@ -64,7 +64,13 @@ class SteppedPolicy(StepPolicy):
         for move, candidate in ((UP, value + step), (DOWN, value - step)):
             if not lower <= candidate <= upper:
                 continue
-            distance = moved_by(offset, velocity, bent, candidate - value, twist)
+            by = candidate - value
+            if twist is not None:
+                distance = moved_by(offset, velocity, bent, by, twist)
+            elif bent is None:  # the position's own, inline: the paper's path stays as fast
+                distance = slid(offset, velocity, by)
+            else:
+                distance = turned(offset, velocity, bent, by)
             if move is UP:
                 up = distance
             else:
