@@ -24,6 +24,7 @@ import functools
 import math
 import os
 import statistics
+import sys
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator
@@ -138,16 +139,19 @@ def chain_links(urdf: str, tip: str) -> tuple[str, list[str]]:
 
 
 @contextlib.contextmanager
-def quiet_stderr() -> Iterator[None]:
-    """File descriptor 2 into /dev/null for a while (a C++ library's own prints)."""
-    saved = os.dup(2)
+def quiet() -> Iterator[None]:
+    """File descriptors 1 and 2 into /dev/null for a while (a C++ library's own prints)."""
+    sys.stdout.flush()
+    saved = [os.dup(1), os.dup(2)]
     with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 1)
         os.dup2(null.fileno(), 2)
         try:
             yield
         finally:
-            os.dup2(saved, 2)
-            os.close(saved)
+            for fd, copy in zip((1, 2), saved, strict=True):
+                os.dup2(copy, fd)
+                os.close(copy)
 
 
 def trac_ik(key: str, robot: Robot, goals: list[pin.SE3]) -> Runs:
@@ -156,7 +160,7 @@ def trac_ik(key: str, robot: Robot, goals: list[pin.SE3]) -> Runs:
     path, frame, _ = ROBOTS[key]
     urdf = example_robot_data(path).read_text()
     base_link, names = chain_links(urdf, frame)
-    with quiet_stderr():  # KDL warns of root links with an inertia, on fd 2
+    with quiet():  # KDL warns of root links with an inertia
         solver = pytracik.TRAC_IK(base_link, frame, urdf, 0.005, 1e-5, pytracik.SolveType.Speed)
     by_name = {j.name: (i, j) for i, j in enumerate(robot.joints)}
     chain = [by_name[name] for name in names]
