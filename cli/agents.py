@@ -29,28 +29,49 @@ def server(
         str,
         typer.Option(help="The one address to listen on; another machine's agents need a LAN one."),
     ] = "127.0.0.1",
+    password_file: Annotated[
+        Path | None,
+        typer.Option(
+            help="A file holding the platform's password (default: $MMAGENTS_XMPP_PASSWORD)."
+        ),
+    ] = None,
 ) -> None:
-    """Run an XMPP server (SPADE's pyjabber, in-memory) for agents served apart, until Ctrl-C.
+    """Run an XMPP server (SPADE's pyjabber, in-memory) for agents served apart, until stopped.
 
-    Accounts register themselves with the password their side is given
-    ($MMAGENTS_XMPP_PASSWORD or --password-file): give every side the same one.
+    Only the platform's password ($MMAGENTS_XMPP_PASSWORD or --password-file) can create an
+    account: give every side the same one. Ctrl-C, SIGTERM or SIGHUP stop the server and
+    remove its folder.
     """
-    import subprocess
-    import sys
-    import tempfile
-
-    from mmagents.xmpp.server import SERVER_MODULE, free_port
+    from mmagents.xmpp.server import EmbeddedServer
 
     if not 0 < port < 65536:
         raise InvalidInput("--port", port, "a TCP port, 1-65535")
-    with tempfile.TemporaryDirectory(prefix="mmagents-xmpp-") as certs:
-        command = [sys.executable, "-P", "-m", SERVER_MODULE, "--port", str(port)]
-        command += ["--server-port", str(free_port()), "--certs", certs, "--host", host]
-        typer.echo(f"XMPP server on {host}:{port} (Ctrl-C stops)")
+    secret = platform_password(password_file)
+    with EmbeddedServer(port, host, secret) as embedded:
+        typer.echo(f"XMPP server on {embedded.address} (Ctrl-C stops)")
         try:
-            subprocess.run(command, check=False)
+            code = embedded.wait()
         except KeyboardInterrupt:
             typer.echo("stopped", err=True)
+            return
+    if code:
+        raise typer.Exit(code=1)
+
+
+def platform_password(path: Path | None) -> str:
+    """The platform's password: from ``path``, else $MMAGENTS_XMPP_PASSWORD.
+
+    Raises:
+        InvalidInput: neither gives one.
+    """
+    from mmagents.xmpp.server import PASSWORD_VARIABLE
+
+    secret = read_password(path) or os.environ.get(PASSWORD_VARIABLE)
+    if not secret:
+        raise InvalidInput(
+            "--password-file", "(none)", f"the accounts' password in a file or ${PASSWORD_VARIABLE}"
+        )
+    return secret
 
 
 @agents_app.command("serve")
@@ -84,7 +105,6 @@ def serve(
     """
     from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
-    from mmagents.xmpp.platform import PASSWORD_VARIABLE
     from mmagents.xmpp.runtime import serve as serve_agents
     from mmagents.xmpp.server import check_reachable
 
@@ -93,11 +113,7 @@ def serve(
     unknown = [name for name in agent or () if name not in names]
     if unknown:
         raise InvalidInput("--agent", unknown[0], f"one of: {', '.join(names)}")
-    secret = read_password(password_file) or os.environ.get(PASSWORD_VARIABLE)
-    if not secret:
-        raise InvalidInput(
-            "--password-file", "(none)", f"the accounts' password in a file or ${PASSWORD_VARIABLE}"
-        )
+    secret = platform_password(password_file)
     check_reachable(xmpp)
 
     def ready(jids: list[str]) -> None:

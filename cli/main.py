@@ -10,6 +10,7 @@ from typing import Annotated, TextIO
 
 import typer
 
+from mmagents.children import stop_on_signals
 from mmagents.trace import mermaid, read_jsonl, sequence_png
 
 from . import agents, inspect, solve_target, study, view, web  # noqa: F401  (they register commands)
@@ -73,7 +74,12 @@ def _one_line_warning(
 
 
 def main() -> None:
-    """Entry point of the ``mmagents`` console script."""
+    """Entry point of the ``mmagents`` console script.
+
+    SIGTERM and SIGHUP stop a command as Ctrl-C does: what it started stops with it
+    (:func:`mmagents.children.stop_on_signals`).
+    """
+    stop_on_signals()
     sys.exit(run(sys.argv[1:]))
 
 

@@ -28,6 +28,16 @@ THIRD_PARTY = {
 }
 
 
+def need_spade() -> None:
+    """Skip the module without SPADE; import it as mmagents does (leaving no folder)."""
+    from mmagents.xmpp import load_spade
+
+    try:
+        load_spade()
+    except ImportError:
+        pytest.skip("SPADE is not installed (the spade extra)", allow_module_level=True)
+
+
 def third_party_path(key: str) -> Path:
     return example_robot_data(THIRD_PARTY[key][0])
 

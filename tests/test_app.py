@@ -25,7 +25,7 @@ pytest.importorskip("starlette")  # the app extra; make test installs it
 from mmagents import Robot  # noqa: E402
 from mmagents.errors import InvalidInput  # noqa: E402
 from mmagents.inputs import SolveRequest, from_json  # noqa: E402
-from tests.conftest import run_cli, third_party_path  # noqa: E402
+from tests.conftest import need_spade, run_cli, third_party_path  # noqa: E402
 
 
 class AppServer:
@@ -387,7 +387,7 @@ def test_a_study_can_be_cancelled_and_keeps_its_finished_cells(server) -> None:
 
 
 def test_a_solve_on_spade_answers_as_the_cli_and_cancels(server) -> None:
-    pytest.importorskip("spade")
+    need_spade()
     fields = {"task": 3, "footsteps": "exact", "runtime": "spade"}
     expected = cli_json("--task", "3", "--footsteps", "exact", "--runtime", "spade")
     assert without_time(server.solve("spade", **fields).json()) == without_time(expected)

@@ -20,14 +20,16 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-pytest.importorskip("spade")
+from tests.conftest import need_spade
 
-from mmagents import PAPER_TASKS, Footsteps, Robot, Solution, paper_task, solve
-from mmagents.agents.faults import Fault
-from mmagents.runtimes.messages import BusRuntime
-from mmagents.xmpp import runtime
-from mmagents.xmpp.server import EmbeddedServer
-from tests.conftest import run_cli
+need_spade()
+
+from mmagents import PAPER_TASKS, Footsteps, Robot, Solution, paper_task, solve  # noqa: E402
+from mmagents.agents.faults import Fault  # noqa: E402
+from mmagents.runtimes.messages import BusRuntime  # noqa: E402
+from mmagents.xmpp import runtime  # noqa: E402
+from mmagents.xmpp.server import EmbeddedServer  # noqa: E402
+from tests.conftest import run_cli  # noqa: E402
 
 POLICIES = {"{1,5,1}": Footsteps(1, 5, 1), "exact": Footsteps(policy="exact")}
 JOINTS = [f"ulm_joint{i}" for i in range(1, 7)]
@@ -177,12 +179,47 @@ runtime._run(peer.stop())
 """
 
 
+STRANGER = """
+import sys
+from mmagents.errors import PlatformUnreachable
+from mmagents.xmpp import runtime
+port, jid, password = sys.argv[1:]
+try:
+    peer = runtime._run(runtime._start_peer(jid, password, int(port), lambda m: None))
+except PlatformUnreachable as refused:
+    print("refused:", refused)
+else:
+    print("registered")
+    runtime._run(peer.stop())
+"""
+
+
+def test_a_stranger_cannot_take_an_agents_account(robuter: Robot, server: EmbeddedServer) -> None:
+    """Registration needs the platform's password: a stranger who registers an agent's JID
+    first, with a password of its own, is refused; the agent then registers and serves."""
+    team = f"team{uuid.uuid4().hex[:8]}"
+    jid = runtime.agent_jid(team, "ulm_joint1", "127.0.0.1")
+    command = [sys.executable, "-c", STRANGER, str(server.port), jid, "a-strangers-password"]
+    tried = subprocess.run(command, capture_output=True, text=True, timeout=120, check=True)
+    assert tried.stdout.startswith("refused:"), tried.stdout + tried.stderr
+    served = _serve(server, [*JOINTS, "base"], team)
+    try:
+        task = paper_task(3)
+        args = (robuter, task.target, task.configuration, task.base)
+        remote = solve(*args, footsteps="exact", **_on(server, remote_agents=True, team=team))
+        _same(solve(*args, footsteps="exact"), remote)
+        assert not remote.failed
+    finally:
+        served.terminate()
+        served.wait(timeout=30)
+
+
 def test_a_rogue_clients_messages_are_dropped_and_recorded(
     robuter: Robot, server: EmbeddedServer, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A PROPOSE from a JID the supervisor did not call, and one from an agent's own account
-    (another session, in another process) under another conversation: both dropped and
-    recorded, the solve unchanged."""
+    """A PROPOSE from a JID the supervisor did not call (an account of the platform, made
+    with its password), and one from an agent's own account (another session, in another
+    process) under another conversation: both dropped and recorded, the solve unchanged."""
     task = paper_task(3)
     args = (robuter, task.target, task.configuration, task.base)
     buses: list[runtime.XmppBus] = []
@@ -201,7 +238,7 @@ def test_a_rogue_clients_messages_are_dropped_and_recorded(
         bus = buses[0]
         supervisor = str(bus._peer.jid.bare)
         for jid, password, conversation in (
-            ("rogue@127.0.0.1", "rogue-password", bus.conversation),
+            ("rogue@127.0.0.1", server.password, bus.conversation),
             (bus._jids["base"], server.password, "someone-elses"),
         ):
             command = [sys.executable, "-c", ROGUE, str(server.port), jid, supervisor]

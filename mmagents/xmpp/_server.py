@@ -1,6 +1,7 @@
 """The embedded XMPP server (pyjabber, as ``spade run`` starts it), on one address only.
 
-    python -P -m mmagents.xmpp._server --port P --server-port S --certs DIR [--host H]
+    MMAGENTS_XMPP_PASSWORD=... python -P -m mmagents.xmpp._server --port P --server-port S \
+        --folder DIR [--host H]
 
 Differences from ``spade run --host H --memory``, each so that nothing reaches it but
 through the one address asked for (127.0.0.1 by default): pyjabber also listens on the
@@ -8,6 +9,11 @@ host's LAN address, which is turned off here, and serves file uploads over HTTP 
 every interface), which is not started; its certificates go to ``DIR``, not into its
 installed package, signed by a certificate authority made for this run (pyjabber would sign
 with the one it ships, whose private key is public). The database is in memory.
+Registration is closed to strangers: an account is created (in-band, XEP-0077) only with
+the platform's password, ``$MMAGENTS_XMPP_PASSWORD``; any other is refused (not-allowed).
+Everything of the run lives in ``DIR`` (its certificates, and pyjabber's temporary folders,
+``TMPDIR`` pointing there), which the server removes when it stops, on SIGTERM, SIGINT or
+SIGHUP, or once its parent is gone (:func:`mmagents.children.guard`).
 ``MMAGENTS_XMPP_LOG=DEBUG`` in the environment shows its log on stderr.
 """
 
@@ -20,6 +26,9 @@ import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+from mmagents.children import guard
+from mmagents.xmpp.server import PASSWORD_VARIABLE
 
 
 def _make_authority(folder: Path) -> None:
@@ -57,10 +66,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--port", type=int, required=True, help="client-to-server port")
     parser.add_argument("--server-port", type=int, required=True, help="server-to-server port")
-    parser.add_argument("--certs", required=True, help="folder for the TLS certificates")
+    parser.add_argument("--folder", required=True, help="the run's folder, removed at exit")
     parser.add_argument("--host", default="127.0.0.1", help="the one address to listen on")
     args = parser.parse_args()
-    _make_authority(Path(args.certs))
+    folder = Path(args.folder)
+    guard(folder)
+    certs = folder / "certs"
+    certs.mkdir(exist_ok=True)
+    _make_authority(certs)
+    password = os.environ.pop(PASSWORD_VARIABLE, "")
+    if not password:
+        sys.exit(f"no platform password: set ${PASSWORD_VARIABLE}")
 
     import attrs
     import pyjabber.AppConfig
@@ -75,8 +91,9 @@ def main() -> None:
         client_port=args.port,
         server_port=args.server_port,
         database_in_memory=True,
-        cert_path=args.certs,
+        cert_path=str(certs),
     )
+    _close_registration(password)
     server = pyjabber.server.Server(parameters)
     server._public_ip = None  # it would also listen on the LAN address: --host alone
     server._http_server = None  # and serve file uploads over HTTP on every interface
@@ -89,6 +106,40 @@ def main() -> None:
         config, process_pool_exe=ThreadPoolExecutor(max_workers=4)
     )
     asyncio.run(server.start())
+
+
+def _close_registration(password: str) -> None:
+    """In-band registration accepts the platform's password only; anything else: not-allowed."""
+    import hmac
+    import xml.etree.ElementTree as ET
+
+    from pyjabber.features.SASL.SASL import SASL
+
+    register = SASL.handle_iq
+
+    async def handle_iq(self: SASL, element: ET.Element) -> None:
+        query = element.find("{jabber:iq:register}query")
+        given = None if query is None else query.find("{jabber:iq:register}password")
+        if element.attrib.get("type") == "set" and not (
+            given is not None
+            and given.text is not None
+            and hmac.compare_digest(given.text.encode(), password.encode())
+        ):
+            self._transport.write(_not_allowed(element.attrib.get("id", "")))
+            return
+        await register(self, element)
+
+    SASL.handle_iq = handle_iq
+
+
+def _not_allowed(stanza_id: str) -> bytes:
+    """An IQ error: not-allowed (RFC 6120), as XEP-0077 answers a refused registration."""
+    import xml.etree.ElementTree as ET
+
+    iq = ET.Element("iq", attrib={"id": stanza_id, "type": "error"})
+    error = ET.SubElement(iq, "error", attrib={"type": "cancel"})
+    ET.SubElement(error, "not-allowed", attrib={"xmlns": "urn:ietf:params:xml:ns:xmpp-stanzas"})
+    return ET.tostring(iq)
 
 
 if __name__ == "__main__":

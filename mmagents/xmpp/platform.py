@@ -10,14 +10,17 @@ from typing import TYPE_CHECKING
 from mmagents.errors import InvalidInput
 from mmagents.runtimes.messages import BusRuntime
 from mmagents.xmpp.runtime import AgentHost, XmppBus, agent_jid
-from mmagents.xmpp.server import EmbeddedServer, check_reachable, parse_address
+from mmagents.xmpp.server import (
+    PASSWORD_VARIABLE,
+    EmbeddedServer,
+    check_reachable,
+    parse_address,
+)
 
 if TYPE_CHECKING:
     from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
 
-#: The environment variable holding the accounts' password on a server given by address.
-PASSWORD_VARIABLE = "MMAGENTS_XMPP_PASSWORD"
 #: How long the supervisor waits for a round's answers on the platform, by default [s].
 ROUND_TIMEOUT_S = 10.0
 

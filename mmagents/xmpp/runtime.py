@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 from mmagents.agents.bus import Handler, Recorder
 from mmagents.agents.protocol import CallForProposal, Message, Performative
+from mmagents.xmpp import load_spade
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import TeamPlan, spawn
 from mmagents.paper import PAPER_FOOTSTEPS
@@ -93,6 +94,7 @@ def agent_jid(team: str, agent: str, host: str) -> str:
 
 async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[Any], None]) -> Any:
     """A SPADE agent that hands each message to ``on_message`` and sends what it is posted."""
+    load_spade()
     from spade.agent import Agent
     from spade.behaviour import CyclicBehaviour
 

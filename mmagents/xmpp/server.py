@@ -4,28 +4,31 @@
         server.address, server.password   # "127.0.0.1:PORT", a random password
 
 The server runs in a process of its own (``python -P -m mmagents.xmpp._server``), listening
-on 127.0.0.1 only, with an in-memory database and certificates made for the run in a
-temporary folder; the accounts' password is random per run. :func:`parse_address` and
-:func:`check_reachable` serve servers given as ``HOST:PORT``.
+on 127.0.0.1 only (or the one address asked for), with an in-memory database and
+certificates made for the run in its run folder; the accounts' password is random per run
+unless given, and only it can create an account. The process and its folder go when the
+server stops, and with the command that started it, however that ends
+(:mod:`mmagents.children`). :func:`parse_address` and :func:`check_reachable` serve servers
+given as ``HOST:PORT``.
 """
 
 from __future__ import annotations
 
 import secrets
-import shutil
 import socket
-import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
+from mmagents.children import Child
 from mmagents.errors import PlatformUnreachable
 
 #: How long the embedded server may take to start [s].
 START_TIMEOUT_S = 30.0
 #: The module the server process runs.
 SERVER_MODULE = "mmagents.xmpp._server"
+#: The environment variable holding the accounts' password (the platform's), on every side.
+PASSWORD_VARIABLE = "MMAGENTS_XMPP_PASSWORD"
 
 
 def parse_address(address: str) -> tuple[str, int]:
@@ -59,20 +62,34 @@ def free_port() -> int:
 
 
 class EmbeddedServer:
-    """pyjabber on 127.0.0.1, for the life of the ``with`` block (or until :meth:`stop`)."""
+    """pyjabber for the life of the ``with`` block (or until :meth:`stop`).
 
-    def __init__(self) -> None:
-        self.port = free_port()
+    Args:
+        port: its client port; default a free one.
+        host: the one address it listens on.
+        password: the platform's password (the only one that can create an account);
+            default a random one.
+    """
+
+    def __init__(
+        self, port: int | None = None, host: str = "127.0.0.1", password: str | None = None
+    ) -> None:
+        self.port = port or free_port()
         self.server_port = free_port()
-        self.address = f"127.0.0.1:{self.port}"
-        self.password = secrets.token_urlsafe(24)
-        self._certs = Path(tempfile.mkdtemp(prefix="mmagents-xmpp-"))
+        self.host = host
+        self.address = f"{host}:{self.port}"
+        self.password = password or secrets.token_urlsafe(24)
         self._stderr = tempfile.TemporaryFile()
         command = [sys.executable, "-P", "-m", SERVER_MODULE, "--port", str(self.port)]
-        command += ["--server-port", str(self.server_port), "--certs", str(self._certs)]
-        self.process = subprocess.Popen(
-            command, stdout=subprocess.DEVNULL, stderr=self._stderr, stdin=subprocess.DEVNULL
+        command += ["--server-port", str(self.server_port), "--host", host]
+        self._child = Child(
+            [*command, "--folder", "{folder}"],
+            prefix="mmagents-xmpp-",
+            env={PASSWORD_VARIABLE: self.password},
+            stderr=self._stderr,
         )
+        self.process = self._child.process
+        self.folder = self._child.folder
         try:
             self._wait()
         except BaseException:
@@ -88,23 +105,20 @@ class EmbeddedServer:
                 why = last[-1] if last else f"exit code {self.process.returncode}"
                 raise PlatformUnreachable(self.address, f"the embedded server stopped: {why}")
             try:
-                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
+                socket.create_connection((self.host, self.port), timeout=0.2).close()
                 return
             except OSError:
                 time.sleep(0.05)
         raise PlatformUnreachable(self.address, f"not listening after {START_TIMEOUT_S:g} s")
 
+    def wait(self) -> int:
+        """Wait for the server to stop on its own; its exit code."""
+        return self.process.wait()
+
     def stop(self) -> None:
-        """Stop the server and remove its certificates."""
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
+        """Stop the server and remove its run folder."""
+        self._child.stop()
         self._stderr.close()
-        shutil.rmtree(self._certs, ignore_errors=True)
 
     def __enter__(self) -> EmbeddedServer:
         return self

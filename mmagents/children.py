@@ -1,0 +1,154 @@
+"""Child processes that never outlive the command that started them, nor leave its folders.
+
+One mechanism, in two halves, for every child a command starts (the embedded XMPP server,
+Prosody):
+
+- the parent: :func:`stop_on_signals` turns SIGTERM and SIGHUP into :class:`SystemExit` (as
+  Python makes SIGINT a :class:`KeyboardInterrupt`), so every ``with`` block that started a
+  child unwinds; a :class:`Child` stops its process (SIGTERM, then SIGKILL) and removes its
+  run folder when its block ends, and at interpreter exit if it is still running.
+- the child: :func:`guard` removes the run folder and exits on SIGTERM, SIGINT or SIGHUP,
+  and when its parent is gone (killed with SIGKILL, say), which it checks every
+  :data:`ORPHAN_POLL_S`: it cannot be orphaned for longer.
+
+A child's temporary files go into its run folder (``TMPDIR`` points there), so nothing of a
+run is left in the system's temporary folder.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+import weakref
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import FrameType
+from typing import IO, Any
+
+#: How often a guarded child checks that its parent is still there [s].
+ORPHAN_POLL_S = 0.2
+#: How long a child has to stop after SIGTERM before SIGKILL [s].
+STOP_TIMEOUT_S = 5.0
+#: The signals that stop a command (and, in a child, remove its folder first).
+STOPPING = (signal.SIGTERM, signal.SIGHUP)
+
+_RUNNING: weakref.WeakSet[Child] = weakref.WeakSet()
+
+
+def stop_on_signals() -> None:
+    """In the main thread: SIGTERM and SIGHUP raise SystemExit(128 + signal).
+
+    ``with`` blocks and ``finally`` clauses then run as on Ctrl-C: what they started stops.
+    A signal whose handler someone else set is left alone.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for number in STOPPING:
+        if signal.getsignal(number) in (signal.SIG_DFL, None):
+            signal.signal(number, _exit)
+
+
+def _exit(number: int, _frame: FrameType | None) -> None:
+    for number_ in STOPPING:  # a second signal while unwinding must not interrupt the cleanup
+        signal.signal(number_, signal.SIG_IGN)
+    raise SystemExit(128 + number)
+
+
+class Child:
+    """A child process and its run folder, stopped and removed together.
+
+    Args:
+        command: the child's command line; ``{folder}`` in it becomes the run folder.
+        prefix: the run folder's name prefix (in the system's temporary folder).
+        env: extra environment variables for the child (``TMPDIR`` is its ``tmp`` folder).
+        stdout: where its standard output goes (default nowhere).
+        stderr: where its standard error goes (default nowhere).
+
+    Attributes:
+        folder: the run folder, removed when the child stops.
+        process: the child process.
+    """
+
+    def __init__(
+        self,
+        command: Sequence[str],
+        prefix: str,
+        env: dict[str, str] | None = None,
+        stdout: int | IO[Any] | None = subprocess.DEVNULL,
+        stderr: int | IO[Any] | None = subprocess.DEVNULL,
+    ) -> None:
+        self.folder = Path(tempfile.mkdtemp(prefix=prefix))
+        scratch = self.folder / "tmp"
+        scratch.mkdir()
+        environment = {**os.environ, **(env or {}), "TMPDIR": str(scratch)}
+        try:
+            arguments = [part.replace("{folder}", str(self.folder)) for part in command]
+            self.process = subprocess.Popen(
+                arguments, env=environment, stdin=subprocess.DEVNULL, stdout=stdout, stderr=stderr
+            )
+        except BaseException:
+            shutil.rmtree(self.folder, ignore_errors=True)
+            raise
+        _RUNNING.add(self)
+
+    def stop(self) -> None:
+        """SIGTERM, SIGKILL after :data:`STOP_TIMEOUT_S`; then the run folder is removed."""
+        process = self.process
+        if process.poll() is None:
+            process.terminate()
+            try:
+                process.wait(timeout=STOP_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        shutil.rmtree(self.folder, ignore_errors=True)
+        _RUNNING.discard(self)
+
+    def __enter__(self) -> Child:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.stop()
+
+
+@atexit.register
+def _stop_all() -> None:
+    for child in list(_RUNNING):
+        child.stop()
+
+
+def guard(folder: Path, cleanup: Callable[[], None] | None = None) -> None:
+    """In a child: remove ``folder`` and exit on a stopping signal, or once orphaned.
+
+    Args:
+        folder: the child's run folder.
+        cleanup: called first (stop a server of its own, say); must not block.
+    """
+    parent = os.getppid()
+
+    def finish(*_args: object) -> None:
+        try:
+            if cleanup is not None:
+                cleanup()
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+            os._exit(0)
+
+    for number in (*STOPPING, signal.SIGINT):
+        signal.signal(number, finish)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_POLL_S)
+        finish()
+
+    threading.Thread(target=watch, daemon=True, name="orphan-guard").start()
+
+
+__all__ = ["ORPHAN_POLL_S", "STOP_TIMEOUT_S", "Child", "guard", "stop_on_signals"]
