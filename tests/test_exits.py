@@ -21,7 +21,7 @@ from tests.conftest import need_spade
 
 need_spade()
 
-from mmagents.xmpp.server import PASSWORD_VARIABLE, free_port  # noqa: E402
+from mmagents.xmpp.server import PASSWORD_VARIABLE, EmbeddedServer, free_port  # noqa: E402
 
 LISTEN = "0A"
 
@@ -174,3 +174,19 @@ def test_agents_server_needs_the_platform_password(tmp_path: Path) -> None:
     )
     assert done.returncode == 2
     assert done.stderr.startswith("error: invalid --password-file")
+
+
+@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGHUP])
+def test_served_agents_log_out_and_leave_nothing_on_a_signal(tmpdir_env, number) -> None:
+    environment, scratch = tmpdir_env
+    with EmbeddedServer(password=environment[PASSWORD_VARIABLE]) as server:
+        command = _start(
+            ["agents", "serve", "--xmpp", server.address, "--agent", "base"], environment
+        )
+        assert command.stdout is not None
+        line = command.stdout.readline()
+        assert line.startswith("serving 1 agents"), line + command.stderr.read()
+        command.send_signal(number)
+        command.wait(timeout=30)
+        assert command.returncode == 128 + number, command.stderr.read()
+    assert not list(scratch.iterdir()), list(scratch.iterdir())
