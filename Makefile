@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint check-install browser clean
+.PHONY: demo test lint check-install browser prosody clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,7 +31,7 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 
-test: lint check-install browser
+test: lint check-install browser prosody
 	$(BIN)/python -m pytest
 
 # The viewer's rendering test and the app's page tests (Playwright, from the test extra)
@@ -41,6 +41,15 @@ browser:
 	  if [ "$$(id -u)" = 0 ]; then \
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
 	  else echo "install Debian's chromium package (root needed) for tests/test_viz.py"; fi; }
+
+# The agents' production XMPP server: Debian's Prosody (tests/test_prosody.py runs it).
+# Installing the package must not leave its own service running: only our runs use it.
+prosody:
+	@command -v prosody >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq prosody >/dev/null; \
+	    pkill -f /usr/bin/prosody 2>/dev/null || true; \
+	  else echo "install Debian's prosody package (root needed) for tests/test_prosody.py"; fi; }
 
 clean:
 	rm -rf $(VENV) build *.egg-info

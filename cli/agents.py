@@ -35,19 +35,45 @@ def server(
             help="A file holding the platform's password (default: $MMAGENTS_XMPP_PASSWORD)."
         ),
     ] = None,
+    kind: Annotated[
+        str,
+        typer.Option(
+            "--server",
+            help="'embedded' (SPADE's pyjabber, accounts in memory) or 'prosody' (Debian's "
+            "Prosody, configured for this run: apt-get install prosody).",
+        ),
+    ] = "embedded",
+    robot: Annotated[
+        str | None,
+        typer.Option(
+            help="With --server prosody: create this robot's team's accounts up front (a "
+            "bundled name or a URDF path)."
+        ),
+    ] = None,
+    team: Annotated[
+        str | None, typer.Option(help="With --robot: the team's name (default: the robot's).")
+    ] = None,
 ) -> None:
-    """Run an XMPP server (SPADE's pyjabber, in-memory) for agents served apart, until stopped.
+    """Run an XMPP server for agents served apart, until stopped.
 
     Only the platform's password ($MMAGENTS_XMPP_PASSWORD or --password-file) can create an
     account: give every side the same one. Ctrl-C, SIGTERM or SIGHUP stop the server and
     remove its folder.
     """
+    from mmagents.xmpp.prosody import ProsodyServer
     from mmagents.xmpp.server import EmbeddedServer
 
     if not 0 < port < 65536:
         raise InvalidInput("--port", port, "a TCP port, 1-65535")
+    if kind not in SERVERS:
+        raise InvalidInput("--server", kind, f"one of: {', '.join(SERVERS)}")
     secret = platform_password(password_file)
-    with EmbeddedServer(port, host, secret) as embedded:
+    started: EmbeddedServer | ProsodyServer
+    if kind == "prosody":
+        started = ProsodyServer(port, host, secret, team_accounts(robot, team))
+    else:
+        started = EmbeddedServer(port, host, secret)
+    with started as embedded:
         typer.echo(f"XMPP server on {embedded.address} (Ctrl-C stops)")
         try:
             code = embedded.wait()
@@ -56,6 +82,23 @@ def server(
             return
     if code:
         raise typer.Exit(code=1)
+
+
+#: The XMPP servers ``agents server`` runs.
+SERVERS = ("embedded", "prosody")
+
+
+def team_accounts(robot: str | None, team: str | None) -> list[str]:
+    """The JIDs' local parts of a robot's team (none without a robot)."""
+    if robot is None:
+        return []
+    from mmagents.agents.team import TeamPlan
+    from mmagents.robot.robot import Robot
+    from mmagents.xmpp.runtime import agent_jid
+
+    model = Robot.load(robot)
+    name = team or model.name
+    return [agent_jid(name, agent, "x").partition("@")[0] for agent in TeamPlan.of(model).names]
 
 
 def platform_password(path: Path | None) -> str:

@@ -22,6 +22,7 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -69,6 +70,8 @@ class Child:
         env: extra environment variables for the child (``TMPDIR`` is its ``tmp`` folder).
         stdout: where its standard output goes (default nowhere).
         stderr: where its standard error goes (default nowhere).
+        prepare: called with the run folder before the child starts (to write its
+            configuration there).
 
     Attributes:
         folder: the run folder, removed when the child stops.
@@ -82,12 +85,15 @@ class Child:
         env: dict[str, str] | None = None,
         stdout: int | IO[Any] | None = subprocess.DEVNULL,
         stderr: int | IO[Any] | None = subprocess.DEVNULL,
+        prepare: Callable[[Path], None] | None = None,
     ) -> None:
         self.folder = Path(tempfile.mkdtemp(prefix=prefix))
         scratch = self.folder / "tmp"
         scratch.mkdir()
         environment = {**os.environ, **(env or {}), "TMPDIR": str(scratch)}
         try:
+            if prepare is not None:
+                prepare(self.folder)
             arguments = [part.replace("{folder}", str(self.folder)) for part in command]
             self.process = subprocess.Popen(
                 arguments, env=environment, stdin=subprocess.DEVNULL, stdout=stdout, stderr=stderr
@@ -151,4 +157,35 @@ def guard(folder: Path, cleanup: Callable[[], None] | None = None) -> None:
     threading.Thread(target=watch, daemon=True, name="orphan-guard").start()
 
 
-__all__ = ["ORPHAN_POLL_S", "STOP_TIMEOUT_S", "Child", "guard", "stop_on_signals"]
+def guarded(folder: str | Path, *command: str) -> list[str]:
+    """The command line that runs ``command`` (any program) under :func:`guard`.
+
+    ``python -P -m mmagents.children FOLDER COMMAND...``: a small Python parent that stops
+    the program and removes ``FOLDER`` on a stopping signal or once itself orphaned.
+    """
+    return [sys.executable, "-P", "-m", "mmagents.children", str(folder), *command]
+
+
+def _main(argv: Sequence[str]) -> int:
+    """Run a program under :func:`guard` (see :func:`guarded`); its exit code."""
+    folder, command = Path(argv[0]), list(argv[1:])
+    program = subprocess.Popen(command, stdin=subprocess.DEVNULL)
+
+    def stop() -> None:
+        if program.poll() is None:
+            program.terminate()
+            try:
+                program.wait(timeout=STOP_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                program.kill()
+
+    guard(folder, stop)
+    code = program.wait()
+    shutil.rmtree(folder, ignore_errors=True)
+    return code
+
+
+__all__ = ["ORPHAN_POLL_S", "STOP_TIMEOUT_S", "Child", "guard", "guarded", "stop_on_signals"]
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))

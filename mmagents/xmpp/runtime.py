@@ -27,11 +27,10 @@ from typing import TYPE_CHECKING, Any
 
 from mmagents.agents.bus import Handler, Recorder
 from mmagents.agents.protocol import CallForProposal, Message, Performative
-from mmagents.xmpp import load_spade
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import TeamPlan, spawn
 from mmagents.paper import PAPER_FOOTSTEPS
-from mmagents.xmpp import codec
+from mmagents.xmpp import codec, load_spade
 from mmagents.xmpp.server import PlatformUnreachable, parse_address
 
 if TYPE_CHECKING:

@@ -1,0 +1,217 @@
+"""Debian's Prosody as the platform's XMPP server, configured for one run.
+
+    with ProsodyServer(password=secret) as server:
+        server.address          # "127.0.0.1:PORT"
+
+``apt-get install prosody`` (``make test`` installs it). The server runs from a run folder of
+its own: its configuration, data (accounts) and certificate folder, a TLS key and
+certificate made for the run, and a small module that lets only the platform's password
+create an account (in-band registration, XEP-0077: anything else is refused, not-allowed).
+It listens on 127.0.0.1 unless another address is asked for, with client-to-server TLS
+required, no server-to-server, HTTP or components. It runs under
+:func:`mmagents.children.guarded`, so it stops, and its folder goes, with the command that
+started it however that ends. :class:`ProsodyServer` has :class:`EmbeddedServer`'s face.
+"""
+
+from __future__ import annotations
+
+import datetime
+import secrets
+import shutil
+import socket
+import subprocess
+import tempfile
+import time
+from collections.abc import Iterable
+from pathlib import Path
+
+from mmagents.children import Child, guarded
+from mmagents.errors import PlatformUnreachable
+from mmagents.xmpp.server import START_TIMEOUT_S, free_port
+
+#: The Prosody program (Debian's package).
+PROSODY = "prosody"
+#: Lets only the platform's password create an account.
+GATE_MODULE = """\
+-- mmagents: in-band registration with the platform's password only.
+local secret = module:get_option_string("mmagents_platform_password");
+module:hook("user-registering", function (user)
+\tif secret == nil or user.password ~= secret then
+\t\tuser.allowed = false;
+\t\tuser.error_type, user.error_condition = "cancel", "not-allowed";
+\t\tuser.reason = "registration needs the platform's password";
+\tend
+end);
+"""
+
+
+def _lua(text: str) -> str:
+    """``text`` as a Lua string literal."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def configuration(folder: Path, host: str, port: int, password: str) -> str:
+    """prosody.cfg.lua for a run in ``folder``: one virtual host, one client port."""
+    certs = folder / "certs"
+    certificate = _lua(str(certs / "server.crt"))
+    return f"""\
+-- Made by mmagents for one run; removed with it.
+pidfile = {_lua(str(folder / "prosody.pid"))}
+data_path = {_lua(str(folder / "data"))}
+plugin_paths = {{ {_lua(str(folder / "plugins"))} }}
+run_as_root = true
+log = {{ warn = "*console" }}
+interfaces = {{ {_lua(host)} }}
+c2s_ports = {{ {port} }}
+c2s_direct_tls_ports = {{ }}
+s2s_ports = {{ }}
+component_ports = {{ }}
+http_ports = {{ }}
+https_ports = {{ }}
+modules_enabled = {{ "roster", "saslauth", "tls", "disco", "ping", "register", "mmagents_gate" }}
+modules_disabled = {{ "s2s", "offline" }}
+allow_registration = true
+c2s_require_encryption = true
+authentication = "internal_hashed"
+storage = "internal"
+mmagents_platform_password = {_lua(password)}
+VirtualHost {_lua(host)}
+    ssl = {{ key = {_lua(str(certs / "server.key"))}, certificate = {certificate} }}
+"""
+
+
+def _certificate(folder: Path, host: str) -> None:
+    """A self-signed TLS key and certificate for ``host``, made for this run."""
+    import ipaddress
+
+    from cryptography import x509
+    from cryptography.hazmat.primitives import hashes, serialization
+    from cryptography.hazmat.primitives.asymmetric import rsa
+    from cryptography.x509.oid import NameOID
+
+    key = rsa.generate_private_key(public_exponent=65537, key_size=2048)
+    name = x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, host)])
+    try:
+        alternative: x509.GeneralName = x509.IPAddress(ipaddress.ip_address(host))
+    except ValueError:
+        alternative = x509.DNSName(host)
+    now = datetime.datetime.now(datetime.UTC)
+    certificate = (
+        x509.CertificateBuilder()
+        .subject_name(name)
+        .issuer_name(name)
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now - datetime.timedelta(minutes=5))
+        .not_valid_after(now + datetime.timedelta(days=2))
+        .add_extension(x509.SubjectAlternativeName([alternative]), critical=False)
+        .sign(key, hashes.SHA256())
+    )
+    folder.mkdir(mode=0o700)
+    (folder / "server.key").write_bytes(
+        key.private_bytes(
+            serialization.Encoding.PEM,
+            serialization.PrivateFormat.TraditionalOpenSSL,
+            serialization.NoEncryption(),
+        )
+    )
+    (folder / "server.crt").write_bytes(certificate.public_bytes(serialization.Encoding.PEM))
+
+
+class ProsodyServer:
+    """Prosody for the life of the ``with`` block (or until :meth:`stop`).
+
+    Args:
+        port: its client port; default a free one.
+        host: the one address it listens on, and its XMPP domain.
+        password: the platform's password (the only one that creates an account); default
+            a random one.
+        accounts: JIDs' local parts to create up front with the platform's password.
+
+    Raises:
+        PlatformUnreachable: Prosody is not installed, or did not start.
+    """
+
+    def __init__(
+        self,
+        port: int | None = None,
+        host: str = "127.0.0.1",
+        password: str | None = None,
+        accounts: Iterable[str] = (),
+    ) -> None:
+        self.port = port or free_port()
+        self.host = host
+        self.address = f"{host}:{self.port}"
+        self.password = password or secrets.token_urlsafe(24)
+        program = shutil.which(PROSODY)
+        if program is None:
+            raise PlatformUnreachable(
+                self.address, "Prosody is not installed (apt-get install prosody)"
+            )
+        self._accounts = list(accounts)
+        self._stderr = tempfile.TemporaryFile()
+        self._child = Child(
+            guarded("{folder}", program, "--config", "{folder}/prosody.cfg.lua", "-F"),
+            prefix="mmagents-prosody-",
+            stdout=self._stderr,
+            stderr=self._stderr,
+            prepare=self._prepare,
+        )
+        self.process = self._child.process
+        self.folder = self._child.folder
+        try:
+            self._wait()
+        except BaseException:
+            self.stop()
+            raise
+
+    def _prepare(self, folder: Path) -> None:
+        (folder / "data").mkdir()
+        (folder / "plugins").mkdir()
+        (folder / "plugins" / "mod_mmagents_gate.lua").write_text(GATE_MODULE)
+        _certificate(folder / "certs", self.host)
+        config = folder / "prosody.cfg.lua"
+        config.touch(mode=0o600)
+        config.write_text(configuration(folder, self.host, self.port, self.password))
+        for account in self._accounts:
+            subprocess.run(
+                ["prosodyctl", "--config", str(config), "register", account, self.host],
+                input=f"{self.password}\n{self.password}\n",
+                text=True,
+                capture_output=True,
+                check=True,
+                timeout=60,
+            )
+
+    def _wait(self) -> None:
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                self._stderr.seek(0)
+                last = self._stderr.read().decode(errors="replace").strip().splitlines()
+                why = last[-1] if last else f"exit code {self.process.returncode}"
+                raise PlatformUnreachable(self.address, f"Prosody stopped: {why}")
+            try:
+                socket.create_connection((self.host, self.port), timeout=0.2).close()
+                return
+            except OSError:
+                time.sleep(0.05)
+        raise PlatformUnreachable(self.address, f"not listening after {START_TIMEOUT_S:g} s")
+
+    def wait(self) -> int:
+        """Wait for the server to stop on its own; its exit code."""
+        return self.process.wait()
+
+    def stop(self) -> None:
+        """Stop Prosody and remove its run folder."""
+        self._child.stop()
+        self._stderr.close()
+
+    def __enter__(self) -> ProsodyServer:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.stop()
+
+
+__all__ = ["GATE_MODULE", "ProsodyServer", "configuration"]
