@@ -17,6 +17,7 @@ given), the supervisor ``supervisor.CONVERSATION@HOST``.
 from __future__ import annotations
 
 import asyncio
+import itertools
 import logging
 import re
 import threading
@@ -24,6 +25,7 @@ import uuid
 from collections import OrderedDict
 from collections.abc import Callable, Collection
 from typing import TYPE_CHECKING, Any
+from xml.sax.saxutils import escape, quoteattr
 
 from mmagents.agents.bus import Handler, Recorder
 from mmagents.agents.protocol import CallForProposal, Message, Performative
@@ -86,6 +88,27 @@ def jid_name(name: str) -> str:
     return re.sub(r"[^a-z0-9_.-]", "-", name.lower())
 
 
+_STANZAS = itertools.count()
+
+
+def stanza(to: str, meta: dict[str, str], body: str) -> str:
+    """One message stanza as SPADE writes it: a chat message, its metadata in a data form.
+
+    Written out as text, for what SPADE's own building and serialising take (~0.17 ms a
+    message, measured): a round's messages to other processes leave in one TLS write.
+    """
+    fields = "".join(
+        f'<field var={quoteattr(key)} type="text-single"><value>{escape(value)}</value></field>'
+        for key, value in meta.items()
+    )
+    return (
+        f'<message to={quoteattr(to)} type="chat" id="mm{next(_STANZAS)}">'
+        f"<body>{escape(body)}</body>"
+        f'<x xmlns="jabber:x:data" type="form">{fields}<title>spade:x:metadata</title></x>'
+        "</message>"
+    )
+
+
 def agent_jid(team: str, agent: str, host: str) -> str:
     """The platform name of a team's agent."""
     return f"{jid_name(team)}.{jid_name(agent)}@{host}"
@@ -116,9 +139,23 @@ async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[
                 await self.mailroom.send(message)
 
         def post(self, to: str, meta: dict[str, str], body: str) -> None:
+            self.post_all([(to, meta, body)])
+
+        def post_all(self, letters: list[tuple[str, dict[str, str], str]]) -> None:
+            """Send each (to, metadata, body): those to other processes in one write.
+
+            An agent of this process gets its letters through SPADE's container, in order.
+            """
             from spade.message import Message as SpadeMessage
 
-            self.outbox.put_nowait(SpadeMessage(to=to, body=body, metadata=meta))
+            away = []
+            for to, meta, body in letters:
+                if self.container.has_agent(to):
+                    self.outbox.put_nowait(SpadeMessage(to=to, body=body, metadata=meta))
+                else:
+                    away.append(stanza(to, meta, body))
+            if away:
+                self.client.send_raw("".join(away))
 
     why = ""
     for _ in range(CONNECT_ATTEMPTS):
@@ -181,12 +218,15 @@ class XmppBus(Recorder):
             self._note(message)
         meta, body = codec.metadata(message), codec.body(message)
         receivers = (message.receiver,) if isinstance(message.receiver, str) else message.receiver
+        letters = []
         for name in receivers:
             jid = self._jids.get(name)
             if jid is None:
                 self.errors[name] = "no such agent on the platform"
             else:
-                _loop().call_soon_threadsafe(self._peer.post, jid, meta, body)
+                letters.append((jid, meta, body))
+        if letters:  # one message to many receivers leaves at once
+            _loop().call_soon_threadsafe(self._peer.post_all, letters)
 
     def deliver(self) -> None:
         """Nothing to do: messages travel as they are sent."""
