@@ -8,11 +8,12 @@ Three runtimes, side by side in one run, each on Task 3 with exact footsteps and
 - SPADE, agents in two other processes (``mmagents agents serve``): every message crosses
   the embedded XMPP server.
 
-One embedded server serves them all (started once, not timed). For each: the solve's wall
-time, the setup (a solve of 0 iterations: the agents' and the supervisor's logins) and the
-cost per round, ``(solve - setup) / rounds``; medians of ``--repeats``.
+The SPADE runtimes run on each server in turn, the embedded one (pyjabber) and Debian's
+Prosody (``--servers embedded`` skips it), each started once, not timed. For each: the
+solve's wall time, the setup (a solve of 0 iterations: the agents' and the supervisor's
+logins) and the cost per round, ``(solve - setup) / rounds``; medians of ``--repeats``.
 
-    python benchmarks/bench_spade.py [--repeats 3]
+    python benchmarks/bench_spade.py [--repeats 3] [--servers embedded,prosody]
 """
 
 from __future__ import annotations
@@ -25,7 +26,10 @@ import sys
 import uuid
 
 from mmagents import Footsteps, Robot, paper_task, solve
+from mmagents.xmpp.prosody import ProsodyServer
 from mmagents.xmpp.server import EmbeddedServer
+
+SERVERS = {"embedded": EmbeddedServer, "prosody": ProsodyServer}
 
 AGENTS = {
     "a": ["ulm_joint1", "ulm_joint2", "ulm_joint3", "base"],
@@ -33,7 +37,7 @@ AGENTS = {
 }
 
 
-def serve(server: EmbeddedServer, team: str) -> list[subprocess.Popen[str]]:
+def serve(server: EmbeddedServer | ProsodyServer, team: str) -> list[subprocess.Popen[str]]:
     """RobuTER/ULM's agents served by two other processes, logged in."""
     env = {**os.environ, "MMAGENTS_XMPP_PASSWORD": server.password}
     processes = []
@@ -46,64 +50,51 @@ def serve(server: EmbeddedServer, team: str) -> list[subprocess.Popen[str]]:
     return processes
 
 
+def rows(label: str, options: dict[str, object], repeats: int) -> None:
+    """One line per footsteps for a runtime: rounds, solve, setup, per round."""
+    robot, task = Robot.load("robuter_ulm"), paper_task(3)
+    for name, footsteps in (("exact", Footsteps(policy="exact")), ("{1,5,1}", Footsteps(1, 5, 1))):
+        solves, setups, rounds = [], [], 0
+        for _ in range(repeats):
+            args = (robot, task.target, task.configuration, task.base)
+            solution = solve(*args, footsteps=footsteps, **options)  # type: ignore[arg-type]
+            setup = solve(*args, footsteps=footsteps, max_iterations=0, **options)  # type: ignore[arg-type]
+            solves.append(solution.wall_time_s)
+            setups.append(setup.wall_time_s)
+            rounds = solution.rounds
+        solve_s, setup_s = statistics.median(solves), statistics.median(setups)
+        per_round = (solve_s - setup_s) / rounds * 1e3
+        print(
+            f"  {label:<40} {name:<9} {rounds:>6} {solve_s:>10.3f} "
+            f"{setup_s:>10.3f} {per_round:>15.3f}",
+            flush=True,
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--servers", default="embedded,prosody")
     args = parser.parse_args()
-    robot, task = Robot.load("robuter_ulm"), paper_task(3)
-    with EmbeddedServer() as server:
-        team = f"bench{uuid.uuid4().hex[:6]}"
-        processes = serve(server, team)
-        spade = {"runtime": "spade", "xmpp": server.address, "password": server.password}
-        runtimes = {
-            "in process": {},
-            "SPADE, agents here": spade,
-            "SPADE, agents in 2 processes": {**spade, "remote_agents": True, "team": team},
-        }
-        try:
-            print(f"RobuTER/ULM Task 3; medians of {args.repeats}")
-            print(
-                f"  {'runtime':<30} {'footsteps':<9} {'rounds':>6} {'solve [s]':>10} "
-                f"{'setup [s]':>10} {'per round [ms]':>15}"
-            )
-            for label, options in runtimes.items():
-                for name, footsteps in (
-                    ("exact", Footsteps(policy="exact")),
-                    ("{1,5,1}", Footsteps(1, 5, 1)),
-                ):
-                    solves, setups, rounds = [], [], 0
-                    for _ in range(args.repeats):
-                        solution = solve(
-                            robot,
-                            task.target,
-                            task.configuration,
-                            task.base,
-                            footsteps=footsteps,
-                            **options,  # type: ignore[arg-type]
-                        )
-                        setup = solve(
-                            robot,
-                            task.target,
-                            task.configuration,
-                            task.base,
-                            footsteps=footsteps,
-                            max_iterations=0,
-                            **options,  # type: ignore[arg-type]
-                        )
-                        solves.append(solution.wall_time_s)
-                        setups.append(setup.wall_time_s)
-                        rounds = solution.rounds
-                    solve_s, setup_s = statistics.median(solves), statistics.median(setups)
-                    per_round = (solve_s - setup_s) / rounds * 1e3
-                    print(
-                        f"  {label:<30} {name:<9} {rounds:>6} {solve_s:>10.3f} "
-                        f"{setup_s:>10.3f} {per_round:>15.3f}",
-                        flush=True,
-                    )
-        finally:
-            for process in processes:
-                process.kill()
-                process.wait()
+    print(f"RobuTER/ULM Task 3; medians of {args.repeats}")
+    print(
+        f"  {'runtime':<40} {'footsteps':<9} {'rounds':>6} {'solve [s]':>10} "
+        f"{'setup [s]':>10} {'per round [ms]':>15}"
+    )
+    rows("in process", {}, args.repeats)
+    for kind in args.servers.split(","):
+        with SERVERS[kind]() as server:
+            team = f"bench{uuid.uuid4().hex[:6]}"
+            processes = serve(server, team)
+            spade = {"runtime": "spade", "xmpp": server.address, "password": server.password}
+            try:
+                rows(f"SPADE on {kind}, agents here", spade, args.repeats)
+                remote = {**spade, "remote_agents": True, "team": team}
+                rows(f"SPADE on {kind}, agents in 2 processes", remote, args.repeats)
+            finally:
+                for process in processes:
+                    process.kill()
+                    process.wait()
 
 
 if __name__ == "__main__":

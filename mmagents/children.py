@@ -35,7 +35,12 @@ from typing import IO, Any
 #: How often a guarded child checks that its parent is still there [s].
 ORPHAN_POLL_S = 0.2
 #: How long a child has to stop after SIGTERM before SIGKILL [s].
-STOP_TIMEOUT_S = 5.0
+STOP_TIMEOUT_S = 8.0
+#: How long a guarded program has to stop after SIGTERM before SIGKILL [s]: well within
+#: STOP_TIMEOUT_S, so that its guardian is never killed before it.
+PROGRAM_STOP_S = 2.0
+#: Linux's prctl option that sends a child a signal when the thread that made it ends.
+PR_SET_PDEATHSIG = 1
 #: The signals that stop a command (and, in a child, remove its folder first).
 STOPPING = (signal.SIGTERM, signal.SIGHUP)
 
@@ -166,16 +171,24 @@ def guarded(folder: str | Path, *command: str) -> list[str]:
     return [sys.executable, "-P", "-m", "mmagents.children", str(folder), *command]
 
 
+def _die_with_parent() -> None:
+    """In the program, before exec: SIGKILL when the guardian dies, even by SIGKILL."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
 def _main(argv: Sequence[str]) -> int:
     """Run a program under :func:`guard` (see :func:`guarded`); its exit code."""
     folder, command = Path(argv[0]), list(argv[1:])
-    program = subprocess.Popen(command, stdin=subprocess.DEVNULL)
+    program = subprocess.Popen(command, stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
 
     def stop() -> None:
         if program.poll() is None:
             program.terminate()
             try:
-                program.wait(timeout=STOP_TIMEOUT_S)
+                program.wait(timeout=PROGRAM_STOP_S)
             except subprocess.TimeoutExpired:
                 program.kill()
 

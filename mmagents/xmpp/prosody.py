@@ -76,7 +76,7 @@ authentication = "internal_hashed"
 storage = "internal"
 -- Stanzas leave at once: with Nagle's algorithm on, a burst of small TLS records waits for
 -- the peer's delayed ACK (measured: 66 ms a round of Task 3 with it, 25 ms without).
-network_settings = {{ nagle = false }}
+network_settings = {{ nagle = false; shutdown_deadline = 1 }}
 mmagents_platform_password = {_lua(password)}
 VirtualHost {_lua(host)}
     ssl = {{ key = {_lua(str(certs / "server.key"))}, certificate = {certificate} }}
