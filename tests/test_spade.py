@@ -311,3 +311,25 @@ def test_passwords_stay_out_of_the_log(server: EmbeddedServer, caplog) -> None:
     text = "\n".join(record.getMessage() for record in caplog.records)
     assert "logged@127.0.0.1" in text  # the log was captured...
     assert server.password not in text  # ...without the password
+
+
+def test_eight_solves_at_once_against_one_served_team(robuter: Robot, server, teams) -> None:
+    """One conversation each: every Solution equals its in-process twin, none crosses."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    jobs = [(task, policy) for task in PAPER_TASKS[:4] for policy in sorted(POLICIES)]
+    assert len(jobs) == 8
+
+    def remote(job):
+        task, policy = job
+        own = Robot.load("robuter_ulm")  # a Robot's DKM buffer is its own: one a thread
+        args = (own, task.target, task.configuration, task.base)
+        options = _on(server, remote_agents=True, team=teams["team"])
+        return solve(*args, footsteps=POLICIES[policy], round_timeout=30, **options)
+
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        solutions = list(pool.map(remote, jobs))
+    for (task, policy), solution in zip(jobs, solutions, strict=True):
+        args = (robuter, task.target, task.configuration, task.base)
+        _same(solve(*args, footsteps=POLICIES[policy]), solution)
+        assert not solution.failed and not solution.dropped
