@@ -1,0 +1,105 @@
+"""Many solves in a row over one XMPP server: memory of every process, and nothing left.
+
+One server (embedded or Prosody), RobuTER/ULM's team served by two other processes, then
+N solves of the paper's tasks in turn (exact footsteps) from this process. The resident
+memory (RSS, from /proc) of this process, the server and the two agents' processes after
+the first solves and at the end, and their growth; then, once everything is stopped, the
+folders, listening ports and processes left behind (there should be none).
+
+    python benchmarks/bench_spade_soak.py [--n 1000] [--server embedded]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+from pathlib import Path
+
+from mmagents import PAPER_TASKS, Robot, solve
+from mmagents.xmpp.prosody import ProsodyServer
+from mmagents.xmpp.server import PASSWORD_VARIABLE, EmbeddedServer
+
+AGENTS = (
+    ["ulm_joint1", "ulm_joint2", "ulm_joint3", "base"],
+    ["ulm_joint4", "ulm_joint5", "ulm_joint6"],
+)
+
+
+def rss_mb(pid: int) -> float:
+    """A process's resident memory [MB], with its children's (the server's program)."""
+    total = 0.0
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            total += int(line.split()[1]) / 1024
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        for child in (task / "children").read_text().split():
+            total += rss_mb(int(child))
+    return total
+
+
+def ours() -> set[str]:
+    """Our run folders in the temporary folder."""
+    return {p.name for p in Path(tempfile.gettempdir()).glob("mmagents-*")} | {
+        p.name for p in Path(tempfile.gettempdir()).glob("pyjabber_*")
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=1000)
+    parser.add_argument("--server", choices=("embedded", "prosody"), default="embedded")
+    args = parser.parse_args()
+    before = ours()
+    robot = Robot.load("robuter_ulm")
+    kind = EmbeddedServer if args.server == "embedded" else ProsodyServer
+    with kind() as server:
+        team = f"soak{uuid.uuid4().hex[:6]}"
+        env = {**os.environ, PASSWORD_VARIABLE: server.password}
+        served = []
+        for names in AGENTS:
+            command = [sys.executable, "-m", "mmagents", "agents", "serve"]
+            command += ["--xmpp", server.address, "--team", team]
+            command += [a for n in names for a in ("--agent", n)]
+            process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env)
+            assert process.stdout is not None and process.stdout.readline().startswith("serving")
+            served.append(process)
+        pids = {"solver": os.getpid(), "server": server.process.pid}
+        pids |= {f"agents {i + 1}": p.pid for i, p in enumerate(served)}
+        options = {"runtime": "spade", "xmpp": server.address, "password": server.password}
+        options |= {"remote_agents": True, "team": team}
+        first: dict[str, float] = {}
+        started, failures = time.perf_counter(), 0
+        for i in range(args.n):
+            task = PAPER_TASKS[i % len(PAPER_TASKS)]
+            solution = solve(
+                robot, task.target, task.configuration, task.base, footsteps="exact", **options
+            )
+            failures += bool(solution.failed or solution.dropped)
+            if i + 1 == min(50, args.n):
+                first = {name: rss_mb(pid) for name, pid in pids.items()}
+            if (i + 1) % 100 == 0:
+                print(f"  {i + 1} solves, {time.perf_counter() - started:.0f} s", flush=True)
+        last = {name: rss_mb(pid) for name, pid in pids.items()}
+        for process in served:
+            process.terminate()
+            process.wait(timeout=30)
+    print(
+        f"{args.n} solves on {args.server} in {time.perf_counter() - started:.0f} s; "
+        f"{failures} with a failed agent or a dropped message"
+    )
+    print(f"  {'process':<10} {'RSS after 50 [MB]':>18} {'at the end [MB]':>16} {'growth':>8}")
+    for name in pids:
+        grown = last[name] - first[name]
+        print(f"  {name:<10} {first[name]:>18.1f} {last[name]:>16.1f} {grown:>8.1f}")
+    left = ours() - before
+    alive = [p for p in pids.values() if p != os.getpid() and Path(f"/proc/{p}").exists()]
+    print(f"left behind: folders {sorted(left) or 'none'}, processes {alive or 'none'}")
+
+
+if __name__ == "__main__":
+    main()
