@@ -39,7 +39,7 @@ def server(
         str,
         typer.Option(
             "--server",
-            help="'embedded' (SPADE's pyjabber, accounts in memory) or 'prosody' (Debian's "
+            help="'embedded' (SPADE's pyjabber) or 'prosody' (Debian's "
             "Prosody, configured for this run: apt-get install prosody).",
         ),
     ] = "embedded",

@@ -8,7 +8,8 @@ through the one address asked for (127.0.0.1 by default): pyjabber also listens 
 host's LAN address, which is turned off here, and serves file uploads over HTTP (port 9090,
 every interface), which is not started; its certificates go to ``DIR``, not into its
 installed package, signed by a certificate authority made for this run (pyjabber would sign
-with the one it ships, whose private key is public). The database is in memory.
+with the one it ships, whose private key is public). The accounts are in a database file in
+the run folder.
 Registration is closed to strangers: an account is created (in-band, XEP-0077) only with
 the platform's password, ``$MMAGENTS_XMPP_PASSWORD``; any other is refused (not-allowed).
 Everything of the run lives in ``DIR`` (its certificates, and pyjabber's temporary folders,
@@ -26,6 +27,7 @@ import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 from mmagents.children import guard
 from mmagents.xmpp.server import PASSWORD_VARIABLE
@@ -90,10 +92,16 @@ def main() -> None:
         host=args.host,
         client_port=args.port,
         server_port=args.server_port,
-        database_in_memory=True,
+        # Accounts in a file of the run folder, not in memory: pyjabber's in-memory SQLite
+        # lives in one pooled connection, and a client that logs out while its query runs
+        # gets that connection invalidated, its replacement an empty database ("no such
+        # table: credentials"), and every later login refused (seen after a few logins).
+        database_path=str(folder / "accounts.db"),
+        database_in_memory=False,
         cert_path=str(certs),
     )
     _close_registration(password)
+    _keep_the_stream_header()
     server = pyjabber.server.Server(parameters)
     server._public_ip = None  # it would also listen on the LAN address: --host alone
     server._http_server = None  # and serve file uploads over HTTP on every interface
@@ -130,6 +138,31 @@ def _close_registration(password: str) -> None:
         await register(self, element)
 
     SASL.handle_iq = handle_iq
+
+
+def _keep_the_stream_header() -> None:
+    """The parser is reset before the TLS upgrade, not after it.
+
+    pyjabber resets its parser once ``start_tls`` returns; a client that sends its new
+    stream header right after the handshake has it parsed first, then forgotten, and waits
+    for an answer that never comes (seen as a login lost every few: ``Done TLS`` logged after
+    the header's arrival). Resetting before the upgrade leaves the header's parse intact.
+    """
+    from pyjabber.stream.negotiators.StreamNegotiator import StreamNegotiator
+
+    upgrade = StreamNegotiator._handle_tls
+
+    async def handle_tls(self: StreamNegotiator, element: Any) -> Any:
+        parser = self._parser
+        parser.reset_stack()
+        reset = parser.reset_stack
+        parser.reset_stack = lambda: None
+        try:
+            return await upgrade(self, element)
+        finally:
+            parser.reset_stack = reset
+
+    StreamNegotiator._handle_tls = handle_tls
 
 
 def _not_allowed(stanza_id: str) -> bytes:
