@@ -47,6 +47,9 @@ ATTEMPT_TIMEOUT_S = 3.0
 CONNECT_ATTEMPTS = 8
 #: How long starting an agent may take in all [s].
 CONNECT_TIMEOUT_S = ATTEMPT_TIMEOUT_S * CONNECT_ATTEMPTS + 10.0
+#: How long an agent's mailroom waits for a message before it looks again [s]: a logged-out
+#: agent's mailroom task ends within this (with 3600 s it waited an hour).
+MAILROOM_WAIT_S = 1.0
 #: Conversations an agent host remembers (a served team may serve several solves at once).
 CONVERSATIONS_KEPT = 16
 
@@ -122,7 +125,7 @@ async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[
 
     class Mailroom(CyclicBehaviour):
         async def run(self) -> None:
-            message = await self.receive(timeout=3600)
+            message = await self.receive(timeout=MAILROOM_WAIT_S)
             if message is not None:
                 on_message(message)
 
@@ -137,6 +140,13 @@ async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[
             while True:
                 message = await self.outbox.get()
                 await self.mailroom.send(message)
+
+        async def stop(self) -> None:
+            """Log out; the sender task goes too (it waited on the outbox forever)."""
+            sender = getattr(self, "sender", None)
+            if sender is not None:
+                sender.cancel()
+            await super().stop()
 
         def post(self, to: str, meta: dict[str, str], body: str) -> None:
             self.post_all([(to, meta, body)])

@@ -4,8 +4,8 @@
         server.address, server.password   # "127.0.0.1:PORT", a random password
 
 The server runs in a process of its own (``python -P -m mmagents.xmpp._server``), listening
-on 127.0.0.1 only (or the one address asked for), with its accounts in a database file of its run folder and
-certificates made for the run in its run folder; the accounts' password is random per run
+on 127.0.0.1 only (or the one address asked for), its accounts in a file of its run folder,
+and certificates made for the run there; the accounts' password is random per run
 unless given, and only it can create an account. The process and its folder go when the
 server stops, and with the command that started it, however that ends
 (:mod:`mmagents.children`). :func:`parse_address` and :func:`check_reachable` serve servers
