@@ -313,22 +313,37 @@ def test_passwords_stay_out_of_the_log(server: EmbeddedServer, caplog) -> None:
     assert server.password not in text  # ...without the password
 
 
-def test_eight_solves_at_once_against_one_served_team(robuter: Robot, server, teams) -> None:
-    """One conversation each: every Solution equals its in-process twin, none crosses."""
+def test_eight_solves_at_once_against_one_served_team(robuter: Robot) -> None:
+    """One conversation each: every Solution equals its in-process twin, none crosses.
+
+    On a server of its own (the module's has served many sessions by now), the team served
+    by two other processes.
+    """
     from concurrent.futures import ThreadPoolExecutor
 
     jobs = [(task, policy) for task in PAPER_TASKS[:4] for policy in sorted(POLICIES)]
     assert len(jobs) == 8
+    with EmbeddedServer() as own:
+        team = f"team{uuid.uuid4().hex[:8]}"
+        served = [
+            _serve(own, ["ulm_joint1", "ulm_joint2", "ulm_joint3", "base"], team),
+            _serve(own, ["ulm_joint4", "ulm_joint5", "ulm_joint6"], team),
+        ]
 
-    def remote(job):
-        task, policy = job
-        own = Robot.load("robuter_ulm")  # a Robot's DKM buffer is its own: one a thread
-        args = (own, task.target, task.configuration, task.base)
-        options = _on(server, remote_agents=True, team=teams["team"])
-        return solve(*args, footsteps=POLICIES[policy], round_timeout=30, **options)
+        def remote(job):
+            task, policy = job
+            mine = Robot.load("robuter_ulm")  # a Robot's DKM buffer is its own: one a thread
+            args = (mine, task.target, task.configuration, task.base)
+            options = _on(own, remote_agents=True, team=team)
+            return solve(*args, footsteps=POLICIES[policy], round_timeout=30, **options)
 
-    with ThreadPoolExecutor(max_workers=8) as pool:
-        solutions = list(pool.map(remote, jobs))
+        try:
+            with ThreadPoolExecutor(max_workers=8) as pool:
+                solutions = list(pool.map(remote, jobs))
+        finally:
+            for process in served:
+                process.kill()
+                process.wait()
     for (task, policy), solution in zip(jobs, solutions, strict=True):
         args = (robuter, task.target, task.configuration, task.base)
         _same(solve(*args, footsteps=POLICIES[policy]), solution)

@@ -45,8 +45,10 @@ if TYPE_CHECKING:
 #: a new attempt gets through.
 ATTEMPT_TIMEOUT_S = 3.0
 CONNECT_ATTEMPTS = 8
+#: The pause before a new attempt, times the attempts so far [s].
+RETRY_PAUSE_S = 0.2
 #: How long starting an agent may take in all [s].
-CONNECT_TIMEOUT_S = ATTEMPT_TIMEOUT_S * CONNECT_ATTEMPTS + 10.0
+CONNECT_TIMEOUT_S = ATTEMPT_TIMEOUT_S * CONNECT_ATTEMPTS + RETRY_PAUSE_S * 28 + 10.0
 #: How long an agent's mailroom waits for a message before it looks again [s]: a logged-out
 #: agent's mailroom task ends within this (with 3600 s it waited an hour).
 MAILROOM_WAIT_S = 1.0
@@ -168,7 +170,9 @@ async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[
                 self.client.send_raw("".join(away))
 
     why = ""
-    for _ in range(CONNECT_ATTEMPTS):
+    for attempt in range(CONNECT_ATTEMPTS):
+        if attempt:  # a server busy with many logins at once: the next try a little later
+            await asyncio.sleep(RETRY_PAUSE_S * attempt)
         peer = Peer(jid, password, port=port)
         try:
             await asyncio.wait_for(peer.start(auto_register=True), ATTEMPT_TIMEOUT_S)
