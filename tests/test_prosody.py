@@ -127,6 +127,8 @@ def test_the_teams_accounts_were_made_up_front(platform: Platform) -> None:
     jid = runtime.agent_jid(platform.team, "ulm_joint1", "127.0.0.1")
     script = (
         "import sys, asyncio\n"
+        "from mmagents.xmpp import load_spade\n"
+        "load_spade()  # as mmagents imports SPADE: no folder left\n"
         "from spade.agent import Agent\n"
         "a = Agent(sys.argv[1], sys.argv[2], port=int(sys.argv[3]))\n"
         "asyncio.run(a.start(auto_register=False)); print('logged in')\n"
