@@ -16,18 +16,14 @@ started it however that ends. :class:`ProsodyServer` has :class:`EmbeddedServer`
 from __future__ import annotations
 
 import datetime
-import secrets
 import shutil
-import socket
 import subprocess
-import tempfile
-import time
 from collections.abc import Iterable
 from pathlib import Path
 
 from mmagents.children import Child, guarded
 from mmagents.errors import PlatformUnreachable
-from mmagents.xmpp.server import START_TIMEOUT_S, free_port
+from mmagents.xmpp.server import RunServer, free_port
 
 #: The Prosody program (Debian's package).
 PROSODY = "prosody"
@@ -121,7 +117,7 @@ def _certificate(folder: Path, host: str) -> None:
     (folder / "server.crt").write_bytes(certificate.public_bytes(serialization.Encoding.PEM))
 
 
-class ProsodyServer:
+class ProsodyServer(RunServer):
     """Prosody for the life of the ``with`` block (or until :meth:`stop`).
 
     Args:
@@ -135,6 +131,8 @@ class ProsodyServer:
         PlatformUnreachable: Prosody is not installed, or did not start.
     """
 
+    label = "Prosody"
+
     def __init__(
         self,
         port: int | None = None,
@@ -142,31 +140,23 @@ class ProsodyServer:
         password: str | None = None,
         accounts: Iterable[str] = (),
     ) -> None:
-        self.port = port or free_port()
-        self.host = host
-        self.address = f"{host}:{self.port}"
-        self.password = password or secrets.token_urlsafe(24)
+        port = port or free_port()
         program = shutil.which(PROSODY)
         if program is None:
             raise PlatformUnreachable(
-                self.address, "Prosody is not installed (apt-get install prosody)"
+                f"{host}:{port}", "Prosody is not installed (apt-get install prosody)"
             )
+        super().__init__(port, host, password)
         self._accounts = list(accounts)
-        self._stderr = tempfile.TemporaryFile()
-        self._child = Child(
-            guarded("{folder}", program, "--config", "{folder}/prosody.cfg.lua", "-F"),
-            prefix="mmagents-prosody-",
-            stdout=self._stderr,
-            stderr=self._stderr,
-            prepare=self._prepare,
+        self._start(
+            Child(
+                guarded("{folder}", program, "--config", "{folder}/prosody.cfg.lua", "-F"),
+                prefix="mmagents-prosody-",
+                stdout=self._stderr,
+                stderr=self._stderr,
+                prepare=self._prepare,
+            )
         )
-        self.process = self._child.process
-        self.folder = self._child.folder
-        try:
-            self._wait()
-        except BaseException:
-            self.stop()
-            raise
 
     def _prepare(self, folder: Path) -> None:
         (folder / "data").mkdir()
@@ -185,36 +175,6 @@ class ProsodyServer:
                 check=True,
                 timeout=60,
             )
-
-    def _wait(self) -> None:
-        deadline = time.monotonic() + START_TIMEOUT_S
-        while time.monotonic() < deadline:
-            if self.process.poll() is not None:
-                self._stderr.seek(0)
-                last = self._stderr.read().decode(errors="replace").strip().splitlines()
-                why = last[-1] if last else f"exit code {self.process.returncode}"
-                raise PlatformUnreachable(self.address, f"Prosody stopped: {why}")
-            try:
-                socket.create_connection((self.host, self.port), timeout=0.2).close()
-                return
-            except OSError:
-                time.sleep(0.05)
-        raise PlatformUnreachable(self.address, f"not listening after {START_TIMEOUT_S:g} s")
-
-    def wait(self) -> int:
-        """Wait for the server to stop on its own; its exit code."""
-        return self.process.wait()
-
-    def stop(self) -> None:
-        """Stop Prosody and remove its run folder."""
-        self._child.stop()
-        self._stderr.close()
-
-    def __enter__(self) -> ProsodyServer:
-        return self
-
-    def __exit__(self, *_exc: object) -> None:
-        self.stop()
 
 
 __all__ = ["GATE_MODULE", "ProsodyServer", "configuration"]

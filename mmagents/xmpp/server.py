@@ -19,6 +19,7 @@ import socket
 import sys
 import tempfile
 import time
+from typing import Self
 
 from mmagents.children import Child
 from mmagents.errors import PlatformUnreachable
@@ -61,8 +62,11 @@ def free_port() -> int:
         return int(probe.getsockname()[1])
 
 
-class EmbeddedServer:
-    """pyjabber for the life of the ``with`` block (or until :meth:`stop`).
+class RunServer:
+    """An XMPP server process of one run, stopped with its run folder; a ``with`` block.
+
+    Subclasses start their :class:`~mmagents.children.Child` with :meth:`_start`, which
+    waits until it listens.
 
     Args:
         port: its client port; default a free one.
@@ -71,25 +75,23 @@ class EmbeddedServer:
             default a random one.
     """
 
+    #: How the server is named when it stops before it listens.
+    label = "the server"
+
     def __init__(
         self, port: int | None = None, host: str = "127.0.0.1", password: str | None = None
     ) -> None:
         self.port = port or free_port()
-        self.server_port = free_port()
         self.host = host
         self.address = f"{host}:{self.port}"
         self.password = password or secrets.token_urlsafe(24)
         self._stderr = tempfile.TemporaryFile()
-        command = [sys.executable, "-P", "-m", SERVER_MODULE, "--port", str(self.port)]
-        command += ["--server-port", str(self.server_port), "--host", host]
-        self._child = Child(
-            [*command, "--folder", "{folder}"],
-            prefix="mmagents-xmpp-",
-            env={PASSWORD_VARIABLE: self.password},
-            stderr=self._stderr,
-        )
-        self.process = self._child.process
-        self.folder = self._child.folder
+
+    def _start(self, child: Child) -> None:
+        """Keep ``child`` and wait until it listens; stop it if it does not."""
+        self._child = child
+        self.process = child.process
+        self.folder = child.folder
         try:
             self._wait()
         except BaseException:
@@ -103,7 +105,7 @@ class EmbeddedServer:
                 self._stderr.seek(0)
                 last = self._stderr.read().decode(errors="replace").strip().splitlines()
                 why = last[-1] if last else f"exit code {self.process.returncode}"
-                raise PlatformUnreachable(self.address, f"the embedded server stopped: {why}")
+                raise PlatformUnreachable(self.address, f"{self.label} stopped: {why}")
             try:
                 socket.create_connection((self.host, self.port), timeout=0.2).close()
                 return
@@ -120,8 +122,37 @@ class EmbeddedServer:
         self._child.stop()
         self._stderr.close()
 
-    def __enter__(self) -> EmbeddedServer:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *_exc: object) -> None:
         self.stop()
+
+
+class EmbeddedServer(RunServer):
+    """pyjabber for the life of the ``with`` block (or until :meth:`stop`).
+
+    Args:
+        port: its client port; default a free one.
+        host: the one address it listens on.
+        password: the platform's password (the only one that can create an account);
+            default a random one.
+    """
+
+    label = "the embedded server"
+
+    def __init__(
+        self, port: int | None = None, host: str = "127.0.0.1", password: str | None = None
+    ) -> None:
+        super().__init__(port, host, password)
+        self.server_port = free_port()
+        command = [sys.executable, "-P", "-m", SERVER_MODULE, "--port", str(self.port)]
+        command += ["--server-port", str(self.server_port), "--host", host]
+        self._start(
+            Child(
+                [*command, "--folder", "{folder}"],
+                prefix="mmagents-xmpp-",
+                env={PASSWORD_VARIABLE: self.password},
+                stderr=self._stderr,
+            )
+        )
