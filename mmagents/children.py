@@ -110,14 +110,7 @@ class Child:
 
     def stop(self) -> None:
         """SIGTERM, SIGKILL after :data:`STOP_TIMEOUT_S`; then the run folder is removed."""
-        process = self.process
-        if process.poll() is None:
-            process.terminate()
-            try:
-                process.wait(timeout=STOP_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        terminate(self.process, STOP_TIMEOUT_S)
         shutil.rmtree(self.folder, ignore_errors=True)
         _RUNNING.discard(self)
 
@@ -126,6 +119,17 @@ class Child:
 
     def __exit__(self, *_exc: object) -> None:
         self.stop()
+
+
+def terminate(process: subprocess.Popen[Any], timeout: float) -> None:
+    """SIGTERM to a running ``process``, SIGKILL if it has not ended within ``timeout`` [s]."""
+    if process.poll() is None:
+        process.terminate()
+        try:
+            process.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
 
 
 @atexit.register
@@ -184,15 +188,7 @@ def _main(argv: Sequence[str]) -> int:
     folder, command = Path(argv[0]), list(argv[1:])
     program = subprocess.Popen(command, stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
 
-    def stop() -> None:
-        if program.poll() is None:
-            program.terminate()
-            try:
-                program.wait(timeout=PROGRAM_STOP_S)
-            except subprocess.TimeoutExpired:
-                program.kill()
-
-    guard(folder, stop)
+    guard(folder, lambda: terminate(program, PROGRAM_STOP_S))
     code = program.wait()
     shutil.rmtree(folder, ignore_errors=True)
     return code
