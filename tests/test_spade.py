@@ -27,6 +27,7 @@ need_spade()
 from mmagents import PAPER_TASKS, Footsteps, Robot, Solution, paper_task, solve  # noqa: E402
 from mmagents.agents.faults import Fault  # noqa: E402
 from mmagents.runtimes.messages import BusRuntime  # noqa: E402
+from mmagents.xmpp import peer as peers  # noqa: E402
 from mmagents.xmpp import runtime  # noqa: E402
 from mmagents.xmpp.server import EmbeddedServer  # noqa: E402
 from tests.conftest import run_cli  # noqa: E402
@@ -166,31 +167,31 @@ def test_an_agents_process_killed_or_stopped_mid_solve(robuter: Robot, server, t
 
 ROGUE = """
 import os, sys, time
-from mmagents.xmpp import runtime
+from mmagents.xmpp import peer as peers
 port, jid, to, conversation = sys.argv[1:]
 password = os.environ["ROGUE_PASSWORD"]
-peer = runtime._run(runtime._start_peer(jid, password, int(port), lambda m: None))
+peer = peers.run(peers.start_peer(jid, password, int(port), lambda m: None))
 meta = {"performative": "propose", "step": "", "ontology": "mmagents-contract-net-1",
         "language": "json", "conversation-id": conversation, "round": "6"}
 body = '{"agent": "base", "move": "MoveForward", "f_obj_m": 0.0, "state": null}'
-runtime._loop().call_soon_threadsafe(peer.post, to, meta, body)
+peers.loop().call_soon_threadsafe(peer.post, to, meta, body)
 time.sleep(0.5)
-runtime._run(peer.stop())
+peers.run(peer.stop())
 """
 
 
 STRANGER = """
 import sys
 from mmagents.errors import PlatformUnreachable
-from mmagents.xmpp import runtime
+from mmagents.xmpp import peer as peers
 port, jid, password = sys.argv[1:]
 try:
-    peer = runtime._run(runtime._start_peer(jid, password, int(port), lambda m: None))
+    peer = peers.run(peers.start_peer(jid, password, int(port), lambda m: None))
 except PlatformUnreachable as refused:
     print("refused:", refused)
 else:
     print("registered")
-    runtime._run(peer.stop())
+    peers.run(peer.stop())
 """
 
 
@@ -304,10 +305,10 @@ def test_the_embedded_server_listens_on_127_0_0_1_only_with_a_fresh_password() -
 
 def test_passwords_stay_out_of_the_log(server: EmbeddedServer, caplog) -> None:
     caplog.set_level("DEBUG")
-    peer = runtime._run(
-        runtime._start_peer("logged@127.0.0.1", server.password, server.port, lambda m: None)
+    peer = peers.run(
+        peers.start_peer("logged@127.0.0.1", server.password, server.port, lambda m: None)
     )
-    runtime._run(peer.stop())
+    peers.run(peer.stop())
     text = "\n".join(record.getMessage() for record in caplog.records)
     assert "logged@127.0.0.1" in text  # the log was captured...
     assert server.password not in text  # ...without the password
@@ -348,3 +349,47 @@ def test_eight_solves_at_once_against_one_served_team(robuter: Robot) -> None:
         args = (robuter, task.target, task.configuration, task.base)
         _same(solve(*args, footsteps=POLICIES[policy]), solution)
         assert not solution.failed and not solution.dropped
+
+
+def test_a_logged_out_peer_leaves_nothing_behind(server: EmbeddedServer) -> None:
+    """SPADE keeps a stopped agent in its container, slixmpp its client in a ping timer and
+    a filter task: after stop(), nothing of the peer is left (it was ~1.8 MB a solve)."""
+    import asyncio
+    import gc
+    import weakref
+
+    peer = peers.run(peers.start_peer("gone@127.0.0.1", server.password, server.port, print))
+    client = peer.client
+    left, gone = weakref.ref(peer), weakref.ref(client)
+    peers.run(peer.stop())
+
+    async def tasks(of: object) -> list[asyncio.Task]:
+        return [t for t in asyncio.all_tasks() if not t.done() and peers._serves(t, of)]
+
+    assert peers.run(tasks(client)) == []
+    del peer, client
+    gc.collect()
+    assert left() is None and gone() is None
+
+
+def test_a_processs_solves_share_one_supervisor_session(
+    robuter: Robot, server: EmbeddedServer, teams, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One login for many solves: the same supervisor account and session for each (a
+    session a solve left an account and the served agents' records of it behind, and
+    pyjabber sent the answers to a JID's second session to its first)."""
+    sessions: list[object] = []
+    original = runtime.XmppBus.__init__
+
+    def capture(self: runtime.XmppBus, *a: object, **k: object) -> None:
+        original(self, *a, **k)  # type: ignore[arg-type]
+        sessions.append(self._peer)
+
+    monkeypatch.setattr(runtime.XmppBus, "__init__", capture)
+    for task in PAPER_TASKS[:3]:
+        args = (robuter, task.target, task.configuration, task.base)
+        remote = solve(
+            *args, footsteps="exact", **_on(server, remote_agents=True, team=teams["team"])
+        )
+        _same(solve(*args, footsteps="exact"), remote)
+    assert len(sessions) == 3 and len({id(s) for s in sessions}) == 1

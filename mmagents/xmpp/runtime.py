@@ -1,7 +1,6 @@
 """The agents on SPADE: a bus over XMPP for the supervisor, hosts serving Control agents.
 
-SPADE agents are asyncio coroutines; the supervisor's round loop is not. One event loop per
-process, on a thread of its own (:func:`_loop`), runs every SPADE agent of the process: the
+The SPADE agents of a process run on its one event loop (:mod:`mmagents.xmpp.peer`): the
 supervisor's :class:`XmppBus` posts to it and gets its messages back through the
 supervisor's mailbox, so the same :class:`~mmagents.agents.supervisor.Supervisor` runs over
 XMPP unchanged (with a round timeout, as on a threaded bus). An :class:`AgentHost` serves
@@ -11,81 +10,52 @@ each message, and sends its answers. Agents of one process reach each other thro
 container, not the server.
 
 Agents are named on the platform ``TEAM.AGENT@HOST`` (the team is the robot's name unless
-given), the supervisor ``supervisor.CONVERSATION@HOST``.
+given), the supervisor ``supervisor.PROCESS.N@HOST``: one account for every solve of a
+process (per server), each solve told apart by its conversation id.
 """
 
 from __future__ import annotations
 
-import asyncio
+import atexit
 import itertools
-import logging
 import re
 import threading
 import uuid
 from collections import OrderedDict
 from collections.abc import Callable, Collection
-from typing import TYPE_CHECKING, Any
-from xml.sax.saxutils import escape, quoteattr
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from mmagents.agents.bus import Handler, Recorder
 from mmagents.agents.protocol import CallForProposal, Message, Performative
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import TeamPlan, spawn
 from mmagents.paper import PAPER_FOOTSTEPS
-from mmagents.xmpp import codec, load_spade
-from mmagents.xmpp.server import PlatformUnreachable, parse_address
+from mmagents.xmpp import codec
+from mmagents.xmpp.server import parse_address
 
 if TYPE_CHECKING:
     from mmagents.agents.control import ControlAgent
     from mmagents.robot.robot import Robot
 
-#: How long one attempt to connect and log in may take [s], and how many are made. A login
-#: takes about 0.1 s; now and then pyjabber loses the stream header a client sends right
-#: after its TLS handshake (its parser is reset after the data arrived) and never answers:
-#: a new attempt gets through.
-ATTEMPT_TIMEOUT_S = 3.0
-CONNECT_ATTEMPTS = 8
-#: The pause before a new attempt, times the attempts so far [s].
-RETRY_PAUSE_S = 0.2
-#: How long starting an agent may take in all [s].
-CONNECT_TIMEOUT_S = ATTEMPT_TIMEOUT_S * CONNECT_ATTEMPTS + RETRY_PAUSE_S * 28 + 10.0
-#: How long an agent's mailroom waits for a message before it looks again [s]: a logged-out
-#: agent's mailroom task ends within this (with 3600 s it waited an hour).
-MAILROOM_WAIT_S = 1.0
 #: Conversations an agent host remembers (a served team may serve several solves at once).
 CONVERSATIONS_KEPT = 16
+#: How often a process serving agents gives its free C heap back to the system [s].
+GIVE_BACK_EVERY_S = 10.0
+#: How long logging the supervisor out at exit may take [s].
+LOG_OUT_TIMEOUT_S = 5.0
 
 
-class _Redact(logging.Filter):
-    """Keeps passwords out of slixmpp's debug log (it logs every stanza, registration too)."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        text = record.getMessage()
-        if "<password>" in text or "<auth " in text:
-            record.msg, record.args = "(a stanza with credentials, not logged)", ()
-        return True
+#: This process's name on the platform: its supervisor is ``supervisor.PROCESS@HOST``.
+_PROCESS = uuid.uuid4().hex[:12]
+_DESKS = itertools.count()
 
 
-logging.getLogger("slixmpp.xmlstream.xmlstream").addFilter(_Redact())
+def _peers() -> ModuleType:
+    """:mod:`mmagents.xmpp.peer`, imported when first used (it imports SPADE)."""
+    from mmagents.xmpp import peer
 
-_LOOP: asyncio.AbstractEventLoop | None = None
-_LOOP_LOCK = threading.Lock()
-
-
-def _loop() -> asyncio.AbstractEventLoop:
-    """This process's event loop for SPADE agents, running on a daemon thread."""
-    global _LOOP
-    with _LOOP_LOCK:
-        if _LOOP is None:
-            loop = asyncio.new_event_loop()
-            threading.Thread(target=loop.run_forever, daemon=True, name="spade-loop").start()
-            _LOOP = loop
-        return _LOOP
-
-
-def _run(coroutine: Any, timeout: float = CONNECT_TIMEOUT_S) -> Any:
-    """Run ``coroutine`` on the SPADE loop from another thread; its result."""
-    return asyncio.run_coroutine_threadsafe(coroutine, _loop()).result(timeout)
+    return peer
 
 
 def jid_name(name: str) -> str:
@@ -93,100 +63,9 @@ def jid_name(name: str) -> str:
     return re.sub(r"[^a-z0-9_.-]", "-", name.lower())
 
 
-_STANZAS = itertools.count()
-
-
-def stanza(to: str, meta: dict[str, str], body: str) -> str:
-    """One message stanza as SPADE writes it: a chat message, its metadata in a data form.
-
-    Written out as text, for what SPADE's own building and serialising take (~0.17 ms a
-    message, measured): a round's messages to other processes leave in one TLS write.
-    """
-    fields = "".join(
-        f'<field var={quoteattr(key)} type="text-single"><value>{escape(value)}</value></field>'
-        for key, value in meta.items()
-    )
-    return (
-        f'<message to={quoteattr(to)} type="chat" id="mm{next(_STANZAS)}">'
-        f"<body>{escape(body)}</body>"
-        f'<x xmlns="jabber:x:data" type="form">{fields}<title>spade:x:metadata</title></x>'
-        "</message>"
-    )
-
-
 def agent_jid(team: str, agent: str, host: str) -> str:
     """The platform name of a team's agent."""
     return f"{jid_name(team)}.{jid_name(agent)}@{host}"
-
-
-async def _start_peer(jid: str, password: str, port: int, on_message: Callable[[Any], None]) -> Any:
-    """A SPADE agent that hands each message to ``on_message`` and sends what it is posted."""
-    load_spade()
-    from spade.agent import Agent
-    from spade.behaviour import CyclicBehaviour
-
-    class Mailroom(CyclicBehaviour):
-        async def run(self) -> None:
-            message = await self.receive(timeout=MAILROOM_WAIT_S)
-            if message is not None:
-                on_message(message)
-
-    class Peer(Agent):
-        async def setup(self) -> None:
-            self.mailroom = Mailroom()
-            self.outbox: asyncio.Queue[Any] = asyncio.Queue()
-            self.add_behaviour(self.mailroom)
-            self.sender = asyncio.ensure_future(self._send_all())
-
-        async def _send_all(self) -> None:  # one sender: messages leave in order
-            while True:
-                message = await self.outbox.get()
-                await self.mailroom.send(message)
-
-        async def stop(self) -> None:
-            """Log out; the sender task goes too (it waited on the outbox forever)."""
-            sender = getattr(self, "sender", None)
-            if sender is not None:
-                sender.cancel()
-            await super().stop()
-
-        def post(self, to: str, meta: dict[str, str], body: str) -> None:
-            self.post_all([(to, meta, body)])
-
-        def post_all(self, letters: list[tuple[str, dict[str, str], str]]) -> None:
-            """Send each (to, metadata, body): those to other processes in one write.
-
-            An agent of this process gets its letters through SPADE's container, in order.
-            """
-            from spade.message import Message as SpadeMessage
-
-            away = []
-            for to, meta, body in letters:
-                if self.container.has_agent(to):
-                    self.outbox.put_nowait(SpadeMessage(to=to, body=body, metadata=meta))
-                else:
-                    away.append(stanza(to, meta, body))
-            if away:
-                self.client.send_raw("".join(away))
-
-    why = ""
-    for attempt in range(CONNECT_ATTEMPTS):
-        if attempt:  # a server busy with many logins at once: the next try a little later
-            await asyncio.sleep(RETRY_PAUSE_S * attempt)
-        peer = Peer(jid, password, port=port)
-        try:
-            await asyncio.wait_for(peer.start(auto_register=True), ATTEMPT_TIMEOUT_S)
-            return peer
-        except TimeoutError:  # the lost stream header (see ATTEMPT_TIMEOUT_S)
-            why = f"no session within {ATTEMPT_TIMEOUT_S:g} s, {CONNECT_ATTEMPTS} times"
-        except Exception as exc:
-            why = str(exc) or type(exc).__name__
-            if "authenticate" in why:
-                why = "the server refused its password"
-        await peer.stop()
-        if "password" in why:
-            break
-    raise PlatformUnreachable(f"{jid.partition('@')[2]}:{port}", f"{jid}: {why}")
 
 
 class XmppBus(Recorder):
@@ -212,14 +91,13 @@ class XmppBus(Recorder):
         record: bool = False,
     ) -> None:
         super().__init__(record)
-        host, port = parse_address(address)
         self.conversation = conversation
         self._jids = dict(jids)
         self._names = {jid: name for name, jid in jids.items()}
         self._lock = threading.Lock()
         self._mailbox: Handler | None = None
-        jid = f"supervisor.{jid_name(conversation)}@{host}"
-        self._peer = _run(_start_peer(jid, password, port, self._arrived))
+        self._desk = _Desk.join(address, password, self)
+        self._peer = self._desk.peer
 
     def register(self, name: str, handler: Handler, mailbox: bool = False) -> None:
         """The supervisor's inbox: where the agents' answers go."""
@@ -240,7 +118,7 @@ class XmppBus(Recorder):
             else:
                 letters.append((jid, meta, body))
         if letters:  # one message to many receivers leaves at once
-            _loop().call_soon_threadsafe(self._peer.post_all, letters)
+            _peers().loop().call_soon_threadsafe(self._peer.post_all, letters)
 
     def deliver(self) -> None:
         """Nothing to do: messages travel as they are sent."""
@@ -249,15 +127,20 @@ class XmppBus(Recorder):
         """A new solve: a new conversation, nothing counted, recorded or dropped yet."""
         with self._lock:
             super().reset()
-            self.conversation = uuid.uuid4().hex[:16]
+            old, self.conversation = self.conversation, uuid.uuid4().hex[:16]
+        self._desk.moved(old, self)
 
     def close(self) -> None:
-        """Log the supervisor out."""
-        _run(self._peer.stop())
+        """Leave the supervisor's desk (it stays logged in for the process's next solves)."""
+        self._desk.leave(self)
 
-    def _arrived(self, received: Any) -> None:  # on the SPADE loop
+    def knows(self, jid: str) -> bool:
+        """Whether ``jid`` is one of this solve's agents."""
+        return jid in self._names
+
+    def arrived(self, received: Any, meta: dict[str, str]) -> None:  # on the SPADE loop
+        """Take an agent's message to this solve, or drop and record it."""
         sender = str(received.sender.bare)
-        meta = codec.read_metadata(received)
         name = self._names.get(sender)
         why = ""
         if name is None:
@@ -286,6 +169,84 @@ class XmppBus(Recorder):
             self._mailbox(message)
 
 
+class _Desk:
+    """The supervisor's account of this process on one server, shared by its solves.
+
+    Each solve's :class:`XmppBus` joins it and gets the messages of its conversation; a
+    message of no conversation here goes to the buses that called its sender (they drop and
+    record it). The first bus to join logs the account in; it stays logged in while the
+    process lives (or until :func:`log_out`): one account and one session a process however
+    many solves it runs, so neither the server nor the served agents keep a record of every
+    solve's supervisor, and a solve does not wait for a login (~0.1-0.7 s). A desk whose
+    connection was lost (the server stopped) is replaced at the next join.
+    """
+
+    _open: ClassVar[dict[tuple[str, str], _Desk]] = {}
+    _lock: ClassVar[threading.Lock] = threading.Lock()
+
+    def __init__(self, address: str, password: str) -> None:
+        host, port = parse_address(address)
+        self.buses: dict[str, XmppBus] = {}
+        jid = f"supervisor.{_PROCESS}.{next(_DESKS)}@{host}"
+        peers = _peers()
+        self.peer = peers.run(peers.start_peer(jid, password, port, self._arrived))
+
+    @classmethod
+    def join(cls, address: str, password: str, bus: XmppBus) -> _Desk:
+        """The desk for ``address``, logged in if new (or its connection lost), ``bus`` at it."""
+        with cls._lock:
+            desk = cls._open.get((address, password))
+            if desk is None or not desk.peer.client.is_connected():
+                if desk is not None:
+                    _peers().run(desk.peer.stop())
+                desk = cls._open[(address, password)] = cls(address, password)
+            desk.buses[bus.conversation] = bus
+            return desk
+
+    @classmethod
+    def log_out(cls) -> None:
+        """Log every desk of this process out."""
+        with cls._lock:
+            desks, cls._open = list(cls._open.values()), {}
+        for desk in desks:
+            try:
+                _peers().run(desk.peer.stop(), LOG_OUT_TIMEOUT_S)
+            except Exception:  # at exit, a server already gone: nothing to do
+                pass
+
+    def moved(self, old: str, bus: XmppBus) -> None:
+        """``bus`` took a new conversation."""
+        with self._lock:
+            if self.buses.get(old) is bus:
+                del self.buses[old]
+            self.buses[bus.conversation] = bus
+
+    def leave(self, bus: XmppBus) -> None:
+        """``bus`` is done: its conversations are no longer this desk's."""
+        with self._lock:
+            for conversation in [c for c, b in self.buses.items() if b is bus]:
+                del self.buses[conversation]
+
+    def _arrived(self, received: Any) -> None:  # on the SPADE loop
+        meta = codec.read_metadata(received)
+        bus = self.buses.get(meta.get("conversation-id", ""))
+        if bus is not None:
+            bus.arrived(received, meta)
+            return
+        sender = str(received.sender.bare)
+        for other in list(self.buses.values()):
+            if other.knows(sender):
+                other.arrived(received, meta)
+
+
+def log_out() -> None:
+    """Log this process's supervisor accounts out (done at exit, too)."""
+    _Desk.log_out()
+
+
+atexit.register(log_out)
+
+
 class AgentHost:
     """Serves one Control agent of ``robot`` on the platform, for any solve that calls it.
 
@@ -306,11 +267,12 @@ class AgentHost:
         self.jid = agent_jid(team or robot.name, agent, host)
         self._agents: OrderedDict[str, tuple[ControlAgent, _HostBus]] = OrderedDict()
         self._waiting: OrderedDict[str, list[Message]] = OrderedDict()
-        self._peer = _run(_start_peer(self.jid, password, port, self._arrived))
+        peers = _peers()
+        self._peer = peers.run(peers.start_peer(self.jid, password, port, self._arrived))
 
     def close(self) -> None:
         """Log the agent out."""
-        _run(self._peer.stop())
+        _peers().run(self._peer.stop())
 
     def _arrived(self, received: Any) -> None:  # on the SPADE loop
         meta = codec.read_metadata(received)
@@ -377,10 +339,12 @@ def serve(
     """
     names = agents or TeamPlan.of(robot).names
     hosts = [AgentHost(robot, name, address, password, team) for name in names]
+    forever = threading.Event()
     try:
         if ready is not None:
             ready([host.jid for host in hosts])
-        threading.Event().wait()
+        while not forever.wait(GIVE_BACK_EVERY_S):
+            _peers().give_back_memory()
     finally:
         for host in hosts:
             host.close()
