@@ -2,9 +2,10 @@
 
 One server (embedded or Prosody), RobuTER/ULM's team served by two other processes, then
 N solves of the paper's tasks in turn (exact footsteps) from this process. The resident
-memory (RSS, from /proc) of this process, the server and the two agents' processes after
-the first solves and at the end, and their growth; then, once everything is stopped, the
-folders, listening ports and processes left behind (there should be none).
+memory (RSS, from /proc) of this process, the server and the two agents' processes, ten
+times along the way, and their growth once warm (an agent host keeps its last 16
+conversations' agents, so its memory rises over the first solves); then, once everything
+is stopped, the folders, listening ports and processes left behind (there should be none).
 
     python benchmarks/bench_spade_soak.py [--n 1000] [--server embedded]
 """
@@ -30,14 +31,17 @@ AGENTS = (
 )
 
 
-def rss_mb(pid: int) -> float:
-    """A process's resident memory [MB], with its children's (the server's program)."""
+def rss_mb(pid: int, children: bool = True) -> float:
+    """A process's resident memory [MB], with its children's (the server's program) or not.
+
+    The solver's children are the server and the agents' processes, counted apart.
+    """
     total = 0.0
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
             total += int(line.split()[1]) / 1024
     for task in Path(f"/proc/{pid}/task").iterdir():
-        for child in (task / "children").read_text().split():
+        for child in (task / "children").read_text().split() if children else ():
             total += rss_mb(int(child))
     return total
 
@@ -72,7 +76,8 @@ def main() -> None:
         pids |= {f"agents {i + 1}": p.pid for i, p in enumerate(served)}
         options = {"runtime": "spade", "xmpp": server.address, "password": server.password}
         options |= {"remote_agents": True, "team": team}
-        first: dict[str, float] = {}
+        every = max(1, args.n // 10)
+        samples: dict[int, dict[str, float]] = {}
         started, failures = time.perf_counter(), 0
         for i in range(args.n):
             task = PAPER_TASKS[i % len(PAPER_TASKS)]
@@ -80,11 +85,9 @@ def main() -> None:
                 robot, task.target, task.configuration, task.base, footsteps="exact", **options
             )
             failures += bool(solution.failed or solution.dropped)
-            if i + 1 == min(50, args.n):
-                first = {name: rss_mb(pid) for name, pid in pids.items()}
-            if (i + 1) % 100 == 0:
+            if (i + 1) % every == 0 or i + 1 == args.n:
+                samples[i + 1] = {name: rss_mb(pid, name != "solver") for name, pid in pids.items()}
                 print(f"  {i + 1} solves, {time.perf_counter() - started:.0f} s", flush=True)
-        last = {name: rss_mb(pid) for name, pid in pids.items()}
         for process in served:
             process.terminate()
             process.wait(timeout=30)
@@ -92,10 +95,13 @@ def main() -> None:
         f"{args.n} solves on {args.server} in {time.perf_counter() - started:.0f} s; "
         f"{failures} with a failed agent or a dropped message"
     )
-    print(f"  {'process':<10} {'RSS after 50 [MB]':>18} {'at the end [MB]':>16} {'growth':>8}")
+    print("resident memory (RSS) [MB] after so many solves; growth from the second sample on")
+    print(f"  {'process':<10}" + "".join(f"{n:>8}" for n in samples) + f"{'growth':>9}")
+    counts = list(samples)
+    warm = counts[1] if len(counts) > 1 else counts[0]
     for name in pids:
-        grown = last[name] - first[name]
-        print(f"  {name:<10} {first[name]:>18.1f} {last[name]:>16.1f} {grown:>8.1f}")
+        row = "".join(f"{samples[n][name]:>8.1f}" for n in counts)
+        print(f"  {name:<10}{row}{samples[counts[-1]][name] - samples[warm][name]:>9.1f}")
     left = ours() - before
     alive = [p for p in pids.values() if p != os.getpid() and Path(f"/proc/{p}").exists()]
     print(f"left behind: folders {sorted(left) or 'none'}, processes {alive or 'none'}")
