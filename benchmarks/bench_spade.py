@@ -12,6 +12,9 @@ The SPADE runtimes run on each server in turn, the embedded one (pyjabber) and D
 Prosody (``--servers embedded`` skips it), each started once, not timed. For each: the
 solve's wall time, the setup (a solve of 0 iterations: the agents' and the supervisor's
 logins) and the cost per round, ``(solve - setup) / rounds``; medians of ``--repeats``.
+Then the CPU time each process (the solver, the server with its children, each agents'
+process) spends a round with the agents in two processes: their sum over the machine's
+cores is the least a round can take however the messages are sent.
 
     python benchmarks/bench_spade.py [--repeats 3] [--servers embedded,prosody]
 """
@@ -24,6 +27,7 @@ import statistics
 import subprocess
 import sys
 import uuid
+from pathlib import Path
 
 from mmagents import Footsteps, Robot, paper_task, solve
 from mmagents.xmpp.prosody import ProsodyServer
@@ -50,11 +54,31 @@ def serve(server: EmbeddedServer | ProsodyServer, team: str) -> list[subprocess.
     return processes
 
 
-def rows(label: str, options: dict[str, object], repeats: int) -> None:
-    """One line per footsteps for a runtime: rounds, solve, setup, per round."""
+def cpu_s(pid: int, children: bool = True) -> float:
+    """CPU time (user + system) of a process, and its children's, so far [s], from /proc."""
+    total = 0.0
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        fields = (task / "stat").read_text().rpartition(")")[2].split()
+        total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        for child in (task / "children").read_text().split() if children else ():
+            total += cpu_s(int(child))
+    return total
+
+
+def rows(
+    label: str, options: dict[str, object], repeats: int, cpu: dict[str, int] | None = None
+) -> dict[str, float]:
+    """One line per footsteps for a runtime: rounds, solve, setup, per round.
+
+    With ``cpu`` (processes by name), the CPU time each spent a round of the {1,5,1} solves
+    [ms], returned (the solver's without its children: the server and agents are counted
+    apart).
+    """
     robot, task = Robot.load("robuter_ulm"), paper_task(3)
+    spent: dict[str, float] = {}
     for name, footsteps in (("exact", Footsteps(policy="exact")), ("{1,5,1}", Footsteps(1, 5, 1))):
         solves, setups, rounds = [], [], 0
+        before = {key: cpu_s(pid, key != "solver") for key, pid in (cpu or {}).items()}
         for _ in range(repeats):
             args = (robot, task.target, task.configuration, task.base)
             solution = solve(*args, footsteps=footsteps, **options)  # type: ignore[arg-type]
@@ -62,6 +86,10 @@ def rows(label: str, options: dict[str, object], repeats: int) -> None:
             solves.append(solution.wall_time_s)
             setups.append(setup.wall_time_s)
             rounds = solution.rounds
+        spent = {
+            key: (cpu_s(pid, key != "solver") - before[key]) / (rounds * repeats) * 1e3
+            for key, pid in (cpu or {}).items()
+        }
         solve_s, setup_s = statistics.median(solves), statistics.median(setups)
         per_round = (solve_s - setup_s) / rounds * 1e3
         print(
@@ -69,6 +97,7 @@ def rows(label: str, options: dict[str, object], repeats: int) -> None:
             f"{setup_s:>10.3f} {per_round:>15.3f}",
             flush=True,
         )
+    return spent
 
 
 def main() -> None:
@@ -82,6 +111,7 @@ def main() -> None:
         f"{'setup [s]':>10} {'per round [ms]':>15}"
     )
     rows("in process", {}, args.repeats)
+    budgets = {}
     for kind in args.servers.split(","):
         with SERVERS[kind]() as server:
             team = f"bench{uuid.uuid4().hex[:6]}"
@@ -90,11 +120,22 @@ def main() -> None:
             try:
                 rows(f"SPADE on {kind}, agents here", spade, args.repeats)
                 remote = {**spade, "remote_agents": True, "team": team}
-                rows(f"SPADE on {kind}, agents in 2 processes", remote, args.repeats)
+                pids = {"solver": os.getpid(), "server": server.process.pid}
+                pids |= {f"agents {key}": p.pid for key, p in zip(AGENTS, processes, strict=True)}
+                label = f"SPADE on {kind}, agents in 2 processes"
+                budgets[kind] = rows(label, remote, args.repeats, pids)
             finally:
                 for process in processes:
                     process.kill()
                     process.wait()
+    cores = len(os.sched_getaffinity(0))
+    print(f"CPU time a round, agents in 2 processes, {{1,5,1}} [ms]; {cores} cores")
+    names = next(iter(budgets.values()), {})
+    print(f"  {'server':<10}" + "".join(f"{n:>10}" for n in names) + f"{'total':>8}{'/ cores':>9}")
+    for kind, spent in budgets.items():
+        total = sum(spent.values())
+        row = "".join(f"{spent[n]:>10.2f}" for n in names)
+        print(f"  {kind:<10}{row}{total:>8.2f}{total / cores:>9.2f}")
 
 
 if __name__ == "__main__":
