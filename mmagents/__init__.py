@@ -9,7 +9,8 @@ moves of fixed footsteps, agreed over a contract-net protocol.
     >>> solution = solve(robot, target=(-330, -630, 1080))   # [mm]
 
 Many targets: :func:`solve_many` (optionally over processes) or a :class:`Solver`. The
-problem as one value: :class:`SolveSpec`; the agents a robot gets: :class:`TeamPlan`.
+problem as one value: :class:`SolveSpec`; the agents a robot gets: :class:`TeamPlan`; a
+world of obstacles to keep clear of: :class:`Scene`.
 """
 
 from mmagents.agents.breakdown import Breakdown
@@ -36,6 +37,7 @@ from mmagents.paper import (
 )
 from mmagents.problem import Orientation, SolveSpec
 from mmagents.robot import Robot, State
+from mmagents.scene import Scene
 from mmagents.solution import PoseResult, Solution, Status, Step
 from mmagents.solve import Solver, solve
 
@@ -56,6 +58,7 @@ __all__ = [
     "PoseResult",
     "Robot",
     "RobotNotFound",
+    "Scene",
     "Solution",
     "SolveSpec",
     "Solver",

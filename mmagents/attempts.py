@@ -28,6 +28,8 @@ class Attempts:
         self.iterations = self.rounds = self.restarts = 0
         self.best: Outcome | None = None
         self.best_start: State | None = None
+        #: With a scene, the best attempt's least clearance over its path [m].
+        self.best_clearance: float | None = None
         self.trace: list[Message] = []
         self.counts: Counter[str] = Counter()
         self.dropped: list[dict[str, str]] = []
@@ -39,8 +41,13 @@ class Attempts:
         assert self._progress is not None
         self._progress(self.iterations + moves, length_from_si(f_obj))
 
-    def add(self, outcome: Outcome, start: State, runtime: Runtime) -> None:
-        """Count one attempt from ``start``, and keep it if it is the best so far."""
+    def add(
+        self, outcome: Outcome, start: State, runtime: Runtime, clearance: float | None = None
+    ) -> None:
+        """Count one attempt from ``start``, and keep it if it is the best so far.
+
+        ``clearance``: with a scene, the attempt's least clearance over its path [m].
+        """
         record = runtime.report()
         self.trace.extend(record.trace)
         self.counts.update(record.counts)
@@ -49,7 +56,7 @@ class Attempts:
         self.iterations += len(outcome.steps)
         self.rounds += outcome.rounds
         if self.best is None or _better(outcome, self.best):
-            self.best, self.best_start = outcome, start
+            self.best, self.best_start, self.best_clearance = outcome, start, clearance
 
 
 def _better(outcome: Outcome, best: Outcome) -> bool:

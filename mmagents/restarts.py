@@ -12,6 +12,10 @@ if TYPE_CHECKING:
     import numpy as np
 
     from mmagents.robot.robot import Robot
+    from mmagents.scene.collisions import World
+
+#: With a scene, how many random starts a restart draws to find a collision-free one.
+RESTART_DRAWS = 100
 
 
 def random_start(
@@ -34,3 +38,26 @@ def random_start(
         lower, upper = max(joint.lower, -math.pi), min(joint.upper, math.pi)
         joints[index] = float(rng.uniform(lower, upper)) if lower < upper else joint.lower
     return State(start.base, tuple(joints))
+
+
+def clear_start(
+    robot: Robot,
+    start: State,
+    movable: Iterable[int],
+    rng: np.random.Generator,
+    world: World | None,
+) -> tuple[State | None, float | None]:
+    """A restart's start (:func:`random_start`) and, with a world, its clearance [m].
+
+    With a world, a start within its margin is drawn again, up to :data:`RESTART_DRAWS`
+    times; (None, None) if none was clear.
+    """
+    joints = list(movable)
+    for _ in range(RESTART_DRAWS if world is not None else 1):
+        drawn = random_start(robot, start, joints, rng)
+        if world is None:
+            return drawn, None
+        distance = world.clearance(robot.q(drawn))[0]
+        if distance >= world.margin:
+            return drawn, distance
+    return None, None

@@ -134,6 +134,9 @@ class Solution:
             attempt sufficed or none were allowed.
         pose: for a pose target, its orientations and errors (``f_obj_mm`` is then the
             position error, and the agents lowered the pose cost); None for a position.
+        min_distance_mm: with a scene, the least clearance between the robot's bodies and
+            the scene or one another [mm], over the start and every accepted state (every
+            motion in between was checked to keep the margin); None without a scene.
     """
 
     status: Status
@@ -163,6 +166,7 @@ class Solution:
     dropped: tuple[dict[str, str], ...] = ()
     restarts: int = 0
     pose: PoseResult | None = None
+    min_distance_mm: float | None = None
 
     @property
     def f_obj_history_mm(self) -> tuple[float, ...]:
@@ -210,4 +214,5 @@ class Solution:
             "restarts": self.restarts,
             "wall_time_s": self.wall_time_s,
             **({} if self.pose is None else self.pose.summary()),
+            **({} if self.min_distance_mm is None else {"min_distance_mm": self.min_distance_mm}),
         }

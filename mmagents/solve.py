@@ -21,13 +21,14 @@ from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import (
     DEFAULT_EPSILON_MM,
     DEFAULT_EPSILON_ROT_DEG,
+    DEFAULT_MARGIN_MM,
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_RESTARTS,
     SolveSpec,
     footsteps_of,
     positive,
 )
-from mmagents.restarts import random_start
+from mmagents.restarts import clear_start
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
@@ -41,6 +42,8 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from mmagents.runtimes.runtime import Runtime
+    from mmagents.scene.collisions import World
+    from mmagents.scene.scene import Scene
 
 __all__ = [
     "DEFAULT_EPSILON_MM",
@@ -82,6 +85,9 @@ def solve(
     orientation: Orientation | ArrayLike | None = None,
     epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
     pose_weight: float | None = None,
+    scene: Scene | None = None,
+    margin: float = DEFAULT_MARGIN_MM,
+    self_collision: bool = True,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
 
@@ -133,6 +139,14 @@ def solve(
         epsilon_rot: with an orientation, its threshold [deg].
         pose_weight: with an orientation, rho [mm per rad]; default the robot's own
             (:func:`~mmagents.problem.pose.default_weight`).
+        scene: obstacles (:class:`~mmagents.Scene`) the robot keeps clear of, checked by
+            coal on the URDF's collision geometry: the supervisor accepts only moves whose
+            motion keeps every body at least ``margin`` from the scene (and, with
+            ``self_collision``, from the robot's other links). None (the default) checks no
+            collisions; ``Scene()`` checks self-collision alone. A start within the margin
+            is refused (:class:`~mmagents.scene.collisions.InCollision`).
+        margin: with a scene, the least clearance [mm].
+        self_collision: with a scene, keep the robot clear of itself too.
 
     Raises:
         MMAgentsError: on any bad input (the subclass names the value and valid choices).
@@ -156,6 +170,9 @@ def solve(
         orientation=orientation,
         epsilon_rot=epsilon_rot,
         pose_weight=pose_weight,
+        scene=scene,
+        margin=margin,
+        self_collision=self_collision,
     )
     if isinstance(runtime, str):
         runtime = make_runtime(
@@ -241,6 +258,7 @@ class Solver:
             raise
         self._kinematics = Kinematics.of_thread(robot)
         self._z_range = z_range(robot)
+        self._built: tuple[tuple[int, float, bool], World] | None = None
 
     def __enter__(self) -> Solver:
         return self
@@ -316,7 +334,8 @@ class Solver:
         attempts = Attempts(progress)
         active, attempt_start = self.plan.names, start
         rng: np.random.Generator | None = None  # made when a restart needs it
-        aim = spec.aim
+        aim, world = spec.aim, self._world(spec)
+        clearance = None if world is None else world.check_start(robot.q(start))
         while True:
             runtime.begin()
             supervisor = Supervisor(
@@ -327,7 +346,9 @@ class Solver:
                 runtime,
                 aim,
                 spec.epsilon_rot,
+                world,
             )
+            supervisor.clearance = clearance
             # The iteration limit holds for all the attempts together.
             outcome = supervisor.run(
                 attempt_start,
@@ -336,7 +357,7 @@ class Solver:
                 spec.max_iterations - attempts.iterations,
                 attempts.on_move,
             )
-            attempts.add(outcome, attempt_start, runtime)
+            attempts.add(outcome, attempt_start, runtime, supervisor.clearance)
             if (
                 attempts.restarts == spec.restarts
                 or attempts.iterations >= spec.max_iterations
@@ -347,9 +368,24 @@ class Solver:
             active = tuple(name for name in active if name not in failed)
             rng = rng or np.random.default_rng(spec.seed)
             movable = [m.joint for m in self.plan.members if m.joint is not None]
-            attempt_start = random_start(robot, start, movable, rng)
+            drawn, clearance = clear_start(robot, start, movable, rng, world)
+            if drawn is None:
+                break  # no collision-free start drawn: no more restarts
+            attempt_start = drawn
             attempts.restarts += 1
         return self._solution(spec, attempts, heights, started)
+
+    def _world(self, spec: SolveSpec) -> World | None:
+        """The collision checks of ``spec``'s scene (built once per scene and settings)."""
+        if spec.scene is None:
+            return None
+        key = (id(spec.scene), spec.margin, spec.self_collision)
+        if self._built is None or self._built[0] != key:
+            from mmagents.scene.collisions import World
+
+            world = World(self.robot, spec.scene, spec.margin, spec.self_collision)
+            self._built = (key, world)
+        return self._built[1]
 
     def _solution(
         self,
@@ -400,4 +436,7 @@ class Solver:
             dropped=tuple(attempts.dropped),
             restarts=attempts.restarts,
             pose=None if spec.orientation is None else pose_result(robot, spec, best, angles),
+            min_distance_mm=(
+                None if attempts.best_clearance is None else length_from_si(attempts.best_clearance)
+            ),
         )

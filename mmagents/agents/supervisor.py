@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from mmagents.runtimes.runtime import Failures, Runtime
+    from mmagents.scene.collisions import World
 
 SUPERVISOR = "supervisor"
 #: A solve stalls, and ends, when its last STALL_WINDOW accepted moves together lowered f_Obj
@@ -80,6 +81,10 @@ class Supervisor:
         agents: names of the active Control agents, in tie-break order.
         controls: what each agent drives: its joint's index in the state, or None for the base.
         runtime: how the rounds reach the agents (connected to them).
+        aim: a pose target's orientation half; None for a position target.
+        epsilon_rot: with an aim, the orientation threshold [rad].
+        world: a scene's collision checks (:class:`~mmagents.scene.collisions.World`): a
+            proposal is accepted only if its motion keeps the margin; None checks nothing.
     """
 
     def __init__(
@@ -91,8 +96,13 @@ class Supervisor:
         runtime: Runtime,
         aim: Aim | None = None,
         epsilon_rot: float = math.pi,
+        world: World | None = None,
     ) -> None:
         self.name = SUPERVISOR
+        self._world = world
+        #: With a world, the least clearance of the states so far [m] (each admitted motion
+        #: in between kept at least the margin): the start's, set by the caller, on.
+        self.clearance: float | None = None if world is None else math.inf
         self._aim, self._epsilon_rot = aim, epsilon_rot
         self._kinematics = kinematics
         self._joints = kinematics.robot.joints
@@ -278,10 +288,21 @@ class Supervisor:
                     number,
                     f"proposed f_Obj {proposal.distance!r} but the DKM gives {checked!r}",
                 )
-            elif checked < inform.f_obj:
+            elif checked < inform.f_obj and self._admits(inform.q, q):
                 return proposal, new(Inform, (proposal.state, checked, q, snapshot))
             # Else the agent's gain was its rounding alone: by the DKM the move gains nothing.
         return None
+
+    def _admits(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> bool:
+        """With a world: whether the motion keeps the margin (its least clearance noted)."""
+        world = self._world
+        if world is None:
+            return True
+        if not world.admits_motion(q_from, q_to):
+            return False
+        least = world.clearance(q_to)[0]
+        self.clearance = least if self.clearance is None else min(self.clearance, least)
+        return True
 
     def _malformed(self, agent: str, proposal: object, inform: Inform) -> str:
         return malformed(agent, proposal, inform, self._controls.get(agent), self._joints)

@@ -26,6 +26,7 @@ from mmagents.problem.pose import Orientation, default_weight
 from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
 from mmagents.robot.rotations import Aim
+from mmagents.scene.scene import Scene
 from mmagents.units import length_to_si, point_to_si
 
 if TYPE_CHECKING:
@@ -33,6 +34,8 @@ if TYPE_CHECKING:
 
     from mmagents.robot.robot import Robot
 
+#: Default least clearance to a scene [mm].
+DEFAULT_MARGIN_MM = 10.0
 #: Default stopping threshold on f_Obj [mm].
 DEFAULT_EPSILON_MM = 1.0
 #: Default stopping threshold on a pose target's orientation error [deg].
@@ -118,6 +121,11 @@ class SolveSpec:
             too [rad].
         weight: with an orientation, the pose cost's rho [m per rad]; None: the robot's
             own (:func:`~mmagents.problem.pose.pose_weight`).
+        scene: obstacles the robot must keep clear of (:class:`~mmagents.Scene`); None
+            checks no collisions at all (the paper's setting). An empty ``Scene()`` checks
+            self-collision alone.
+        margin: with a scene, the least clearance every robot body keeps [m].
+        self_collision: with a scene, keep the robot clear of itself too.
     """
 
     target: tuple[float, float, float]
@@ -131,6 +139,9 @@ class SolveSpec:
     orientation: Orientation | None = None
     epsilon_rot: float = math.radians(DEFAULT_EPSILON_ROT_DEG)
     weight: float | None = None
+    scene: Scene | None = None
+    margin: float = DEFAULT_MARGIN_MM / 1000.0
+    self_collision: bool = True
 
     def __post_init__(self) -> None:
         target = finite_vector("target", self.target, size=3).tolist()
@@ -150,6 +161,11 @@ class SolveSpec:
         object.__setattr__(self, "epsilon_rot", positive("epsilon_rot", self.epsilon_rot, "[rad]"))
         if self.weight is not None:
             object.__setattr__(self, "weight", positive("pose_weight", self.weight, "[m/rad]"))
+        if self.scene is not None and not isinstance(self.scene, Scene):
+            raise InvalidInput("scene", self.scene, "a Scene (Scene.load reads a TOML file)")
+        object.__setattr__(self, "margin", non_negative("margin", self.margin, "[m]"))
+        if not isinstance(self.self_collision, bool):
+            raise InvalidInput("self_collision", self.self_collision, "True or False")
 
     @property
     def aim(self) -> Aim | None:
@@ -180,6 +196,9 @@ class SolveSpec:
         orientation: Orientation | ArrayLike | None = None,
         epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
         pose_weight: float | None = None,
+        scene: Scene | None = None,
+        margin: float = DEFAULT_MARGIN_MM,
+        self_collision: bool = True,
     ) -> SolveSpec:
         """A spec from the paper's units: :func:`mmagents.solve`'s arguments of these names.
 
@@ -201,6 +220,9 @@ class SolveSpec:
             epsilon_rot: with an orientation, stop when its error < epsilon_rot [deg] too.
             pose_weight: with an orientation, the pose cost's rho [mm per rad]; None: the
                 robot's own at the start (:func:`~mmagents.problem.pose.pose_weight`).
+            scene: obstacles to keep clear of; None checks no collisions.
+            margin: with a scene, the least clearance [mm].
+            self_collision: with a scene, keep the robot clear of itself too.
 
         Raises:
             MMAgentsError: on any bad value, naming its field.
@@ -228,7 +250,28 @@ class SolveSpec:
             orientation=aimed,
             epsilon_rot=math.radians(positive("epsilon_rot", epsilon_rot, "[deg]")),
             weight=weight,
+            scene=scene,
+            margin=_margin_m(margin),
+            self_collision=self_collision,
         )
+
+
+def _margin_m(margin: float) -> float:
+    """A margin [mm] in metres, checked."""
+    return length_to_si(non_negative("margin", margin, "[mm]"))
+
+
+def non_negative(name: str, value: object, unit: str) -> float:
+    """``value`` as a float if it is a finite number >= 0 (not a bool).
+
+    Raises:
+        InvalidInput: naming the field ``name``.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InvalidInput(name, value, f"a finite number >= 0 {unit}")
+    if not (math.isfinite(value) and value >= 0):
+        raise InvalidInput(name, value, f"a finite number >= 0 {unit}")
+    return float(value)
 
 
 def _point_m(target: ArrayLike) -> tuple[float, float, float]:

@@ -78,28 +78,46 @@ def visual_model(robot: Robot, package_dirs: Sequence[str | Path] = ()) -> pin.G
     Warns:
         MissingMeshWarning: for each mesh that is not used, naming it and why.
     """
+    return _geometry(robot, "visual", package_dirs)
+
+
+def collision_model(robot: Robot, package_dirs: Sequence[str | Path] = ()) -> pin.GeometryModel:
+    """The robot's collision geometry, every mesh vetted as for display.
+
+    Warns:
+        MissingMeshWarning: for each mesh that is not used, naming it and why (that body is
+            then not checked).
+    """
+    return _geometry(robot, "collision", package_dirs)
+
+
+def _geometry(robot: Robot, kind: str, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:
+    """The URDF's ``kind`` ("visual" or "collision") elements as a GeometryModel."""
     root = etree.fromstring(robot.urdf_xml.encode("utf-8"))
     dirs = [Path(d) for d in package_dirs]
-    for visual in list(root.iter("visual")):
-        mesh = visual.find("geometry/mesh")
+    for element in list(root.iter(kind)):
+        mesh = element.find("geometry/mesh")
         if mesh is None:
             continue
         filename = mesh.get("filename", "")
         found, reason = resolve_mesh(filename, robot.urdf_path.parent, dirs)
         if found is None:
+            shown = "that visual is not shown" if kind == "visual" else "that body is not checked"
             warnings.warn(
-                f"{robot.name}: mesh {filename!r} not used ({reason}); that visual is not shown",
+                f"{robot.name}: mesh {filename!r} not used ({reason}); {shown}",
                 MissingMeshWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
-            parent = visual.getparent()
+            parent = element.getparent()
             if parent is not None:
-                parent.remove(visual)
+                parent.remove(element)
         else:
             mesh.set("filename", str(found))
-    for element in list(root.iter("collision")):  # never loaded for display
+    other = "collision" if kind == "visual" else "visual"
+    for element in list(root.iter(other)):  # never loaded here
         parent = element.getparent()
         if parent is not None:
             parent.remove(element)
     xml = etree.tostring(root, encoding="unicode")
-    return pin.buildGeomFromUrdfString(robot.model, xml, pin.GeometryType.VISUAL)
+    geometry_type = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
+    return pin.buildGeomFromUrdfString(robot.model, xml, geometry_type)

@@ -1,0 +1,278 @@
+"""Which configurations keep the robot clear of a scene and of itself: coal, via Pinocchio.
+
+A :class:`World` holds the robot's collision geometry (its URDF's ``<collision>`` elements,
+meshes resolved as the viewer resolves them, within the robot's folders; each mesh replaced
+by its convex hull, which contains it: a hull's clearance is never more than the mesh's),
+the scene's obstacles, and the pairs checked:
+
+- every robot body against every obstacle;
+- with self-collision on, every two robot bodies on different links, except links joined
+  by one joint, the pairs an SRDF disables (``srdf=``), and, without an SRDF, the pairs
+  already within the margin at the robot's default start (listed in :attr:`World.excluded`).
+
+A state is admitted when every pair's distance is at least the margin; a motion between two
+admitted states when the states along it are too (:meth:`World.admits_motion`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from mmagents.errors import InvalidInput
+from mmagents.scene.scene import Obstacle, Scene
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from mmagents.robot.robot import Robot
+
+#: The longest step of any body [m] and of any joint [rad] between checked states of a motion.
+STEP_M = 0.010
+#: The closest two checks of a motion come [m] (where a body is within this of the margin).
+RESOLUTION_M = 0.001
+
+
+def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
+    """The coal shape of an obstacle (coal's boxes take full side lengths)."""
+    if obstacle.kind == "box":
+        return coal.Box(*obstacle.dimensions)
+    if obstacle.kind == "sphere":
+        return coal.Sphere(obstacle.dimensions[0])
+    radius, length = obstacle.dimensions
+    return coal.Cylinder(radius, length)
+
+
+def _turning_components(kind: str, count: int) -> list[bool]:
+    """Which tangent coordinates of a joint of Pinocchio kind ``kind`` turn (not slide)."""
+    if kind == "JointModelPlanar":
+        return [False, False, True]
+    if kind == "JointModelFreeFlyer":
+        return [False, False, False, True, True, True]
+    if kind.startswith(("JointModelP", "JointModelTranslation")):
+        return [False] * count
+    return [True] * count
+
+
+class InCollision(InvalidInput):
+    """A state (the start) is within the margin of an obstacle or of the robot itself."""
+
+    def __init__(self, what: str, pair: str, distance_mm: float, margin_mm: float) -> None:
+        expected = f"a start at least {margin_mm:g} mm from the scene and from itself"
+        super().__init__(what, f"{pair} ({distance_mm:.1f} mm)", expected, field="start")
+        self.pair = pair
+        self.args = (
+            f"the start is in collision: {pair} ({distance_mm:.1f} mm apart, "
+            f"the margin is {margin_mm:g} mm)",
+        )
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class World:
+    """The robot's bodies, a scene, and the checks that keep them apart.
+
+    Args:
+        robot: the robot (its URDF's collision geometry).
+        scene: the obstacles (default none: self-collision only).
+        margin: the least clearance admitted [m].
+        self_collision: check the robot against itself too.
+        srdf: an SRDF file whose disabled pairs are not checked.
+        package_dirs: where ``package://`` meshes are looked for.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        scene: Scene | None = None,
+        margin: float = 0.010,
+        self_collision: bool = True,
+        srdf: str | Path | None = None,
+        package_dirs: Sequence[str | Path] = (),
+    ) -> None:
+        from mmagents.viz.meshes import collision_model
+
+        self.robot, self.scene, self.margin = robot, scene or Scene(), margin
+        model = robot.model
+        geometry = collision_model(robot, package_dirs)
+        for body in geometry.geometryObjects:
+            if isinstance(body.geometry, coal.BVHModelBase):
+                body.geometry.buildConvexHull(True, "Qt")
+                body.geometry = body.geometry.convex
+        self.bodies = geometry.ngeoms
+        for obstacle in self.scene:
+            geometry.addGeometryObject(
+                pin.GeometryObject(obstacle.label, 0, 0, obstacle.placement, _shape(obstacle))
+            )
+        self.labels = [self._label(geometry, i) for i in range(geometry.ngeoms)]
+        for body in range(self.bodies):
+            for obstacle in range(self.bodies, geometry.ngeoms):
+                geometry.addCollisionPair(pin.CollisionPair(body, obstacle))
+        self.excluded: list[str] = []
+        if self_collision:
+            self._add_self_pairs(geometry, srdf)
+        self.geometry, self.data = geometry, geometry.createData()
+        self._model_data = model.createData()
+        if self_collision and srdf is None:
+            self._exclude_at_start()
+        self.weights = self._weights()
+        self._motions: dict[frozenset[int], tuple[pin.GeometryData, list[int]]] = {}
+
+    def _label(self, geometry: pin.GeometryModel, index: int) -> str:
+        if index >= self.bodies:
+            return str(geometry.geometryObjects[index].name)
+        frame = geometry.geometryObjects[index].parentFrame
+        return str(self.robot.model.frames[frame].name)
+
+    def _add_self_pairs(self, geometry: pin.GeometryModel, srdf: str | Path | None) -> None:
+        parents = self.robot.model.parents
+        joints = [geometry.geometryObjects[i].parentJoint for i in range(self.bodies)]
+        for a in range(self.bodies):
+            for b in range(a + 1, self.bodies):
+                ja, jb = joints[a], joints[b]
+                if ja == jb or parents[ja] == jb or parents[jb] == ja:
+                    continue
+                if self.labels[a] == self.labels[b]:
+                    continue
+                geometry.addCollisionPair(pin.CollisionPair(a, b))
+        if srdf is not None:
+            path = Path(srdf)
+            if not path.is_file():
+                raise InvalidInput("srdf", str(path), "an existing SRDF file")
+            pin.removeCollisionPairs(self.robot.model, geometry, str(path))
+
+    def _exclude_at_start(self) -> None:
+        """Without an SRDF: the self pairs within the margin at the default start are off."""
+        distances = self._distances(self.robot.q(self.robot.neutral_state()))
+        kept = []
+        for distance, pair in zip(distances, self.geometry.collisionPairs, strict=True):
+            if pair.second < self.bodies and distance < self.margin:
+                self.excluded.append(f"{self.labels[pair.first]} with {self.labels[pair.second]}")
+            else:
+                kept.append(pin.CollisionPair(pair.first, pair.second))
+        if self.excluded:
+            self.geometry.removeAllCollisionPairs()
+            for pair in kept:
+                self.geometry.addCollisionPair(pair)
+            self.data = self.geometry.createData()
+
+    def _weights(self) -> NDArray[np.float64]:
+        """How far a body can move [m] per unit of each tangent coordinate, at most.
+
+        A turn of a joint moves a body by at most its distance from the joint, bounded for
+        every configuration by the lengths of the chain between them (each joint's offset
+        from its parent), the body's offset from its own joint and its radius; a slide moves
+        it by the slide itself.
+        """
+        model, geometry = self.robot.model, self.geometry
+        weights = np.ones(model.nv)
+        for j in range(1, model.njoints):
+            reach = 0.0
+            for body in geometry.geometryObjects[: self.bodies]:
+                k = body.parentJoint
+                if k not in model.subtrees[j]:
+                    continue
+                chain = 0.0
+                while k != j:
+                    chain += float(np.linalg.norm(model.jointPlacements[k].translation))
+                    k = model.parents[k]
+                body.geometry.computeLocalAABB()
+                offset = float(np.linalg.norm(body.placement.translation))
+                reach = max(reach, chain + offset + body.geometry.aabb_radius)
+            kind, start, count = model.joints[j].shortname(), model.idx_vs[j], model.nvs[j]
+            turning = _turning_components(kind, count)
+            for c in range(count):
+                weights[start + c] = reach if turning[c] else 1.0
+        return weights
+
+    def _distances(self, q: NDArray[np.float64]) -> list[float]:
+        pin.computeDistances(self.robot.model, self._model_data, self.geometry, self.data, q)
+        return [result.min_distance for result in self.data.distanceResults]
+
+    def clearance(self, q: NDArray[np.float64]) -> tuple[float, str]:
+        """The least distance of any checked pair at ``q`` [m], and the pair ("a with b")."""
+        if not self.geometry.collisionPairs:
+            return math.inf, ""
+        model, geometry, data = self.robot.model, self.geometry, self.data
+        index = pin.computeDistances(model, self._model_data, geometry, data, q)
+        pair = geometry.collisionPairs[index]
+        distance = float(data.distanceResults[index].min_distance)
+        return distance, f"{self.labels[pair.first]} with {self.labels[pair.second]}"
+
+    def admits(self, q: NDArray[np.float64]) -> bool:
+        """Whether every checked pair is at least the margin apart at ``q``."""
+        return self.clearance(q)[0] >= self.margin
+
+    def admits_motion(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> bool:
+        """Whether the motion from ``q_from`` (admitted) to ``q_to`` keeps the margin.
+
+        The motion is the straight line in the configuration's tangent space (an arc for a
+        base that drives and turns). Only the pairs it can bring closer are checked: one
+        body moved by a joint that moves, the other not. The states along it are checked
+        by conservative advancement: where the least distance is ``d``, no body can come
+        more than ``d - margin`` closer before the next check (:attr:`weights` bound how far
+        a body moves per unit of each coordinate); within :data:`STEP_M` of the margin the
+        checks are at most that far apart, and never closer than :data:`RESOLUTION_M` of
+        any body, ``q_to`` included.
+        """
+        model = self.robot.model
+        delta = pin.difference(model, q_from, q_to)
+        moving = frozenset(
+            j
+            for j in range(1, model.njoints)
+            if np.any(delta[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]])
+        )
+        if not moving:
+            return True
+        data, pairs = self._motion(moving)
+        if not pairs:
+            return True
+        speed = float(np.dot(self.weights, np.abs(delta)))  # [m] a body, per unit of motion
+        t = 0.0
+        while True:
+            q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
+            slack = self._least(q, data) - self.margin
+            if slack < 0.0:
+                return False
+            if t >= 1.0:
+                return True
+            advance = min(max(slack, RESOLUTION_M), STEP_M) if slack < STEP_M else slack
+            t = min(1.0, t + advance / speed)
+
+    def _motion(self, moving: frozenset[int]) -> tuple[pin.GeometryData, list[int]]:
+        """The geometry data checking only the pairs a motion of ``moving`` can change."""
+        cached = self._motions.get(moving)
+        if cached is not None:
+            return cached
+        model = self.robot.model
+        moved = set().union(*(model.subtrees[j] for j in moving))
+        pairs = []
+        data = self.geometry.createData()
+        for index, pair in enumerate(self.geometry.collisionPairs):
+            first = self.geometry.geometryObjects[pair.first].parentJoint in moved
+            second = self.geometry.geometryObjects[pair.second].parentJoint in moved
+            active = first != second
+            data.activeCollisionPairs[index] = active
+            if active:
+                pairs.append(index)
+        self._motions[moving] = (data, pairs)
+        return data, pairs
+
+    def _least(self, q: NDArray[np.float64], data: pin.GeometryData) -> float:
+        """The least distance over the pairs ``data`` checks, at ``q`` [m]."""
+        least = pin.computeDistances(self.robot.model, self._model_data, self.geometry, data, q)
+        return float(data.distanceResults[least].min_distance)
+
+    def check_start(self, q: NDArray[np.float64]) -> float:
+        """The start's clearance [m]; raises :class:`InCollision` within the margin."""
+        distance, pair = self.clearance(q)
+        if distance < self.margin:
+            raise InCollision("start", pair, distance * 1000, self.margin * 1000)
+        return distance

@@ -1,0 +1,206 @@
+"""A robot's world: boxes, spheres and cylinders, in the paper's units (mm, deg).
+
+A scene is a list of fixed obstacles in the world frame. Written in TOML, one table array
+per kind::
+
+    [[box]]
+    name = "table"               # optional; shown in errors and collision reports
+    size = [500, 800, 40]        # mm, along its own x, y, z
+    position = [450, 0, -100]    # its centre, mm
+    rpy = [0, 0, 0]              # deg, optional (URDF's roll, pitch, yaw)
+    [[sphere]]
+    radius = 80
+    position = [300, 300, 200]
+    [[cylinder]]                 # its axis along its own z
+    radius = 60
+    length = 400
+    position = [0, 700, 200]
+
+:meth:`Scene.load` reads one; a bad one raises :class:`~mmagents.errors.InvalidInput`
+naming the object and the field (``box 'table': size``). Inside, every length is in
+metres and every angle in radians, as in the rest of the library's internals.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from mmagents.errors import InvalidInput
+
+#: The kinds of object a scene holds, and the size fields of each [mm].
+KINDS: dict[str, tuple[str, ...]] = {
+    "box": ("size",),
+    "sphere": ("radius",),
+    "cylinder": ("radius", "length"),
+}
+#: Fields every object may have besides its size.
+COMMON = ("name", "position", "rpy")
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """One fixed obstacle of a scene.
+
+    Attributes:
+        kind: "box", "sphere" or "cylinder".
+        name: its name (given, or ``kind`` and its number: ``box 2``).
+        dimensions: a box's size (x, y, z), a sphere's radius, a cylinder's radius and
+            length [m].
+        placement: its pose in the world (its centre; a cylinder's axis along its z).
+    """
+
+    kind: str
+    name: str
+    dimensions: tuple[float, ...]
+    placement: pin.SE3
+
+    @property
+    def label(self) -> str:
+        """How errors and reports name it: ``box 'table'``."""
+        return f"{self.kind} {self.name!r}"
+
+    @property
+    def position_mm(self) -> NDArray[np.float64]:
+        """Its centre in the world [mm]."""
+        return np.asarray(self.placement.translation) * 1000.0
+
+
+class Scene:
+    """Fixed obstacles in the world frame (boxes, spheres, cylinders).
+
+    Build one with :meth:`Scene.load` (a TOML file), :meth:`Scene.from_dict`, or
+    ``Scene()`` and :meth:`add`.
+    """
+
+    def __init__(self, obstacles: Iterable[Obstacle] = ()) -> None:
+        self.obstacles: list[Obstacle] = []
+        for obstacle in obstacles:
+            self._append(obstacle)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Scene:
+        """The scene a TOML file describes.
+
+        Raises:
+            InvalidInput: the file is missing or not TOML, or an object is bad (naming it
+                and the field).
+        """
+        where = Path(path)
+        try:
+            table = tomllib.loads(where.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise InvalidInput(
+                "scene file", str(where), f"a readable TOML file ({exc.strerror})"
+            ) from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise InvalidInput("scene file", str(where), f"TOML ({exc})") from None
+        return cls.from_dict(table)
+
+    @classmethod
+    def from_dict(cls, table: Mapping[str, Any]) -> Scene:
+        """The scene of a parsed TOML table: ``{"box": [{...}, ...], "sphere": [...]}``."""
+        unknown = sorted(set(table) - set(KINDS))
+        if unknown:
+            raise InvalidInput("scene", unknown[0], f"tables of {', '.join(KINDS)}", field="scene")
+        scene = cls()
+        for kind in KINDS:
+            entries = table.get(kind, [])
+            if not isinstance(entries, list):
+                raise InvalidInput("scene", kind, f"[[{kind}]] tables, each one {kind}")
+            for entry in entries:
+                if not isinstance(entry, Mapping):
+                    raise InvalidInput("scene", entry, f"a [[{kind}]] table")
+                scene.add(kind, **dict(entry))
+        return scene
+
+    def add(
+        self,
+        kind: str,
+        position: Sequence[float] = (0.0, 0.0, 0.0),
+        rpy: Sequence[float] = (0.0, 0.0, 0.0),
+        name: str | None = None,
+        **sizes: Any,
+    ) -> Obstacle:
+        """Add one obstacle; its sizes and position in [mm], its rpy in [deg].
+
+        ``scene.add("box", size=[500, 800, 40], position=[450, 0, -100], name="table")``.
+
+        Raises:
+            InvalidInput: an unknown kind or field, a size that is not > 0, a value that is
+                not finite; the message names the object and the field.
+        """
+        if kind not in KINDS:
+            raise InvalidInput("scene object", kind, f"one of: {', '.join(KINDS)}")
+        label = f"{kind} {name!r}" if name is not None else f"{kind} {self._count(kind) + 1}"
+        if name is not None and (not isinstance(name, str) or not name.strip()):
+            raise InvalidInput(f"{kind}: name", name, "a non-empty string")
+        fields = KINDS[kind]
+        for field in sizes:
+            if field not in fields:
+                choices = ", ".join((*fields, *COMMON))
+                raise InvalidInput(f"{label}: field", field, f"one of: {choices}")
+        missing = [field for field in fields if field not in sizes]
+        if missing:
+            raise InvalidInput(f"{label}: {missing[0]}", "(missing)", _what(kind, missing[0]))
+        dimensions: list[float] = []
+        for field in fields:
+            count = 3 if (kind, field) == ("box", "size") else 1
+            values = _numbers(label, field, sizes[field], count)
+            if any(v <= 0.0 for v in values):
+                raise InvalidInput(f"{label}: {field}", sizes[field], _what(kind, field))
+            dimensions.extend(v / 1000.0 for v in values)
+        centre = _numbers(label, "position", position, 3)
+        angles = _numbers(label, "rpy", rpy, 3)
+        rotation = pin.rpy.rpyToMatrix(*(math.radians(a) for a in angles))
+        placement = pin.SE3(rotation, np.asarray(centre) / 1000.0)
+        named = name if name is not None else f"{self._count(kind) + 1}"
+        return self._append(Obstacle(kind, named, tuple(dimensions), placement))
+
+    def _count(self, kind: str) -> int:
+        return sum(1 for obstacle in self.obstacles if obstacle.kind == kind)
+
+    def _append(self, obstacle: Obstacle) -> Obstacle:
+        if any(o.kind == obstacle.kind and o.name == obstacle.name for o in self.obstacles):
+            raise InvalidInput(f"{obstacle.kind}: name", obstacle.name, "a name of its own")
+        self.obstacles.append(obstacle)
+        return obstacle
+
+    def __len__(self) -> int:
+        return len(self.obstacles)
+
+    def __iter__(self) -> Any:
+        return iter(self.obstacles)
+
+    def __repr__(self) -> str:
+        return f"Scene({', '.join(o.label for o in self.obstacles)})"
+
+
+def _what(kind: str, field: str) -> str:
+    """What a size field must be, in words."""
+    if (kind, field) == ("box", "size"):
+        return "three lengths > 0 [mm] (x, y, z)"
+    return "a length > 0 [mm]"
+
+
+def _numbers(label: str, field: str, value: Any, count: int) -> list[float]:
+    """``value`` as ``count`` finite numbers, or an error naming the object and field."""
+    items = [value] if count == 1 and not isinstance(value, (list, tuple)) else value
+    unit = "[deg]" if field == "rpy" else "[mm]"
+    expected = f"{count} finite number{'s' if count > 1 else ''} {unit}"
+    if not isinstance(items, (list, tuple)) or len(items) != count:
+        raise InvalidInput(f"{label}: {field}", value, expected)
+    numbers: list[float] = []
+    for item in items:
+        if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
+            raise InvalidInput(f"{label}: {field}", value, expected)
+        numbers.append(float(item))
+    return numbers

@@ -1,0 +1,196 @@
+"""Scenes and collisions: the file format, its errors, and solves that never touch.
+
+Every solve's path is checked here by a model of our own: Pinocchio's own URDF reading of
+the collision meshes (not their convex hulls) and a coal box of the scene built here, on
+the trajectory's states and on the straight motions between them, densely.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from mmagents import InvalidInput, Robot, Scene, solve
+from mmagents.scene.collisions import RESOLUTION_M, InCollision, World
+from tests.conftest import THIRD_PARTY, third_party_path
+
+TABLE = {"size": [600, 600, 40], "position": [500, 0, -120], "name": "table"}
+
+
+@pytest.fixture(scope="module")
+def ur5() -> Robot:
+    return Robot.from_urdf(third_party_path("ur5"), ee_frame=THIRD_PARTY["ur5"][1])
+
+
+def _table() -> Scene:
+    scene = Scene()
+    scene.add("box", **TABLE)
+    return scene
+
+
+def test_a_scene_file_in_mm_and_deg(tmp_path: Path) -> None:
+    path = tmp_path / "room.toml"
+    path.write_text(
+        """
+[[box]]
+name = "table"
+size = [500, 800, 40]
+position = [450, 0, -100]
+rpy = [0, 0, 90]
+[[sphere]]
+radius = 80
+position = [300, 300, 200]
+[[cylinder]]
+radius = 60
+length = 400
+position = [0, 700, 200]
+"""
+    )
+    scene = Scene.load(path)
+    box, sphere, cylinder = scene.obstacles
+    assert (box.label, sphere.label, cylinder.label) == (
+        "box 'table'",
+        "sphere '1'",
+        "cylinder '1'",
+    )
+    assert box.dimensions == pytest.approx((0.5, 0.8, 0.04))
+    np.testing.assert_allclose(box.placement.translation, [0.45, 0.0, -0.1])
+    np.testing.assert_allclose(box.placement.rotation @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+    assert sphere.dimensions == (0.08,) and cylinder.dimensions == pytest.approx((0.06, 0.4))
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("[[box]]\nsize = [1, 2]\nposition = [0, 0, 0]", "box 1: size"),
+        ("[[box]]\nname = 'shelf'\nsize = [1, -2, 3]", "box 'shelf': size"),
+        ("[[sphere]]\nradius = nan", "sphere 1: radius"),
+        ("[[sphere]]\nradius = 5\nposition = [0, 'a', 0]", "sphere 1: position"),
+        ("[[sphere]]\nradius = 5\ncolour = 'red'", "sphere 1: field"),
+        ("[[cylinder]]\nradius = 5", "cylinder 1: length"),
+        ("[[cone]]\nradius = 5", "invalid scene: 'cone'"),
+        (
+            "[[box]]\nname = 'a'\nsize = [1, 1, 1]\n[[box]]\nname = 'a'\nsize = [1, 1, 1]",
+            "box: name",
+        ),
+        ("[[box]\nsize = 1", "TOML"),
+    ],
+)
+def test_a_bad_scene_is_one_line_naming_the_object_and_field(
+    tmp_path: Path, text: str, words: str
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(InvalidInput) as raised:
+        Scene.load(path)
+    message = str(raised.value)
+    assert words in message and "\n" not in message
+
+
+def test_a_start_in_collision_is_refused_naming_the_two_bodies(ur5: Robot) -> None:
+    scene = Scene()
+    scene.add("box", size=[600, 600, 40], position=[500, 0, -60], name="table")
+    with pytest.raises(InCollision) as raised:
+        solve(ur5, (400, 100, 300), footsteps="exact", scene=scene)
+    message = str(raised.value)
+    assert message.startswith("the start is in collision: ")
+    assert "with box 'table'" in message and "the margin is 10 mm" in message
+
+
+class _Check:
+    """An independent check: Pinocchio's reading of the collision meshes, a coal box."""
+
+    def __init__(self, robot: Robot, scene: Scene) -> None:
+        urdf = third_party_path("ur5")  # .../share/example-robot-data/robots/ur_description/...
+        self.model = robot.model
+        self.geometry = pin.buildGeomFromUrdf(
+            robot.model, str(urdf), pin.COLLISION, package_dirs=[str(urdf.parents[4])]
+        )
+        robot_bodies = self.geometry.ngeoms
+        for obstacle in scene:
+            shape = coal.Box(*obstacle.dimensions)
+            self.geometry.addGeometryObject(
+                pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, shape)
+            )
+        for body in range(robot_bodies):
+            for other in range(robot_bodies, self.geometry.ngeoms):
+                self.geometry.addCollisionPair(pin.CollisionPair(body, other))
+        self.data, self.geometry_data = self.model.createData(), self.geometry.createData()
+
+    def distance(self, q: np.ndarray) -> float:
+        pin.computeDistances(self.model, self.data, self.geometry, self.geometry_data, q)
+        return min(r.min_distance for r in self.geometry_data.distanceResults)
+
+    def path(self, robot: Robot, states) -> float:
+        """The least distance to the scene along the path, every 0.25 deg of any joint."""
+        qs = [robot.q(state) for state in states]
+        least = self.distance(qs[0])
+        for a, b in itertools.pairwise(qs):
+            delta = pin.difference(self.model, a, b)
+            steps = max(1, math.ceil(np.max(np.abs(delta)) / math.radians(0.25)))
+            for k in range(1, steps + 1):
+                least = min(least, self.distance(pin.integrate(self.model, a, delta * k / steps)))
+        return least
+
+
+def _targets(robot: Robot, world: World, n: int, seed: int) -> list[np.ndarray]:
+    """FK-made targets of collision-free configurations."""
+    rng = np.random.default_rng(seed)
+    targets = []
+    while len(targets) < n:
+        state = robot.state(rng.uniform(-170, 170, size=6))
+        if world.admits(robot.q(state)):
+            targets.append(robot.effector(state) * 1000)
+    return targets
+
+
+def test_solves_over_a_table_never_come_within_the_margin(ur5: Robot) -> None:
+    """Exact footsteps to FK-made targets over a table: every path keeps 10 mm from it by
+    an independent check (within the checks' resolution), Solution.min_distance_mm is at
+    least the margin, and the blind solves to the same targets do pass through it."""
+    scene = _table()
+    world, check = World(ur5, scene), _Check(ur5, scene)
+    reached, blind_hits = 0, 0
+    for target in _targets(ur5, world, 12, seed=5):
+        aware = solve(ur5, target, footsteps="exact", scene=scene)
+        assert aware.min_distance_mm is not None and aware.min_distance_mm >= 10.0
+        assert check.path(ur5, aware.trajectory) >= 0.010 - RESOLUTION_M
+        reached += aware.status.value == "reached"
+        blind = solve(ur5, target, footsteps="exact")
+        assert blind.min_distance_mm is None
+        blind_hits += check.path(ur5, blind.trajectory) < 0.0
+    assert reached >= 10
+    assert blind_hits >= 1  # the scene changed what the agents did
+
+
+def test_without_a_scene_nothing_is_checked(ur5: Robot) -> None:
+    """No scene: the margin and self-collision settings change nothing, nothing is reported."""
+    target = (350.0, 200.0, 400.0)
+    plain = solve(ur5, target, footsteps="exact")
+    other = solve(ur5, target, footsteps="exact", margin=50.0, self_collision=False)
+    assert plain == other and plain.min_distance_mm is None
+    assert "min_distance_mm" not in plain.summary()
+    aware = solve(ur5, target, footsteps="exact", scene=_table())
+    assert aware.summary()["min_distance_mm"] == aware.min_distance_mm >= 10.0
+
+
+def test_self_collision_pairs_touching_at_the_start_are_listed_and_left_out() -> None:
+    panda = Robot.from_urdf(third_party_path("panda"), ee_frame=THIRD_PARTY["panda"][1])
+    world = World(panda, Scene())
+    assert world.excluded  # the hand's fingers touch each other and the hand at the start
+    assert all(" with " in pair for pair in world.excluded)
+    distance, _ = world.clearance(panda.q(panda.neutral_state()))
+    assert distance >= world.margin
+
+
+@pytest.mark.parametrize("margin", [-1.0, math.nan, math.inf, "10", True])
+def test_a_bad_margin_is_refused_naming_it(ur5: Robot, margin: object) -> None:
+    with pytest.raises(InvalidInput) as raised:
+        solve(ur5, (350, 200, 400), scene=_table(), margin=margin)  # type: ignore[arg-type]
+    assert raised.value.field == "margin" and "[mm]" in str(raised.value)
