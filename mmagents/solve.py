@@ -326,11 +326,8 @@ class Solver:
             raise InvalidInput(
                 "spec", spec.footsteps.label(), "the footsteps and breakdown of this Solver"
             )
-        robot, runtime = self.robot, self.runtime
-        start = spec.start
-        start_z = float(robot.effector(start)[2])
-        heights = (min(self._z_range[0], start_z), max(self._z_range[1], start_z))
-        warn_if_metres(spec.target, heights)
+        robot, runtime, start = self.robot, self.runtime, spec.start
+        heights = self._heights(spec)
         attempts = Attempts(progress)
         active, attempt_start = self.plan.names, start
         rng: np.random.Generator | None = None  # made when a restart needs it
@@ -374,6 +371,13 @@ class Solver:
             attempt_start = drawn
             attempts.restarts += 1
         return self._solution(spec, attempts, heights, started)
+
+    def _heights(self, spec: SolveSpec) -> tuple[float, float]:
+        """The reachable heights [m], the start's included; warns of a target in metres."""
+        start_z = float(self.robot.effector(spec.start)[2])
+        heights = (min(self._z_range[0], start_z), max(self._z_range[1], start_z))
+        warn_if_metres(spec.target, heights)
+        return heights
 
     def _world(self, spec: SolveSpec) -> World | None:
         """The collision checks of ``spec``'s scene (built once per scene and settings)."""
