@@ -10,7 +10,7 @@ import typer
 
 from mmagents.errors import InvalidInput
 from mmagents.inputs import SolveRequest
-from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG
+from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
 from mmagents.robot.robot import Robot
 from mmagents.solution import Solution
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
@@ -141,6 +141,23 @@ def solve_target(
         Text,
         typer.Option(help="With --remote-agents: the served team's name (default: the robot's)."),
     ] = None,
+    scene: Annotated[
+        Path | None,
+        typer.Option(
+            help="A scene file (TOML: boxes, spheres, cylinders in [mm], [deg]) the robot "
+            "keeps clear of."
+        ),
+    ] = None,
+    margin: Annotated[
+        float, typer.Option(help="With --scene: the least clearance to keep [mm].")
+    ] = DEFAULT_MARGIN_MM,
+    self_collision: Annotated[
+        bool,
+        typer.Option(
+            "--self-collision/--no-self-collision",
+            help="With --scene: keep the robot clear of itself too.",
+        ),
+    ] = True,
     round_timeout: Annotated[
         float | None,
         typer.Option(
@@ -181,6 +198,9 @@ def solve_target(
         remote_agents=remote_agents,
         team=team,
         round_timeout=round_timeout,
+        scene=None if scene is None else str(scene),
+        margin=margin,
+        self_collision=self_collision,
     )
     model = request.load_robot()
     arguments = request.arguments(model)
@@ -237,6 +257,8 @@ def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None
             f"{pose.orientation_error_deg:.4f} deg (epsilon {pose.epsilon_rot_deg:g} deg; "
             f"weight {pose.weight_mm_per_rad:.1f} mm/rad)"
         )
+    if solution.min_distance_mm is not None:
+        typer.echo(f"  least clearance along the path: {solution.min_distance_mm:.1f} mm")
     if solution.restarts:
         typer.echo(
             f"  restarts: {solution.restarts} (the best attempt is shown; iterations count all)"

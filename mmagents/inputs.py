@@ -21,9 +21,10 @@ from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task
 from mmagents.problem.pose import Orientation
-from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG
+from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
+from mmagents.scene.scene import Scene
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 
 if TYPE_CHECKING:
@@ -99,6 +100,9 @@ class SolveRequest:
         epsilon_rot: with an orientation, its stopping threshold [deg].
         pose_weight: with an orientation, the pose cost's weight [mm/rad]; None: the
             robot's own.
+        scene: a scene file (TOML, see :mod:`mmagents.scene.scene`) to keep clear of.
+        margin: with a scene, the least clearance [mm].
+        self_collision: with a scene, keep the robot clear of itself too.
         trace: keep every message (``Solution.trace``).
         runtime, xmpp, remote_agents, team, round_timeout: where the agents run (see
             :func:`mmagents.solve`).
@@ -121,6 +125,9 @@ class SolveRequest:
     quat: str | None = None
     epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG
     pose_weight: float | None = None
+    scene: str | None = None
+    margin: float = DEFAULT_MARGIN_MM
+    self_collision: bool = True
     trace: bool = False
     runtime: str = "local"
     xmpp: str | None = None
@@ -174,6 +181,9 @@ class SolveRequest:
             "xmpp": self.xmpp,
             "remote_agents": self.remote_agents,
             "team": self.team,
+            "scene": None if self.scene is None else Scene.load(self.scene),
+            "margin": self.margin,
+            "self_collision": self.self_collision,
         }
 
     def orientation(self) -> Orientation | None:

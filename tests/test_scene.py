@@ -74,7 +74,7 @@ position = [0, 700, 200]
         ("[[sphere]]\nradius = 5\nposition = [0, 'a', 0]", "sphere 1: position"),
         ("[[sphere]]\nradius = 5\ncolour = 'red'", "sphere 1: field"),
         ("[[cylinder]]\nradius = 5", "cylinder 1: length"),
-        ("[[cone]]\nradius = 5", "invalid scene: 'cone'"),
+        ("[[cone]]\nradius = 5", "'cone'; expected tables of box, sphere, cylinder"),
         (
             "[[box]]\nname = 'a'\nsize = [1, 1, 1]\n[[box]]\nname = 'a'\nsize = [1, 1, 1]",
             "box: name",
@@ -194,3 +194,32 @@ def test_a_bad_margin_is_refused_naming_it(ur5: Robot, margin: object) -> None:
     with pytest.raises(InvalidInput) as raised:
         solve(ur5, (350, 200, 400), scene=_table(), margin=margin)  # type: ignore[arg-type]
     assert raised.value.field == "margin" and "[mm]" in str(raised.value)
+
+
+def test_the_cli_with_a_scene_file(tmp_path: Path) -> None:
+    """``solve-target --scene`` as a real subprocess: the clearance in the JSON, and a start
+    in collision or a bad file as one line and exit 2."""
+    import json
+
+    from tests.conftest import run_cli
+
+    urdf = str(third_party_path("ur5"))
+    common = ["solve-target", "--robot", urdf, "--ee-frame", "tool0", "--footsteps", "exact"]
+    room = tmp_path / "room.toml"
+    room.write_text("[[box]]\nname = 'table'\nsize = [600, 600, 40]\nposition = [500, 0, -120]\n")
+    done = run_cli(*common, "--target", "400", "100", "200", "--scene", str(room), "--json")
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    assert summary["status"] == "reached" and summary["min_distance_mm"] >= 10.0
+    room.write_text("[[box]]\nname = 'table'\nsize = [600, 600, 40]\nposition = [500, 0, -60]\n")
+    hit = run_cli(*common, "--target", "400", "100", "200", "--scene", str(room))
+    assert hit.returncode == 2 and "Traceback" not in hit.stderr
+    (line,) = hit.stderr.strip().splitlines()
+    assert line.startswith("error: the start is in collision: ") and "box 'table'" in line
+    room.write_text("[[box]]\nsize = [600, -1, 40]\n")
+    bad = run_cli(*common, "--target", "400", "100", "200", "--scene", str(room))
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        f"error: invalid {room}: box 1: size: [600, -1, 40]; "
+        "expected three lengths > 0 [mm] (x, y, z)"
+    ]

@@ -25,7 +25,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from mmagents.errors import InvalidInput
+from mmagents.errors import InvalidInput, MMAgentsError
 from mmagents.scene.scene import Obstacle, Scene
 
 if TYPE_CHECKING:
@@ -60,20 +60,23 @@ def _turning_components(kind: str, count: int) -> list[bool]:
     return [True] * count
 
 
-class InCollision(InvalidInput):
-    """A state (the start) is within the margin of an obstacle or of the robot itself."""
+class InCollision(MMAgentsError):
+    """The start is within the margin of an obstacle or of the robot itself.
 
-    def __init__(self, what: str, pair: str, distance_mm: float, margin_mm: float) -> None:
-        expected = f"a start at least {margin_mm:g} mm from the scene and from itself"
-        super().__init__(what, f"{pair} ({distance_mm:.1f} mm)", expected, field="start")
-        self.pair = pair
-        self.args = (
+    Attributes:
+        pair: the two bodies closest ("forearm_link with box 'table'").
+        distance_mm: their distance [mm] (negative: they overlap by that much).
+        margin_mm: the margin [mm].
+    """
+
+    field = "start"
+
+    def __init__(self, pair: str, distance_mm: float, margin_mm: float) -> None:
+        self.pair, self.distance_mm, self.margin_mm = pair, distance_mm, margin_mm
+        super().__init__(
             f"the start is in collision: {pair} ({distance_mm:.1f} mm apart, "
-            f"the margin is {margin_mm:g} mm)",
+            f"the margin is {margin_mm:g} mm)"
         )
-
-    def __str__(self) -> str:
-        return str(self.args[0])
 
 
 class World:
@@ -274,5 +277,5 @@ class World:
         """The start's clearance [m]; raises :class:`InCollision` within the margin."""
         distance, pair = self.clearance(q)
         if distance < self.margin:
-            raise InCollision("start", pair, distance * 1000, self.margin * 1000)
+            raise InCollision(pair, distance * 1000, self.margin * 1000)
         return distance

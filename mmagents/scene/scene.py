@@ -102,8 +102,13 @@ class Scene:
                 "scene file", str(where), f"a readable TOML file ({exc.strerror})"
             ) from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise InvalidInput("scene file", str(where), f"TOML ({exc})") from None
-        return cls.from_dict(table)
+            raise InvalidInput("scene file", str(where), f"TOML ({exc})", field="scene") from None
+        try:
+            return cls.from_dict(table)
+        except InvalidInput as error:  # the object's error, and the file it is in
+            raise InvalidInput(
+                f"{where}: {error.what}", error.value, error.expected, field="scene"
+            ) from None
 
     @classmethod
     def from_dict(cls, table: Mapping[str, Any]) -> Scene:
@@ -115,10 +120,12 @@ class Scene:
         for kind in KINDS:
             entries = table.get(kind, [])
             if not isinstance(entries, list):
-                raise InvalidInput("scene", kind, f"[[{kind}]] tables, each one {kind}")
+                raise InvalidInput(
+                    "scene", kind, f"[[{kind}]] tables, each one {kind}", field="scene"
+                )
             for entry in entries:
                 if not isinstance(entry, Mapping):
-                    raise InvalidInput("scene", entry, f"a [[{kind}]] table")
+                    raise InvalidInput("scene", entry, f"a [[{kind}]] table", field="scene")
                 scene.add(kind, **dict(entry))
         return scene
 
@@ -139,24 +146,28 @@ class Scene:
                 not finite; the message names the object and the field.
         """
         if kind not in KINDS:
-            raise InvalidInput("scene object", kind, f"one of: {', '.join(KINDS)}")
+            raise InvalidInput("scene object", kind, f"one of: {', '.join(KINDS)}", field="scene")
         label = f"{kind} {name!r}" if name is not None else f"{kind} {self._count(kind) + 1}"
         if name is not None and (not isinstance(name, str) or not name.strip()):
-            raise InvalidInput(f"{kind}: name", name, "a non-empty string")
+            raise InvalidInput(f"{kind}: name", name, "a non-empty string", field="scene")
         fields = KINDS[kind]
         for field in sizes:
             if field not in fields:
                 choices = ", ".join((*fields, *COMMON))
-                raise InvalidInput(f"{label}: field", field, f"one of: {choices}")
+                raise InvalidInput(f"{label}: field", field, f"one of: {choices}", field="scene")
         missing = [field for field in fields if field not in sizes]
         if missing:
-            raise InvalidInput(f"{label}: {missing[0]}", "(missing)", _what(kind, missing[0]))
+            raise InvalidInput(
+                f"{label}: {missing[0]}", "(missing)", _what(kind, missing[0]), field="scene"
+            )
         dimensions: list[float] = []
         for field in fields:
             count = 3 if (kind, field) == ("box", "size") else 1
             values = _numbers(label, field, sizes[field], count)
             if any(v <= 0.0 for v in values):
-                raise InvalidInput(f"{label}: {field}", sizes[field], _what(kind, field))
+                raise InvalidInput(
+                    f"{label}: {field}", sizes[field], _what(kind, field), field="scene"
+                )
             dimensions.extend(v / 1000.0 for v in values)
         centre = _numbers(label, "position", position, 3)
         angles = _numbers(label, "rpy", rpy, 3)
@@ -170,7 +181,9 @@ class Scene:
 
     def _append(self, obstacle: Obstacle) -> Obstacle:
         if any(o.kind == obstacle.kind and o.name == obstacle.name for o in self.obstacles):
-            raise InvalidInput(f"{obstacle.kind}: name", obstacle.name, "a name of its own")
+            raise InvalidInput(
+                f"{obstacle.kind}: name", obstacle.name, "a name of its own", field="scene"
+            )
         self.obstacles.append(obstacle)
         return obstacle
 
@@ -197,10 +210,10 @@ def _numbers(label: str, field: str, value: Any, count: int) -> list[float]:
     unit = "[deg]" if field == "rpy" else "[mm]"
     expected = f"{count} finite number{'s' if count > 1 else ''} {unit}"
     if not isinstance(items, (list, tuple)) or len(items) != count:
-        raise InvalidInput(f"{label}: {field}", value, expected)
+        raise InvalidInput(f"{label}: {field}", value, expected, field="scene")
     numbers: list[float] = []
     for item in items:
         if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
-            raise InvalidInput(f"{label}: {field}", value, expected)
+            raise InvalidInput(f"{label}: {field}", value, expected, field="scene")
         numbers.append(float(item))
     return numbers
