@@ -127,6 +127,10 @@ class World:
             self._exclude_at_start()
         self.weights = self._weights()
         self._motions: dict[frozenset[int], tuple[pin.GeometryData, list[int]]] = {}
+        #: By moving joints: each checked pair's moving body, its AABB centre and radius.
+        self._movers: dict[
+            frozenset[int], tuple[list[int], list[NDArray[np.float64]], NDArray[np.float64]]
+        ] = {}
 
     def _label(self, geometry: pin.GeometryModel, index: int) -> str:
         if index >= self.bodies:
@@ -219,11 +223,10 @@ class World:
         The motion is the straight line in the configuration's tangent space (an arc for a
         base that drives and turns). Only the pairs it can bring closer are checked: one
         body moved by a joint that moves, the other not. The states along it are checked
-        by conservative advancement: where the least distance is ``d``, no body can come
-        more than ``d - margin`` closer before the next check (:attr:`weights` bound how far
-        a body moves per unit of each coordinate); within :data:`STEP_M` of the margin the
-        checks are at most that far apart, and never closer than :data:`RESOLUTION_M` of
-        any body, ``q_to`` included.
+        by conservative advancement: where a pair is ``d`` apart, its moving body cannot come
+        more than ``d - margin`` closer before the next check (:meth:`_rates` bound how fast
+        each moves); within :data:`STEP_M` of the margin the checks are at most that far
+        apart, and never closer than :data:`RESOLUTION_M` of any body, ``q_to`` included.
         """
         model = self.robot.model
         delta = pin.difference(model, q_from, q_to)
@@ -237,34 +240,70 @@ class World:
         data, pairs = self._motion(moving)
         if not pairs:
             return True
-        speed = float(np.dot(self.weights, np.abs(delta)))  # [m] a body, per unit of motion
+        rates = self._rates(q_from, delta, moving, data, pairs)
         t = 0.0
         while True:
             q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
-            slack = self._least(q, data) - self.margin
-            if slack < 0.0:
+            pin.computeDistances(model, self._model_data, self.geometry, data, q)
+            results = data.distanceResults
+            slack = np.fromiter((results[i].min_distance for i in pairs), float, len(pairs))
+            slack -= self.margin
+            if slack.min() < 0.0:
                 return False
             if t >= 1.0:
                 return True
-            advance = min(max(slack, RESOLUTION_M), STEP_M) if slack < STEP_M else slack
-            t = min(1.0, t + advance / speed)
+            near = np.minimum(np.maximum(slack, RESOLUTION_M), STEP_M)
+            advance = np.where(slack < STEP_M, near, slack)
+            t = min(1.0, t + float(np.min(advance / rates)))
+
+    def _rates(
+        self,
+        q_from: NDArray[np.float64],
+        delta: NDArray[np.float64],
+        moving: frozenset[int],
+        data: pin.GeometryData,
+        pairs: list[int],
+    ) -> NDArray[np.float64]:
+        """How fast each pair's moving body moves along the motion [m per unit of it].
+
+        One joint moving (an agent's move: a joint, or the base) turns its subtree rigidly
+        about a fixed screw: each point's speed is constant, ``|v + w x p|`` at the start,
+        and a body's is at most its centre's plus ``|w|`` times its radius. Several joints:
+        the bound of :attr:`weights`, for every body.
+        """
+        model = self.robot.model
+        if len(moving) != 1:
+            return np.full(len(pairs), max(float(np.dot(self.weights, np.abs(delta))), 1e-12))
+        (joint,) = moving
+        pin.computeJointJacobians(model, self._model_data, q_from)
+        pin.updateGeometryPlacements(model, self._model_data, self.geometry, data)
+        twist = pin.getJointJacobian(model, self._model_data, joint, pin.WORLD) @ delta
+        v, w = twist[:3], twist[3:]
+        bodies, centres, radii = self._movers[moving]
+        world = np.array([data.oMg[b].act(c) for b, c in zip(bodies, centres, strict=True)])
+        speeds = np.linalg.norm(v + np.cross(w, world), axis=1) + np.linalg.norm(w) * radii
+        return np.maximum(speeds, 1e-12)
 
     def _motion(self, moving: frozenset[int]) -> tuple[pin.GeometryData, list[int]]:
         """The geometry data checking only the pairs a motion of ``moving`` can change."""
         cached = self._motions.get(moving)
         if cached is not None:
             return cached
-        model = self.robot.model
+        model, objects = self.robot.model, self.geometry.geometryObjects
         moved = set().union(*(model.subtrees[j] for j in moving))
-        pairs = []
+        pairs, bodies = [], []
         data = self.geometry.createData()
         for index, pair in enumerate(self.geometry.collisionPairs):
-            first = self.geometry.geometryObjects[pair.first].parentJoint in moved
-            second = self.geometry.geometryObjects[pair.second].parentJoint in moved
-            active = first != second
+            first = objects[pair.first].parentJoint in moved
+            active = first != (objects[pair.second].parentJoint in moved)
             data.activeCollisionPairs[index] = active
             if active:
                 pairs.append(index)
+                bodies.append(pair.first if first else pair.second)
+        shapes = [objects[b].geometry for b in bodies]
+        centres = [np.array(shape.aabb_center) for shape in shapes]
+        radii = np.array([shape.aabb_radius for shape in shapes])
+        self._movers[moving] = (bodies, centres, radii)
         self._motions[moving] = (data, pairs)
         return data, pairs
 
