@@ -49,15 +49,15 @@ def clear_start(
 ) -> tuple[State | None, float | None]:
     """A restart's start (:func:`random_start`) and, with a world, its clearance [m].
 
-    With a world, a start within its margin is drawn again, up to :data:`RESTART_DRAWS`
-    times; (None, None) if none was clear.
+    With a world, a start within its margin of the scene, or in self-contact, is drawn
+    again, up to :data:`RESTART_DRAWS` times; (None, None) if none was clear.
     """
     joints = list(movable)
     for _ in range(RESTART_DRAWS if world is not None else 1):
         drawn = random_start(robot, start, joints, rng)
         if world is None:
             return drawn, None
-        distance = world.clearance(robot.q(drawn))[0]
-        if distance >= world.margin:
-            return drawn, distance
+        q = robot.q(drawn)
+        if world.admits(q):
+            return drawn, world.clearance(q)[0]
     return None, None

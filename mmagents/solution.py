@@ -134,9 +134,10 @@ class Solution:
             attempt sufficed or none were allowed.
         pose: for a pose target, its orientations and errors (``f_obj_mm`` is then the
             position error, and the agents lowered the pose cost); None for a position.
-        min_distance_mm: with a scene, the least clearance between the robot's bodies and
-            the scene or one another [mm], over the start and every accepted state (every
-            motion in between was checked to keep the margin); None without a scene.
+        min_distance_mm: with a scene, the least distance between a robot body and the
+            scene [mm], over the start and every accepted state (every motion in between was
+            checked to keep the margin, and the robot free of self-contact); None without a
+            scene or with an empty one (self-collision alone).
     """
 
     status: Status

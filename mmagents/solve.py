@@ -182,6 +182,11 @@ def solve(
         return solver.run(spec, progress, started)
 
 
+def _finite_mm(length: float | None) -> float | None:
+    """A length [m] in [mm], or None for none or an infinite one (an empty scene's)."""
+    return None if length is None or not math.isfinite(length) else length_from_si(length)
+
+
 def make_runtime(
     robot: Robot,
     kind: str = "local",
@@ -440,7 +445,5 @@ class Solver:
             dropped=tuple(attempts.dropped),
             restarts=attempts.restarts,
             pose=None if spec.orientation is None else pose_result(robot, spec, best, angles),
-            min_distance_mm=(
-                None if attempts.best_clearance is None else length_from_si(attempts.best_clearance)
-            ),
+            min_distance_mm=_finite_mm(attempts.best_clearance),
         )

@@ -185,8 +185,10 @@ def test_self_collision_pairs_touching_at_the_start_are_listed_and_left_out() ->
     world = World(panda, Scene())
     assert world.excluded  # the hand's fingers touch each other and the hand at the start
     assert all(" with " in pair for pair in world.excluded)
-    distance, _ = world.clearance(panda.q(panda.neutral_state()))
-    assert distance >= world.margin
+    start = panda.q(panda.neutral_state())
+    assert world.admits(start) and world.clearance(start)[0] == math.inf
+    solution = solve(panda, (400, 200, 500), footsteps="exact", scene=Scene())
+    assert solution.min_distance_mm is None and solution.status.value == "reached"
 
 
 @pytest.mark.parametrize("margin", [-1.0, math.nan, math.inf, "10", True])

@@ -8,10 +8,11 @@ the scene's obstacles, and the pairs checked:
 - every robot body against every obstacle;
 - with self-collision on, every two robot bodies on different links, except links joined
   by one joint, the pairs an SRDF disables (``srdf=``), and, without an SRDF, the pairs
-  already within the margin at the robot's default start (listed in :attr:`World.excluded`).
+  in contact at the robot's default start (listed in :attr:`World.excluded`).
 
-A state is admitted when every pair's distance is at least the margin; a motion between two
-admitted states when the states along it are too (:meth:`World.admits_motion`).
+A state is admitted when every body is at least the margin from the scene and no two
+bodies of the robot touch; a motion between two admitted states when the states along it
+are too (:meth:`World.admits_motion`).
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ if TYPE_CHECKING:
 
 #: The longest step of any body [m] and of any joint [rad] between checked states of a motion.
 STEP_M = 0.010
+#: The least gap between two bodies of the robot [m]: they may not touch.
+SELF_GAP_M = 0.0
 #: The closest two checks of a motion come [m] (where a body is within this of the margin).
 RESOLUTION_M = 0.001
 
@@ -125,6 +128,12 @@ class World:
         self._model_data = model.createData()
         if self_collision and srdf is None:
             self._exclude_at_start()
+        self._required = np.array(
+            [margin if p.second >= self.bodies else SELF_GAP_M for p in geometry.collisionPairs]
+        )
+        self._scene_data = geometry.createData()
+        for index, pair in enumerate(geometry.collisionPairs):
+            self._scene_data.activeCollisionPairs[index] = pair.second >= self.bodies
         self.weights = self._weights()
         self._motions: dict[frozenset[int], tuple[pin.GeometryData, list[int]]] = {}
         #: By moving joints: each checked pair's moving body, its AABB centre and radius.
@@ -156,11 +165,11 @@ class World:
             pin.removeCollisionPairs(self.robot.model, geometry, str(path))
 
     def _exclude_at_start(self) -> None:
-        """Without an SRDF: the self pairs within the margin at the default start are off."""
+        """Without an SRDF: the self pairs in contact at the default start are off."""
         distances = self._distances(self.robot.q(self.robot.neutral_state()))
         kept = []
         for distance, pair in zip(distances, self.geometry.collisionPairs, strict=True):
-            if pair.second < self.bodies and distance < self.margin:
+            if pair.second < self.bodies and distance <= SELF_GAP_M:
                 self.excluded.append(f"{self.labels[pair.first]} with {self.labels[pair.second]}")
             else:
                 kept.append(pin.CollisionPair(pair.first, pair.second))
@@ -199,23 +208,41 @@ class World:
                 weights[start + c] = reach if turning[c] else 1.0
         return weights
 
-    def _distances(self, q: NDArray[np.float64]) -> list[float]:
+    def _distances(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         pin.computeDistances(self.robot.model, self._model_data, self.geometry, self.data, q)
-        return [result.min_distance for result in self.data.distanceResults]
+        return np.array([result.min_distance for result in self.data.distanceResults])
+
+    def _pair(self, index: int) -> str:
+        pair = self.geometry.collisionPairs[index]
+        return f"{self.labels[pair.first]} with {self.labels[pair.second]}"
 
     def clearance(self, q: NDArray[np.float64]) -> tuple[float, str]:
-        """The least distance of any checked pair at ``q`` [m], and the pair ("a with b")."""
-        if not self.geometry.collisionPairs:
+        """The least distance between a robot body and the scene at ``q`` [m], and the pair.
+
+        The pair as errors name it: ``forearm_link with box 'table'``; (inf, "") for an
+        empty scene.
+        """
+        if not len(self.scene):
             return math.inf, ""
-        model, geometry, data = self.robot.model, self.geometry, self.data
+        model, geometry, data = self.robot.model, self.geometry, self._scene_data
         index = pin.computeDistances(model, self._model_data, geometry, data, q)
-        pair = geometry.collisionPairs[index]
-        distance = float(data.distanceResults[index].min_distance)
-        return distance, f"{self.labels[pair.first]} with {self.labels[pair.second]}"
+        return float(data.distanceResults[index].min_distance), self._pair(index)
+
+    def worst(self, q: NDArray[np.float64]) -> tuple[float, str, float]:
+        """The pair nearest its limit at ``q``: its distance [m], its name, its limit [m].
+
+        The limit is the margin from the scene, :data:`SELF_GAP_M` within the robot.
+        """
+        if not self.geometry.collisionPairs:
+            return math.inf, "", 0.0
+        distances = self._distances(q)
+        index = int(np.argmin(distances - self._required))
+        return float(distances[index]), self._pair(index), float(self._required[index])
 
     def admits(self, q: NDArray[np.float64]) -> bool:
-        """Whether every checked pair is at least the margin apart at ``q``."""
-        return self.clearance(q)[0] >= self.margin
+        """Whether ``q`` keeps the margin from the scene and is free of self-contact."""
+        distance, _, limit = self.worst(q)
+        return distance >= limit
 
     def admits_motion(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> bool:
         """Whether the motion from ``q_from`` (admitted) to ``q_to`` keeps the margin.
@@ -241,13 +268,14 @@ class World:
         if not pairs:
             return True
         rates = self._rates(q_from, delta, moving, data, pairs)
+        required = self._required[pairs]
         t = 0.0
         while True:
             q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
             pin.computeDistances(model, self._model_data, self.geometry, data, q)
             results = data.distanceResults
             slack = np.fromiter((results[i].min_distance for i in pairs), float, len(pairs))
-            slack -= self.margin
+            slack -= required
             if slack.min() < 0.0:
                 return False
             if t >= 1.0:
@@ -313,8 +341,12 @@ class World:
         return float(data.distanceResults[least].min_distance)
 
     def check_start(self, q: NDArray[np.float64]) -> float:
-        """The start's clearance [m]; raises :class:`InCollision` within the margin."""
-        distance, pair = self.clearance(q)
-        if distance < self.margin:
-            raise InCollision(pair, distance * 1000, self.margin * 1000)
-        return distance
+        """The start's clearance to the scene [m] (:meth:`clearance`).
+
+        Raises:
+            InCollision: within the margin of the scene, or in contact with itself.
+        """
+        distance, pair, limit = self.worst(q)
+        if distance < limit:
+            raise InCollision(pair, distance * 1000, limit * 1000)
+        return self.clearance(q)[0]
