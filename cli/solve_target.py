@@ -219,7 +219,15 @@ def solve_target(
     else:
         _print_summary(model, solution, trace)
     if view or html is not None:
-        show_solution(model, solution, arguments["target"], view=view, html=html, quiet=as_json)
+        show_solution(
+            model,
+            solution,
+            arguments["target"],
+            view=view,
+            html=html,
+            quiet=as_json,
+            scene=arguments["scene"],
+        )
     if solution.status.value == "unreachable":
         raise typer.Exit(code=EXIT_UNREACHABLE)
 

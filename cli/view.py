@@ -9,6 +9,7 @@ import typer
 
 from mmagents.inputs import parse_numbers
 from mmagents.robot.robot import Robot
+from mmagents.scene.scene import Scene
 from mmagents.solution import Solution
 from mmagents.units import m_to_mm
 
@@ -38,11 +39,14 @@ def show_solution(
     view: bool,
     html: Path | None,
     quiet: bool,
+    scene: Scene | None = None,
 ) -> None:
-    """Play a solve in meshcat; write it as HTML; wait for Enter if ``view``."""
+    """Play a solve in meshcat (its scene drawn); write it as HTML; wait for Enter if ``view``."""
     from mmagents.viz import Viewer
 
     with Viewer(robot) as viewer:
+        if scene is not None:
+            viewer.show_scene(scene)
         frames = viewer.play(solution, target)
         if html is not None:
             viewer.save_html(html)

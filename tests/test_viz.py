@@ -241,3 +241,34 @@ def test_server_failure_names_its_cause(robuter, monkeypatch) -> None:
         viz.ViewerUnavailable, match=r"did not start: .*No module named mmagents.no_such_server"
     ):
         Viewer(robuter)
+
+
+def test_the_scene_is_drawn_where_it_stands(robuter, task3, tmp_path) -> None:
+    """Each obstacle a node of its own, its size in metres, placed at its centre (and a
+    cylinder turned from meshcat's y onto its own z)."""
+    from mmagents import Scene
+
+    task, solution = task3
+    scene = Scene()
+    scene.add("box", size=[500, 800, 40], position=[450, 0, -100], name="table")
+    scene.add("cylinder", radius=60, length=400, position=[0, 700, 200])
+    with Viewer(robuter) as viewer:
+        viewer.show_scene(scene)
+        viewer.play(solution, task.target)
+        path = tmp_path / "scene.html"
+        viewer.save_html(path)
+    decoded = commands(path.read_text())
+    objects = {c["path"]: c for c in decoded if c["type"] == "set_object"}
+    transforms = {c["path"]: c["matrix"] for c in decoded if c["type"] == "set_transform"}
+    box = objects["/meshcat/mmagents/scene/1"]["object"]["geometries"][0]
+    assert (box["type"], box["width"], box["height"], box["depth"]) == (
+        "BoxGeometry",
+        0.5,
+        0.8,
+        0.04,
+    )
+    placed = np.array(transforms["/meshcat/mmagents/scene/1"]).reshape(4, 4).T
+    np.testing.assert_allclose(placed[:3, 3], [0.45, 0.0, -0.1], atol=1e-9)
+    cylinder = np.array(transforms["/meshcat/mmagents/scene/2"]).reshape(4, 4).T
+    np.testing.assert_allclose(cylinder[:3, 3], [0.0, 0.7, 0.2], atol=1e-9)
+    np.testing.assert_allclose(cylinder[:3, :3] @ [0, 1, 0], [0, 0, 1], atol=1e-9)

@@ -23,6 +23,7 @@ from mmagents.errors import ViewerUnavailable
 from mmagents.files import atomic_write
 from mmagents.robot.joints import State
 from mmagents.robot.robot import Robot
+from mmagents.scene.scene import Scene
 from mmagents.solution import Solution
 from mmagents.units import m_to_mm, mm_to_m
 from mmagents.viz.meshes import visual_model
@@ -155,6 +156,26 @@ class Viewer:
             triad = self.viewer["mmagents/target_frame"]
             triad.set_object(g.triad(TRIAD_LENGTH))
             triad.set_transform(placement)
+
+    def show_scene(self, scene: Scene) -> None:
+        """The scene's obstacles, grey and half transparent (``mmagents/scene/N``)."""
+        g = self._meshcat.geometry
+        material = g.MeshLambertMaterial(color=0x8A8F98, opacity=0.5, transparent=True)
+        for number, obstacle in enumerate(scene, 1):
+            placement = np.asarray(obstacle.placement.homogeneous, dtype=float)
+            if obstacle.kind == "box":
+                shape = g.Box(list(obstacle.dimensions))
+            elif obstacle.kind == "sphere":
+                shape = g.Sphere(obstacle.dimensions[0])
+            else:  # meshcat's cylinders stand along their y: turned onto the scene's z
+                radius, length = obstacle.dimensions
+                shape = g.Cylinder(length, radius)
+                placement = placement @ self._meshcat.transformations.rotation_matrix(
+                    np.pi / 2, [1, 0, 0]
+                )
+            node = self.viewer[f"mmagents/scene/{number}"]
+            node.set_object(shape, material)
+            node.set_transform(placement)
 
     def body_points(self, state: State) -> NDArray[np.float64]:
         """Every joint's and the effector's world position at ``state`` [mm], shape (N, 3)."""
