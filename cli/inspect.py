@@ -71,6 +71,21 @@ def inspect(
     base = ", base at the origin" if model.base is not None else ""
     x, y, z = m_to_mm(model.effector(start))
     typer.echo(f"DKM at the default start{base}: ({x:.4f}, {y:.4f}, {z:.4f}) mm")
+    _collision_bodies(model)
+
+
+def _collision_bodies(model: Robot) -> None:
+    """The collision bodies a scene is checked against, and the self pairs left out."""
+    from mmagents.scene.collisions import World
+
+    world = World(model)
+    if not world.bodies:
+        typer.echo("collision bodies: none (the URDF has no <collision>: scenes see nothing)")
+        return
+    names = list(dict.fromkeys(world.labels[: world.bodies]))
+    typer.echo(f"collision bodies ({world.bodies}, on {len(names)} links): {', '.join(names)}")
+    left = ", ".join(world.excluded) or "none"
+    typer.echo(f"  self pairs in contact at the default start, not checked: {left}")
 
 
 @app.command("check-tasks")

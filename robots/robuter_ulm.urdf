@@ -34,6 +34,10 @@
       <geometry><box size="1.02 0.68 0.34"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.27" rpy="0 0 0"/>
+      <geometry><box size="1.02 0.68 0.34"/></geometry>
+    </collision>
   </link>
 
   <link name="wheel_left">
@@ -42,6 +46,10 @@
       <geometry><cylinder radius="0.13" length="0.08"/></geometry>
       <material name="tyre_black"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.13" length="0.08"/></geometry>
+    </collision>
   </link>
   <joint name="wheel_left_mount" type="fixed">
     <parent link="base_link"/>
@@ -55,6 +63,10 @@
       <geometry><cylinder radius="0.13" length="0.08"/></geometry>
       <material name="tyre_black"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.13" length="0.08"/></geometry>
+    </collision>
   </link>
   <joint name="wheel_right_mount" type="fixed">
     <parent link="base_link"/>
@@ -77,6 +89,10 @@
       <geometry><cylinder radius="0.06" length="0.5046266"/></geometry>
       <material name="arm_white"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.2523133" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.5046266"/></geometry>
+    </collision>
   </link>
 
   <!-- Shoulder at 944.6266 mm above the floor (fitted); +q2 swings the arm forward and up. -->
@@ -93,6 +109,10 @@
       <geometry><cylinder radius="0.045" length="0.3975863"/></geometry>
       <material name="arm_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.19879315" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.3975863"/></geometry>
+    </collision>
   </link>
 
   <!-- Elbow, 397.5863 mm below the shoulder at q = 0 (fitted). -->
@@ -109,6 +129,10 @@
       <geometry><cylinder radius="0.04" length="0.1"/></geometry>
       <material name="arm_white"/>
     </visual>
+    <collision>
+      <origin xyz="0.05 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.04" length="0.1"/></geometry>
+    </collision>
   </link>
 
   <!-- Forearm roll; the joint-3 to joint-5 length 207.9416 mm is fitted, the split at
@@ -126,6 +150,10 @@
       <geometry><cylinder radius="0.035" length="0.1079416"/></geometry>
       <material name="arm_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.0539708 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.035" length="0.1079416"/></geometry>
+    </collision>
   </link>
 
   <!-- Wrist pitch; +q5 pitches opposite to +q2. -->
@@ -142,6 +170,10 @@
       <geometry><cylinder radius="0.03" length="0.06"/></geometry>
       <material name="arm_white"/>
     </visual>
+    <collision>
+      <origin xyz="0.03 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.06"/></geometry>
+    </collision>
   </link>
 
   <!-- Tool roll, 60 mm beyond joint 5 (assumed split of the fitted 107.4786 mm). -->
@@ -159,6 +191,10 @@
       <geometry><box size="0.04 0.08 0.05"/></geometry>
       <material name="tool_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.02 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.08 0.05"/></geometry>
+    </collision>
   </link>
 
   <!-- Tool point between the fingers, 107.4786 mm beyond joint 5 (fitted). -->

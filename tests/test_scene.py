@@ -225,3 +225,41 @@ def test_the_cli_with_a_scene_file(tmp_path: Path) -> None:
         f"error: invalid {room}: box 1: size: [600, -1, 40]; "
         "expected three lengths > 0 [mm] (x, y, z)"
     ]
+
+
+def test_a_base_that_would_drive_through_a_table_leg_stops_short(robuter: Robot) -> None:
+    """RobuTER/ULM's target lies beyond a table leg right in front of the base: the blind
+    solve drives through the leg; with the leg in the scene, no state of the path and no
+    motion between comes within the margin of it (by Pinocchio's own reading of our URDF's
+    collision shapes and a coal box made here)."""
+    leg = Scene()
+    leg.add("box", size=[60, 60, 700], position=[1500, 0, 350], name="table leg")
+    start, target = robuter.neutral_state(), (3000.0, 0.0, 900.0)
+    blind = solve(robuter, target, footsteps="exact")
+    aware = solve(robuter, target, footsteps="exact", scene=leg)
+    model = robuter.model
+    geometry = pin.buildGeomFromUrdf(model, str(robuter.urdf_path), pin.COLLISION)
+    bodies = geometry.ngeoms
+    (obstacle,) = leg.obstacles
+    geometry.addGeometryObject(
+        pin.GeometryObject("leg", 0, 0, obstacle.placement, coal.Box(*obstacle.dimensions))
+    )
+    for body in range(bodies):
+        geometry.addCollisionPair(pin.CollisionPair(body, bodies))
+    data, geometry_data = model.createData(), geometry.createData()
+
+    def least(states) -> float:
+        qs = [robuter.q(s) for s in (start, *states)]
+        found = math.inf
+        for a, b in itertools.pairwise(qs):
+            delta = pin.difference(model, a, b)
+            steps = max(1, math.ceil(np.max(np.abs(delta)) / 0.002))  # 2 mm, 0.1 deg
+            for k in range(steps + 1):
+                q = pin.integrate(model, a, delta * k / steps)
+                pin.computeDistances(model, data, geometry, geometry_data, q)
+                found = min(found, min(r.min_distance for r in geometry_data.distanceResults))
+        return found
+
+    assert least(blind.trajectory) < 0.0  # the blind base drives through the leg
+    assert aware.min_distance_mm is not None and aware.min_distance_mm >= 10.0
+    assert least(aware.trajectory) >= 0.010 - RESOLUTION_M
