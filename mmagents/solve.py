@@ -339,7 +339,7 @@ class Solver:
         aim, world = spec.aim, self._world(spec)
         clearance = None if world is None else world.check_start(robot.q(start))
         while True:
-            runtime.begin()
+            runtime.begin(world)
             supervisor = Supervisor(
                 self._kinematics,
                 heights,

@@ -229,9 +229,9 @@ def test_the_cli_with_a_scene_file(tmp_path: Path) -> None:
 
 def test_a_base_that_would_drive_through_a_table_leg_stops_short(robuter: Robot) -> None:
     """RobuTER/ULM's target lies beyond a table leg right in front of the base: the blind
-    solve drives through the leg; with the leg in the scene, no state of the path and no
-    motion between comes within the margin of it (by Pinocchio's own reading of our URDF's
-    collision shapes and a coal box made here)."""
+    solve drives through the leg; with the leg in the scene the base drives up to it and
+    stops at the margin, and no state of the path nor motion between comes within the
+    margin (by Pinocchio's own reading of our URDF's collision shapes and a coal box)."""
     leg = Scene()
     leg.add("box", size=[60, 60, 700], position=[1500, 0, 350], name="table leg")
     start, target = robuter.neutral_state(), (3000.0, 0.0, 900.0)
@@ -261,5 +261,9 @@ def test_a_base_that_would_drive_through_a_table_leg_stops_short(robuter: Robot)
         return found
 
     assert least(blind.trajectory) < 0.0  # the blind base drives through the leg
-    assert aware.min_distance_mm is not None and aware.min_distance_mm >= 10.0
+    # With the leg: the base drives up to it and stops at the margin (within the checks'
+    # resolution), its exact drive cut short there.
+    assert aware.min_distance_mm is not None
+    assert 10.0 <= aware.min_distance_mm <= 10.0 + RESOLUTION_M * 1000
+    assert aware.base is not None and aware.base[0] > 800.0
     assert least(aware.trajectory) >= 0.010 - RESOLUTION_M

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import cast
+from typing import TYPE_CHECKING, cast
 
 from mmagents.agents.bus import Bus
 from mmagents.agents.protocol import (
@@ -18,6 +18,9 @@ from mmagents.agents.protocol import (
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, Snapshot
 from mmagents.robot.rotations import Aim
+
+if TYPE_CHECKING:
+    from mmagents.scene.collisions import World
 
 INFORM = Performative.INFORM
 CFP = Performative.CFP
@@ -53,6 +56,11 @@ class ControlAgent(ABC):
         self._target: Target | None = None
         self._aim: Aim | None = None
         self._proposal: Proposal | None = None
+        #: A scene's checks this agent keeps its proposals to (None: no scene).
+        self.world: World | None = None
+        #: Whether a move that would leave the margin is cut short at the last point that
+        #: keeps it (exact footsteps), rather than not proposed.
+        self.shortens = False
 
     def attach(self, bus: Bus) -> None:
         """Take messages from ``bus`` and answer on it (the message-by-message runtimes)."""
@@ -67,8 +75,40 @@ class ControlAgent(ABC):
         next round.
         """
         snapshot = inform.snapshot or self._kinematics.snapshot(inform.q, aim)
-        self._proposal = proposal = self.best_move(inform.state, inform.f_obj, target, snapshot)
+        proposal = self.best_move(inform.state, inform.f_obj, target, snapshot)
+        if proposal is not None and self.world is not None:
+            proposal = self._kept_clear(proposal, inform, target, aim)
+        self._proposal = proposal
         return proposal
+
+    def _kept_clear(
+        self, proposal: Proposal, inform: Inform, target: Target, aim: Aim | None
+    ) -> Proposal | None:
+        """``proposal`` if its motion keeps the world's margin, else cut short, or None.
+
+        Cut short (when this agent shortens): the move up to the last point of its motion
+        that keeps the margin, if that still lowers f_Obj.
+        """
+        assert self.world is not None
+        kinematics = self._kinematics
+        q_to = kinematics.q(proposal.state)
+        reach = self.world.reach(inform.q, q_to)
+        if reach >= 1.0:
+            return proposal
+        if not self.shortens or reach <= 0.0:
+            return None
+        state = self.cut(inform.state, proposal.state, reach)
+        distance = kinematics.snapshot(kinematics.q(state), aim).cost(target)
+        if distance >= inform.f_obj:
+            return None
+        return new(Proposal, (self.name, proposal.move, distance, state))
+
+    @abstractmethod
+    def cut(self, state: State, moved: State, fraction: float) -> State:
+        """The state ``fraction`` of the way along this agent's move to ``moved``.
+
+        On the motion the world checks; only this agent's coordinates change.
+        """
 
     def execute(self) -> Ack | None:
         """ACCEPT_PROPOSAL: execute the kept proposal; the ACK content, None without one."""

@@ -61,6 +61,11 @@ class JointAgent(ControlAgent):
         name, value, distance = move
         return new(Proposal, (self.name, name, distance, state.with_joint(self.index, value)))
 
+    def cut(self, state: State, moved: State, fraction: float) -> State:
+        """The joint ``fraction`` of the way to its moved value (a straight line in it)."""
+        start = state.joints[self.index]
+        return state.with_joint(self.index, start + fraction * (moved.joints[self.index] - start))
+
     def reset(self) -> None:
         """Forget the last solve, footstep included."""
         super().reset()

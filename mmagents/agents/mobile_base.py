@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pinocchio as pin
+
 from mmagents.agents.control import ControlAgent, Target
 from mmagents.agents.moves import ARC_LEFT, ARC_RIGHT, BACKWARD, FORWARD, LEFT, RIGHT
 from mmagents.agents.policies.policy import BaseSweep, StepPolicy
@@ -68,6 +70,16 @@ class MobileBaseAgent(ControlAgent):
             return None
         name, base, distance = move
         return new(Proposal, (self.name, name, distance, state.with_base(base)))
+
+    def cut(self, state: State, moved: State, fraction: float) -> State:
+        """The base ``fraction`` of the way to ``moved``'s, on its drive, turn or arc."""
+        kinematics = self._kinematics
+        model = kinematics.robot.model
+        q_from, q_to = kinematics.q(state), kinematics.q(moved)
+        q = pin.integrate(model, q_from, pin.difference(model, q_from, q_to) * fraction)
+        base = kinematics.robot.state_from_q(q).base
+        assert base is not None
+        return state.with_base(base)
 
     def reset(self) -> None:
         """Forget the last solve, both footsteps included."""

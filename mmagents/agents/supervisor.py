@@ -204,13 +204,10 @@ class Supervisor:
         assert snapshot is not None and snapshot.alignment is not None
         return _dist(snapshot.effector, target), snapshot.alignment.angle
 
-    def _cost(self, snapshot: Snapshot, target: tuple[float, float, float]) -> float:
+    @staticmethod
+    def _cost(snapshot: Snapshot, target: tuple[float, float, float]) -> float:
         """f_Obj at ``snapshot``: the distance [m], or the pose cost [m] for a pose target."""
-        distance = _dist(snapshot.effector, target)
-        alignment = snapshot.alignment
-        if alignment is None:
-            return distance
-        return math.sqrt(distance * distance + alignment.term)
+        return snapshot.cost(target)
 
     def _frozen_q(self, state: State) -> NDArray[np.float64]:
         q = self._kinematics.q(state)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Collection
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.control import ControlAgent
@@ -19,6 +20,9 @@ from mmagents.footsteps import Footsteps
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
 from mmagents.units import deg_to_rad, joint_to_si, mm_to_m
+
+if TYPE_CHECKING:
+    from mmagents.scene.collisions import World
 
 
 @dataclass(frozen=True)
@@ -99,10 +103,11 @@ class Team:
     plan: TeamPlan
     agents: tuple[ControlAgent, ...]
 
-    def reset(self) -> None:
-        """Make every agent forget its last solve."""
+    def reset(self, world: World | None = None) -> None:
+        """Make every agent forget its last solve; ``world``: the scene it keeps clear of."""
         for agent in self.agents:
             agent.reset()
+            agent.world = world
 
 
 #: The largest step an adaptive angular footstep may take [rad].
@@ -143,4 +148,6 @@ def spawn(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Team:
             size = step or footsteps.joint
             policy = _policy(footsteps, joint_to_si(joint.kind, size), angular=True)
         agents.append(JointAgent(joint, member.joint, policy, Kinematics(robot)))
+    for agent in agents:  # exact footsteps cut a move short of the scene; fixed ones do not
+        agent.shortens = not POLICIES[footsteps.policy].sized
     return Team(plan, tuple(agents))

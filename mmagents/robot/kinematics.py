@@ -54,6 +54,13 @@ class Snapshot(NamedTuple):
     columns: list[list[float]]
     alignment: Alignment | None = None
 
+    def cost(self, target: Sequence[float]) -> float:
+        """f_Obj here: the distance to ``target`` [m], or with an alignment the pose cost."""
+        distance = _dist(self.effector, target)
+        if self.alignment is None:
+            return distance
+        return math.sqrt(distance * distance + self.alignment.term)
+
 
 def set_base(q: NDArray[np.float64], idx_q: int, base: tuple[float, float, float]) -> None:
     """Write a base (x [m], y [m], theta [rad]) into a planar joint's four coordinates of q."""

@@ -25,6 +25,7 @@ if TYPE_CHECKING:
     from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
     from mmagents.robot.rotations import Aim
+    from mmagents.scene.collisions import World
 
 _ORDER = tuple(Performative)
 
@@ -44,10 +45,10 @@ class DirectRuntime:
         self._team = spawn(robot, plan, footsteps)
         self._agents = {agent.name: agent for agent in self._team.agents}
 
-    def begin(self) -> None:
-        """The agents forget the last attempt; the counts start again."""
+    def begin(self, world: World | None = None) -> None:
+        """The agents forget the last attempt (and keep to ``world``); the counts restart."""
         if self._team is not None:
-            self._team.reset()
+            self._team.reset(world)
         self._counts = dict.fromkeys(_ORDER, 0)
 
     def call(

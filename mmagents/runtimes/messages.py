@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
     from mmagents.robot.rotations import Aim
+    from mmagents.scene.collisions import World
 
 INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE
 REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
@@ -97,11 +98,14 @@ class BusRuntime:
         self._inbox = queue.SimpleQueue()
         self.bus.register(SUPERVISOR, self._inbox.put, mailbox=True)
 
-    def begin(self) -> None:
-        """A fresh bus record and inbox; the agents forget the last attempt."""
+    def begin(self, world: World | None = None) -> None:
+        """A fresh bus record and inbox; the agents forget the last attempt.
+
+        Agents spawned here keep to ``world`` (a scene's checks) from now on.
+        """
         self.bus.reset()
         if self._team is not None:
-            self._team.reset()
+            self._team.reset(world)
         self._listen()
 
     def call(

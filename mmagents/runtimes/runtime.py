@@ -18,6 +18,7 @@ if TYPE_CHECKING:
     from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
     from mmagents.robot.rotations import Aim
+    from mmagents.scene.collisions import World
 
 #: A target (x, y, z) [m].
 Target = tuple[float, float, float]
@@ -71,8 +72,12 @@ class Runtime(Protocol):
         """Spawn (or find) the plan's agents, sized by ``footsteps``."""
         ...
 
-    def begin(self) -> None:
-        """A new attempt: the agents forget the last one; nothing is recorded yet."""
+    def begin(self, world: World | None = None) -> None:
+        """A new attempt: the agents forget the last one; nothing is recorded yet.
+
+        ``world``: a scene's checks the agents keep their proposals to (agents this
+        runtime spawned; the supervisor checks every winner either way).
+        """
         ...
 
     def call(

@@ -245,7 +245,13 @@ class World:
         return distance >= limit
 
     def admits_motion(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> bool:
-        """Whether the motion from ``q_from`` (admitted) to ``q_to`` keeps the margin.
+        """Whether the motion from ``q_from`` (admitted) to ``q_to`` keeps the margin."""
+        return self.reach(q_from, q_to) >= 1.0
+
+    def reach(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> float:
+        """How far along the motion from ``q_from`` (admitted) to ``q_to`` the margin holds.
+
+        1.0 all the way, else the last checked fraction where it did (0.0 if none).
 
         The motion is the straight line in the configuration's tangent space (an arc for a
         base that drives and turns). Only the pairs it can bring closer are checked: one
@@ -263,13 +269,13 @@ class World:
             if np.any(delta[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]])
         )
         if not moving:
-            return True
+            return 1.0
         data, pairs = self._motion(moving)
         if not pairs:
-            return True
+            return 1.0
         rates = self._rates(q_from, delta, moving, data, pairs)
         required = self._required[pairs]
-        t = 0.0
+        t = last = 0.0
         while True:
             q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
             pin.computeDistances(model, self._model_data, self.geometry, data, q)
@@ -277,9 +283,10 @@ class World:
             slack = np.fromiter((results[i].min_distance for i in pairs), float, len(pairs))
             slack -= required
             if slack.min() < 0.0:
-                return False
+                return last
             if t >= 1.0:
-                return True
+                return 1.0
+            last = t
             near = np.minimum(np.maximum(slack, RESOLUTION_M), STEP_M)
             advance = np.where(slack < STEP_M, near, slack)
             t = min(1.0, t + float(np.min(advance / rates)))
