@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 
 from mmagents import InvalidInput, Robot, Scene, solve
-from mmagents.scene.collisions import RESOLUTION_M, InCollision, World
+from mmagents.scene.collisions import CUT_M, RESOLUTION_M, InCollision, World
 from tests.conftest import THIRD_PARTY, third_party_path
 
 TABLE = {"size": [600, 600, 40], "position": [500, 0, -120], "name": "table"}
@@ -261,9 +261,45 @@ def test_a_base_that_would_drive_through_a_table_leg_stops_short(robuter: Robot)
         return found
 
     assert least(blind.trajectory) < 0.0  # the blind base drives through the leg
-    # With the leg: the base drives up to it and stops at the margin (within the checks'
-    # resolution), its exact drive cut short there.
+    # With the leg: the base drives up to it and stops at the margin (within 0.1 mm), its
+    # exact drive cut short there.
     assert aware.min_distance_mm is not None
-    assert 10.0 <= aware.min_distance_mm <= 10.0 + RESOLUTION_M * 1000
+    assert 10.0 <= aware.min_distance_mm <= 10.0 + CUT_M * 1000
     assert aware.base is not None and aware.base[0] > 800.0
     assert least(aware.trajectory) >= 0.010 - RESOLUTION_M
+
+
+def test_an_exact_move_into_a_ball_is_cut_at_the_margin(ur5: Robot) -> None:
+    """The elbow's exact move to its unconstrained minimum (-120 deg) would swing the forearm
+    through a ball placed where the forearm passes at -60 deg: the agent proposes the move
+    cut where the forearm is the margin from the ball (within 0.1 mm), and without the scene
+    the whole move."""
+    from mmagents import Footsteps
+    from mmagents.agents.protocol import Inform
+    from mmagents.agents.team import TeamPlan, spawn
+    from mmagents.robot.kinematics import Kinematics
+
+    elbow = ur5.joint_names.index("elbow_joint")
+    start, goal = ur5.state([0, -90, 0, 0, 0, 0]), ur5.state([0, -90, -120, 0, 0, 0])
+    data = ur5.model.createData()
+    pin.forwardKinematics(ur5.model, data, ur5.q(ur5.state([0, -90, -60, 0, 0, 0])))
+    ends = [data.oMi[ur5.model.getJointId(n)].translation for n in ("elbow_joint", "wrist_1_joint")]
+    scene = Scene()
+    scene.add("sphere", radius=40, position=list((ends[0] + ends[1]) * 500), name="ball")
+    world = World(ur5, scene)
+    assert world.admits(ur5.q(start)) and world.admits(ur5.q(goal))  # both ends are clear
+    (agent,) = spawn(ur5, TeamPlan.of(ur5, only={"elbow_joint"}), Footsteps(policy="exact")).agents
+    q = ur5.q(start)
+    q.flags.writeable = False
+    target = tuple(ur5.effector(goal))
+    snapshot = Kinematics(ur5).snapshot(q)
+    inform = Inform(start, snapshot.cost(target), q, snapshot)
+    free = agent.decide(inform, target)
+    assert free is not None and math.degrees(free.state.joints[elbow]) == pytest.approx(-120)
+    agent.world = world
+    cut = agent.decide(inform, target)
+    assert cut is not None and -60 < math.degrees(cut.state.joints[elbow]) < 0
+    clearance, pair = world.clearance(ur5.q(cut.state))
+    assert pair == "forearm_link with sphere 'ball'"
+    assert 0.010 <= clearance <= 0.010 + CUT_M
+    assert cut.distance < inform.f_obj

@@ -38,6 +38,8 @@ if TYPE_CHECKING:
 STEP_M = 0.010
 #: The least gap between two bodies of the robot [m]: they may not touch.
 SELF_GAP_M = 0.0
+#: How close to the margin a motion cut short ends [m] (of any body's travel).
+CUT_M = 0.0001
 #: The closest two checks of a motion come [m] (where a body is within this of the margin).
 RESOLUTION_M = 0.001
 
@@ -251,7 +253,8 @@ class World:
     def reach(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> float:
         """How far along the motion from ``q_from`` (admitted) to ``q_to`` the margin holds.
 
-        1.0 all the way, else the last checked fraction where it did (0.0 if none).
+        1.0 all the way, else the fraction where it stops holding, found to within
+        :data:`CUT_M` of any body's travel (0.0 if it does not hold at all).
 
         The motion is the straight line in the configuration's tangent space (an arc for a
         base that drives and turns). Only the pairs it can bring closer are checked: one
@@ -275,14 +278,24 @@ class World:
             return 1.0
         rates = self._rates(q_from, delta, moving, data, pairs)
         required = self._required[pairs]
-        t = last = 0.0
-        while True:
+        def slack_at(t: float) -> NDArray[np.float64]:
             q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
             pin.computeDistances(model, self._model_data, self.geometry, data, q)
             results = data.distanceResults
-            slack = np.fromiter((results[i].min_distance for i in pairs), float, len(pairs))
-            slack -= required
-            if slack.min() < 0.0:
+            found = np.fromiter((results[i].min_distance for i in pairs), float, len(pairs))
+            return found - required
+
+        t = last = 0.0
+        while True:
+            slack = slack_at(t)
+            if slack.min() < 0.0:  # the margin is crossed between last and t: find where
+                fastest = float(np.max(rates))
+                while (t - last) * fastest > CUT_M:
+                    middle = 0.5 * (last + t)
+                    if slack_at(middle).min() < 0.0:
+                        t = middle
+                    else:
+                        last = middle
                 return last
             if t >= 1.0:
                 return 1.0
