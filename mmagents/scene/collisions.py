@@ -278,6 +278,7 @@ class World:
             return 1.0
         rates = self._rates(q_from, delta, moving, data, pairs)
         required = self._required[pairs]
+
         def slack_at(t: float) -> NDArray[np.float64]:
             q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
             pin.computeDistances(model, self._model_data, self.geometry, data, q)
