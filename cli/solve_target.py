@@ -158,6 +158,13 @@ def solve_target(
             help="With --scene: keep the robot clear of itself too.",
         ),
     ] = True,
+    srdf: Annotated[
+        Path | None,
+        typer.Option(
+            help="With --scene: an SRDF file whose disabled pairs are not checked for "
+            "self-collision (default: the pairs in contact at the default start)."
+        ),
+    ] = None,
     round_timeout: Annotated[
         float | None,
         typer.Option(
@@ -201,6 +208,7 @@ def solve_target(
         scene=None if scene is None else str(scene),
         margin=margin,
         self_collision=self_collision,
+        srdf=None if srdf is None else str(srdf),
     )
     model = request.load_robot()
     arguments = request.arguments(model)

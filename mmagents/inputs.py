@@ -103,6 +103,7 @@ class SolveRequest:
         scene: a scene file (TOML, see :mod:`mmagents.scene.scene`) to keep clear of.
         margin: with a scene, the least clearance [mm].
         self_collision: with a scene, keep the robot clear of itself too.
+        srdf: with a scene, an SRDF file whose disabled pairs are not checked.
         trace: keep every message (``Solution.trace``).
         runtime, xmpp, remote_agents, team, round_timeout: where the agents run (see
             :func:`mmagents.solve`).
@@ -128,6 +129,7 @@ class SolveRequest:
     scene: str | None = None
     margin: float = DEFAULT_MARGIN_MM
     self_collision: bool = True
+    srdf: str | None = None
     trace: bool = False
     runtime: str = "local"
     xmpp: str | None = None
@@ -184,6 +186,7 @@ class SolveRequest:
             "scene": None if self.scene is None else Scene.load(self.scene),
             "margin": self.margin,
             "self_collision": self.self_collision,
+            "srdf": self.srdf,
         }
 
     def orientation(self) -> Orientation | None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -88,6 +89,7 @@ def solve(
     scene: Scene | None = None,
     margin: float = DEFAULT_MARGIN_MM,
     self_collision: bool = True,
+    srdf: str | Path | None = None,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
 
@@ -147,6 +149,9 @@ def solve(
             is refused (:class:`~mmagents.scene.collisions.InCollision`).
         margin: with a scene, the least clearance [mm].
         self_collision: with a scene, keep the robot clear of itself too.
+        srdf: with a scene, an SRDF file (example-robot-data ships them: Panda, Talos, ...)
+            whose disabled pairs are not checked for self-collision; without one, the pairs
+            in contact at the default start are not.
 
     Raises:
         MMAgentsError: on any bad input (the subclass names the value and valid choices).
@@ -173,6 +178,7 @@ def solve(
         scene=scene,
         margin=margin,
         self_collision=self_collision,
+        srdf=srdf,
     )
     if isinstance(runtime, str):
         runtime = make_runtime(
@@ -263,7 +269,7 @@ class Solver:
             raise
         self._kinematics = Kinematics.of_thread(robot)
         self._z_range = z_range(robot)
-        self._built: tuple[tuple[int, float, bool], World] | None = None
+        self._built: tuple[tuple[int, float, bool, str | None], World] | None = None
 
     def __enter__(self) -> Solver:
         return self
@@ -388,11 +394,11 @@ class Solver:
         """The collision checks of ``spec``'s scene (built once per scene and settings)."""
         if spec.scene is None:
             return None
-        key = (id(spec.scene), spec.margin, spec.self_collision)
+        key = (id(spec.scene), spec.margin, spec.self_collision, spec.srdf)
         if self._built is None or self._built[0] != key:
             from mmagents.scene.collisions import World
 
-            world = World(self.robot, spec.scene, spec.margin, spec.self_collision)
+            world = World(self.robot, spec.scene, spec.margin, spec.self_collision, spec.srdf)
             self._built = (key, world)
         return self._built[1]
 

@@ -303,3 +303,53 @@ def test_an_exact_move_into_a_ball_is_cut_at_the_margin(ur5: Robot) -> None:
     assert pair == "forearm_link with sphere 'ball'"
     assert 0.010 <= clearance <= 0.010 + CUT_M
     assert cut.distance < inform.f_obj
+
+
+def test_panda_folding_its_hand_onto_its_shoulder_is_refused() -> None:
+    """With Panda's SRDF (example-robot-data's): a start with the hand folded onto
+    panda_link1 is refused naming the two links; solves to the places such folds put the
+    hand never pass through self-contact by an independent check (Pinocchio's own reading of
+    the meshes, every pair the SRDF does not disable), where blind solves do."""
+    panda = Robot.from_urdf(third_party_path("panda"), ee_frame=THIRD_PARTY["panda"][1])
+    urdf = third_party_path("panda")
+    srdf = urdf.parents[1] / "srdf" / "panda.srdf"
+    folds = [
+        [-77.8, -62.1, -44.0, -169.2, -20.5, 7.2, -84.8],
+        [127.3, -73.4, -52.1, -169.2, -26.4, 19.6, 22.6],
+        [164.6, -90.4, -108.9, -168.9, 10.5, 45.1, -150.3],
+    ]
+    with pytest.raises(InCollision) as raised:
+        solve(panda, (400, 0, 400), folds[0], footsteps="exact", scene=Scene(), srdf=srdf)
+    assert raised.value.pair in ("panda_link1 with panda_hand", "panda_hand with panda_link1")
+    model = panda.model
+    geometry = pin.buildGeomFromUrdf(
+        model, str(urdf), pin.COLLISION, package_dirs=[str(urdf.parents[4])]
+    )
+    geometry.addAllCollisionPairs()
+    pin.removeCollisionPairs(model, geometry, str(srdf))
+    data, geometry_data = model.createData(), geometry.createData()
+
+    def touches(states) -> bool:
+        qs = [panda.q(s) for s in (panda.neutral_state(), *states)]
+        for a, b in itertools.pairwise(qs):
+            delta = pin.difference(model, a, b)
+            steps = max(1, math.ceil(np.max(np.abs(delta)) / math.radians(0.5)))
+            for k in range(steps + 1):
+                q = pin.integrate(model, a, delta * k / steps)
+                if pin.computeCollisions(model, data, geometry, geometry_data, q, True):
+                    return True
+        return False
+
+    blind_touches = 0
+    for fold in folds:
+        target = panda.effector(panda.state(fold)) * 1000
+        aware = solve(panda, target, footsteps="exact", scene=Scene(), srdf=srdf)
+        assert not touches(aware.trajectory)
+        blind_touches += touches(solve(panda, target, footsteps="exact").trajectory)
+    assert blind_touches >= 1
+
+
+def test_a_missing_srdf_is_refused_naming_it(ur5: Robot, tmp_path: Path) -> None:
+    with pytest.raises(InvalidInput) as raised:
+        solve(ur5, (350, 200, 400), scene=_table(), srdf=tmp_path / "none.srdf")
+    assert raised.value.field == "srdf" and "none.srdf" in str(raised.value)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mmagents.agents.breakdown import Breakdown
@@ -126,6 +127,8 @@ class SolveSpec:
             self-collision alone.
         margin: with a scene, the least clearance every robot body keeps [m].
         self_collision: with a scene, keep the robot clear of itself too.
+        srdf: with a scene, an SRDF file whose disabled pairs are not checked for
+            self-collision (else the pairs in contact at the default start are not).
     """
 
     target: tuple[float, float, float]
@@ -142,6 +145,7 @@ class SolveSpec:
     scene: Scene | None = None
     margin: float = DEFAULT_MARGIN_MM / 1000.0
     self_collision: bool = True
+    srdf: str | None = None
 
     def __post_init__(self) -> None:
         target = finite_vector("target", self.target, size=3).tolist()
@@ -166,6 +170,8 @@ class SolveSpec:
         object.__setattr__(self, "margin", non_negative("margin", self.margin, "[m]"))
         if not isinstance(self.self_collision, bool):
             raise InvalidInput("self_collision", self.self_collision, "True or False")
+        if self.srdf is not None and not Path(self.srdf).is_file():
+            raise InvalidInput("srdf", self.srdf, "an existing SRDF file")
 
     @property
     def aim(self) -> Aim | None:
@@ -199,6 +205,7 @@ class SolveSpec:
         scene: Scene | None = None,
         margin: float = DEFAULT_MARGIN_MM,
         self_collision: bool = True,
+        srdf: str | Path | None = None,
     ) -> SolveSpec:
         """A spec from the paper's units: :func:`mmagents.solve`'s arguments of these names.
 
@@ -223,6 +230,7 @@ class SolveSpec:
             scene: obstacles to keep clear of; None checks no collisions.
             margin: with a scene, the least clearance [mm].
             self_collision: with a scene, keep the robot clear of itself too.
+            srdf: with a scene, an SRDF file: its disabled pairs are not checked.
 
         Raises:
             MMAgentsError: on any bad value, naming its field.
@@ -253,6 +261,7 @@ class SolveSpec:
             scene=scene,
             margin=_margin_m(margin),
             self_collision=self_collision,
+            srdf=None if srdf is None else str(srdf),
         )
 
 
