@@ -353,3 +353,13 @@ def test_a_missing_srdf_is_refused_naming_it(ur5: Robot, tmp_path: Path) -> None
     with pytest.raises(InvalidInput) as raised:
         solve(ur5, (350, 200, 400), scene=_table(), srdf=tmp_path / "none.srdf")
     assert raised.value.field == "srdf" and "none.srdf" in str(raised.value)
+
+
+def test_agents_on_threads_keep_to_the_scene_as_in_one_thread(ur5: Robot) -> None:
+    """A thread per agent (a round timeout) shares one World: the same Solution."""
+    scene = _table()
+    target = (400.0, 100.0, 200.0)
+    direct = solve(ur5, target, footsteps="exact", scene=scene)
+    threaded = solve(ur5, target, footsteps="exact", scene=scene, round_timeout=30)
+    assert threaded.trajectory == direct.trajectory
+    assert threaded.min_distance_mm == direct.min_distance_mm

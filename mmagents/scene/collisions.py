@@ -18,6 +18,7 @@ are too (:meth:`World.admits_motion`).
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -38,6 +39,8 @@ if TYPE_CHECKING:
 STEP_M = 0.010
 #: The least gap between two bodies of the robot [m]: they may not touch.
 SELF_GAP_M = 0.0
+#: How many motions' answers a World keeps (a round's proposals and its winner).
+REACHES_KEPT = 32
 #: How close to the margin a motion cut short ends [m] (of any body's travel).
 CUT_M = 0.0001
 #: The closest two checks of a motion come [m] (where a body is within this of the margin).
@@ -137,6 +140,8 @@ class World:
         for index, pair in enumerate(geometry.collisionPairs):
             self._scene_data.activeCollisionPairs[index] = pair.second >= self.bodies
         self.weights = self._weights()
+        self._lock = threading.RLock()
+        self._reached: dict[tuple[bytes, bytes], float] = {}
         self._motions: dict[frozenset[int], tuple[pin.GeometryData, list[int]]] = {}
         #: By moving joints: each checked pair's moving body, its AABB centre and radius.
         self._movers: dict[
@@ -224,6 +229,11 @@ class World:
         The pair as errors name it: ``forearm_link with box 'table'``; (inf, "") for an
         empty scene.
         """
+        with self._lock:
+            return self._clearance(q)
+
+    def _clearance(self, q: NDArray[np.float64]) -> tuple[float, str]:
+        """:meth:`clearance`, unlocked."""
         if not len(self.scene):
             return math.inf, ""
         model, geometry, data = self.robot.model, self.geometry, self._scene_data
@@ -235,6 +245,11 @@ class World:
 
         The limit is the margin from the scene, :data:`SELF_GAP_M` within the robot.
         """
+        with self._lock:
+            return self._worst(q)
+
+    def _worst(self, q: NDArray[np.float64]) -> tuple[float, str, float]:
+        """:meth:`worst`, unlocked."""
         if not self.geometry.collisionPairs:
             return math.inf, "", 0.0
         distances = self._distances(q)
@@ -252,6 +267,22 @@ class World:
 
     def reach(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> float:
         """How far along the motion from ``q_from`` (admitted) to ``q_to`` the margin holds.
+
+        1.0 all the way, else the fraction where it stops holding (:meth:`_reach`). The
+        last few answers are kept: the supervisor's check of a winner is the motion its
+        agent checked. Safe from several threads (agents on a threaded bus).
+        """
+        key = (q_from.tobytes(), q_to.tobytes())
+        with self._lock:
+            known = self._reached.get(key)
+            if known is None:
+                known = self._reached[key] = self._reach(q_from, q_to)
+                if len(self._reached) > REACHES_KEPT:
+                    del self._reached[next(iter(self._reached))]
+            return known
+
+    def _reach(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> float:
+        """:meth:`reach`, unlocked and unkept: how far the margin holds along the motion.
 
         1.0 all the way, else the fraction where it stops holding, found to within
         :data:`CUT_M` of any body's travel (0.0 if it does not hold at all).
