@@ -363,3 +363,21 @@ def test_agents_on_threads_keep_to_the_scene_as_in_one_thread(ur5: Robot) -> Non
     threaded = solve(ur5, target, footsteps="exact", scene=scene, round_timeout=30)
     assert threaded.trajectory == direct.trajectory
     assert threaded.min_distance_mm == direct.min_distance_mm
+
+
+def test_a_hostile_scene_file_is_refused_without_reading_it(tmp_path: Path) -> None:
+    """A device, a folder, an oversized file or too many objects: one line each, never read
+    for ever nor built."""
+    from mmagents.scene.scene import MAX_OBSTACLES, MAX_SCENE_BYTES
+
+    for where in ("/dev/zero", str(tmp_path)):
+        with pytest.raises(InvalidInput, match="a regular TOML file"):
+            Scene.load(where)
+    big = tmp_path / "big.toml"
+    big.write_text("# " + "x" * MAX_SCENE_BYTES)
+    with pytest.raises(InvalidInput, match=f"at most {MAX_SCENE_BYTES} bytes"):
+        Scene.load(big)
+    many = tmp_path / "many.toml"
+    many.write_text("[[sphere]]\nradius = 1\n" * (MAX_OBSTACLES + 1))
+    with pytest.raises(InvalidInput, match=f"at most {MAX_OBSTACLES} objects"):
+        Scene.load(many)

@@ -42,6 +42,10 @@ KINDS: dict[str, tuple[str, ...]] = {
     "sphere": ("radius",),
     "cylinder": ("radius", "length"),
 }
+#: The largest scene file read [bytes], and the most objects a scene may hold (each is
+#: checked against every robot body).
+MAX_SCENE_BYTES = 1_000_000
+MAX_OBSTACLES = 1_000
 #: Fields every object may have besides its size.
 COMMON = ("name", "position", "rpy")
 
@@ -96,6 +100,16 @@ class Scene:
         """
         where = Path(path)
         try:
+            if not where.is_file():  # a folder, a device (/dev/zero), a pipe: never read
+                raise InvalidInput("scene file", str(where), "a regular TOML file", field="scene")
+            size = where.stat().st_size
+            if size > MAX_SCENE_BYTES:
+                raise InvalidInput(
+                    "scene file",
+                    str(where),
+                    f"a file of at most {MAX_SCENE_BYTES} bytes (it has {size})",
+                    field="scene",
+                )
             table = tomllib.loads(where.read_text(encoding="utf-8"))
         except OSError as exc:
             raise InvalidInput(
@@ -117,6 +131,11 @@ class Scene:
         if unknown:
             raise InvalidInput("scene", unknown[0], f"tables of {', '.join(KINDS)}", field="scene")
         scene = cls()
+        count = sum(len(v) for v in table.values() if isinstance(v, list))
+        if count > MAX_OBSTACLES:
+            raise InvalidInput(
+                "scene", f"{count} objects", f"at most {MAX_OBSTACLES} objects", field="scene"
+            )
         for kind in KINDS:
             entries = table.get(kind, [])
             if not isinstance(entries, list):
