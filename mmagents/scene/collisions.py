@@ -21,7 +21,7 @@ import math
 import threading
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import coal
 import numpy as np
@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 
     from mmagents.robot.robot import Robot
 
-#: The longest step of any body [m] and of any joint [rad] between checked states of a motion.
+#: Within this of the margin, the longest step of any body between checked states [m].
 STEP_M = 0.010
 #: The least gap between two bodies of the robot [m]: they may not touch.
 SELF_GAP_M = 0.0
@@ -66,6 +66,24 @@ def _turning_components(kind: str, count: int) -> list[bool]:
     if kind.startswith(("JointModelP", "JointModelTranslation")):
         return [False] * count
     return [True] * count
+
+
+class _Motion(NamedTuple):
+    """What a motion of some joints is checked with.
+
+    Attributes:
+        data: geometry data with only ``pairs`` active.
+        pairs: the pairs the motion can bring closer (one body moved, the other not).
+        bodies: each pair's moving body.
+        centres: each moving body's AABB centre, in its own frame [m].
+        radii: each moving body's AABB radius [m].
+    """
+
+    data: pin.GeometryData
+    pairs: list[int]
+    bodies: list[int]
+    centres: list[NDArray[np.float64]]
+    radii: NDArray[np.float64]
 
 
 class InCollision(MMAgentsError):
@@ -117,6 +135,7 @@ class World:
             if isinstance(body.geometry, coal.BVHModelBase):
                 body.geometry.buildConvexHull(True, "Qt")
                 body.geometry = body.geometry.convex
+            body.geometry.computeLocalAABB()  # its centre and radius bound how fast it moves
         self.bodies = geometry.ngeoms
         for obstacle in self.scene:
             geometry.addGeometryObject(
@@ -142,11 +161,7 @@ class World:
         self.weights = self._weights()
         self._lock = threading.RLock()
         self._reached: dict[tuple[bytes, bytes], float] = {}
-        self._motions: dict[frozenset[int], tuple[pin.GeometryData, list[int]]] = {}
-        #: By moving joints: each checked pair's moving body, its AABB centre and radius.
-        self._movers: dict[
-            frozenset[int], tuple[list[int], list[NDArray[np.float64]], NDArray[np.float64]]
-        ] = {}
+        self._motions: dict[frozenset[int], _Motion] = {}
 
     def _label(self, geometry: pin.GeometryModel, index: int) -> str:
         if index >= self.bodies:
@@ -174,10 +189,10 @@ class World:
     def _exclude_at_start(self) -> None:
         """Without an SRDF: the self pairs in contact at the default start are off."""
         distances = self._distances(self.robot.q(self.robot.neutral_state()))
-        kept = []
-        for distance, pair in zip(distances, self.geometry.collisionPairs, strict=True):
-            if pair.second < self.bodies and distance <= SELF_GAP_M:
-                self.excluded.append(f"{self.labels[pair.first]} with {self.labels[pair.second]}")
+        kept: list[pin.CollisionPair] = []
+        for index, pair in enumerate(self.geometry.collisionPairs):
+            if pair.second < self.bodies and distances[index] <= SELF_GAP_M:
+                self.excluded.append(self._pair(index))
             else:
                 kept.append(pin.CollisionPair(pair.first, pair.second))
         if self.excluded:
@@ -206,7 +221,6 @@ class World:
                 while k != j:
                     chain += float(np.linalg.norm(model.jointPlacements[k].translation))
                     k = model.parents[k]
-                body.geometry.computeLocalAABB()
                 offset = float(np.linalg.norm(body.placement.translation))
                 reach = max(reach, chain + offset + body.geometry.aabb_radius)
             kind, start, count = model.joints[j].shortname(), model.idx_vs[j], model.nvs[j]
@@ -304,10 +318,11 @@ class World:
         )
         if not moving:
             return 1.0
-        data, pairs = self._motion(moving)
+        motion = self._motion(moving)
+        data, pairs = motion.data, motion.pairs
         if not pairs:
             return 1.0
-        rates = self._rates(q_from, delta, moving, data, pairs)
+        rates = self._rates(q_from, delta, moving, motion)
         required = self._required[pairs]
 
         def slack_at(t: float) -> NDArray[np.float64]:
@@ -341,8 +356,7 @@ class World:
         q_from: NDArray[np.float64],
         delta: NDArray[np.float64],
         moving: frozenset[int],
-        data: pin.GeometryData,
-        pairs: list[int],
+        motion: _Motion,
     ) -> NDArray[np.float64]:
         """How fast each pair's moving body moves along the motion [m per unit of it].
 
@@ -353,19 +367,21 @@ class World:
         """
         model = self.robot.model
         if len(moving) != 1:
-            return np.full(len(pairs), max(float(np.dot(self.weights, np.abs(delta))), 1e-12))
+            bound = max(float(np.dot(self.weights, np.abs(delta))), 1e-12)
+            return np.full(len(motion.pairs), bound)
         (joint,) = moving
         pin.computeJointJacobians(model, self._model_data, q_from)
+        data = motion.data
         pin.updateGeometryPlacements(model, self._model_data, self.geometry, data)
         twist = pin.getJointJacobian(model, self._model_data, joint, pin.WORLD) @ delta
         v, w = twist[:3], twist[3:]
-        bodies, centres, radii = self._movers[moving]
-        world = np.array([data.oMg[b].act(c) for b, c in zip(bodies, centres, strict=True)])
-        speeds = np.linalg.norm(v + np.cross(w, world), axis=1) + np.linalg.norm(w) * radii
+        centres = zip(motion.bodies, motion.centres, strict=True)
+        world = np.array([data.oMg[body].act(centre) for body, centre in centres])
+        speeds = np.linalg.norm(v + np.cross(w, world), axis=1) + np.linalg.norm(w) * motion.radii
         return np.maximum(speeds, 1e-12)
 
-    def _motion(self, moving: frozenset[int]) -> tuple[pin.GeometryData, list[int]]:
-        """The geometry data checking only the pairs a motion of ``moving`` can change."""
+    def _motion(self, moving: frozenset[int]) -> _Motion:
+        """The pairs a motion of ``moving`` can change, and the data checking only those."""
         cached = self._motions.get(moving)
         if cached is not None:
             return cached
@@ -381,16 +397,15 @@ class World:
                 pairs.append(index)
                 bodies.append(pair.first if first else pair.second)
         shapes = [objects[b].geometry for b in bodies]
-        centres = [np.array(shape.aabb_center) for shape in shapes]
-        radii = np.array([shape.aabb_radius for shape in shapes])
-        self._movers[moving] = (bodies, centres, radii)
-        self._motions[moving] = (data, pairs)
-        return data, pairs
-
-    def _least(self, q: NDArray[np.float64], data: pin.GeometryData) -> float:
-        """The least distance over the pairs ``data`` checks, at ``q`` [m]."""
-        least = pin.computeDistances(self.robot.model, self._model_data, self.geometry, data, q)
-        return float(data.distanceResults[least].min_distance)
+        motion = _Motion(
+            data,
+            pairs,
+            bodies,
+            [np.array(shape.aabb_center) for shape in shapes],
+            np.array([shape.aabb_radius for shape in shapes]),
+        )
+        self._motions[moving] = motion
+        return motion
 
     def check_start(self, q: NDArray[np.float64]) -> float:
         """The start's clearance to the scene [m] (:meth:`clearance`).
