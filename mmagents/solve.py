@@ -295,6 +295,10 @@ class Solver:
         orientation: Orientation | ArrayLike | None = None,
         epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
         pose_weight: float | None = None,
+        scene: Scene | None = None,
+        margin: float = DEFAULT_MARGIN_MM,
+        self_collision: bool = True,
+        srdf: str | Path | None = None,
     ) -> Solution:
         """Drive the effector to ``target``: :func:`solve`'s arguments of the same names."""
         started = time.perf_counter()
@@ -312,6 +316,10 @@ class Solver:
             orientation=orientation,
             epsilon_rot=epsilon_rot,
             pose_weight=pose_weight,
+            scene=scene,
+            margin=margin,
+            self_collision=self_collision,
+            srdf=srdf,
         )
         return self.run(spec, progress, started)
 
