@@ -269,7 +269,7 @@ class Solver:
             raise
         self._kinematics = Kinematics.of_thread(robot)
         self._z_range = z_range(robot)
-        self._built: tuple[tuple[int, float, bool, str | None], World] | None = None
+        self._built: tuple[tuple[object, float, bool, str | None], World] | None = None
 
     def __enter__(self) -> Solver:
         return self
@@ -399,10 +399,10 @@ class Solver:
         return heights
 
     def _world(self, spec: SolveSpec) -> World | None:
-        """The collision checks of ``spec``'s scene (built once per scene and settings)."""
+        """The checks of ``spec``'s scene, rebuilt when its obstacles or settings change."""
         if spec.scene is None:
             return None
-        key = (id(spec.scene), spec.margin, spec.self_collision, spec.srdf)
+        key = (spec.scene.key(), spec.margin, spec.self_collision, spec.srdf)
         if self._built is None or self._built[0] != key:
             from mmagents.scene.collisions import World
 

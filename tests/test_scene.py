@@ -381,3 +381,17 @@ def test_a_hostile_scene_file_is_refused_without_reading_it(tmp_path: Path) -> N
     many.write_text("[[sphere]]\nradius = 1\n" * (MAX_OBSTACLES + 1))
     with pytest.raises(InvalidInput, match=f"at most {MAX_OBSTACLES} objects"):
         Scene.load(many)
+
+
+def test_a_solver_sees_obstacles_added_to_its_scene_since_the_last_solve(ur5: Robot) -> None:
+    """The Solver keeps its collision model between solves; a box added to the same Scene
+    object since is in the next solve's (here: right where the start's wrist is)."""
+    from mmagents import Solver
+
+    scene = _table()
+    target = (400.0, 100.0, 200.0)
+    with Solver(ur5, footsteps="exact") as solver:
+        assert solver.solve(target, scene=scene).min_distance_mm >= 10.0
+        scene.add("box", size=[600, 600, 40], position=[500, 0, -60], name="low shelf")
+        with pytest.raises(InCollision, match="box 'low shelf'"):
+            solver.solve(target, scene=scene)

@@ -206,6 +206,16 @@ class Scene:
         self.obstacles.append(obstacle)
         return obstacle
 
+    def key(self) -> tuple[tuple[str, str, tuple[float, ...], bytes], ...]:
+        """What the scene holds, as a value: equal keys, equal obstacles.
+
+        A scene grows (:meth:`add`); what was built from it is rebuilt when this changes.
+        """
+        return tuple(
+            (o.kind, o.name, o.dimensions, o.placement.homogeneous.tobytes())
+            for o in self.obstacles
+        )
+
     def __len__(self) -> int:
         return len(self.obstacles)
 
