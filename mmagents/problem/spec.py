@@ -65,13 +65,29 @@ def positive(name: str, value: object, unit: str) -> float:
     Raises:
         InvalidInput: naming the field ``name``, and the ``unit`` it is in.
     """
+    return _bounded(name, value, unit, strictly=True)
+
+
+def non_negative(name: str, value: object, unit: str) -> float:
+    """``value`` as a float if it is a finite number >= 0 (not a bool).
+
+    Raises:
+        InvalidInput: naming the field ``name``, and the ``unit`` it is in.
+    """
+    return _bounded(name, value, unit, strictly=False)
+
+
+def _bounded(name: str, value: object, unit: str, strictly: bool) -> float:
+    """``value`` as a float if it is a finite number above 0 (or at it, unless ``strictly``)."""
     if (
         isinstance(value, bool)
         or not isinstance(value, int | float)
         or not math.isfinite(value)
-        or value <= 0
+        or value < 0
+        or (strictly and value == 0)
     ):
-        raise InvalidInput(name, value, f"a finite number > 0 {unit}".rstrip())
+        bound = "> 0" if strictly else ">= 0"
+        raise InvalidInput(name, value, f"a finite number {bound} {unit}".rstrip())
     return float(value)
 
 
@@ -268,19 +284,6 @@ class SolveSpec:
 def _margin_m(margin: float) -> float:
     """A margin [mm] in metres, checked."""
     return length_to_si(non_negative("margin", margin, "[mm]"))
-
-
-def non_negative(name: str, value: object, unit: str) -> float:
-    """``value`` as a float if it is a finite number >= 0 (not a bool).
-
-    Raises:
-        InvalidInput: naming the field ``name``.
-    """
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InvalidInput(name, value, f"a finite number >= 0 {unit}")
-    if not (math.isfinite(value) and value >= 0):
-        raise InvalidInput(name, value, f"a finite number >= 0 {unit}")
-    return float(value)
 
 
 def _point_m(target: ArrayLike) -> tuple[float, float, float]:
