@@ -142,11 +142,13 @@ def solve(
         pose_weight: with an orientation, rho [mm per rad]; default the robot's own
             (:func:`~mmagents.problem.pose.default_weight`).
         scene: obstacles (:class:`~mmagents.Scene`) the robot keeps clear of, checked by
-            coal on the URDF's collision geometry: the supervisor accepts only moves whose
-            motion keeps every body at least ``margin`` from the scene (and, with
-            ``self_collision``, from the robot's other links). None (the default) checks no
-            collisions; ``Scene()`` checks self-collision alone. A start within the margin
-            is refused (:class:`~mmagents.scene.collisions.InCollision`).
+            coal on the URDF's collision geometry: the agents propose, and the supervisor
+            accepts, only moves whose motion keeps every body at least ``margin`` from the
+            scene (and, with ``self_collision``, out of contact with the robot's other
+            links; exact footsteps cut a move short where it would leave the margin).
+            None (the default) checks no collisions; ``Scene()`` checks self-collision
+            alone. A start within the margin is refused
+            (:class:`~mmagents.scene.collisions.InCollision`).
         margin: with a scene, the least clearance [mm].
         self_collision: with a scene, keep the robot clear of itself too.
         srdf: with a scene, an SRDF file (example-robot-data ships them: Panda, Talos, ...)
