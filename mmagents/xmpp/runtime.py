@@ -46,7 +46,7 @@ GIVE_BACK_EVERY_S = 10.0
 LOG_OUT_TIMEOUT_S = 5.0
 
 
-#: This process's name on the platform: its supervisor is ``supervisor.PROCESS@HOST``.
+#: This process's name on the platform: its supervisors are ``supervisor.PROCESS.N@HOST``.
 _PROCESS = uuid.uuid4().hex[:12]
 _DESKS = itertools.count()
 
@@ -97,7 +97,11 @@ class XmppBus(Recorder):
         self._lock = threading.Lock()
         self._mailbox: Handler | None = None
         self._desk = _Desk.join(address, password, self)
-        self._peer = self._desk.peer
+
+    @property
+    def _peer(self) -> Any:
+        """The SPADE agent the supervisor speaks through (its desk's)."""
+        return self._desk.peer
 
     def register(self, name: str, handler: Handler, mailbox: bool = False) -> None:
         """The supervisor's inbox: where the agents' answers go."""
