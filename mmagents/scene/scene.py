@@ -35,6 +35,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from mmagents.errors import InvalidInput
+from mmagents.units import length_to_si, m_to_mm, point_to_si
 
 #: The kinds of object a scene holds, and the size fields of each [mm].
 KINDS: dict[str, tuple[str, ...]] = {
@@ -75,7 +76,7 @@ class Obstacle:
     @property
     def position_mm(self) -> NDArray[np.float64]:
         """Its centre in the world [mm]."""
-        return np.asarray(self.placement.translation) * 1000.0
+        return m_to_mm(self.placement.translation)
 
 
 class Scene:
@@ -113,7 +114,7 @@ class Scene:
             table = tomllib.loads(where.read_text(encoding="utf-8"))
         except OSError as exc:
             raise InvalidInput(
-                "scene file", str(where), f"a readable TOML file ({exc.strerror})"
+                "scene file", str(where), f"a readable TOML file ({exc.strerror})", field="scene"
             ) from None
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise InvalidInput("scene file", str(where), f"TOML ({exc})", field="scene") from None
@@ -166,7 +167,8 @@ class Scene:
         """
         if kind not in KINDS:
             raise InvalidInput("scene object", kind, f"one of: {', '.join(KINDS)}", field="scene")
-        label = f"{kind} {name!r}" if name is not None else f"{kind} {self._count(kind) + 1}"
+        named = name if name is not None else f"{self._count(kind) + 1}"
+        label = f"{kind} {name!r}" if name is not None else f"{kind} {named}"
         if name is not None and (not isinstance(name, str) or not name.strip()):
             raise InvalidInput(f"{kind}: name", name, "a non-empty string", field="scene")
         fields = KINDS[kind]
@@ -187,12 +189,11 @@ class Scene:
                 raise InvalidInput(
                     f"{label}: {field}", sizes[field], _what(kind, field), field="scene"
                 )
-            dimensions.extend(v / 1000.0 for v in values)
+            dimensions.extend(length_to_si(v) for v in values)
         centre = _numbers(label, "position", position, 3)
         angles = _numbers(label, "rpy", rpy, 3)
         rotation = pin.rpy.rpyToMatrix(*(math.radians(a) for a in angles))
-        placement = pin.SE3(rotation, np.asarray(centre) / 1000.0)
-        named = name if name is not None else f"{self._count(kind) + 1}"
+        placement = pin.SE3(rotation, np.array(point_to_si(centre)))
         return self._append(Obstacle(kind, named, tuple(dimensions), placement))
 
     def _count(self, kind: str) -> int:
