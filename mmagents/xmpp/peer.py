@@ -199,7 +199,8 @@ def _serves(task: asyncio.Task[Any], client: Any) -> bool:
 
     slixmpp cancels its filter task only when the client is deleted, which the task itself
     prevents; a stream-feature handler of the login (in-band registration) may wait for
-    ever for an answer the server never sends.
+    ever for an answer the server never sends, and a plugin's task (the ping keepalive)
+    for one that will not come after the logout.
     """
     coroutine = task.get_coro()
     frame = getattr(coroutine, "cr_frame", None)
@@ -208,6 +209,8 @@ def _serves(task: asyncio.Task[Any], client: Any) -> bool:
     owner = frame.f_locals.get("self")
     if owner is client and getattr(coroutine, "__name__", "") == "run_filters":
         return True
+    if owner is not None and getattr(owner, "xmpp", None) is client:
+        return True  # a plugin's own task (the ping keepalive waiting for its answer)
     pointer = frame.f_locals.get("pointer")
     return getattr(pointer, "__self__", None) is client
 
