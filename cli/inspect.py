@@ -78,7 +78,7 @@ def _collision_bodies(model: Robot) -> None:
     """The collision bodies a scene is checked against, and the self pairs left out."""
     from mmagents.scene.collisions import World
 
-    world = World(model)
+    world = World.of(model)
     if not world.bodies:
         typer.echo("collision bodies: none (the URDF has no <collision>: scenes see nothing)")
         return

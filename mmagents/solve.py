@@ -271,7 +271,6 @@ class Solver:
             raise
         self._kinematics = Kinematics.of_thread(robot)
         self._z_range = z_range(robot)
-        self._built: tuple[tuple[object, float, bool, str | None], World] | None = None
 
     def __enter__(self) -> Solver:
         return self
@@ -401,16 +400,12 @@ class Solver:
         return heights
 
     def _world(self, spec: SolveSpec) -> World | None:
-        """The checks of ``spec``'s scene, rebuilt when its obstacles or settings change."""
+        """The checks of ``spec``'s scene, built once per robot and settings."""
         if spec.scene is None:
             return None
-        key = (spec.scene.key(), spec.margin, spec.self_collision, spec.srdf)
-        if self._built is None or self._built[0] != key:
-            from mmagents.scene.collisions import World
+        from mmagents.scene.collisions import World
 
-            world = World(self.robot, spec.scene, spec.margin, spec.self_collision, spec.srdf)
-            self._built = (key, world)
-        return self._built[1]
+        return World.of(self.robot, spec.scene, spec.margin, spec.self_collision, spec.srdf)
 
     def _solution(
         self,

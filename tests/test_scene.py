@@ -17,7 +17,8 @@ import pinocchio as pin
 import pytest
 
 from mmagents import InvalidInput, Robot, Scene, solve
-from mmagents.scene.collisions import CUT_M, RESOLUTION_M, InCollision, World
+from mmagents.scene.collisions import InCollision, World
+from mmagents.scene.motions import CUT_M, DIP_M
 from tests.conftest import THIRD_PARTY, third_party_path
 
 TABLE = {"size": [600, 600, 40], "position": [500, 0, -120], "name": "table"}
@@ -160,7 +161,7 @@ def test_solves_over_a_table_never_come_within_the_margin(ur5: Robot) -> None:
     for target in _targets(ur5, world, 12, seed=5):
         aware = solve(ur5, target, footsteps="exact", scene=scene)
         assert aware.min_distance_mm is not None and aware.min_distance_mm >= 10.0
-        assert check.path(ur5, aware.trajectory) >= 0.010 - RESOLUTION_M
+        assert check.path(ur5, aware.trajectory) >= 0.010 - DIP_M
         reached += aware.status.value == "reached"
         blind = solve(ur5, target, footsteps="exact")
         assert blind.min_distance_mm is None
@@ -266,7 +267,7 @@ def test_a_base_that_would_drive_through_a_table_leg_stops_short(robuter: Robot)
     assert aware.min_distance_mm is not None
     assert 10.0 <= aware.min_distance_mm <= 10.0 + CUT_M * 1000
     assert aware.base is not None and aware.base[0] > 800.0
-    assert least(aware.trajectory) >= 0.010 - RESOLUTION_M
+    assert least(aware.trajectory) >= 0.010 - DIP_M
 
 
 def test_an_exact_move_into_a_ball_is_cut_at_the_margin(ur5: Robot) -> None:
@@ -356,13 +357,17 @@ def test_a_missing_srdf_is_refused_naming_it(ur5: Robot, tmp_path: Path) -> None
 
 
 def test_agents_on_threads_keep_to_the_scene_as_in_one_thread(ur5: Robot) -> None:
-    """A thread per agent (a round timeout) shares one World: the same Solution."""
+    """A thread per agent (a round timeout) shares one World: the same Solution.
+
+    The clearance to rounding only: coal starts each distance from the last one's witness
+    (the order of the agents' checks differs), which moves its last bits.
+    """
     scene = _table()
     target = (400.0, 100.0, 200.0)
     direct = solve(ur5, target, footsteps="exact", scene=scene)
     threaded = solve(ur5, target, footsteps="exact", scene=scene, round_timeout=30)
     assert threaded.trajectory == direct.trajectory
-    assert threaded.min_distance_mm == direct.min_distance_mm
+    assert threaded.min_distance_mm == pytest.approx(direct.min_distance_mm, abs=1e-9)
 
 
 def test_a_hostile_scene_file_is_refused_without_reading_it(tmp_path: Path) -> None:

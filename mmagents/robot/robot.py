@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, TypeVar, cast
 
 import numpy as np
 import pinocchio as pin
@@ -28,6 +28,10 @@ from mmagents.units import base_from_si, base_to_si, joint_from_si, joint_to_si,
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
+
+#: How many built things a Robot keeps (:meth:`Robot.kept`).
+KEPT = 4
+T = TypeVar("T")
 
 
 class Robot:
@@ -79,6 +83,7 @@ class Robot:
         self.state_map = StateMap(self.joints, self.base, self._neutral)
         support = set(model.supports[model.frames[self.ee_frame_id].parentJoint])
         self._chain = tuple(j for j in self.joints if j.joint_id in support)
+        self._kept: dict[Hashable, object] = {}
 
     # --- construction -------------------------------------------------------------
 
@@ -176,6 +181,19 @@ class Robot:
     def chain_joints(self) -> tuple[JointInfo, ...]:
         """The actuated joints between the root and the end-effector frame."""
         return self._chain
+
+    def kept(self, key: Hashable, build: Callable[[], T]) -> T:
+        """What ``build`` makes of this robot, made once per ``key`` and kept with it.
+
+        For what is slow to build and the same for every solve (a scene's collision
+        checks: :meth:`mmagents.scene.collisions.World.of`); the last
+        :data:`KEPT` are kept.
+        """
+        if key not in self._kept:
+            self._kept[key] = build()
+            if len(self._kept) > KEPT:
+                del self._kept[next(iter(self._kept))]
+        return cast(T, self._kept[key])
 
     # --- configurations -------------------------------------------------------------
 

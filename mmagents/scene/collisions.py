@@ -12,7 +12,12 @@ the scene's obstacles, and the pairs checked:
 
 A state is admitted when every body is at least the margin from the scene and no two
 bodies of the robot touch; a motion between two admitted states when the states along it
-are too (:meth:`World.admits_motion`).
+are too (:meth:`World.admits_motion`, by :mod:`mmagents.scene.motions`).
+
+Most questions are answered without measuring most pairs: each state's pairs start from
+cheap lower bounds (bounding spheres; a body's sphere to the obstacle itself), and a pair
+is measured by coal only when its bound cannot answer (a round's agents share the state
+they move from, so a pair is measured once a round at most).
 """
 
 from __future__ import annotations
@@ -21,13 +26,15 @@ import math
 import threading
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import coal
 import numpy as np
 import pinocchio as pin
 
 from mmagents.errors import InvalidInput, MMAgentsError
+from mmagents.scene import motions
+from mmagents.scene.motions import Motion, Start
 from mmagents.scene.scene import Obstacle, Scene
 
 if TYPE_CHECKING:
@@ -35,16 +42,27 @@ if TYPE_CHECKING:
 
     from mmagents.robot.robot import Robot
 
-#: Within this of the margin, the longest step of any body between checked states [m].
-STEP_M = 0.010
 #: The least gap between two bodies of the robot [m]: they may not touch.
 SELF_GAP_M = 0.0
 #: How many motions' answers a World keeps (a round's proposals and its winner).
 REACHES_KEPT = 32
-#: How close to the margin a motion cut short ends [m] (of any body's travel).
-CUT_M = 0.0001
-#: The closest two checks of a motion come [m] (where a body is within this of the margin).
-RESOLUTION_M = 0.001
+#: How many states' distances a World keeps (a round's start, and its winner's end).
+STARTS_KEPT = 4
+
+
+def _bounding_sphere(shape: coal.CollisionGeometry) -> tuple[NDArray[np.float64], float]:
+    """A sphere containing ``shape``, in its own frame: its centre [m] and radius [m].
+
+    About the shape's AABB centre; for a convex hull as far as its farthest vertex (closer
+    than the AABB's corners), for other shapes the AABB's half-diagonal.
+    """
+    shape.computeLocalAABB()
+    centre = np.array(shape.aabb_center)
+    radius = float(shape.aabb_radius)
+    if isinstance(shape, coal.ConvexBase) and shape.num_points:
+        points = np.asarray(shape.points())
+        radius = min(radius, float(np.max(np.linalg.norm(points - centre, axis=1))))
+    return centre, radius
 
 
 def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
@@ -55,35 +73,6 @@ def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
         return coal.Sphere(obstacle.dimensions[0])
     radius, length = obstacle.dimensions
     return coal.Cylinder(radius, length)
-
-
-def _turning_components(kind: str, count: int) -> list[bool]:
-    """Which tangent coordinates of a joint of Pinocchio kind ``kind`` turn (not slide)."""
-    if kind == "JointModelPlanar":
-        return [False, False, True]
-    if kind == "JointModelFreeFlyer":
-        return [False, False, False, True, True, True]
-    if kind.startswith(("JointModelP", "JointModelTranslation")):
-        return [False] * count
-    return [True] * count
-
-
-class _Motion(NamedTuple):
-    """What a motion of some joints is checked with.
-
-    Attributes:
-        data: geometry data with only ``pairs`` active.
-        pairs: the pairs the motion can bring closer (one body moved, the other not).
-        bodies: each pair's moving body.
-        centres: each moving body's AABB centre, in its own frame [m].
-        radii: each moving body's AABB radius [m].
-    """
-
-    data: pin.GeometryData
-    pairs: list[int]
-    bodies: list[int]
-    centres: list[NDArray[np.float64]]
-    radii: NDArray[np.float64]
 
 
 class InCollision(MMAgentsError):
@@ -108,6 +97,8 @@ class InCollision(MMAgentsError):
 class World:
     """The robot's bodies, a scene, and the checks that keep them apart.
 
+    Build one with :meth:`World.of` to share it between solves of the same robot.
+
     Args:
         robot: the robot (its URDF's collision geometry).
         scene: the obstacles (default none: self-collision only).
@@ -126,16 +117,8 @@ class World:
         srdf: str | Path | None = None,
         package_dirs: Sequence[str | Path] = (),
     ) -> None:
-        from mmagents.viz.meshes import collision_model
-
         self.robot, self.scene, self.margin = robot, scene or Scene(), margin
-        model = robot.model
-        geometry = collision_model(robot, package_dirs)
-        for body in geometry.geometryObjects:
-            if isinstance(body.geometry, coal.BVHModelBase):
-                body.geometry.buildConvexHull(True, "Qt")
-                body.geometry = body.geometry.convex
-            body.geometry.computeLocalAABB()  # its centre and radius bound how fast it moves
+        geometry = self._robot_geometry(package_dirs)
         self.bodies = geometry.ngeoms
         for obstacle in self.scene:
             geometry.addGeometryObject(
@@ -149,19 +132,72 @@ class World:
         if self_collision:
             self._add_self_pairs(geometry, srdf)
         self.geometry, self.data = geometry, geometry.createData()
-        self._model_data = model.createData()
+        self._model_data = robot.model.createData()
         if self_collision and srdf is None:
             self._exclude_at_start()
-        self._required = np.array(
-            [margin if p.second >= self.bodies else SELF_GAP_M for p in geometry.collisionPairs]
-        )
-        self._scene_data = geometry.createData()
-        for index, pair in enumerate(geometry.collisionPairs):
-            self._scene_data.activeCollisionPairs[index] = pair.second >= self.bodies
-        self.weights = self._weights()
+        self._index()
+        self.weights = motions.weights(robot.model, geometry, self.bodies)
         self._lock = threading.RLock()
         self._reached: dict[tuple[bytes, bytes], float] = {}
-        self._motions: dict[frozenset[int], _Motion] = {}
+        self._starts: dict[bytes, Start] = {}
+        self._motions: dict[frozenset[int], Motion] = {}
+
+    @classmethod
+    def of(
+        cls,
+        robot: Robot,
+        scene: Scene | None = None,
+        margin: float = 0.010,
+        self_collision: bool = True,
+        srdf: str | Path | None = None,
+    ) -> World:
+        """The World of these settings, built once per robot (:meth:`Robot.kept`).
+
+        Building reads the meshes and their hulls (tens of ms); solves of one robot in one
+        scene share it. A scene changed since (:meth:`Scene.add`) is a new World.
+        """
+        key = ("world", (scene or Scene()).key(), margin, self_collision, srdf)
+        return robot.kept(key, lambda: cls(robot, scene, margin, self_collision, srdf))
+
+    def _robot_geometry(self, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:
+        """The robot's collision bodies, each mesh replaced by its convex hull."""
+        from mmagents.viz.meshes import collision_model
+
+        geometry = collision_model(self.robot, package_dirs)
+        for body in geometry.geometryObjects:
+            if isinstance(body.geometry, coal.BVHModelBase):
+                body.geometry.buildConvexHull(True, "Qt")
+                body.geometry = body.geometry.convex
+            body.geometry.computeLocalAABB()  # its centre and radius bound how fast it moves
+        return geometry
+
+    def _index(self) -> None:
+        """Arrays over the pairs, bodies and tangent coordinates, for the checks."""
+        model, pairs = self.robot.model, self.geometry.collisionPairs
+        scene = [p.second >= self.bodies for p in pairs]
+        self._required = np.array([self.margin if s else SELF_GAP_M for s in scene])
+        self._scene_pairs = np.flatnonzero(np.array(scene, dtype=bool))
+        objects = self.geometry.geometryObjects
+        spheres = [_bounding_sphere(o.geometry) for o in objects]
+        self._centres = [centre for centre, _ in spheres]
+        self._radii = np.array([radius for _, radius in spheres])
+        self._fixed = [o.placement.act(c) for o, c in zip(objects, self._centres, strict=True)]
+        self._fixed = self._fixed[self.bodies :]  # the obstacles' centres in the world
+        self._firsts = np.array([p.first for p in pairs], dtype=np.intp)
+        self._seconds = np.array([p.second for p in pairs], dtype=np.intp)
+        self._reaches = self._radii[self._firsts] + self._radii[self._seconds]
+        bodies, obstacles = self._firsts[self._scene_pairs], self._seconds[self._scene_pairs]
+        self._scene_at = (obstacles - self.bodies) * self.bodies + bodies  # obstacle-major
+        self._scene_radii = self._radii[bodies] + self.margin
+        self._all_pairs = np.arange(len(pairs), dtype=np.intp)
+        self._joint_of = np.zeros(model.nv, dtype=np.intp)  # of each tangent coordinate
+        self._turning = np.zeros(model.nv, dtype=bool)  # which turn (not slide)
+        for j in range(1, model.njoints):
+            columns = slice(model.idx_vs[j], model.idx_vs[j] + model.nvs[j])
+            self._joint_of[columns] = j
+            self._turning[columns] = motions.turning_components(
+                model.joints[j].shortname(), model.nvs[j]
+            )
 
     def _label(self, geometry: pin.GeometryModel, index: int) -> str:
         if index >= self.bodies:
@@ -188,7 +224,7 @@ class World:
 
     def _exclude_at_start(self) -> None:
         """Without an SRDF: the self pairs in contact at the default start are off."""
-        distances = self._distances(self.robot.q(self.robot.neutral_state()))
+        distances = self._distances(self.data, self.robot.q(self.robot.neutral_state()))
         kept: list[pin.CollisionPair] = []
         for index, pair in enumerate(self.geometry.collisionPairs):
             if pair.second < self.bodies and distances[index] <= SELF_GAP_M:
@@ -201,41 +237,71 @@ class World:
                 self.geometry.addCollisionPair(pair)
             self.data = self.geometry.createData()
 
-    def _weights(self) -> NDArray[np.float64]:
-        """How far a body can move [m] per unit of each tangent coordinate, at most.
-
-        A turn of a joint moves a body by at most its distance from the joint, bounded for
-        every configuration by the lengths of the chain between them (each joint's offset
-        from its parent), the body's offset from its own joint and its radius; a slide moves
-        it by the slide itself.
-        """
-        model, geometry = self.robot.model, self.geometry
-        weights = np.ones(model.nv)
-        for j in range(1, model.njoints):
-            reach = 0.0
-            for body in geometry.geometryObjects[: self.bodies]:
-                k = body.parentJoint
-                if k not in model.subtrees[j]:
-                    continue
-                chain = 0.0
-                while k != j:
-                    chain += float(np.linalg.norm(model.jointPlacements[k].translation))
-                    k = model.parents[k]
-                offset = float(np.linalg.norm(body.placement.translation))
-                reach = max(reach, chain + offset + body.geometry.aabb_radius)
-            kind, start, count = model.joints[j].shortname(), model.idx_vs[j], model.nvs[j]
-            turning = _turning_components(kind, count)
-            for c in range(count):
-                weights[start + c] = reach if turning[c] else 1.0
-        return weights
-
-    def _distances(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
-        pin.computeDistances(self.robot.model, self._model_data, self.geometry, self.data, q)
-        return np.array([result.min_distance for result in self.data.distanceResults])
+    def _distances(self, data: pin.GeometryData, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Each pair's distance at ``q`` [m] (pairs inactive in ``data``: stale values)."""
+        pin.computeDistances(self.robot.model, self._model_data, self.geometry, data, q)
+        results = data.distanceResults
+        return np.fromiter((r.min_distance for r in results), float, len(results))
 
     def _pair(self, index: int) -> str:
         pair = self.geometry.collisionPairs[index]
         return f"{self.labels[pair.first]} with {self.labels[pair.second]}"
+
+    def _start(self, q: NDArray[np.float64]) -> Start:
+        """The facts of ``q`` every motion from it needs (computed once, a few kept).
+
+        Each pair's slack starts as its bounding spheres' (a lower bound): a pair is
+        measured exactly only when a question about ``q`` needs it (:meth:`_measure`).
+        """
+        key = q.tobytes()
+        start = self._starts.get(key)
+        if start is None:
+            model, data = self.robot.model, self._model_data
+            pin.computeJointJacobians(model, data, q)
+            pin.updateGeometryPlacements(model, data, self.geometry, self.data)
+            robot = zip(self.data.oMg, self._centres[: self.bodies], strict=False)
+            centres = np.array([*(place.act(c) for place, c in robot), *self._fixed])
+            first, second = centres[self._firsts], centres[self._seconds]
+            apart = np.sqrt(np.einsum("ij,ij->i", first - second, first - second))
+            bounds = apart - self._reaches - self._required
+            if self.scene.obstacles:  # from a body's sphere to the obstacle itself
+                robot_centres = centres[: self.bodies]
+                away = np.concatenate([o.distances(robot_centres) for o in self.scene])
+                bounds[self._scene_pairs] = away[self._scene_at] - self._scene_radii
+            exact = np.zeros(len(bounds), dtype=bool)
+            start = Start(q.copy(), bounds, exact, centres.reshape(-1, 3), data.J.copy())
+            self._starts[key] = start
+            if len(self._starts) > STARTS_KEPT:
+                del self._starts[next(iter(self._starts))]
+        return start
+
+    def _measure(self, start: Start, pairs: NDArray[np.intp]) -> None:
+        """Measure these pairs' slack at the start exactly (those not measured yet)."""
+        pairs = pairs[~start.exact[pairs]]
+        if not pairs.size:
+            return
+        model, geometry, data = self.robot.model, self.geometry, self.data
+        pin.updateGeometryPlacements(model, self._model_data, geometry, data, start.q)
+        for index in pairs.tolist():
+            distance = pin.computeDistance(geometry, data, index).min_distance
+            start.slack[index] = distance - self._required[index]
+        start.exact[pairs] = True
+
+    def _least(self, start: Start, among: NDArray[np.intp]) -> int:
+        """The pair of ``among`` of least slack at the start, measured exactly.
+
+        Pairs are measured in the order of their bounds, until the next bound is no
+        less than the least slack measured.
+        """
+        slack, exact = start.slack, start.exact
+        least = min((float(s) for s in slack[among][exact[among]]), default=math.inf)
+        for index in among[np.argsort(slack[among])].tolist():
+            if slack[index] >= least:
+                break
+            if not exact[index]:
+                self._measure(start, np.array([index]))
+            least = min(least, float(slack[index]))
+        return int(among[np.argmin(slack[among])])
 
     def clearance(self, q: NDArray[np.float64]) -> tuple[float, str]:
         """The least distance between a robot body and the scene at ``q`` [m], and the pair.
@@ -243,32 +309,27 @@ class World:
         The pair as errors name it: ``forearm_link with box 'table'``; (inf, "") for an
         empty scene.
         """
-        with self._lock:
-            return self._clearance(q)
-
-    def _clearance(self, q: NDArray[np.float64]) -> tuple[float, str]:
-        """:meth:`clearance`, unlocked."""
-        if not len(self.scene):
+        if not self._scene_pairs.size:
             return math.inf, ""
-        model, geometry, data = self.robot.model, self.geometry, self._scene_data
-        index = pin.computeDistances(model, self._model_data, geometry, data, q)
-        return float(data.distanceResults[index].min_distance), self._pair(index)
+        with self._lock:
+            start = self._start(q)
+            index = self._least(start, self._scene_pairs)
+            distance = float(start.slack[index] + self._required[index])
+        return distance, self._pair(index)
 
     def worst(self, q: NDArray[np.float64]) -> tuple[float, str, float]:
         """The pair nearest its limit at ``q``: its distance [m], its name, its limit [m].
 
         The limit is the margin from the scene, :data:`SELF_GAP_M` within the robot.
         """
-        with self._lock:
-            return self._worst(q)
-
-    def _worst(self, q: NDArray[np.float64]) -> tuple[float, str, float]:
-        """:meth:`worst`, unlocked."""
-        if not self.geometry.collisionPairs:
+        if not self._required.size:
             return math.inf, "", 0.0
-        distances = self._distances(q)
-        index = int(np.argmin(distances - self._required))
-        return float(distances[index]), self._pair(index), float(self._required[index])
+        with self._lock:
+            start = self._start(q)
+            index = self._least(start, self._all_pairs)
+            limit = float(self._required[index])
+            distance = float(start.slack[index]) + limit
+        return distance, self._pair(index), limit
 
     def admits(self, q: NDArray[np.float64]) -> bool:
         """Whether ``q`` keeps the margin from the scene and is free of self-contact."""
@@ -299,111 +360,61 @@ class World:
         """:meth:`reach`, unlocked and unkept: how far the margin holds along the motion.
 
         1.0 all the way, else the fraction where it stops holding, found to within
-        :data:`CUT_M` of any body's travel (0.0 if it does not hold at all).
-
-        The motion is the straight line in the configuration's tangent space (an arc for a
-        base that drives and turns). Only the pairs it can bring closer are checked: one
-        body moved by a joint that moves, the other not. The states along it are checked
-        by conservative advancement: where a pair is ``d`` apart, its moving body cannot come
-        more than ``d - margin`` closer before the next check (:meth:`_rates` bound how fast
-        each moves); within :data:`STEP_M` of the margin the checks are at most that far
-        apart, and never closer than :data:`RESOLUTION_M` of any body, ``q_to`` included.
+        :data:`~mmagents.scene.motions.CUT_M` of any body's travel (0.0 if it does not hold
+        at all). The motion is the straight line in the configuration's tangent space (an
+        arc for a base that drives and turns); only the pairs it can bring closer are
+        checked, one body moved by a joint that moves and the other not, by conservative
+        advancement (:func:`~mmagents.scene.motions.advance`) from the start's distances.
         """
         model = self.robot.model
         delta = pin.difference(model, q_from, q_to)
-        moving = frozenset(
-            j
-            for j in range(1, model.njoints)
-            if np.any(delta[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]])
-        )
-        if not moving:
+        moved = np.flatnonzero(delta)
+        if not moved.size:
             return 1.0
-        motion = self._motion(moving)
-        data, pairs = motion.data, motion.pairs
-        if not pairs:
+        motion = self._motion(frozenset(self._joint_of[moved].tolist()))
+        if not motion.pairs.size:
             return 1.0
-        rates = self._rates(q_from, delta, moving, motion)
-        required = self._required[pairs]
+        start = self._start(q_from)
+        speeds, turn = motions.rates(start, delta, motion, self.weights, self._turning)
+        pending = start.slack[motion.pairs] < speeds  # not proven by the spheres
+        if not pending.any():
+            return 1.0
+        pairs = motion.pairs[pending]
+        self._measure(start, pairs)
+        geometry, data, required = self.geometry, self.data, self._required[pairs].tolist()
+        indices = pairs.tolist()
 
-        def slack_at(t: float) -> NDArray[np.float64]:
+        def slack_at(t: float, which: list[int]) -> list[float]:
             q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
-            pin.computeDistances(model, self._model_data, self.geometry, data, q)
-            results = data.distanceResults
-            found = np.fromiter((results[i].min_distance for i in pairs), float, len(pairs))
-            return found - required
+            pin.updateGeometryPlacements(model, self._model_data, geometry, data, q)
+            return [
+                pin.computeDistance(geometry, data, indices[i]).min_distance - required[i]
+                for i in which
+            ]
 
-        t = last = 0.0
-        while True:
-            slack = slack_at(t)
-            if slack.min() < 0.0:  # the margin is crossed between last and t: find where
-                fastest = float(np.max(rates))
-                while (t - last) * fastest > CUT_M:
-                    middle = 0.5 * (last + t)
-                    if slack_at(middle).min() < 0.0:
-                        t = middle
-                    else:
-                        last = middle
-                return last
-            if t >= 1.0:
-                return 1.0
-            last = t
-            near = np.minimum(np.maximum(slack, RESOLUTION_M), STEP_M)
-            advance = np.where(slack < STEP_M, near, slack)
-            t = min(1.0, t + float(np.min(advance / rates)))
+        slack = start.slack[pairs].tolist()
+        return motions.advance(slack_at, slack, speeds[pending].tolist(), turn)
 
-    def _rates(
-        self,
-        q_from: NDArray[np.float64],
-        delta: NDArray[np.float64],
-        moving: frozenset[int],
-        motion: _Motion,
-    ) -> NDArray[np.float64]:
-        """How fast each pair's moving body moves along the motion [m per unit of it].
-
-        One joint moving (an agent's move: a joint, or the base) turns its subtree rigidly
-        about a fixed screw: each point's speed is constant, ``|v + w x p|`` at the start,
-        and a body's is at most its centre's plus ``|w|`` times its radius. Several joints:
-        the bound of :attr:`weights`, for every body.
-        """
-        model = self.robot.model
-        if len(moving) != 1:
-            bound = max(float(np.dot(self.weights, np.abs(delta))), 1e-12)
-            return np.full(len(motion.pairs), bound)
-        (joint,) = moving
-        pin.computeJointJacobians(model, self._model_data, q_from)
-        data = motion.data
-        pin.updateGeometryPlacements(model, self._model_data, self.geometry, data)
-        twist = pin.getJointJacobian(model, self._model_data, joint, pin.WORLD) @ delta
-        v, w = twist[:3], twist[3:]
-        centres = zip(motion.bodies, motion.centres, strict=True)
-        world = np.array([data.oMg[body].act(centre) for body, centre in centres])
-        speeds = np.linalg.norm(v + np.cross(w, world), axis=1) + np.linalg.norm(w) * motion.radii
-        return np.maximum(speeds, 1e-12)
-
-    def _motion(self, moving: frozenset[int]) -> _Motion:
-        """The pairs a motion of ``moving`` can change, and the data checking only those."""
+    def _motion(self, moving: frozenset[int]) -> Motion:
+        """The pairs a motion of ``moving`` can change, and their bodies."""
         cached = self._motions.get(moving)
         if cached is not None:
             return cached
         model, objects = self.robot.model, self.geometry.geometryObjects
         moved = set().union(*(model.subtrees[j] for j in moving))
-        pairs, bodies = [], []
-        data = self.geometry.createData()
+        pairs, bodies, still = [], [], []
         for index, pair in enumerate(self.geometry.collisionPairs):
             first = objects[pair.first].parentJoint in moved
-            active = first != (objects[pair.second].parentJoint in moved)
-            data.activeCollisionPairs[index] = active
-            if active:
+            if first != (objects[pair.second].parentJoint in moved):
                 pairs.append(index)
                 bodies.append(pair.first if first else pair.second)
-        shapes = [objects[b].geometry for b in bodies]
-        motion = _Motion(
-            data,
-            pairs,
-            bodies,
-            [np.array(shape.aabb_center) for shape in shapes],
-            np.array([shape.aabb_radius for shape in shapes]),
-        )
+                still.append(pair.second if first else pair.first)
+        columns = None
+        if len(moving) == 1:
+            (joint,) = moving
+            columns = slice(model.idx_vs[joint], model.idx_vs[joint] + model.nvs[joint])
+        ends = np.array(bodies + still, dtype=np.intp)
+        motion = Motion(np.array(pairs, dtype=np.intp), ends, self._radii[ends], columns)
         self._motions[moving] = motion
         return motion
 

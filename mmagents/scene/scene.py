@@ -78,6 +78,24 @@ class Obstacle:
         """Its centre in the world [mm]."""
         return m_to_mm(self.placement.translation)
 
+    def distances(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """How far each point (rows, world frame [m]) is from it [m]; negative inside.
+
+        Exact outside; inside, minus the depth to its nearest face (a sphere's, a box's
+        or a cylinder's side or cap).
+        """
+        local = (points - self.placement.translation) @ self.placement.rotation
+        if self.kind == "sphere":
+            return np.linalg.norm(local, axis=1) - self.dimensions[0]
+        if self.kind == "box":
+            excess = np.abs(local) - 0.5 * np.array(self.dimensions)
+        else:
+            radius, length = self.dimensions
+            radial = np.linalg.norm(local[:, :2], axis=1) - radius
+            excess = np.stack([radial, np.abs(local[:, 2]) - 0.5 * length], axis=1)
+        outside = np.linalg.norm(np.maximum(excess, 0.0), axis=1)
+        return outside + np.minimum(excess.max(axis=1), 0.0)
+
 
 class Scene:
     """Fixed obstacles in the world frame (boxes, spheres, cylinders).

@@ -1,0 +1,216 @@
+"""How far a motion keeps the margin: conservative advancement, each body's speed bounded.
+
+A motion is the straight line in the configuration's tangent space from ``q_from`` to
+``q_to`` (an arc for a base that drives and turns), parametrised by ``t`` in [0, 1]. Where
+a pair is ``d`` apart and its limit is ``l`` (the margin from the scene, 0 within the
+robot), its moving body cannot close the slack ``d - l`` before it has travelled that far;
+each body's travel per unit of ``t`` is bounded (:func:`rates`), so the next state worth
+checking is where the fastest-closing pair could first have used up its slack
+(:func:`advance`). Far from everything the first check proves the whole motion clear.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import pinocchio as pin
+    from numpy.typing import NDArray
+
+#: Within this of the margin, the longest step of any body between checked states [m].
+STEP_M = 0.010
+#: Within :data:`STEP_M` of the margin, the largest turn of any body between checks [rad].
+STEP_RAD = math.radians(1.0)
+#: How far into the margin a body can come between two checks, at most [m] (0.02 mm): a
+#: turn ``phi`` carrying a body ``s`` bends its path ``s * phi / 8`` from the chord.
+DIP_M = STEP_M * STEP_RAD / 8
+#: How close to the margin a motion cut short ends [m] (of any body's travel).
+CUT_M = 0.0001
+#: The least speed bound used [m per unit of motion] (a divisor).
+_SLOWEST = 1e-12
+
+
+class Start(NamedTuple):
+    """A state's facts, shared by every motion that leaves it (a round's proposals).
+
+    Attributes:
+        q: the state.
+        slack: each pair's distance less its limit [m]: a lower bound, exact where
+            ``exact`` (both refined in place as pairs are measured).
+        exact: which of ``slack`` are measured.
+        centres: each body's AABB centre in the world [m], shape (bodies, 3): the
+            robot's, then the scene's.
+        jacobian: the joints' Jacobians in the world frame, Pinocchio's ``data.J`` (6, nv).
+    """
+
+    q: NDArray[np.float64]
+    slack: NDArray[np.float64]
+    exact: NDArray[np.bool_]
+    centres: NDArray[np.float64]
+    jacobian: NDArray[np.float64]
+
+
+class Motion(NamedTuple):
+    """What a motion of some joints is checked with.
+
+    Attributes:
+        pairs: the pairs the motion can bring closer (one body moved, the other not).
+        ends: each pair's moved body, then each pair's still one (2 x pairs).
+        radii: the AABB radius of each of ``ends`` [m].
+        columns: the tangent coordinates of the one joint moving (None: several move).
+    """
+
+    pairs: NDArray[np.intp]
+    ends: NDArray[np.intp]
+    radii: NDArray[np.float64]
+    columns: slice | None
+
+
+def rates(
+    start: Start,
+    delta: NDArray[np.float64],
+    motion: Motion,
+    weights: NDArray[np.float64],
+    turning: NDArray[np.bool_],
+) -> tuple[NDArray[np.float64], float]:
+    """How fast each pair can close its distance along the motion [m per unit of it].
+
+    And how fast any body turns [rad per unit of it].
+
+    One joint moving (an agent's move: a joint, or the base) turns its subtree rigidly
+    about a fixed screw: each point's speed is constant, ``|v + w x p|`` at the start, and a
+    body's is at most its centre's plus ``|w|`` times its radius. A pair's distance is that
+    of the moved body from the still one, or as well of the still one moved back by the
+    inverse motion from the body where it started: it closes no faster than the slower of
+    the two bodies would move (a base's body near the axis its upper arm turns about
+    bounds the pair better than the arm does). Several joints: the bound
+    ``weights . |delta|`` of the moved body, and the sum of the turning coordinates' turns
+    (``turning``: which coordinates turn).
+    """
+    if motion.columns is None:
+        bound = max(float(np.dot(weights, np.abs(delta))), _SLOWEST)
+        return np.full(len(motion.pairs), bound), float(np.abs(delta[turning]).sum())
+    columns = motion.columns
+    twist = start.jacobian[:, columns] @ delta[columns]
+    v, (wx, wy, wz) = twist[:3], twist[3:].tolist()
+    cross = np.array([[0.0, wz, -wy], [-wz, 0.0, wx], [wy, -wx, 0.0]])
+    velocity = v + start.centres[motion.ends] @ cross  # v + w x p, a row each
+    turn = math.sqrt(wx * wx + wy * wy + wz * wz)
+    speeds = np.sqrt(np.einsum("ij,ij->i", velocity, velocity)) + turn * motion.radii
+    half = len(motion.pairs)
+    return np.maximum(np.minimum(speeds[:half], speeds[half:]), _SLOWEST), turn
+
+
+def advance(
+    slack_at: Callable[[float, list[int]], list[float]],
+    slack: list[float],
+    speeds: list[float],
+    turn: float,
+) -> float:
+    """How far along a motion the margin holds: 1.0 all the way, else where it stops.
+
+    Args:
+        slack_at: the slack [m] at a point ``t`` of the motion of the pairs given (their
+            places in ``slack``).
+        slack: each pair's slack at ``t = 0``.
+        speeds: each pair's closing speed bound [m per unit of motion] (:func:`rates`).
+        turn: how fast any body turns, at most [rad per unit of motion].
+
+    Each pair is measured again only where it could first have used its slack up
+    (:func:`horizon`); where one is found past its limit, the point where it stops
+    holding is bisected between its last two measurements to :data:`CUT_M` of travel
+    (0.0: not even at the start). Plain floats: a motion has few pairs to follow, and
+    numpy's cost per call would be most of the work.
+    """
+    if min(slack, default=0.0) < 0.0:
+        return 0.0
+    measured = [0.0] * len(slack)  # where each pair was measured last
+    horizons = [horizon(0.0, s, v, turn) for s, v in zip(slack, speeds, strict=True)]
+    while horizons:
+        t = min(horizons)
+        if t > 1.0:
+            break
+        due = [i for i, h in enumerate(horizons) if h <= t]
+        found = slack_at(t, due)
+        crossed = [i for i, s in zip(due, found, strict=True) if s < 0.0]
+        if crossed:
+            low = min(measured[i] for i in crossed)
+            return _bisect(slack_at, crossed, low, t, max(speeds[i] for i in crossed))
+        if t >= 1.0:
+            break
+        for i, s in zip(due, found, strict=True):
+            measured[i], horizons[i] = t, horizon(t, s, speeds[i], turn)
+    return 1.0
+
+
+def horizon(t: float, slack: float, speed: float, turn: float) -> float:
+    """Up to where a pair measured at ``t`` with this slack need not be measured again.
+
+    Until its body could have closed its slack (past 1: never); within :data:`STEP_M` of
+    its limit, until its body could have moved that far or turned :data:`STEP_RAD`, or the
+    end (between two such measurements a body keeping the margin at both dips into it by
+    at most :data:`DIP_M`).
+    """
+    if slack >= STEP_M:
+        return t + slack / speed
+    return min(t + STEP_M / speed, t + STEP_RAD / max(turn, _SLOWEST), 1.0)
+
+
+def _bisect(
+    slack_at: Callable[[float, list[int]], list[float]],
+    pairs: list[int],
+    low: float,
+    high: float,
+    fastest: float,
+) -> float:
+    """The last point of ``[low, high]`` where ``pairs`` hold, to :data:`CUT_M` of travel."""
+    while (high - low) * fastest > CUT_M:
+        middle = 0.5 * (low + high)
+        if min(slack_at(middle, pairs)) < 0.0:
+            high = middle
+        else:
+            low = middle
+    return low
+
+
+def turning_components(kind: str, count: int) -> list[bool]:
+    """Which tangent coordinates of a joint of Pinocchio kind ``kind`` turn (not slide)."""
+    if kind == "JointModelPlanar":
+        return [False, False, True]
+    if kind == "JointModelFreeFlyer":
+        return [False, False, False, True, True, True]
+    if kind.startswith(("JointModelP", "JointModelTranslation")):
+        return [False] * count
+    return [True] * count
+
+
+def weights(model: pin.Model, geometry: pin.GeometryModel, bodies: int) -> NDArray[np.float64]:
+    """How far a robot body can move [m] per unit of each tangent coordinate, at most.
+
+    A turn of a joint moves a body by at most its distance from the joint, bounded for
+    every configuration by the lengths of the chain between them (each joint's offset from
+    its parent), the body's offset from its own joint and its radius; a slide moves it by
+    the slide itself. ``bodies``: the first so many geometry objects are the robot's.
+    """
+    found = np.ones(model.nv)
+    for j in range(1, model.njoints):
+        reach = 0.0
+        for body in geometry.geometryObjects[:bodies]:
+            k = body.parentJoint
+            if k not in model.subtrees[j]:
+                continue
+            chain = 0.0
+            while k != j:
+                chain += float(np.linalg.norm(model.jointPlacements[k].translation))
+                k = model.parents[k]
+            offset = float(np.linalg.norm(body.placement.translation))
+            reach = max(reach, chain + offset + body.geometry.aabb_radius)
+        kind, start, count = model.joints[j].shortname(), model.idx_vs[j], model.nvs[j]
+        turning = turning_components(kind, count)
+        for c in range(count):
+            found[start + c] = reach if turning[c] else 1.0
+    return found
