@@ -5,17 +5,19 @@ Three scenes, each with FK-made position targets whose configurations keep the m
 
 - a table in front of UR5 and of Panda;
 - a shelf of three boards in front of Panda;
-- a room, a table and a wall, around TIAGo on its mobile base.
+- a room, a table and a wall, around TIAGo and RobuTER/ULM on their mobile bases.
 
-For each: the share reached within 1 mm; the paths that come within the scene (distance
-< 0: a collision) by an independent check, Pinocchio's own reading of the URDF's
-collision meshes (not our convex hulls) and coal shapes of the scene made here, on every
-state of the path and on the motions between them, every 0.5 deg of any joint and 5 mm of
-the base; the median time per solve, and its ratio to the same solves without the scene.
-The DLS baseline (blind to the scene) on the same targets: how many of its answers end
-in the scene, and how many of its straight joint-space paths from the start cross it.
+Self-collision as each robot's users would check it: with the SRDF example-robot-data
+ships for UR5 and Panda, without one for TIAGo and RobuTER/ULM. For each: the share
+reached within 1 mm; the paths that come within the scene (distance < 0: a collision) by
+an independent check, Pinocchio's own reading of the URDF's collision geometry (meshes,
+not our convex hulls) and coal shapes of the scene made here, on every state of the path
+and on the motions between them, every 0.5 deg of any joint and 5 mm of the base's
+drive; the median time per solve, and its ratio to the same solves without the scene.
+The DLS baseline (blind to the scene) on the same targets: how many of its straight
+joint-space paths from the start to its answer touch the scene.
 
-    python benchmarks/bench_scene.py [--n 100] [--seed 7] [--robots ur5,panda,tiago]
+    python benchmarks/bench_scene.py [--n 100] [--seed 7] [--robots ur5,tiago,robuter]
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import math
 import statistics
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import coal
 import numpy as np
@@ -33,7 +36,7 @@ import pinocchio as pin
 
 from mmagents import Robot, Scene, solve
 from mmagents.baseline import solve_ik
-from mmagents.robots import example_robot_data
+from mmagents.robots import example_robot_data, example_robot_data_root
 from mmagents.scene.collisions import World
 
 #: name -> (URDF below example-robot-data's robots/, effector frame, with a base, scene)
@@ -42,6 +45,14 @@ ROBOTS = {
     "panda": ("panda_description/urdf/panda.urdf", "panda_hand_tcp", False, "table"),
     "panda-shelf": ("panda_description/urdf/panda.urdf", "panda_hand_tcp", False, "shelf"),
     "tiago": ("tiago_description/robots/tiago_no_hand.urdf", "arm_tool_link", True, "room"),
+    "robuter": ("robuter_ulm", "ulm_tool", True, "room"),  # ours, its base in its URDF
+}
+#: The SRDFs example-robot-data ships for them (TIAGo's: none; its pairs in contact at
+#: the default start are left out instead), as their users would pass with ``--srdf``.
+SRDFS = {
+    "ur5": "ur_description/srdf/ur5.srdf",
+    "panda": "panda_description/srdf/panda.srdf",
+    "panda-shelf": "panda_description/srdf/panda.srdf",
 }
 SCENES = {  # [mm]
     "table": [{"kind": "box", "name": "table", "size": [600, 1000, 40], "position": [650, 0, -40]}],
@@ -68,14 +79,22 @@ def scene_of(name: str) -> Scene:
     return scene
 
 
+def load(key: str) -> Robot:
+    """The robot of ``ROBOTS[key]``: from example-robot-data, or bundled with mmagents."""
+    source, frame, base, _ = ROBOTS[key]
+    if "/" not in source:
+        return Robot.load(source)
+    return Robot.from_urdf(example_robot_data(source), ee_frame=frame, mobile_base=base)
+
+
 class Independent:
     """Pinocchio's own reading of the collision meshes, and coal boxes of the scene."""
 
-    def __init__(self, robot: Robot, urdf: str, scene: Scene) -> None:
-        share = str(example_robot_data(urdf).parents[3].parent)
+    def __init__(self, robot: Robot, scene: Scene) -> None:
+        share = str(example_robot_data_root().parents[1])  # package:// meshes under it
         self.model = robot.model
         geometry = pin.buildGeomFromUrdf(
-            robot.model, str(example_robot_data(urdf)), pin.COLLISION, package_dirs=[share]
+            robot.model, str(robot.urdf_path), pin.COLLISION, package_dirs=[share]
         )
         bodies = geometry.ngeoms
         for obstacle in scene:
@@ -86,6 +105,9 @@ class Independent:
         for body in range(bodies):
             for other in range(bodies, geometry.ngeoms):
                 geometry.addCollisionPair(pin.CollisionPair(body, other))
+        self.steps = np.full(robot.model.nv, math.radians(0.5))  # 0.5 deg of a joint
+        if robot.base is not None:  # 5 mm of the base's drive
+            self.steps[robot.base.idx_v : robot.base.idx_v + 2] = 0.005
         self.geometry, self.data, self.geometry_data = (
             geometry,
             robot.model.createData(),
@@ -104,7 +126,7 @@ class Independent:
             return True
         for a, b in itertools.pairwise(qs):
             delta = pin.difference(self.model, a, b)
-            steps = max(1, math.ceil(np.max(np.abs(delta)) / math.radians(0.5)))
+            steps = max(1, math.ceil(np.max(np.abs(delta) / self.steps)))
             for k in range(1, steps + 1):
                 if self.hits(pin.integrate(self.model, a, delta * k / steps)):
                     return True
@@ -146,15 +168,16 @@ def main() -> None:
     print("collisions by an independent check of every path (meshes, not hulls)")
     header = f"  {'solver':<22}{'reached':>9}{'colliding':>11}{'median ms':>11}{'/ no scene':>11}"
     for key in args.robots.split(","):
-        urdf, frame, base, scene_name = ROBOTS[key]
-        robot = Robot.from_urdf(example_robot_data(urdf), ee_frame=frame, mobile_base=base)
+        scene_name = ROBOTS[key][3]
+        robot = load(key)
         scene = scene_of(scene_name)
-        world, check = World(robot, scene), Independent(robot, urdf, scene)
+        srdf = str(example_robot_data(SRDFS[key])) if key in SRDFS else None
+        world, check = World.of(robot, scene, srdf=srdf), Independent(robot, scene)
         goals = targets(robot, world, args.n, args.seed)
         aware, blind, dls = Runs(), Runs(), Runs()
         start_q = robot.q(robot.neutral_state())
         for goal in goals:
-            for runs, options in ((aware, {"scene": scene}), (blind, {})):
+            for runs, options in ((aware, {"scene": scene, "srdf": srdf}), (blind, {})):
                 started = time.perf_counter()
                 solution = solve(robot, goal, footsteps="exact", **options)
                 runs.seconds.append(time.perf_counter() - started)
@@ -170,7 +193,12 @@ def main() -> None:
             dls.ok.append(result.f_obj_mm < EPSILON_MM)
             dls.hits.append(check.path_hits([robot.q(result.initial), robot.q(result.final)]))
         plain = statistics.median(blind.seconds)
-        print(f"{key} ({scene_name}: {', '.join(o.label for o in scene)}; {world.bodies} bodies)")
+        pairs = len(world.geometry.collisionPairs)
+        source = f"SRDF {Path(SRDFS[key]).name}" if key in SRDFS else "no SRDF"
+        print(
+            f"{key} ({scene_name}: {', '.join(o.label for o in scene)}; {world.bodies} bodies, "
+            f"{pairs} pairs checked, {source})"
+        )
         print(header)
         for name, runs in (
             ("agents, scene", aware),
