@@ -57,8 +57,8 @@ position = [0, 700, 200]
     box, sphere, cylinder = scene.obstacles
     assert (box.label, sphere.label, cylinder.label) == (
         "box 'table'",
-        "sphere '1'",
-        "cylinder '1'",
+        "sphere 1",
+        "cylinder 1",
     )
     assert box.dimensions == pytest.approx((0.5, 0.8, 0.04))
     np.testing.assert_allclose(box.placement.translation, [0.45, 0.0, -0.1])

@@ -10,6 +10,7 @@ import pytest
 from mmagents import Footsteps, Robot
 from mmagents.agents import schema
 from mmagents.agents.protocol import Ack, CallForProposal, Failure, Inform, Performative, Proposal
+from mmagents.scene.scene import Scene, WorldSpec
 
 
 def _contents(robot: Robot):
@@ -57,3 +58,48 @@ def test_a_malformed_content_is_refused(robuter: Robot) -> None:
         schema.from_dict(Performative.PROPOSE, {"agent": "a", "move": "m"}, robuter)
     with pytest.raises(ValueError, match="carries no content"):
         schema.from_dict(Performative.REFUSE, {"x": 1}, robuter)
+
+
+def _world() -> WorldSpec:
+    scene = Scene()
+    scene.add("box", size=[600, 1000, 40], position=[650.1, 0, -140], rpy=[10, 20, 33.3])
+    scene.add("sphere", radius=80.7, position=[300, 300, 200], name="ball")
+    scene.add("cylinder", radius=60, length=400, position=[0, 700, 200], rpy=[90, 0, 12.5])
+    return WorldSpec(scene, 0.0123, False, '<robot name="r"><disable_collisions/></robot>')
+
+
+def test_a_cfps_scene_round_trips_bit_for_bit(robuter: Robot) -> None:
+    cfp = CallForProposal((0.5, 0.1, 0.9), Footsteps(policy="exact"), None, _world())
+    wire = json.loads(json.dumps(schema.to_dict(cfp, schema.SI)))
+    back = schema.from_dict(Performative.CFP, wire, robuter)
+    assert back.world is not None and back.world.key() == cfp.world.key()
+    assert [o.label for o in back.world.scene] == ["box 1", "sphere 'ball'", "cylinder 1"]
+    paper = schema.to_dict(cfp, schema.paper_units(robuter.joints))["world"]
+    assert paper["margin_mm"] == pytest.approx(12.3) and paper["srdf"] is True
+
+
+@pytest.mark.parametrize(
+    ("change", "value"),
+    [
+        ("kind", "cone"),
+        ("dimensions_m", [0.6, -1.0, 0.04]),
+        ("dimensions_m", [0.6, 1.0]),
+        ("placement", [2.0] + [0.0] * 4 + [1.0] + [0.0] * 4 + [1.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
+        ("placement", [float("nan")] * 16),
+    ],
+)
+def test_a_malformed_scene_in_a_cfp_is_refused(robuter: Robot, change: str, value) -> None:
+    cfp = CallForProposal((0.5, 0.1, 0.9), None, None, _world())
+    wire = json.loads(json.dumps(schema.to_dict(cfp, schema.SI)))
+    wire["world"]["scene"][0][change] = value
+    with pytest.raises((ValueError, TypeError, KeyError)):
+        schema.from_dict(Performative.CFP, wire, robuter)
+
+
+@pytest.mark.parametrize(("key", "value"), [("self_collision", "yes"), ("margin_m", -0.01)])
+def test_a_malformed_world_in_a_cfp_is_refused(robuter: Robot, key: str, value) -> None:
+    cfp = CallForProposal((0.5, 0.1, 0.9), None, None, _world())
+    wire = json.loads(json.dumps(schema.to_dict(cfp, schema.SI)))
+    wire["world"][key] = value
+    with pytest.raises(ValueError):
+        schema.from_dict(Performative.CFP, wire, robuter)

@@ -24,7 +24,7 @@ from tests.conftest import need_spade
 
 need_spade()
 
-from mmagents import PAPER_TASKS, Footsteps, Robot, Solution, paper_task, solve  # noqa: E402
+from mmagents import PAPER_TASKS, Footsteps, Robot, Scene, Solution, paper_task, solve  # noqa: E402
 from mmagents.agents.faults import Fault  # noqa: E402
 from mmagents.runtimes.messages import BusRuntime  # noqa: E402
 from mmagents.xmpp import peer as peers  # noqa: E402
@@ -139,6 +139,26 @@ def test_served_agents_get_the_orientation_with_the_cfp(robuter: Robot, server, 
     assert remote.orientation_error_deg == pytest.approx(local.orientation_error_deg, abs=1e-9)
     cfp = next(r for r in remote.trace if r["performative"] == "CFP")
     assert "aim" in cfp["content"]
+
+
+def test_served_agents_keep_to_the_scene_the_cfp_carries(robuter: Robot, server, teams) -> None:
+    """A ball on the blind path: the served agents, in their own processes, build the same
+    checks from the CFP and take the same path round it as agents in this process."""
+    task = paper_task(1)
+    args = (robuter, task.target, task.configuration, task.base)
+    blind = solve(*args, footsteps="exact")
+    middle = blind.trajectory[len(blind.trajectory) // 2]
+    scene = Scene()
+    scene.add("sphere", radius=60, position=list(robuter.effector(middle) * 1000), name="ball")
+    options = {"footsteps": "exact", "scene": scene, "record_trace": True}
+    local = solve(*args, **options)
+    remote = solve(*args, **options, **_on(server, remote_agents=True, team=teams["team"]))
+    assert [s.move for s in local.steps] != [s.move for s in blind.steps]  # the ball mattered
+    _same(local, remote)
+    assert remote.min_distance_mm == pytest.approx(local.min_distance_mm, abs=1e-9)
+    assert remote.min_distance_mm >= 10.0
+    cfp = next(r for r in remote.trace if r["performative"] == "CFP")
+    assert cfp["content"]["world"]["scene"] == ["sphere 'ball'"]
 
 
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGSTOP])

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from mmagents.footsteps import Footsteps
+    from mmagents.scene.scene import WorldSpec
 
 
 class Performative(StrEnum):
@@ -60,12 +61,15 @@ class CallForProposal(NamedTuple):
     ``footsteps``, when given, are the solve's :class:`~mmagents.Footsteps`: an agent served
     for any solve (on an agent platform) sizes its moves by them. ``aim``, for a pose
     target, is its orientation and the pose cost's weight (the agents then minimise the
-    pose cost, :mod:`mmagents.agents.sweep`).
+    pose cost, :mod:`mmagents.agents.sweep`). ``world``, for a solve in a scene, is what
+    its checks are built from (:class:`~mmagents.scene.scene.WorldSpec`): an agent served
+    elsewhere keeps to the same scene and margin.
     """
 
     target: tuple[float, float, float]
     footsteps: Footsteps | None = None
     aim: Aim | None = None
+    world: WorldSpec | None = None
 
 
 class Proposal(NamedTuple):

@@ -27,6 +27,7 @@ from mmagents.agents.protocol import (
 from mmagents.footsteps import Footsteps
 from mmagents.robot.joints import JointInfo, State
 from mmagents.robot.rotations import Aim, rpy_deg
+from mmagents.scene.scene import Scene, WorldSpec
 from mmagents.units import joint_from_si, labelled_base, labelled_joints, length_from_si
 
 if TYPE_CHECKING:
@@ -42,12 +43,14 @@ class Units:
         length: a length [m] in that unit.
         state: a State as written.
         aim: a pose target's :class:`~mmagents.robot.rotations.Aim` as written.
+        world: a scene's :class:`~mmagents.scene.scene.WorldSpec` as written.
     """
 
     suffix: str
     length: Callable[[float], float]
     state: Callable[[State], Any]
     aim: Callable[[Aim], dict[str, Any]]
+    world: Callable[[WorldSpec], dict[str, Any]]
 
 
 def _si_state(state: State) -> dict[str, Any]:
@@ -63,8 +66,26 @@ def _paper_aim(aim: Aim) -> dict[str, Any]:
     return {"rpy_deg": list(rpy_deg(rotation)), "weight_mm_per_rad": length_from_si(aim.weight)}
 
 
+def _si_world(world: WorldSpec) -> dict[str, Any]:
+    return {
+        "scene": world.scene.to_si(),
+        "margin_m": world.margin,
+        "self_collision": world.self_collision,
+        "srdf": world.srdf,
+    }
+
+
+def _paper_world(world: WorldSpec) -> dict[str, Any]:
+    return {
+        "scene": [o.label for o in world.scene],
+        "margin_mm": length_from_si(world.margin),
+        "self_collision": world.self_collision,
+        "srdf": world.srdf is not None,
+    }
+
+
 #: SI, as the wire carries it: states as SI lists, rotations as matrices row by row.
-SI = Units("m", float, _si_state, _si_aim)
+SI = Units("m", float, _si_state, _si_aim, _si_world)
 
 
 def paper_units(joints: Sequence[JointInfo]) -> Units:
@@ -78,7 +99,7 @@ def paper_units(joints: Sequence[JointInfo]) -> Units:
             "configuration": labelled_joints(names, units, values),
         }
 
-    return Units("mm", length_from_si, state, _paper_aim)
+    return Units("mm", length_from_si, state, _paper_aim, _paper_world)
 
 
 def to_dict(content: Content, units: Units) -> dict[str, Any] | None:
@@ -91,6 +112,8 @@ def to_dict(content: Content, units: Units) -> dict[str, Any] | None:
         cfp = {f"target_{key}": [length(v) for v in content.target], "footsteps": steps}
         if content.aim is not None:  # a pose target
             cfp["aim"] = units.aim(content.aim)
+        if content.world is not None:  # a scene
+            cfp["world"] = units.world(content.world)
         return cfp
     if isinstance(content, Proposal):
         moved = content.state
@@ -127,9 +150,8 @@ def from_dict(performative: Performative, data: Any, robot: Robot | None) -> Con
         x, y, z = (float(v) for v in data["target_m"])
         steps = data["footsteps"]
         aim = data.get("aim")
-        return CallForProposal(
-            (x, y, z), None if steps is None else Footsteps(**steps), _read_aim(aim)
-        )
+        footsteps = None if steps is None else Footsteps(**steps)
+        return CallForProposal((x, y, z), footsteps, _read_aim(aim), _read_world(data))
     if performative is Performative.PROPOSE:
         return Proposal(
             str(data["agent"]),
@@ -154,6 +176,18 @@ def _read_aim(data: dict[str, Any] | None) -> Aim | None:
     if len(rotation) != 9 or not all(math.isfinite(v) for v in (*rotation, weight)):
         raise ValueError(f"aim: {data!r:.80}")
     return Aim(rotation, weight)  # type: ignore[arg-type]
+
+
+def _read_world(data: dict[str, Any]) -> WorldSpec | None:
+    world = data.get("world")
+    if world is None:
+        return None
+    margin, self_collision, srdf = world["margin_m"], world["self_collision"], world["srdf"]
+    if not isinstance(self_collision, bool) or not (srdf is None or isinstance(srdf, str)):
+        raise ValueError(f"world: {world!r:.80}")
+    if not (math.isfinite(float(margin)) and float(margin) >= 0.0):
+        raise ValueError(f"world: margin_m {margin!r}")
+    return WorldSpec(Scene.from_si(world["scene"]), float(margin), self_collision, srdf)
 
 
 def _read_state(data: dict[str, Any]) -> State:

@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     from mmagents.robot.robot import Robot
     from mmagents.robot.rotations import Aim
     from mmagents.scene.collisions import World
+    from mmagents.scene.scene import WorldSpec
 
 INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE
 REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
@@ -67,6 +68,7 @@ class BusRuntime:
         self._spawn = spawn_agents
         self._team: Team | None = None
         self._footsteps: Footsteps | None = None
+        self._world: WorldSpec | None = None
         self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
 
     @property
@@ -104,6 +106,7 @@ class BusRuntime:
         Agents spawned here keep to ``world`` (a scene's checks) from now on.
         """
         self.bus.reset()
+        self._world = None if world is None else world.spec  # for agents served elsewhere
         if self._team is not None:
             self._team.reset(world)
         self._listen()
@@ -120,7 +123,7 @@ class BusRuntime:
         send, conversation = self.bus.send, self.bus.conversation
         send(Message(INFORM, SUPERVISOR, active, conversation, number, inform))
         if number == 1:
-            cfp = CallForProposal(target, self._footsteps, aim)
+            cfp = CallForProposal(target, self._footsteps, aim, self._world)
             send(Message(CFP, SUPERVISOR, active, conversation, number, cfp))
         messages, failures = self._collect(number, (PROPOSE, REFUSE), active)
         answers = [

@@ -35,7 +35,7 @@ import pinocchio as pin
 from mmagents.errors import InvalidInput, MMAgentsError
 from mmagents.scene import motions
 from mmagents.scene.motions import Motion, Start
-from mmagents.scene.scene import Obstacle, Scene
+from mmagents.scene.scene import Obstacle, Scene, WorldSpec
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -117,7 +117,10 @@ class World:
         srdf: str | Path | None = None,
         package_dirs: Sequence[str | Path] = (),
     ) -> None:
-        self.robot, self.scene, self.margin = robot, scene or Scene(), margin
+        self._build(robot, WorldSpec.of(scene, margin, self_collision, srdf), package_dirs)
+
+    def _build(self, robot: Robot, spec: WorldSpec, package_dirs: Sequence[str | Path]) -> None:
+        self.robot, self.spec, self.scene, self.margin = robot, spec, spec.scene, spec.margin
         geometry = self._robot_geometry(package_dirs)
         self.bodies = geometry.ngeoms
         for obstacle in self.scene:
@@ -129,11 +132,11 @@ class World:
             for obstacle in range(self.bodies, geometry.ngeoms):
                 geometry.addCollisionPair(pin.CollisionPair(body, obstacle))
         self.excluded: list[str] = []
-        if self_collision:
-            self._add_self_pairs(geometry, srdf)
+        if spec.self_collision:
+            self._add_self_pairs(geometry, spec.srdf)
         self.geometry, self.data = geometry, geometry.createData()
         self._model_data = robot.model.createData()
-        if self_collision and srdf is None:
+        if spec.self_collision and spec.srdf is None:
             self._exclude_at_start()
         self._index()
         self.weights = motions.weights(robot.model, geometry, self.bodies)
@@ -151,13 +154,27 @@ class World:
         self_collision: bool = True,
         srdf: str | Path | None = None,
     ) -> World:
-        """The World of these settings, built once per robot (:meth:`Robot.kept`).
+        """The World of these settings, built once per robot (:meth:`built`).
+
+        Raises:
+            InvalidInput: ``srdf`` is not a readable file.
+        """
+        return cls.built(robot, WorldSpec.of(scene, margin, self_collision, srdf))
+
+    @classmethod
+    def built(cls, robot: Robot, spec: WorldSpec) -> World:
+        """The World of ``spec``, built once per robot and kept with it (:meth:`Robot.kept`).
 
         Building reads the meshes and their hulls (tens of ms); solves of one robot in one
         scene share it. A scene changed since (:meth:`Scene.add`) is a new World.
         """
-        key = ("world", (scene or Scene()).key(), margin, self_collision, srdf)
-        return robot.kept(key, lambda: cls(robot, scene, margin, self_collision, srdf))
+
+        def build() -> World:
+            world = cls.__new__(cls)
+            world._build(robot, spec, ())
+            return world
+
+        return robot.kept(("world", spec.key()), build)
 
     def _robot_geometry(self, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:
         """The robot's collision bodies, each mesh replaced by its convex hull."""
@@ -205,7 +222,7 @@ class World:
         frame = geometry.geometryObjects[index].parentFrame
         return str(self.robot.model.frames[frame].name)
 
-    def _add_self_pairs(self, geometry: pin.GeometryModel, srdf: str | Path | None) -> None:
+    def _add_self_pairs(self, geometry: pin.GeometryModel, srdf: str | None) -> None:
         parents = self.robot.model.parents
         joints = [geometry.geometryObjects[i].parentJoint for i in range(self.bodies)]
         for a in range(self.bodies):
@@ -217,10 +234,11 @@ class World:
                     continue
                 geometry.addCollisionPair(pin.CollisionPair(a, b))
         if srdf is not None:
-            path = Path(srdf)
-            if not path.is_file():
-                raise InvalidInput("srdf", str(path), "an existing SRDF file")
-            pin.removeCollisionPairs(self.robot.model, geometry, str(path))
+            try:
+                pin.removeCollisionPairsFromXML(self.robot.model, geometry, srdf)
+            except (RuntimeError, ValueError) as error:  # not XML, not an SRDF
+                reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+                raise InvalidInput("srdf", reason, "an SRDF file (XML)") from None
 
     def _exclude_at_start(self) -> None:
         """Without an SRDF: the self pairs in contact at the default start are off."""

@@ -28,7 +28,8 @@ import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
+from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
@@ -47,6 +48,8 @@ KINDS: dict[str, tuple[str, ...]] = {
 #: checked against every robot body).
 MAX_SCENE_BYTES = 1_000_000
 MAX_OBSTACLES = 1_000
+#: The largest SRDF file read [bytes].
+MAX_SRDF_BYTES = 1_000_000
 #: Fields every object may have besides its size.
 COMMON = ("name", "position", "rpy")
 
@@ -61,17 +64,19 @@ class Obstacle:
         dimensions: a box's size (x, y, z), a sphere's radius, a cylinder's radius and
             length [m].
         placement: its pose in the world (its centre; a cylinder's axis along its z).
+        named: whether ``name`` was given (else it is the kind's count).
     """
 
     kind: str
     name: str
     dimensions: tuple[float, ...]
     placement: pin.SE3
+    named: bool = True
 
     @property
     def label(self) -> str:
-        """How errors and reports name it: ``box 'table'``."""
-        return f"{self.kind} {self.name!r}"
+        """How errors and reports name it: ``box 'table'``, or ``box 2`` unnamed."""
+        return f"{self.kind} {self.name!r}" if self.named else f"{self.kind} {self.name}"
 
     @property
     def position_mm(self) -> NDArray[np.float64]:
@@ -212,7 +217,9 @@ class Scene:
         angles = _numbers(label, "rpy", rpy, 3)
         rotation = pin.rpy.rpyToMatrix(*(math.radians(a) for a in angles))
         placement = pin.SE3(rotation, np.array(point_to_si(centre)))
-        return self._append(Obstacle(kind, named, tuple(dimensions), placement))
+        return self._append(
+            Obstacle(kind, named, tuple(dimensions), placement, named=name is not None)
+        )
 
     def _count(self, kind: str) -> int:
         return sum(1 for obstacle in self.obstacles if obstacle.kind == kind)
@@ -234,6 +241,57 @@ class Scene:
             (o.kind, o.name, o.dimensions, o.placement.homogeneous.tobytes())
             for o in self.obstacles
         )
+
+    def to_si(self) -> list[dict[str, Any]]:
+        """The obstacles as JSON-ready dicts in SI: sizes [m], each pose a 4x4 matrix.
+
+        What a CFP carries to agents served elsewhere; :meth:`from_si` reads it back bit
+        for bit.
+        """
+        return [
+            {
+                "kind": o.kind,
+                "name": o.name,
+                "dimensions_m": list(o.dimensions),
+                "placement": o.placement.homogeneous.flatten().tolist(),
+                "named": o.named,
+            }
+            for o in self.obstacles
+        ]
+
+    @classmethod
+    def from_si(cls, items: Sequence[Mapping[str, Any]]) -> Scene:
+        """The scene of :meth:`to_si`'s dicts.
+
+        Raises:
+            ValueError, TypeError, KeyError: not such dicts (an unknown kind, sizes not
+                > 0, a pose that is not a rigid one, too many objects).
+        """
+        if len(items) > MAX_OBSTACLES:
+            raise ValueError(f"{len(items)} obstacles; at most {MAX_OBSTACLES}")
+        obstacles = []
+        for item in items:
+            kind, name = str(item["kind"]), str(item["name"])
+            dimensions = tuple(float(v) for v in item["dimensions_m"])
+            count = 3 if kind == "box" else len(KINDS.get(kind, ()))
+            if (
+                kind not in KINDS
+                or len(dimensions) != count
+                or not all(math.isfinite(v) and v > 0.0 for v in dimensions)
+            ):
+                raise ValueError(f"obstacle: {item!r:.80}")
+            matrix = np.array([float(v) for v in item["placement"]]).reshape(4, 4)
+            rotation = matrix[:3, :3]
+            rigid = np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9) and np.array_equal(
+                matrix[3], [0.0, 0.0, 0.0, 1.0]
+            )
+            if not (np.isfinite(matrix).all() and rigid):
+                raise ValueError(f"obstacle {name!r}: placement {matrix.tolist()!r:.80}")
+            named = item.get("named", True)
+            if not isinstance(named, bool):
+                raise ValueError(f"obstacle {name!r}: named {named!r}")
+            obstacles.append(Obstacle(kind, name, dimensions, pin.SE3(matrix), named))
+        return cls(obstacles)
 
     def __len__(self) -> int:
         return len(self.obstacles)
@@ -265,3 +323,54 @@ def _numbers(label: str, field: str, value: Any, count: int) -> list[float]:
             raise InvalidInput(f"{label}: {field}", value, expected, field="scene")
         numbers.append(float(item))
     return numbers
+
+
+class WorldSpec(NamedTuple):
+    """What a :class:`World` is built from, as a value.
+
+    A CFP carries it to agents served elsewhere, which build the same World from it
+    (:meth:`World.built`).
+
+    Attributes:
+        scene: the obstacles.
+        margin: the least clearance from them [m].
+        self_collision: whether the robot is checked against itself.
+        srdf: the text of the SRDF whose disabled pairs are not checked (the text, not a
+            path: the agents may be on another host), or None.
+    """
+
+    scene: Scene
+    margin: float = 0.010
+    self_collision: bool = True
+    srdf: str | None = None
+
+    @classmethod
+    def of(
+        cls,
+        scene: Scene | None = None,
+        margin: float = 0.010,
+        self_collision: bool = True,
+        srdf: str | Path | None = None,
+    ) -> WorldSpec:
+        """The spec of these settings; ``srdf``: the SRDF file, read now.
+
+        Raises:
+            InvalidInput: ``srdf`` is not a readable file (of at most 1 MB).
+        """
+        text = None
+        if srdf is not None:
+            path = Path(srdf)
+            if not path.is_file() or path.stat().st_size > MAX_SRDF_BYTES:
+                raise InvalidInput("srdf", str(path), "an existing SRDF file of at most 1 MB")
+            text = path.read_text(encoding="utf-8", errors="replace")
+            try:
+                root = ElementTree.fromstring(text)
+            except ElementTree.ParseError as error:
+                raise InvalidInput("srdf", str(path), f"an SRDF file (XML: {error})") from None
+            if root.tag != "robot":
+                raise InvalidInput("srdf", str(path), "an SRDF file (a <robot> element)")
+        return cls(scene or Scene(), margin, self_collision, text)
+
+    def key(self) -> tuple[object, ...]:
+        """The spec as a hashable value: equal keys, the same World."""
+        return (self.scene.key(), self.margin, self.self_collision, self.srdf)

@@ -9,7 +9,8 @@ performatives map onto FIPA's as follows:
 paper / mmagents    FIPA performative    content (JSON)
 ==================  ===================  ==============================================
 INFORM              inform               ``{"state": S, "f_obj_m": f}``
-CFP                 cfp                  ``{"target_m": [x, y, z], "footsteps": F}``
+CFP                 cfp                  ``{"target_m": [x, y, z], "footsteps": F}``,
+                                         and ``"world": W`` in a scene
 PROPOSE             propose              ``{"agent", "move", "f_obj_m", "state": S}``
 REFUSE              refuse               ``null``
 ACCEPT_PROPOSAL     accept-proposal      ``null``
@@ -21,8 +22,10 @@ FAILURE             cancel               ``{"reason"}``: the initiator calls the
 
 ``S`` is ``{"base": [x, y, theta] or null, "joints": [...]}`` [m, rad]; ``F`` the
 :class:`~mmagents.Footsteps`' fields, so that one served team serves solves with any
-footsteps. INFORM and ACK, both ``inform``, differ by the metadata ``step`` ("state" or
-"done"). Floats travel as JSON numbers written by ``repr``: they arrive bit for bit.
+footsteps; ``W`` the scene's :class:`~mmagents.scene.scene.WorldSpec` (obstacles [m] with
+4x4 poses, ``margin_m``, ``self_collision``, the SRDF's text or null). INFORM and ACK,
+both ``inform``, differ by the metadata ``step`` ("state" or "done"). Floats travel as
+JSON numbers written by ``repr``: they arrive bit for bit.
 """
 
 from __future__ import annotations

@@ -5,9 +5,9 @@ supervisor's :class:`XmppBus` posts to it and gets its messages back through the
 supervisor's mailbox, so the same :class:`~mmagents.agents.supervisor.Supervisor` runs over
 XMPP unchanged (with a round timeout, as on a threaded bus). An :class:`AgentHost` serves
 one Control agent of a robot: at each new conversation's CFP it makes a fresh agent with
-that solve's footsteps (the same factory, the same decision code as in process), hands it
-each message, and sends its answers. Agents of one process reach each other through SPADE's
-container, not the server.
+that solve's footsteps and scene (the same factory, the same decision code and collision
+checks as in process), hands it each message, and sends its answers. Agents of one process
+reach each other through SPADE's container, not the server.
 
 Agents are named on the platform ``TEAM.AGENT@HOST`` (the team is the robot's name unless
 given), the supervisor ``supervisor.PROCESS.N@HOST``: one account for every solve of a
@@ -31,6 +31,7 @@ from mmagents.agents.protocol import CallForProposal, Message, Performative
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import TeamPlan, spawn
 from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.scene.collisions import World
 from mmagents.xmpp import codec
 from mmagents.xmpp.server import parse_address
 
@@ -296,6 +297,8 @@ class AgentHost:
             team = spawn(self.robot, self._plan, footsteps)
             if not team.agents:
                 return  # not an agent of this robot's effector chain
+            if content.world is not None:  # the solve's scene: built once a process
+                team.reset(World.built(self.robot, content.world))
             agent = team.agents[0]
             agent.attach(bus)
             self._remember(self._agents, conversation, (agent, bus))
