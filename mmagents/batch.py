@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from mmagents.agents.breakdown import Breakdown
@@ -16,6 +17,7 @@ from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import (
     DEFAULT_EPSILON_MM,
     DEFAULT_EPSILON_ROT_DEG,
+    DEFAULT_MARGIN_MM,
     DEFAULT_MAX_ITERATIONS,
     SolveSpec,
     footsteps_of,
@@ -23,6 +25,8 @@ from mmagents.problem.spec import (
 )
 from mmagents.robot.robot import Robot, finite_vector
 from mmagents.robot.source import RobotSpec
+from mmagents.scene.collisions import World
+from mmagents.scene.scene import Scene
 from mmagents.solution import Solution
 from mmagents.solve import Solver
 
@@ -49,6 +53,10 @@ def solve_many(
     orientations: Iterable[Orientation | ArrayLike | None] | None = None,
     epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
     pose_weight: float | None = None,
+    scene: Scene | None = None,
+    margin: float = DEFAULT_MARGIN_MM,
+    self_collision: bool = True,
+    srdf: str | Path | None = None,
 ) -> list[Solution]:
     """Solve each target from the same start, with agents spawned once.
 
@@ -74,6 +82,8 @@ def solve_many(
             :func:`~mmagents.solve` takes, or None for a position there).
         epsilon_rot: with orientations, their threshold [deg].
         pose_weight: with orientations, rho [mm per rad]; default the robot's own.
+        scene, margin, self_collision, srdf: the obstacles every solve keeps ``margin``
+            [mm] from, as for :func:`~mmagents.solve` (each worker builds the checks once).
 
     Returns:
         One Solution per target, in the targets' order.
@@ -97,13 +107,20 @@ def solve_many(
         "max_iterations": max_iterations,
         "epsilon_rot": epsilon_rot,
         "pose_weight": pose_weight,
+        "scene": scene,
+        "margin": margin,
+        "self_collision": self_collision,
+        "srdf": None if srdf is None else str(srdf),
     }
     start = (configuration, base)
     with Solver(robot, footsteps=steps, broken=breakdown) as solver:
-        # Every value checked here and now, before any worker starts.
-        SolveSpec.from_paper(
+        # Every value checked here and now, before any worker starts (the start too).
+        spec = SolveSpec.from_paper(
             robot, (0.0, 0.0, 0.0), configuration, base, orientation=(0, 0, 0), **settings
         )
+        if scene is not None:
+            world = World.of(robot, scene, spec.margin, self_collision, spec.srdf)
+            world.check_start(robot.q(spec.start))
         if scheduler is None and (workers == 1 or len(goals) <= 1):
             solutions = []
             for goal in goals:

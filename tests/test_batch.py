@@ -5,7 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mmagents import Footsteps, InvalidInput, Robot, Solver, State, paper_task, solve, solve_many
+from mmagents import (
+    Footsteps,
+    InvalidInput,
+    Robot,
+    Scene,
+    Solver,
+    State,
+    paper_task,
+    solve,
+    solve_many,
+)
+from mmagents.scene.collisions import InCollision
 from tests.conftest import THIRD_PARTY, third_party_path
 
 
@@ -99,3 +110,22 @@ def test_a_worker_keeps_a_bounded_number_of_solvers(robuter: Robot, monkeypatch)
         executor.worker_solver(spec, Footsteps(joint, 5, 1), none)
     assert len(executor._SOLVERS) == 2
     assert executor.worker_solver(spec, Footsteps(1, 5, 1), none) is not first  # made again
+
+
+def test_solve_many_keeps_to_a_scene_as_solve_does() -> None:
+    """A table under UR5: each worker builds the checks once; every solve as alone."""
+    ur5 = Robot.from_urdf(third_party_path("ur5"), ee_frame=THIRD_PARTY["ur5"][1])
+    scene = Scene()
+    scene.add("box", size=[600, 600, 40], position=[500, 0, -120], name="table")
+    goals = [g for g in _targets(ur5, 30, seed=5) if g[2] > -60][:8]
+    exact = Footsteps(policy="exact")
+    expected = [solve(ur5, g, footsteps=exact, scene=scene) for g in goals]
+    for processes in (1, 2):
+        found = solve_many(ur5, goals, footsteps=exact, scene=scene, processes=processes)
+        assert [s.trajectory for s in found] == [s.trajectory for s in expected]
+        assert [s.min_distance_mm for s in found] == pytest.approx(
+            [s.min_distance_mm for s in expected], abs=1e-9
+        )
+        assert all(s.min_distance_mm >= 10.0 for s in found)
+    with pytest.raises(InCollision, match="table"):  # a start in the table, before any worker
+        solve_many(ur5, goals, configuration=[0, 45, 0, 0, 0, 0], scene=scene, processes=2)
