@@ -82,8 +82,11 @@ def solve_many(
             :func:`~mmagents.solve` takes, or None for a position there).
         epsilon_rot: with orientations, their threshold [deg].
         pose_weight: with orientations, rho [mm per rad]; default the robot's own.
-        scene, margin, self_collision, srdf: the obstacles every solve keeps ``margin``
-            [mm] from, as for :func:`~mmagents.solve` (each worker builds the checks once).
+        scene: obstacles every solve keeps clear of, as for :func:`~mmagents.solve` (each
+            worker builds the checks once).
+        margin: with a scene, the least clearance [mm].
+        self_collision: with a scene, check the robot against itself too.
+        srdf: with a scene, an SRDF file whose disabled pairs are not checked.
 
     Returns:
         One Solution per target, in the targets' order.

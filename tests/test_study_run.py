@@ -8,7 +8,7 @@ import struct
 import pytest
 from typer.testing import CliRunner
 
-from mmagents import InvalidInput, paper_task, solve
+from mmagents import InvalidInput, Robot, paper_task, solve
 from mmagents.cli.main import app, normalize_argv
 from mmagents.study import StudyConfig, load_config, read_results, run_study, write_results
 from mmagents.study.figures import histogram
@@ -218,3 +218,66 @@ def test_a_bad_study_file_is_one_error_before_any_work(tmp_path, text: str, erro
     assert result.stderr.startswith(error.format(file=study)), result.stderr
     assert len(result.stderr.splitlines()) == 1 and "Traceback" not in result.stderr
     assert not (out / "results.csv").exists()
+
+
+def _ball_on_the_blind_path(footsteps) -> list[float]:
+    """Where the effector passes midway along task 1's blind solve [mm]."""
+    task = paper_task(1)
+    robot = Robot.load("robuter_ulm")
+    blind = solve(robot, task.target, task.configuration, task.base, footsteps=footsteps)
+    return (robot.effector(blind.trajectory[len(blind.trajectory) // 2]) * 1000).tolist()
+
+
+@pytest.mark.parametrize("inline", [False, True])
+def test_a_study_in_a_scene_keeps_every_solve_clear(tmp_path, inline: bool) -> None:
+    """The study's TOML names a scene (a file beside it, or inline tables) and a margin."""
+    x, y, z = _ball_on_the_blind_path((10, 10, 10))
+    ball = f'radius = 60\nposition = [{x!r}, {y!r}, {z!r}]\nname = "ball"\n'
+    if inline:
+        scene = f"[[scene.sphere]]\n{ball}"
+    else:
+        (tmp_path / "room.toml").write_text(f"[[sphere]]\n{ball}")
+        scene = 'scene = "room.toml"\n'
+    task = paper_task(1)
+    study_file = tmp_path / "study.toml"
+    study_file.write_text(
+        f'footsteps = [10]\ncases = ["none"]\nmargin = 15\n{scene if not inline else ""}'
+        f'[[tasks]]\nname = "1"\ntarget = {list(task.target)}\n'
+        f"configuration = {list(task.configuration)}\nbase = {list(task.base)}\n"
+        f"{scene if inline else ''}"
+    )
+    config = load_config(study_file)
+    assert config.scene is not None and [o.label for o in config.scene] == ["sphere 'ball'"]
+    (result,) = run_study(config, tmp_path / "results.csv", workers=1)
+    direct = solve(
+        Robot.load("robuter_ulm"),
+        task.target,
+        task.configuration,
+        task.base,
+        footsteps=(10, 10, 10),
+        scene=config.scene,
+        margin=15,
+    )
+    assert result.min_distance_mm == pytest.approx(direct.min_distance_mm, abs=1e-9)
+    assert result.min_distance_mm >= 15.0 and result.iterations == direct.iterations
+    (read,) = read_results(tmp_path / "results.csv")
+    assert read.min_distance_mm == result.min_distance_mm
+
+
+def test_a_study_task_starting_in_the_scene_is_refused_naming_it(tmp_path) -> None:
+    task = paper_task(2)
+    robot = Robot.load("robuter_ulm")
+    x, y, z = (robot.effector(robot.state(task.configuration, task.base)) * 1000).tolist()
+    study = tmp_path / "study.toml"
+    study.write_text(
+        f'footsteps = [10]\ncases = ["none"]\n[[scene.sphere]]\nradius = 50\n'
+        f"position = [{x!r}, {y!r}, {z!r}]\n"
+        f'[[tasks]]\nname = "two"\ntarget = {list(task.target)}\n'
+        f"configuration = {list(task.configuration)}\nbase = {list(task.base)}\n"
+    )
+    out = tmp_path / "out"
+    result = run_cli("study", "--config", str(study), "--out", str(out), "--workers", "1")
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.startswith("error: task two: the start is in collision: "), result.stderr
+    assert "with sphere 1 (" in result.stderr
+    assert len(result.stderr.splitlines()) == 1 and not (out / "results.csv").exists()

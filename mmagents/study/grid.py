@@ -13,9 +13,10 @@ from typing import Any
 
 from mmagents.errors import InvalidInput
 from mmagents.paper import BREAKDOWN_PRESETS, PAPER_CASES, PAPER_FOOTSTEP_SET, PAPER_TASKS
-from mmagents.problem.spec import positive, whole
+from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative, positive, whole
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
+from mmagents.scene.scene import Scene
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,9 @@ class StudyConfig:
     )
     epsilon: float = 1.0
     max_iterations: int = 20_000
+    #: Obstacles every solve keeps ``margin`` [mm] from (None: empty space, the paper's).
+    scene: Scene | None = None
+    margin: float = DEFAULT_MARGIN_MM
 
     def __post_init__(self) -> None:
         for what in ("joint", "translation", "rotation"):
@@ -87,6 +91,7 @@ class StudyConfig:
             raise InvalidInput("tasks", [], "at least one task")
         positive("epsilon", self.epsilon, "[mm]")
         whole("max_iterations", self.max_iterations)
+        non_negative("margin", self.margin, "[mm]")
 
     def cells(self) -> list[Cell]:
         """Every cell, in a fixed order: combination, then task, then case."""
@@ -136,8 +141,11 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
 
     Keys (all optional): ``robot``, ``mobile_base``, ``ee_frame``, ``footsteps`` (one set
     for all three) or ``joint`` / ``translation`` / ``rotation``, ``cases``, ``epsilon``,
-    ``max_iterations``, a ``[breakdowns]`` table (case name -> broken joints), and
-    ``[[tasks]]`` entries with ``name``, ``target``, ``configuration``, ``base``.
+    ``max_iterations``, a ``[breakdowns]`` table (case name -> broken joints),
+    ``[[tasks]]`` entries with ``name``, ``target``, ``configuration``, ``base``, and a
+    ``scene``: a scene file (its path relative to the study file's folder) or its tables
+    inline (``[[scene.box]]``, ...; :meth:`~mmagents.Scene.from_dict`), with ``margin``
+    [mm] (default 10).
 
     Raises:
         InvalidInput: the file cannot be read, or a value of it is bad (field ``config``,
@@ -166,6 +174,8 @@ STUDY_KEYS = (
     "max_iterations",
     "breakdowns",
     "tasks",
+    "scene",
+    "margin",
 )
 
 
@@ -207,17 +217,37 @@ def _from_file(path: str | Path) -> StudyConfig:
         if not isinstance(data["cases"], list):
             raise InvalidInput("cases", data["cases"], "a list of case names")
         fields["cases"] = tuple(str(c) for c in data["cases"])
-    for key in ("epsilon", "max_iterations"):
+    for key in ("epsilon", "max_iterations", "margin"):
         if key in data:
             fields[key] = data[key]  # checked, with the rest, by StudyConfig
+    if "scene" in data:
+        fields["scene"] = _scene(data["scene"], Path(path).parent)
     return StudyConfig(**fields)
+
+
+def _scene(value: Any, folder: Path) -> Scene:
+    """A study's ``scene``: a scene file's path (from the study's folder), or its tables."""
+    if isinstance(value, str):
+        return Scene.load(folder / value)
+    if isinstance(value, Mapping):
+        return Scene.from_dict(value)
+    raise InvalidInput("scene", value, "a scene file's path, or [[scene.box]] ... tables")
 
 
 def check_tasks(config: StudyConfig, robot: Robot, cases: Sequence[str] | None = None) -> None:
     """Fail early, in the calling process, on a task or case the robot cannot take."""
     from mmagents.agents.breakdown import Breakdown
+    from mmagents.scene.collisions import InCollision, World
 
+    world = None if config.scene is None else World.of(robot, config.scene, config.margin / 1000)
     for task in config.tasks:
-        robot.state(task.configuration, task.base if robot.base else None)
+        start = robot.state(task.configuration, task.base if robot.base else None)
+        if world is None:
+            continue
+        try:
+            world.check_start(robot.q(start))
+        except InCollision as error:
+            where = f"task {task.name}: "
+            raise InCollision(error.pair, error.distance_mm, error.margin_mm, where) from None
     for case in cases or config.cases:
         Breakdown.parse(robot, config.breakdowns[case])

@@ -26,9 +26,13 @@ class CellResult(Cell):
     f_obj_mm: float
     iterations: int
     wall_time_s: float
+    #: With a scene, the least clearance over the path [mm]; None without.
+    min_distance_mm: float | None = None
 
 
 COLUMNS = tuple(CellResult.__dataclass_fields__)
+#: The columns of a results file written before scenes (read as without one).
+_BEFORE_SCENES = COLUMNS[:-1]
 
 
 def run_cell(config: StudyConfig, cell: Cell) -> CellResult:
@@ -43,6 +47,8 @@ def run_cell(config: StudyConfig, cell: Cell) -> CellResult:
         task.base if robot.base is not None else None,
         epsilon=config.epsilon,
         max_iterations=config.max_iterations,
+        scene=config.scene,
+        margin=config.margin,
     )
     return CellResult(
         *cell.key,
@@ -51,6 +57,7 @@ def run_cell(config: StudyConfig, cell: Cell) -> CellResult:
         f_obj_mm=solution.f_obj_mm,
         iterations=solution.iterations,
         wall_time_s=solution.wall_time_s,
+        min_distance_mm=solution.min_distance_mm,
     )
 
 
@@ -63,7 +70,10 @@ def write_results(path: str | Path, results: Iterable[CellResult]) -> None:
         writer.writeheader()
         for result in results:
             writer.writerow(
-                {k: repr(v) if isinstance(v, float) else v for k, v in asdict(result).items()}
+                {
+                    k: repr(v) if isinstance(v, float) else "" if v is None else v
+                    for k, v in asdict(result).items()
+                }
             )
 
 
@@ -76,7 +86,7 @@ def read_results(path: str | Path) -> list[CellResult]:
     try:
         with open(path, newline="", encoding="utf-8") as stream:
             reader = csv.DictReader(stream)
-            if tuple(reader.fieldnames or ()) != COLUMNS:
+            if tuple(reader.fieldnames or ()) not in (COLUMNS, _BEFORE_SCENES):
                 raise InvalidInput(
                     "results file", str(path), f"a CSV with columns {', '.join(COLUMNS)}"
                 )
@@ -97,6 +107,7 @@ def _row(record: dict[str, str]) -> CellResult:
         f_obj_mm=float(record["f_obj_mm"]),
         iterations=int(record["iterations"]),
         wall_time_s=float(record["wall_time_s"]),
+        min_distance_mm=float(record["min_distance_mm"]) if record.get("min_distance_mm") else None,
     )
 
 
