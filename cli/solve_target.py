@@ -12,9 +12,11 @@ from mmagents.errors import InvalidInput
 from mmagents.inputs import SolveRequest
 from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
 from mmagents.robot.robot import Robot
+from mmagents.scene.collisions import World
 from mmagents.solution import Solution
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 from mmagents.trace import write_jsonl
+from mmagents.units import length_to_si
 
 from .app import (
     EXIT_UNREACHABLE,
@@ -234,7 +236,15 @@ def solve_target(
             view=view,
             html=html,
             quiet=as_json,
-            scene=arguments["scene"],
+            world=None
+            if arguments["scene"] is None
+            else World.of(
+                model,
+                arguments["scene"],
+                length_to_si(arguments["margin"]),
+                arguments["self_collision"],
+                arguments["srdf"],
+            ),
         )
     if solution.status.value == "unreachable":
         raise typer.Exit(code=EXIT_UNREACHABLE)

@@ -9,7 +9,7 @@ import typer
 
 from mmagents.inputs import parse_numbers
 from mmagents.robot.robot import Robot
-from mmagents.scene.scene import Scene
+from mmagents.scene.collisions import World
 from mmagents.solution import Solution
 from mmagents.units import m_to_mm
 
@@ -39,15 +39,13 @@ def show_solution(
     view: bool,
     html: Path | None,
     quiet: bool,
-    scene: Scene | None = None,
+    world: World | None = None,
 ) -> None:
-    """Play a solve in meshcat (its scene drawn); write it as HTML; wait for Enter if ``view``."""
+    """Play a solve in meshcat, its scene and clearance drawn; as HTML; until Enter if ``view``."""
     from mmagents.viz import Viewer
 
     with Viewer(robot) as viewer:
-        if scene is not None:
-            viewer.show_scene(scene)
-        frames = viewer.play(solution, target)
+        frames = viewer.play(solution, target, world=world)
         if html is not None:
             viewer.save_html(html)
             if not quiet:

@@ -19,6 +19,7 @@ from mmagents.batch import solve_many
 from mmagents.errors import (
     AmbiguousFrame,
     FrameNotFound,
+    InCollision,
     InvalidInput,
     JointNotFound,
     MMAgentsError,
@@ -50,6 +51,7 @@ __all__ = [
     "Breakdown",
     "Footsteps",
     "FrameNotFound",
+    "InCollision",
     "InvalidInput",
     "JointNotFound",
     "MMAgentsError",

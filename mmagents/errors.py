@@ -130,6 +130,26 @@ def shown(value: object, limit: int = 120) -> str:
     return text if len(text) <= limit else f"{text[: limit - 5]}...{text[-2:]}"
 
 
+class InCollision(MMAgentsError):
+    """The start is within the margin of an obstacle or of the robot itself.
+
+    Attributes:
+        pair: the two bodies closest ("forearm_link with box 'table'").
+        distance_mm: their distance [mm] (negative: they overlap by that much).
+        margin_mm: the margin [mm].
+        where: whose start, when not the solve's own ("task 2: ").
+    """
+
+    field = "start"
+
+    def __init__(self, pair: str, distance_mm: float, margin_mm: float, where: str = "") -> None:
+        self.pair, self.distance_mm, self.margin_mm = pair, distance_mm, margin_mm
+        super().__init__(
+            f"{where}the start is in collision: {pair} ({distance_mm:.1f} mm apart, "
+            f"the margin is {margin_mm:g} mm)"
+        )
+
+
 class UnitsWarning(UserWarning):
     """An input's numbers look as if they were given in another unit than the one asked."""
 

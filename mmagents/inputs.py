@@ -101,6 +101,7 @@ class SolveRequest:
         pose_weight: with an orientation, the pose cost's weight [mm/rad]; None: the
             robot's own.
         scene: a scene file (TOML, see :mod:`mmagents.scene.scene`) to keep clear of.
+        scene_text: more obstacles, as a scene file's text (the app's boxes).
         margin: with a scene, the least clearance [mm].
         self_collision: with a scene, keep the robot clear of itself too.
         srdf: with a scene, an SRDF file whose disabled pairs are not checked.
@@ -127,6 +128,7 @@ class SolveRequest:
     epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG
     pose_weight: float | None = None
     scene: str | None = None
+    scene_text: str | None = None
     margin: float = DEFAULT_MARGIN_MM
     self_collision: bool = True
     srdf: str | None = None
@@ -183,11 +185,25 @@ class SolveRequest:
             "xmpp": self.xmpp,
             "remote_agents": self.remote_agents,
             "team": self.team,
-            "scene": None if self.scene is None else Scene.load(self.scene),
+            "scene": self.scene_of(),
             "margin": self.margin,
             "self_collision": self.self_collision,
             "srdf": self.srdf,
         }
+
+    def scene_of(self) -> Scene | None:
+        """The obstacles of ``scene`` (a file) and ``scene_text``; None for neither.
+
+        Raises:
+            InvalidInput: a bad file or text (naming the object and field), or an obstacle
+                named twice.
+        """
+        if self.scene is None and self.scene_text is None:
+            return None
+        found = Scene.load(self.scene) if self.scene is not None else Scene()
+        if self.scene_text is not None:
+            found = Scene([*found, *Scene.loads(self.scene_text)])
+        return found
 
     def orientation(self) -> Orientation | None:
         """The pose target's orientation from ``rpy`` or ``quat``; None for a position.

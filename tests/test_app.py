@@ -99,6 +99,29 @@ def test_api_solve_takes_the_cli_fields_as_text_or_lists(server) -> None:
     assert expected["broken"] == ["ulm_joint4"]
 
 
+def test_api_solve_in_a_scene_file_and_boxes_typed_on_the_page(server, tmp_path) -> None:
+    """``scene`` (a file) and ``scene_text`` (the page's boxes) together, as --scene."""
+    ball = "[[sphere]]\nname = 'ball'\nradius = 80\nposition = [-300, -500, 900]\n"
+    crate = "[[box]]\nname = 'crate'\nsize = [200, 200, 200]\nposition = [-200, 300, 700]\n"
+    (tmp_path / "ball.toml").write_text(ball)
+    (tmp_path / "both.toml").write_text(ball + crate)
+    expected = cli_json(
+        "--task", "3", "--footsteps", "exact", "--scene", str(tmp_path / "both.toml")
+    )
+    answer = server.solve(
+        task=3, footsteps="exact", scene=str(tmp_path / "ball.toml"), scene_text=crate
+    )
+    assert without_time(answer.json()) == without_time(expected)
+    assert expected["min_distance_mm"] >= 10.0
+    info = server.client.get(f"/api/runs/{answer.headers['X-Run']}").json()
+    assert info["scene"] and info["min_distance_mm"] == expected["min_distance_mm"]
+    twice = server.solve(task=3, scene=str(tmp_path / "ball.toml"), scene_text=ball)
+    assert twice.status_code == 400 and twice.headers["X-Error-Field"] == "scene"
+    assert twice.json()["error"] == "invalid sphere: name: 'ball'; expected a name of its own"
+    shown = server.client.get("/api/scene.html", params={"scene_text": crate, "margin": "-1"})
+    assert shown.status_code == 400 and shown.headers["X-Error-Field"] == "margin"
+
+
 def test_api_solve_on_a_third_party_robot_with_an_added_base(server) -> None:
     urdf = str(third_party_path("ur5"))
     args = ["--robot", urdf, "--mobile-base", "--target", "600", "300", "500"]

@@ -257,3 +257,98 @@ def test_ur5_with_a_sampled_pose_reaches_it(page, server) -> None:
     scene.locator("canvas").first.wait_for(timeout=60_000)
     assert "orientation error" in scene.locator("#mmagents-banner").inner_text()
     assert page.problems == []
+
+
+def _meshcat_commands(html: str) -> list[bytes]:
+    """The commands a static meshcat page replays (msgpack, base64 in the page)."""
+    import base64
+    import re
+
+    blobs = re.findall(r'"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"', html)
+    return [base64.b64decode(blob) for blob in blobs]
+
+
+def _blind_midpoint(server) -> list[float]:
+    """Where the effector passes midway along task 3's blind exact solve [mm]."""
+    from mmagents import Robot, paper_task, solve
+
+    robot, task = Robot.load("robuter_ulm"), paper_task(3)
+    blind = solve(robot, task.target, task.configuration, task.base, footsteps="exact")
+    return (robot.effector(blind.trajectory[len(blind.trajectory) // 2]) * 1000).tolist()
+
+
+def _fill_box(page, name: str, size: str, position: str) -> None:
+    page.click("#add-box")
+    row = page.locator("#boxes .box").last
+    row.locator('input[name="box_name"]').fill(name)
+    row.locator('input[name="box_size"]').fill(size)
+    row.locator('input[name="box_position"]').fill(position)
+
+
+def test_a_box_added_on_the_page_is_kept_clear_of(page, server, tmp_path) -> None:
+    """A box on task 3's blind path: the solve goes round it, as the CLI's with --scene."""
+    centre = " ".join(f"{v:.1f}" for v in _blind_midpoint(server))
+    (tmp_path / "box.toml").write_text(
+        f'[[box]]\nname = "crate"\nsize = [150, 150, 150]\nposition = [{centre.replace(" ", ", ")}]\n'
+        "rpy = [0, 0, 0]\n"
+    )
+    expected = cli_json(
+        "--task", "3", "--footsteps", "exact", "--scene", str(tmp_path / "box.toml")
+    )
+    page.select_option('select[name="policy"]', "exact")
+    _fill_box(page, "crate", "150 150 150", centre)
+    page.click("#run")
+    page.wait_for_selector("#result:not([hidden])", timeout=120_000)
+    status = page.inner_text('#result-table tr[data-row="Status"] td')
+    assert status.startswith(expected["status"])
+    clearance = page.inner_text('#result-table tr[data-row="Least clearance"] td')
+    assert clearance.startswith(f"{expected['min_distance_mm']:.2f} mm")
+    assert expected["min_distance_mm"] >= 10.0
+    # The clearance chart: the start and every accepted move of the best attempt.
+    page.wait_for_function("document.querySelector('#clearance').naturalWidth > 100")
+    run = server.client.get("/api/runs").json()["runs"][-1]
+    svg = server.client.get(f"/api/runs/{run}/clearance.svg").text
+    points = svg.split('<polyline points="')[1].split('"')[0].split()
+    history = server.client.get(f"/api/runs/{run}").json()["f_obj_history_mm"]
+    assert len(points) == len(history) > 2 and "margin 10 mm" in svg
+    # The animation draws the box and charts the clearance under it.
+    assert page.get_attribute("#scene", "src") == f"/api/runs/{run}/animation.html"
+    chart = page.frame_locator("#scene").locator("#mmagents-clearance svg")
+    chart.wait_for(timeout=60_000)
+    assert "margin 10 mm" in chart.get_attribute("aria-label")
+    page.wait_for_timeout(500)
+    assert page.problems == []
+
+
+def test_a_start_in_a_box_is_refused_and_drawn_in_red(page, server) -> None:
+    from mmagents import Robot, paper_task
+
+    robot, task = Robot.load("robuter_ulm"), paper_task(3)
+    start = robot.effector(robot.state(task.configuration, task.base)) * 1000
+    runs_before = server.client.get("/api/runs").json()["runs"]
+    _fill_box(page, "crate", "200 200 200", " ".join(f"{v:.1f}" for v in start))
+    page.click("#run")
+    error = page.locator('.error[data-form="solve"][data-field="start"]')
+    error.wait_for(state="visible", timeout=30_000)
+    assert error.inner_text().startswith("the start is in collision: ")
+    assert "with box 'crate'" in error.inner_text()
+    assert server.client.get("/api/runs").json()["runs"] == runs_before
+    # The preview shows the start in its scene, the two bodies at fault in red.
+    page.wait_for_function("document.querySelector('#scene').src.includes('scene_text')")
+    preview = page.frame_locator("#scene")
+    banner = preview.locator("#mmagents-banner")
+    banner.wait_for(timeout=60_000)
+    assert banner.inner_text().startswith("in collision: ") and "box 'crate'" in banner.inner_text()
+    src = page.get_attribute("#scene", "src")
+    drawn = [c for c in _meshcat_commands(server.client.get(src).text) if b"contact" in c]
+    red = b"\xce\x00\xe0\x20\x20"  # msgpack's uint32 0xE02020, the contact's colour
+    assert len(drawn) == 4 and sum(red in c for c in drawn) == 2  # 2 bodies, placed
+    # A bad box is one line naming it and its field.
+    page.locator('#boxes .box input[name="box_size"]').fill("200 -1 200")
+    page.click("#run")
+    scene_error = page.locator('.error[data-form="solve"][data-field="scene"]')
+    scene_error.wait_for(state="visible", timeout=30_000)
+    assert scene_error.inner_text() == (
+        "invalid box 'crate': size: [200, -1, 200]; expected three lengths > 0 [mm] (x, y, z)"
+    )
+    assert not [p for p in page.problems if p.startswith("uncaught")]  # 400s are logged

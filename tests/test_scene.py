@@ -210,10 +210,25 @@ def test_the_cli_with_a_scene_file(tmp_path: Path) -> None:
     common = ["solve-target", "--robot", urdf, "--ee-frame", "tool0", "--footsteps", "exact"]
     room = tmp_path / "room.toml"
     room.write_text("[[box]]\nname = 'table'\nsize = [600, 600, 40]\nposition = [500, 0, -120]\n")
-    done = run_cli(*common, "--target", "400", "100", "200", "--scene", str(room), "--json")
+    page = tmp_path / "solve.html"
+    done = run_cli(
+        *common,
+        "--target",
+        "400",
+        "100",
+        "200",
+        "--scene",
+        str(room),
+        "--json",
+        "--html",
+        str(page),
+    )
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout)
     assert summary["status"] == "reached" and summary["min_distance_mm"] >= 10.0
+    # The exported animation charts the clearance: its least value is the JSON's.
+    chart = page.read_text().split('<div id="mmagents-clearance"')[1]
+    assert f"least {summary['min_distance_mm']:.1f} mm, margin 10 mm" in chart
     room.write_text("[[box]]\nname = 'table'\nsize = [600, 600, 40]\nposition = [500, 0, -60]\n")
     hit = run_cli(*common, "--target", "400", "100", "200", "--scene", str(room))
     assert hit.returncode == 2 and "Traceback" not in hit.stderr

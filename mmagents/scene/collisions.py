@@ -26,13 +26,13 @@ import math
 import threading
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import coal
 import numpy as np
 import pinocchio as pin
 
-from mmagents.errors import InvalidInput, MMAgentsError
+from mmagents.errors import InCollision, InvalidInput
 from mmagents.scene import motions
 from mmagents.scene.motions import Motion, Start
 from mmagents.scene.scene import Obstacle, Scene, WorldSpec
@@ -73,26 +73,6 @@ def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
         return coal.Sphere(obstacle.dimensions[0])
     radius, length = obstacle.dimensions
     return coal.Cylinder(radius, length)
-
-
-class InCollision(MMAgentsError):
-    """The start is within the margin of an obstacle or of the robot itself.
-
-    Attributes:
-        pair: the two bodies closest ("forearm_link with box 'table'").
-        distance_mm: their distance [mm] (negative: they overlap by that much).
-        margin_mm: the margin [mm].
-        where: whose start, when not the solve's own ("task 2: ").
-    """
-
-    field = "start"
-
-    def __init__(self, pair: str, distance_mm: float, margin_mm: float, where: str = "") -> None:
-        self.pair, self.distance_mm, self.margin_mm = pair, distance_mm, margin_mm
-        super().__init__(
-            f"{where}the start is in collision: {pair} ({distance_mm:.1f} mm apart, "
-            f"the margin is {margin_mm:g} mm)"
-        )
 
 
 class World:
@@ -349,6 +329,20 @@ class World:
             limit = float(self._required[index])
             distance = float(start.slack[index]) + limit
         return distance, self._pair(index), limit
+
+    def worst_bodies(self, q: NDArray[np.float64]) -> tuple[int, int]:
+        """The geometry indices of :meth:`worst`'s pair at ``q`` (the robot's first)."""
+        with self._lock:
+            pair = self.geometry.collisionPairs[self._least(self._start(q), self._all_pairs)]
+        return int(pair.first), int(pair.second)
+
+    def placed(self, body: int, q: NDArray[np.float64]) -> tuple[coal.CollisionGeometry, Any]:
+        """A body's shape as checked (a mesh's convex hull) and its pose at ``q`` (4x4)."""
+        model, data = self.robot.model, self.robot.model.createData()
+        geometry_data = self.geometry.createData()
+        pin.updateGeometryPlacements(model, data, self.geometry, geometry_data, q)
+        shape = self.geometry.geometryObjects[body].geometry
+        return shape, geometry_data.oMg[body].homogeneous
 
     def admits(self, q: NDArray[np.float64]) -> bool:
         """Whether ``q`` keeps the margin from the scene and is free of self-contact."""

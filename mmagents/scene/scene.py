@@ -149,6 +149,23 @@ class Scene:
             ) from None
 
     @classmethod
+    def loads(cls, text: str) -> Scene:
+        """The scene a TOML text describes (a scene file's contents).
+
+        Raises:
+            InvalidInput: over :data:`MAX_SCENE_BYTES`, not TOML, or an object is bad.
+        """
+        if len(text) > MAX_SCENE_BYTES:
+            raise InvalidInput(
+                "scene", f"{len(text)} characters", f"at most {MAX_SCENE_BYTES}", field="scene"
+            )
+        try:
+            table = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise InvalidInput("scene", text, f"TOML ({exc})", field="scene") from None
+        return cls.from_dict(table)
+
+    @classmethod
     def from_dict(cls, table: Mapping[str, Any]) -> Scene:
         """The scene of a parsed TOML table: ``{"box": [{...}, ...], "sphere": [...]}``."""
         unknown = sorted(set(table) - set(KINDS))

@@ -31,6 +31,8 @@ from mmagents.viz.meshes import visual_model
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
+    from mmagents.scene.collisions import World
+
 INSTALL_HINT = "pip install 'mmagents[viz]'"
 #: Most frames an animation gets; longer solves are subsampled evenly.
 MAX_FRAMES = 300
@@ -114,6 +116,7 @@ class Viewer:
         self._visualizer.initViewer(viewer=self.viewer)
         self._visualizer.loadViewerModel(rootNodeName=robot.name)
         self._overlay = ""
+        self._chart = ""
         self.show(robot.neutral_state())
 
     @property
@@ -193,13 +196,57 @@ class Viewer:
         material = g.LineBasicMaterial(color=0x1060FF, linewidth=3)
         self.viewer["mmagents/path"].set_object(g.Line(g.PointsGeometry(points), material))
 
-    def play(self, solution: Solution, target: ArrayLike, fps: int = 30) -> int:
+    def show_contact(self, world: World, state: State) -> str | None:
+        """If ``state`` breaks the world's margin, its two nearest bodies in red.
+
+        The robot's body as the checks see it (its mesh's convex hull), the obstacle
+        redrawn red, and the reason above the scene. Returns the reason (the line a solve
+        from ``state`` is refused with), or None for a state clear of everything.
+        """
+        q = self.robot.q(state)
+        distance, pair, limit = world.worst(q)
+        if distance >= limit:
+            return None
+        g = self._meshcat.geometry
+        red = g.MeshLambertMaterial(color=0xE02020, opacity=0.8, transparent=True)
+        for body in world.worst_bodies(q):
+            shape, placement = world.placed(body, q)
+            drawn, local = _meshcat_shape(g, shape)
+            node = self.viewer[f"mmagents/contact/{body}"]
+            node.set_object(drawn, red)
+            node.set_transform(np.asarray(placement, dtype=float) @ local)
+        self._overlay = (
+            f"in collision: {pair} ({distance * 1000:.1f} mm apart, "
+            f"the limit is {limit * 1000:g} mm)"
+        )
+        return self._overlay
+
+    def show_clearance(self, world: World, states: Sequence[State]) -> list[float]:
+        """The clearance to the scene of each state [mm], charted under the scene.
+
+        Returns the clearances (the chart's values).
+        """
+        from mmagents.viz.charts import clearance_svg
+
+        found = [world.clearance(self.robot.q(s))[0] * 1000 for s in states]
+        self._chart = clearance_svg(found, world.margin * 1000)
+        return found
+
+    def play(
+        self, solution: Solution, target: ArrayLike, fps: int = 30, world: World | None = None
+    ) -> int:
         """Animate a solve: base and arm together, path, target, and the final f_Obj.
+
+        With ``world``, its scene is drawn and the clearance along the path charted
+        (:meth:`show_clearance`).
 
         Returns:
             The number of animation frames (at most ``MAX_FRAMES``, evenly subsampled).
         """
         states = [solution.initial, *solution.trajectory]
+        if world is not None and len(world.scene):
+            self.show_scene(world.scene)
+            self.show_clearance(world, states)
         picks = np.unique(
             np.linspace(0, len(states) - 1, min(len(states), MAX_FRAMES)).round().astype(int)
         )
@@ -285,6 +332,12 @@ class Viewer:
                 f'border-radius:4px">{self._overlay}</div>'
             )
             page = page.replace("</body>", banner + "</body>", 1)
+        if self._chart:
+            chart = (
+                '<div id="mmagents-clearance" style="position:fixed;bottom:8px;left:8px;'
+                f'z-index:10">{self._chart}</div>'
+            )
+            page = page.replace("</body>", chart + "</body>", 1)
         return page
 
     def save_html(self, path: str | Path) -> None:
@@ -307,3 +360,26 @@ class Viewer:
 
 
 __all__ = ["INSTALL_HINT", "Viewer", "ViewerUnavailable"]
+
+
+def _meshcat_shape(g: Any, shape: Any) -> tuple[Any, NDArray[np.float64]]:
+    """A coal shape as meshcat geometry, and the pose of that geometry in the shape's frame.
+
+    A convex hull as its triangles; a box, sphere or cylinder as meshcat's (whose cylinders
+    stand along their y); another shape as its bounding sphere.
+    """
+    import coal
+
+    local = np.eye(4)
+    if isinstance(shape, coal.ConvexBase):
+        vertices = np.asarray(shape.points(), dtype=np.float32)
+        faces = [[*(shape.polygons(i)[k] for k in range(3))] for i in range(shape.num_polygons)]
+        return g.TriangularMeshGeometry(vertices, np.asarray(faces, dtype=np.uint32)), local
+    if isinstance(shape, coal.Box):
+        return g.Box(list(2 * np.asarray(shape.halfSide))), local
+    if isinstance(shape, coal.Sphere):
+        return g.Sphere(shape.radius), local
+    if isinstance(shape, coal.Cylinder):
+        local[:3, :3] = pin.rpy.rpyToMatrix(np.pi / 2, 0.0, 0.0)
+        return g.Cylinder(2 * shape.halfLength, shape.radius), local
+    return g.Sphere(float(shape.aabb_radius)), local

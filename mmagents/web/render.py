@@ -21,6 +21,7 @@ from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
 from mmagents.robot.rotations import rpy_deg
+from mmagents.scene.collisions import World
 from mmagents.solution import Solution
 from mmagents.solve import warn_if_metres
 from mmagents.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
@@ -140,23 +141,38 @@ def figure4_png(records: tuple[dict[str, Any], ...], workdir: Path) -> bytes:
         return path.read_bytes()
 
 
-def animation_html(robot: Robot, solution: Solution, target_mm: list[float]) -> str:
-    """A solve played in a self-contained meshcat page."""
+def animation_html(
+    robot: Robot, solution: Solution, target_mm: list[float], world: World | None = None
+) -> str:
+    """A solve played in a self-contained meshcat page (its scene and clearance too)."""
     from mmagents.viz import Viewer
 
     with _DRAWING_LOCK, Viewer(robot) as viewer:
-        viewer.play(solution, target_mm)
+        viewer.play(solution, target_mm, world=world)
         return viewer.html()
 
 
-def scene_html(robot: Robot, state: State) -> str:
-    """The robot at ``state``, in a self-contained meshcat page."""
+def scene_html(robot: Robot, state: State, world: World | None = None) -> str:
+    """The robot at ``state``, in a self-contained meshcat page.
+
+    With ``world``, its scene is drawn, and a state that breaks its margin shows the two
+    bodies at fault in red (a start the solve would refuse).
+    """
     from mmagents.viz import Viewer
 
     with _DRAWING_LOCK, Viewer(robot) as viewer:
         viewer.show(state)
+        if world is not None:
+            viewer.show_scene(world.scene)
+            viewer.show_contact(world, state)
         viewer.frame_view(viewer.body_points(state))
         return viewer.html()
+
+
+def clearances_mm(robot: Robot, solution: Solution, world: World) -> list[float]:
+    """The clearance to the scene of the start and of each accepted state [mm]."""
+    states = [solution.initial, *solution.trajectory]
+    return [world.clearance(robot.q(s))[0] * 1000 for s in states]
 
 
 def handled(

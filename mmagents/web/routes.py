@@ -10,11 +10,12 @@ at fault):
 - ``POST /api/robot``: a robot's joints (units, limits, default start), frames and agents.
 - ``POST /api/solve``: solve-target's options as JSON; the answer is exactly what
   ``mmagents solve-target --json`` prints. Its ``X-Run`` header names the run, whose
-  f_Obj history, trace, Solution, animation and Figure 4 are at ``/api/runs/<id>/...``.
+  f_Obj history, trace, Solution, animation, Figure 4 and (in a scene) clearance chart are
+  at ``/api/runs/<id>/...``.
 - ``POST /api/study``, ``GET /api/studies/<id>[/<file>]``: a footstep study, run in the
   background; its progress, tables, figures and results.csv.
 - ``GET /api/progress``, ``POST /api/cancel``: the page's running job (header ``X-Page``).
-- ``GET /api/scene.html``: the robot at a start state, as a meshcat page.
+- ``GET /api/scene.html``: the robot at a start state (in its scene), as a meshcat page.
 
 Only 127.0.0.1 serves it (see :func:`mmagents.web.serve`); requests naming another host
 (DNS rebinding) are refused, and a POST must be JSON from this origin, so another site's
@@ -27,7 +28,6 @@ import dataclasses
 import json
 import shutil
 import tempfile
-import threading
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -42,37 +42,42 @@ from starlette.responses import FileResponse, HTMLResponse, JSONResponse, Respon
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
-from mmagents.errors import AmbiguousFrame, AppError, InvalidInput, MMAgentsError
+from mmagents.errors import AmbiguousFrame, AppError
 from mmagents.inputs import (
     SolveRequest,
-    StudyRequest,
     from_json,
     parse_numbers,
     read_number,
 )
+from mmagents.problem.spec import non_negative
+from mmagents.robot.robot import Robot
+from mmagents.scene.collisions import World
 from mmagents.solve import solve
-from mmagents.web.jobs import Cancelled, Job, Pages, Robots, Run, Store, Study, kept
+from mmagents.units import length_to_si
+from mmagents.viz.charts import clearance_svg
+from mmagents.web.jobs import Cancelled, Job, Pages, Robots, Run, Store, kept
 from mmagents.web.reading import json_body, page_of
 from mmagents.web.render import (
     animation_html,
     attachment,
+    clearances_mm,
     error_text,
     figure4_png,
     handled,
-    markdown_html,
     robot_json,
     sample_pose,
     scene_html,
     timeless,
     units_warnings,
 )
+from mmagents.web.study_routes import StudyRoutes
 
 STATIC = Path(__file__).with_name("static")
 #: Host names the app answers to: its own address only.
 HOSTS = ("127.0.0.1", "localhost")
 
 
-class App:
+class App(StudyRoutes):
     """The state behind the routes: robots, pages' jobs, runs and studies."""
 
     def __init__(self, workdir: Path) -> None:
@@ -202,6 +207,9 @@ class App:
                 "warnings": run.warnings,
                 "trace": bool(solution.trace) or run.request.runtime == "local",
                 "status_text": solution.status.description,
+                "scene": run.request.scene_of() is not None,
+                "margin_mm": run.request.margin,
+                "min_distance_mm": solution.min_distance_mm,
             }
         )
 
@@ -264,11 +272,31 @@ class App:
 
     def _animation(self, run: Run) -> str:
         with self.robots.use(run.request) as robot:
-            return animation_html(robot, run.solution, run.target_mm)
+            return animation_html(robot, run.solution, run.target_mm, _world(run.request, robot))
+
+    async def run_clearance(self, request: Request) -> Response:
+        """GET /api/runs/ID/clearance.svg: the clearance along a scene solve's path."""
+        run = self._run(request)
+        if run.request.scene_of() is None:
+            raise AppError("this run had no scene: there is no clearance to chart", 404)
+        svg = await anyio.to_thread.run_sync(self._clearance, run)
+        return Response(svg, media_type="image/svg+xml")
+
+    def _clearance(self, run: Run) -> str:
+        with self.robots.use(run.request) as robot:
+            world = _world(run.request, robot)
+            assert world is not None
+            found = clearances_mm(robot, run.solution, world)
+        return clearance_svg(found, run.request.margin)
 
     async def scene(self, request: Request) -> Response:
-        """GET /api/scene.html?robot=&mobile_base=&ee_frame=&config=&base=: a start state."""
+        """GET /api/scene.html?robot=&...&config=&base=&scene=&scene_text=&margin=: a start.
+
+        With a scene, it is drawn, and a start that breaks the margin shows the two bodies
+        at fault in red.
+        """
         query = request.query_params
+        scene = {k: query[k] for k in ("scene", "scene_text", "srdf", "margin") if query.get(k)}
         req = from_json(
             SolveRequest,
             {
@@ -277,6 +305,8 @@ class App:
                 "ee_frame": query.get("ee_frame") or None,
                 "config": query.get("config") or None,
                 "base": query.get("base") or None,
+                "self_collision": query.get("self_collision") != "false",
+                **scene,
             },
         )
         return HTMLResponse(await anyio.to_thread.run_sync(self._scene, req))
@@ -289,7 +319,7 @@ class App:
                 if robot.base
                 else None,
             )
-            return scene_html(robot, state)
+            return scene_html(robot, state, _world(req, robot))
 
     # --- the page's job ---------------------------------------------------------------
 
@@ -303,98 +333,14 @@ class App:
         kind = self.pages.cancel(page_of(request))
         return JSONResponse({"cancelled": kind})
 
-    # --- studies ----------------------------------------------------------------------
 
-    async def study(self, request: Request) -> Response:
-        """POST /api/study: start a footstep study (study's options and "workers")."""
-        fields = await json_body(request)
-        processes = read_number("workers", fields.pop("workers", 1), int)
-        if processes < 1:
-            raise InvalidInput("workers", processes, "a whole number >= 1")
-        study_request = from_json(StudyRequest, fields)
-        config = await anyio.to_thread.run_sync(_checked_study, study_request)
-        page = page_of(request)
-        job = self.pages.start(page, "study")
-        folder = Path(tempfile.mkdtemp(prefix="study-", dir=self.workdir))
-        study = Study(study_request, folder, total=len(config.cells()))
-        key = self.studies.add(study)
-        thread = threading.Thread(
-            target=self._run_study,
-            args=(study, config, processes, page, job),
-            name=f"study-{key}",
-            daemon=True,
-        )
-        thread.start()
-        return JSONResponse({"id": key, "total": study.total}, status_code=202)
-
-    def _run_study(self, study: Study, config: Any, processes: int, page: str, job: Job) -> None:
-        from mmagents.study import run_study
-        from mmagents.study.outputs import write_outputs
-
-        def progress(done: int, total: int) -> None:
-            study.done, study.total = done, total
-            job.progress = {"done": done, "total": total}
-            job.check()
-
-        try:
-            results = run_study(
-                config,
-                study.folder / "results.csv",
-                workers=processes,
-                progress=progress,
-                start_method="spawn",
-            )
-            outputs = write_outputs(results, config.cases, study.folder)
-            study.tables_html = markdown_html(outputs.text)
-            study.figures = [p.name for p in outputs.figures]
-            study.selected = list(outputs.selection.selected)
-            study.state = "done"
-        except Cancelled:
-            study.state = "cancelled"
-        except MMAgentsError as exc:
-            study.state, study.error = "failed", error_text(exc)
-        except Exception as exc:  # reported to the page, not lost in a thread
-            study.state, study.error = "failed", f"internal error: {exc!r}"
-        finally:
-            self.pages.finish(page, job)
-
-    def _study(self, request: Request) -> Study:
-        return kept(self.studies, request.path_params["study"], "study")
-
-    async def study_info(self, request: Request) -> Response:
-        """GET /api/studies/ID: a study's progress and, once done, its tables."""
-        study = self._study(request)
-        return JSONResponse(
-            {
-                "state": study.state,
-                "done": study.done,
-                "total": study.total,
-                "error": study.error,
-                "tables_html": study.tables_html,
-                "figures": study.figures,
-                "selected": study.selected,
-                "results": (study.folder / "results.csv").exists(),
-            }
-        )
-
-    async def study_file(self, request: Request) -> Response:
-        """GET /api/studies/ID/FILE: results.csv, tables.md or a figure's PNG."""
-        study = self._study(request)
-        name = request.path_params["file"]
-        allowed = {"results.csv", "tables.md", *study.figures}
-        if name not in allowed or not (study.folder / name).is_file():
-            raise AppError(f"no file {name!r}; files are: {', '.join(sorted(allowed))}", 404)
-        headers = attachment(name) if "download" in request.query_params else None
-        return FileResponse(study.folder / name, headers=headers)
-
-
-def _checked_study(request: StudyRequest) -> Any:
-    """The study's config, with its robot, tasks and cases checked (before it starts)."""
-    from mmagents.study.grid import check_tasks
-
-    config = request.config()
-    check_tasks(config, config.robot.load())
-    return config
+def _world(request: SolveRequest, robot: Robot) -> World | None:
+    """The checks of the request's scene for ``robot`` (built once), None without one."""
+    scene = request.scene_of()
+    if scene is None:
+        return None
+    margin = length_to_si(non_negative("margin", request.margin, "[mm]"))
+    return World.of(robot, scene, margin, request.self_collision, request.srdf)
 
 
 #: Every route: its path, the App method that answers it, and its HTTP method.
@@ -411,6 +357,7 @@ ROUTES = (
     ("/api/runs/{run}/trace.jsonl", "run_trace", "GET"),
     ("/api/runs/{run}/animation.html", "run_animation", "GET"),
     ("/api/runs/{run}/figure4.png", "run_figure4", "GET"),
+    ("/api/runs/{run}/clearance.svg", "run_clearance", "GET"),
     ("/api/scene.html", "scene", "GET"),
     ("/api/progress", "progress", "GET"),
     ("/api/cancel", "cancel", "POST"),

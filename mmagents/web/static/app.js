@@ -122,10 +122,81 @@ async function loadRobot() {
   showScene();
 }
 
+// --- the scene: a file, boxes added on the page, the margin -------------------------
+
+function addBox(values = {}) {
+  const row = document.createElement("div");
+  row.className = "row box";
+  const number = $$("#boxes .box").length + 1;
+  const fields = [
+    ["name", "Name", values.name ?? `box ${number}`, 8],
+    ["size", "Size X Y Z [mm]", values.size ?? "400 400 40", 12],
+    ["position", "Centre X Y Z [mm]", values.position ?? "600 0 300", 12],
+    ["rpy", "Roll pitch yaw [deg]", values.rpy ?? "0 0 0", 10],
+  ];
+  for (const [name, text, value, size] of fields) {
+    const label = document.createElement("label");
+    label.textContent = `${text} `;
+    const input = document.createElement("input");
+    Object.assign(input, { name: `box_${name}`, value, size });
+    input.addEventListener("change", showScene);
+    label.append(input);
+    row.append(label);
+  }
+  const remove = document.createElement("button");
+  Object.assign(remove, { type: "button", textContent: "Remove", className: "remove-box" });
+  remove.addEventListener("click", () => {
+    row.remove();
+    showScene();
+  });
+  row.append(remove);
+  $("#boxes").append(row);
+  showScene();
+}
+
+// A TOML value of what was typed: numbers as numbers, anything else quoted (the server
+// names the bad value in its error).
+function tomlValue(text) {
+  const items = text.trim().split(/[\s,]+/).filter(Boolean);
+  return `[${items.map((v) => (Number.isFinite(Number(v)) ? String(Number(v)) : JSON.stringify(v))).join(", ")}]`;
+}
+
+function sceneText() {
+  return $$("#boxes .box")
+    .map((row) => {
+      const value = (name) => $(`[name="box_${name}"]`, row).value;
+      const name = value("name").trim();
+      return (
+        "[[box]]\n" +
+        (name ? `name = ${JSON.stringify(name)}\n` : "") +
+        `size = ${tomlValue(value("size"))}\nposition = ${tomlValue(value("position"))}\n` +
+        `rpy = ${tomlValue(value("rpy"))}\n`
+      );
+    })
+    .join("");
+}
+
+function sceneFields() {
+  const form = $("#solve-form");
+  const fields = {};
+  const file = form.scene.value.trim();
+  const text = sceneText();
+  if (file) fields.scene = file;
+  if (text) fields.scene_text = text;
+  if (file || text) {
+    fields.margin = numberOrText(form.margin.value);
+    fields.self_collision = form.self_collision.checked;
+    const srdf = form.srdf.value.trim();
+    if (srdf) fields.srdf = srdf;
+  }
+  return fields;
+}
+
 function showScene() {
   if (!state.robot) return;
   const form = $("#solve-form");
   const query = new URLSearchParams({ ...robotFields(), mobile_base: String($("#mobile-base").checked) });
+  for (const [key, value] of Object.entries(sceneFields())) query.set(key, String(value));
   const config = form.config.value.trim() || taskValue("configuration");
   const base = form.base.value.trim() || taskValue("base");
   if (config) query.set("config", config);
@@ -160,7 +231,7 @@ function solveFields() {
   fields.footsteps = policy === "exact" ? "exact" : policy === "fixed" ? steps : `${policy} ${steps}`;
   for (const name of ["epsilon", "epsilon_rot", "max_iterations", "seed"]) fields[name] = numberOrText(form[name].value);
   if (form.restarts.value.trim()) fields.restarts = numberOrText(form.restarts.value);
-  return fields;
+  return { ...fields, ...sceneFields() };
 }
 
 async function runSolve(event) {
@@ -178,11 +249,14 @@ async function runSolve(event) {
     if (!answer.ok) {
       showError("solve", answer);
       $("#solve-progress").textContent = "";
+      if (answer.headers.get("X-Error-Field") === "start") showScene(); // the bodies at fault, red
       return;
     }
     const run = answer.headers.get("X-Run");
     const details = (await api(`/api/runs/${run}`)).data;
     showResult(answer.data, details, run);
+    $("#clearance-panel").hidden = !details.scene;
+    if (details.scene) $("#clearance").src = `/api/runs/${run}/clearance.svg`;
     plot(details.f_obj_history_mm, answer.data.epsilon_mm, details.agents_of_steps, details.orientation_history_deg, answer.data.epsilon_rot_deg);
     $("#scene").src = `/api/runs/${run}/animation.html`;
     $("#solve-progress").textContent = `done: ${details.status_text}`;
@@ -244,6 +318,7 @@ function showResult(summary, details, run) {
     ["Base", summary.base ? `x ${fmt(summary.base.x_mm, 3)} mm, y ${fmt(summary.base.y_mm, 3)} mm, θ ${fmt(summary.base.theta_deg, 3)} deg` : "no base"],
     ["Configuration", summary.configuration.map((j) => `${j.joint} ${fmt(j.value, 3)} ${j.unit}`).join(", ")],
     ["Workspace heights", `${fmt(summary.z_range_mm[0], 1)} to ${fmt(summary.z_range_mm[1], 1)} mm`],
+    ...(details.scene ? [["Least clearance", `${fmt(details.min_distance_mm, 2)} mm to the scene along the path (margin ${details.margin_mm} mm)`]] : []),
     ["Wall time", `${fmt(summary.wall_time_s, 3)} s`],
   ];
   for (const warning of details.warnings) rows.push(["Warning", warning]);
@@ -458,6 +533,8 @@ window.addEventListener("DOMContentLoaded", async () => {
     showTask();
     showScene();
   });
+  $("#add-box").addEventListener("click", () => addBox());
+  for (const name of ["scene", "margin", "srdf", "self_collision", "config", "base"]) form[name].addEventListener("change", showScene);
   await loadRobots();
   await loadRobot();
   document.body.dataset.ready = "true";
