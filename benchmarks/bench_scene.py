@@ -64,8 +64,9 @@ SCENES = {  # [mm]
         for i, z in enumerate((150, 450, 750), 1)
     ],
     "room": [
-        {"kind": "box", "name": "table", "size": [800, 1200, 40], "position": [1400, 0, 700]},
-        {"kind": "box", "name": "wall", "size": [4000, 100, 2500], "position": [0, -1500, 1250]},
+        # Within reach of the bases' +-500 mm: the blind solves of both robots touch it.
+        {"kind": "box", "name": "table", "size": [800, 1200, 40], "position": [1100, 0, 600]},
+        {"kind": "box", "name": "wall", "size": [4000, 100, 2500], "position": [0, -1100, 1250]},
     ],
 }
 EPSILON_MM = 1.0
