@@ -8,10 +8,12 @@ from typing import Annotated
 import typer
 
 from mmagents.inputs import parse_numbers
+from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative
 from mmagents.robot.robot import Robot
 from mmagents.scene.collisions import World
+from mmagents.scene.scene import Scene
 from mmagents.solution import Solution
-from mmagents.units import m_to_mm
+from mmagents.units import length_to_si, m_to_mm
 
 from .app import (
     EeFrameOpt,
@@ -67,8 +69,15 @@ def view(
     html: Annotated[
         Path | None, typer.Option(help="Write the scene as one HTML file and quit.")
     ] = None,
+    scene: Annotated[
+        Path | None,
+        typer.Option(help="A scene file (TOML, mm and deg) to draw; bodies in collision red."),
+    ] = None,
+    margin: Annotated[
+        float, typer.Option(help="With --scene, the clearance a body must keep [mm].")
+    ] = DEFAULT_MARGIN_MM,
 ) -> None:
-    """Show a robot in meshcat (127.0.0.1) in a given configuration."""
+    """Show a robot in meshcat (127.0.0.1) in a given configuration (and a scene)."""
     from mmagents.viz import Viewer
 
     check_output_file("--html", html)
@@ -77,8 +86,17 @@ def view(
         parse_numbers("--config", config, None, "[deg]"),
         parse_numbers("--base", base, 3, "X [mm] Y [mm] THETA [deg]"),
     )
+    world = None
+    if scene is not None:
+        clearance = length_to_si(non_negative("--margin", margin, "[mm]"))
+        world = World.of(model, Scene.load(scene), clearance)
     with Viewer(model) as viewer:
         viewer.show(state)
+        if world is not None:
+            viewer.show_scene(world.scene)
+            contact = viewer.show_contact(world, state)
+            if contact is not None:
+                typer.echo(contact, err=True)
         viewer.frame_view([m_to_mm(model.effector(state))])
         if html is not None:
             viewer.save_html(html)

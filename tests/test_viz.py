@@ -21,7 +21,7 @@ meshcat = pytest.importorskip("meshcat")  # the [viz] extra; make test installs 
 umsgpack = pytest.importorskip("umsgpack")
 
 from mmagents.viz import MissingMeshWarning, Viewer  # noqa: E402
-from tests.conftest import third_party_path  # noqa: E402
+from tests.conftest import run_cli, third_party_path  # noqa: E402
 
 
 def commands(html: str) -> list[dict]:
@@ -272,3 +272,24 @@ def test_the_scene_is_drawn_where_it_stands(robuter, task3, tmp_path) -> None:
     cylinder = np.array(transforms["/meshcat/mmagents/scene/2"]).reshape(4, 4).T
     np.testing.assert_allclose(cylinder[:3, 3], [0.0, 0.7, 0.2], atol=1e-9)
     np.testing.assert_allclose(cylinder[:3, :3] @ [0, 1, 0], [0, 0, 1], atol=1e-9)
+
+
+def test_view_draws_a_start_in_collision_in_red(robuter, tmp_path) -> None:
+    """``mmagents view --scene``: the scene, and the two bodies at fault red, named."""
+    start = robuter.effector(robuter.state([0, 60, 0, 0, 32, 0], [0, 0, 0])) * 1000
+    room = tmp_path / "room.toml"
+    room.write_text(
+        f"[[box]]\nname = 'crate'\nsize = [200, 200, 200]\nposition = {start.tolist()}\n"
+    )
+    page = tmp_path / "view.html"
+    config = ["--config", "0", "60", "0", "0", "32", "0", "--scene", str(room)]
+    shown = run_cli("view", "robuter_ulm", *config, "--html", str(page))
+    assert shown.returncode == 0, shown.stderr
+    assert shown.stderr.startswith("in collision: ulm_link6 with box 'crate' (")
+    blobs = re.findall(
+        r'"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"', page.read_text()
+    )
+    drawn = [c for c in map(base64.b64decode, blobs) if b"mmagents/contact/" in c]
+    assert len(drawn) == 4 and sum(b"\xce\x00\xe0\x20\x20" in c for c in drawn) == 2  # red
+    clear = run_cli("view", "robuter_ulm", "--scene", str(room), "--html", str(page))
+    assert clear.returncode == 0 and "in collision" not in clear.stderr  # the default start
