@@ -53,6 +53,9 @@ class IKResult:
     orientation_error_deg: float | None = None
 
 
+__all__ = ["IKResult", "solve_ik"]
+
+
 def solve_ik(
     robot: Robot,
     target: ArrayLike,

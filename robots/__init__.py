@@ -11,6 +11,15 @@ BUNDLED = {
 }
 
 
+__all__ = [
+    "bundled_names",
+    "bundled_path",
+    "example_robot_data",
+    "example_robot_data_root",
+    "example_robot_data_urdfs",
+]
+
+
 def bundled_names() -> tuple[str, ...]:
     """Names of the bundled robots, sorted."""
     return tuple(sorted(BUNDLED))

@@ -24,6 +24,8 @@ EXAMPLES = [
     errors.AppError("too large", 413, "robot"),
     errors.Busy("solve"),
     errors.OutputError("/dev/full", "No space left on device"),
+    errors.InCollision("forearm_link with box 'table'", -0.2, 10.0),
+    errors.InCollision("ulm_link6 with sphere 1", -105.2, 10.0, "task two: "),
 ]
 
 

@@ -4,6 +4,7 @@ A scene of obstacles (:mod:`~mmagents.scene.scene`) and the collision checks tha
 robot clear of it and of itself (:mod:`~mmagents.scene.collisions`).
 """
 
-from mmagents.scene.scene import Obstacle, Scene
+from mmagents.scene.collisions import World
+from mmagents.scene.scene import Obstacle, Scene, WorldSpec
 
-__all__ = ["Obstacle", "Scene"]
+__all__ = ["Obstacle", "Scene", "World", "WorldSpec"]
