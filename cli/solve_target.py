@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -236,18 +236,20 @@ def solve_target(
             view=view,
             html=html,
             quiet=as_json,
-            world=None
-            if arguments["scene"] is None
-            else World.of(
-                model,
-                arguments["scene"],
-                length_to_si(arguments["margin"]),
-                arguments["self_collision"],
-                arguments["srdf"],
-            ),
+            world=_world(model, arguments),
         )
     if solution.status.value == "unreachable":
         raise typer.Exit(code=EXIT_UNREACHABLE)
+
+
+def _world(model: Robot, arguments: dict[str, Any]) -> World | None:
+    """The checks of the solve's scene (built once for ``model``), None without a scene."""
+    if arguments["scene"] is None:
+        return None
+    margin = length_to_si(arguments["margin"])
+    return World.of(
+        model, arguments["scene"], margin, arguments["self_collision"], arguments["srdf"]
+    )
 
 
 def read_password(path: Path | None) -> str | None:

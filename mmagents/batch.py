@@ -117,13 +117,7 @@ def solve_many(
     }
     start = (configuration, base)
     with Solver(robot, footsteps=steps, broken=breakdown) as solver:
-        # Every value checked here and now, before any worker starts (the start too).
-        spec = SolveSpec.from_paper(
-            robot, (0.0, 0.0, 0.0), configuration, base, orientation=(0, 0, 0), **settings
-        )
-        if scene is not None:
-            world = World.of(robot, scene, spec.margin, self_collision, spec.srdf)
-            world.check_start(robot.q(spec.start))
+        _check_first(robot, configuration, base, settings)
         if scheduler is None and (workers == 1 or len(goals) <= 1):
             solutions = []
             for goal in goals:
@@ -146,6 +140,22 @@ def solve_many(
         if progress is not None:
             progress(done, len(goals))
     return [solution for chunk in solved for solution in chunk or ()]
+
+
+def _check_first(
+    robot: Robot, configuration: ArrayLike | None, base: ArrayLike | None, settings: dict[str, Any]
+) -> None:
+    """Every value checked here and now, before any worker starts: the start in its scene too.
+
+    Raises:
+        MMAgentsError: the first bad value; InCollision for a start within the margin.
+    """
+    spec = SolveSpec.from_paper(
+        robot, (0.0, 0.0, 0.0), configuration, base, orientation=(0, 0, 0), **settings
+    )
+    if spec.scene is not None:
+        world = World.of(robot, spec.scene, spec.margin, spec.self_collision, spec.srdf)
+        world.check_start(robot.q(spec.start))
 
 
 class _Goal(NamedTuple):

@@ -27,14 +27,13 @@ from mmagents.problem.spec import (
     DEFAULT_RESTARTS,
     SolveSpec,
     footsteps_of,
-    positive,
 )
 from mmagents.restarts import clear_start
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
+from mmagents.runtimes.choose import RUNTIMES, make_runtime
 from mmagents.runtimes.direct import DirectRuntime
-from mmagents.runtimes.messages import BusRuntime
 from mmagents.solution import Solution, Status, Step
 from mmagents.trace import message_record
 from mmagents.units import length_from_si, point_from_si
@@ -57,8 +56,6 @@ __all__ = [
     "warn_if_metres",
 ]
 
-#: Where the agents run: objects in this process, or SPADE agents over XMPP.
-RUNTIMES = ("local", "spade")
 #: Statuses after which a restart may follow.
 _SHORT = (Status.NO_IMPROVING_MOVE, Status.STALLED)
 
@@ -193,41 +190,6 @@ def solve(
 def _finite_mm(length: float | None) -> float | None:
     """A length [m] in [mm], or None for none or an infinite one (an empty scene's)."""
     return None if length is None or not math.isfinite(length) else length_from_si(length)
-
-
-def make_runtime(
-    robot: Robot,
-    kind: str = "local",
-    record_trace: bool = False,
-    round_timeout: float | None = None,
-    xmpp: str | None = None,
-    remote_agents: bool = False,
-    team: str | None = None,
-    password: str | None = None,
-) -> Runtime:
-    """The runtime :func:`solve`'s arguments of these names ask for.
-
-    "local" without a trace or a round timeout: rounds as direct calls
-    (:class:`~mmagents.runtimes.direct.DirectRuntime`); with either, message by message
-    (:class:`~mmagents.runtimes.messages.BusRuntime`, a thread per agent when timed).
-    "spade": :class:`~mmagents.xmpp.platform.SpadeRuntime`.
-
-    Raises:
-        InvalidInput: an unknown runtime, or a round timeout that is not > 0 [s].
-    """
-    if kind not in RUNTIMES:
-        raise InvalidInput("runtime", kind, f"one of: {', '.join(RUNTIMES)}")
-    if round_timeout is not None:
-        positive("round_timeout", round_timeout, "[s], or None")
-    if kind == "spade":
-        # SPADE needs the spade extra: imported only when asked for.
-        from mmagents.xmpp.platform import SpadePlatform, SpadeRuntime
-
-        platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
-        return SpadeRuntime(platform, record_trace, round_timeout)
-    if record_trace or round_timeout is not None:
-        return BusRuntime(record=record_trace, timeout=round_timeout)
-    return DirectRuntime()
 
 
 class Solver:

@@ -1,0 +1,52 @@
+"""Which runtime a solve's arguments ask for: direct calls, a message bus, or SPADE."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from mmagents.errors import InvalidInput
+from mmagents.problem.spec import positive
+from mmagents.runtimes.direct import DirectRuntime
+from mmagents.runtimes.messages import BusRuntime
+
+if TYPE_CHECKING:
+    from mmagents.robot.robot import Robot
+    from mmagents.runtimes.runtime import Runtime
+
+#: Where the agents run: objects in this process, or SPADE agents over XMPP.
+RUNTIMES = ("local", "spade")
+
+
+def make_runtime(
+    robot: Robot,
+    kind: str = "local",
+    record_trace: bool = False,
+    round_timeout: float | None = None,
+    xmpp: str | None = None,
+    remote_agents: bool = False,
+    team: str | None = None,
+    password: str | None = None,
+) -> Runtime:
+    """The runtime :func:`solve`'s arguments of these names ask for.
+
+    "local" without a trace or a round timeout: rounds as direct calls
+    (:class:`~mmagents.runtimes.direct.DirectRuntime`); with either, message by message
+    (:class:`~mmagents.runtimes.messages.BusRuntime`, a thread per agent when timed).
+    "spade": :class:`~mmagents.xmpp.platform.SpadeRuntime`.
+
+    Raises:
+        InvalidInput: an unknown runtime, or a round timeout that is not > 0 [s].
+    """
+    if kind not in RUNTIMES:
+        raise InvalidInput("runtime", kind, f"one of: {', '.join(RUNTIMES)}")
+    if round_timeout is not None:
+        positive("round_timeout", round_timeout, "[s], or None")
+    if kind == "spade":
+        # SPADE needs the spade extra: imported only when asked for.
+        from mmagents.xmpp.platform import SpadePlatform, SpadeRuntime
+
+        platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
+        return SpadeRuntime(platform, record_trace, round_timeout)
+    if record_trace or round_timeout is not None:
+        return BusRuntime(record=record_trace, timeout=round_timeout)
+    return DirectRuntime()
