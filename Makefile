@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint check-install browser prosody clean
+.PHONY: demo test lint check-install browser prosody docs clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,8 +31,17 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 
-test: lint check-install browser prosody
+test: lint check-install browser prosody docs
 	$(BIN)/python -m pytest
+
+# The documentation site, into docs/_build/html/: what the sources make (docs/generate.py:
+# the CLI and API references, Figure 4 from a real trace, the study, the app's
+# screenshots), then Sphinx with every warning an error (a broken internal link, a
+# reference to nothing) and the notebooks executed (a failing cell fails the build).
+docs: $(STAMP) browser
+	$(BIN)/python docs/generate.py
+	$(BIN)/python -m sphinx -W --keep-going -q -b html -d docs/_build/doctrees docs docs/_build/html
+	@echo "docs: docs/_build/html/index.html"
 
 # The viewer's rendering test and the app's page tests (Playwright, from the test extra)
 # drive Debian's headless Chromium: Playwright's own browser download is not used.
@@ -52,7 +61,7 @@ prosody:
 	  else echo "install Debian's prosody package (root needed) for tests/test_prosody.py"; fi; }
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info docs/_build docs/_generated
 
 # A plain (non-editable) install into a throw-away venv must give a working command, from
 # another folder and from this checkout's root (where ./mmagents/ must not shadow it).

@@ -66,7 +66,11 @@ def study(
     ] = None,
     resume: Annotated[bool, typer.Option(help="Skip cells already in OUT/results.csv.")] = False,
     keep_within: Annotated[
-        float, typer.Option(help="Keep footstep classes within this fraction of the best count.")
+        float,
+        typer.Option(
+            help="Keep footstep classes within this fraction of the best count "
+            "[fraction, 0 <= f < 1]."
+        ),
     ] = 0.1,
 ) -> None:
     """Run every footstep combination on every task and case; print Tables 3-6 and the choice."""

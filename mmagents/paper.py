@@ -45,6 +45,8 @@ class PaperTask:
     f_obj_init: float
 
 
+#: The paper's Table 2: five tasks of RobuTER/ULM (start [deg], base [mm, deg], target [mm])
+#: with the paper's f_Obj_Init [mm].
 PAPER_TASKS: tuple[PaperTask, ...] = (
     PaperTask(1, (0, 0, 0, 0, 0, 0), (0, 0, 0), (-330, -630, 1080), 1126.9129),
     PaperTask(2, (0, 0, 0, 0, 0, 0), (0, 0, 0), (-4260, 0, 665), 4698.9355),

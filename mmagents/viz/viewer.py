@@ -33,6 +33,7 @@ if TYPE_CHECKING:
 
     from mmagents.scene.collisions import World
 
+#: What to install for the viewer (meshcat).
 INSTALL_HINT = "pip install 'mmagents[viz]'"
 #: Most frames an animation gets; longer solves are subsampled evenly.
 MAX_FRAMES = 300

@@ -26,6 +26,9 @@ from mmagents.solution import Solution
 from mmagents.solve import warn_if_metres
 from mmagents.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
 
+#: The start's preview stands the camera this far back at least [m]: the page's frame is
+#: wide and low, and the robot's top (where a start in collision mostly is) must show.
+PREVIEW_NEAREST = 1.8
 _WARNINGS_LOCK = threading.Lock()
 #: One drawing at a time: pyplot (the viewer's label, Figure 4) is not thread-safe.
 _DRAWING_LOCK = threading.Lock()
@@ -162,10 +165,12 @@ def scene_html(robot: Robot, state: State, world: World | None = None) -> str:
 
     with _DRAWING_LOCK, Viewer(robot) as viewer:
         viewer.show(state)
+        framed = [*viewer.body_points(state)]
         if world is not None:
             viewer.show_scene(world.scene)
             viewer.show_contact(world, state)
-        viewer.frame_view(viewer.body_points(state))
+            framed += [o.position_mm for o in world.scene]
+        viewer.frame_view(framed, nearest=PREVIEW_NEAREST)
         return viewer.html()
 
 

@@ -1,0 +1,49 @@
+"""Sphinx configuration of mmagents' documentation site (``make docs`` builds it into site/).
+
+Sphinx rather than MkDocs: the docstrings cross-reference in Sphinx's roles
+(:class:`World`, :meth:`Robot.kept`), which autodoc and napoleon render as links and MkDocs'
+mkdocstrings would print as text; myst-nb executes the notebooks at each build and fails it
+on a failing cell; ``-W`` makes every warning (a broken reference, an unknown page) an error.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from importlib.metadata import version as _version  # noqa: E402
+
+project = "mmagents"
+author = "the mmagents developers"
+release = version = _version("mmagents")
+extensions = [
+    "myst_nb",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.napoleon",
+    "sphinx.ext.viewcode",
+]
+source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
+exclude_patterns = ["_build", "Thumbs.db", ".DS_Store"]
+html_theme = "furo"
+html_title = "mmagents"
+html_static_path: list[str] = []
+myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
+myst_heading_anchors = 3
+
+# The notebooks run at every build, in the notebooks' folder; a failing cell fails the build.
+nb_execution_mode = "force"
+nb_execution_raise_on_error = True
+nb_execution_timeout = 900
+nb_execution_show_tb = True
+
+autodoc_member_order = "bysource"
+autodoc_typehints = "description"
+autodoc_typehints_format = "short"
+autodoc_default_options = {"members": True, "show-inheritance": True}
+napoleon_google_docstring = True
+napoleon_numpy_docstring = False
+napoleon_use_rtype = False
+napoleon_use_ivar = True  # "Attributes:" as fields: autodoc documents the attributes themselves
