@@ -29,6 +29,8 @@ extensions = [
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
 exclude_patterns = ["_build", "Thumbs.db", ".DS_Store"]
 html_theme = "furo"
+# Options in prose stay as typed: no "--runtime" turned into an en dash.
+smartquotes = False
 html_title = "mmagents"
 html_static_path: list[str] = []
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
