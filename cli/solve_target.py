@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -12,11 +12,9 @@ from mmagents.errors import InvalidInput
 from mmagents.inputs import SolveRequest
 from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
 from mmagents.robot.robot import Robot
-from mmagents.scene.collisions import World
 from mmagents.solution import Solution
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 from mmagents.trace import write_jsonl
-from mmagents.units import length_to_si
 
 from .app import (
     EXIT_UNREACHABLE,
@@ -236,20 +234,10 @@ def solve_target(
             view=view,
             html=html,
             quiet=as_json,
-            world=_world(model, arguments),
+            world=request.world(model, arguments["scene"]),
         )
     if solution.status.value == "unreachable":
         raise typer.Exit(code=EXIT_UNREACHABLE)
-
-
-def _world(model: Robot, arguments: dict[str, Any]) -> World | None:
-    """The checks of the solve's scene (built once for ``model``), None without a scene."""
-    if arguments["scene"] is None:
-        return None
-    margin = length_to_si(arguments["margin"])
-    return World.of(
-        model, arguments["scene"], margin, arguments["self_collision"], arguments["srdf"]
-    )
 
 
 def read_password(path: Path | None) -> str | None:

@@ -21,11 +21,13 @@ from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task
 from mmagents.problem.pose import Orientation
-from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
+from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM, non_negative
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
+from mmagents.scene.collisions import World
 from mmagents.scene.scene import Scene
 from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
+from mmagents.units import length_to_si
 
 if TYPE_CHECKING:
     from mmagents.solution import Solution
@@ -204,6 +206,22 @@ class SolveRequest:
         if self.scene_text is not None:
             found = Scene([*found, *Scene.loads(self.scene_text)])
         return found
+
+    def world(self, robot: Robot, scene: Scene | None = None) -> World | None:
+        """The checks of the request's scene for ``robot`` (built once); None without one.
+
+        Args:
+            robot: the robot the checks are for.
+            scene: the request's scene, if already read (:meth:`scene_of`).
+
+        Raises:
+            InvalidInput: a bad scene, margin or SRDF (naming it).
+        """
+        scene = scene if scene is not None else self.scene_of()
+        if scene is None:
+            return None
+        margin = length_to_si(non_negative("margin", self.margin, "[mm]"))
+        return World.of(robot, scene, margin, self.self_collision, self.srdf)
 
     def orientation(self) -> Orientation | None:
         """The pose target's orientation from ``rpy`` or ``quat``; None for a position.

@@ -166,7 +166,7 @@ class World:
             if isinstance(body.geometry, coal.BVHModelBase):
                 body.geometry.buildConvexHull(True, "Qt")
                 body.geometry = body.geometry.convex
-            body.geometry.computeLocalAABB()  # its centre and radius bound how fast it moves
+            body.geometry.computeLocalAABB()  # its radius bounds its travel (motions.weights)
         return geometry
 
     def _index(self) -> None:
@@ -179,8 +179,8 @@ class World:
         spheres = [_bounding_sphere(o.geometry) for o in objects]
         self._centres = [centre for centre, _ in spheres]
         self._radii = np.array([radius for _, radius in spheres])
-        self._fixed = [o.placement.act(c) for o, c in zip(objects, self._centres, strict=True)]
-        self._fixed = self._fixed[self.bodies :]  # the obstacles' centres in the world
+        scene_objects = zip(objects[self.bodies :], self._centres[self.bodies :], strict=True)
+        self._fixed = [o.placement.act(c) for o, c in scene_objects]  # obstacles' world centres
         self._firsts = np.array([p.first for p in pairs], dtype=np.intp)
         self._seconds = np.array([p.second for p in pairs], dtype=np.intp)
         self._reaches = self._radii[self._firsts] + self._radii[self._seconds]

@@ -227,10 +227,9 @@ class Viewer:
 
         Returns the clearances (the chart's values).
         """
-        from mmagents.viz.charts import clearance_svg
+        from mmagents.viz.charts import path_clearance
 
-        found = [world.clearance(self.robot.q(s))[0] * 1000 for s in states]
-        self._chart = clearance_svg(found, world.margin * 1000)
+        found, self._chart = path_clearance(world, states)
         return found
 
     def play(

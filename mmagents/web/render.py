@@ -174,12 +174,6 @@ def scene_html(robot: Robot, state: State, world: World | None = None) -> str:
         return viewer.html()
 
 
-def clearances_mm(robot: Robot, solution: Solution, world: World) -> list[float]:
-    """The clearance to the scene of the start and of each accepted state [mm]."""
-    states = [solution.initial, *solution.trajectory]
-    return [world.clearance(robot.q(s))[0] * 1000 for s in states]
-
-
 def handled(
     handler: Callable[[Request], Awaitable[Response]],
 ) -> Callable[[Request], Awaitable[Response]]:

@@ -49,18 +49,13 @@ from mmagents.inputs import (
     parse_numbers,
     read_number,
 )
-from mmagents.problem.spec import non_negative
-from mmagents.robot.robot import Robot
-from mmagents.scene.collisions import World
 from mmagents.solve import solve
-from mmagents.units import length_to_si
-from mmagents.viz.charts import clearance_svg
+from mmagents.viz.charts import path_clearance
 from mmagents.web.jobs import Cancelled, Job, Pages, Robots, Run, Store, kept
 from mmagents.web.reading import json_body, page_of
 from mmagents.web.render import (
     animation_html,
     attachment,
-    clearances_mm,
     error_text,
     figure4_png,
     handled,
@@ -272,22 +267,22 @@ class App(StudyRoutes):
 
     def _animation(self, run: Run) -> str:
         with self.robots.use(run.request) as robot:
-            return animation_html(robot, run.solution, run.target_mm, _world(run.request, robot))
+            return animation_html(robot, run.solution, run.target_mm, run.request.world(robot))
 
     async def run_clearance(self, request: Request) -> Response:
         """GET /api/runs/ID/clearance.svg: the clearance along a scene solve's path."""
         run = self._run(request)
-        if run.request.scene_of() is None:
-            raise AppError("this run had no scene: there is no clearance to chart", 404)
         svg = await anyio.to_thread.run_sync(self._clearance, run)
+        if svg is None:
+            raise AppError("this run had no scene: there is no clearance to chart", 404)
         return Response(svg, media_type="image/svg+xml")
 
-    def _clearance(self, run: Run) -> str:
+    def _clearance(self, run: Run) -> str | None:
         with self.robots.use(run.request) as robot:
-            world = _world(run.request, robot)
-            assert world is not None
-            found = clearances_mm(robot, run.solution, world)
-        return clearance_svg(found, run.request.margin)
+            world = run.request.world(robot)
+            if world is None:
+                return None
+            return path_clearance(world, [run.solution.initial, *run.solution.trajectory])[1]
 
     async def scene(self, request: Request) -> Response:
         """GET /api/scene.html?robot=&...&config=&base=&scene=&scene_text=&margin=: a start.
@@ -319,7 +314,7 @@ class App(StudyRoutes):
                 if robot.base
                 else None,
             )
-            return scene_html(robot, state, _world(req, robot))
+            return scene_html(robot, state, req.world(robot))
 
     # --- the page's job ---------------------------------------------------------------
 
@@ -332,15 +327,6 @@ class App(StudyRoutes):
         await json_body(request)
         kind = self.pages.cancel(page_of(request))
         return JSONResponse({"cancelled": kind})
-
-
-def _world(request: SolveRequest, robot: Robot) -> World | None:
-    """The checks of the request's scene for ``robot`` (built once), None without one."""
-    scene = request.scene_of()
-    if scene is None:
-        return None
-    margin = length_to_si(non_negative("margin", request.margin, "[mm]"))
-    return World.of(robot, scene, margin, request.self_collision, request.srdf)
 
 
 #: Every route: its path, the App method that answers it, and its HTTP method.
