@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import functools
 import math
-import threading
-import weakref
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -142,9 +140,6 @@ def effector_position(
     return _frame_placement(model, data, frame_id).translation
 
 
-_THREAD = threading.local()
-
-
 class Kinematics:
     """The DKM of one robot, for one agent.
 
@@ -161,16 +156,10 @@ class Kinematics:
     def of_thread(cls, robot: Robot) -> Kinematics:
         """This thread's evaluator for ``robot``, made once (its data buffer costs ~30 us).
 
-        For a caller that uses it only while it runs, in one thread (the supervisor).
+        For a caller that uses it only while it runs, in one thread (the supervisor). Kept
+        with the robot (:meth:`Robot.kept_by_thread`), as it refers to the robot.
         """
-        kept: weakref.WeakKeyDictionary[Robot, Kinematics] | None
-        kept = getattr(_THREAD, "kinematics", None)
-        if kept is None:
-            kept = _THREAD.kinematics = weakref.WeakKeyDictionary()
-        found = kept.get(robot)
-        if found is None:
-            found = kept[robot] = cls(robot)
-        return found
+        return robot.kept_by_thread("Kinematics.of_thread", lambda: cls(robot))
 
     @functools.cached_property
     def _data(self) -> pin.Data:

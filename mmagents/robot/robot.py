@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+import weakref
 from collections.abc import Callable, Hashable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeVar, cast
@@ -84,6 +86,8 @@ class Robot:
         support = set(model.supports[model.frames[self.ee_frame_id].parentJoint])
         self._chain = tuple(j for j in self.joints if j.joint_id in support)
         self._kept: dict[Hashable, object] = {}
+        self._per_thread: weakref.WeakKeyDictionary[threading.Thread, dict[Hashable, object]]
+        self._per_thread = weakref.WeakKeyDictionary()
 
     # --- construction -------------------------------------------------------------
 
@@ -194,6 +198,22 @@ class Robot:
             if len(self._kept) > KEPT:
                 del self._kept[next(iter(self._kept))]
         return cast(T, self._kept[key])
+
+    def kept_by_thread(self, key: Hashable, build: Callable[[], T]) -> T:
+        """What ``build`` makes of this robot for the calling thread, made once per thread.
+
+        For what one thread uses at a time (a DKM evaluator's data buffer:
+        :meth:`mmagents.robot.kinematics.Kinematics.of_thread`). Kept with the robot, so
+        that it goes with it (a cache outside the robot whose values refer to it would keep
+        it alive for ever), and forgotten when the thread ends.
+        """
+        thread = threading.current_thread()
+        kept = self._per_thread.get(thread)
+        if kept is None:
+            kept = self._per_thread[thread] = {}
+        if key not in kept:
+            kept[key] = build()
+        return cast(T, kept[key])
 
     # --- configurations -------------------------------------------------------------
 
