@@ -8,10 +8,13 @@ label of a value with its unit at the edges (JSON, traces).
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from mmagents.errors import InvalidInput
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -94,3 +97,111 @@ def labelled_joints(
         {"joint": name, "value": float(value), "unit": unit}
         for name, unit, value in zip(names, units, values, strict=True)
     ]
+
+
+# --- the bounds of every length and angle given ------------------------------------------
+
+#: The largest magnitude of any length given [mm]: a coordinate, a size, a margin, a step
+#: (1,000 km: past it, no robot's numbers mean anything, and squares of them overflow).
+MAX_LENGTH_MM = 1e9
+#: The largest magnitude of any angle given [deg] (a million degrees, 2,778 turns).
+MAX_ANGLE_DEG = 1e6
+
+#: The bound of each unit, as the unit is written: lengths, angles, a length per angle.
+LIMITS = {
+    "[mm]": MAX_LENGTH_MM,
+    "[m]": MAX_LENGTH_MM / MM_PER_M,
+    "[deg]": MAX_ANGLE_DEG,
+    "[rad]": math.radians(MAX_ANGLE_DEG),
+    "[mm/rad]": MAX_LENGTH_MM,
+    "[m/rad]": MAX_LENGTH_MM / MM_PER_M,
+}
+
+
+def limit_of(unit: str) -> float:
+    """The largest magnitude accepted in ``unit`` (``"[mm]"``, ``"[deg]"``...); inf for others."""
+    return LIMITS.get(unit.split(",")[0].strip(), math.inf)
+
+
+def real(value: object) -> float | None:
+    """``value`` as a float if it is a real number (Python's or NumPy's, not a bool), else None."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):  # a huge Fraction, an int past 1e308
+        return None
+
+
+def bounded(
+    what: str,
+    value: object,
+    unit: str,
+    *,
+    minimum: float | None = None,
+    strictly: bool = False,
+    field: str | None = None,
+) -> float:
+    """``value`` as a float if it is a finite real number within the bound of its ``unit``.
+
+    Args:
+        what: the field, as errors name it.
+        value: the value given.
+        unit: its unit as written (``"[mm]"``); its bound is :func:`limit_of` it.
+        minimum: the least value accepted (None: -bound).
+        strictly: ``minimum`` itself is refused.
+        field: the field's path, if not ``what``.
+
+    Raises:
+        InvalidInput: naming ``what``, the range and the unit.
+    """
+    limit = limit_of(unit)
+    number = real(value)
+    low = -limit if minimum is None else minimum
+    if number is None or not math.isfinite(number) or number < low or (strictly and number == low):
+        raise InvalidInput(what, value, _range(low, math.inf, strictly, unit), field)
+    if abs(number) > limit:
+        raise InvalidInput(what, value, _range(low, limit, strictly, unit), field)
+    return number
+
+
+def _range(low: float, limit: float, strictly: bool, unit: str) -> str:
+    """A range in words: ``a finite number > 0 [mm]``, ``... and <= 1e+09 [mm]`` past it."""
+    if math.isinf(low) and math.isinf(limit):
+        return f"a finite number {unit}".rstrip()
+    if math.isinf(low) or low == -limit:
+        return f"a number within +-{limit:g} {unit}".rstrip()
+    above = f"a finite number {'>' if strictly else '>='} {low:g}"
+    if math.isinf(limit):
+        return f"{above} {unit}".rstrip()
+    return f"{above} and <= {limit:g} {unit}".rstrip()
+
+
+#: The unit of each coordinate of the vectors :func:`check_bounds` knows.
+VECTOR_UNITS = {
+    "target": ("[mm]", "[mm]", "[mm]"),
+    "base": ("[mm]", "[mm]", "[deg]"),
+}
+_VECTOR_WORDS = {
+    "target": f"coordinates within +-{MAX_LENGTH_MM:g} mm",
+    "base": f"x and y within +-{MAX_LENGTH_MM:g} mm, theta within +-{MAX_ANGLE_DEG:g} deg",
+    "configuration": f"joint values within +-{MAX_ANGLE_DEG:g} (deg, or mm if prismatic)",
+}
+
+
+def check_bounds(what: str, vector: NDArray[np.float64]) -> None:
+    """Refuse a ``target``, ``base`` or ``configuration`` past the bounds of its units.
+
+    Other vectors pass unchecked.
+
+    Raises:
+        InvalidInput: naming ``what`` and each coordinate's bound.
+    """
+    if what == "configuration":
+        limits = np.full(vector.shape, MAX_ANGLE_DEG)
+    elif what in VECTOR_UNITS and vector.shape == (3,):
+        limits = np.array([limit_of(u) for u in VECTOR_UNITS[what]])
+    else:
+        return
+    if np.any(np.abs(vector) > limits):
+        raise InvalidInput(what, vector.tolist(), _VECTOR_WORDS[what])

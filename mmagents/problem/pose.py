@@ -19,6 +19,7 @@ import pinocchio as pin
 from mmagents.errors import InvalidInput
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.rotations import Matrix9, angle_between, rpy_deg
+from mmagents.units import MAX_ANGLE_DEG
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -83,6 +84,12 @@ class Orientation:
         array = _numbers(rpy_deg, "roll, pitch, yaw [deg]")
         if array.shape != (3,):
             raise InvalidInput("orientation", rpy_deg, "roll, pitch, yaw [deg] (3 numbers)")
+        if np.any(np.abs(array) > MAX_ANGLE_DEG):
+            raise InvalidInput(
+                "orientation",
+                array.tolist(),
+                f"roll, pitch, yaw within +-{MAX_ANGLE_DEG:g} [deg]",
+            )
         rotation = pin.rpy.rpyToMatrix(*np.radians(array).tolist())
         return cls(tuple(rotation.reshape(-1).tolist()))
 
@@ -90,12 +97,15 @@ class Orientation:
     def from_quaternion(cls, wxyz: ArrayLike) -> Orientation:
         """From a quaternion (w, x, y, z), normalised (as Eigen's ``normalized()``)."""
         array = _numbers(wxyz, "a quaternion w, x, y, z (4 numbers)")
-        norm = float(np.linalg.norm(array)) if array.shape == (4,) else 0.0
+        # Scaled by its largest component first, so a huge one (1e308) cannot overflow.
+        scale = float(np.abs(array).max()) if array.shape == (4,) else 0.0
+        unit = array / scale if scale > 0.0 else array
+        norm = scale * float(np.linalg.norm(unit))
         if array.shape != (4,) or norm < MIN_QUATERNION_NORM:
             raise InvalidInput(
                 "orientation", array.tolist(), "a nonzero quaternion w, x, y, z (4 numbers)"
             )
-        w, x, y, z = (array / norm).tolist()
+        w, x, y, z = (unit / np.linalg.norm(unit)).tolist()
         rotation = pin.Quaternion(w, x, y, z).toRotationMatrix()
         return cls(tuple(rotation.reshape(-1).tolist()))
 

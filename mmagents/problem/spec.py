@@ -13,10 +13,13 @@ field at fault as data (:attr:`~mmagents.MMAgentsError.field`): ``target``,
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.policies import POLICIES
@@ -28,7 +31,7 @@ from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
 from mmagents.robot.rotations import Aim
 from mmagents.scene.scene import Scene
-from mmagents.units import length_to_si, point_to_si
+from mmagents.units import bounded, length_to_si, point_to_si
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -54,41 +57,33 @@ def whole(name: str, value: object, minimum: int = 0, expected: str = "") -> int
     Raises:
         InvalidInput: naming the field ``name``.
     """
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+    if (
+        isinstance(value, bool | np.bool_)
+        or not isinstance(value, numbers.Integral)
+        or int(value) < minimum
+    ):
         raise InvalidInput(name, value, expected or f"a whole number >= {minimum}")
-    return value
+    return int(value)
 
 
 def positive(name: str, value: object, unit: str) -> float:
-    """``value`` as a float if it is a finite number > 0 (not a bool).
+    """``value`` as a float if it is a finite number > 0 (not a bool), within its unit's bound.
+
+    Lengths and angles are bounded as every one given is (:func:`mmagents.units.bounded`).
 
     Raises:
         InvalidInput: naming the field ``name``, and the ``unit`` it is in.
     """
-    return _bounded(name, value, unit, strictly=True)
+    return bounded(name, value, unit, minimum=0.0, strictly=True)
 
 
 def non_negative(name: str, value: object, unit: str) -> float:
-    """``value`` as a float if it is a finite number >= 0 (not a bool).
+    """``value`` as a float if it is a finite number >= 0 (not a bool), within its unit's bound.
 
     Raises:
         InvalidInput: naming the field ``name``, and the ``unit`` it is in.
     """
-    return _bounded(name, value, unit, strictly=False)
-
-
-def _bounded(name: str, value: object, unit: str, strictly: bool) -> float:
-    """``value`` as a float if it is a finite number above 0 (or at it, unless ``strictly``)."""
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, int | float)
-        or not math.isfinite(value)
-        or value < 0
-        or (strictly and value == 0)
-    ):
-        bound = "> 0" if strictly else ">= 0"
-        raise InvalidInput(name, value, f"a finite number {bound} {unit}".rstrip())
-    return float(value)
+    return bounded(name, value, unit, minimum=0.0)
 
 
 def footsteps_of(value: Footsteps | Iterable[float] | str) -> Footsteps:
@@ -98,7 +93,7 @@ def footsteps_of(value: Footsteps | Iterable[float] | str) -> Footsteps:
         InvalidInput: naming ``footsteps`` and the valid forms, policies listed.
     """
     if isinstance(value, Footsteps):
-        return value
+        return _bounded_steps(value)
     if isinstance(value, str):
         if value in POLICIES:
             return Footsteps(policy=value)
@@ -113,7 +108,23 @@ def footsteps_of(value: Footsteps | Iterable[float] | str) -> Footsteps:
         raise InvalidInput(
             "footsteps", value, "a Footsteps or a (J [deg], T [mm], R [deg]) triple"
         ) from None
-    return Footsteps.of(values)
+    return _bounded_steps(Footsteps.of(values))
+
+
+def _bounded_steps(steps: Footsteps) -> Footsteps:
+    """``steps`` if each is within the bound of its unit (a length's, an angle's)."""
+    sizes = [
+        ("joint", steps.joint, "[deg]"),
+        ("translation", steps.translation, "[mm]"),
+        ("rotation", steps.rotation, "[deg]"),
+        ("prismatic", steps.prismatic, "[mm]"),
+        *((f"per_agent.{k}", v, "[deg]") for k, v in steps.per_agent.items()),
+    ]
+    for name, value, unit in sizes:
+        if value is not None:
+            what = f"footstep of {name[10:]}" if "." in name else f"{name} footstep"
+            bounded(what, value, unit, minimum=0.0, strictly=True, field=f"footsteps.{name}")
+    return steps
 
 
 @dataclass(frozen=True)

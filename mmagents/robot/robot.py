@@ -26,7 +26,17 @@ from mmagents.robot.kinematics import StateMap, effector_position
 from mmagents.robot.source import RobotSpec
 from mmagents.robot.urdf import UrdfDescription, read_urdf
 from mmagents.robots import bundled_names, bundled_path
-from mmagents.units import base_from_si, base_to_si, joint_from_si, joint_to_si, m_to_mm, mm_to_m
+from mmagents.units import (
+    MAX_ANGLE_DEG,
+    MAX_LENGTH_MM,
+    base_from_si,
+    base_to_si,
+    check_bounds,
+    joint_from_si,
+    joint_to_si,
+    m_to_mm,
+    mm_to_m,
+)
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -394,7 +404,7 @@ def _within_limits(joint: JointInfo, value: float, given: float) -> float:
 
 
 #: Largest magnitude accepted for a target or base coordinate [mm]: 1,000 km.
-MAX_COORDINATE_MM = 1e9
+MAX_COORDINATE_MM = MAX_LENGTH_MM
 
 
 def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDArray[np.float64]:
@@ -412,8 +422,8 @@ def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDAr
     if (
         isinstance(items, tuple | list)
         and (size is None or len(items) == size)
-        and all((type(v) is float or type(v) is int) and abs(v) <= MAX_COORDINATE_MM for v in items)
-    ):  # the common case (finite, as NaN compares False), checked without NumPy's overhead
+        and all((type(v) is float or type(v) is int) and abs(v) <= MAX_ANGLE_DEG for v in items)
+    ):  # the common case (finite, within every bound, as NaN compares False), without NumPy
         return np.array(items, dtype=float)
     try:
         vector = np.asarray(values, dtype=float).reshape(-1)
@@ -423,6 +433,5 @@ def finite_vector(what: str, values: ArrayLike, size: int | None = None) -> NDAr
         raise InvalidInput(what, vector.tolist(), f"{size} values")
     if not np.all(np.isfinite(vector)):
         raise InvalidInput(what, vector.tolist(), "finite numbers (no NaN or inf)")
-    if what in ("target", "base") and np.any(np.abs(vector) > MAX_COORDINATE_MM):
-        raise InvalidInput(what, vector.tolist(), f"coordinates within +-{MAX_COORDINATE_MM:g} mm")
+    check_bounds(what, vector)  # a target's, a base's, a configuration's units
     return vector

@@ -24,6 +24,7 @@ metres and every angle in radians, as in the rest of the library's internals.
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -36,7 +37,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from mmagents.errors import InvalidInput
-from mmagents.units import length_to_si, m_to_mm, point_to_si
+from mmagents.units import length_to_si, limit_of, m_to_mm, point_to_si, real
 
 #: The kinds of object a scene holds, and the size fields of each [mm].
 KINDS: dict[str, tuple[str, ...]] = {
@@ -111,7 +112,11 @@ class Scene:
 
     def __init__(self, obstacles: Iterable[Obstacle] = ()) -> None:
         self.obstacles: list[Obstacle] = []
+        if isinstance(obstacles, str | bytes | Mapping) or not isinstance(obstacles, Iterable):
+            raise InvalidInput("scene", obstacles, "obstacles (Scene.load reads a file)")
         for obstacle in obstacles:
+            if not isinstance(obstacle, Obstacle):
+                raise InvalidInput("scene", obstacle, "an Obstacle (Scene.add makes one)")
             self._append(obstacle)
 
     @classmethod
@@ -122,6 +127,8 @@ class Scene:
             InvalidInput: the file is missing or not TOML, or an object is bad (naming it
                 and the field).
         """
+        if not isinstance(path, str | os.PathLike) or isinstance(path, bytes):
+            raise InvalidInput("scene file", path, "a path to a TOML file", field="scene")
         where = Path(path)
         try:
             if not where.is_file():  # a folder, a device (/dev/zero), a pipe: never read
@@ -155,6 +162,8 @@ class Scene:
         Raises:
             InvalidInput: over :data:`MAX_SCENE_BYTES`, not TOML, or an object is bad.
         """
+        if not isinstance(text, str):
+            raise InvalidInput("scene", text, "a scene file's text (TOML)", field="scene")
         if len(text) > MAX_SCENE_BYTES:
             raise InvalidInput(
                 "scene", f"{len(text)} characters", f"at most {MAX_SCENE_BYTES}", field="scene"
@@ -167,8 +176,19 @@ class Scene:
 
     @classmethod
     def from_dict(cls, table: Mapping[str, Any]) -> Scene:
-        """The scene of a parsed TOML table: ``{"box": [{...}, ...], "sphere": [...]}``."""
-        unknown = sorted(set(table) - set(KINDS))
+        """The scene of a parsed TOML table: ``{"box": [{...}, ...], "sphere": [...]}``.
+
+        Raises:
+            InvalidInput: not such a table, or an object is bad (naming it and the field).
+        """
+        if not isinstance(table, Mapping):
+            raise InvalidInput(
+                "scene",
+                table,
+                f"a table of {', '.join(KINDS)} lists (a parsed scene file)",
+                field="scene",
+            )
+        unknown = sorted(str(key) for key in table if key not in KINDS)
         if unknown:
             raise InvalidInput("scene", unknown[0], f"tables of {', '.join(KINDS)}", field="scene")
         scene = cls()
@@ -184,7 +204,7 @@ class Scene:
                     "scene", kind, f"[[{kind}]] tables, each one {kind}", field="scene"
                 )
             for entry in entries:
-                if not isinstance(entry, Mapping):
+                if not isinstance(entry, Mapping) or not all(isinstance(k, str) for k in entry):
                     raise InvalidInput("scene", entry, f"a [[{kind}]] table", field="scene")
                 scene.add(kind, **dict(entry))
         return scene
@@ -205,7 +225,7 @@ class Scene:
             InvalidInput: an unknown kind or field, a size that is not > 0, a value that is
                 not finite; the message names the object and the field.
         """
-        if kind not in KINDS:
+        if not isinstance(kind, str) or kind not in KINDS:
             raise InvalidInput("scene object", kind, f"one of: {', '.join(KINDS)}", field="scene")
         named = name if name is not None else f"{self._count(kind) + 1}"
         label = f"{kind} {name!r}" if name is not None else f"{kind} {named}"
@@ -328,7 +348,12 @@ def _what(kind: str, field: str) -> str:
 
 
 def _numbers(label: str, field: str, value: Any, count: int) -> list[float]:
-    """``value`` as ``count`` finite numbers, or an error naming the object and field."""
+    """``value`` as ``count`` finite numbers within their unit's bound, or an error naming them.
+
+    Python's numbers or NumPy's (scalars, arrays) are taken alike.
+    """
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
     items = [value] if count == 1 and not isinstance(value, (list, tuple)) else value
     unit = "[deg]" if field == "rpy" else "[mm]"
     expected = f"{count} finite number{'s' if count > 1 else ''} {unit}"
@@ -336,9 +361,17 @@ def _numbers(label: str, field: str, value: Any, count: int) -> list[float]:
         raise InvalidInput(f"{label}: {field}", value, expected, field="scene")
     numbers: list[float] = []
     for item in items:
-        if isinstance(item, bool) or not isinstance(item, (int, float)) or not math.isfinite(item):
+        number = real(item)
+        if number is None or not math.isfinite(number):
             raise InvalidInput(f"{label}: {field}", value, expected, field="scene")
-        numbers.append(float(item))
+        if abs(number) > limit_of(unit):
+            raise InvalidInput(
+                f"{label}: {field}",
+                value,
+                f"{expected.rsplit(' ', 1)[0]} within +-{limit_of(unit):g} {unit}",
+                field="scene",
+            )
+        numbers.append(number)
     return numbers
 
 
