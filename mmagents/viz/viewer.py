@@ -6,8 +6,12 @@ runs without it. The meshcat server it starts listens on 127.0.0.1 only.
 
 from __future__ import annotations
 
+import base64
 import contextlib
+import hashlib
+import html as html_text
 import io
+import re
 import subprocess
 import sys
 import tempfile
@@ -266,13 +270,13 @@ class Viewer:
         self.viewer.set_animation(animation, play=True, repetitions=1)
         self._overlay = (
             f"{self.robot.name}: {solution.status.description}; "
-            f"f_Obj {solution.f_obj_init_mm:.3f} mm &rarr; {solution.f_obj_mm:.3f} mm "
+            f"f_Obj {solution.f_obj_init_mm:.3f} mm \u2192 {solution.f_obj_mm:.3f} mm "
             f"in {solution.iterations} iterations"
         )
         label = f"f_Obj = {solution.f_obj_mm:.3f} mm"
         if pose is not None:
             self._overlay += (
-                f"; orientation error {pose.orientation_error_init_deg:.3f} deg &rarr; "
+                f"; orientation error {pose.orientation_error_init_deg:.3f} deg \u2192 "
                 f"{pose.orientation_error_deg:.3f} deg"
             )
             label += f", {pose.orientation_error_deg:.2f} deg"
@@ -323,13 +327,19 @@ class Viewer:
         )
 
     def html(self) -> str:
-        """A self-contained HTML page of the scene and animation; it opens offline."""
+        """A self-contained HTML page of the scene and animation; it opens offline.
+
+        Every name in it (the robot's, its bodies', the scene's objects') is escaped, and
+        the page carries a Content-Security-Policy that lets only its own inline scripts
+        run (by their hashes, :func:`page_policy`): markup that came in with a name runs
+        nothing.
+        """
         page = str(self.viewer.static_html())
         if self._overlay:
             banner = (
                 '<div id="mmagents-banner" style="position:fixed;top:8px;left:8px;z-index:10;'
                 "font:16px sans-serif;background:rgba(255,255,255,.85);padding:6px 10px;"
-                f'border-radius:4px">{self._overlay}</div>'
+                f'border-radius:4px">{html_text.escape(self._overlay)}</div>'
             )
             page = page.replace("</body>", banner + "</body>", 1)
         if self._chart:
@@ -338,7 +348,9 @@ class Viewer:
                 f'z-index:10">{self._chart}</div>'
             )
             page = page.replace("</body>", chart + "</body>", 1)
-        return page
+        policy = html_text.escape(page_policy(page), quote=True)
+        meta = f'<meta http-equiv="Content-Security-Policy" content="{policy}">'
+        return page.replace("<head>", "<head>" + meta, 1)
 
     def save_html(self, path: str | Path) -> None:
         """Write :meth:`html` to ``path``, atomically."""
@@ -359,7 +371,40 @@ class Viewer:
         self.close()
 
 
-__all__ = ["INSTALL_HINT", "Viewer", "ViewerUnavailable"]
+#: An inline script of a page: its text, exactly as the browser hashes it.
+_INLINE_SCRIPT = re.compile(r"<script>(.*?)</script>", re.DOTALL)
+
+
+def page_policy(page: str, frame_ancestors: str | None = None) -> str:
+    """The Content-Security-Policy of a viewer page: its own inline scripts, nothing else.
+
+    Each inline script of ``page`` (meshcat's bundle and the scene's commands) is allowed
+    by its SHA-256; no other script, no inline event handler (``onerror=``), no plugin,
+    no form and no ``<base>`` can act. Styles may be inline (meshcat's own and the
+    banner's), images may be data or blob URLs (the scene's textures).
+
+    Args:
+        page: the page, as it will be served.
+        frame_ancestors: who may frame it (``'self'`` for the app's own page); a
+            ``<meta>`` policy cannot say this, so the page's own copy leaves it out.
+    """
+    hashes = " ".join(
+        "'sha256-"
+        + base64.b64encode(hashlib.sha256(script.encode("utf-8")).digest()).decode("ascii")
+        + "'"
+        for script in _INLINE_SCRIPT.findall(page)
+    )
+    policy = (
+        f"default-src 'none'; script-src {hashes}; style-src 'unsafe-inline'; "
+        "img-src data: blob:; connect-src 'none'; object-src 'none'; base-uri 'none'; "
+        "form-action 'none'"
+    )
+    if frame_ancestors is not None:
+        policy += f"; frame-ancestors {frame_ancestors}"
+    return policy
+
+
+__all__ = ["INSTALL_HINT", "Viewer", "ViewerUnavailable", "page_policy"]
 
 
 def _meshcat_shape(g: Any, shape: Any) -> tuple[Any, NDArray[np.float64]]:

@@ -174,6 +174,16 @@ def scene_html(robot: Robot, state: State, world: World | None = None) -> str:
         return viewer.html()
 
 
+def viewer_headers(page: str) -> dict[str, str]:
+    """A viewer page's own policy: its inline scripts by hash, framed by the app's page only."""
+    from mmagents.viz.viewer import page_policy
+
+    return {
+        "Content-Security-Policy": page_policy(page, frame_ancestors="'self'"),
+        "X-Frame-Options": "SAMEORIGIN",
+    }
+
+
 def handled(
     handler: Callable[[Request], Awaitable[Response]],
 ) -> Callable[[Request], Awaitable[Response]]:

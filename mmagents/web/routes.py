@@ -18,8 +18,9 @@ at fault):
 - ``GET /api/scene.html``: the robot at a start state (in its scene), as a meshcat page.
 
 Only 127.0.0.1 serves it (see :func:`mmagents.web.serve`); requests naming another host
-(DNS rebinding) are refused, and a POST must be JSON from this origin, so another site's
-page cannot drive it.
+(DNS rebinding) are refused, a POST must be JSON from this origin, and no ``/api/`` request
+from another site's page is answered (:mod:`mmagents.web.security`), so another site's
+page can neither drive it nor make it render what it chose.
 """
 
 from __future__ import annotations
@@ -64,7 +65,9 @@ from mmagents.web.render import (
     scene_html,
     timeless,
     units_warnings,
+    viewer_headers,
 )
+from mmagents.web.security import GuardMiddleware
 from mmagents.web.study_routes import StudyRoutes
 
 STATIC = Path(__file__).with_name("static")
@@ -263,7 +266,7 @@ class App(StudyRoutes):
         if run.html is None:
             run.html = await anyio.to_thread.run_sync(self._animation, run)
         headers = attachment("animation.html") if "download" in request.query_params else {}
-        return HTMLResponse(run.html, headers=headers)
+        return HTMLResponse(run.html, headers={**viewer_headers(run.html), **headers})
 
     def _animation(self, run: Run) -> str:
         with self.robots.use(run.request) as robot:
@@ -304,7 +307,8 @@ class App(StudyRoutes):
                 **scene,
             },
         )
-        return HTMLResponse(await anyio.to_thread.run_sync(self._scene, req))
+        page = await anyio.to_thread.run_sync(self._scene, req)
+        return HTMLResponse(page, headers=viewer_headers(page))
 
     def _scene(self, req: SolveRequest) -> str:
         with self.robots.use(req) as robot:
@@ -375,7 +379,10 @@ def create_app(workdir: Path | None = None) -> Starlette:
     routes.append(Mount("/static", StaticFiles(directory=STATIC), name="static"))
     app = Starlette(
         routes=routes,
-        middleware=[Middleware(TrustedHostMiddleware, allowed_hosts=list(HOSTS))],
+        middleware=[
+            Middleware(GuardMiddleware),
+            Middleware(TrustedHostMiddleware, allowed_hosts=list(HOSTS)),
+        ],
         lifespan=lifespan,
     )
     app.state.mmagents = state

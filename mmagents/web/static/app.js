@@ -6,6 +6,23 @@ const $$ = (selector, root = document) => [...root.querySelectorAll(selector)];
 
 const state = { tasks: [], robot: null, robotRequests: 0, solving: false, study: null, samples: 0, taskCleared: false };
 
+// An element with attributes set as attributes (never parsed as markup); an SVG element
+// likewise, with its text as a text node.
+function element(tag, attrs = {}) {
+  const node = document.createElement(tag);
+  for (const [name, value] of Object.entries(attrs)) node.setAttribute(name, String(value));
+  return node;
+}
+
+const SVG_NS = "http://www.w3.org/2000/svg";
+
+function svg(tag, attrs = {}, text = null) {
+  const node = document.createElementNS(SVG_NS, tag);
+  for (const [name, value] of Object.entries(attrs)) node.setAttribute(name, String(value));
+  if (text !== null) node.textContent = String(text);
+  return node;
+}
+
 async function api(path, body) {
   const options = { headers: { "X-Page": PAGE } };
   if (body !== undefined) {
@@ -78,7 +95,9 @@ async function loadRobots() {
     $("#task").append(new Option(`Task ${task.number}: target ${task.target.join(", ")} mm`, task.number));
     const label = document.createElement("label");
     label.className = "check";
-    label.innerHTML = `<input type="checkbox" name="task" value="${task.number}" checked> ${task.number}`;
+    const box = element("input", { type: "checkbox", name: "task", value: task.number });
+    box.checked = true;
+    label.append(box, ` ${task.number}`);
     $("#study-tasks").append(label);
   }
   $("#task").value = "3";
@@ -377,48 +396,66 @@ function plot(history, epsilon, agents, orientation = [], epsilonRot = null) {
   const x = (i) => left + (i / last) * (width - left - right);
   const y = (v) => top + ((high - Math.log10(Math.max(v, 1e-6))) / span) * (height - top - bottom);
   const step = Math.max(1, Math.floor(history.length / 2000));
-  const points = [];
-  for (let i = 0; i < history.length; i += step) points.push(`${x(i).toFixed(1)},${y(positive[i]).toFixed(1)}`);
   const end = history.length - 1;
-  if (end % step) points.push(`${x(end).toFixed(1)},${y(positive[end]).toFixed(1)}`);
-  const angles = [];
-  for (let i = 0; i < turned.length; i += step) angles.push(`${x(i).toFixed(1)},${y(turned[i]).toFixed(1)}`);
-  if (turned.length && end % step) angles.push(`${x(end).toFixed(1)},${y(turned[end]).toFixed(1)}`);
-  const rotation = turned.length ? `
-      <line class="epsilon rot" x1="${left}" x2="${width - right}" y1="${y(epsilonRot)}" y2="${y(epsilonRot)}"/>
-      <text class="tick" x="${left + 4}" y="${y(epsilonRot) - 4}">ε_rot = ${epsilonRot} deg</text>
-      <polyline class="orientation" points="${angles.join(" ")}"/>` : "";
-  const ticks = [];
+  const polyline = (values, cls) => {
+    const points = [];
+    for (let i = 0; i < values.length; i += step) points.push(`${x(i).toFixed(1)},${y(values[i]).toFixed(1)}`);
+    if (values.length && end % step) points.push(`${x(end).toFixed(1)},${y(values[end]).toFixed(1)}`);
+    return svg("polyline", { class: cls, points: points.join(" ") });
+  };
+  const label = (attrs, text) => svg("text", attrs, text);
+  const chart = svg("svg", { id: "fobj-plot", viewBox: `0 0 ${width} ${height}`, role: "img", "aria-label": "f_Obj over the iterations" });
   for (let k = low; k <= high; k++) {
-    ticks.push(`<line class="grid" x1="${left}" x2="${width - right}" y1="${y(10 ** k)}" y2="${y(10 ** k)}"/>`);
-    ticks.push(`<text class="tick" x="${left - 6}" y="${y(10 ** k) + 4}" text-anchor="end">${10 ** k >= 1 ? 10 ** k : (10 ** k).toPrecision(1)}</text>`);
+    chart.append(
+      svg("line", { class: "grid", x1: left, x2: width - right, y1: y(10 ** k), y2: y(10 ** k) }),
+      label({ class: "tick", x: left - 6, y: y(10 ** k) + 4, "text-anchor": "end" }, 10 ** k >= 1 ? 10 ** k : (10 ** k).toPrecision(1)),
+    );
   }
   for (const i of [0, Math.round(last / 2), last]) {
-    ticks.push(`<text class="tick" x="${x(i)}" y="${height - bottom + 16}" text-anchor="middle">${i}</text>`);
+    chart.append(label({ class: "tick", x: x(i), y: height - bottom + 16, "text-anchor": "middle" }, i));
   }
+  chart.append(
+    svg("line", { class: "epsilon", x1: left, x2: width - right, y1: y(epsilon), y2: y(epsilon) }),
+    label({ class: "tick", x: width - right, y: y(epsilon) - 4, "text-anchor": "end" }, `ε = ${epsilon} mm`),
+    polyline(positive, "fobj"),
+  );
+  if (turned.length) {
+    chart.append(
+      svg("line", { class: "epsilon rot", x1: left, x2: width - right, y1: y(epsilonRot), y2: y(epsilonRot) }),
+      label({ class: "tick", x: left + 4, y: y(epsilonRot) - 4 }, `ε_rot = ${epsilonRot} deg`),
+      polyline(turned, "orientation"),
+    );
+  }
+  chart.append(
+    label({ class: "axis", x: (left + width - right) / 2, y: height - 6, "text-anchor": "middle" }, "iteration (accepted moves)"),
+    label(
+      { class: "axis", transform: `translate(14 ${(top + height - bottom) / 2}) rotate(-90)`, "text-anchor": "middle" },
+      `${turned.length ? "f_Obj [mm], orientation error [deg]" : "f_Obj [mm]"}, log scale`,
+    ),
+  );
   const names = [...new Set(agents)];
   const colour = (name) => PALETTE[names.indexOf(name) % PALETTE.length];
-  const strip = [];
+  const strip = svg("svg", { id: "agent-strip", viewBox: `0 0 ${width} 10`, "aria-label": "the agent whose move was accepted, by iteration" });
   const columns = Math.min(agents.length, 600);
   for (let c = 0; c < columns; c++) {
     const i = Math.floor((c * agents.length) / columns);
     const x0 = x(i), x1 = x(Math.floor(((c + 1) * agents.length) / columns));
-    strip.push(`<rect x="${x0.toFixed(1)}" y="0" width="${Math.max(x1 - x0, 0.6).toFixed(1)}" height="10" fill="${colour(agents[i])}"/>`);
+    strip.append(svg("rect", { x: x0.toFixed(1), y: 0, width: Math.max(x1 - x0, 0.6).toFixed(1), height: 10, fill: colour(agents[i]) }));
   }
-  const legend = names
-    .map((name) => `<span class="agent"><span class="swatch" style="background:${colour(name)}"></span>${name}</span>`)
-    .join("");
-  $("#plot").innerHTML = `
-    <svg id="fobj-plot" viewBox="0 0 ${width} ${height}" role="img" aria-label="f_Obj over the iterations">
-      ${ticks.join("")}
-      <line class="epsilon" x1="${left}" x2="${width - right}" y1="${y(epsilon)}" y2="${y(epsilon)}"/>
-      <text class="tick" x="${width - right}" y="${y(epsilon) - 4}" text-anchor="end">ε = ${epsilon} mm</text>
-      <polyline class="fobj" points="${points.join(" ")}"/>${rotation}
-      <text class="axis" x="${(left + width - right) / 2}" y="${height - 6}" text-anchor="middle">iteration (accepted moves)</text>
-      <text class="axis" transform="translate(14 ${(top + height - bottom) / 2}) rotate(-90)" text-anchor="middle">${turned.length ? "f_Obj [mm], orientation error [deg]" : "f_Obj [mm]"}, log scale</text>
-    </svg>
-    <svg id="agent-strip" viewBox="0 0 ${width} 10" aria-label="the agent whose move was accepted, by iteration">${strip.join("")}</svg>
-    <p class="legend">${turned.length ? '<span class="agent"><span class="swatch fobj"></span>f_Obj [mm]</span><span class="agent"><span class="swatch orientation"></span>orientation error [deg]</span> · ' : ""}Accepted moves by agent: ${legend || "none"}</p>`;
+  // Agent names come from the robot's URDF: text nodes only, never markup.
+  const entry = (text, swatchClass, background) => {
+    const swatch = element("span", { class: `swatch${swatchClass ? ` ${swatchClass}` : ""}` });
+    if (background) swatch.style.background = background;
+    const span = element("span", { class: "agent" });
+    span.append(swatch, text);
+    return span;
+  };
+  const legend = element("p", { class: "legend" });
+  if (turned.length) legend.append(entry("f_Obj [mm]", "fobj"), entry("orientation error [deg]", "orientation"), " · ");
+  legend.append("Accepted moves by agent: ");
+  if (names.length) legend.append(...names.map((name) => entry(name, "", colour(name))));
+  else legend.append("none");
+  $("#plot").replaceChildren(chart, strip, legend);
 }
 
 // --- the study --------------------------------------------------------------------
@@ -469,11 +506,31 @@ async function runStudy(event) {
   }
 }
 
+// The study's tables (the server's Markdown rendered with its HTML escaped) rebuilt as DOM
+// nodes: only these elements and a cell's alignment are kept, every text is a text node.
+const MARKUP = new Set(["H1", "H2", "H3", "H4", "P", "TABLE", "THEAD", "TBODY", "TR", "TH", "TD", "STRONG", "EM", "CODE", "UL", "OL", "LI", "BR"]);
+
+function markupNodes(html) {
+  const parsed = new DOMParser().parseFromString(html, "text/html");
+  const copy = (node) => {
+    if (node.nodeType === Node.TEXT_NODE) return [document.createTextNode(node.textContent)];
+    if (node.nodeType !== Node.ELEMENT_NODE) return [];
+    const children = [...node.childNodes].flatMap(copy);
+    if (!MARKUP.has(node.tagName)) return children;
+    const made = document.createElement(node.tagName.toLowerCase());
+    const align = node.style.textAlign;
+    if (["left", "right", "center"].includes(align)) made.style.textAlign = align;
+    made.append(...children);
+    return [made];
+  };
+  return [...parsed.body.childNodes].flatMap(copy);
+}
+
 function showStudy(info) {
   const base = `/api/studies/${state.study}`;
   $("#study-status").textContent =
     `done: ${info.total} cells; selected {${info.selected.join(", ")}} (the paper selects {1, 5, 1})`;
-  $("#study-tables").innerHTML = info.tables_html;
+  $("#study-tables").replaceChildren(...markupNodes(info.tables_html));
   $("#study-figures").replaceChildren(
     ...info.figures.map((name) => {
       const img = document.createElement("img");
