@@ -283,6 +283,9 @@ def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None
     typer.echo(f"  moves per agent: {moves}")
     if solution.broken:
         typer.echo(f"  broken (never moved): {', '.join(solution.broken)}")
+    if solution.failed:
+        failures = "; ".join(f"{f.agent} (round {f.round}: {f.reason})" for f in solution.failed)
+        typer.echo(f"  failed agents ({len(solution.failed)}): {failures}")
     x, y, z = solution.effector_mm
     typer.echo(f"  effector: ({x:.3f}, {y:.3f}, {z:.3f}) mm")
     if solution.pose is not None:
