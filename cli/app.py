@@ -10,7 +10,7 @@ from typing import Annotated, ParamSpec, TypeVar
 
 import typer
 
-from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError, shown
+from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError, printable, shown
 from mmagents.files import unwritable
 
 #: Exit codes of every command.
@@ -91,7 +91,7 @@ def error_line(error: MMAgentsError) -> str:
         text = str(error)
         if isinstance(error, AmbiguousFrame):
             text += " with --ee-frame"
-    return " ".join(text.split())
+    return printable(" ".join(text.split()))  # a name's control characters escaped
 
 
 def reports_errors(command: Callable[P, R]) -> Callable[P, R]:

@@ -7,12 +7,18 @@ import math
 import typer
 
 from mmagents.agents.team import TeamPlan
+from mmagents.errors import printable
 from mmagents.paper import PAPER_TASKS
 from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
 from mmagents.units import joint_from_si, m_to_mm
 
 from .app import EeFrameOpt, MobileBaseOpt, RobotArg, app, reports_errors
+
+
+def _line(text: str) -> None:
+    """Print one line of a summary, each control character in its names escaped."""
+    typer.echo(printable(text))
 
 
 def _limit(value: float, unit: str) -> str:
@@ -28,37 +34,35 @@ def inspect(
 ) -> None:
     """Print a robot's joints, limits, frames, agents, workspace heights, default start and DKM."""
     model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
-    typer.echo(f"robot: {model.name}  ({model.urdf_path})")
+    _line(f"robot: {model.name}  ({model.urdf_path})")
     if model.base is not None:
         origin = "added by mmagents" if model.base.added else "from the URDF"
-        typer.echo(
+        _line(
             f"mobile base: planar joint {model.base.name!r} ({origin}), "
             f"q[{model.base.idx_q}:{model.base.idx_q + 4}] = (x, y, cos theta, sin theta)"
         )
     else:
-        typer.echo("mobile base: none (use --mobile-base to add one)")
-    typer.echo(f"actuated joints ({len(model.joints)}):")
-    typer.echo(
-        f"  {'#':>2}  {'name':<28} {'kind':<10} {'q idx':>5} {'lower':>9} {'upper':>9}  unit"
-    )
+        _line("mobile base: none (use --mobile-base to add one)")
+    _line(f"actuated joints ({len(model.joints)}):")
+    _line(f"  {'#':>2}  {'name':<28} {'kind':<10} {'q idx':>5} {'lower':>9} {'upper':>9}  unit")
     for index, joint in enumerate(model.joints, start=1):
-        typer.echo(
+        _line(
             f"  {index:>2}  {joint.name:<28} {joint.kind:<10} {joint.idx_q:>5} "
             f"{_limit(joint.lower, joint.unit):>9} {_limit(joint.upper, joint.unit):>9}"
             f"  {joint.unit}"
         )
     for passive in model.passive_joints:
-        typer.echo(f"  not driven: {passive.name} ({passive.reason}), held at its neutral value")
-    typer.echo(f"end-effector frame: {model.ee_frame}")
+        _line(f"  not driven: {passive.name} ({passive.reason}), held at its neutral value")
+    _line(f"end-effector frame: {model.ee_frame}")
     team = TeamPlan.of(model)
     names = ", ".join(team.names)
-    typer.echo(f"agents: supervisor + {len(team.names)} control agents: {names}")
+    _line(f"agents: supervisor + {len(team.names)} control agents: {names}")
     if team.idle:
-        typer.echo(f"  off the effector chain, no agent: {', '.join(team.idle)}")
+        _line(f"  off the effector chain, no agent: {', '.join(team.idle)}")
     z_min, z_max = z_range(model)
     low, high = m_to_mm((z_min, z_max))
-    typer.echo(f"workspace heights: z in [{low:.1f}, {high:.1f}] mm")
-    typer.echo(f"frames ({len(model.frame_names)}): {', '.join(model.frame_names)}")
+    _line(f"workspace heights: z in [{low:.1f}, {high:.1f}] mm")
+    _line(f"frames ({len(model.frame_names)}): {', '.join(model.frame_names)}")
     start = model.neutral_state()
     how = "each joint at zero"
     if model.mid_limit_joints:
@@ -67,10 +71,10 @@ def inspect(
         f"{j.name} {v:g} {j.unit}"
         for j, v in zip(model.joints, model.configuration_deg(start), strict=True)
     )
-    typer.echo(f"default start ({how}): {values or 'no joints'}")
+    _line(f"default start ({how}): {values or 'no joints'}")
     base = ", base at the origin" if model.base is not None else ""
     x, y, z = m_to_mm(model.effector(start))
-    typer.echo(f"DKM at the default start{base}: ({x:.4f}, {y:.4f}, {z:.4f}) mm")
+    _line(f"DKM at the default start{base}: ({x:.4f}, {y:.4f}, {z:.4f}) mm")
     _collision_bodies(model)
 
 
@@ -80,12 +84,12 @@ def _collision_bodies(model: Robot) -> None:
 
     world = World.of(model)
     if not world.bodies:
-        typer.echo("collision bodies: none (the URDF has no <collision>: scenes see nothing)")
+        _line("collision bodies: none (the URDF has no <collision>: scenes see nothing)")
         return
     names = list(dict.fromkeys(world.labels[: world.bodies]))
-    typer.echo(f"collision bodies ({world.bodies}, on {len(names)} links): {', '.join(names)}")
+    _line(f"collision bodies ({world.bodies}, on {len(names)} links): {', '.join(names)}")
     left = ", ".join(world.excluded) or "none"
-    typer.echo(f"  self pairs in contact at the default start, not checked: {left}")
+    _line(f"  self pairs in contact at the default start, not checked: {left}")
 
 
 @app.command("check-tasks")

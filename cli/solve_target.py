@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from mmagents.errors import InvalidInput
+from mmagents.errors import InvalidInput, printable
 from mmagents.inputs import SolveRequest
 from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
 from mmagents.robot.robot import Robot
@@ -255,47 +255,50 @@ def read_password(path: Path | None) -> str | None:
     return lines[0].strip()
 
 
+def _line(text: str) -> None:
+    """Print one line of the summary, each control character in its names escaped."""
+    typer.echo(printable(text))
+
+
 def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None:
-    typer.echo(f"{model.name}: {solution.status.description}")
+    _line(f"{model.name}: {solution.status.description}")
     z_min, z_max = solution.z_range_mm
     if solution.status.value == "unreachable":
-        typer.echo(
+        _line(
             f"  the target's height is outside the workspace heights [{z_min:.1f}, {z_max:.1f}] mm"
         )
-    typer.echo(
+    _line(
         f"  f_Obj {solution.f_obj_init_mm:.4f} -> {solution.f_obj_mm:.4f} mm "
         f"(epsilon {solution.epsilon_mm:g} mm), {solution.iterations} iterations"
     )
     if solution.pose is not None:
         pose = solution.pose
-        typer.echo(
+        _line(
             f"  orientation error {pose.orientation_error_init_deg:.4f} -> "
             f"{pose.orientation_error_deg:.4f} deg (epsilon {pose.epsilon_rot_deg:g} deg; "
             f"weight {pose.weight_mm_per_rad:.1f} mm/rad)"
         )
     if solution.min_distance_mm is not None:
-        typer.echo(f"  least clearance along the path: {solution.min_distance_mm:.1f} mm")
+        _line(f"  least clearance along the path: {solution.min_distance_mm:.1f} mm")
     if solution.restarts:
-        typer.echo(
-            f"  restarts: {solution.restarts} (the best attempt is shown; iterations count all)"
-        )
+        _line(f"  restarts: {solution.restarts} (the best attempt is shown; iterations count all)")
     moves = ", ".join(f"{name} {count}" for name, count in solution.moves.items()) or "none"
-    typer.echo(f"  moves per agent: {moves}")
+    _line(f"  moves per agent: {moves}")
     if solution.broken:
-        typer.echo(f"  broken (never moved): {', '.join(solution.broken)}")
+        _line(f"  broken (never moved): {', '.join(solution.broken)}")
     if solution.failed:
         failures = "; ".join(f"{f.agent} (round {f.round}: {f.reason})" for f in solution.failed)
-        typer.echo(f"  failed agents ({len(solution.failed)}): {failures}")
+        _line(f"  failed agents ({len(solution.failed)}): {failures}")
     x, y, z = solution.effector_mm
-    typer.echo(f"  effector: ({x:.3f}, {y:.3f}, {z:.3f}) mm")
+    _line(f"  effector: ({x:.3f}, {y:.3f}, {z:.3f}) mm")
     if solution.pose is not None:
         roll, pitch, yaw = solution.pose.effector_rpy_deg
-        typer.echo(f"  effector rpy: ({roll:.3f}, {pitch:.3f}, {yaw:.3f}) deg")
+        _line(f"  effector rpy: ({roll:.3f}, {pitch:.3f}, {yaw:.3f}) deg")
     if solution.base is not None:
         bx, by, bt = solution.base
-        typer.echo(f"  base: x {bx:.3f} mm, y {by:.3f} mm, theta {bt:.3f} deg")
+        _line(f"  base: x {bx:.3f} mm, y {by:.3f} mm, theta {bt:.3f} deg")
     values = zip(solution.joint_names, solution.configuration, solution.joint_units, strict=True)
-    typer.echo(f"  configuration: {', '.join(f'{n} {v:.3f} {u}' for n, v, u in values)}")
-    typer.echo(f"  wall time: {solution.wall_time_s:.3f} s")
+    _line(f"  configuration: {', '.join(f'{n} {v:.3f} {u}' for n, v, u in values)}")
+    _line(f"  wall time: {solution.wall_time_s:.3f} s")
     if trace is not None:
-        typer.echo(f"  trace: {sum(solution.message_counts.values())} messages written to {trace}")
+        _line(f"  trace: {sum(solution.message_counts.values())} messages written to {trace}")

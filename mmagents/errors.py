@@ -204,3 +204,21 @@ class OutputError(MMAgentsError):
     def __init__(self, path: str, why: str) -> None:
         super().__init__(f"cannot write {path}: {why}")
         self.path = path
+
+
+def printable(text: str) -> str:
+    r"""``text`` with its control characters escaped, so a name prints as one plain line.
+
+    A name from a URDF or a scene (``&#10;`` in XML is a newline) could otherwise start a
+    line of its own in a text summary, or move the terminal's cursor (``\x1b``): each
+    control character (Unicode's Cc and Cf, and the line and paragraph separators) is shown
+    as Python writes it in a string (``\n``, ``\x1b``, ``\u202e``); other text is kept.
+    """
+    import unicodedata
+
+    if text.isprintable():
+        return text
+    return "".join(
+        repr(char)[1:-1] if unicodedata.category(char) in ("Cc", "Cf", "Zl", "Zp") else char
+        for char in text
+    )

@@ -11,8 +11,8 @@ import json
 
 import pytest
 
-from mmagents import Scene
-from mmagents.errors import InvalidInput
+from mmagents import Robot, Scene
+from mmagents.errors import InvalidInput, UrdfError
 from mmagents.problem.pose import Orientation
 from tests.conftest import run_cli
 
@@ -128,3 +128,139 @@ def test_scene_bounds_in_python() -> None:
         Scene().add("sphere", radius=2e9)
     edge = Scene().add("box", size=[1e9, 1e9, 1e9], position=[-1e9, 0, 0])
     assert edge.dimensions == (1e6, 1e6, 1e6)
+
+
+# --- item 12: a URDF's numbers, names and the C++ parser's messages ------------------------
+
+JOINT = (
+    '<joint name="{name}" type="revolute"><parent link="a"/><child link="b"/>'
+    '<origin xyz="{xyz}" rpy="0 0 0"/><axis xyz="{axis}"/>'
+    '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+)
+
+
+def _urdf(tmp_path, xyz="0 0 0", axis="0 0 1", name="j", extra="", robot="x", link="b"):
+    joint = JOINT.format(name=name, xyz=xyz, axis=axis).replace('link="b"', f'link="{link}"')
+    path = tmp_path / "r.urdf"
+    path.write_text(
+        f'<robot name="{robot}"><link name="a"/><link name="{link}"/><link name="c"/>{joint}'
+        f'<joint name="k" type="fixed"><parent link="{link}"/><child link="c"/></joint>{extra}'
+        "</robot>"
+    )
+    return path
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"xyz": "inf 0 0"}, "<origin xyz='inf 0 0'> in joint 'j': not finite (no inf or nan)"),
+        ({"xyz": "nan 0 0"}, "<origin xyz='nan 0 0'> in joint 'j': not finite (no inf or nan)"),
+        ({"xyz": "1e300 0 0"}, "<origin xyz='1e300 0 0'> in joint 'j': beyond +-1e+06 m"),
+        ({"axis": "0 0 0"}, "<axis xyz='0 0 0'> in joint 'j': a zero axis has no direction"),
+        (
+            {"extra": '<joint name="j" type="fixed"><parent link="c"/><child link="a"/></joint>'},
+            "joint names used twice: 'j'",
+        ),
+    ],
+    ids=["inf", "nan", "huge", "zero-axis", "duplicate-joint"],
+)
+def test_a_bad_urdf_number_or_name_is_our_one_line(tmp_path, fields, message) -> None:
+    path = _urdf(tmp_path, **fields)
+    with pytest.raises(UrdfError, match="cannot load URDF"):
+        Robot.from_urdf(path)
+    completed = run_cli("inspect", str(path))
+    # On dcfe413: urdfdom's "Error:" lines first (or numpy's warnings and 1e300 mm numbers).
+    _one_error_line(completed, f"cannot load URDF {path}: {message}")
+    assert "Error:" not in completed.stderr
+
+
+def test_infinite_joint_limits_are_our_one_line(tmp_path) -> None:
+    path = _urdf(tmp_path)
+    path.write_text(path.read_text().replace('lower="-1" upper="1"', 'lower="-inf" upper="1"'))
+    completed = run_cli("inspect", str(path))
+    _one_error_line(completed, "joint 'j' has limits [-inf, 1]; expected finite ones")
+    assert "Error:" not in completed.stderr
+
+
+def _in_a_process(code: str):
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False
+    )
+
+
+def test_the_parsers_lines_are_silenced_and_its_reason_kept() -> None:
+    """urdfdom's console lines are captured at the file descriptor, its reason kept."""
+    completed = _in_a_process(
+        "from pathlib import Path\n"
+        "from mmagents.robot.urdf import UrdfDescription, build_model\n"
+        'xml = (\'<robot name="x"><link name="a"/><link name="b"/>\'\n'
+        '       \'<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>\'\n'
+        '       \'<joint name="j" type="fixed"><parent link="b"/><child link="a"/></joint>\'\n'
+        "       '</robot>')\n"
+        "try:\n"
+        "    build_model(UrdfDescription(Path('r.urdf'), xml, 'x', ()), False)\n"
+        "except Exception as error:\n"
+        "    print(type(error).__name__, error)\n"
+    )
+    assert completed.stderr == ""  # on dcfe413's parse: "Error:   joint 'j' is not unique."
+    assert completed.stdout.strip() == (
+        "UrdfError cannot load URDF r.urdf: Pinocchio cannot build a model: joint 'j' is not unique."
+    )
+
+
+def test_the_redirect_is_thread_safe_and_loses_no_one_elses_output() -> None:
+    completed = _in_a_process(
+        "import sys, threading\n"
+        "from pathlib import Path\n"
+        "from mmagents.robot.urdf import UrdfDescription, build_model\n"
+        'good = \'<robot name="x"><link name="a"/></robot>\'\n'
+        'bad = (\'<robot name="x"><link name="a"/><link name="b"/>\'\n'
+        '       \'<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>\'\n'
+        '       \'<joint name="j" type="fixed"><parent link="b"/><child link="a"/></joint>\'\n'
+        "       '</robot>')\n"
+        "errors = []\n"
+        "def parse(xml):\n"
+        "    for _ in range(20):\n"
+        "        try:\n"
+        "            build_model(UrdfDescription(Path('r.urdf'), xml, 'x', ()), False)\n"
+        "        except Exception as error:\n"
+        "            errors.append(str(error))\n"
+        "def talk():\n"
+        "    for i in range(50):\n"
+        "        print(f'line {i}', file=sys.stderr, flush=True)\n"
+        "threads = [threading.Thread(target=parse, args=(x,)) for x in (good, bad) * 3]\n"
+        "threads.append(threading.Thread(target=talk))\n"
+        "[t.start() for t in threads]\n"
+        "[t.join() for t in threads]\n"
+        "print(len(errors), len(set(errors)))\n"
+    )
+    assert completed.stdout.split() == ["60", "1"]
+    assert sorted(completed.stderr.splitlines()) == sorted(f"line {i}" for i in range(50))
+    print("ok after the redirects", file=__import__("sys").stderr)
+
+
+def test_control_characters_in_names_are_escaped_in_the_summaries(tmp_path) -> None:
+    path = _urdf(
+        tmp_path, name="j&#10;  1  evil", robot="x&#10;robot: spoofed", link="b&#13;fake&#x202E;"
+    )
+    inspected = run_cli("inspect", str(path))
+    assert inspected.returncode == 0, inspected.stderr
+    lines = inspected.stdout.splitlines()
+    assert lines[0] == f"robot: x\\nrobot: spoofed  ({path})"
+    assert "   1  j\\n  1  evil                  revolute       0     -57.3      57.3  deg" in lines
+    assert "frames (6): universe, a, j\\n  1  evil, b\\rfake\\u202e, k, c" in lines
+    assert not any(line.startswith(("robot: spoofed", "  1  evil")) for line in lines)
+    assert "\r" not in inspected.stdout and "\u202e" not in inspected.stdout
+    solved = run_cli("solve-target", "--robot", str(path), "--target", "100", "0", "0")
+    assert solved.returncode == 0, solved.stderr
+    lines = solved.stdout.splitlines()
+    assert lines[0] == "x\\nrobot: spoofed: no improving move"
+    assert "  configuration: j\\n  1  evil 0.000 deg" in lines
+    refused = run_cli(
+        "solve-target", "--robot", str(path), "--target", "1", "0", "0", "--ee-frame", "z"
+    )
+    _one_error_line(refused, "'z' is not a frame of x robot: spoofed; frames are: universe, a, ")
+    assert "\r" not in refused.stderr and "b fake\\u202e, k, c" in refused.stderr

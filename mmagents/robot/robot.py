@@ -24,7 +24,7 @@ from mmagents.robot.joints import (
 )
 from mmagents.robot.kinematics import StateMap, effector_position
 from mmagents.robot.source import RobotSpec
-from mmagents.robot.urdf import UrdfDescription, read_urdf
+from mmagents.robot.urdf import UrdfDescription, build_model, read_urdf
 from mmagents.robots import bundled_names, bundled_path
 from mmagents.units import (
     MAX_ANGLE_DEG,
@@ -137,13 +137,7 @@ class Robot:
     ) -> Robot:
         """The Robot of a checked URDF (see :meth:`from_urdf`)."""
         path = description.path
-        try:
-            if mobile_base:
-                model = pin.buildModelFromXML(description.xml, pin.JointModelPlanar())
-            else:
-                model = pin.buildModelFromXML(description.xml)
-        except (ValueError, RuntimeError) as exc:
-            raise UrdfError(str(path), f"Pinocchio cannot build a model: {exc}") from None
+        model = build_model(description, mobile_base)  # urdfdom's C++ lines kept quiet
         robot = cls(
             name or description.name,
             model,

@@ -15,13 +15,22 @@ read only for display, are vetted by :mod:`mmagents.viz.meshes`.
 from __future__ import annotations
 
 import io
-from collections.abc import Callable
+import math
+import os
+import re
+import sys
+import tempfile
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import pinocchio as pin
 from lxml import etree
 
-from mmagents.errors import UrdfError
+from mmagents.errors import UrdfError, printable
+from mmagents.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
 
 #: Largest URDF file accepted [bytes]; real robot descriptions are well under 1 MB.
 MAX_URDF_BYTES = 10_000_000
@@ -120,6 +129,10 @@ def _check_structure(root: etree._Element, path: Path) -> None:
     duplicates = sorted({n for n in links if links.count(n) > 1})
     if duplicates:
         raise fail(f"link names used twice: {', '.join(map(str, duplicates))}")
+    joints = [joint.get("name") for joint in root.findall("joint")]
+    twice = sorted({str(n) for n in joints if n is not None and joints.count(n) > 1})
+    if twice:
+        raise fail(f"joint names used twice: {', '.join(map(repr, twice))}")
     children: dict[str, str] = {}
     for joint in root.findall("joint"):
         name = joint.get("name")
@@ -145,6 +158,66 @@ def _check_structure(root: etree._Element, path: Path) -> None:
     roots = [link for link in links if link not in children]
     if len(roots) != 1:
         raise fail(f"expected one root link, found {len(roots)}: {', '.join(map(str, roots))}")
+    _check_numbers(root, fail)
+
+
+#: The numeric attributes checked, by element: what each is, as errors say it.
+NUMBERS = {
+    ("origin", "xyz"): ("length", 3),
+    ("origin", "rpy"): ("angle", 3),
+    ("axis", "xyz"): ("axis", 3),
+    ("box", "size"): ("size", 3),
+    ("cylinder", "radius"): ("size", 1),
+    ("cylinder", "length"): ("size", 1),
+    ("sphere", "radius"): ("size", 1),
+    ("mesh", "scale"): ("scale", 3),
+}
+#: The largest length [m] and angle [rad] a URDF may hold: the bounds of every input
+#: (:data:`mmagents.units.MAX_LENGTH_MM`, :data:`~mmagents.units.MAX_ANGLE_DEG`).
+MAX_LENGTH_M = MAX_LENGTH_MM / 1000.0
+MAX_ANGLE_RAD = math.radians(MAX_ANGLE_DEG)
+#: A joint axis shorter than this has no direction.
+MIN_AXIS_NORM = 1e-9
+
+
+def _check_numbers(root: etree._Element, fail: Callable[[str], UrdfError]) -> None:
+    """Every origin, axis and geometry size: finite numbers within the bounds; axes nonzero."""
+    for element in root.iter("origin", "axis", "box", "cylinder", "sphere", "mesh"):
+        for (tag, attribute), (kind, count) in NUMBERS.items():
+            text = element.get(attribute) if element.tag == tag else None
+            if text is None:
+                continue
+            where = f"<{tag} {attribute}={text!r}> in {_owner(element)}"
+            try:
+                values = [float(v) for v in text.split()]
+            except ValueError:
+                raise fail(f"{where}: not {count} numbers") from None
+            if len(values) != count:
+                raise fail(f"{where}: not {count} numbers")
+            if not all(math.isfinite(v) for v in values):
+                raise fail(f"{where}: not finite (no inf or nan)")
+            bound = MAX_ANGLE_RAD if kind == "angle" else MAX_LENGTH_M
+            if any(abs(v) > bound for v in values):
+                unit = "rad" if kind == "angle" else "m"
+                raise fail(f"{where}: beyond +-{bound:g} {unit}")
+            moving = element.getparent() is not None and element.getparent().get("type") not in (
+                "fixed",
+                "floating",
+            )
+            if kind == "axis" and moving and math.hypot(*values) < MIN_AXIS_NORM:
+                raise fail(f"{where}: a zero axis has no direction")
+            if kind == "size" and any(v < 0 for v in values):
+                raise fail(f"{where}: a negative size")
+
+
+def _owner(element: etree._Element) -> str:
+    """The joint or link an element belongs to, as errors name it: ``joint 'j'``."""
+    node: etree._Element | None = element
+    while node is not None and node.tag not in ("joint", "link"):
+        node = node.getparent()
+    if node is None:
+        return "the robot"
+    return f"{node.tag} {printable(str(node.get('name')))!r}"
 
 
 def _check_limit(joint: etree._Element, name: str, fail: Callable[[str], UrdfError]) -> None:
@@ -157,6 +230,8 @@ def _check_limit(joint: etree._Element, name: str, fail: Callable[[str], UrdfErr
         raise fail(f"joint {name!r} has a non-numeric limit") from None
     if not lower <= upper:
         raise fail(f"joint {name!r} has lower limit {lower} above upper limit {upper}")
+    if not (math.isfinite(lower) and math.isfinite(upper)):  # (real ones reach 1e16)
+        raise fail(f"joint {name!r} has limits [{lower:g}, {upper:g}]; expected finite ones")
 
 
 def _yourdfpy_validate(xml: str, path: Path) -> None:
@@ -191,3 +266,66 @@ def _yourdfpy_validate(xml: str, path: Path) -> None:
     if not valid:
         detail = collect.messages[0] if collect.messages else "validation failed"
         raise UrdfError(str(path), detail)
+
+
+# --- Pinocchio's parse, its C++ messages kept off the terminal -----------------------------
+
+#: One redirect of the process's stderr at a time (it is the process's, not a thread's).
+_STDERR_LOCK = threading.Lock()
+#: The lines urdfdom's console writes: "Error:   ..." and its "   at line N in FILE".
+_NATIVE_LINE = re.compile(r"^(?:(?:Error|Warning|Info|Debug):\s{2,}|\s+at line \d+ in )")
+
+
+@contextmanager
+def native_stderr() -> Iterator[list[str]]:
+    """Capture what C++ code writes to stderr (file descriptor 2) inside the block.
+
+    Yields a list that holds, after the block, the messages urdfdom wrote (``Error: ...``
+    lines, without their source locations). Anything else written to stderr meanwhile (by
+    another thread) is written to stderr after the block, so nothing but the parser's own
+    lines is lost. Redirects are serialised by a lock, so threads parsing at once each get
+    the process's real stderr back.
+    """
+    messages: list[str] = []
+    with _STDERR_LOCK:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        try:
+            with tempfile.TemporaryFile() as capture:
+                os.dup2(capture.fileno(), 2)
+                try:
+                    yield messages
+                finally:
+                    sys.stderr.flush()
+                    os.dup2(saved, 2)
+                capture.seek(0)
+                text = capture.read(1_000_000).decode("utf-8", errors="replace")
+        finally:
+            os.close(saved)
+    others = []
+    for line in text.splitlines():
+        if _NATIVE_LINE.match(line):
+            if not line.startswith((" ", "\t")):
+                messages.append(" ".join(line.split(None, 1)[1:]).strip())
+        else:
+            others.append(line)
+    if others:
+        sys.stderr.write("\n".join(others) + "\n")
+
+
+def build_model(description: UrdfDescription, mobile_base: bool) -> pin.Model:
+    """Pinocchio's model of a checked URDF, urdfdom's messages kept off stderr.
+
+    Raises:
+        UrdfError: Pinocchio cannot build it; the message is urdfdom's first, if it wrote
+            one (in one line, after our own words).
+    """
+    with native_stderr() as messages:
+        try:
+            if mobile_base:
+                return pin.buildModelFromXML(description.xml, pin.JointModelPlanar())
+            return pin.buildModelFromXML(description.xml)
+        except (ValueError, RuntimeError) as exc:
+            error = exc
+    reason = printable(messages[0]) if messages else " ".join(str(error).split())
+    raise UrdfError(str(description.path), f"Pinocchio cannot build a model: {reason}")
