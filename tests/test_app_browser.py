@@ -80,7 +80,9 @@ def test_task_3_with_exact_footsteps(page, server) -> None:
     legend = page.locator("#plot .legend .agent").all_inner_texts()
     assert sorted(legend) == sorted(expected["moves"])
     page.click("#messages summary")
-    page.wait_for_function("document.querySelector('#figure4').naturalWidth > 100", timeout=60_000)
+    page.wait_for_function(
+        "() => document.querySelector('#figure4').naturalWidth > 100", timeout=60_000
+    )
     with page.expect_download() as download:
         links.nth(0).click()
     assert download.value.suggested_filename == "solution.json"
@@ -145,7 +147,7 @@ def test_a_long_solve_shows_progress_and_cancels(page, server) -> None:
     page.fill('#solve-form input[name="max_iterations"]', "1000000")
     page.click("#run")
     page.wait_for_function(
-        "document.querySelector('#solve-progress').textContent.startsWith('solving: ')",
+        "() => document.querySelector('#solve-progress').textContent.startsWith('solving: ')",
         timeout=60_000,
     )
     assert page.is_disabled("#run") and page.is_enabled("#cancel")
@@ -168,7 +170,7 @@ def test_a_robot_with_two_arms_asks_for_its_frame(page) -> None:
     page.fill("#ee-frame", "r_gripper_tool_frame")
     page.press("#ee-frame", "Enter")
     page.wait_for_function(
-        "document.querySelector('#robot-summary').textContent.startsWith('pr2: ')",
+        "() => document.querySelector('#robot-summary').textContent.startsWith('pr2: ')",
         timeout=60_000,
     )
     assert "effector frame r_gripper_tool_frame" in page.inner_text("#robot-summary")
@@ -183,7 +185,7 @@ def test_a_urdf_path_with_an_added_base_solves_on_the_page(page) -> None:
     page.fill("#robot-path", urdf)
     page.check("#mobile-base")
     page.wait_for_function(
-        "(t => t.startsWith('ur5: ') && t.includes('a planar base'))"
+        "() => (t => t.startsWith('ur5: ') && t.includes('a planar base'))"
         "(document.querySelector('#robot-summary').textContent)",
         timeout=60_000,
     )
@@ -213,14 +215,14 @@ def test_ur5_with_a_sampled_pose_reaches_it(page, server) -> None:
     page.fill("#robot-path", urdf)
     page.dispatch_event("#robot-path", "change")
     page.wait_for_function(
-        "document.querySelector('#robot-summary').textContent.startsWith('ur5: ')",
+        "() => document.querySelector('#robot-summary').textContent.startsWith('ur5: ')",
         timeout=60_000,
     )
     # The paper's tasks are RobuTER/ULM's: a UR5 starts from its own default start.
     assert page.input_value("#task") == ""
     page.click("#sample")
     page.wait_for_function(
-        "document.querySelector('#solve-form [name=rpy]').value !== ''", timeout=30_000
+        "() => document.querySelector('#solve-form [name=rpy]').value !== ''", timeout=30_000
     )
     target = page.input_value('#solve-form input[name="target"]')
     rpy = page.input_value('#solve-form input[name="rpy"]')
@@ -305,7 +307,7 @@ def test_a_box_added_on_the_page_is_kept_clear_of(page, server, tmp_path) -> Non
     assert clearance.startswith(f"{expected['min_distance_mm']:.2f} mm")
     assert expected["min_distance_mm"] >= 10.0
     # The clearance chart: the start and every accepted move of the best attempt.
-    page.wait_for_function("document.querySelector('#clearance').naturalWidth > 100")
+    page.wait_for_function("() => document.querySelector('#clearance').naturalWidth > 100")
     run = server.client.get("/api/runs").json()["runs"][-1]
     svg = server.client.get(f"/api/runs/{run}/clearance.svg").text
     points = svg.split('<polyline points="')[1].split('"')[0].split()
@@ -334,7 +336,7 @@ def test_a_start_in_a_box_is_refused_and_drawn_in_red(page, server) -> None:
     assert "with box 'crate'" in error.inner_text()
     assert server.client.get("/api/runs").json()["runs"] == runs_before
     # The preview shows the start in its scene, the two bodies at fault in red.
-    page.wait_for_function("document.querySelector('#scene').src.includes('scene_text')")
+    page.wait_for_function("() => document.querySelector('#scene').src.includes('scene_text')")
     preview = page.frame_locator("#scene")
     banner = preview.locator("#mmagents-banner")
     banner.wait_for(timeout=60_000)

@@ -104,7 +104,9 @@ def test_a_scene_object_named_with_markup_runs_nothing_in_the_scene_page(server,
     assert PAYLOAD in banner.inner_text()
     assert tab.locator("#mmagents-banner img").count() == 0
     tab.locator("canvas").first.wait_for(timeout=60_000)  # meshcat's scripts ran
+    tab.wait_for_timeout(500)
     assert tab.title() != "pwned"
+    assert tab.violations == []  # the page's own scripts do all they need within its policy
 
 
 def test_the_scene_page_is_refused_to_another_sites_link_or_frame(server, tab) -> None:
@@ -200,7 +202,9 @@ def test_an_exported_animation_of_a_hostile_urdf_runs_nothing(tab, tmp_path) -> 
     banner.wait_for(timeout=60_000)
     assert banner.inner_text().startswith(f"{PAYLOAD}:")
     tab.locator("canvas").first.wait_for(timeout=60_000)
+    tab.wait_for_timeout(1000)  # the animation plays
     assert tab.title() != "pwned"
+    assert tab.violations == []
     # The page's policy is what stops markup that got in: no inline handler may run.
     tab.evaluate(
         "() => { const i = document.createElement('img'); i.src = 'x';"

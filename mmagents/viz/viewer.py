@@ -381,7 +381,8 @@ def page_policy(page: str, frame_ancestors: str | None = None) -> str:
     Each inline script of ``page`` (meshcat's bundle and the scene's commands) is allowed
     by its SHA-256; no other script, no inline event handler (``onerror=``), no plugin,
     no form and no ``<base>`` can act. Styles may be inline (meshcat's own and the
-    banner's), images may be data or blob URLs (the scene's textures).
+    banner's), images may be data or blob URLs (the scene's textures), and it may fetch
+    data URLs only (meshcat decodes its commands so).
 
     Args:
         page: the page, as it will be served.
@@ -396,7 +397,7 @@ def page_policy(page: str, frame_ancestors: str | None = None) -> str:
     )
     policy = (
         f"default-src 'none'; script-src {hashes}; style-src 'unsafe-inline'; "
-        "img-src data: blob:; connect-src 'none'; object-src 'none'; base-uri 'none'; "
+        "img-src data: blob:; connect-src data:; object-src 'none'; base-uri 'none'; "
         "form-action 'none'"
     )
     if frame_ancestors is not None:
