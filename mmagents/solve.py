@@ -26,6 +26,10 @@ from mmagents.problem.spec import (
     DEFAULT_MAX_ITERATIONS,
     DEFAULT_RESTARTS,
     SolveSpec,
+    check_options,
+    check_progress,
+    checked_broken,
+    checked_robot,
     footsteps_of,
 )
 from mmagents.restarts import clear_start
@@ -160,6 +164,9 @@ def solve(
             :func:`warn_if_metres`).
     """
     started = time.perf_counter()
+    check_progress(progress)
+    check_options(record_trace=record_trace, remote_agents=remote_agents)
+    check_options(xmpp=xmpp, team=team, password=password)
     spec = SolveSpec.from_paper(
         robot,
         target,
@@ -221,11 +228,13 @@ class Solver:
         broken: Breakdown | Iterable[str | int] | str | None = None,
         runtime: Runtime | None = None,
     ) -> None:
-        self.robot = robot
+        self.robot = checked_robot(robot)
+        if runtime is not None and not all(hasattr(runtime, m) for m in ("connect", "close")):
+            raise InvalidInput("runtime", runtime, "'local', 'spade' or a runtime object")
         self.runtime: Runtime = runtime or DirectRuntime()
         try:
             self.footsteps = footsteps_of(footsteps)
-            self.breakdown = Breakdown.parse(robot, broken)
+            self.breakdown = checked_broken(robot, broken)
             self.plan = TeamPlan.of(robot, self.breakdown)
             self.runtime.connect(robot, self.plan, self.footsteps)
         except BaseException:
@@ -304,6 +313,9 @@ class Solver:
             InvalidInput: the spec's team is not this Solver's.
         """
         started = time.perf_counter() if started is None else started
+        check_progress(progress)
+        if not isinstance(spec, SolveSpec):
+            raise InvalidInput("spec", spec, "a SolveSpec")
         if spec.footsteps != self.footsteps or spec.breakdown != self.breakdown:
             raise InvalidInput(
                 "spec", spec.footsteps.label(), "the footsteps and breakdown of this Solver"

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
-from mmagents import Robot, Scene
-from mmagents.errors import InvalidInput, UrdfError
+from mmagents import Robot, Scene, Solver, solve
+from mmagents.errors import InvalidInput, MMAgentsError, UrdfError
 from mmagents.problem.pose import Orientation
 from tests.conftest import run_cli
 
@@ -264,3 +265,114 @@ def test_control_characters_in_names_are_escaped_in_the_summaries(tmp_path) -> N
     )
     _one_error_line(refused, "'z' is not a frame of x robot: spoofed; frames are: universe, a, ")
     assert "\r" not in refused.stderr and "b fake\\u202e, k, c" in refused.stderr
+
+
+# --- item 15: the Python API checks its arguments' types -----------------------------------
+
+
+@pytest.fixture(scope="module")
+def robuter_ulm() -> Robot:
+    return Robot.load("robuter_ulm")
+
+
+TARGET = [1000.0, 0.0, 500.0]
+
+
+@pytest.mark.parametrize(
+    ("call", "field", "message"),
+    [
+        (
+            lambda r: solve("robuter_ulm", TARGET),
+            "robot",
+            "invalid robot: 'robuter_ulm'; expected a Robot (Robot.load loads one by name or path)",
+        ),
+        (lambda r: solve(None, TARGET), "robot", "invalid robot: None; expected a Robot"),
+        (
+            lambda r: solve(r, TARGET, broken=5),
+            "broken",
+            "invalid broken: 5; expected joint names or 1-based indices (a list), 'base', a "
+            "preset name, or None",
+        ),
+        (
+            lambda r: solve(r, TARGET, progress=5),
+            "progress",
+            "invalid progress: 5; expected a function of (iterations, f_Obj [mm]) to call, or None",
+        ),
+        (
+            lambda r: solve(r, TARGET, record_trace="yes"),
+            "record_trace",
+            "invalid record_trace: 'yes'; expected True or False",
+        ),
+        (lambda r: solve(r, TARGET, xmpp=5222), "xmpp", "invalid xmpp: 5222; expected HOST:PORT"),
+        (
+            lambda r: solve(r, TARGET, srdf=5),
+            "srdf",
+            "invalid srdf: 5; expected an SRDF file's path",
+        ),
+        (lambda r: Solver(None), "robot", "invalid robot: None; expected a Robot"),
+        (
+            lambda r: Solver(r, runtime=5),
+            "runtime",
+            "invalid runtime: 5; expected 'local', 'spade'",
+        ),
+        (
+            lambda r: Scene.from_dict(None),
+            "scene",
+            "invalid scene: None; expected a table of box, sphere, cylinder lists",
+        ),
+        (lambda r: Scene.from_dict([]), "scene", "invalid scene: []; expected a table of box"),
+        (lambda r: Scene.from_dict({1: []}), "scene", "invalid scene: '1'; expected tables of box"),
+        (
+            lambda r: Scene.load(None),
+            "scene",
+            "invalid scene file: None; expected a path to a TOML file",
+        ),
+        (lambda r: Scene.loads(None), "scene", "invalid scene: None; expected a scene file's text"),
+        (lambda r: Scene(5), "scene", "invalid scene: 5; expected obstacles"),
+        (lambda r: Scene([5]), "scene", "invalid scene: 5; expected an Obstacle"),
+        (lambda r: Scene().add(["box"]), "scene", "invalid scene object: ['box']; expected one of"),
+        *(
+            (
+                (lambda r, v=value: Robot.from_urdf(v)),
+                "path",
+                f"invalid path: {value!r}; expected a URDF file's path (a str or a pathlib.Path",
+            )
+            for value in (None, 5, [], b"<robot/>")
+        ),
+        (lambda r: Robot.load(None), "robot", "invalid robot: None; expected a bundled robot's"),
+        (
+            lambda r: Robot.from_urdf(r.urdf_path, ee_frame=5),
+            "ee_frame",
+            "invalid ee_frame: 5; expected a frame's name (a str), or None",
+        ),
+        (
+            lambda r: Robot.load("robuter_ulm", mobile_base="no"),
+            "mobile_base",
+            "invalid mobile_base: 'no'; expected True or False",
+        ),
+    ],
+)
+def test_each_public_entry_point_names_its_argument(robuter_ulm, call, field, message) -> None:
+    # On dcfe413: AttributeError, TypeError or Boost.Python.ArgumentError, naming nothing.
+    with pytest.raises(MMAgentsError) as caught:
+        call(robuter_ulm)
+    assert caught.value.field == field
+    assert str(caught.value).startswith(message), str(caught.value)
+
+
+def test_numpy_numbers_are_numbers(robuter_ulm) -> None:
+    scene = Scene()
+    box = scene.add("box", size=np.ones(3) * 100, position=np.array([3000, 0, 0]), rpy=np.zeros(3))
+    ball = scene.add("sphere", radius=np.int64(5), position=[np.float32(3000), 500, 0])
+    assert box.dimensions == (0.1, 0.1, 0.1) and ball.dimensions == (0.005,)
+    solution = solve(
+        robuter_ulm,
+        np.array(TARGET),
+        epsilon=np.float32(5),
+        max_iterations=np.int64(3),
+        margin=np.int64(10),
+        seed=np.int32(0),
+        scene=scene,
+    )
+    assert solution.iterations == 3
+    assert solution.epsilon_mm == 5.0

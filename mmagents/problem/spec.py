@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -125,6 +126,68 @@ def _bounded_steps(steps: Footsteps) -> Footsteps:
             what = f"footstep of {name[10:]}" if "." in name else f"{name} footstep"
             bounded(what, value, unit, minimum=0.0, strictly=True, field=f"footsteps.{name}")
     return steps
+
+
+def checked_robot(robot: object) -> Robot:
+    """``robot`` if it is a :class:`~mmagents.Robot`.
+
+    Raises:
+        InvalidInput: naming ``robot`` (a name is loaded by ``Robot.load`` first).
+    """
+    from mmagents.robot.robot import Robot
+
+    if not isinstance(robot, Robot):
+        raise InvalidInput("robot", robot, "a Robot (Robot.load loads one by name or path)")
+    return robot
+
+
+def checked_broken(robot: Robot, broken: object) -> Breakdown:
+    """The :class:`Breakdown` of ``broken``: names, 1-based indices, "base" or a preset.
+
+    Raises:
+        InvalidInput: naming ``broken``: not None, a str, a Breakdown or a list of them.
+        JointNotFound: an item names no actuated joint.
+    """
+    listed = isinstance(broken, list | tuple | set | frozenset) and all(
+        isinstance(item, str | numbers.Integral) and not isinstance(item, bool) for item in broken
+    )
+    if not (broken is None or isinstance(broken, str | Breakdown) or listed):
+        raise InvalidInput(
+            "broken",
+            broken,
+            "joint names or 1-based indices (a list), 'base', a preset name, or None",
+        )
+    return Breakdown.parse(robot, cast("Iterable[str | int] | str | Breakdown | None", broken))
+
+
+def check_progress(progress: object) -> None:
+    """Refuse a ``progress`` that cannot be called.
+
+    Raises:
+        InvalidInput: naming ``progress``.
+    """
+    if progress is not None and not callable(progress):
+        raise InvalidInput(
+            "progress", progress, "a function of (iterations, f_Obj [mm]) to call, or None"
+        )
+
+
+def check_options(**options: object) -> None:
+    """Refuse a runtime option of the wrong type, naming it.
+
+    ``record_trace`` and ``remote_agents`` are True or False; ``xmpp``, ``team`` and
+    ``password`` a str or None.
+
+    Raises:
+        InvalidInput: naming the option.
+    """
+    for name, value in options.items():
+        if name in ("record_trace", "remote_agents", "insecure"):
+            if not isinstance(value, bool):
+                raise InvalidInput(name, value, "True or False")
+        elif value is not None and not isinstance(value, str):
+            expected = "HOST:PORT (a str), or None" if name == "xmpp" else "a str, or None"
+            raise InvalidInput(name, value, expected)
 
 
 @dataclass(frozen=True)
@@ -262,6 +325,7 @@ class SolveSpec:
         Raises:
             MMAgentsError: on any bad value, naming its field.
         """
+        robot = checked_robot(robot)
         steps = footsteps_of(footsteps)
         if restarts is None:
             restarts = DEFAULT_RESTARTS.get(steps.policy, 0)
@@ -277,7 +341,7 @@ class SolveSpec:
             target=_point_m(target),
             start=start,
             footsteps=steps,
-            breakdown=Breakdown.parse(robot, broken),
+            breakdown=checked_broken(robot, broken),
             epsilon=length_to_si(positive("epsilon", epsilon, "[mm]")),
             max_iterations=max_iterations,
             restarts=restarts,
@@ -288,8 +352,17 @@ class SolveSpec:
             scene=scene,
             margin=_margin_m(margin),
             self_collision=self_collision,
-            srdf=None if srdf is None else str(srdf),
+            srdf=_srdf_path(srdf),
         )
+
+
+def _srdf_path(srdf: object) -> str | None:
+    """An SRDF path as text; None for none."""
+    if srdf is None:
+        return None
+    if not isinstance(srdf, str | os.PathLike) or isinstance(srdf, bytes):
+        raise InvalidInput("srdf", srdf, "an SRDF file's path (a str or a pathlib.Path), or None")
+    return str(srdf)
 
 
 def _margin_m(margin: float) -> float:

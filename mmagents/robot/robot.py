@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import threading
 import weakref
 from collections.abc import Callable, Hashable, Sequence
@@ -124,7 +125,9 @@ class Robot:
                 base and ``mobile_base`` asks for another.
             FrameNotFound: ``ee_frame`` is not a frame of the robot.
             AmbiguousFrame: no ``ee_frame`` is given and several are equally plausible.
+            InvalidInput: an argument of the wrong type (naming it).
         """
+        _check_arguments(path, mobile_base, ee_frame, name)
         return cls._build(read_urdf(path), mobile_base, ee_frame, name)
 
     @classmethod
@@ -164,7 +167,9 @@ class Robot:
 
         Raises:
             RobotNotFound: ``robot`` is neither a bundled name nor an existing file.
+            InvalidInput: an argument of the wrong type (naming it).
         """
+        _check_arguments(robot, mobile_base, ee_frame, None, "robot")
         bundled = bundled_path(str(robot))
         if bundled is not None:  # ours, known valid: no yourdfpy validation needed
             description = read_urdf(bundled, validate=False)
@@ -371,6 +376,28 @@ class Robot:
     def __repr__(self) -> str:
         base = f", base={self.base.name!r}" if self.base else ""
         return f"Robot({self.name!r}, joints={len(self.joints)}{base}, ee_frame={self.ee_frame!r})"
+
+
+def _check_arguments(
+    path: object, mobile_base: object, ee_frame: object, name: object, field: str = "path"
+) -> None:
+    """Refuse arguments of the wrong type before any is used, naming the argument.
+
+    Raises:
+        InvalidInput: ``path`` is not a str or a path (None, a number, bytes), or
+            ``mobile_base``, ``ee_frame`` or ``name`` is not of its type.
+    """
+    if not isinstance(path, str | os.PathLike) or isinstance(path, bytes):
+        expected = "a bundled robot's name or a URDF file's path"
+        if field == "path":
+            expected = "a URDF file's path (a str or a pathlib.Path; Robot.load takes names)"
+        raise InvalidInput(field, path, expected)
+    if not isinstance(mobile_base, bool):
+        raise InvalidInput("mobile_base", mobile_base, "True or False")
+    if ee_frame is not None and not isinstance(ee_frame, str):
+        raise InvalidInput("ee_frame", ee_frame, "a frame's name (a str), or None")
+    if name is not None and not isinstance(name, str):
+        raise InvalidInput("name", name, "a display name (a str), or None")
 
 
 def _is_file(path: str | Path) -> bool:
