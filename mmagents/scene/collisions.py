@@ -65,6 +65,15 @@ def _bounding_sphere(shape: coal.CollisionGeometry) -> tuple[NDArray[np.float64]
     return centre, radius
 
 
+def _hull(mesh: coal.BVHModelBase) -> coal.CollisionGeometry:
+    """A mesh's convex hull (it contains the mesh), or the mesh itself when it has none."""
+    try:
+        mesh.buildConvexHull(True, "Qt")
+    except (ValueError, RuntimeError):  # flat, or under 4 vertices
+        return mesh
+    return mesh.convex if mesh.convex is not None else mesh
+
+
 def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
     """The coal shape of an obstacle (coal's boxes take full side lengths)."""
     if obstacle.kind == "box":
@@ -158,14 +167,18 @@ class World:
         return robot.kept(("world", spec.key()), build)
 
     def _robot_geometry(self, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:
-        """The robot's collision bodies, each mesh replaced by its convex hull."""
+        """The robot's collision bodies, each mesh replaced by its convex hull.
+
+        A mesh that has no hull (flat, or fewer than 4 vertices: qhull refuses it) is
+        checked as it is. Meshes that cannot be read at all are left out, with a warning
+        (:func:`mmagents.viz.meshes.collision_model`).
+        """
         from mmagents.viz.meshes import collision_model
 
         geometry = collision_model(self.robot, package_dirs)
         for body in geometry.geometryObjects:
             if isinstance(body.geometry, coal.BVHModelBase):
-                body.geometry.buildConvexHull(True, "Qt")
-                body.geometry = body.geometry.convex
+                body.geometry = _hull(body.geometry)
             body.geometry.computeLocalAABB()  # its radius bounds its travel (motions.weights)
         return geometry
 

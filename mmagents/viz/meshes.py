@@ -11,8 +11,10 @@ Whatever the form, the file must lie inside the robot's own folder tree (the URD
 and the one above it, where ``urdf/`` and ``meshes/`` usually sit side by side), inside its
 own package folder, or inside a declared package directory, after symbolic links are
 resolved; a URL (http, https, ftp, ...) is never fetched. A mesh that is missing, outside
-those folders, or larger than 200 MB is left out of the display with a
-:class:`MissingMeshWarning`, never a crash.
+those folders, larger than 200 MB, or that its loader (coal's, on assimp) cannot read (a
+corrupt STL, a malformed COLLADA file) is left out of the display, and out of the collision
+checks, with a :class:`MissingMeshWarning`, never a crash: :func:`readable` is the one
+place a mesh file is first read.
 """
 
 from __future__ import annotations
@@ -22,14 +24,19 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
+import coal
+import numpy as np
 import pinocchio as pin
 from lxml import etree
 
+from mmagents.errors import UrdfError
 from mmagents.robot.robot import Robot
 
 #: Largest mesh file read [bytes].
 MAX_MESH_BYTES = 200_000_000
 _URL = re.compile(r"^[a-zA-Z][a-zA-Z0-9+.-]*://")
+#: The longest reason quoted from a mesh loader's error [characters].
+MAX_REASON = 160
 
 
 class MissingMeshWarning(UserWarning):
@@ -72,6 +79,40 @@ def resolve_mesh(
     return None, "not found"
 
 
+def readable(loader: coal.MeshLoader, path: Path, scale: str | None) -> str:
+    """Why ``loader`` cannot read the mesh file ``path`` at ``scale``; "" when it can.
+
+    The loader's error (assimp's, as a multi-line ``ValueError`` naming its C++ source)
+    becomes one line: its reason for this file.
+    """
+    try:
+        factors = np.array([float(v) for v in (scale or "1 1 1").split()], dtype=float)
+        if factors.shape != (3,):
+            factors = np.ones(3)
+    except ValueError:
+        factors = np.ones(3)
+    try:
+        loader.load(str(path), factors)
+    except (ValueError, RuntimeError, MemoryError) as error:
+        return "it cannot be read: " + _loader_reason(str(error))
+    return ""
+
+
+def _loader_reason(message: str) -> str:
+    """The line of a coal loader's error that says what is wrong, printable and short."""
+    lines = [line.strip() for line in message.splitlines() if line.strip()]
+    reason = ""
+    for index, line in enumerate(lines):
+        if line.startswith("message: Could not load resource") and index + 1 < len(lines):
+            reason = lines[index + 1]
+            break
+        if line.startswith("message:"):
+            reason = line.removeprefix("message:").strip()
+    reason = reason or (lines[-1] if lines else "the loader failed")
+    reason = "".join(c if c.isprintable() else "?" for c in reason)
+    return reason if len(reason) <= MAX_REASON else reason[: MAX_REASON - 3] + "..."
+
+
 def visual_model(robot: Robot, package_dirs: Sequence[str | Path] = ()) -> pin.GeometryModel:
     """The robot's visual geometry, with every mesh reference vetted and made absolute.
 
@@ -95,12 +136,16 @@ def _geometry(robot: Robot, kind: str, package_dirs: Sequence[str | Path]) -> pi
     """The URDF's ``kind`` ("visual" or "collision") elements as a GeometryModel."""
     root = etree.fromstring(robot.urdf_xml.encode("utf-8"))
     dirs = [Path(d) for d in package_dirs]
+    loader = coal.CachedMeshLoader()  # each mesh read once: here, then by Pinocchio
     for element in list(root.iter(kind)):
         mesh = element.find("geometry/mesh")
         if mesh is None:
             continue
         filename = mesh.get("filename", "")
         found, reason = resolve_mesh(filename, robot.urdf_path.parent, dirs)
+        if found is not None:
+            reason = readable(loader, found, mesh.get("scale"))
+            found = None if reason else found
         if found is None:
             shown = "that visual is not shown" if kind == "visual" else "that body is not checked"
             warnings.warn(
@@ -120,4 +165,8 @@ def _geometry(robot: Robot, kind: str, package_dirs: Sequence[str | Path]) -> pi
             parent.remove(element)
     xml = etree.tostring(root, encoding="unicode")
     geometry_type = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
-    return pin.buildGeomFromUrdfString(robot.model, xml, geometry_type)
+    try:
+        return pin.buildGeomFromUrdfString(robot.model, xml, geometry_type, mesh_loader=loader)
+    except (ValueError, RuntimeError, MemoryError) as error:  # past the checks above
+        problem = f"Pinocchio cannot build its {kind} geometry: {_loader_reason(str(error))}"
+        raise UrdfError(str(robot.urdf_path), problem) from None
