@@ -292,7 +292,7 @@ def test_downloads_of_a_run(server) -> None:
     assert len(trace) == sum(summary["message_counts"].values())
     assert {json.loads(line)["performative"] for line in trace} >= {"INFORM", "ACCEPT_PROPOSAL"}
     page = server.client.get(f"/api/runs/{run}/animation.html").text
-    assert f"f_Obj {summary['f_obj_init_mm']:.3f} mm &rarr; {summary['f_obj_mm']:.3f} mm" in page
+    assert f"f_Obj {summary['f_obj_init_mm']:.3f} mm \u2192 {summary['f_obj_mm']:.3f} mm" in page
     assert "<script" in page
     figure = server.client.get(f"/api/runs/{run}/figure4.png")
     assert figure.headers["content-type"] == "image/png"

@@ -84,7 +84,7 @@ def test_exported_html_holds_geometry_and_frames(robuter, task3, tmp_path) -> No
     # The last frame puts the base where the solution ends.
     position = next(t for t in base_track if t["name"] == ".position")["keys"][-1]["value"]
     assert position[:2] == pytest.approx([v / 1000 for v in solution.base[:2]], abs=1e-9)
-    assert "f_Obj 3114.805 mm &rarr; 2.089 mm" in html
+    assert "f_Obj 3114.805 mm \u2192 2.089 mm" in html
     assert "<script" in html and "http://" not in html.split("<body")[1][:2000]  # self-contained
 
 
