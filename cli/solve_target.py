@@ -52,9 +52,12 @@ def solve_target(
         Text, typer.Option(help="W X Y Z: the pose target's orientation as a quaternion.")
     ] = None,
     epsilon_rot: Annotated[
-        float,
-        typer.Option(help="With --rpy or --quat: stop when the orientation error < this [deg]."),
-    ] = DEFAULT_EPSILON_ROT_DEG,
+        float | None,
+        typer.Option(
+            help="With --rpy or --quat: stop when the orientation error < this [deg] "
+            f"(default: {DEFAULT_EPSILON_ROT_DEG:g})."
+        ),
+    ] = None,
     pose_weight: Annotated[
         float | None,
         typer.Option(
@@ -181,6 +184,7 @@ def solve_target(
     """
     check_output_file("--trace", trace)
     check_output_file("--html", html)
+    _check_options(runtime, xmpp, password_file, rpy or quat, epsilon_rot, pose_weight)
     request = SolveRequest(
         robot=robot,
         mobile_base=mobile_base,
@@ -189,7 +193,7 @@ def solve_target(
         target=target,
         rpy=rpy,
         quat=quat,
-        epsilon_rot=epsilon_rot,
+        epsilon_rot=DEFAULT_EPSILON_ROT_DEG if epsilon_rot is None else epsilon_rot,
         pose_weight=pose_weight,
         config=config,
         base=base,
@@ -302,3 +306,40 @@ def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None
     _line(f"  wall time: {solution.wall_time_s:.3f} s")
     if trace is not None:
         _line(f"  trace: {sum(solution.message_counts.values())} messages written to {trace}")
+
+
+def _check_options(
+    runtime: str,
+    xmpp: str | None,
+    password_file: Path | None,
+    orientation: Text,
+    epsilon_rot: float | None,
+    pose_weight: float | None,
+) -> None:
+    """Refuse, before any work, options that would be ignored or a password that is empty.
+
+    ``--epsilon-rot`` and ``--pose-weight`` given without ``--rpy`` or ``--quat``; with
+    ``--runtime spade --xmpp``, no ``--password-file`` and ``$MMAGENTS_XMPP_PASSWORD``
+    unset or blank.
+
+    Raises:
+        InvalidInput: naming the option or the variable.
+    """
+    import os
+
+    from mmagents.errors import InvalidInput
+    from mmagents.xmpp.server import PASSWORD_VARIABLE
+
+    if orientation is None:
+        for option, value in (("--epsilon-rot", epsilon_rot), ("--pose-weight", pose_weight)):
+            if value is not None:
+                raise InvalidInput(option, value, "none without --rpy or --quat (a pose target)")
+    if runtime == "spade" and xmpp is not None and password_file is None:
+        secret = os.environ.get(PASSWORD_VARIABLE)
+        if secret is None or not secret.strip():
+            raise InvalidInput(
+                f"${PASSWORD_VARIABLE}",
+                "(unset)" if secret is None else secret,
+                f"the accounts' password for --xmpp {xmpp}, not empty (or --password-file FILE)",
+                field="password",
+            )

@@ -21,7 +21,12 @@ from mmagents.errors import InvalidInput
 from mmagents.footsteps import Footsteps
 from mmagents.paper import paper_task
 from mmagents.problem.pose import Orientation
-from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM, non_negative
+from mmagents.problem.spec import (
+    DEFAULT_EPSILON_ROT_DEG,
+    DEFAULT_MARGIN_MM,
+    check_srdf_links,
+    non_negative,
+)
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
 from mmagents.scene.collisions import World
@@ -221,6 +226,8 @@ class SolveRequest:
         if scene is None:
             return None
         margin = length_to_si(non_negative("margin", self.margin, "[mm]"))
+        if self.srdf is not None:
+            check_srdf_links(robot, self.srdf)
         return World.of(robot, scene, margin, self.self_collision, self.srdf)
 
     def orientation(self) -> Orientation | None:
@@ -301,6 +308,24 @@ def read_number(field: str, value: Any, kind: type[int] | type[float]) -> int | 
     elif isinstance(value, float) and kind is float:
         return value
     raise InvalidInput(field, value, "a whole number" if kind is int else "a number")
+
+
+def read_flag(field: str, text: str | None, default: bool) -> bool:
+    """A flag given as text, as a URL's query gives it: ``true`` or ``false``.
+
+    Args:
+        field: the field, as errors name it.
+        text: the text given; None or empty when the flag was not given.
+        default: the flag's value when it was not given.
+
+    Raises:
+        InvalidInput: naming ``field``: any other text (``maybe``, ``yes``).
+    """
+    if text is None or text == "":
+        return default
+    if text in ("true", "false"):
+        return text == "true"
+    raise InvalidInput(field, text, "true or false")
 
 
 #: Fields that hold several values; of them, those that hold names (or numbers as names).
@@ -408,5 +433,6 @@ __all__ = [
     "parse_footsteps",
     "parse_names",
     "parse_numbers",
+    "read_flag",
     "read_number",
 ]

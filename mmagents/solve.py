@@ -28,6 +28,7 @@ from mmagents.problem.spec import (
     SolveSpec,
     check_options,
     check_progress,
+    check_runtime,
     checked_broken,
     checked_robot,
     footsteps_of,
@@ -167,6 +168,7 @@ def solve(
     check_progress(progress)
     check_options(record_trace=record_trace, remote_agents=remote_agents)
     check_options(xmpp=xmpp, team=team, password=password)
+    check_runtime(runtime, xmpp, remote_agents)
     spec = SolveSpec.from_paper(
         robot,
         target,

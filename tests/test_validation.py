@@ -15,7 +15,7 @@ import pytest
 from mmagents import Robot, Scene, Solver, solve
 from mmagents.errors import InvalidInput, MMAgentsError, UrdfError
 from mmagents.problem.pose import Orientation
-from tests.conftest import run_cli
+from tests.conftest import run_cli, third_party_path
 
 ROOM = '[[box]]\nname = "table"\nsize = [100, 100, 100]\nposition = [2000, 2000, 0]\n'
 
@@ -376,3 +376,118 @@ def test_numpy_numbers_are_numbers(robuter_ulm) -> None:
     )
     assert solution.iterations == 3
     assert solution.epsilon_mm == 5.0
+
+
+# --- item 16: what was accepted silently ---------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["--epsilon-rot", "2"],
+            "invalid --epsilon-rot: 2.0; expected none without --rpy or --quat (a pose target)",
+        ),
+        (
+            ["--pose-weight", "100"],
+            "invalid --pose-weight: 100.0; expected none without --rpy or --quat (a pose target)",
+        ),
+        (
+            ["--xmpp", "127.0.0.1:5222"],
+            "invalid --xmpp: '127.0.0.1:5222'; expected no XMPP server unless the runtime is "
+            "'spade' (local agents need none)",
+        ),
+        (
+            ["--remote-agents"],
+            "invalid --remote-agents: True; expected False unless the runtime is 'spade'",
+        ),
+    ],
+    ids=["epsilon-rot", "pose-weight", "xmpp", "remote-agents"],
+)
+def test_options_that_would_be_ignored_are_refused(args, message) -> None:
+    _one_error_line(run_cli("solve-target", "--task", "1", *args), message)
+
+
+def test_a_pose_target_takes_its_options() -> None:
+    completed = run_cli(
+        "solve-target", "--task", "1", "--rpy", "0", "0", "0", "--epsilon-rot", "2",
+        "--pose-weight", "100", "--max-iterations", "1", "--json",
+    )  # fmt: skip
+    assert completed.returncode == 0, completed.stderr
+    summary = json.loads(completed.stdout)
+    assert (summary["epsilon_rot_deg"], summary["pose_weight_mm_per_rad"]) == (2.0, 100.0)
+
+
+@pytest.mark.parametrize("value", ["", "   "], ids=["empty", "blank"])
+def test_an_empty_platform_password_is_refused_before_any_work(value) -> None:
+    import os
+    import subprocess
+    import sys
+
+    environment = {**os.environ, "MMAGENTS_XMPP_PASSWORD": value}
+    completed = subprocess.run(
+        [sys.executable, "-m", "mmagents", "solve-target", "--task", "1", "--runtime", "spade",
+         "--xmpp", "127.0.0.1:9"],
+        capture_output=True, text=True, timeout=120, check=False, env=environment,
+    )  # fmt: skip
+    # On dcfe413: "cannot reach the XMPP server" (an empty one was tried), or, with a server,
+    # "invalid --password" (an option solve-target does not have); a blank one was sent.
+    _one_error_line(
+        completed,
+        f"invalid $MMAGENTS_XMPP_PASSWORD: {' '.join(repr(value).split())}; expected the "
+        "accounts' password for "
+        "--xmpp 127.0.0.1:9, not empty (or --password-file FILE)",
+    )
+
+
+SRDF = (
+    '<robot name="robuter_ulm">'
+    '<disable_collisions link1="base_link" link2="{link}" reason="Adjacent"/></robot>'
+)
+
+
+def test_an_srdf_naming_links_the_robot_lacks_is_refused(tmp_path) -> None:
+    room = tmp_path / "room.toml"
+    room.write_text(ROOM)
+    srdf = tmp_path / "robot.srdf"
+    srdf.write_text(SRDF.format(link="no_such_link"))
+    completed = run_cli("solve-target", "--task", "1", "--scene", str(room), "--srdf", str(srdf))
+    _one_error_line(
+        completed,
+        f"invalid --srdf: '{srdf}'; expected an SRDF of robuter_ulm's links ('no_such_link' is "
+        "none of them; they are: world, base_link, ulm_link1, ulm_link2, ulm_link3, ulm_link4, "
+        "ulm_link5, ulm_link6, ulm_tool, wheel_left, wheel_right)",
+    )
+    robot = Robot.load("robuter_ulm")
+    with pytest.raises(InvalidInput, match="'no_such_link' is none of them") as caught:
+        solve(robot, TARGET, scene=Scene(), srdf=srdf, max_iterations=1)
+    assert caught.value.field == "srdf"
+    srdf.write_text(SRDF.format(link="ulm_link1"))
+    valid = solve(robot, TARGET, scene=Scene(), srdf=srdf, self_collision=False, max_iterations=1)
+    assert valid.iterations == 1
+
+
+@pytest.fixture(scope="module")
+def app_server():
+    from tests.test_app import AppServer
+
+    server = AppServer()
+    yield server
+    server.close()
+
+
+@pytest.mark.parametrize("field", ["self_collision", "mobile_base"])
+def test_the_apps_query_flags_are_true_or_false(app_server, field) -> None:
+    crate = "[[box]]\nsize = [100, 100, 100]\nposition = [3000, 0, 0]\n"
+    params = {"scene_text": crate, field: "maybe"}
+    refused = app_server.client.get("/api/scene.html", params=params)
+    # On dcfe413: 200, "maybe" read as true (self_collision) or false (mobile_base).
+    assert refused.status_code == 400
+    assert refused.headers["X-Error-Field"] == field
+    assert refused.json()["error"] == f"invalid {field}: 'maybe'; expected true or false"
+    robot = str(third_party_path("ur5")) if field == "mobile_base" else "robuter_ulm"
+    for value in ("true", "false", ""):
+        shown = app_server.client.get(
+            "/api/scene.html", params={"scene_text": crate, "robot": robot, field: value}
+        )
+        assert shown.status_code == 200, shown.text

@@ -31,7 +31,7 @@ from mmagents.problem.pose import Orientation, default_weight
 from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
 from mmagents.robot.rotations import Aim
-from mmagents.scene.scene import Scene
+from mmagents.scene.scene import Scene, WorldSpec, disabled_links
 from mmagents.units import bounded, length_to_si, point_to_si
 
 if TYPE_CHECKING:
@@ -190,6 +190,46 @@ def check_options(**options: object) -> None:
             raise InvalidInput(name, value, expected)
 
 
+def check_runtime(runtime: object, xmpp: object, remote_agents: object) -> None:
+    """Refuse the options of the "spade" runtime given to the "local" one, which ignores them.
+
+    Raises:
+        InvalidInput: naming ``xmpp`` or ``remote_agents``.
+    """
+    if runtime != "local":
+        return
+    if xmpp is not None:
+        raise InvalidInput(
+            "xmpp", xmpp, "no XMPP server unless the runtime is 'spade' (local agents need none)"
+        )
+    if remote_agents:
+        raise InvalidInput(
+            "remote_agents",
+            remote_agents,
+            "False unless the runtime is 'spade' (with an XMPP server)",
+        )
+
+
+def check_srdf_links(robot: Robot, srdf: str | Path) -> None:
+    """Refuse an SRDF whose disabled pairs name a link the robot does not have.
+
+    Raises:
+        InvalidInput: naming ``srdf``, the link, and the robot's links.
+    """
+    import pinocchio as pin
+
+    text = WorldSpec.of(None, srdf=srdf).srdf or ""
+    links = [str(f.name) for f in robot.model.frames if f.type == pin.FrameType.BODY]
+    for name in disabled_links(text):
+        if name not in links:
+            raise InvalidInput(
+                "srdf",
+                str(srdf),
+                f"an SRDF of {robot.name}'s links ({name!r} is none of them; they are: "
+                f"{', '.join(links[:40])}{', ...' if len(links) > 40 else ''})",
+            )
+
+
 @dataclass(frozen=True)
 class SolveSpec:
     """One solve: what to reach, from where, with which agents, and when to stop.
@@ -327,6 +367,8 @@ class SolveSpec:
         """
         robot = checked_robot(robot)
         steps = footsteps_of(footsteps)
+        if srdf is not None:
+            check_srdf_links(robot, _srdf_path(srdf) or "")
         if restarts is None:
             restarts = DEFAULT_RESTARTS.get(steps.policy, 0)
         start = robot.state(configuration, base)

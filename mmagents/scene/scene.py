@@ -424,3 +424,22 @@ class WorldSpec(NamedTuple):
     def key(self) -> tuple[object, ...]:
         """The spec as a hashable value: equal keys, the same World."""
         return (self.scene.key(), self.margin, self.self_collision, self.srdf)
+
+
+def disabled_links(srdf: str) -> list[str]:
+    """The links an SRDF's ``<disable_collisions link1= link2=>`` name, each once, in order.
+
+    Raises:
+        InvalidInput: not XML.
+    """
+    try:
+        root = ElementTree.fromstring(srdf)
+    except ElementTree.ParseError as error:
+        raise InvalidInput("srdf", srdf[:80], f"an SRDF file (XML: {error})") from None
+    names = [
+        str(pair.get(end))
+        for pair in root.iter("disable_collisions")
+        for end in ("link1", "link2")
+        if pair.get(end) is not None
+    ]
+    return list(dict.fromkeys(names))

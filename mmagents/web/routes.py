@@ -48,6 +48,7 @@ from mmagents.inputs import (
     SolveRequest,
     from_json,
     parse_numbers,
+    read_flag,
     read_number,
 )
 from mmagents.solve import solve
@@ -299,11 +300,11 @@ class App(StudyRoutes):
             SolveRequest,
             {
                 "robot": query.get("robot", "robuter_ulm"),
-                "mobile_base": query.get("mobile_base") == "true",
+                "mobile_base": read_flag("mobile_base", query.get("mobile_base"), False),
                 "ee_frame": query.get("ee_frame") or None,
                 "config": query.get("config") or None,
                 "base": query.get("base") or None,
-                "self_collision": query.get("self_collision") != "false",
+                "self_collision": read_flag("self_collision", query.get("self_collision"), True),
                 **scene,
             },
         )
