@@ -19,6 +19,10 @@ from mmagents.robots import example_robot_data
 # subprocesses they start, and removed when the session ends.
 os.environ["MMAGENTS_CACHE_DIR"] = _CACHE = tempfile.mkdtemp(prefix="mmagents-test-cache-")
 atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
+# Dask's scratch space (the LocalClusters' workers' folders) likewise, rather than a
+# dask-scratch-space folder left in the system's temporary folder.
+os.environ["DASK_TEMPORARY_DIRECTORY"] = _DASK = tempfile.mkdtemp(prefix="mmagents-test-dask-")
+atexit.register(shutil.rmtree, _DASK, ignore_errors=True)
 
 #: Third-party URDFs this project did not write: (file under robots/, end-effector frame).
 THIRD_PARTY = {
