@@ -68,7 +68,11 @@ LIST_OPTIONS = (
 
 
 #: The option of each field an error may name, where it is not ``--field``.
-OPTION_OF = {"configuration": "--config", "workers": "--processes"}
+OPTION_OF = {
+    "configuration": "--config",
+    "workers": "--processes",
+    "idle_cancel_s": "--idle-cancel",
+}
 
 
 def option_of(field: str) -> str:

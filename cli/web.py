@@ -16,11 +16,21 @@ def web_app(
     open_browser: Annotated[
         bool, typer.Option("--open", help="Open the page in the default web browser.")
     ] = False,
+    idle_cancel: Annotated[
+        float,
+        typer.Option(
+            "--idle-cancel",
+            help="Cancel a study nobody asked about (no poll of its page) for this long "
+            "[s]; inf: never.",
+        ),
+    ] = 120.0,
 ) -> None:
     """Serve the app on http://127.0.0.1:PORT/ (this machine only) until Ctrl-C.
 
     The page runs solves and footstep studies with the same code as solve-target and
-    study, and plays them in an embedded meshcat scene. Needs the app extra:
+    study, and plays them in an embedded meshcat scene. A solve whose client closes its
+    connection is cancelled, and so is a study nobody asks about for --idle-cancel
+    seconds; Ctrl-C or SIGTERM cancels what runs and exits at once. Needs the app extra:
     pip install 'mmagents[app]'.
     """
     from mmagents.web import serve
@@ -33,6 +43,6 @@ def web_app(
             webbrowser.open(url)
 
     try:
-        serve(port, on_ready=ready)
+        serve(port, on_ready=ready, idle_cancel_s=idle_cancel)
     except KeyboardInterrupt:
         pass

@@ -8,9 +8,11 @@ per worker, not once per job.
 
 from __future__ import annotations
 
+import os
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from mmagents.errors import InvalidInput
 
@@ -26,6 +28,36 @@ Result = TypeVar("Result")
 
 #: How long a Dask scheduler may take to answer [s].
 SCHEDULER_TIMEOUT_S = 10
+
+#: The local process pools running now, each stopped by :func:`stop_workers`.
+_POOLS: set[Any] = set()
+_POOLS_LOCK = threading.Lock()
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the system has one)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def stop_workers() -> None:
+    """Terminate the worker processes of every local pool running now (the app stops).
+
+    Their jobs' results are lost: :func:`run_each` raises for them. Takes no lock that a
+    signal handler could deadlock on (a snapshot of the pools is one step under the GIL).
+    """
+    for pool in list(_POOLS):
+        _terminate(pool)
+
+
+def _terminate(pool: Any) -> None:
+    """Kill ``pool``'s worker processes now, rather than wait for their running jobs."""
+    # ProcessPoolExecutor has no public way before Python 3.14 (terminate_workers).
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
 
 
 def run_each(
@@ -73,14 +105,22 @@ def _on_processes(
 
     context = multiprocessing.get_context(start_method)
     with ProcessPoolExecutor(min(processes, len(jobs)), mp_context=context) as pool:
+        with _POOLS_LOCK:
+            _POOLS.add(pool)
         futures = {pool.submit(function, job): index for index, job in enumerate(jobs)}
         try:
             for future in as_completed(futures):
                 yield futures[future], future.result()
         except BaseException:
+            # A job failed, or the caller stopped (a cancelled study, Ctrl-C): the other
+            # jobs' results are of no use, so the workers do not finish them.
             for future in futures:
                 future.cancel()
+            _terminate(pool)
             raise
+        finally:
+            with _POOLS_LOCK:
+                _POOLS.discard(pool)
 
 
 def _on_dask(

@@ -1,14 +1,19 @@
-"""How the app reads a request: the page it comes from, and its JSON body within limits."""
+"""How the app reads a request: its page, its JSON body within limits, its client's leaving."""
 
 from __future__ import annotations
 
 import json
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 from urllib.parse import urlsplit
 
+import anyio
+import anyio.to_thread
 from starlette.requests import Request
 
 from mmagents.errors import AppError
+
+T = TypeVar("T")
 
 
 def page_of(request: Request) -> str:
@@ -62,7 +67,7 @@ async def json_body(request: Request) -> dict[str, Any]:
     origin = request.headers.get("origin")
     if origin is not None and urlsplit(origin).netloc != request.headers.get("host"):
         raise AppError(f"requests from {origin!r} are refused; use the app's own page", 403)
-    if request.headers.get("content-type", "").split(";")[0].strip() != "application/json":
+    if not is_json(request.headers.get("content-type", "")):
         raise AppError("the request body must be JSON (Content-Type: application/json)", 415)
     try:
         data = json.loads(await _body(request) or b"{}")
@@ -75,3 +80,43 @@ async def json_body(request: Request) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise AppError(f"the request body must be a JSON object, not {type(data).__name__}")
     return data
+
+
+def is_json(content_type: str) -> bool:
+    """Whether a Content-Type is JSON's: its media type in any case, with any parameters.
+
+    ``Application/JSON; charset=utf-8`` is JSON: RFC 9110 makes media types case-insensitive.
+    """
+    return content_type.split(";")[0].strip().lower() == "application/json"
+
+
+async def while_connected(
+    request: Request, gone: Callable[[], None], function: Callable[..., T], *args: Any
+) -> T:
+    """``function(*args)`` in a worker thread; ``gone()`` once the client is gone meanwhile.
+
+    The client is gone when it closes its connection (a closed tab, an interrupted script)
+    before ``function`` returns. The request's body must have been read: the next message
+    the server sends is then ASGI's ``http.disconnect``, as soon as the connection closes.
+    """
+    outcome: dict[str, Any] = {}
+
+    async def watch() -> None:
+        while (await request.receive())["type"] != "http.disconnect":
+            pass
+        gone()
+
+    async def run() -> None:
+        try:
+            outcome["result"] = await anyio.to_thread.run_sync(function, *args)
+        except Exception as exc:  # raised as it is below, not in an ExceptionGroup
+            outcome["error"] = exc
+        finally:
+            group.cancel_scope.cancel()  # the watch ends with the function
+
+    async with anyio.create_task_group() as group:
+        group.start_soon(watch)
+        group.start_soon(run)
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["result"]

@@ -53,8 +53,18 @@ from mmagents.inputs import (
 )
 from mmagents.solve import solve
 from mmagents.viz.charts import path_clearance
-from mmagents.web.jobs import Cancelled, Job, Pages, Robots, Run, Store, kept
-from mmagents.web.reading import json_body, page_of
+from mmagents.web.jobs import (
+    IDLE_CANCEL_S,
+    Cancelled,
+    Job,
+    Pages,
+    Robots,
+    Run,
+    Store,
+    Studies,
+    kept,
+)
+from mmagents.web.reading import json_body, page_of, while_connected
 from mmagents.web.render import (
     animation_html,
     attachment,
@@ -79,12 +89,12 @@ HOSTS = ("127.0.0.1", "localhost")
 class App(StudyRoutes):
     """The state behind the routes: robots, pages' jobs, runs and studies."""
 
-    def __init__(self, workdir: Path) -> None:
+    def __init__(self, workdir: Path, idle_cancel_s: float = IDLE_CANCEL_S) -> None:
         self.workdir = workdir
-        self.pages = Pages()
+        self.pages = Pages(idle_cancel_s)
         self.robots = Robots()
         self.runs = Store()
-        self.studies = Store(keep=8)
+        self.studies = Studies()
 
     # --- the page and robots ----------------------------------------------------------
 
@@ -168,7 +178,9 @@ class App(StudyRoutes):
         solve_request = from_json(SolveRequest, await json_body(request))
         with self.pages.job(page_of(request), "solve") as job:
             try:
-                run = await anyio.to_thread.run_sync(self._solve, solve_request, job)
+                # A client that goes away mid-solve cancels it (at its next round).
+                gone = lambda: job.stop("its client went away")  # noqa: E731
+                run = await while_connected(request, gone, self._solve, solve_request, job)
             except Cancelled:
                 raise AppError("the solve was cancelled", status=409) from None
         key = self.runs.add(run)
@@ -358,11 +370,15 @@ ROUTES = (
 )
 
 
-def create_app(workdir: Path | None = None) -> Starlette:
-    """The app; a study's files go to ``workdir`` (default: a temporary folder it removes)."""
+def create_app(workdir: Path | None = None, idle_cancel_s: float = IDLE_CANCEL_S) -> Starlette:
+    """The app; a study's files go to ``workdir`` (default: a temporary folder it removes).
+
+    A study nobody asks about for ``idle_cancel_s`` seconds is cancelled (see
+    :mod:`mmagents.web.jobs`).
+    """
     own = workdir is None
     folder = Path(tempfile.mkdtemp(prefix="mmagents-app-")) if workdir is None else workdir
-    state = App(folder)
+    state = App(folder, idle_cancel_s)
 
     @asynccontextmanager
     async def lifespan(_app: Starlette) -> AsyncIterator[None]:

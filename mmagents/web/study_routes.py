@@ -12,6 +12,7 @@ from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, Response
 
 from mmagents.errors import AppError, InvalidInput, MMAgentsError
+from mmagents.executor import usable_cores
 from mmagents.inputs import StudyRequest, from_json, read_number
 from mmagents.web.jobs import Cancelled, Job, Pages, Store, Study, kept
 from mmagents.web.reading import json_body, page_of
@@ -26,17 +27,26 @@ class StudyRoutes:
     studies: Store
 
     async def study(self, request: Request) -> Response:
-        """POST /api/study: start a footstep study (study's options and "workers")."""
+        """POST /api/study: start a footstep study (study's options and "workers").
+
+        "workers" is 1 up to the machine's cores (:func:`~mmagents.executor.usable_cores`).
+        The study is cancelled when nobody asks about it (its ``GET /api/studies/ID`` or the
+        page's ``GET /api/progress``) for the pages' idle time, and when the app forgets it
+        (it keeps the last few), which removes its folder too.
+        """
         fields = await json_body(request)
         processes = read_number("workers", fields.pop("workers", 1), int)
-        if processes < 1:
-            raise InvalidInput("workers", processes, "a whole number >= 1")
+        cores = usable_cores()
+        if not 1 <= processes <= cores:
+            raise InvalidInput(
+                "workers", processes, f"a whole number from 1 to {cores} (this machine's cores)"
+            )
         study_request = from_json(StudyRequest, fields)
         config = await anyio.to_thread.run_sync(_checked_study, study_request)
         page = page_of(request)
-        job = self.pages.start(page, "study")
+        job = self.pages.start(page, "study", idle=True)
         folder = Path(tempfile.mkdtemp(prefix="study-", dir=self.workdir))
-        study = Study(study_request, folder, total=len(config.cells()))
+        study = Study(study_request, folder, total=len(config.cells()), job=job)
         key = self.studies.add(study)
         thread = threading.Thread(
             target=self._run_study,
@@ -56,6 +66,8 @@ class StudyRoutes:
             job.progress = {"done": done, "total": total}
             job.check()
 
+        state: str = "failed"  # what a BaseException leaves
+        error: str | None = None
         try:
             results = run_study(
                 config,
@@ -68,18 +80,24 @@ class StudyRoutes:
             study.tables_html = markdown_html(outputs.text)
             study.figures = [p.name for p in outputs.figures]
             study.selected = list(outputs.selection.selected)
-            study.state = "done"
+            state = "done"
         except Cancelled:
-            study.state = "cancelled"
+            state, error = "cancelled", job.why and f"cancelled: {job.why}"
         except MMAgentsError as exc:
-            study.state, study.error = "failed", error_text(exc)
+            error = error_text(exc)
         except Exception as exc:  # reported to the page, not lost in a thread
-            study.state, study.error = "failed", f"internal error: {exc!r}"
+            if job.cancel.is_set():  # its workers were stopped with the app
+                state, error = "cancelled", job.why and f"cancelled: {job.why}"
+            else:
+                error = f"internal error: {exc!r}"
         finally:
+            study.end(state, error)
             self.pages.finish(page, job)
 
     def _study(self, request: Request) -> Study:
-        return kept(self.studies, request.path_params["study"], "study")
+        study: Study = kept(self.studies, request.path_params["study"], "study")
+        study.touch()  # someone still asks about it
+        return study
 
     async def study_info(self, request: Request) -> Response:
         """GET /api/studies/ID: a study's progress and, once done, its tables."""
