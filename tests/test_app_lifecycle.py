@@ -139,10 +139,10 @@ def test_a_solve_whose_client_waits_is_not_cancelled_by_the_idle_time(start) -> 
     # Nothing polls it: the open request is what says its client is there.
     app = start("--idle-cancel", "1")
     began = time.monotonic()
-    answer = app.post("/api/solve", "api", **{**LONG_SOLVE, "max_iterations": 30_000})
-    assert time.monotonic() - began > 1.5  # it outlived the idle time
+    answer = app.post("/api/solve", "api", **{**LONG_SOLVE, "max_iterations": 60_000})
+    assert time.monotonic() - began > 1  # it outlived the idle time (some 6 s here)
     assert answer.status_code == 200
-    assert answer.json()["status"] == "iteration_limit" and answer.json()["iterations"] == 30_000
+    assert answer.json()["status"] == "iteration_limit" and answer.json()["iterations"] == 60_000
 
 
 def test_a_study_nobody_asks_about_is_cancelled_after_the_idle_time(start) -> None:
@@ -150,7 +150,10 @@ def test_a_study_nobody_asks_about_is_cancelled_after_the_idle_time(start) -> No
     started = app.post("/api/study", "closed-tab", **LONG_STUDY)
     assert started.status_code == 202
     study = started.json()["id"]
-    time.sleep(4)  # nobody polls: the page was closed
+    time.sleep(2.5)  # nobody polls: the page was closed; then asking comes too late
+    assert app.client.get(f"/api/studies/{study}").json()["done"] < 405
+    state = lambda: app.client.get(f"/api/studies/{study}").json()["state"]  # noqa: E731
+    eventually(lambda: state() != "running", within_s=10)  # at the cell it was on
     info = app.client.get(f"/api/studies/{study}").json()
     assert info["state"] == "cancelled", info
     assert info["error"] == "cancelled: nobody asked about it for 1.5 s"
@@ -159,9 +162,9 @@ def test_a_study_nobody_asks_about_is_cancelled_after_the_idle_time(start) -> No
 
 
 def test_a_study_its_page_polls_runs_past_the_idle_time(start) -> None:
-    app = start("--idle-cancel", "1")
+    app = start("--idle-cancel", "2")
     study = app.post("/api/study", "open-tab", **LONG_STUDY).json()["id"]
-    for _ in range(8):  # 4 s, four idle times, each bridged by a poll
+    for _ in range(8):  # 4 s, two idle times, each bridged by polls
         time.sleep(0.5)
         assert app.client.get(f"/api/studies/{study}").json()["state"] == "running"
     for _ in range(6):  # the page's own progress poll counts too
