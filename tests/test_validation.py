@@ -491,3 +491,15 @@ def test_the_apps_query_flags_are_true_or_false(app_server, field) -> None:
             "/api/scene.html", params={"scene_text": crate, "robot": robot, field: value}
         )
         assert shown.status_code == 200, shown.text
+
+
+def test_numpy_whole_numbers_become_ints(robuter_ulm) -> None:
+    from mmagents.problem.spec import SolveSpec
+
+    spec = SolveSpec.from_paper(
+        robuter_ulm, TARGET, max_iterations=np.int64(3), seed=np.int32(2), restarts=np.int8(1)
+    )
+    assert (spec.max_iterations, spec.seed, spec.restarts) == (3, 2, 1)
+    assert {type(v) for v in (spec.max_iterations, spec.seed, spec.restarts)} == {int}
+    with pytest.raises(InvalidInput, match=r"invalid max_iterations: np.True_; expected a whole"):
+        SolveSpec.from_paper(robuter_ulm, TARGET, max_iterations=np.True_)

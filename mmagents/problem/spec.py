@@ -287,9 +287,8 @@ class SolveSpec:
         if not isinstance(self.breakdown, Breakdown):
             raise InvalidInput("broken", self.breakdown, "a Breakdown")
         object.__setattr__(self, "epsilon", positive("epsilon", self.epsilon, "[m]"))
-        whole("max_iterations", self.max_iterations)
-        whole("restarts", self.restarts)
-        whole("seed", self.seed)
+        for name in ("max_iterations", "restarts", "seed"):  # NumPy's integers become int
+            object.__setattr__(self, name, whole(name, getattr(self, name)))
         if self.orientation is not None and not isinstance(self.orientation, Orientation):
             object.__setattr__(self, "orientation", Orientation.of(self.orientation))
         object.__setattr__(self, "epsilon_rot", positive("epsilon_rot", self.epsilon_rot, "[rad]"))
