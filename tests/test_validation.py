@@ -240,7 +240,6 @@ def test_the_redirect_is_thread_safe_and_loses_no_one_elses_output() -> None:
     )
     assert completed.stdout.split() == ["60", "1"]
     assert sorted(completed.stderr.splitlines()) == sorted(f"line {i}" for i in range(50))
-    print("ok after the redirects", file=__import__("sys").stderr)
 
 
 def test_control_characters_in_names_are_escaped_in_the_summaries(tmp_path) -> None:
