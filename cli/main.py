@@ -11,7 +11,8 @@ from typing import Annotated, TextIO
 import typer
 
 from mmagents.children import stop_on_signals
-from mmagents.trace import mermaid, read_jsonl, sequence_png
+from mmagents.files import check_apart
+from mmagents.trace import MAX_PNG_MESSAGES, check_drawable, mermaid, read_trace, sequence_png
 
 from . import agents, inspect, solve_target, study, view, web  # noqa: F401  (they register commands)
 from .app import app, check_output_file, normalize_argv, reports_errors
@@ -22,21 +23,30 @@ from .app import app, check_output_file, normalize_argv, reports_errors
 def trace_diagram(
     trace: Annotated[Path, typer.Argument(help="A trace written by solve-target --trace.")],
     rounds: Annotated[int, typer.Option(help="Draw the first N rounds; 0 draws all.")] = 2,
-    png: Annotated[Path | None, typer.Option(help="Also draw the rounds as a PNG picture.")] = None,
+    png: Annotated[
+        Path | None,
+        typer.Option(
+            help=f"Also draw the rounds as a PNG picture (at most {MAX_PNG_MESSAGES} messages)."
+        ),
+    ] = None,
 ) -> None:
     """Print a recorded trace as a Mermaid sequence diagram (the paper's Figure 4)."""
     from mmagents.errors import InvalidInput
 
+    if rounds < 0:
+        raise InvalidInput("--rounds", rounds, "a whole number >= 0 (0 draws all)")
     check_output_file("--png", png)
-    try:
-        records = read_jsonl(trace)
-    except (OSError, ValueError) as exc:
-        raise InvalidInput("trace file", str(trace), f"a JSON-lines trace ({exc})") from None
-    typer.echo(mermaid(records, rounds or None), nl=False)
+    check_apart({"--png": png}, {"trace file": trace})
+    records, total = read_trace(trace, rounds or None)
+    drawn = rounds or max((r["round"] for r in records), default=1)
     if png is not None:
-        sequence_png(
-            records, png, max_rounds=rounds or max((r["round"] for r in records), default=1)
-        )
+        try:
+            check_drawable(records, drawn)
+        except InvalidInput as error:
+            raise InvalidInput("--rounds", rounds, error.expected) from None
+    typer.echo(mermaid(records, rounds or None, total), nl=False)
+    if png is not None:
+        sequence_png(records, png, max_rounds=drawn)
 
 
 def run(argv: Sequence[str]) -> int:

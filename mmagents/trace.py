@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 from mmagents.agents import schema
 from mmagents.agents.protocol import Message
-from mmagents.files import atomic_write
+from mmagents.errors import InvalidInput, printable
+from mmagents.files import atomic_write, open_bounded
 from mmagents.robot.joints import JointInfo
 
 
@@ -39,18 +41,100 @@ def write_jsonl(records: Iterable[dict[str, Any]], path: str | Path) -> None:
             stream.write(json.dumps(record) + "\n")
 
 
+#: The most a trace file may hold [bytes] (a 20,000-iteration solve writes ~300 MB).
+MAX_TRACE_BYTES = 1_000_000_000
+#: The most one record (one line) of a trace may hold [bytes].
+MAX_RECORD_BYTES = 1_000_000
+
+
 def read_jsonl(path: str | Path) -> list[dict[str, Any]]:
-    """Read a trace written by :func:`write_jsonl`."""
-    with open(path, encoding="utf-8") as stream:
-        return [json.loads(line) for line in stream if line.strip()]
+    """Read a trace written by :func:`write_jsonl`: every record, each checked.
+
+    Raises:
+        InvalidInput: as :func:`read_trace`.
+    """
+    return read_trace(path)[0]
 
 
-def mermaid(records: Sequence[dict[str, Any]], max_rounds: int | None = 2) -> str:
+def read_trace(path: str | Path, max_rounds: int | None = None) -> tuple[list[dict[str, Any]], int]:
+    """The records of a trace's first ``max_rounds`` rounds (None: all), and how many in all.
+
+    The file is read a line at a time (at most :data:`MAX_TRACE_BYTES`, a line at most
+    :data:`MAX_RECORD_BYTES`); only the records kept are held. Every record is checked to
+    be one :func:`write_jsonl` writes, as far as :func:`mermaid` and :func:`sequence_png`
+    read it.
+
+    Raises:
+        InvalidInput: the file is not a regular file within its bound, or a line is not
+            such a record (its number named).
+    """
+    kept: list[dict[str, Any]] = []
+    count = 0
+    number = 0
+    try:
+        with open_bounded(path, MAX_TRACE_BYTES) as stream:
+            while line := stream.readline(MAX_RECORD_BYTES + 1):
+                number += 1
+                if len(line) > MAX_RECORD_BYTES:
+                    raise ValueError(f"it has more than {MAX_RECORD_BYTES} bytes")
+                if not line.strip():
+                    continue
+                record = _checked(json.loads(line))
+                count += 1
+                if max_rounds is None or record["round"] <= max_rounds:
+                    kept.append(record)
+    except OSError as exc:
+        raise InvalidInput(
+            "trace file",
+            str(path),
+            f"a regular file of at most {MAX_TRACE_BYTES} bytes ({exc.strerror or exc})",
+            field="trace",
+        ) from None
+    except (ValueError, RecursionError) as exc:  # JSON's errors, UTF-8's, the checks'
+        raise InvalidInput(
+            "trace file",
+            str(path),
+            f"a JSON-lines trace as solve-target --trace writes (line {number}: {exc})",
+            field="trace",
+        ) from None
+    return kept, count
+
+
+def _checked(record: object) -> dict[str, Any]:
+    """A trace record, checked as far as the diagrams read it (ValueError otherwise)."""
+    if not isinstance(record, dict):
+        raise ValueError("not a JSON object")
+    for key in ("performative", "sender", "receiver"):
+        if not isinstance(record.get(key), str) or not record[key]:
+            raise ValueError(f"{key!r} is not a name")
+    number = record.get("round")
+    if type(number) is not int or number < 0:
+        raise ValueError("'round' is not a whole number >= 0")
+    content = record.get("content")
+    if not isinstance(content, dict | None):
+        raise ValueError("'content' is not a JSON object")
+    performative = record["performative"]
+    if performative in ("INFORM", "PROPOSE"):
+        value = (content or {}).get("f_obj_mm")
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f"a {performative}'s 'f_obj_mm' is not a finite number")
+        if not math.isfinite(value):
+            raise ValueError(f"a {performative}'s 'f_obj_mm' is not a finite number")
+    if performative in ("PROPOSE", "ACK") and not isinstance((content or {}).get("move"), str):
+        raise ValueError(f"a {performative}'s 'move' is not a text")
+    return record
+
+
+def mermaid(
+    records: Sequence[dict[str, Any]], max_rounds: int | None = 2, total: int | None = None
+) -> str:
     """The trace as a Mermaid sequence diagram, like the paper's Figure 4.
 
     Args:
         records: message records (from :func:`read_jsonl` or :func:`message_record`).
         max_rounds: draw only the first rounds; None draws all.
+        total: how many records the trace has, when ``records`` are only its first
+            rounds' (:func:`read_trace`); default ``len(records)``.
     """
     shown = [r for r in records if max_rounds is None or r["round"] <= max_rounds]
     participants: list[str] = []
@@ -59,17 +143,19 @@ def mermaid(records: Sequence[dict[str, Any]], max_rounds: int | None = 2) -> st
             if name not in participants:
                 participants.append(name)
     lines = ["sequenceDiagram"]
-    lines += [f"    participant {name}" for name in participants]
+    lines += [f"    participant {printable(name)}" for name in participants]
     current = 0
     for record in shown:
         if record["round"] != current:
             current = record["round"]
-            lines.append(f"    Note over {participants[0]}: round {current}")
+            lines.append(f"    Note over {printable(participants[0])}: round {current}")
         arrow = "->>" if record["sender"] == participants[0] else "-->>"
-        lines.append(f"    {record['sender']}{arrow}{record['receiver']}: {_label(record)}")
-    hidden = len(records) - len(shown)
-    if hidden:
-        lines.append(f"    Note over {participants[0]}: {hidden} more messages not drawn")
+        sender, receiver = printable(record["sender"]), printable(record["receiver"])
+        lines.append(f"    {sender}{arrow}{receiver}: {printable(_label(record))}")
+    hidden = (len(records) if total is None else total) - len(shown)
+    if hidden and participants:
+        first = printable(participants[0])
+        lines.append(f"    Note over {first}: {hidden} more messages not drawn")
     return "\n".join(lines) + "\n"
 
 
@@ -98,8 +184,33 @@ COLOURS = {
 }
 
 
+#: The most messages a PNG diagram draws (the paper's Figure 4, round 1, has 22).
+MAX_PNG_MESSAGES = 1000
+
+
+def check_drawable(records: Sequence[dict[str, Any]], max_rounds: int) -> None:
+    """Refuse a PNG of more than :data:`MAX_PNG_MESSAGES` messages (checked before drawing).
+
+    Raises:
+        InvalidInput: the first ``max_rounds`` rounds hold more messages than that.
+    """
+    count = sum(1 for r in records if r["round"] <= max_rounds)
+    if count > MAX_PNG_MESSAGES:
+        raise InvalidInput(
+            "rounds",
+            max_rounds,
+            f"few enough rounds for a picture of at most {MAX_PNG_MESSAGES} messages "
+            f"(rounds 1-{max_rounds} have {count})",
+        )
+
+
 def sequence_png(records: Sequence[dict[str, Any]], path: str | Path, max_rounds: int = 1) -> None:
-    """Draw the first rounds of a trace as a sequence diagram PNG (the paper's Figure 4)."""
+    """Draw the first rounds of a trace as a sequence diagram PNG (the paper's Figure 4).
+
+    Raises:
+        InvalidInput: more than :data:`MAX_PNG_MESSAGES` messages to draw.
+    """
+    check_drawable(records, max_rounds)
     import matplotlib
 
     matplotlib.use("Agg")

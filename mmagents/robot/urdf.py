@@ -30,6 +30,7 @@ import pinocchio as pin
 from lxml import etree
 
 from mmagents.errors import UrdfError, printable
+from mmagents.files import read_bounded
 from mmagents.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
 
 #: Largest URDF file accepted [bytes]; real robot descriptions are well under 1 MB.
@@ -86,15 +87,8 @@ def read_urdf(path: str | Path, *, validate: bool = True) -> UrdfDescription:
 
 def _parse_xml(path: Path) -> etree._Element:
     try:
-        if not path.is_file():
-            raise UrdfError(str(path), "no such file")
-        size = path.stat().st_size
-        if size > MAX_URDF_BYTES:
-            raise UrdfError(
-                str(path), f"file is {size} bytes, more than the {MAX_URDF_BYTES} allowed"
-            )
-        data = path.read_bytes()
-    except OSError as exc:  # a name too long, no permission
+        data = read_bounded(path, MAX_URDF_BYTES)  # a regular file: never /dev/zero
+    except OSError as exc:  # missing, too large, a device, no permission
         raise UrdfError(str(path), exc.strerror or str(exc)) from None
     if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
         raise UrdfError(str(path), DOCTYPE_REFUSED)

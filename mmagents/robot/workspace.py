@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from mmagents.files import atomic_write
+from mmagents.files import atomic_write, read_bounded
 from mmagents.robot.kinematics import Kinematics, set_joint
 from mmagents.robot.robot import Robot
 
@@ -81,7 +81,7 @@ def _cache_file(robot: Robot) -> Path | None:
 
 def _read(path: Path) -> tuple[float, float] | None:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(read_bounded(path, 4096))  # two numbers: never /dev/zero
         z_min, z_max = float(data["z_min_m"]), float(data["z_max_m"])
     except (OSError, ValueError, TypeError, KeyError):
         return None

@@ -37,6 +37,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from mmagents.errors import InvalidInput
+from mmagents.files import read_bounded, read_toml
 from mmagents.units import length_to_si, limit_of, m_to_mm, point_to_si, real
 
 #: The kinds of object a scene holds, and the size fields of each [mm].
@@ -130,24 +131,8 @@ class Scene:
         if not isinstance(path, str | os.PathLike) or isinstance(path, bytes):
             raise InvalidInput("scene file", path, "a path to a TOML file", field="scene")
         where = Path(path)
-        try:
-            if not where.is_file():  # a folder, a device (/dev/zero), a pipe: never read
-                raise InvalidInput("scene file", str(where), "a regular TOML file", field="scene")
-            size = where.stat().st_size
-            if size > MAX_SCENE_BYTES:
-                raise InvalidInput(
-                    "scene file",
-                    str(where),
-                    f"a file of at most {MAX_SCENE_BYTES} bytes (it has {size})",
-                    field="scene",
-                )
-            table = tomllib.loads(where.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise InvalidInput(
-                "scene file", str(where), f"a readable TOML file ({exc.strerror})", field="scene"
-            ) from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise InvalidInput("scene file", str(where), f"TOML ({exc})", field="scene") from None
+        # A regular file within its bound (a folder, /dev/zero, a pipe: never read), TOML.
+        table = read_toml(where, "scene file", MAX_SCENE_BYTES, field="scene")
         try:
             return cls.from_dict(table)
         except InvalidInput as error:  # the object's error, and the file it is in
@@ -170,7 +155,7 @@ class Scene:
             )
         try:
             table = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
+        except (tomllib.TOMLDecodeError, RecursionError) as exc:  # RecursionError: too deep
             raise InvalidInput("scene", text, f"TOML ({exc})", field="scene") from None
         return cls.from_dict(table)
 
@@ -410,9 +395,13 @@ class WorldSpec(NamedTuple):
         text = None
         if srdf is not None:
             path = Path(srdf)
-            if not path.is_file() or path.stat().st_size > MAX_SRDF_BYTES:
-                raise InvalidInput("srdf", str(path), "an existing SRDF file of at most 1 MB")
-            text = path.read_text(encoding="utf-8", errors="replace")
+            try:
+                text = read_bounded(path, MAX_SRDF_BYTES).decode("utf-8", errors="replace")
+            except OSError as exc:
+                why = exc.strerror or exc
+                raise InvalidInput(
+                    "srdf", str(path), f"an SRDF file of at most {MAX_SRDF_BYTES} bytes ({why})"
+                ) from None
             try:
                 root = ElementTree.fromstring(text)
             except ElementTree.ParseError as error:
