@@ -8,7 +8,8 @@ from typing import Annotated
 
 import typer
 
-from mmagents.errors import InvalidInput, printable
+from mmagents import files
+from mmagents.errors import printable
 from mmagents.inputs import SolveRequest
 from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
 from mmagents.robot.robot import Robot
@@ -184,6 +185,15 @@ def solve_target(
     """
     check_output_file("--trace", trace)
     check_output_file("--html", html)
+    files.check_apart(
+        {"--trace": trace, "--html": html},
+        {
+            "robot's URDF": files.robot_file(robot),
+            "--scene": scene,
+            "--srdf": srdf,
+            "--password-file": password_file,
+        },
+    )
     _check_options(runtime, xmpp, password_file, rpy or quat, epsilon_rot, pose_weight)
     request = SolveRequest(
         robot=robot,
@@ -246,17 +256,7 @@ def solve_target(
 
 def read_password(path: Path | None) -> str | None:
     """The first line of a password file, or None without one."""
-    if path is None:
-        return None
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise InvalidInput(
-            "--password-file", str(path), f"a readable file ({exc.strerror})"
-        ) from None
-    if not lines or not lines[0].strip():
-        raise InvalidInput("--password-file", str(path), "a file whose first line is the password")
-    return lines[0].strip()
+    return None if path is None else files.read_password(path, "--password-file")
 
 
 def _line(text: str) -> None:
