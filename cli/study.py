@@ -9,22 +9,20 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from mmagents.errors import InvalidInput
+from mmagents.files import check_apart, robot_file, unwritable_folder
 from mmagents.inputs import StudyRequest
 from mmagents.paper import PAPER_CASES
 
-from .app import (
-    EeFrameOpt,
-    MobileBaseOpt,
-    app,
-    check_output_folder,
-    reports_errors,
-)
+from .app import EeFrameOpt, MobileBaseOpt, app, reports_errors
 
 if TYPE_CHECKING:  # imported when the command runs: other commands need neither
     from rich.progress import Progress, TaskID
 
 
 Text = str | None
+
+#: The files a study writes into its --out folder.
+OUTPUTS = ("results.csv", "tables.md", "figure7.png", "figure8.png")
 
 
 @app.command()
@@ -59,7 +57,8 @@ def study(
         int | None, typer.Option(help="Iteration cap per solve (default 20000).")
     ] = None,
     workers: Annotated[
-        int | None, typer.Option(help="Local worker processes (default: all cores).")
+        int | None,
+        typer.Option(help="Local worker processes, at most the machine's cores (default: all)."),
     ] = None,
     scheduler: Annotated[
         str | None, typer.Option(help="Run on a Dask scheduler at this address instead.")
@@ -83,18 +82,37 @@ def study(
     )
 
     from mmagents.study import load_config, run_study
+    from mmagents.study.grid import check_tasks
     from mmagents.study.outputs import write_outputs
+    from mmagents.study.runner import check_scheduler, machine_cores
 
-    check_output_folder("--out", out)
-    if workers is not None and workers < 1:
-        raise InvalidInput("--workers", workers, "a whole number >= 1")
+    cores = machine_cores()
+    if workers is not None and not 1 <= workers <= cores:
+        raise InvalidInput("--workers", workers, f"a whole number from 1 to {cores} (the cores)")
     if not 0 <= keep_within < 1:
         raise InvalidInput("--keep-within", keep_within, "a fraction in [0, 1)")
+    if scheduler is not None:
+        try:
+            check_scheduler(scheduler)
+        except InvalidInput as error:
+            raise InvalidInput("--scheduler", scheduler, error.expected) from None
+    why = unwritable_folder(out)
+    if why:
+        raise InvalidInput("--out", str(out), why)
     request = StudyRequest(
         robot, mobile_base, ee_frame, footsteps, tasks, cases, epsilon, max_iterations
     )
     study_config = request.config(load_config(config) if config is not None else None)
-    out.mkdir(parents=True, exist_ok=True)
+    check_apart(
+        {f"--out's {name}": out / name for name in OUTPUTS},
+        {"--config": config, "robot's URDF": robot_file(study_config.robot.robot)},
+    )
+    check_tasks(study_config, study_config.robot.load())  # before any file is written
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        why = f"a folder that can be made ({exc.strerror})"
+        raise InvalidInput("--out", str(out), why) from None
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),

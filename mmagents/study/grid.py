@@ -5,13 +5,13 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from mmagents.errors import InvalidInput
+from mmagents.files import read_toml
 from mmagents.paper import BREAKDOWN_PRESETS, PAPER_CASES, PAPER_FOOTSTEP_SET, PAPER_TASKS
 from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative, positive, whole
 from mmagents.robot.robot import Robot
@@ -50,6 +50,15 @@ class Cell:
         return (self.joint, self.translation, self.rotation, self.task, self.case)
 
 
+#: The most cells a study may have (the paper's has 27 x 5 x 3 = 405): footsteps x tasks x
+#: cases. Each cell is a solve; the grid is refused, naming its count, before any runs.
+MAX_CELLS = 100_000
+#: The most a study file may hold [bytes].
+MAX_STUDY_BYTES = 1_000_000
+#: The keys a ``[[tasks]]`` entry may hold.
+TASK_KEYS = ("name", "target", "configuration", "base")
+
+
 def _paper_tasks() -> tuple[TaskSpec, ...]:
     return tuple(TaskSpec(str(t.number), t.target, t.configuration, t.base) for t in PAPER_TASKS)
 
@@ -82,6 +91,9 @@ class StudyConfig:
                 raise InvalidInput(
                     f"{what} footstep set", list(values), "one or more finite numbers > 0"
                 )
+            _once(f"{what} footstep set", values)
+        _once("case", self.cases, "cases")
+        _once("task name", [t.name for t in self.tasks], "tasks")
         unknown = [c for c in self.cases if c not in self.breakdowns]
         if unknown:
             raise InvalidInput(
@@ -89,6 +101,17 @@ class StudyConfig:
             )
         if not self.tasks:
             raise InvalidInput("tasks", [], "at least one task")
+        sizes = (len(self.joint), len(self.translation), len(self.rotation))
+        count = math.prod(sizes) * len(self.tasks) * len(self.cases)
+        if count > MAX_CELLS:
+            raise InvalidInput(
+                "study size",
+                f"{count} cells",
+                f"at most {MAX_CELLS} cells (it is {sizes[0]} joint x {sizes[1]} translation x "
+                f"{sizes[2]} rotation footsteps x {len(self.tasks)} tasks x "
+                f"{len(self.cases)} cases)",
+                field="footsteps",
+            )
         positive("epsilon", self.epsilon, "[mm]")
         whole("max_iterations", self.max_iterations)
         non_negative("margin", self.margin, "[mm]")
@@ -111,6 +134,15 @@ class StudyConfig:
         raise InvalidInput("task", name, f"one of: {', '.join(t.name for t in self.tasks)}")
 
 
+def _once(what: str, values: Sequence[object], field: str | None = None) -> None:
+    """Refuse a value given twice (a cell run twice, a task name that names two tasks)."""
+    seen: set[object] = set()
+    for value in values:
+        if value in seen:
+            raise InvalidInput(what, value, f"each {what} once (it is given twice)", field)
+        seen.add(value)
+
+
 def _floats(value: Any, what: str) -> tuple[float, ...]:
     try:
         return tuple(float(v) for v in value)
@@ -120,7 +152,10 @@ def _floats(value: Any, what: str) -> tuple[float, ...]:
 
 def _task(entry: Mapping[str, Any], index: int) -> TaskSpec:
     if not isinstance(entry, Mapping) or "target" not in entry:
-        raise InvalidInput(f"tasks[{index}]", dict(entry), "a table with target = [x, y, z] [mm]")
+        raise InvalidInput(f"tasks[{index}]", entry, "a table with target = [x, y, z] [mm]")
+    unknown = sorted(str(key) for key in entry if key not in TASK_KEYS)
+    if unknown:
+        raise InvalidInput(f"tasks[{index}] key", unknown[0], f"one of: {', '.join(TASK_KEYS)}")
     target = _floats(entry["target"], f"tasks[{index}].target")
     if len(target) != 3:
         raise InvalidInput(f"tasks[{index}].target", list(target), "3 numbers [mm]")
@@ -132,7 +167,10 @@ def _task(entry: Mapping[str, Any], index: int) -> TaskSpec:
         raise InvalidInput(
             f"tasks[{index}].base", list(base), "3 numbers: x [mm], y [mm], theta [deg]"
         )
-    name = str(entry.get("name", index + 1))
+    name = entry.get("name", index + 1)
+    if isinstance(name, bool) or not isinstance(name, str | int) or not str(name).strip():
+        raise InvalidInput(f"tasks[{index}].name", name, "a non-empty text or a whole number")
+    name = str(name)
     return TaskSpec(name, (target[0], target[1], target[2]), configuration, base)
 
 
@@ -180,23 +218,12 @@ STUDY_KEYS = (
 
 
 def _from_file(path: str | Path) -> StudyConfig:
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InvalidInput(
-            "study file", str(path), f"a readable TOML file ({exc.strerror})"
-        ) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidInput("study file", str(path), f"valid TOML ({exc})") from None
+    # A regular file within its bound (never /dev/zero), UTF-8, TOML not nested too deep.
+    data = read_toml(path, "study file", MAX_STUDY_BYTES)
     unknown = sorted(set(data) - set(STUDY_KEYS))
     if unknown:
         raise InvalidInput("study file key", unknown[0], f"one of: {', '.join(sorted(STUDY_KEYS))}")
-    fields: dict[str, Any] = {}
-    fields["robot"] = RobotSpec(
-        str(data.get("robot", "robuter_ulm")),
-        bool(data.get("mobile_base", False)),
-        data.get("ee_frame"),
-    )
+    fields: dict[str, Any] = {"robot": _robot(data)}
     common = _floats(data["footsteps"], "footsteps") if "footsteps" in data else None
     for what in ("joint", "translation", "rotation"):
         if what in data:
@@ -225,6 +252,22 @@ def _from_file(path: str | Path) -> StudyConfig:
     return StudyConfig(**fields)
 
 
+def _robot(data: Mapping[str, Any]) -> RobotSpec:
+    """The study file's robot: ``robot`` and ``ee_frame`` texts, ``mobile_base`` a boolean."""
+    robot, mobile_base, ee_frame = (
+        data.get("robot", "robuter_ulm"),
+        data.get("mobile_base", False),
+        data.get("ee_frame"),
+    )
+    if not isinstance(robot, str) or not robot:
+        raise InvalidInput("robot", robot, "a bundled robot's name or a URDF path (a text)")
+    if not isinstance(mobile_base, bool):
+        raise InvalidInput("mobile_base", mobile_base, "true or false (a TOML boolean)")
+    if ee_frame is not None and not isinstance(ee_frame, str):
+        raise InvalidInput("ee_frame", ee_frame, "a frame's name (a text)")
+    return RobotSpec(robot, mobile_base, ee_frame)
+
+
 def _scene(value: Any, folder: Path) -> Scene:
     """A study's ``scene``: a scene file's path (from the study's folder), or its tables."""
     if isinstance(value, str):
@@ -235,15 +278,30 @@ def _scene(value: Any, folder: Path) -> Scene:
 
 
 def check_tasks(config: StudyConfig, robot: Robot, cases: Sequence[str] | None = None) -> None:
-    """Fail early, in the calling process, on a task or case the robot cannot take."""
+    """Fail early, in the calling process, on a task or case the robot cannot take.
+
+    Each task is checked as its solves will check it (its target, configuration and base),
+    and its start against the scene; each case's breakdown against the robot's joints.
+
+    Raises:
+        MMAgentsError: naming the task (``task reach: target``) or the case.
+    """
     from mmagents.agents.breakdown import Breakdown
+    from mmagents.problem.spec import SolveSpec
     from mmagents.scene.collisions import InCollision, World
 
     world = None if config.scene is None else World.of(robot, config.scene, config.margin / 1000)
     for task in config.tasks:
-        start = robot.state(task.configuration, task.base if robot.base else None)
+        base = task.base if robot.base else None
+        try:
+            SolveSpec.from_paper(robot, task.target, task.configuration, base)
+        except InvalidInput as error:
+            raise InvalidInput(
+                f"task {task.name} {error.what}", error.value, error.expected, field="tasks"
+            ) from None
         if world is None:
             continue
+        start = robot.state(task.configuration, base)
         try:
             world.check_start(robot.q(start))
         except InCollision as error:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from mmagents.errors import printable
 from mmagents.paper import PAPER_TABLE6_ITERATIONS, PAPER_TABLES, PAPER_TOTALS
 from mmagents.study.ranking import (
     RANKED_CASES,
@@ -36,6 +37,16 @@ def build_tables(results: Sequence[CellResult]) -> dict[str, ClassTable]:
     return {kind: class_table(counts, kind, values, tasks) for kind in TITLES}
 
 
+def cell(text: str) -> str:
+    r"""``text`` as it may stand in a Markdown table's cell: one line, no column of its own.
+
+    Control characters (a newline, an escape) are shown as Python writes them
+    (:func:`~mmagents.errors.printable`); ``\`` and ``|`` are escaped, so a task's name
+    neither ends its cell nor starts a row.
+    """
+    return printable(text).replace("\\", "\\\\").replace("|", "\\|")
+
+
 def _paper_row(kind: str, label: str, tasks: Sequence[str]) -> str:
     paper = PAPER_TABLES[kind].get(label)
     if paper is None or list(tasks) != ["1", "2", "3", "4", "5"]:
@@ -49,7 +60,7 @@ def table_markdown(table: ClassTable) -> str:
     head = [
         "Footsteps",
         "",
-        *[f"Task {t}" for t in table.tasks],
+        *[f"Task {cell(t)}" for t in table.tasks],
         "Sub-total",
         "Total",
         "paper (tasks 1-5)",
@@ -76,7 +87,7 @@ def table_markdown(table: ClassTable) -> str:
 
 def table6_markdown(selection: Selection, tasks: Sequence[str]) -> str:
     """Table 6: the finalists' iterations, beside the paper's where it has them."""
-    head = ["Footsteps", "", *[f"Task {t}" for t in tasks], "Sum", "paper (tasks 1-5)"]
+    head = ["Footsteps", "", *[f"Task {cell(t)}" for t in tasks], "Sum", "paper (tasks 1-5)"]
     lines = [
         "**Table 6: Final selection of the best footsteps** (iterations)",
         "",
@@ -101,7 +112,7 @@ def table6_markdown(selection: Selection, tasks: Sequence[str]) -> str:
                 + " | ".join(
                     [
                         label if index == 0 else "",
-                        names.get(case, case),
+                        cell(names.get(case, case)),
                         *shown,
                         str(total),
                         paper_text,

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import csv
+import io
 import os
+import re
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import asdict, dataclass
@@ -12,7 +14,7 @@ from pathlib import Path
 from mmagents.agents.breakdown import Breakdown
 from mmagents.errors import InvalidInput
 from mmagents.executor import run_each, worker_robot, worker_solver
-from mmagents.files import atomic_write
+from mmagents.files import atomic_write, open_bounded
 from mmagents.footsteps import Footsteps
 from mmagents.study.grid import Cell, StudyConfig, check_tasks
 
@@ -77,22 +79,42 @@ def write_results(path: str | Path, results: Iterable[CellResult]) -> None:
             )
 
 
+#: The most a results file may hold [bytes]: ~150 bytes a cell, MAX_CELLS cells, and room.
+MAX_RESULTS_BYTES = 100_000_000
+
+
 def read_results(path: str | Path) -> list[CellResult]:
-    """Read a results file written by :func:`write_results`.
+    """Read a results file written by :func:`write_results` (at most :data:`MAX_RESULTS_BYTES`).
 
     Raises:
-        InvalidInput: the file is not a results file of this layout.
+        InvalidInput: the file is not a regular file within its bound (a link to
+            ``/dev/zero`` is never read), or not a results file of this layout.
     """
     try:
-        with open(path, newline="", encoding="utf-8") as stream:
+        with (
+            open_bounded(path, MAX_RESULTS_BYTES) as raw,
+            io.TextIOWrapper(raw, encoding="utf-8", newline="") as stream,
+        ):
             reader = csv.DictReader(stream)
             if tuple(reader.fieldnames or ()) not in (COLUMNS, _BEFORE_SCENES):
                 raise InvalidInput(
-                    "results file", str(path), f"a CSV with columns {', '.join(COLUMNS)}"
+                    "results file",
+                    str(path),
+                    f"a CSV with columns {', '.join(COLUMNS)}",
+                    field="resume",
                 )
             return [_row(r) for r in reader]
-    except (OSError, ValueError, KeyError) as exc:
-        raise InvalidInput("results file", str(path), f"a readable results CSV ({exc})") from None
+    except OSError as exc:
+        why = exc.strerror or exc
+        raise InvalidInput(
+            "results file",
+            str(path),
+            f"a regular file of at most {MAX_RESULTS_BYTES} bytes ({why})",
+            field="resume",
+        ) from None
+    except (ValueError, KeyError, TypeError, csv.Error) as exc:
+        why = f"a readable results CSV ({exc})"
+        raise InvalidInput("results file", str(path), why, field="resume") from None
 
 
 def _row(record: dict[str, str]) -> CellResult:
@@ -143,6 +165,8 @@ def run_study(
     Returns:
         Every cell's result, in the config's cell order.
     """
+    if scheduler is not None:
+        check_scheduler(scheduler)
     check_tasks(config, config.robot.load())
     cells = config.cells()
     done: dict[tuple[float, float, float, str, str], CellResult] = {}
@@ -171,6 +195,35 @@ def run_study(
     return [done[c.key] for c in cells]
 
 
+def machine_cores() -> int:
+    """How many cores this process may run on (its CPU affinity; else the machine's)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+#: A Dask scheduler's address: [PROTOCOL://]HOST:PORT (an IPv6 host in brackets).
+_SCHEDULER = re.compile(
+    r"(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.-]*):(\d{1,5})"
+)
+
+
+def check_scheduler(address: str) -> None:
+    """Refuse what is not a Dask scheduler's address, before a study starts.
+
+    Raises:
+        InvalidInput: not ``[tcp://]HOST:PORT`` (tls, ucx, ws and wss too), the port 1-65535.
+    """
+    found = _SCHEDULER.fullmatch(address) if isinstance(address, str) else None
+    if found is None or not 0 < int(found.group(1)) < 65536:
+        raise InvalidInput(
+            "scheduler",
+            address,
+            "a Dask scheduler's address, [tcp://]HOST:PORT (e.g. tcp://127.0.0.1:8786)",
+        )
+
+
 def _execute(
     config: StudyConfig,
     cells: list[Cell],
@@ -179,7 +232,7 @@ def _execute(
     start_method: str | None = None,
 ) -> Iterator[CellResult]:
     jobs = [(config, cell) for cell in cells]
-    processes = workers or os.cpu_count() or 1
+    processes = workers or machine_cores()
     for _, result in run_each(
         _run_job, jobs, processes=processes, scheduler=scheduler, start_method=start_method
     ):
