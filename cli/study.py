@@ -81,12 +81,13 @@ def study(
         TimeRemainingColumn,
     )
 
+    from mmagents.executor import usable_cores
     from mmagents.study import load_config, run_study
     from mmagents.study.grid import check_tasks
     from mmagents.study.outputs import write_outputs
-    from mmagents.study.runner import check_scheduler, machine_cores
+    from mmagents.study.runner import check_scheduler
 
-    cores = machine_cores()
+    cores = usable_cores()
     if workers is not None and not 1 <= workers <= cores:
         raise InvalidInput("--workers", workers, f"a whole number from 1 to {cores} (the cores)")
     if not 0 <= keep_within < 1:

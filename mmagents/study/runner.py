@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 import re
 import time
 from collections.abc import Callable, Iterable, Iterator
@@ -13,7 +12,7 @@ from pathlib import Path
 
 from mmagents.agents.breakdown import Breakdown
 from mmagents.errors import InvalidInput
-from mmagents.executor import run_each, worker_robot, worker_solver
+from mmagents.executor import run_each, usable_cores, worker_robot, worker_solver
 from mmagents.files import atomic_write, open_bounded
 from mmagents.footsteps import Footsteps
 from mmagents.study.grid import Cell, StudyConfig, check_tasks
@@ -195,14 +194,6 @@ def run_study(
     return [done[c.key] for c in cells]
 
 
-def machine_cores() -> int:
-    """How many cores this process may run on (its CPU affinity; else the machine's)."""
-    try:
-        return len(os.sched_getaffinity(0)) or 1
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
-
-
 #: A Dask scheduler's address: [PROTOCOL://]HOST:PORT (an IPv6 host in brackets).
 _SCHEDULER = re.compile(
     r"(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.-]*):(\d{1,5})"
@@ -232,7 +223,7 @@ def _execute(
     start_method: str | None = None,
 ) -> Iterator[CellResult]:
     jobs = [(config, cell) for cell in cells]
-    processes = workers or machine_cores()
+    processes = workers or usable_cores()
     for _, result in run_each(
         _run_job, jobs, processes=processes, scheduler=scheduler, start_method=start_method
     ):
