@@ -282,3 +282,32 @@ def test_a_study_with_a_hostile_task_name_writes_one_header_row(tmp_path: Path) 
     assert table3[0].startswith("| Footsteps |  | Task x \\| y\\\\n\\| z | Sub-total |")
     assert len(table3) == 3  # the header, the rule, and the one row of one footstep value
     assert {line.count("|") - line.count("\\|") for line in table3} == {8}
+
+
+def test_the_app_refuses_a_grid_over_the_cap_as_the_cli_does(tmp_path: Path) -> None:
+    """A real ``POST /api/study`` of 300 footstep values: 400 and the CLI's line, at once (the
+    app runs under the same memory limit, so a grid built without a cap fails the test)."""
+    httpx = pytest.importorskip("httpx")
+    pytest.importorskip("starlette")
+    app = subprocess.Popen(
+        [sys.executable, "-m", "mmagents", "app", "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_limited,
+    )
+    try:
+        assert app.stdout is not None
+        url = app.stdout.readline().split()[2]
+        with httpx.Client(base_url=url, timeout=60) as client:
+            response = client.post(
+                "/api/study", json={"footsteps": list(range(1, 301))}, headers={"X-Page": "cap"}
+            )
+    finally:
+        app.terminate()
+        app.wait(timeout=30)
+    assert response.status_code == 400
+    values = [str(v) for v in range(1, 301)]
+    cli = run("study", "--footsteps", *values, "--out", str(tmp_path / "out"), timeout=60)
+    assert response.json() == {"error": one_error(cli)}
+    assert "405000000 cells" in response.json()["error"]
