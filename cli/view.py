@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from mmagents.files import check_apart, robot_file
 from mmagents.inputs import parse_numbers
 from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative
 from mmagents.robot.robot import Robot
@@ -81,6 +82,7 @@ def view(
     from mmagents.viz import Viewer
 
     check_output_file("--html", html)
+    check_apart({"--html": html}, {"robot's URDF": robot_file(robot), "--scene": scene})
     model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
     state = model.state(
         parse_numbers("--config", config, None, "[deg]"),

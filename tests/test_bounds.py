@@ -413,3 +413,36 @@ def test_devices_and_stdout_may_be_named_twice(tmp_path: Path) -> None:
     check_apart({"--trace": "-", "--html": "-"}, {})
     with pytest.raises(InvalidInput, match="other than the --trace output"):
         check_apart({"--trace": tmp_path / "a", "--html": tmp_path / "." / "a"}, {})
+
+
+def test_view_html_over_its_urdf_or_scene_is_refused(tmp_path: Path) -> None:
+    bundled = bundled_path("robuter_ulm")
+    assert bundled is not None
+    urdf = tmp_path / "robot.urdf"
+    urdf.write_bytes(bundled.read_bytes())
+    room = tmp_path / "room.toml"
+    room.write_text('[[box]]\nname = "wall"\nsize = [100, 100, 100]\nposition = [3000, 3000, 0]\n')
+    done = run("view", str(urdf), "--html", str(urdf))
+    assert one_error(done) == (
+        f"invalid --html: '{urdf}'; expected a file other than the robot's URDF input "
+        "(it would be overwritten)"
+    )
+    done = run("view", "robuter_ulm", "--scene", str(room), "--html", str(room))
+    assert one_error(done) == (
+        f"invalid --html: '{room}'; expected a file other than the --scene input "
+        "(it would be overwritten)"
+    )
+    assert urdf.read_bytes() == bundled.read_bytes() and room.read_text().startswith("[[box]]")
+
+
+def test_a_study_file_inside_out_that_the_study_would_overwrite_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    config = out / "tables.md"
+    config.write_text("footsteps = [10]\n")
+    done = run("study", "--config", str(config), "--out", str(out))
+    assert one_error(done) == (
+        f"invalid --out's tables.md: '{config}'; expected a file other than the --config input "
+        "(it would be overwritten)"
+    )
+    assert config.read_text() == "footsteps = [10]\n" and sorted(out.iterdir()) == [config]
