@@ -281,9 +281,13 @@ def _replacing(shown: str, target: Path, mode: str, open_args: Any) -> Iterator[
 
 
 def _permissions(target: Path) -> int:
-    """The permissions ``target`` keeps if it exists, else those a new file gets."""
+    """The permissions ``target`` keeps if it exists, else those a new file gets.
+
+    Read, write and execute bits only: new contents never inherit set-user-ID, set-group-ID
+    or sticky bits.
+    """
     try:
-        return stat.S_IMODE(os.stat(target).st_mode)
+        return stat.S_IMODE(os.stat(target).st_mode) & 0o777
     except FileNotFoundError:
         return 0o666 & ~_umask()
 

@@ -342,6 +342,15 @@ def test_atomic_write_keeps_a_mode_with_execute_and_group_bits(tmp_path: Path) -
     assert path.read_text() == "new" and _mode(path) == 0o750
 
 
+def test_a_set_user_id_bit_is_not_kept_over_new_contents(tmp_path: Path) -> None:
+    path = tmp_path / "tool"
+    path.write_text("old")
+    path.chmod(0o4755)
+    with atomic_write(path) as stream:
+        stream.write("new")
+    assert _mode(path) == 0o755
+
+
 def test_the_umask_is_read_without_being_changed_under_threads(tmp_path: Path) -> None:
     """Many threads writing new files at once: each gets the umask's mode, the umask stays."""
     previous = os.umask(0o027)
