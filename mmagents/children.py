@@ -183,12 +183,35 @@ def _die_with_parent() -> None:
     libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
+def _stop_waited(program: subprocess.Popen[Any], timeout: float) -> None:
+    """SIGTERM to ``program``, SIGKILL after ``timeout`` [s]; from a handler that broke its wait.
+
+    Not :func:`terminate`: ``Popen.wait`` holds a lock while it waits, so a wait in the
+    handler never got it; its ``kill`` then waited for ever, and the guardian lingered until
+    its own SIGKILL (``agents server --server prosody`` took ~9 s to stop). ``waitpid``
+    here needs no lock.
+    """
+    if program.returncode is not None:
+        return
+    program.send_signal(signal.SIGTERM)
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline:
+            if os.waitpid(program.pid, os.WNOHANG)[0]:
+                return
+            time.sleep(0.01)
+        program.send_signal(signal.SIGKILL)
+        os.waitpid(program.pid, 0)
+    except ChildProcessError:  # reaped meanwhile by the main thread's wait
+        pass
+
+
 def _main(argv: Sequence[str]) -> int:
     """Run a program under :func:`guard` (see :func:`guarded`); its exit code."""
     folder, command = Path(argv[0]), list(argv[1:])
     program = subprocess.Popen(command, stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
 
-    guard(folder, lambda: terminate(program, PROGRAM_STOP_S))
+    guard(folder, lambda: _stop_waited(program, PROGRAM_STOP_S))
     code = program.wait()
     shutil.rmtree(folder, ignore_errors=True)
     return code
