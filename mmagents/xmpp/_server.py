@@ -102,6 +102,8 @@ def main() -> None:
     )
     _close_registration(password)
     _keep_the_stream_header()
+    _one_session_per_resource()
+    _route_to_live_sessions()
     server = pyjabber.server.Server(parameters)
     server._public_ip = None  # it would also listen on the LAN address: --host alone
     server._http_server = None  # and serve file uploads over HTTP on every interface
@@ -163,6 +165,120 @@ def _keep_the_stream_header() -> None:
             parser.reset_stack = reset
 
     StreamNegotiator._handle_tls = handle_tls
+
+
+#: The stream error an older session gets when a new login takes its resource (RFC 6120).
+CONFLICT = b"<conflict xmlns='urn:ietf:params:xml:ns:xmpp-streams'/>"
+
+
+def _one_session_per_resource() -> None:
+    """A login binds the resource it asks for; an older session of that full JID is dropped.
+
+    pyjabber gives every session a random resource, whatever the client asks: a restarted
+    agent never takes its old session's place, and both get the messages sent to its bare
+    JID while the old one lives (a frozen process, a lost link). Here, as RFC 6120 (7.7.2.2)
+    allows and Prosody does by default, a login that asks for a resource already bound
+    takes it over: the older session gets a ``conflict`` stream error and is closed.
+    """
+    import xml.etree.ElementTree as ET
+    from uuid import uuid4
+
+    from pyjabber.stanzas.IQ import IQ
+    from pyjabber.stream.negotiators.StreamNegotiator import StreamNegotiator
+    from pyjabber.stream.utils.Enums import Signal
+
+    bind_ns = "urn:ietf:params:xml:ns:xmpp-bind"
+    bind = StreamNegotiator._handle_resource_bind
+
+    async def handle_resource_bind(self: StreamNegotiator, element: ET.Element) -> Any:
+        request = element.find(f"{{{bind_ns}}}bind")
+        asked = None if request is None else request.findtext(f"{{{bind_ns}}}resource")
+        if not asked or element.attrib.get("type") != "set":
+            return await bind(self, element)  # none asked for: pyjabber's random one
+        manager = self._connection_manager
+        jid = manager.get_jid(self._peer)
+        jid.resource = asked.strip()
+        for peer, client in list(manager._peerList.items()):
+            if peer != self._peer and client.jid == jid:
+                _drop_session(peer, client, CONFLICT)
+        answer = IQ(type_=IQ.TYPE.RESULT, id_=element.get("id") or str(uuid4()))
+        bound = ET.SubElement(answer, "bind", attrib={"xmlns": bind_ns})
+        ET.SubElement(bound, "jid").text = str(jid)
+        self._transport.write(ET.tostring(answer))
+        manager.set_jid(self._peer, jid, self._transport)
+        return Signal.DONE
+
+    StreamNegotiator._handle_resource_bind = handle_resource_bind
+
+
+def _drop_session(peer: Any, client: Any, condition: bytes) -> None:
+    """Forget a client's session (its connection, its presence); tell it why and close it."""
+    from pyjabber.features.presence.PresenceFeature import Presence
+    from pyjabber.network.ConnectionManager import ConnectionManager
+
+    ConnectionManager()._peerList.pop(peer, None)
+    _forget_presence(Presence(), client.jid)
+    transport = client.transport
+    if transport is not None and not transport.is_closing():
+        transport.write(b"<stream:error>" + condition + b"</stream:error></stream:stream>")
+        transport.close()
+
+
+def _forget_presence(presence: Any, jid: Any) -> None:
+    """Remove a full JID's entry from pyjabber's presence list (who is online, by resource)."""
+    if jid is None or jid.resource is None:
+        return
+    entries = presence._online_status.get(jid.bare())
+    if entries is None:
+        return
+    entries[:] = [entry for entry in entries if entry[0] != jid.resource]
+    if not entries:
+        del presence._online_status[jid.bare()]
+
+
+def _route_to_live_sessions() -> None:
+    """A message to a bare JID goes to its sessions that are online, never to a closed one.
+
+    pyjabber never forgets a session: a closed connection keeps its place in the connection
+    list (its removal is commented out), and a logged-out resource keeps its presence entry
+    (unavailable, with the priority it had). A message to a bare JID goes to the resources
+    of the highest priority among all entries, dead ones included, comparing the priority's
+    text with None: after an agent's clean logout (``<priority>0</priority>``) every message
+    to its account went to the dead session, and the restarted agent never heard from the
+    supervisor again (all seven agents failed in round 1, seen after restarting two
+    ``agents serve``). Here a closed connection's session is forgotten, and the bare JID's
+    messages go to the available resources of the highest priority (a number, 0 if none).
+    """
+    from pyjabber.features.presence.Enums import PresenceType
+    from pyjabber.features.presence.PresenceFeature import Presence
+    from pyjabber.network.ConnectionManager import ConnectionManager
+    from pyjabber.network.protocols.XMLProtocol import XMLProtocol
+
+    def rank(entry: tuple[Any, ...]) -> int:
+        try:
+            return int(entry[-1])
+        except (TypeError, ValueError):
+            return 0
+
+    def most_priority(self: Presence, jid: Any) -> list[Any]:
+        online = [e for e in self.priority_by_jid(jid) if e[1] == PresenceType.AVAILABLE]
+        best = max((rank(e) for e in online), default=0)
+        return [e for e in online if rank(e) == best]
+
+    Presence.most_priority = most_priority
+    lost = XMLProtocol.connection_lost
+
+    def connection_lost(self: XMLProtocol, exc: Exception | None) -> None:
+        peer = self._peer
+        manager = ConnectionManager()
+        client = None if self._server_incoming else manager._peerList.get(peer)
+        lost(self, exc)
+        if client is not None and manager._peerList.get(peer) is client:
+            manager._peerList.pop(peer, None)
+            if not any(other.jid == client.jid for other in manager._peerList.values()):
+                _forget_presence(Presence(), client.jid)
+
+    XMLProtocol.connection_lost = connection_lost
 
 
 def _not_allowed(stanza_id: str) -> bytes:
