@@ -62,6 +62,33 @@ def free_port() -> int:
         return int(probe.getsockname()[1])
 
 
+def check_can_listen(host: str, port: int) -> None:
+    """Check that a server can listen on ``host``:``port`` now (nothing else listens there).
+
+    Raises:
+        InvalidInput: the port is taken (another program listens there), or ``host`` is no
+            address of this machine.
+    """
+    import errno
+
+    from mmagents.errors import InvalidInput
+
+    try:
+        family = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0][0]
+        with socket.socket(family, socket.SOCK_STREAM) as probe:
+            # As servers bind: a port whose old connections wait out TIME_WAIT is free.
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            probe.bind((host, port))
+    except OSError as exc:
+        why = exc.strerror or str(exc)
+        if exc.errno == errno.EADDRINUSE:
+            raise InvalidInput(
+                "port", port, f"a free port: another program listens on {host}:{port} ({why})"
+            ) from None
+        expected = f"an address of this machine to listen on ({why})"
+        raise InvalidInput("host", host, expected) from None
+
+
 class RunServer:
     """An XMPP server process of one run, stopped with its run folder; a ``with`` block.
 
@@ -84,6 +111,7 @@ class RunServer:
         self.port = port or free_port()
         self.host = host
         self.address = f"{host}:{self.port}"
+        check_can_listen(host, self.port)  # else it would fail (pyjabber) or run deaf (Prosody)
         self.password = password or secrets.token_urlsafe(24)
         self._stderr = tempfile.TemporaryFile()
 
