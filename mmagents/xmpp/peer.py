@@ -48,6 +48,11 @@ CONNECT_TIMEOUT_S = ATTEMPT_TIMEOUT_S * CONNECT_ATTEMPTS + RETRY_PAUSE_S * 28 + 
 #: agent's mailroom task ends within this (with 3600 s it waited an hour).
 MAILROOM_WAIT_S = 1.0
 
+#: The resource every session binds: a new login of an account takes over its older session
+#: (the server drops that one: RFC 6120's resource conflict), so an agent restarted while its
+#: old process lingers (frozen, or cut off) is the one that gets its messages.
+RESOURCE = "mmagents"
+
 Letter = tuple[str, dict[str, str], str]
 
 
@@ -147,6 +152,11 @@ class Peer(Agent):
         self.mailroom = _Mailroom(on_message)
         self.outbox: asyncio.Queue[SpadeMessage] = asyncio.Queue()
         self.sender: asyncio.Future[None] | None = None
+
+    async def _async_connect(self) -> None:
+        """SPADE's connection, binding :data:`RESOURCE`."""
+        self.client.requested_jid.resource = RESOURCE  # a restart takes its old session over
+        await super()._async_connect()
 
     async def setup(self) -> None:
         """SPADE's start: the mailroom, and the sender of messages within this process."""
