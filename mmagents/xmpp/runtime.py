@@ -16,6 +16,7 @@ process (per server), each solve told apart by its conversation id.
 
 from __future__ import annotations
 
+import asyncio
 import atexit
 import itertools
 import re
@@ -30,6 +31,7 @@ from mmagents.agents.bus import Handler, Recorder
 from mmagents.agents.protocol import CallForProposal, Message, Performative
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import TeamPlan, spawn
+from mmagents.errors import PlatformUnreachable
 from mmagents.paper import PAPER_FOOTSTEPS
 from mmagents.scene.collisions import World
 from mmagents.xmpp import codec
@@ -272,12 +274,50 @@ class AgentHost:
         self.jid = agent_jid(team or robot.name, agent, host)
         self._agents: OrderedDict[str, tuple[ControlAgent, _HostBus]] = OrderedDict()
         self._waiting: OrderedDict[str, list[Message]] = OrderedDict()
+        self.address = address
+        #: Why the agent's session ended while it served (its server gone, or its account
+        #: taken over by a newer login), or "" while it lasts.
+        self.ended = ""
+        self._closing = False
+        self._on_end: Callable[[AgentHost], None] | None = None
+        self._taken_over = False
         peers = _peers()
         self._peer = peers.run(peers.start_peer(self.jid, password, port, self._arrived))
+        peers.run(self._watch())
+
+    async def _watch(self) -> None:  # on the SPADE loop: the session's end is noticed
+        client = self._peer.client
+        client.add_event_handler("stream_error", self._stream_error)
+        client.add_event_handler("disconnected", self._disconnected)
+        if not client.is_connected():
+            self._disconnected(None)
+
+    def _stream_error(self, error: Any) -> None:  # on the SPADE loop
+        if error["condition"] == "conflict":
+            self._taken_over = True
+
+    def _disconnected(self, _reason: object) -> None:  # on the SPADE loop
+        if self._closing or self.ended:
+            return
+        if self._taken_over:
+            self.ended = (
+                f"{self.jid} logged in again elsewhere (a newer 'agents serve' of this agent "
+                "took its session over)"
+            )
+        else:
+            self.ended = f"lost the connection of {self.jid} (the server stopped or is cut off)"
+        if self._on_end is not None:
+            self._on_end(self)
+
+    def on_end(self, callback: Callable[[AgentHost], None]) -> None:
+        """Call ``callback`` (on the SPADE loop) if the session ends while serving."""
+        self._on_end = callback
+        if self.ended:
+            callback(self)
 
     def close(self) -> None:
-        """Log the agent out."""
-        _peers().run(self._peer.stop())
+        """Log the agent out (at once if its session has already ended)."""
+        close_all([self])
 
     def _arrived(self, received: Any) -> None:  # on the SPADE loop
         meta = codec.read_metadata(received)
@@ -315,6 +355,24 @@ class AgentHost:
         return value
 
 
+def close_all(hosts: Collection[AgentHost]) -> None:
+    """Log the agents out together, within :data:`LOG_OUT_TIMEOUT_S` in all.
+
+    A server that no longer answers gets no more of that time: the connections go with the
+    process.
+    """
+    for host in hosts:
+        host._closing = True
+
+    async def stop_all() -> None:
+        await asyncio.gather(*(host._peer.stop() for host in hosts), return_exceptions=True)
+
+    try:
+        _peers().run(stop_all(), LOG_OUT_TIMEOUT_S)
+    except TimeoutError:
+        pass
+
+
 class _HostBus(Recorder):
     """A hosted agent's bus: its answers go to the supervisor that called it."""
 
@@ -343,15 +401,25 @@ def serve(
     """Serve ``robot``'s Control agents (all, or those named) until interrupted.
 
     ``ready``, if given, is told the JIDs once every agent is logged in.
+
+    Raises:
+        PlatformUnreachable: an agent's session ended: the server stopped or cannot be
+            reached (noticed at once when its connection closes; within 85 s if it went
+            silent: SPADE's keepalive pings it every 55 s and waits 30 s for the answer), or
+            a newer login of the agent took its session over. Nothing reconnects: whoever
+            runs this starts it again (a restarted agent takes its account over).
     """
     names = agents or TeamPlan.of(robot).names
     hosts = [AgentHost(robot, name, address, password, team) for name in names]
-    forever = threading.Event()
+    ended = threading.Event()
     try:
+        for host in hosts:
+            host.on_end(lambda _host: ended.set())
         if ready is not None:
             ready([host.jid for host in hosts])
-        while not forever.wait(GIVE_BACK_EVERY_S):
+        while not ended.wait(GIVE_BACK_EVERY_S):
             _peers().give_back_memory()
+        why = next(host.ended for host in hosts if host.ended)
+        raise PlatformUnreachable(address, f"{why}; 'agents serve' stops")
     finally:
-        for host in hosts:
-            host.close()
+        close_all(hosts)
