@@ -47,7 +47,8 @@ def serve(server: EmbeddedServer | ProsodyServer, team: str) -> list[subprocess.
     processes = []
     for names in AGENTS.values():
         command = [sys.executable, "-m", "mmagents", "agents", "serve", "--xmpp", server.address]
-        command += ["--team", team] + [a for name in names for a in ("--agent", name)]
+        command += ["--ca", str(server.ca_file), "--team", team]
+        command += [a for name in names for a in ("--agent", name)]
         process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env)
         assert process.stdout is not None and process.stdout.readline().startswith("serving")
         processes.append(process)
@@ -117,6 +118,7 @@ def main() -> None:
             team = f"bench{uuid.uuid4().hex[:6]}"
             processes = serve(server, team)
             spade = {"runtime": "spade", "xmpp": server.address, "password": server.password}
+            spade["ca"] = server.ca_file
             try:
                 rows(f"SPADE on {kind}, agents here", spade, args.repeats)
                 remote = {**spade, "remote_agents": True, "team": team}

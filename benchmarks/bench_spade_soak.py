@@ -20,6 +20,7 @@ import tempfile
 import time
 import uuid
 from pathlib import Path
+from typing import Any
 
 from mmagents import PAPER_TASKS, Robot, solve
 from mmagents.xmpp.prosody import ProsodyServer
@@ -67,15 +68,16 @@ def main() -> None:
         served = []
         for names in AGENTS:
             command = [sys.executable, "-m", "mmagents", "agents", "serve"]
-            command += ["--xmpp", server.address, "--team", team]
+            command += ["--xmpp", server.address, "--ca", str(server.ca_file), "--team", team]
             command += [a for n in names for a in ("--agent", n)]
             process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env)
             assert process.stdout is not None and process.stdout.readline().startswith("serving")
             served.append(process)
         pids = {"solver": os.getpid(), "server": server.process.pid}
         pids |= {f"agents {i + 1}": p.pid for i, p in enumerate(served)}
-        options = {"runtime": "spade", "xmpp": server.address, "password": server.password}
-        options |= {"remote_agents": True, "team": team}
+        options: dict[str, Any] = {"runtime": "spade", "xmpp": server.address}
+        options |= {"password": server.password}
+        options |= {"ca": server.ca_file, "remote_agents": True, "team": team}
         every = max(1, args.n // 10)
         samples: dict[int, dict[str, float]] = {}
         started, failures = time.perf_counter(), 0

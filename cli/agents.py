@@ -9,8 +9,9 @@ from typing import Annotated
 import typer
 
 from mmagents.errors import InvalidInput
+from mmagents.files import atomic_write
 
-from .app import EeFrameOpt, MobileBaseOpt, app, reports_errors
+from .app import EeFrameOpt, MobileBaseOpt, app, check_output_file, reports_errors
 from .solve_target import read_password
 
 agents_app = typer.Typer(
@@ -53,12 +54,20 @@ def server(
     team: Annotated[
         str | None, typer.Option(help="With --robot: the team's name (default: the robot's).")
     ] = None,
+    ca_out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Write the run's CA certificate here, for the clients' --ca (default: it "
+            "stays in the run's folder, removed at the end; its path is printed)."
+        ),
+    ] = None,
 ) -> None:
     """Run an XMPP server for agents served apart, until stopped.
 
     Only the platform's password ($MMAGENTS_XMPP_PASSWORD or --password-file) can create an
-    account: give every side the same one. Ctrl-C, SIGTERM or SIGHUP stop the server and
-    remove its folder.
+    account: give every side the same one. The server's certificate is signed by a CA made
+    for the run; clients check it with --ca and the file this prints (or --ca-out writes).
+    Ctrl-C, SIGTERM or SIGHUP stop the server and remove its folder.
     """
     from mmagents.xmpp.prosody import ProsodyServer
     from mmagents.xmpp.server import EmbeddedServer
@@ -67,6 +76,7 @@ def server(
         raise InvalidInput("--port", port, "a TCP port, 1-65535")
     if kind not in SERVERS:
         raise InvalidInput("--server", kind, f"one of: {', '.join(SERVERS)}")
+    check_output_file("--ca-out", ca_out)
     secret = platform_password(password_file)
     started: EmbeddedServer | ProsodyServer
     if kind == "prosody":
@@ -74,7 +84,13 @@ def server(
     else:
         started = EmbeddedServer(port, host, secret)
     with started as embedded:
+        ca = embedded.ca_file
+        if ca_out is not None:
+            with atomic_write(ca_out, "wb") as stream:
+                stream.write(ca.read_bytes())
+            ca = ca_out
         typer.echo(f"XMPP server on {embedded.address} (Ctrl-C stops)")
+        typer.echo(f"its CA certificate: {ca} (clients: --ca {ca})")
         try:
             code = embedded.wait()
         except KeyboardInterrupt:
@@ -139,6 +155,20 @@ def serve(
             help="A file holding the accounts' password (default: $MMAGENTS_XMPP_PASSWORD)."
         ),
     ] = None,
+    ca: Annotated[
+        Path | None,
+        typer.Option(
+            help="A CA certificate file (PEM) the server's certificate is checked with, "
+            "besides the system's: the one 'agents server' prints. The password goes only to "
+            "a server it trusts, whose certificate names the HOST of --xmpp."
+        ),
+    ] = None,
+    insecure: Annotated[
+        bool,
+        typer.Option(
+            help="Accept any server certificate (warned: the password goes to whoever answers)."
+        ),
+    ] = False,
 ) -> None:
     """Serve a robot's Control agents (all, or those named) on the platform until Ctrl-C.
 
@@ -150,7 +180,9 @@ def serve(
     from mmagents.robot.robot import Robot
     from mmagents.xmpp.runtime import serve as serve_agents
     from mmagents.xmpp.server import check_reachable
+    from mmagents.xmpp.tls import Trust
 
+    trust = Trust.of(ca, insecure)
     model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
     names = TeamPlan.of(model).names
     unknown = [name for name in agent or () if name not in names]
@@ -163,6 +195,6 @@ def serve(
         typer.echo(f"serving {len(jids)} agents on {xmpp}: {', '.join(jids)} (Ctrl-C stops)")
 
     try:
-        serve_agents(model, xmpp, secret, agent or names, team, ready=ready)
+        serve_agents(model, xmpp, secret, agent or names, team, ready=ready, trust=trust)
     except KeyboardInterrupt:
         typer.echo("stopped", err=True)

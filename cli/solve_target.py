@@ -141,6 +141,21 @@ def solve_target(
             help="With --xmpp: start no agent here; call those served by 'mmagents agents serve'."
         ),
     ] = False,
+    ca: Annotated[
+        Path | None,
+        typer.Option(
+            help="With --xmpp: a CA certificate file (PEM) the server's certificate is checked "
+            "with, besides the system's: the one 'agents server' prints. The password goes "
+            "only to a server it trusts, whose certificate names the HOST of --xmpp."
+        ),
+    ] = None,
+    insecure: Annotated[
+        bool,
+        typer.Option(
+            help="With --xmpp: accept any server certificate (warned: the password goes to "
+            "whoever answers)."
+        ),
+    ] = False,
     team: Annotated[
         Text,
         typer.Option(help="With --remote-agents: the served team's name (default: the robot's)."),
@@ -185,6 +200,7 @@ def solve_target(
     """
     check_output_file("--trace", trace)
     check_output_file("--html", html)
+    _check_options(runtime, xmpp, password_file, rpy or quat, epsilon_rot, pose_weight)
     files.check_apart(
         {"--trace": trace, "--html": html},
         {
@@ -194,7 +210,6 @@ def solve_target(
             "--password-file": password_file,
         },
     )
-    _check_options(runtime, xmpp, password_file, rpy or quat, epsilon_rot, pose_weight)
     request = SolveRequest(
         robot=robot,
         mobile_base=mobile_base,
@@ -233,6 +248,8 @@ def solve_target(
             **arguments,
             progress=None if as_json or not on_terminal() else progress,
             password=secret,
+            ca=ca,
+            insecure=insecure,
         )
     if trace is not None:
         write_jsonl(solution.trace, trace)

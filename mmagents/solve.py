@@ -85,6 +85,8 @@ def solve(
     remote_agents: bool = False,
     team: str | None = None,
     password: str | None = None,
+    ca: str | Path | None = None,
+    insecure: bool = False,
     orientation: Orientation | ArrayLike | None = None,
     epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
     pose_weight: float | None = None,
@@ -135,6 +137,10 @@ def solve(
         team: the served team's name on the platform; default the robot's name.
         password: the accounts' password on ``xmpp``; default the environment variable
             ``MMAGENTS_XMPP_PASSWORD``.
+        ca: with ``xmpp``, a CA file (PEM) the server's certificate is checked against,
+            besides the system's trust store (``mmagents agents server`` writes one); the
+            password goes only to a server whose certificate is trusted and names its host.
+        insecure: with ``xmpp``, accept any certificate (warned).
         orientation: make the target a pose: the effector's orientation, as roll, pitch,
             yaw [deg] (URDF's rpy: R = Rz(yaw) Ry(pitch) Rx(roll)), a quaternion (w, x, y,
             z), a 3x3 rotation matrix or an :class:`~mmagents.Orientation`. The agents then
@@ -190,7 +196,16 @@ def solve(
     )
     if isinstance(runtime, str):
         runtime = make_runtime(
-            robot, runtime, record_trace, round_timeout, xmpp, remote_agents, team, password
+            robot,
+            runtime,
+            record_trace,
+            round_timeout,
+            xmpp,
+            remote_agents,
+            team,
+            password,
+            ca,
+            insecure,
         )
     with Solver(robot, footsteps=spec.footsteps, broken=spec.breakdown, runtime=runtime) as solver:
         return solver.run(spec, progress, started)

@@ -180,9 +180,8 @@ def test_agents_server_needs_the_platform_password(tmp_path: Path) -> None:
 def test_served_agents_log_out_and_leave_nothing_on_a_signal(tmpdir_env, number) -> None:
     environment, scratch = tmpdir_env
     with EmbeddedServer(password=environment[PASSWORD_VARIABLE]) as server:
-        command = _start(
-            ["agents", "serve", "--xmpp", server.address, "--agent", "base"], environment
-        )
+        serve = ["agents", "serve", "--xmpp", server.address, "--agent", "base"]
+        command = _start([*serve, "--ca", str(server.ca_file)], environment)
         assert command.stdout is not None
         line = command.stdout.readline()
         assert line.startswith("serving 1 agents"), line + command.stderr.read()

@@ -43,7 +43,7 @@ AGENTS = {"a1": ["ulm_joint1", "ulm_joint2", "ulm_joint3", "ulm_joint4", "ulm_jo
 SOLVER = """
 import json, subprocess, sys
 from mmagents import Robot, paper_task, solve
-address, password, team, link, cut_at, timeout = sys.argv[1:]
+address, password, team, link, cut_at, timeout, ca = sys.argv[1:]
 robot, task = Robot.load("robuter_ulm"), paper_task(3)
 done = []
 def progress(iterations, f_obj_mm):
@@ -51,7 +51,7 @@ def progress(iterations, f_obj_mm):
         subprocess.run(["ip", "link", "set", "dev", link, "down"], check=True)
         done.append(iterations)
 solution = solve(robot, task.target, task.configuration, task.base, runtime="spade",
-                 xmpp=address, password=password, remote_agents=True, team=team,
+                 xmpp=address, password=password, ca=ca, remote_agents=True, team=team,
                  round_timeout=float(timeout), progress=progress)
 print(json.dumps({
     "status": solution.status.value, "iterations": solution.iterations,
@@ -146,9 +146,11 @@ def test_a_solve_survives_the_loss_of_an_agent_hosts_link(robuter: Robot, hosts:
     )
     assert server.stdout is not None
     assert server.stdout.readline().startswith("XMPP server on"), server.stderr
+    # "its CA certificate: PATH (clients: --ca PATH)": every client checks the server with it
+    ca = server.stdout.readline().split(": ", 1)[1].split(" (")[0]
     address = f"{SERVER_IP}:{PORT}"
     for key, names in AGENTS.items():
-        args = [*python, "agents", "serve", "--xmpp", address, "--team", team]
+        args = [*python, "agents", "serve", "--xmpp", address, "--team", team, "--ca", ca]
         served = hosts.run(key, args + [a for n in names for a in ("--agent", n)], env)
         assert served.stdout is not None
         line = served.stdout.readline()
@@ -156,7 +158,7 @@ def test_a_solve_survives_the_loss_of_an_agent_hosts_link(robuter: Robot, hosts:
     solver = hosts.run(
         "srv",
         [sys.executable, "-c", SOLVER, address, password, team, hosts.links["a2"], "20",
-         str(TIMEOUT_S)],
+         str(TIMEOUT_S), ca],
         env,
     )  # fmt: skip
     out, err = solver.communicate(timeout=600)

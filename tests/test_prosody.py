@@ -43,10 +43,14 @@ class Platform:
         self.address = f"127.0.0.1:{self.port}"
         self.env = {**os.environ, PASSWORD_VARIABLE: self.password, "TMPDIR": str(scratch)}
         self.scratch = scratch
+        self.ca = scratch.parent / f"ca-{self.port}.pem"
         command = ["agents", "server", "--server", "prosody", "--port", str(self.port)]
-        command += ["--robot", "robuter_ulm", "--team", self.team]
+        command += ["--robot", "robuter_ulm", "--team", self.team, "--ca-out", str(self.ca)]
         self.server = self._start(command)
         assert eventually(lambda: listening(self.port), timeout=60), self._errors(self.server)
+        assert self.server.stdout is not None  # the CA is written once it listens
+        assert self.server.stdout.readline().startswith("XMPP server on"), self._errors(self.server)
+        assert self.server.stdout.readline().startswith(f"its CA certificate: {self.ca}")
         (self.guardian,) = children(self.server.pid)
         self.served: list[subprocess.Popen[str]] = []
 
@@ -65,6 +69,7 @@ class Platform:
 
     def serve(self, agents: list[str]) -> None:
         command = ["agents", "serve", "--xmpp", self.address, "--team", self.team]
+        command += ["--ca", str(self.ca)]
         command += [arg for name in agents for arg in ("--agent", name)]
         process = self._start(command)
         assert process.stdout is not None
@@ -77,6 +82,7 @@ class Platform:
             "runtime": "spade",
             "xmpp": self.address,
             "password": self.password,
+            "ca": self.ca,
             "remote_agents": True,
             "team": self.team,
         }
@@ -118,6 +124,7 @@ def test_a_stranger_cannot_register_on_prosody(platform: Platform) -> None:
     for local_part in (f"{platform.team}.ulm_joint1", "newcomer"):
         jid = f"{local_part}@127.0.0.1"
         command = [sys.executable, "-c", STRANGER, str(platform.port), jid, "not-the-password"]
+        command.append(str(platform.ca))
         tried = subprocess.run(command, capture_output=True, text=True, timeout=120, check=True)
         assert tried.stdout.startswith("refused:"), tried.stdout + tried.stderr
 

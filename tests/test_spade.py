@@ -30,6 +30,7 @@ from mmagents.runtimes.messages import BusRuntime  # noqa: E402
 from mmagents.xmpp import peer as peers  # noqa: E402
 from mmagents.xmpp import runtime  # noqa: E402
 from mmagents.xmpp.server import EmbeddedServer  # noqa: E402
+from mmagents.xmpp.tls import Trust  # noqa: E402
 from tests.conftest import run_cli  # noqa: E402
 
 POLICIES = {"{1,5,1}": Footsteps(1, 5, 1), "exact": Footsteps(policy="exact")}
@@ -55,7 +56,13 @@ def _same(local: Solution, spade: Solution) -> None:
 
 
 def _on(server: EmbeddedServer, **options) -> dict:
-    return {"runtime": "spade", "xmpp": server.address, "password": server.password, **options}
+    return {
+        "runtime": "spade",
+        "xmpp": server.address,
+        "password": server.password,
+        "ca": server.ca_file,  # its certificate checked, as every client does
+        **options,
+    }
 
 
 @pytest.mark.parametrize("policy", sorted(POLICIES))
@@ -83,7 +90,8 @@ def test_an_embedded_server_per_solve_and_the_figure_4_trace(robuter: Robot) -> 
 
 def _serve(server: EmbeddedServer, agents: list[str], team: str) -> subprocess.Popen[str]:
     command = [sys.executable, "-m", "mmagents", "agents", "serve", "--xmpp", server.address]
-    command += ["--team", team] + [arg for name in agents for arg in ("--agent", name)]
+    command += ["--ca", str(server.ca_file), "--team", team]
+    command += [arg for name in agents for arg in ("--agent", name)]
     env = {**os.environ, "MMAGENTS_XMPP_PASSWORD": server.password}
     process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env)
     assert process.stdout is not None
@@ -188,9 +196,10 @@ def test_an_agents_process_killed_or_stopped_mid_solve(robuter: Robot, server, t
 ROGUE = """
 import os, sys, time
 from mmagents.xmpp import peer as peers
-port, jid, to, conversation = sys.argv[1:]
+from mmagents.xmpp.tls import Trust
+port, jid, to, conversation, ca = sys.argv[1:]
 password = os.environ["ROGUE_PASSWORD"]
-peer = peers.run(peers.start_peer(jid, password, int(port), lambda m: None))
+peer = peers.run(peers.start_peer(jid, password, int(port), lambda m: None, Trust.of(ca)))
 meta = {"performative": "propose", "step": "", "ontology": "mmagents-contract-net-1",
         "language": "json", "conversation-id": conversation, "round": "6"}
 body = '{"agent": "base", "move": "MoveForward", "f_obj_m": 0.0, "state": null}'
@@ -204,9 +213,10 @@ STRANGER = """
 import sys
 from mmagents.errors import PlatformUnreachable
 from mmagents.xmpp import peer as peers
-port, jid, password = sys.argv[1:]
+from mmagents.xmpp.tls import Trust
+port, jid, password, ca = sys.argv[1:]
 try:
-    peer = peers.run(peers.start_peer(jid, password, int(port), lambda m: None))
+    peer = peers.run(peers.start_peer(jid, password, int(port), lambda m: None, Trust.of(ca)))
 except PlatformUnreachable as refused:
     print("refused:", refused)
 else:
@@ -221,6 +231,7 @@ def test_a_stranger_cannot_take_an_agents_account(robuter: Robot, server: Embedd
     team = f"team{uuid.uuid4().hex[:8]}"
     jid = runtime.agent_jid(team, "ulm_joint1", "127.0.0.1")
     command = [sys.executable, "-c", STRANGER, str(server.port), jid, "a-strangers-password"]
+    command.append(str(server.ca_file))
     tried = subprocess.run(command, capture_output=True, text=True, timeout=120, check=True)
     assert tried.stdout.startswith("refused:"), tried.stdout + tried.stderr
     served = _serve(server, [*JOINTS, "base"], team)
@@ -264,7 +275,8 @@ def test_a_rogue_clients_messages_are_dropped_and_recorded(
         ):
             command = [sys.executable, "-c", ROGUE, str(server.port), jid, supervisor]
             env = {**os.environ, "ROGUE_PASSWORD": password}
-            subprocess.run([*command, conversation], check=True, timeout=60, env=env)
+            ca = str(server.ca_file)
+            subprocess.run([*command, conversation, ca], check=True, timeout=60, env=env)
         time.sleep(0.5)  # they arrive while the solve waits
         sent.set()
 
@@ -325,8 +337,9 @@ def test_the_embedded_server_listens_on_127_0_0_1_only_with_a_fresh_password() -
 
 def test_passwords_stay_out_of_the_log(server: EmbeddedServer, caplog) -> None:
     caplog.set_level("DEBUG")
+    trust = Trust.of(server.ca_file)
     peer = peers.run(
-        peers.start_peer("logged@127.0.0.1", server.password, server.port, lambda m: None)
+        peers.start_peer("logged@127.0.0.1", server.password, server.port, lambda m: None, trust)
     )
     peers.run(peer.stop())
     text = "\n".join(record.getMessage() for record in caplog.records)
@@ -378,7 +391,8 @@ def test_a_logged_out_peer_leaves_nothing_behind(server: EmbeddedServer) -> None
     import gc
     import weakref
 
-    peer = peers.run(peers.start_peer("gone@127.0.0.1", server.password, server.port, print))
+    trust = Trust.of(server.ca_file)
+    peer = peers.run(peers.start_peer("gone@127.0.0.1", server.password, server.port, print, trust))
     client = peer.client
     left, gone = weakref.ref(peer), weakref.ref(client)
     peers.run(peer.stop())

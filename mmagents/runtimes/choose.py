@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mmagents.errors import InvalidInput
@@ -26,6 +27,8 @@ def make_runtime(
     remote_agents: bool = False,
     team: str | None = None,
     password: str | None = None,
+    ca: str | Path | None = None,
+    insecure: bool = False,
 ) -> Runtime:
     """The runtime :func:`solve`'s arguments of these names ask for.
 
@@ -35,17 +38,21 @@ def make_runtime(
     "spade": :class:`~mmagents.xmpp.platform.SpadeRuntime`.
 
     Raises:
-        InvalidInput: an unknown runtime, or a round timeout that is not > 0 [s].
+        InvalidInput: an unknown runtime, a round timeout that is not > 0 [s], or a CA
+            file or ``insecure`` for another runtime than "spade".
     """
     if kind not in RUNTIMES:
         raise InvalidInput("runtime", kind, f"one of: {', '.join(RUNTIMES)}")
+    if kind != "spade" and (ca is not None or insecure):
+        what, value = ("ca", str(ca)) if ca is not None else ("insecure", True)
+        raise InvalidInput(what, value, "runtime 'spade' with an XMPP server (xmpp=HOST:PORT)")
     if round_timeout is not None:
         positive("round_timeout", round_timeout, "[s], or None")
     if kind == "spade":
         # SPADE needs the spade extra: imported only when asked for.
         from mmagents.xmpp.platform import SpadePlatform, SpadeRuntime
 
-        platform = SpadePlatform(robot, xmpp, remote_agents, team, password)
+        platform = SpadePlatform(robot, xmpp, remote_agents, team, password, ca, insecure)
         return SpadeRuntime(platform, record_trace, round_timeout)
     if record_trace or round_timeout is not None:
         return BusRuntime(record=record_trace, timeout=round_timeout)

@@ -8,7 +8,9 @@ through the one address asked for (127.0.0.1 by default): pyjabber also listens 
 host's LAN address, which is turned off here, and serves file uploads over HTTP (port 9090,
 every interface), which is not started; its certificates go to ``DIR``, not into its
 installed package, signed by a certificate authority made for this run (pyjabber would sign
-with the one it ships, whose private key is public). The accounts are in a database file in
+with the one it ships, whose private key is public), the certificate naming ``H`` as an IP
+address when it is one (pyjabber's names it as a DNS name, which a client checking the name
+refuses); clients check it against ``DIR/certs/ca.crt``. The accounts are in a database file in
 the run folder.
 Registration is closed to strangers: an account is created (in-band, XEP-0077) only with
 the platform's password, ``$MMAGENTS_XMPP_PASSWORD``; any other is refused (not-allowed).
@@ -22,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import datetime
 import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -31,37 +32,7 @@ from typing import Any
 
 from mmagents.children import guard
 from mmagents.xmpp.server import PASSWORD_VARIABLE
-
-
-def _make_authority(folder: Path) -> None:
-    """A certificate authority for this run only: ca_key.pem and ca_cert.pem in ``folder``."""
-    from cryptography import x509
-    from cryptography.hazmat.primitives import hashes, serialization
-    from cryptography.hazmat.primitives.asymmetric import rsa
-    from cryptography.x509.oid import NameOID
-
-    key = rsa.generate_private_key(public_exponent=65537, key_size=2048)
-    name = x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, "mmagents embedded XMPP server")])
-    now = datetime.datetime.now(datetime.UTC)
-    certificate = (
-        x509.CertificateBuilder()
-        .subject_name(name)
-        .issuer_name(name)
-        .public_key(key.public_key())
-        .serial_number(x509.random_serial_number())
-        .not_valid_before(now)
-        .not_valid_after(now + datetime.timedelta(days=2))
-        .add_extension(x509.BasicConstraints(ca=True, path_length=None), critical=True)
-        .sign(key, hashes.SHA256())
-    )
-    (folder / "ca_key.pem").write_bytes(
-        key.private_bytes(
-            serialization.Encoding.PEM,
-            serialization.PrivateFormat.TraditionalOpenSSL,
-            serialization.NoEncryption(),
-        )
-    )
-    (folder / "ca_cert.pem").write_bytes(certificate.public_bytes(serialization.Encoding.PEM))
+from mmagents.xmpp.tls import write_certificates
 
 
 def main() -> None:
@@ -73,9 +44,10 @@ def main() -> None:
     args = parser.parse_args()
     folder = Path(args.folder)
     guard(folder)
+    # The server's key and certificate for --host, signed by an authority made for this
+    # run (certs/ca.crt, what clients check it with); pyjabber finds them and makes none.
     certs = folder / "certs"
-    certs.mkdir(exist_ok=True)
-    _make_authority(certs)
+    write_certificates(certs, args.host, f"{args.host}_key.pem", f"{args.host}_cert.pem")
     password = os.environ.pop(PASSWORD_VARIABLE, "")
     if not password:
         sys.exit(f"no platform password: set ${PASSWORD_VARIABLE}")

@@ -10,6 +10,11 @@ processes as raw stanzas, a batch in one write. Its :meth:`Peer.stop` lets go of
 a logged-out SPADE agent and its slixmpp client keep otherwise (measured: ~1.8 MB a solve
 when a solve's supervisor logged in and out): the container's entry, the ping keepalive's
 timer, the outgoing filter task, and the login's stream-feature handlers that never finish.
+
+A Peer gives its password only to a server it trusts (:class:`~mmagents.xmpp.tls.Trust`):
+the TLS handshake checks the server's certificate and name against the system's trust store
+and the CA file given (SPADE would accept any), and nothing but the STARTTLS request leaves
+before TLS is up (a server that offers no TLS gets no registration, no SASL).
 """
 
 from __future__ import annotations
@@ -27,9 +32,11 @@ from xml.sax.saxutils import escape, quoteattr
 
 from mmagents.xmpp import load_spade
 from mmagents.xmpp.server import PlatformUnreachable
+from mmagents.xmpp.tls import Trust, untrusted_reason
 
 load_spade()
 
+from slixmpp.features.feature_starttls.stanza import STARTTLS  # noqa: E402
 from spade.agent import Agent  # noqa: E402
 from spade.behaviour import CyclicBehaviour  # noqa: E402
 from spade.message import Message as SpadeMessage  # noqa: E402
@@ -66,7 +73,15 @@ class _Redact(logging.Filter):
         return True
 
 
+class _Reported(logging.Filter):
+    """Drops slixmpp's own line for a refused certificate: the login's error says why."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("CERT: Invalid certificate")
+
+
 logging.getLogger("slixmpp.xmlstream.xmlstream").addFilter(_Redact())
+logging.getLogger("slixmpp.xmlstream.xmlstream").addFilter(_Reported())
 
 _LOOP: asyncio.AbstractEventLoop | None = None
 _LOOP_LOCK = threading.Lock()
@@ -147,16 +162,46 @@ class _Mailroom(CyclicBehaviour):
 class Peer(Agent):
     """A SPADE agent that hands each message to ``on_message`` and sends what it is posted."""
 
-    def __init__(self, jid: str, password: str, port: int, on_message: Callable[[Any], None]):
-        super().__init__(jid, password, port=port)
+    def __init__(
+        self,
+        jid: str,
+        password: str,
+        port: int,
+        on_message: Callable[[Any], None],
+        trust: Trust | None = None,
+    ):
+        super().__init__(jid, password, port=port, verify_security=True)
+        self.trust = trust or Trust()
+        #: Why the login was refused on this side (an untrusted server), or "".
+        self.refused = ""
         self.mailroom = _Mailroom(on_message)
         self.outbox: asyncio.Queue[SpadeMessage] = asyncio.Queue()
         self.sender: asyncio.Future[None] | None = None
 
     async def _async_connect(self) -> None:
-        """SPADE's connection, binding :data:`RESOURCE`."""
-        self.client.requested_jid.resource = RESOURCE  # a restart takes its old session over
+        """SPADE's connection, the server's certificate checked, nothing sent in clear."""
+        client = self.client
+        client.requested_jid.resource = RESOURCE  # a restarted agent takes its old session over
+        client.ssl_context = self.trust.context()
+        client.add_event_handler("ssl_invalid_chain", self._untrusted)
+        client.add_filter("out", self._in_clear)
         await super()._async_connect()
+
+    def _untrusted(self, error: Exception) -> None:
+        """The TLS handshake refused the server's certificate: drop the connection."""
+        self.refused = f"its certificate is not trusted ({untrusted_reason(error)})"
+        self.client.abort()
+
+    def _in_clear(self, stanza: Any) -> Any:
+        """Anything but the STARTTLS request waits for TLS; before it, the login ends."""
+        transport = self.client.transport
+        if transport is not None and transport.get_extra_info("ssl_object") is not None:
+            return stanza
+        if isinstance(stanza, STARTTLS):
+            return stanza
+        self.refused = "it offers no TLS (STARTTLS): the password is not sent in clear"
+        self.client.abort()
+        return None
 
     async def setup(self) -> None:
         """SPADE's start: the mailroom, and the sender of messages within this process."""
@@ -225,17 +270,27 @@ def _serves(task: asyncio.Task[Any], client: Any) -> bool:
     return getattr(pointer, "__self__", None) is client
 
 
-async def start_peer(jid: str, password: str, port: int, on_message: Callable[[Any], None]) -> Peer:
+async def start_peer(
+    jid: str,
+    password: str,
+    port: int,
+    on_message: Callable[[Any], None],
+    trust: Trust | None = None,
+) -> Peer:
     """A logged-in :class:`Peer`, registered if new; a few attempts on a busy server.
 
+    ``trust`` says how the server's certificate is checked (default: against the system's
+    trust store alone).
+
     Raises:
-        PlatformUnreachable: no session after every attempt, or the password refused.
+        PlatformUnreachable: no session after every attempt, the password refused, or the
+            server not trusted (its certificate, or no TLS): then at once, nothing sent.
     """
     why = ""
     for attempt in range(CONNECT_ATTEMPTS):
         if attempt:  # a server busy with many logins at once: the next try a little later
             await asyncio.sleep(RETRY_PAUSE_S * attempt)
-        peer = Peer(jid, password, port, on_message)
+        peer = Peer(jid, password, port, on_message, trust)
         try:
             await asyncio.wait_for(peer.start(auto_register=True), ATTEMPT_TIMEOUT_S)
             return peer
@@ -246,6 +301,17 @@ async def start_peer(jid: str, password: str, port: int, on_message: Callable[[A
             if "authenticate" in why:
                 why = "the server refused its password"
         await peer.stop()
+        if peer.refused:  # not a server to try again: nothing of the password was sent
+            raise PlatformUnreachable(f"{jid.partition('@')[2]}:{port}", _untrusted(peer))
         if "password" in why:
             break
     raise PlatformUnreachable(f"{jid.partition('@')[2]}:{port}", f"{jid}: {why}")
+
+
+def _untrusted(peer: Peer) -> str:
+    """Why ``peer`` refused its server, and what to do about it."""
+    if "certificate" not in peer.refused:
+        return peer.refused
+    if peer.trust.ca is None:
+        return f"{peer.refused}; give its CA certificate with --ca FILE (or --insecure)"
+    return f"{peer.refused}; checked with the system's CAs and {peer.trust.ca}"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import uuid
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mmagents.errors import InvalidInput
@@ -16,6 +17,7 @@ from mmagents.xmpp.server import (
     check_reachable,
     parse_address,
 )
+from mmagents.xmpp.tls import Trust
 
 if TYPE_CHECKING:
     from mmagents.agents.team import TeamPlan
@@ -35,9 +37,16 @@ class SpadePlatform:
         remote_agents: call agents served elsewhere instead of starting them here.
         team: the served team's name (default the robot's name).
         password: the accounts' password on ``xmpp`` (default ``$MMAGENTS_XMPP_PASSWORD``).
+        ca: with ``xmpp``, a CA file (PEM) the server's certificate is checked against,
+            besides the system's trust store: the one ``mmagents agents server`` writes.
+            The certificate must also name the server's host; the embedded server's is
+            checked with its own CA.
+        insecure: with ``xmpp``, accept any certificate (a warning says the password may
+            go to a stranger).
 
     Raises:
-        InvalidInput: a bad address, remote agents without a server, or no password.
+        InvalidInput: a bad address, remote agents without a server, no password, a CA
+            file that is not one, or ``ca`` or ``insecure`` without ``xmpp``.
         PlatformUnreachable: nothing listens at ``xmpp``, or the embedded server did not start.
     """
 
@@ -50,6 +59,8 @@ class SpadePlatform:
         remote_agents: bool = False,
         team: str | None = None,
         password: str | None = None,
+        ca: str | Path | None = None,
+        insecure: bool = False,
     ) -> None:
         if importlib.util.find_spec("spade") is None:
             raise InvalidInput(
@@ -65,10 +76,19 @@ class SpadePlatform:
                 raise InvalidInput(
                     "remote_agents", True, "an XMPP server (xmpp=HOST:PORT) to find them on"
                 )
+            if ca is not None or insecure:
+                raise InvalidInput(
+                    "ca" if ca is not None else "insecure",
+                    str(ca) if ca is not None else True,
+                    "an XMPP server (xmpp=HOST:PORT) to check: the embedded one's is checked "
+                    "with its own CA",
+                )
             self._server = EmbeddedServer()
             self.address, self.password = self._server.address, self._server.password
+            self.trust = Trust.of(self._server.ca_file)
         else:
             parse_address(xmpp)
+            self.trust = Trust.of(ca, insecure)
             check_reachable(xmpp)
             secret = password or os.environ.get(PASSWORD_VARIABLE)
             if not secret:
@@ -90,10 +110,10 @@ class SpadePlatform:
             if not self.remote:
                 for agent in plan.names:
                     self._hosts.append(
-                        AgentHost(self.robot, agent, self.address, self.password, name)
+                        AgentHost(self.robot, agent, self.address, self.password, name, self.trust)
                     )
             jids = {agent: agent_jid(name, agent, host) for agent in plan.names}
-            return XmppBus(self.address, self.password, conversation, jids, record)
+            return XmppBus(self.address, self.password, conversation, jids, record, self.trust)
         except BaseException:
             self.close()
             raise

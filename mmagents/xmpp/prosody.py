@@ -5,7 +5,8 @@
 
 ``apt-get install prosody`` (``make test`` installs it). The server runs from a run folder of
 its own: its configuration, data (accounts) and certificate folder, a TLS key and
-certificate made for the run, and a small module that lets only the platform's password
+certificate made for the run (signed by a certificate authority of the run's, ``certs/ca.crt``,
+what clients check it with), and a small module that lets only the platform's password
 create an account (in-band registration, XEP-0077: anything else is refused, not-allowed).
 It listens on 127.0.0.1 unless another address is asked for, with client-to-server TLS
 required, no server-to-server, HTTP or components. It runs under
@@ -15,7 +16,6 @@ started it however that ends. :class:`ProsodyServer` has :class:`EmbeddedServer`
 
 from __future__ import annotations
 
-import datetime
 import shutil
 import subprocess
 from collections.abc import Iterable
@@ -24,6 +24,7 @@ from pathlib import Path
 from mmagents.children import Child, guarded
 from mmagents.errors import PlatformUnreachable
 from mmagents.xmpp.server import RunServer, free_port
+from mmagents.xmpp.tls import write_certificates
 
 #: The Prosody program (Debian's package).
 PROSODY = "prosody"
@@ -79,44 +80,6 @@ VirtualHost {_lua(host)}
 """
 
 
-def _certificate(folder: Path, host: str) -> None:
-    """A self-signed TLS key and certificate for ``host``, made for this run."""
-    import ipaddress
-
-    from cryptography import x509
-    from cryptography.hazmat.primitives import hashes, serialization
-    from cryptography.hazmat.primitives.asymmetric import rsa
-    from cryptography.x509.oid import NameOID
-
-    key = rsa.generate_private_key(public_exponent=65537, key_size=2048)
-    name = x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, host)])
-    try:
-        alternative: x509.GeneralName = x509.IPAddress(ipaddress.ip_address(host))
-    except ValueError:
-        alternative = x509.DNSName(host)
-    now = datetime.datetime.now(datetime.UTC)
-    certificate = (
-        x509.CertificateBuilder()
-        .subject_name(name)
-        .issuer_name(name)
-        .public_key(key.public_key())
-        .serial_number(x509.random_serial_number())
-        .not_valid_before(now - datetime.timedelta(minutes=5))
-        .not_valid_after(now + datetime.timedelta(days=2))
-        .add_extension(x509.SubjectAlternativeName([alternative]), critical=False)
-        .sign(key, hashes.SHA256())
-    )
-    folder.mkdir(mode=0o700)
-    (folder / "server.key").write_bytes(
-        key.private_bytes(
-            serialization.Encoding.PEM,
-            serialization.PrivateFormat.TraditionalOpenSSL,
-            serialization.NoEncryption(),
-        )
-    )
-    (folder / "server.crt").write_bytes(certificate.public_bytes(serialization.Encoding.PEM))
-
-
 class ProsodyServer(RunServer):
     """Prosody for the life of the ``with`` block (or until :meth:`stop`).
 
@@ -162,7 +125,7 @@ class ProsodyServer(RunServer):
         (folder / "data").mkdir()
         (folder / "plugins").mkdir()
         (folder / "plugins" / "mod_mmagents_gate.lua").write_text(GATE_MODULE)
-        _certificate(folder / "certs", self.host)
+        write_certificates(folder / "certs", self.host, "server.key", "server.crt")
         config = folder / "prosody.cfg.lua"
         config.touch(mode=0o600)
         config.write_text(configuration(folder, self.host, self.port, self.password))

@@ -40,6 +40,7 @@ from mmagents.xmpp.server import parse_address
 if TYPE_CHECKING:
     from mmagents.agents.control import ControlAgent
     from mmagents.robot.robot import Robot
+    from mmagents.xmpp.tls import Trust
 
 #: Conversations an agent host remembers (a served team may serve several solves at once).
 CONVERSATIONS_KEPT = 16
@@ -83,6 +84,7 @@ class XmppBus(Recorder):
         conversation: this solve's conversation id.
         jids: each agent's JID, by agent name.
         record: keep every message sent and received, in order, in :attr:`trace`.
+        trust: how the server's certificate is checked (default: the system's trust store).
     """
 
     def __init__(
@@ -92,6 +94,7 @@ class XmppBus(Recorder):
         conversation: str,
         jids: dict[str, str],
         record: bool = False,
+        trust: Trust | None = None,
     ) -> None:
         super().__init__(record)
         self.conversation = conversation
@@ -99,7 +102,7 @@ class XmppBus(Recorder):
         self._names = {jid: name for name, jid in jids.items()}
         self._lock = threading.Lock()
         self._mailbox: Handler | None = None
-        self._desk = _Desk.join(address, password, self)
+        self._desk = _Desk.join(address, password, self, trust)
 
     @property
     def _peer(self) -> Any:
@@ -188,25 +191,26 @@ class _Desk:
     connection was lost (the server stopped) is replaced at the next join.
     """
 
-    _open: ClassVar[dict[tuple[str, str], _Desk]] = {}
+    _open: ClassVar[dict[tuple[str, str, Trust | None], _Desk]] = {}
     _lock: ClassVar[threading.Lock] = threading.Lock()
 
-    def __init__(self, address: str, password: str) -> None:
+    def __init__(self, address: str, password: str, trust: Trust | None = None) -> None:
         host, port = parse_address(address)
         self.buses: dict[str, XmppBus] = {}
         jid = f"supervisor.{_PROCESS}.{next(_DESKS)}@{host}"
         peers = _peers()
-        self.peer = peers.run(peers.start_peer(jid, password, port, self._arrived))
+        self.peer = peers.run(peers.start_peer(jid, password, port, self._arrived, trust))
 
     @classmethod
-    def join(cls, address: str, password: str, bus: XmppBus) -> _Desk:
+    def join(cls, address: str, password: str, bus: XmppBus, trust: Trust | None = None) -> _Desk:
         """The desk for ``address``, logged in if new (or its connection lost), ``bus`` at it."""
         with cls._lock:
-            desk = cls._open.get((address, password))
+            key = (address, password, trust)
+            desk = cls._open.get(key)
             if desk is None or not desk.peer.client.is_connected():
                 if desk is not None:
                     _peers().run(desk.peer.stop())
-                desk = cls._open[(address, password)] = cls(address, password)
+                desk = cls._open[key] = cls(address, password, trust)
             desk.buses[bus.conversation] = bus
             return desk
 
@@ -263,10 +267,17 @@ class AgentHost:
         address: the XMPP server, ``HOST:PORT``.
         password: the account's password.
         team: the team's name on the platform (default the robot's name).
+        trust: how the server's certificate is checked (default: the system's trust store).
     """
 
     def __init__(
-        self, robot: Robot, agent: str, address: str, password: str, team: str | None = None
+        self,
+        robot: Robot,
+        agent: str,
+        address: str,
+        password: str,
+        team: str | None = None,
+        trust: Trust | None = None,
     ) -> None:
         host, port = parse_address(address)
         self.robot, self.agent = robot, agent
@@ -282,7 +293,7 @@ class AgentHost:
         self._on_end: Callable[[AgentHost], None] | None = None
         self._taken_over = False
         peers = _peers()
-        self._peer = peers.run(peers.start_peer(self.jid, password, port, self._arrived))
+        self._peer = peers.run(peers.start_peer(self.jid, password, port, self._arrived, trust))
         peers.run(self._watch())
 
     async def _watch(self) -> None:  # on the SPADE loop: the session's end is noticed
@@ -397,10 +408,12 @@ def serve(
     agents: Collection[str] | None = None,
     team: str | None = None,
     ready: Callable[[list[str]], None] | None = None,
+    trust: Trust | None = None,
 ) -> None:
     """Serve ``robot``'s Control agents (all, or those named) until interrupted.
 
-    ``ready``, if given, is told the JIDs once every agent is logged in.
+    ``ready``, if given, is told the JIDs once every agent is logged in; ``trust`` says how
+    the server's certificate is checked (default: the system's trust store).
 
     Raises:
         PlatformUnreachable: an agent's session ended: the server stopped or cannot be
@@ -410,7 +423,7 @@ def serve(
             runs this starts it again (a restarted agent takes its account over).
     """
     names = agents or TeamPlan.of(robot).names
-    hosts = [AgentHost(robot, name, address, password, team) for name in names]
+    hosts = [AgentHost(robot, name, address, password, team, trust) for name in names]
     ended = threading.Event()
     try:
         for host in hosts:

@@ -23,6 +23,7 @@ from typing import Self
 
 from mmagents.children import Child
 from mmagents.errors import PlatformUnreachable
+from mmagents.xmpp.tls import CA_CERTIFICATE
 
 #: How long the embedded server may take to start [s].
 START_TIMEOUT_S = 30.0
@@ -93,7 +94,8 @@ class RunServer:
     """An XMPP server process of one run, stopped with its run folder; a ``with`` block.
 
     Subclasses start their :class:`~mmagents.children.Child` with :meth:`_start`, which
-    waits until it listens.
+    waits until it listens. Its certificate is signed by an authority made for the run,
+    whose certificate :attr:`ca_file` is what clients check the server with (``--ca``).
 
     Args:
         port: its client port; default a free one.
@@ -120,6 +122,8 @@ class RunServer:
         self._child = child
         self.process = child.process
         self.folder = child.folder
+        #: The run's CA certificate (written before the server listens, gone when it stops).
+        self.ca_file = self.folder / "certs" / CA_CERTIFICATE
         try:
             self._wait()
         except BaseException:
