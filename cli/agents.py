@@ -174,7 +174,8 @@ def serve(
 
     Each keeps its own robot model and DKM; the footsteps come with each solve's CFP, so one
     served team serves any solve. Solve with: mmagents solve-target --runtime spade --xmpp
-    HOST:PORT --remote-agents.
+    HOST:PORT --remote-agents. Started again, it takes its agents' accounts over (an older
+    process serving them stops); it exits 2, naming the server, once that server has gone.
     """
     from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
