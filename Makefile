@@ -60,12 +60,26 @@ browser:
 	  else echo "install Debian's chromium package (root needed) for tests/test_viz.py"; fi; }
 
 # The agents' production XMPP server: Debian's Prosody (tests/test_prosody.py runs it).
-# Installing the package must not leave its own service running: only our runs use it.
+# Installing the package must not start its own service (only our runs use it), and nothing
+# else is touched: a policy-rc.d that refuses every start (exit 101) is in place during the
+# install only, and removed after it. Where one already exists it is left alone, and the
+# service the install may have started is stopped by its own name; no process is ever
+# killed by a pattern (another Prosody on this machine is not ours).
+POLICY_RC_D ?= /usr/sbin/policy-rc.d
 prosody:
 	@command -v prosody >/dev/null 2>&1 || { \
 	  if [ "$$(id -u)" = 0 ]; then \
+	    ours=; \
+	    if [ ! -e "$(POLICY_RC_D)" ]; then \
+	      ours=1; trap 'rm -f "$(POLICY_RC_D)"' EXIT INT TERM HUP; \
+	      printf '#!/bin/sh\n# made by mmagents (make prosody) for one install: no service starts\nexit 101\n' > "$(POLICY_RC_D)"; \
+	      chmod 755 "$(POLICY_RC_D)"; \
+	    fi; \
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq prosody >/dev/null; \
-	    pkill -f /usr/bin/prosody 2>/dev/null || true; \
+	    status=$$?; \
+	    if [ -n "$$ours" ]; then rm -f "$(POLICY_RC_D)"; \
+	    else invoke-rc.d prosody stop >/dev/null 2>&1 || true; fi; \
+	    exit $$status; \
 	  else echo "install Debian's prosody package (root needed) for tests/test_prosody.py"; fi; }
 
 clean:
