@@ -35,7 +35,7 @@ from mmagents import Robot, paper_task, solve  # noqa: E402
 from mmagents.errors import InvalidInput, PlatformUnreachable  # noqa: E402
 from mmagents.xmpp import peer as peers  # noqa: E402
 from mmagents.xmpp.server import PASSWORD_VARIABLE, EmbeddedServer  # noqa: E402
-from mmagents.xmpp.tls import Trust  # noqa: E402
+from mmagents.xmpp.tls import CA_FILE_LIMIT, Trust  # noqa: E402
 
 PASSWORD = "the-platforms-secret-8f3a1c"
 STREAM = "http://etherx.jabber.org/streams"
@@ -494,14 +494,18 @@ def test_an_embedded_server_per_solve_is_checked_with_its_own_ca() -> None:
 @pytest.mark.parametrize(
     ("options", "expected"),
     [
-        (["--ca", "/dev/zero"], "invalid --ca: '/dev/zero'; expected a regular file of PEM CA certificates"),
-        (["--ca", "/nonexistent.pem"], "invalid --ca: '/nonexistent.pem'; expected a readable file (No such file or directory)"),
+        (["--ca", "/dev/zero"], "invalid --ca: '/dev/zero'; expected a regular PEM file of at most 1048576 bytes (it is a character device, not a regular file)"),
+        (["--ca", "/nonexistent.pem"], "invalid --ca: '/nonexistent.pem'; expected a regular PEM file of at most 1048576 bytes (no such file)"),
         (["--ca", "{password}"], "invalid --ca: '{password}'; expected a PEM file of CA certificates (none in it)"),
+        (["--ca", "{big}"], "invalid --ca: '{big}'; expected a regular PEM file of at most 1048576 bytes (it has 1048577 bytes, more than the 1048576 allowed)"),
         (["--ca", "{ca}", "--insecure"], "invalid --ca: '{ca}'; expected a CA file or insecure, not both"),
     ],
 )  # fmt: skip
 def test_bad_tls_options_are_one_line_and_exit_2(certificates, options, expected) -> None:
+    big = certificates["ca"].parent / "big.pem"
+    big.write_bytes(certificates["ca"].read_bytes().ljust(CA_FILE_LIMIT + 1, b"\n"))
     values = {"password": str(certificates["password"]), "ca": str(certificates["ca"])}
+    values["big"] = str(big)
     options = [option.format(**values) for option in options]
     for command in (
         ["agents", "serve", "--xmpp", "127.0.0.1:9"],

@@ -13,13 +13,13 @@ from __future__ import annotations
 import datetime
 import ipaddress
 import ssl
-import stat
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mmagents.errors import InvalidInput
+from mmagents.files import read_input
 
 if TYPE_CHECKING:
     from cryptography import x509
@@ -54,7 +54,8 @@ class Trust:
 
         Raises:
             InvalidInput: ``ca`` is not a regular, readable file of PEM certificates of at
-                most :data:`CA_FILE_LIMIT` bytes, or it is given with ``insecure``.
+                most :data:`CA_FILE_LIMIT` bytes (read by :func:`mmagents.files.read_input`),
+                or it is given with ``insecure``.
         """
         if ca is not None and insecure:
             raise InvalidInput(what, str(ca), "a CA file or insecure, not both")
@@ -94,21 +95,7 @@ class Trust:
 
 def _read_ca(path: Path, what: str) -> str:
     """The text of a CA file: a regular file of at most :data:`CA_FILE_LIMIT` bytes."""
-    try:
-        status = path.stat()
-        if not stat.S_ISREG(status.st_mode):
-            raise InvalidInput(what, str(path), "a regular file of PEM CA certificates")
-        if status.st_size > CA_FILE_LIMIT:
-            raise InvalidInput(
-                what, str(path), f"a CA file of at most {CA_FILE_LIMIT} bytes ({status.st_size})"
-            )
-        with path.open("rb") as stream:
-            data = stream.read(CA_FILE_LIMIT + 1)
-    except OSError as exc:
-        raise InvalidInput(what, str(path), f"a readable file ({exc.strerror})") from None
-    if len(data) > CA_FILE_LIMIT:
-        raise InvalidInput(what, str(path), f"a CA file of at most {CA_FILE_LIMIT} bytes")
-    text = data.decode("ascii", errors="replace")
+    text = read_input(path, what, CA_FILE_LIMIT, kind="PEM")
     if "-----BEGIN CERTIFICATE-----" not in text:
         raise InvalidInput(what, str(path), "a PEM file of CA certificates (none in it)")
     return text
