@@ -292,13 +292,16 @@ def test_a_rogue_clients_messages_are_dropped_and_recorded(
 
 
 def test_an_unreachable_server_is_one_line_and_exit_2(tmp_path: Path) -> None:
-    result = run_cli("solve-target", "--task", "3", "--runtime", "spade", "--xmpp", "127.0.0.1:9")
+    password = tmp_path / "password"  # a password: no password is refused before the server
+    password.write_text("x\n")
+    result = run_cli(
+        "solve-target", "--task", "3", "--runtime", "spade", "--xmpp", "127.0.0.1:9",
+        "--password-file", str(password),
+    )  # fmt: skip
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [
         "error: cannot reach the XMPP server at 127.0.0.1:9: Connection refused"
     ]
-    password = tmp_path / "password"
-    password.write_text("x\n")
     served = run_cli("agents", "serve", "--xmpp", "127.0.0.1:9", "--password-file", str(password))
     assert served.returncode == 2 and "cannot reach the XMPP server" in served.stderr
 
