@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 from mmagents.agents import schema
 from mmagents.agents.protocol import Message
-from mmagents.errors import InvalidInput, printable
+from mmagents.errors import InvalidInput
 from mmagents.files import atomic_write, open_bounded
 from mmagents.robot.joints import JointInfo
 
@@ -142,21 +143,39 @@ def mermaid(
         for name in (record["sender"], record["receiver"]):
             if name not in participants:
                 participants.append(name)
+    ids = {name: _mermaid_id(name, i) for i, name in enumerate(participants, 1)}
     lines = ["sequenceDiagram"]
-    lines += [f"    participant {printable(name)}" for name in participants]
+    for name in participants:
+        shown_as = "" if ids[name] == name else f" as {_mermaid_text(name)}"
+        lines.append(f"    participant {ids[name]}{shown_as}")
     current = 0
     for record in shown:
         if record["round"] != current:
             current = record["round"]
-            lines.append(f"    Note over {printable(participants[0])}: round {current}")
+            lines.append(f"    Note over {ids[participants[0]]}: round {current}")
         arrow = "->>" if record["sender"] == participants[0] else "-->>"
-        sender, receiver = printable(record["sender"]), printable(record["receiver"])
-        lines.append(f"    {sender}{arrow}{receiver}: {printable(_label(record))}")
+        sender, receiver = ids[record["sender"]], ids[record["receiver"]]
+        lines.append(f"    {sender}{arrow}{receiver}: {_mermaid_text(_label(record))}")
     hidden = (len(records) if total is None else total) - len(shown)
     if hidden and participants:
-        first = printable(participants[0])
-        lines.append(f"    Note over {first}: {hidden} more messages not drawn")
+        lines.append(f"    Note over {ids[participants[0]]}: {hidden} more messages not drawn")
     return "\n".join(lines) + "\n"
+
+
+#: A participant's name that Mermaid reads as it is; any other is drawn under an id.
+_MERMAID_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+#: The characters a Mermaid label shows as they are; any other goes as its entity code.
+_MERMAID_PLAIN = re.compile(r"[A-Za-z0-9 _.,=()\[\]{}/+-]")
+
+
+def _mermaid_id(name: str, number: int) -> str:
+    """The participant's id in the diagram: its name, or ``p<number>`` for any other name."""
+    return name if _MERMAID_NAME.fullmatch(name) else f"p{number}"
+
+
+def _mermaid_text(text: str) -> str:
+    """``text`` as Mermaid shows it: markup, arrows, colons and newlines as entity codes."""
+    return "".join(c if _MERMAID_PLAIN.fullmatch(c) else f"#{ord(c)};" for c in text)
 
 
 def _label(record: dict[str, Any]) -> str:
@@ -226,7 +245,10 @@ def sequence_png(records: Sequence[dict[str, Any]], path: str | Path, max_rounds
     figure, axes = plt.subplots(figsize=(1.6 * len(names) + 1, 0.22 * len(shown) + 1.2))
     for i, name in enumerate(names):
         axes.plot([i, i], [0, len(shown) + 1], color="0.75", linewidth=1, zorder=0)
-        axes.text(i, -0.4, name, ha="center", va="bottom", fontsize=9, weight="bold")
+        # A name is text: '$' in it starts no mathtext (an unclosed one could not be drawn).
+        axes.text(
+            i, -0.4, name, ha="center", va="bottom", fontsize=9, weight="bold", parse_math=False
+        )
     for row, record in enumerate(shown, start=1):
         start, end = column[record["sender"]], column[record["receiver"]]
         colour = COLOURS.get(record["performative"], "black")
@@ -244,6 +266,7 @@ def sequence_png(records: Sequence[dict[str, Any]], path: str | Path, max_rounds
             va="bottom",
             fontsize=7,
             color=colour,
+            parse_math=False,
         )
     axes.set_ylim(len(shown) + 1, -1)
     axes.set_xlim(-0.7, len(names) - 0.3)

@@ -241,16 +241,19 @@ def test_a_trace_that_is_not_json_or_utf8_is_one_line(tmp_path: Path) -> None:
     assert "(line 1: " in one_error(run("trace-diagram", str(path)))
 
 
-def test_names_in_a_trace_print_on_their_own_line(tmp_path: Path) -> None:
-    trace = _trace(tmp_path, [{**INFORM, "receiver": "a\nsupervisor->>evil: FORGED"}])
+def test_names_in_a_trace_are_labels_not_diagram_syntax(tmp_path: Path) -> None:
+    forged = "a\nsupervisor->>evil: FORGED <img src=x onerror=alert(1)>"
+    trace = _trace(tmp_path, [{**INFORM, "receiver": forged}])
     done = run("trace-diagram", str(trace))
     assert done.returncode == 0, done.stderr
+    label = "".join(c if c.isalnum() or c in " _.,=()[]{}/+-" else f"#{ord(c)};" for c in forged)
+    assert label.startswith("a#10;supervisor-#62;#62;evil#58; FORGED #60;img")
     assert done.stdout.splitlines() == [
         "sequenceDiagram",
         "    participant supervisor",
-        "    participant a\\nsupervisor->>evil: FORGED",
+        f"    participant p2 as {label}",
         "    Note over supervisor: round 1",
-        "    supervisor->>a\\nsupervisor->>evil: FORGED: INFORM (f_Obj = 12.500 mm)",
+        "    supervisor->>p2: INFORM (f_Obj = 12.500 mm)",
     ]
 
 
@@ -455,3 +458,12 @@ def test_a_study_file_inside_out_that_the_study_would_overwrite_is_refused(tmp_p
         "(it would be overwritten)"
     )
     assert config.read_text() == "footsteps = [10]\n" and sorted(out.iterdir()) == [config]
+
+
+def test_a_name_with_mathtext_draws_in_a_png(tmp_path: Path) -> None:
+    """'$' in an agent's name starts no mathtext (an unclosed one could not be drawn)."""
+    trace = _trace(tmp_path, [{**INFORM, "receiver": "$\\frac{x$"}])
+    png = tmp_path / "t.png"
+    done = run("trace-diagram", str(trace), "--png", str(png))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -261,7 +261,7 @@ def test_task_names_are_escaped_in_tables_md() -> None:
     assert len(tables) == 4
     for table in tables:
         header = table.splitlines()[0]
-        assert "| Task a\\|b\\\\n\\| forged \\| row \\|\\\\x1b[2J |" in header
+        assert "| Task a\\|b\\\\n\\| forged \\| row \\|\\\\x1b\\[2J |" in header
         columns = {line.count("|") - line.count("\\|") for line in table.splitlines()}
         assert len(columns) == 1  # every row has as many cells as the header
     assert "\n| forged" not in text and "\x1b" not in text
@@ -311,3 +311,38 @@ def test_the_app_refuses_a_grid_over_the_cap_as_the_cli_does(tmp_path: Path) -> 
     cli = run("study", "--footsteps", *values, "--out", str(tmp_path / "out"), timeout=60)
     assert response.json() == {"error": one_error(cli)}
     assert "405000000 cells" in response.json()["error"]
+
+
+def test_task_names_render_as_their_own_text_in_any_markdown() -> None:
+    """tables.md read by a renderer that passes HTML through (CommonMark's default)."""
+    markdown_it = pytest.importorskip("markdown_it")
+    name = "<script>alert(1)</script> <img src=x onerror=alert(2)> *a* `b` [c](javascript:d) &amp;"
+    text, _ = report(_results(name))
+    html = markdown_it.MarkdownIt("commonmark").enable("table").render(text)
+    assert "<script" not in html and "<img" not in html and "<em>" not in html
+    assert "<code>" not in html and "<a " not in html
+    assert "Task &lt;script&gt;alert(1)&lt;/script&gt; &lt;img src=x onerror=alert(2)&gt;" in html
+    assert "*a* `b` [c](javascript:d) &amp;amp;" in html
+
+
+@pytest.mark.parametrize("name", ["=HYPERLINK(1)", "+1", "-1+2", "@SUM(A1)", " =1"])
+def test_a_task_name_a_spreadsheet_would_run_is_refused(tmp_path: Path, name: str) -> None:
+    toml_name = name.replace('"', '\\"')
+    path = _study(
+        tmp_path,
+        f'footsteps = [10]\n[[tasks]]\nname = "{toml_name}"\ntarget = [1000, 300, 800]\n'
+        "base = [0, 0, 0]\nconfiguration = [0, 60, 0, 0, 32, 0]\n",
+    )
+    with pytest.raises(InvalidInput) as refused:
+        load_config(path)
+    assert str(refused.value).startswith(f"invalid tasks[0].name in {path}: {name!r}; expected")
+    assert "formula" in str(refused.value)
+
+
+def test_a_task_name_with_mathtext_draws(tmp_path: Path) -> None:
+    """'$' in a name starts no mathtext in the figures (an unclosed one could not be drawn)."""
+    from mmagents.study.figures import histogram
+
+    png = tmp_path / "h.png"
+    histogram(_results("$\\frac{x$"), "none", png, "case none")
+    assert png.stat().st_size > 1000

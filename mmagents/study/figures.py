@@ -38,7 +38,8 @@ def histogram(results: Sequence[CellResult], case: str, path: str | Path, title:
             label="{" + ", ".join(f"{v:g}" for v in combination) + "}",
         )
     axes.set_yscale("log")
-    axes.set_xticks(range(len(tasks)), [f"Task {t}" for t in tasks], fontsize=12)
+    # Task names are text: '$' in one starts no mathtext.
+    axes.set_xticks(range(len(tasks)), [f"Task {t}" for t in tasks], fontsize=12, parse_math=False)
     axes.set_ylabel("final f_Obj [mm] (log scale)", fontsize=12)
     axes.set_xlabel(
         "task; one bar per combination {Joint [deg], Translation [mm], Rotation [deg]}",

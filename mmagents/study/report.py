@@ -42,9 +42,14 @@ def cell(text: str) -> str:
 
     Control characters (a newline, an escape) are shown as Python writes them
     (:func:`~mmagents.errors.printable`); ``\`` and ``|`` are escaped, so a task's name
-    neither ends its cell nor starts a row.
+    neither ends its cell nor starts a row, and so is every other character Markdown reads
+    as markup (``<``, ``&``, ``*``, ...): a name renders as its own text, never as HTML.
     """
-    return printable(text).replace("\\", "\\\\").replace("|", "\\|")
+    return "".join(f"\\{c}" if c in MARKUP else c for c in printable(text))
+
+
+#: The characters Markdown may read as markup in a table's cell, each escaped by a ``\``.
+MARKUP = frozenset("\\|<>&*_`[]!#~")
 
 
 def _paper_row(kind: str, label: str, tasks: Sequence[str]) -> str:
