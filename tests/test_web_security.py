@@ -212,3 +212,26 @@ def test_an_exported_animation_of_a_hostile_urdf_runs_nothing(tab, tmp_path) -> 
     )
     tab.wait_for_timeout(500)
     assert tab.title() != "pwned"
+
+
+def test_a_bug_in_a_route_is_a_json_500_with_the_policy_headers(capsys) -> None:
+    from starlette.applications import Starlette
+    from starlette.middleware import Middleware
+    from starlette.routing import Route
+    from starlette.testclient import TestClient
+
+    from mmagents.web.render import handled
+    from mmagents.web.security import GuardMiddleware
+
+    async def broken(_request: object) -> object:
+        raise ZeroDivisionError("the bug")
+
+    app = Starlette(
+        routes=[Route("/api/broken", handled(broken))], middleware=[Middleware(GuardMiddleware)]
+    )
+    answer = TestClient(app).get("/api/broken")
+    assert answer.status_code == 500
+    assert answer.json() == {"error": "internal error: ZeroDivisionError: the bug"}
+    assert "frame-ancestors 'none'" in answer.headers["content-security-policy"]
+    assert answer.headers["x-content-type-options"] == "nosniff"
+    assert "ZeroDivisionError: the bug" in capsys.readouterr().err  # the traceback, logged

@@ -57,6 +57,8 @@ MAX_CELLS = 100_000
 MAX_STUDY_BYTES = 1_000_000
 #: The keys a ``[[tasks]]`` entry may hold.
 TASK_KEYS = ("name", "target", "configuration", "base")
+#: What a spreadsheet reads a cell starting with as a formula: no task name starts so.
+FORMULA_STARTS = frozenset("=+-@")
 
 
 def _paper_tasks() -> tuple[TaskSpec, ...]:
@@ -171,6 +173,13 @@ def _task(entry: Mapping[str, Any], index: int) -> TaskSpec:
     if isinstance(name, bool) or not isinstance(name, str | int) or not str(name).strip():
         raise InvalidInput(f"tasks[{index}].name", name, "a non-empty text or a whole number")
     name = str(name)
+    if name.lstrip()[:1] in FORMULA_STARTS:
+        raise InvalidInput(
+            f"tasks[{index}].name",
+            name,
+            "a name that does not start with =, +, - or @ (results.csv would hand it to a "
+            "spreadsheet as a formula)",
+        )
     return TaskSpec(name, (target[0], target[1], target[2]), configuration, base)
 
 

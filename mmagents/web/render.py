@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+import sys
 import tempfile
 import threading
+import traceback
 import warnings
 from collections.abc import Awaitable, Callable
 from pathlib import Path
@@ -187,7 +189,12 @@ def viewer_headers(page: str) -> dict[str, str]:
 def handled(
     handler: Callable[[Request], Awaitable[Response]],
 ) -> Callable[[Request], Awaitable[Response]]:
-    """``handler``, answering the library's errors as JSON (a busy page's with 409)."""
+    """``handler``, answering the library's errors as JSON (a busy page's with 409).
+
+    Anything else it raises is a bug: its traceback goes to the app's stderr and the
+    answer is a JSON 500 naming it in one line, with the headers every answer carries
+    (an error left to Starlette would be answered outside them).
+    """
 
     async def wrapper(request: Request) -> Response:
         try:
@@ -196,5 +203,9 @@ def handled(
             return JSONResponse({"error": error_text(exc)}, status_code=409)
         except MMAgentsError as exc:
             return error_response(exc)
+        except Exception as exc:  # a bug: answered and logged, not raised
+            traceback.print_exc(file=sys.stderr)
+            line = " ".join(f"{type(exc).__name__}: {exc}".split())[:300]
+            return JSONResponse({"error": f"internal error: {line}"}, status_code=500)
 
     return wrapper
