@@ -235,3 +235,34 @@ def test_a_bug_in_a_route_is_a_json_500_with_the_policy_headers(capsys) -> None:
     assert "frame-ancestors 'none'" in answer.headers["content-security-policy"]
     assert answer.headers["x-content-type-options"] == "nosniff"
     assert "ZeroDivisionError: the bug" in capsys.readouterr().err  # the traceback, logged
+
+
+def test_the_live_viewer_answers_only_to_its_own_name() -> None:
+    """DNS rebinding: another site's name re-pointed at 127.0.0.1 gets 403, page and websocket."""
+    from mmagents import Robot
+    from mmagents.viz import Viewer
+
+    with Viewer(Robot.load("robuter_ulm")) as viewer:
+        url = viewer.url
+        port = int(url.split(":")[2].split("/")[0])
+        own = httpx.get(url, timeout=30)
+        assert own.status_code == 200 and "<html" in own.text.lower()
+        assert httpx.get(url.replace("127.0.0.1", "localhost"), timeout=30).status_code == 200
+        for host in (f"evil.example:{port}", "evil.example", f"127.0.0.1.nip.io:{port}"):
+            page = httpx.get(url, headers={"Host": host}, timeout=30)
+            assert page.status_code == 403, host
+        upgrade = {
+            "Host": f"evil.example:{port}",
+            "Origin": f"http://evil.example:{port}",
+            "Connection": "Upgrade",
+            "Upgrade": "websocket",
+            "Sec-WebSocket-Version": "13",
+            "Sec-WebSocket-Key": "dGhlIHNhbXBsZSBub25jZQ==",
+        }
+        socket = httpx.get(f"http://127.0.0.1:{port}/", headers=upgrade, timeout=30)
+        assert socket.status_code == 403
+        upgrade["Host"] = upgrade["Origin"] = f"127.0.0.1:{port}"
+        upgrade["Origin"] = f"http://127.0.0.1:{port}"
+        assert (
+            httpx.get(f"http://127.0.0.1:{port}/", headers=upgrade, timeout=30).status_code == 101
+        )

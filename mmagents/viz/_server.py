@@ -1,7 +1,10 @@
-"""meshcat's server, listening on 127.0.0.1 only.
+"""meshcat's server, listening on 127.0.0.1 only and answering only to its own name.
 
-meshcat's own server puts its URL on 127.0.0.1 but lets Tornado listen on every interface;
-this entry point pins the listening address. :class:`mmagents.viz.Viewer` runs it as
+meshcat's own server puts its URL on 127.0.0.1 but lets Tornado listen on every interface,
+and answers any ``Host``: a page of another site whose name was re-pointed at 127.0.0.1
+(DNS rebinding) could read the live scene over its websocket. This entry point pins the
+listening address and refuses (403) every request, page or websocket, whose ``Host`` is
+not 127.0.0.1 or localhost. :class:`mmagents.viz.Viewer` runs it as
 ``python -m mmagents.viz._server``.
 """
 
@@ -13,6 +16,8 @@ import tornado.web
 from meshcat.servers import zmqserver
 
 LOCALHOST = "127.0.0.1"
+#: The names a request may give in its Host header.
+HOSTS = frozenset({LOCALHOST, "localhost"})
 _listen = tornado.web.Application.listen
 
 
@@ -22,6 +27,13 @@ def _listen_on_localhost(
     return _listen(self, port, address=LOCALHOST, **kwargs)
 
 
+def _refuse_other_hosts(self: tornado.web.RequestHandler) -> None:
+    """Before any handler (the page's files, the websocket): 403 for another Host."""
+    if self.request.host_name not in HOSTS:
+        raise tornado.web.HTTPError(403)
+
+
 if __name__ == "__main__":
     tornado.web.Application.listen = _listen_on_localhost  # type: ignore[method-assign,assignment]
+    tornado.web.RequestHandler.prepare = _refuse_other_hosts  # type: ignore[method-assign]
     zmqserver.main()
