@@ -13,6 +13,7 @@ from __future__ import annotations
 import datetime
 import ipaddress
 import ssl
+import threading
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,9 +76,19 @@ class Trust:
     def context(self, what: str = "ca") -> ssl.SSLContext:
         """An SSL context for a client: the server's certificate and name checked.
 
+        One per Trust, shared by its connections (making one, the system's store loaded,
+        takes ~70 ms: a solve's eight logins paid it eight times).
+
         Raises:
             InvalidInput: the CA file holds no certificate OpenSSL can read.
         """
+        with _CONTEXTS_LOCK:
+            context = _CONTEXTS.get(self)
+            if context is None:
+                context = _CONTEXTS[self] = self._context(what)
+            return context
+
+    def _context(self, what: str) -> ssl.SSLContext:
         context = ssl.create_default_context(ssl.Purpose.SERVER_AUTH)
         if self.insecure:
             context.check_hostname = False
@@ -91,6 +102,11 @@ class Trust:
                     what, str(self.ca), f"a PEM file of CA certificates ({_reason(exc)})"
                 ) from None
         return context
+
+
+#: Each Trust's SSL context, made once (a context is safe to share between connections).
+_CONTEXTS: dict[Trust, ssl.SSLContext] = {}
+_CONTEXTS_LOCK = threading.Lock()
 
 
 def _read_ca(path: Path, what: str) -> str:
