@@ -335,7 +335,8 @@ def _check_options(
 ) -> None:
     """Refuse, before any work, options that would be ignored or a password that is empty.
 
-    ``--epsilon-rot`` and ``--pose-weight`` given without ``--rpy`` or ``--quat``; with
+    ``--epsilon-rot`` and ``--pose-weight`` given without ``--rpy`` or ``--quat``;
+    ``--password-file`` without ``--xmpp``; with
     ``--runtime spade --xmpp``, no ``--password-file`` and ``$MMAGENTS_XMPP_PASSWORD``
     unset or blank.
 
@@ -351,6 +352,12 @@ def _check_options(
         for option, value in (("--epsilon-rot", epsilon_rot), ("--pose-weight", pose_weight)):
             if value is not None:
                 raise InvalidInput(option, value, "none without --rpy or --quat (a pose target)")
+    if password_file is not None and xmpp is None:
+        raise InvalidInput(
+            "--password-file",
+            str(password_file),
+            "none without --xmpp HOST:PORT (an embedded server makes its own password)",
+        )
     if runtime == "spade" and xmpp is not None and password_file is None:
         secret = os.environ.get(PASSWORD_VARIABLE)
         if secret is None or not secret.strip():

@@ -174,7 +174,7 @@ def solve(
     check_progress(progress)
     check_options(record_trace=record_trace, remote_agents=remote_agents)
     check_options(xmpp=xmpp, team=team, password=password)
-    check_runtime(runtime, xmpp, remote_agents)
+    check_runtime(runtime, xmpp, remote_agents, team, password)
     spec = SolveSpec.from_paper(
         robot,
         target,

@@ -407,6 +407,28 @@ def test_options_that_would_be_ignored_are_refused(args, message) -> None:
     _one_error_line(run_cli("solve-target", "--task", "1", *args), message)
 
 
+def test_spade_options_that_other_options_make_it_ignore_are_refused(tmp_path) -> None:
+    password = tmp_path / "password"
+    password.write_text("secret\n")
+    spade = ("solve-target", "--task", "1", "--runtime", "spade")
+    _one_error_line(
+        run_cli(*spade, "--team", "t"),
+        "invalid --team: 't'; expected no team name unless the agents are served elsewhere "
+        "(remote_agents)",
+    )
+    _one_error_line(
+        run_cli(*spade, "--password-file", str(password)),
+        f"invalid --password-file: '{password}'; expected none without --xmpp HOST:PORT (an "
+        "embedded server makes its own password)",
+    )
+    from mmagents import Robot, solve
+    from mmagents.errors import InvalidInput
+
+    robot = Robot.load("robuter_ulm")
+    with pytest.raises(InvalidInput, match=r"^invalid password: '\(given\)'; expected no "):
+        solve(robot, (-2408, -108, 1472), runtime="spade", password="secret")
+
+
 def test_a_pose_target_takes_its_options() -> None:
     completed = run_cli(
         "solve-target", "--task", "1", "--rpy", "0", "0", "0", "--epsilon-rot", "2",

@@ -190,12 +190,32 @@ def check_options(**options: object) -> None:
             raise InvalidInput(name, value, expected)
 
 
-def check_runtime(runtime: object, xmpp: object, remote_agents: object) -> None:
-    """Refuse the options of the "spade" runtime given to the "local" one, which ignores them.
+def check_runtime(
+    runtime: object,
+    xmpp: object,
+    remote_agents: object,
+    team: object = None,
+    password: object = None,
+) -> None:
+    """Refuse options that the runtime and the other options make it ignore.
+
+    The "spade" runtime's ``xmpp`` and ``remote_agents`` given to the "local" one; a
+    ``team`` without ``remote_agents`` (only served agents have one); a ``password``
+    without ``xmpp`` (an embedded server makes its own).
 
     Raises:
-        InvalidInput: naming ``xmpp`` or ``remote_agents``.
+        InvalidInput: naming ``xmpp``, ``remote_agents``, ``team`` or ``password``.
     """
+    if team is not None and not remote_agents:
+        raise InvalidInput(
+            "team", team, "no team name unless the agents are served elsewhere (remote_agents)"
+        )
+    if password is not None and xmpp is None:
+        raise InvalidInput(
+            "password",
+            "(given)",
+            "no password without an XMPP server (xmpp=HOST:PORT); an embedded server makes its own",
+        )
     if runtime != "local":
         return
     if xmpp is not None:
