@@ -354,3 +354,11 @@ def test_a_start_in_a_box_is_refused_and_drawn_in_red(page, server) -> None:
         "invalid box 'crate': size: [200, -1, 200]; expected three lengths > 0 [mm] (x, y, z)"
     )
     assert not [p for p in page.problems if p.startswith("uncaught")]  # 400s are logged
+
+
+def test_the_study_workers_field_starts_within_the_apps_cap(page, server) -> None:
+    cap = server.client.get("/api/limits").json()["workers"]
+    assert page.input_value('#study-form [name="workers"]') == str(min(2, cap))
+    assert page.get_attribute('#study-form [name="workers"]', "title") == (
+        f"1 to {cap} (this machine's cores)"
+    )

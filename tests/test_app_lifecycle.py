@@ -272,6 +272,19 @@ def test_study_workers_are_capped_at_the_machines_cores(start) -> None:
     assert taken.status_code == 202
 
 
+def test_the_limits_are_what_the_app_enforces(start) -> None:
+    app = start("--idle-cancel", "30")
+    limits = app.client.get("/api/limits").json()
+    assert limits == {
+        "workers": cores(),
+        "study_cells": 100_000,
+        "body_bytes": 1 << 20,
+        "idle_cancel_s": 30.0,
+    }
+    never = start("--idle-cancel", "inf").client.get("/api/limits").json()
+    assert never["idle_cancel_s"] is None
+
+
 def test_json_media_types_are_case_insensitive(start) -> None:
     app = start()
     robot = b'{"robot": "robuter_ulm"}'

@@ -6,7 +6,9 @@ at fault):
 
 - ``GET /``: the page. ``GET /static/...``: its script and style.
 - ``GET /api/robots``: the bundled robots and the URDFs of example-robot-data;
-  ``GET /api/tasks``: the paper's Table 2.
+  ``GET /api/tasks``: the paper's Table 2; ``GET /api/limits``: the most worker
+  processes a study may take, its most cells, the largest body [bytes] and the idle time
+  after which a study nobody asks about is cancelled [s] (null: never).
 - ``POST /api/robot``: a robot's joints (units, limits, default start), frames and agents.
 - ``POST /api/solve``: solve-target's options as JSON; the answer is exactly what
   ``mmagents solve-target --json`` prints. Its ``X-Run`` header names the run, whose
@@ -70,6 +72,7 @@ from mmagents.web.render import (
     attachment,
     error_text,
     figure4_png,
+    finite,
     handled,
     robot_json,
     sample_pose,
@@ -136,6 +139,21 @@ class App(StudyRoutes):
                 }
                 for t in PAPER_TASKS
             ]
+        )
+
+    async def limits(self, request: Request) -> Response:
+        """GET /api/limits: the largest request the app takes (its page shows them)."""
+        from mmagents.executor import usable_cores
+        from mmagents.study.grid import MAX_CELLS
+        from mmagents.web.reading import MAX_BODY_BYTES
+
+        return JSONResponse(
+            {
+                "workers": usable_cores(),
+                "study_cells": MAX_CELLS,
+                "body_bytes": MAX_BODY_BYTES,
+                "idle_cancel_s": finite(self.pages.idle_cancel_s),
+            }
         )
 
     async def robot_info(self, request: Request) -> Response:
@@ -351,6 +369,7 @@ ROUTES = (
     ("/", "index", "GET"),
     ("/api/robots", "robots_list", "GET"),
     ("/api/tasks", "tasks", "GET"),
+    ("/api/limits", "limits", "GET"),
     ("/api/robot", "robot_info", "POST"),
     ("/api/sample", "sample", "POST"),
     ("/api/solve", "solve_target", "POST"),

@@ -76,6 +76,14 @@ function robotFields() {
   return fields;
 }
 
+// The study's workers field: at most the app's cores (it refuses more), 2 by default.
+async function loadLimits() {
+  const { data } = await api("/api/limits");
+  const workers = $("#study-form").workers;
+  workers.value = String(Math.min(2, data.workers));
+  workers.title = `1 to ${data.workers} (this machine's cores)`;
+}
+
 async function loadRobots() {
   const { data } = await api("/api/robots");
   const select = $("#robot-choice");
@@ -593,6 +601,7 @@ window.addEventListener("DOMContentLoaded", async () => {
   $("#add-box").addEventListener("click", () => addBox());
   for (const name of ["scene", "margin", "srdf", "self_collision", "config", "base"]) form[name].addEventListener("change", showScene);
   await loadRobots();
+  await loadLimits();
   await loadRobot();
   document.body.dataset.ready = "true";
 });
