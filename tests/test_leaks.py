@@ -109,6 +109,43 @@ def test_a_robot_solved_in_a_thread_that_lives_on_is_freed() -> None:
         _assert_freed(refs)
 
 
+def test_a_dropped_robot_is_freed_at_once_not_at_the_next_cycle_collection() -> None:
+    """No cycle through the robot: its World and DKM buffers go when its last user lets go.
+
+    The robot's memory is mostly Pinocchio's and coal's (its model, meshes and hulls),
+    which the cycle collector's thresholds do not count: robots left to it piled up.
+    """
+    gc.collect()
+    gc.disable()
+    try:
+        robot = Robot.load("robuter_ulm")
+        scene = _scene()
+        solve(robot, TARGET, scene=scene, max_iterations=30)
+        world = weakref.ref(World.of(robot, scene))
+        dropped = weakref.ref(robot)
+        del robot
+        assert (dropped(), world()) == (None, None)
+    finally:
+        gc.enable()
+
+
+def test_a_world_made_directly_keeps_its_robot_one_kept_by_the_robot_does_not() -> None:
+    scene = _scene()
+    made = World(Robot.load("robuter_ulm"), scene, self_collision=False)
+    assert (
+        made.robot.name == "robuter_ulm"
+        and made.clearance(made.robot.q(made.robot.neutral_state()))[0] > 0
+    )
+    robot = Robot.load("robuter_ulm")
+    kept = World.of(robot, scene, self_collision=False)
+    assert kept.robot is robot
+    q = robot.q(robot.neutral_state())
+    del robot
+    with pytest.raises(ReferenceError, match="the robot of this World was dropped"):
+        kept.robot  # noqa: B018
+    assert kept.clearance(q)[0] == pytest.approx(made.clearance(q)[0])  # its checks still work
+
+
 def test_what_a_robot_keeps_for_a_thread_goes_with_the_thread() -> None:
     robot = Robot.load("robuter_ulm")
     made: list[object] = []

@@ -154,12 +154,15 @@ class Kinematics:
 
     @classmethod
     def of_thread(cls, robot: Robot) -> Kinematics:
-        """This thread's evaluator for ``robot``, made once (its data buffer costs ~30 us).
+        """An evaluator for ``robot`` on this thread's data buffer, made once (~30 us).
 
-        For a caller that uses it only while it runs, in one thread (the supervisor). Kept
-        with the robot (:meth:`Robot.kept_by_thread`), as it refers to the robot.
+        For a caller that uses it only while it runs, in one thread (the supervisor). The
+        buffer is kept with the robot (:meth:`Robot.kept_by_thread`); it refers to nothing,
+        so the robot is freed as soon as it is dropped, not at the next cycle collection.
         """
-        return robot.kept_by_thread("Kinematics.of_thread", lambda: cls(robot))
+        kinematics = cls(robot)
+        kinematics.__dict__["_data"] = robot.kept_by_thread("dkm data", robot.model.createData)
+        return kinematics
 
     @functools.cached_property
     def _data(self) -> pin.Data:

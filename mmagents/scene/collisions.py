@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import threading
+import weakref
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -108,9 +109,16 @@ class World:
         package_dirs: Sequence[str | Path] = (),
     ) -> None:
         self._build(robot, WorldSpec.of(scene, margin, self_collision, srdf), package_dirs)
+        self._owner: Robot | None = robot  # made here, not kept by the robot: it may hold it
 
     def _build(self, robot: Robot, spec: WorldSpec, package_dirs: Sequence[str | Path]) -> None:
-        self.robot, self.spec, self.scene, self.margin = robot, spec, spec.scene, spec.margin
+        # The robot is held weakly: a World the robot keeps (built) would otherwise make a
+        # cycle with it, and the robot's memory (its model, meshes and hulls) would wait for
+        # the next cycle collection once dropped.
+        self._robot: weakref.ref[Robot] = weakref.ref(robot)
+        self._owner = None
+        self.model: pin.Model = robot.model
+        self.spec, self.scene, self.margin = spec, spec.scene, spec.margin
         geometry = self._robot_geometry(package_dirs)
         self.bodies = geometry.ngeoms
         for obstacle in self.scene:
@@ -134,6 +142,18 @@ class World:
         self._reached: dict[tuple[bytes, bytes], float] = {}
         self._starts: dict[bytes, Start] = {}
         self._motions: dict[frozenset[int], Motion] = {}
+
+    @property
+    def robot(self) -> Robot:
+        """The robot whose bodies these are.
+
+        Raises:
+            ReferenceError: a World its robot kept (:meth:`built`) outlived the robot.
+        """
+        robot = self._robot()
+        if robot is None:
+            raise ReferenceError("the robot of this World was dropped")
+        return robot
 
     @classmethod
     def of(
@@ -184,7 +204,7 @@ class World:
 
     def _index(self) -> None:
         """Arrays over the pairs, bodies and tangent coordinates, for the checks."""
-        model, pairs = self.robot.model, self.geometry.collisionPairs
+        model, pairs = self.model, self.geometry.collisionPairs
         scene = [p.second >= self.bodies for p in pairs]
         self._required = np.array([self.margin if s else SELF_GAP_M for s in scene])
         self._scene_pairs = np.flatnonzero(np.array(scene, dtype=bool))
@@ -214,10 +234,10 @@ class World:
         if index >= self.bodies:
             return str(geometry.geometryObjects[index].name)
         frame = geometry.geometryObjects[index].parentFrame
-        return str(self.robot.model.frames[frame].name)
+        return str(self.model.frames[frame].name)
 
     def _add_self_pairs(self, geometry: pin.GeometryModel, srdf: str | None) -> None:
-        parents = self.robot.model.parents
+        parents = self.model.parents
         joints = [geometry.geometryObjects[i].parentJoint for i in range(self.bodies)]
         for a in range(self.bodies):
             for b in range(a + 1, self.bodies):
@@ -229,7 +249,7 @@ class World:
                 geometry.addCollisionPair(pin.CollisionPair(a, b))
         if srdf is not None:
             try:
-                pin.removeCollisionPairsFromXML(self.robot.model, geometry, srdf)
+                pin.removeCollisionPairsFromXML(self.model, geometry, srdf)
             except (RuntimeError, ValueError) as error:  # not XML, not an SRDF
                 reason = str(error).splitlines()[0] if str(error) else type(error).__name__
                 raise InvalidInput("srdf", reason, "an SRDF file (XML)") from None
@@ -251,7 +271,7 @@ class World:
 
     def _distances(self, data: pin.GeometryData, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Each pair's distance at ``q`` [m] (pairs inactive in ``data``: stale values)."""
-        pin.computeDistances(self.robot.model, self._model_data, self.geometry, data, q)
+        pin.computeDistances(self.model, self._model_data, self.geometry, data, q)
         results = data.distanceResults
         return np.fromiter((r.min_distance for r in results), float, len(results))
 
@@ -268,7 +288,7 @@ class World:
         key = q.tobytes()
         start = self._starts.get(key)
         if start is None:
-            model, data = self.robot.model, self._model_data
+            model, data = self.model, self._model_data
             pin.computeJointJacobians(model, data, q)
             pin.updateGeometryPlacements(model, data, self.geometry, self.data)
             robot = zip(self.data.oMg, self._centres[: self.bodies], strict=False)
@@ -292,7 +312,7 @@ class World:
         pairs = pairs[~start.exact[pairs]]
         if not pairs.size:
             return
-        model, geometry, data = self.robot.model, self.geometry, self.data
+        model, geometry, data = self.model, self.geometry, self.data
         pin.updateGeometryPlacements(model, self._model_data, geometry, data, start.q)
         for index in pairs.tolist():
             distance = pin.computeDistance(geometry, data, index).min_distance
@@ -351,7 +371,7 @@ class World:
 
     def placed(self, body: int, q: NDArray[np.float64]) -> tuple[coal.CollisionGeometry, Any]:
         """A body's shape as checked (a mesh's convex hull) and its pose at ``q`` (4x4)."""
-        model, data = self.robot.model, self.robot.model.createData()
+        model, data = self.model, self.model.createData()
         geometry_data = self.geometry.createData()
         pin.updateGeometryPlacements(model, data, self.geometry, geometry_data, q)
         shape = self.geometry.geometryObjects[body].geometry
@@ -392,7 +412,7 @@ class World:
         checked, one body moved by a joint that moves and the other not, by conservative
         advancement (:func:`~mmagents.scene.motions.advance`) from the start's distances.
         """
-        model = self.robot.model
+        model = self.model
         delta = pin.difference(model, q_from, q_to)
         moved = np.flatnonzero(delta)
         if not moved.size:
@@ -426,7 +446,7 @@ class World:
         cached = self._motions.get(moving)
         if cached is not None:
             return cached
-        model, objects = self.robot.model, self.geometry.geometryObjects
+        model, objects = self.model, self.geometry.geometryObjects
         moved = set().union(*(model.subtrees[j] for j in moving))
         pairs, bodies, still = [], [], []
         for index, pair in enumerate(self.geometry.collisionPairs):
