@@ -351,3 +351,36 @@ def test_the_tests_leave_no_dask_scratch_space(tmp_path) -> None:
     assert result.returncode == 0, result.stdout + result.stderr
     assert "1 passed" in result.stdout
     assert sorted(p.name for p in scratch.iterdir()) == []  # no dask-scratch-space
+
+
+def test_robots_are_lent_to_as_many_solves_at_once_as_there_are_cores() -> None:
+    """A third concurrent request on two slots waits, is lent a robot given back, and a
+    wait that its job cancels ends at once."""
+    from mmagents.inputs import SolveRequest
+    from mmagents.web.jobs import Cancelled, Robots
+
+    robots = Robots(at_once=2)
+    request = SolveRequest(robot="robuter_ulm")
+    lent: list[object] = []
+    with robots.use(request) as first, robots.use(request) as second:
+        assert first is not second
+        cancel = threading.Event()
+        waited: list[str] = []
+
+        def third() -> None:
+            try:
+                with robots.use(request, cancel):
+                    waited.append("lent")
+            except Cancelled:
+                waited.append("cancelled")
+
+        thread = threading.Thread(target=third)
+        thread.start()
+        thread.join(0.5)
+        assert thread.is_alive() and waited == []  # both slots are taken: it waits
+        cancel.set()
+        thread.join(5)
+        assert waited == ["cancelled"]
+        lent += [first, second]
+    with robots.use(request) as again:
+        assert any(again is robot for robot in lent)  # given back, lent again, not reloaded

@@ -192,7 +192,7 @@ def app_url() -> Iterator[str]:
 
 
 def test_the_app_lets_go_of_the_robots_concurrent_scene_solves_took(app_url: str) -> None:
-    from mmagents.web.jobs import IDLE_PER_ROBOT
+    from mmagents.executor import usable_cores
 
     before = _live_robots()
     at_once = 6
@@ -209,5 +209,5 @@ def test_the_app_lets_go_of_the_robots_concurrent_scene_solves_took(app_url: str
     for _ in range(2):
         with ThreadPoolExecutor(max_workers=at_once) as pool:
             assert list(pool.map(one, range(at_once))) == [200] * at_once
-    # Each round loaded up to `at_once` robots; the app keeps IDLE_PER_ROBOT of them.
-    assert _live_robots() - before <= IDLE_PER_ROBOT
+    # At most one robot per core is lent at a time, and kept idle after.
+    assert _live_robots() - before <= usable_cores()

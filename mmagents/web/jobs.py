@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from mmagents.errors import AppError, Busy
+from mmagents.executor import usable_cores
 from mmagents.inputs import SolveRequest, StudyRequest
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
@@ -37,7 +38,6 @@ KEPT_RUNS = 32
 #: Robots kept loaded (a third-party URDF takes about half a second to validate), and
 #: idle instances kept of each.
 KEPT_ROBOTS = 8
-IDLE_PER_ROBOT = 2
 #: Studies kept (each in a folder of its own, removed when the study is forgotten).
 KEPT_STUDIES = 8
 #: A study nobody asked about for this long is cancelled [s]. Generous: a browser polls
@@ -196,39 +196,53 @@ class Pages:
 class Robots:
     """Loaded robots, each lent to one thread at a time (a Robot's DKM data is its own).
 
-    Two jobs on the same robot get two instances: one waits for neither.
+    At most ``at_once`` are lent at a time (default: the cores this process may use):
+    the solves run Python under one interpreter lock, so more at once would finish no
+    sooner, and each would need a robot and its collision checks of its own. Two jobs on
+    the same robot get two instances; a third waits for one to be given back, and is
+    lent that one, so concurrent requests reuse robots rather than load and drop them.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, at_once: int | None = None) -> None:
+        self.at_once = usable_cores() if at_once is None else at_once
+        self._slots = threading.BoundedSemaphore(self.at_once)
         self._lock = threading.Lock()
         self._idle: OrderedDict[tuple[RobotSpec, Any], list[Robot]] = OrderedDict()
 
     @contextlib.contextmanager
-    def use(self, request: SolveRequest) -> Iterator[Robot]:
+    def use(self, request: SolveRequest, cancel: threading.Event | None = None) -> Iterator[Robot]:
         """The robot ``request`` names, lent in the block (a URDF path is read as untrusted).
 
-        A URDF file is loaded again when it changed on disk.
+        A URDF file is loaded again when it changed on disk. While every robot is lent,
+        this waits for one; ``cancel``, set meanwhile, ends the wait.
 
         Raises:
+            Cancelled: ``cancel`` was set while waiting.
             MMAgentsError: the loader's errors (no such robot, a bad URDF, a bad frame).
         """
-        spec = request.robot_spec
-        key = (spec, _stamp(spec.robot))
-        with self._lock:
-            idle = self._idle.get(key)
-            robot = idle.pop() if idle else None
-        if robot is None:
-            robot = spec.load()
+        while not self._slots.acquire(timeout=0.1):
+            if cancel is not None and cancel.is_set():
+                raise Cancelled
         try:
-            yield robot
-        finally:
+            spec = request.robot_spec
+            key = (spec, _stamp(spec.robot))
             with self._lock:
-                idle = self._idle.setdefault(key, [])
-                self._idle.move_to_end(key)
-                if len(idle) < IDLE_PER_ROBOT:
-                    idle.append(robot)
-                while len(self._idle) > KEPT_ROBOTS:
-                    self._idle.popitem(last=False)
+                idle = self._idle.get(key)
+                robot = idle.pop() if idle else None
+            if robot is None:
+                robot = spec.load()
+            try:
+                yield robot
+            finally:
+                with self._lock:
+                    idle = self._idle.setdefault(key, [])
+                    self._idle.move_to_end(key)
+                    if len(idle) < self.at_once:
+                        idle.append(robot)
+                    while len(self._idle) > KEPT_ROBOTS:
+                        self._idle.popitem(last=False)
+        finally:
+            self._slots.release()
 
 
 def _stamp(name: str) -> tuple[int, int] | None:

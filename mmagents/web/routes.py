@@ -209,7 +209,7 @@ class App(StudyRoutes):
             job.progress = {"iterations": iterations, "f_obj_mm": f_obj_mm}
             job.check()
 
-        with self.robots.use(request) as robot:
+        with self.robots.use(request, job.cancel) as robot:
             arguments = request.arguments(robot)
             solution = solve(robot, **arguments, progress=progress)  # as solve-target runs it
         target = arguments["target"]
