@@ -582,3 +582,14 @@ def test_a_name_the_system_refuses_is_one_error(server, tmp_path) -> None:
         cli = run_cli("solve-target", "--robot", name, "--task", "3")
         assert cli.returncode == 2 and len(cli.stderr.splitlines()) == 1
         assert "Traceback" not in cli.stderr and cli.stderr.startswith("error: ")
+
+
+def test_figure4_of_a_first_solve_in_a_new_scene_replays_it(server) -> None:
+    """The replay behind Figure 4 is the same solve, even when the run built the scene's
+    checks and the replay reuses them (it was 400: "the solve ran differently")."""
+    box = "[[box]]\nsize = [150, 150, 150]\nposition = [900, 901.25, 300]\n"  # a World of its own
+    answer = server.solve(task=3, scene_text=box)
+    assert answer.status_code == 200, answer.text
+    figure = server.client.get(f"/api/runs/{answer.headers['x-run']}/figure4.png")
+    assert figure.status_code == 200, figure.text
+    assert figure.content[:8] == b"\x89PNG\r\n\x1a\n"

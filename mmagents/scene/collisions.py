@@ -49,6 +49,12 @@ SELF_GAP_M = 0.0
 REACHES_KEPT = 32
 #: How many states' distances a World keeps (a round's start, and its winner's end).
 STARTS_KEPT = 4
+#: Where GJK starts each distance query: the same guess every time (coal's default
+#: direction, and no support-function hint). Left to itself, coal starts each query
+#: from where the pair's previous one ended, so a distance's last bits depend on the
+#: queries before it: the same solve gave another least clearance the second time.
+_GJK_GUESS = np.array([1.0, 0.0, 0.0])
+_SUPPORT_HINT = np.zeros(2, dtype=np.int32)
 
 
 def _bounding_sphere(shape: coal.CollisionGeometry) -> tuple[NDArray[np.float64], float]:
@@ -132,7 +138,8 @@ class World:
         self.excluded: list[str] = []
         if spec.self_collision:
             self._add_self_pairs(geometry, spec.srdf)
-        self.geometry, self.data = geometry, geometry.createData()
+        self.geometry = geometry
+        self._use_data(geometry.createData())
         self._model_data = robot.model.createData()
         if spec.self_collision and spec.srdf is None:
             self._exclude_at_start()
@@ -267,10 +274,32 @@ class World:
             self.geometry.removeAllCollisionPairs()
             for pair in kept:
                 self.geometry.addCollisionPair(pair)
-            self.data = self.geometry.createData()
+            self._use_data(self.geometry.createData())
+
+    def _use_data(self, data: pin.GeometryData) -> None:
+        """Measure with ``data``, each distance query started afresh (:meth:`_distance`)."""
+        for request in data.distanceRequests:
+            request.gjk_initial_guess = coal.GJKInitialGuess.CachedGuess
+        self.data = data
+        self._requests = list(data.distanceRequests)
+
+    def _distance(self, index: int) -> float:
+        """Pair ``index``'s distance at the placements in :attr:`data` [m].
+
+        Each query starts from the same guess (:data:`_GJK_GUESS`), so the same placements
+        give the same distance to the last bit, whatever was measured before.
+        """
+        request = self._requests[index]
+        request.cached_gjk_guess = _GJK_GUESS
+        request.cached_support_func_guess = _SUPPORT_HINT
+        return float(pin.computeDistance(self.geometry, self.data, index).min_distance)
 
     def _distances(self, data: pin.GeometryData, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Each pair's distance at ``q`` [m] (pairs inactive in ``data``: stale values)."""
+        for request in data.distanceRequests:
+            request.gjk_initial_guess = coal.GJKInitialGuess.CachedGuess
+            request.cached_gjk_guess = _GJK_GUESS
+            request.cached_support_func_guess = _SUPPORT_HINT
         pin.computeDistances(self.model, self._model_data, self.geometry, data, q)
         results = data.distanceResults
         return np.fromiter((r.min_distance for r in results), float, len(results))
@@ -315,8 +344,7 @@ class World:
         model, geometry, data = self.model, self.geometry, self.data
         pin.updateGeometryPlacements(model, self._model_data, geometry, data, start.q)
         for index in pairs.tolist():
-            distance = pin.computeDistance(geometry, data, index).min_distance
-            start.slack[index] = distance - self._required[index]
+            start.slack[index] = self._distance(index) - self._required[index]
         start.exact[pairs] = True
 
     def _least(self, start: Start, among: NDArray[np.intp]) -> int:
@@ -433,10 +461,7 @@ class World:
         def slack_at(t: float, which: list[int]) -> list[float]:
             q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
             pin.updateGeometryPlacements(model, self._model_data, geometry, data, q)
-            return [
-                pin.computeDistance(geometry, data, indices[i]).min_distance - required[i]
-                for i in which
-            ]
+            return [self._distance(indices[i]) - required[i] for i in which]
 
         slack = start.slack[pairs].tolist()
         return motions.advance(slack_at, slack, speeds[pending].tolist(), turn)
