@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import atexit
 import os
+import resource
 import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -51,10 +53,32 @@ def robuter() -> Robot:
     return Robot.load("robuter_ulm")
 
 
+#: The memory a bounded CLI run may take [bytes]: a read without bound fails its test.
+MEMORY_LIMIT = 3 << 30
+
+
 def run_cli(
-    *args: str, timeout: float = 300, cwd: Path | None = None
+    *args: str,
+    timeout: float = 300,
+    cwd: Path | None = None,
+    env: dict[str, str] | None = None,
+    bounded: bool = False,
+    umask: int | None = None,
 ) -> subprocess.CompletedProcess[str]:
-    """Run ``python -m mmagents ARGS`` as a real subprocess; its output as text."""
+    """Run ``python -m mmagents ARGS`` as a real subprocess; its output as text.
+
+    Args:
+        env: its environment (default: this process's).
+        bounded: limit its memory to :data:`MEMORY_LIMIT`.
+        umask: its umask (default: this process's).
+    """
+
+    def setup() -> None:
+        if bounded:
+            resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+        if umask is not None:
+            os.umask(umask)
+
     return subprocess.run(
         [sys.executable, "-m", "mmagents", *args],
         capture_output=True,
@@ -62,4 +86,18 @@ def run_cli(
         timeout=timeout,
         check=False,
         cwd=cwd,
+        env=env,
+        preexec_fn=setup if bounded or umask is not None else None,
     )
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    """Debian's Chromium, driven by Playwright (its own browser download is not used)."""
+    playwright = pytest.importorskip("playwright.sync_api")
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    assert chromium, "these tests need Chromium: make test installs Debian's chromium package"
+    with playwright.sync_playwright() as p:
+        launched = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        yield launched
+        launched.close()

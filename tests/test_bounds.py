@@ -9,10 +9,8 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import stat
 import subprocess
-import sys
 import threading
 from pathlib import Path
 
@@ -30,21 +28,12 @@ from mmagents.files import (
 )
 from mmagents.robots import bundled_path
 from mmagents.trace import MAX_TRACE_BYTES
+from tests.conftest import run_cli
 
 PASSWORD_VARIABLE = "MMAGENTS_XMPP_PASSWORD"
 
 #: The most memory a command under test may map [bytes].
-MEMORY_LIMIT = 3 << 30
 CHAR_DEVICE = "it is a character device, not a regular file"
-
-
-def _limited(umask: int | None = None):
-    def setup() -> None:
-        resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
-        if umask is not None:
-            os.umask(umask)
-
-    return setup
 
 
 def run(
@@ -52,16 +41,7 @@ def run(
 ) -> subprocess.CompletedProcess[str]:
     """``python -m mmagents ARGS`` in a subprocess, its memory and time bounded."""
     environment = {k: v for k, v in os.environ.items() if k != PASSWORD_VARIABLE}
-    return subprocess.run(
-        [sys.executable, "-m", "mmagents", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-        cwd=cwd,
-        env=environment,
-        preexec_fn=_limited(umask),
-    )
+    return run_cli(*args, timeout=timeout, cwd=cwd, env=environment, bounded=True, umask=umask)
 
 
 def one_error(done: subprocess.CompletedProcess[str]) -> str:

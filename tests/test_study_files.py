@@ -22,8 +22,8 @@ from mmagents.study import StudyConfig, TaskSpec, load_config
 from mmagents.study.grid import MAX_CELLS
 from mmagents.study.report import cell, report
 from mmagents.study.runner import CellResult
+from tests.conftest import MEMORY_LIMIT, run_cli
 
-MEMORY_LIMIT = 3 << 30
 ONE_TASK = '[[tasks]]\nname = "reach"\ntarget = [1000, 300, 800]\n'
 
 
@@ -33,14 +33,7 @@ def _limited() -> None:
 
 def run(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
     """``python -m mmagents ARGS`` in a subprocess, its memory and time bounded."""
-    return subprocess.run(
-        [sys.executable, "-m", "mmagents", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-        preexec_fn=_limited,
-    )
+    return run_cli(*args, timeout=timeout, bounded=True)
 
 
 def one_error(done: subprocess.CompletedProcess[str]) -> str:
