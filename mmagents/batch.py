@@ -20,6 +20,8 @@ from mmagents.problem.spec import (
     DEFAULT_MARGIN_MM,
     DEFAULT_MAX_ITERATIONS,
     SolveSpec,
+    checked_broken,
+    checked_robot,
     footsteps_of,
     whole,
 )
@@ -94,7 +96,14 @@ def solve_many(
     Raises:
         MMAgentsError: on any bad input, before anything is solved.
     """
-    points = [finite_vector("target", target, size=3).tolist() for target in targets]
+    robot = checked_robot(robot)
+    if progress is not None and not callable(progress):
+        raise InvalidInput("progress", progress, "None or a function of (done, total)")
+    try:
+        listed = list(targets)
+    except TypeError:
+        raise InvalidInput("targets", targets, "an iterable of (x, y, z) [mm]") from None
+    points = [finite_vector("target", target, size=3).tolist() for target in listed]
     aims = [None] * len(points) if orientations is None else list(orientations)
     if len(aims) != len(points):
         raise InvalidInput("orientations", len(aims), f"one per target ({len(points)})")
@@ -104,7 +113,7 @@ def solve_many(
     ]
     whole("processes", processes, expected="a whole number >= 0 (0: one per CPU core)")
     workers = processes or os.cpu_count() or 1
-    steps, breakdown = footsteps_of(footsteps), Breakdown.parse(robot, broken)
+    steps, breakdown = footsteps_of(footsteps), checked_broken(robot, broken)
     settings: dict[str, Any] = {
         "epsilon": epsilon,
         "max_iterations": max_iterations,

@@ -12,9 +12,10 @@ import json
 import numpy as np
 import pytest
 
-from mmagents import Robot, Scene, Solver, solve
+from mmagents import Robot, Scene, Solver, solve, solve_many
 from mmagents.errors import InvalidInput, MMAgentsError, UrdfError
 from mmagents.problem.pose import Orientation
+from mmagents.scene.collisions import World
 from tests.conftest import run_cli, third_party_path
 
 ROOM = '[[box]]\nname = "table"\nsize = [100, 100, 100]\nposition = [2000, 2000, 0]\n'
@@ -348,6 +349,24 @@ TARGET = [1000.0, 0.0, 500.0]
             lambda r: Robot.load("robuter_ulm", mobile_base="no"),
             "mobile_base",
             "invalid mobile_base: 'no'; expected True or False",
+        ),
+        (
+            lambda r: solve_many("robuter_ulm", [(1, 2, 3)]),
+            "robot",
+            "invalid robot: 'robuter_ulm'; expected a Robot",
+        ),
+        (
+            lambda r: solve_many(r, 5),
+            "targets",
+            "invalid targets: 5; expected an iterable of (x, y, z) [mm]",
+        ),
+        (lambda r: solve_many(r, [(1, 2, 3)], broken=5), "broken", "invalid broken: 5; expected"),
+        (lambda r: World.of(None), "robot", "invalid robot: None; expected a Robot"),
+        (lambda r: World("ur5"), "robot", "invalid robot: 'ur5'; expected a Robot"),
+        (
+            lambda r: solve_many(r, [(1, 2, 3)], progress=5),
+            "progress",
+            "invalid progress: 5; expected None or a function of (done, total)",
         ),
     ],
 )

@@ -57,6 +57,14 @@ _GJK_GUESS = np.array([1.0, 0.0, 0.0])
 _SUPPORT_HINT = np.zeros(2, dtype=np.int32)
 
 
+def _check_robot(robot: object) -> None:
+    """Refuse a ``robot`` that is not a Robot, naming it."""
+    from mmagents.robot.robot import Robot
+
+    if not isinstance(robot, Robot):
+        raise InvalidInput("robot", robot, "a Robot (Robot.load loads one by name or path)")
+
+
 def _bounding_sphere(shape: coal.CollisionGeometry) -> tuple[NDArray[np.float64], float]:
     """A sphere containing ``shape``, in its own frame: its centre [m] and radius [m].
 
@@ -114,6 +122,7 @@ class World:
         srdf: str | Path | None = None,
         package_dirs: Sequence[str | Path] = (),
     ) -> None:
+        _check_robot(robot)
         self._build(robot, WorldSpec.of(scene, margin, self_collision, srdf), package_dirs)
         self._owner: Robot | None = robot  # made here, not kept by the robot: it may hold it
 
@@ -185,6 +194,7 @@ class World:
         Building reads the meshes and their hulls (tens of ms); solves of one robot in one
         scene share it. A scene changed since (:meth:`Scene.add`) is a new World.
         """
+        _check_robot(robot)
 
         def build() -> World:
             world = cls.__new__(cls)
