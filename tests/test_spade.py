@@ -246,6 +246,44 @@ def test_a_stranger_cannot_take_an_agents_account(robuter: Robot, server: Embedd
         served.wait(timeout=30)
 
 
+GUESSER = """
+import asyncio, sys, time
+from mmagents.errors import PlatformUnreachable
+from mmagents.xmpp import peer as peers
+from mmagents.xmpp.tls import Trust
+port, team, ca = sys.argv[1:]
+trust = Trust.of(ca)
+
+async def guess(n):
+    jid = f"{team}.guess{n}@127.0.0.1"
+    try:
+        await peers.start_peer(jid, f"guess-{n}", int(port), lambda m: None, trust)
+    except PlatformUnreachable:
+        return "refused"
+    return "registered"
+
+async def main():
+    started = time.monotonic()
+    answers = await asyncio.gather(*(guess(n) for n in range(6)))
+    print(sorted(set(answers)), round(time.monotonic() - started, 2))
+
+peers.run(main())
+"""
+
+
+def test_password_guesses_are_answered_one_at_a_time_slowly(server: EmbeddedServer) -> None:
+    """Six wrong registrations at once, over six connections: each refused, one at a time
+    and each after REFUSAL_DELAY_S, so guessing the platform's password is slow."""
+    from mmagents.xmpp._server import REFUSAL_DELAY_S
+
+    team = f"team{uuid.uuid4().hex[:8]}"
+    command = [sys.executable, "-c", GUESSER, str(server.port), team, str(server.ca_file)]
+    tried = subprocess.run(command, capture_output=True, text=True, timeout=120, check=True)
+    answers, elapsed = tried.stdout.rsplit(" ", 1)
+    assert answers == "['refused']", tried.stdout + tried.stderr
+    assert float(elapsed) >= 6 * REFUSAL_DELAY_S  # a lower bound: the refusals' own waits
+
+
 def test_a_rogue_clients_messages_are_dropped_and_recorded(
     robuter: Robot, server: EmbeddedServer, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -543,3 +543,33 @@ def test_numpy_whole_numbers_become_ints(robuter_ulm) -> None:
     assert {type(v) for v in (spec.max_iterations, spec.seed, spec.restarts)} == {int}
     with pytest.raises(InvalidInput, match=r"invalid max_iterations: np.True_; expected a whole"):
         SolveSpec.from_paper(robuter_ulm, TARGET, max_iterations=np.True_)
+
+
+def test_a_password_of_the_wrong_type_is_not_shown_in_the_error(robuter_ulm) -> None:
+    for secret in (b"MyS3cretBytes", 271828):
+        with pytest.raises(InvalidInput) as refused:
+            solve(
+                robuter_ulm,
+                (-2408, -108, 1472),
+                runtime="spade",
+                xmpp="127.0.0.1:9",
+                password=secret,
+            )
+        assert str(refused.value) == (
+            f"invalid password: '(a {type(secret).__name__})'; expected a str, or None"
+        )
+        assert "MyS3cretBytes" not in str(refused.value) and "271828" not in str(refused.value)
+
+
+@pytest.mark.parametrize("address", ["::1:5222", "[::1]:5222", "fe80::1:5222"])
+def test_an_ipv6_xmpp_address_is_one_line(address) -> None:
+    import os
+
+    environment = {**os.environ, "MMAGENTS_XMPP_PASSWORD": "a-platform-password"}
+    args = ("solve-target", "--task", "1", "--runtime", "spade", "--xmpp", address)
+    done = run_cli(*args, env=environment)
+    _one_error_line(
+        done,
+        f"invalid --xmpp: '{address}'; expected HOST:PORT with a host name or an IPv4 address "
+        "(not IPv6)",
+    )

@@ -187,7 +187,9 @@ def check_options(**options: object) -> None:
                 raise InvalidInput(name, value, "True or False")
         elif value is not None and not isinstance(value, str):
             expected = "HOST:PORT (a str), or None" if name == "xmpp" else "a str, or None"
-            raise InvalidInput(name, value, expected)
+            # A secret is named by its type, never shown (an error may be logged or printed).
+            shown = f"(a {type(value).__name__})" if name == "password" else value
+            raise InvalidInput(name, shown, expected)
 
 
 def check_runtime(

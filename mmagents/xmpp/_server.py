@@ -90,14 +90,24 @@ def main() -> None:
     asyncio.run(server.start())
 
 
+#: A refused registration is answered after this long [s], one refusal at a time over all
+#: connections: a stranger guessing the platform's password gets at most 1/this guesses
+#: a second (it had ~1,500 over one connection), the platform's own agents no delay.
+REFUSAL_DELAY_S = 0.5
+
+
 def _close_registration(password: str) -> None:
-    """In-band registration accepts the platform's password only; anything else: not-allowed."""
+    """In-band registration accepts the platform's password only; anything else: not-allowed.
+
+    Refusals are throttled (:data:`REFUSAL_DELAY_S`, one at a time).
+    """
     import hmac
     import xml.etree.ElementTree as ET
 
     from pyjabber.features.SASL.SASL import SASL
 
     register = SASL.handle_iq
+    refusing = asyncio.Lock()
 
     async def handle_iq(self: SASL, element: ET.Element) -> None:
         query = element.find("{jabber:iq:register}query")
@@ -107,7 +117,9 @@ def _close_registration(password: str) -> None:
             and given.text is not None
             and hmac.compare_digest(given.text.encode(), password.encode())
         ):
-            self._transport.write(_not_allowed(element.attrib.get("id", "")))
+            async with refusing:
+                await asyncio.sleep(REFUSAL_DELAY_S)
+                self._transport.write(_not_allowed(element.attrib.get("id", "")))
             return
         await register(self, element)
 

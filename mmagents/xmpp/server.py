@@ -44,6 +44,10 @@ def parse_address(address: str) -> tuple[str, int]:
     host, _, port = address.rpartition(":")
     if not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise InvalidInput("xmpp", address, "HOST:PORT, e.g. 127.0.0.1:5222")
+    if ":" in host:  # an IPv6 address: an XMPP domain cannot be one
+        raise InvalidInput(
+            "xmpp", address, "HOST:PORT with a host name or an IPv4 address (not IPv6)"
+        )
     return host, int(port)
 
 
