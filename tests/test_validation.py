@@ -573,3 +573,51 @@ def test_an_ipv6_xmpp_address_is_one_line(address) -> None:
         f"invalid --xmpp: '{address}'; expected HOST:PORT with a host name or an IPv4 address "
         "(not IPv6)",
     )
+
+
+def _chain_urdf(path, joints: int, kind: str = "revolute"):
+    """A chain of ``joints`` joints of ``kind``, 1 mm apart, ending in a link named 'e'."""
+    limit = '<limit lower="-1" upper="1" effort="1" velocity="1"/>' if kind != "fixed" else ""
+    parts = ['<robot name="chain">', '<link name="l0"/>']
+    for i in range(1, joints + 1):
+        child = "e" if i == joints else f"l{i}"
+        parts.append(f'<link name="{child}"/>')
+        parts.append(
+            f'<joint name="j{i}" type="{kind}"><parent link="l{i - 1}"/><child link="{child}"/>'
+            f'<origin xyz="0 0 0.001"/><axis xyz="0 0 1"/>{limit}</joint>'
+        )
+    path.write_text("".join(parts) + "</robot>")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("joints", "kind", "problem"),
+    [
+        (5000, "fixed", "it has 5001 links, more than the 1000 allowed"),
+        (300, "revolute", "it has 300 moving joints, more than the 200 allowed"),
+    ],
+    ids=["5000-fixed-links", "300-moving-joints"],
+)
+def test_a_urdf_too_large_to_load_safely_is_one_line(tmp_path, joints, kind, problem) -> None:
+    """Pinocchio's parser crashed the process on a 5,000-link chain; 300 joints took 2.8 GB."""
+    urdf = _chain_urdf(tmp_path / "chain.urdf", joints, kind)
+    done = run_cli("inspect", str(urdf), "--ee-frame", "e", bounded=True, timeout=120)
+    _one_error_line(done, f"cannot load URDF {urdf}: {problem}")
+
+
+def test_a_deeply_nested_srdf_is_one_line(tmp_path) -> None:
+    """Pinocchio's SRDF reader crashed the process on a file nested 50,000 deep."""
+    srdf = tmp_path / "deep.srdf"
+    srdf.write_text("<robot>" + "<a>" * 50_000 + "</a>" * 50_000 + "</robot>")
+    scene = tmp_path / "far.toml"
+    scene.write_text("[[box]]\nsize = [100, 100, 100]\nposition = [3000, 3000, 0]\n")
+    done = run_cli("solve-target", "--task", "3", "--scene", str(scene), "--srdf", str(srdf))
+    _one_error_line(
+        done, f"invalid --srdf: '{srdf}'; expected an SRDF file nested at most 32 elements deep"
+    )
+    from mmagents.scene.scene import srdf_root
+
+    text = "<robot>" + "<group>" * 31 + "</group>" * 31 + "</robot>"
+    assert srdf_root(text, "ok").tag == "robot"  # 32 levels: taken
+    with pytest.raises(InvalidInput, match="nested at most 32"):
+        srdf_root("<robot>" + "<g>" * 32 + "</g>" * 32 + "</robot>", "deep")

@@ -37,6 +37,12 @@ from mmagents.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
 MAX_URDF_BYTES = 10_000_000
 #: Most XML elements accepted; a 60-joint humanoid has about 2,000.
 MAX_ELEMENTS = 200_000
+#: The most links and moving joints a URDF may have. Pinocchio's parser recurses along the
+#: tree (a chain of some 5,000 links crashed the process), and the memory of the workspace
+#: search grows faster than the joints (300 took 2.8 GB); TIAGo dual, the largest robot of
+#: example-robot-data, has 130 links and about 100 moving joints.
+MAX_LINKS = 1_000
+MAX_MOVING_JOINTS = 200
 
 DOCTYPE_REFUSED = (
     "it has a DOCTYPE or an ENTITY declaration; URDF needs neither, and entities could expand "
@@ -107,6 +113,15 @@ def _parse_xml(path: Path) -> etree._Element:
     if count > MAX_ELEMENTS:
         raise UrdfError(
             str(path), f"it has {count} XML elements, more than the {MAX_ELEMENTS} allowed"
+        )
+    links = len(root.findall("link"))
+    if links > MAX_LINKS:
+        raise UrdfError(str(path), f"it has {links} links, more than the {MAX_LINKS} allowed")
+    moving = sum(1 for j in root.findall("joint") if j.get("type", "fixed") not in ("fixed",))
+    if moving > MAX_MOVING_JOINTS:
+        raise UrdfError(
+            str(path),
+            f"it has {moving} moving joints, more than the {MAX_MOVING_JOINTS} allowed",
         )
     return root
 

@@ -36,7 +36,7 @@ import pinocchio as pin
 from mmagents.errors import InCollision, InvalidInput
 from mmagents.scene import motions
 from mmagents.scene.motions import Motion, Start
-from mmagents.scene.scene import Obstacle, Scene, WorldSpec
+from mmagents.scene.scene import Obstacle, Scene, WorldSpec, srdf_root
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -265,6 +265,7 @@ class World:
                     continue
                 geometry.addCollisionPair(pin.CollisionPair(a, b))
         if srdf is not None:
+            srdf_root(srdf, "the SRDF")  # whatever brought the text: Pinocchio must not crash
             try:
                 pin.removeCollisionPairsFromXML(self.model, geometry, srdf)
             except (RuntimeError, ValueError) as error:  # not XML, not an SRDF

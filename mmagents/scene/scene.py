@@ -402,17 +402,42 @@ class WorldSpec(NamedTuple):
                 raise InvalidInput(
                     "srdf", str(path), f"an SRDF file of at most {MAX_SRDF_BYTES} bytes ({why})"
                 ) from None
-            try:
-                root = ElementTree.fromstring(text)
-            except ElementTree.ParseError as error:
-                raise InvalidInput("srdf", str(path), f"an SRDF file (XML: {error})") from None
-            if root.tag != "robot":
-                raise InvalidInput("srdf", str(path), "an SRDF file (a <robot> element)")
+            srdf_root(text, str(path))
         return cls(scene or Scene(), margin, self_collision, text)
 
     def key(self) -> tuple[object, ...]:
         """The spec as a hashable value: equal keys, the same World."""
         return (self.scene.key(), self.margin, self.self_collision, self.srdf)
+
+
+#: How deeply an SRDF's elements may nest (one has 3 levels; Pinocchio's reader recurses,
+#: and a file nested some ten thousand deep crashed the process).
+MAX_SRDF_DEPTH = 32
+
+
+def srdf_root(text: str, name: str) -> ElementTree.Element:
+    """The ``<robot>`` element of an SRDF's text, checked before Pinocchio reads it.
+
+    Args:
+        text: the SRDF.
+        name: what the error calls it (its path).
+
+    Raises:
+        InvalidInput: not XML, not a ``<robot>``, or nested more than
+            :data:`MAX_SRDF_DEPTH` deep.
+    """
+    try:
+        root = ElementTree.fromstring(text)
+    except ElementTree.ParseError as error:
+        raise InvalidInput("srdf", name, f"an SRDF file (XML: {error})") from None
+    if root.tag != "robot":
+        raise InvalidInput("srdf", name, "an SRDF file (a <robot> element)")
+    level = [root]
+    for _ in range(MAX_SRDF_DEPTH):
+        level = [child for element in level for child in element]
+        if not level:
+            return root
+    raise InvalidInput("srdf", name, f"an SRDF file nested at most {MAX_SRDF_DEPTH} elements deep")
 
 
 def disabled_links(srdf: str) -> list[str]:
