@@ -593,3 +593,10 @@ def test_figure4_of_a_first_solve_in_a_new_scene_replays_it(server) -> None:
     figure = server.client.get(f"/api/runs/{answer.headers['x-run']}/figure4.png")
     assert figure.status_code == 200, figure.text
     assert figure.content[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("seed", [-1, 2**63, 1e300])
+def test_a_sample_seed_out_of_range_is_400(server, seed) -> None:
+    answer = server.client.post("/api/sample", json={"seed": seed})
+    assert answer.status_code == 400
+    assert answer.json()["error"].startswith(f"invalid seed: {seed!r}"[:20])

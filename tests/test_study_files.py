@@ -339,3 +339,42 @@ def test_a_task_name_with_mathtext_draws(tmp_path: Path) -> None:
     png = tmp_path / "h.png"
     histogram(_results("$\\frac{x$"), "none", png, "case none")
     assert png.stat().st_size > 1000
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            "footsteps = [1e300]\n",
+            "invalid joint footstep set in {path}: [1e+300]; expected one "
+            "or more numbers > 0 and at most 1e+06 [deg]",
+        ),
+        (
+            "footsteps = [true]\n",
+            "invalid footsteps in {path}: [True]; expected a list of "
+            "numbers (true and false are not numbers)",
+        ),
+        ("cases = []\n", "invalid cases in {path}: []; expected at least one case"),
+    ],
+    ids=["huge-footstep", "boolean-footstep", "no-case"],
+)
+def test_a_bad_grid_is_refused_before_results_csv_is_touched(tmp_path: Path, text, message) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.csv").write_text("kept\n")
+    path = _study(tmp_path, text + ONE_TASK)
+    done = run("study", "--config", str(path), "--out", str(out), "--workers", "1")
+    assert one_error(done) == message.format(path=path)
+    assert (out / "results.csv").read_text() == "kept\n"
+
+
+def test_a_huge_footstep_on_the_command_line_is_refused_before_the_study(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    done = run(
+        "study", "--footsteps", "1e300", "--tasks", "3", "--cases", "none", "--out", str(out)
+    )
+    assert one_error(done) == (
+        "invalid --joint footstep set: [1e+300]; expected one or more numbers > 0 and at most "
+        "1e+06 [deg]"
+    )
+    assert not (out / "results.csv").exists()

@@ -621,3 +621,10 @@ def test_a_deeply_nested_srdf_is_one_line(tmp_path) -> None:
     assert srdf_root(text, "ok").tag == "robot"  # 32 levels: taken
     with pytest.raises(InvalidInput, match="nested at most 32"):
         srdf_root("<robot>" + "<g>" * 32 + "</g>" * 32 + "</robot>", "deep")
+
+
+def test_a_round_timeout_past_a_day_is_one_line() -> None:
+    _one_error_line(
+        run_cli("solve-target", "--task", "3", "--round-timeout", "1e10"),
+        "invalid --round-timeout: 10000000000.0; expected at most 86400 [s], or None",
+    )

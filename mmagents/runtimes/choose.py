@@ -18,6 +18,10 @@ if TYPE_CHECKING:
 RUNTIMES = ("local", "spade")
 
 
+#: The longest round timeout [s]: a day (a thread's wait cannot be much longer).
+MAX_ROUND_TIMEOUT_S = 86_400.0
+
+
 def make_runtime(
     robot: Robot,
     kind: str = "local",
@@ -48,6 +52,10 @@ def make_runtime(
         raise InvalidInput(what, value, "runtime 'spade' with an XMPP server (xmpp=HOST:PORT)")
     if round_timeout is not None:
         positive("round_timeout", round_timeout, "[s], or None")
+        if round_timeout > MAX_ROUND_TIMEOUT_S:  # threading's waits take no longer
+            raise InvalidInput(
+                "round_timeout", round_timeout, f"at most {MAX_ROUND_TIMEOUT_S:g} [s], or None"
+            )
     if kind == "spade":
         # SPADE needs the spade extra: imported only when asked for.
         from mmagents.xmpp.platform import SpadePlatform, SpadeRuntime

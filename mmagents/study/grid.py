@@ -17,6 +17,7 @@ from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative, positive, who
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
 from mmagents.scene.scene import Scene
+from mmagents.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
 
 
 @dataclass(frozen=True)
@@ -87,13 +88,19 @@ class StudyConfig:
     def __post_init__(self) -> None:
         for what in ("joint", "translation", "rotation"):
             values = getattr(self, what)
+            unit, bound = ("mm", MAX_LENGTH_MM) if what == "translation" else ("deg", MAX_ANGLE_DEG)
             if not values or not all(
-                isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in values
+                isinstance(v, int | float) and not isinstance(v, bool) and 0 < v <= bound
+                for v in values
             ):
                 raise InvalidInput(
-                    f"{what} footstep set", list(values), "one or more finite numbers > 0"
+                    f"{what} footstep set",
+                    list(values),
+                    f"one or more numbers > 0 and at most {bound:g} [{unit}]",
                 )
             _once(f"{what} footstep set", values)
+        if not self.cases:
+            raise InvalidInput("cases", [], "at least one case", field="cases")
         _once("case", self.cases, "cases")
         _once("task name", [t.name for t in self.tasks], "tasks")
         unknown = [c for c in self.cases if c not in self.breakdowns]
@@ -146,10 +153,17 @@ def _once(what: str, values: Sequence[object], field: str | None = None) -> None
 
 
 def _floats(value: Any, what: str) -> tuple[float, ...]:
+    if isinstance(value, str | bytes) or any(isinstance(v, bool) for v in _items(value)):
+        raise InvalidInput(what, value, "a list of numbers (true and false are not numbers)")
     try:
         return tuple(float(v) for v in value)
     except (TypeError, ValueError):
         raise InvalidInput(what, value, "a list of numbers") from None
+
+
+def _items(value: Any) -> list[Any]:
+    """``value``'s items if it is a list or tuple, else none."""
+    return list(value) if isinstance(value, list | tuple) else []
 
 
 def _task(entry: Mapping[str, Any], index: int) -> TaskSpec:

@@ -45,7 +45,7 @@ from starlette.responses import FileResponse, HTMLResponse, JSONResponse, Respon
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
-from mmagents.errors import AmbiguousFrame, AppError
+from mmagents.errors import AmbiguousFrame, AppError, InvalidInput
 from mmagents.inputs import (
     SolveRequest,
     from_json,
@@ -182,6 +182,8 @@ class App(StudyRoutes):
         """POST /api/sample: a reachable pose, FK of a random configuration (``seed``)."""
         fields = await json_body(request)
         seed = int(read_number("seed", fields.pop("seed", 0), int))
+        if not 0 <= seed < 2**63:
+            raise InvalidInput("seed", seed, "a whole number from 0 to 2**63 - 1")
         solve_request = from_json(SolveRequest, fields)
         return JSONResponse(await anyio.to_thread.run_sync(self._sample, solve_request, seed))
 
