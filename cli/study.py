@@ -106,7 +106,11 @@ def study(
     study_config = request.config(load_config(config) if config is not None else None)
     check_apart(
         {f"--out's {name}": out / name for name in OUTPUTS},
-        {"--config": config, "robot's URDF": robot_file(study_config.robot.robot)},
+        {
+            "--config": config,
+            "robot's URDF": robot_file(study_config.robot.robot),
+            "the study's scene": study_config.scene_file,
+        },
     )
     check_tasks(study_config, study_config.robot.load())  # before any file is written
     try:

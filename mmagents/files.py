@@ -240,19 +240,19 @@ def atomic_write(path: str | Path, mode: str = "w", **open_args: Any) -> Iterato
         with _stdout(mode) as stream:
             yield stream
         return
-    target = Path(os.path.realpath(path))  # a link's target: the link stays a link
-    try:
-        kind = target.stat().st_mode
-    except FileNotFoundError:
+    try:  # the path itself: /dev/stdout on a pipe is a link to no path ('pipe:[N]')
+        kind = os.stat(path).st_mode
+    except FileNotFoundError:  # a new file, or a link that leads nowhere yet
         kind = stat.S_IFREG
     except OSError as exc:
         raise OutputError(str(path), exc.strerror or str(exc)) from None
     if stat.S_ISDIR(kind):
         raise OutputError(str(path), "it is a folder")
     if not stat.S_ISREG(kind):  # a FIFO or a device: written where it is
-        with _direct(str(path), target, mode, open_args) as stream:
+        with _direct(str(path), Path(path), mode, open_args) as stream:
             yield stream
         return
+    target = Path(os.path.realpath(path))  # a link's target: the link stays a link
     with _replacing(str(path), target, mode, open_args) as stream:
         yield stream
 
@@ -334,6 +334,8 @@ def unwritable(path: str | Path) -> str:
     if str(path) == STDOUT:
         return ""
     try:
+        if os.path.exists(path) and not stat.S_ISREG(kind := os.stat(path).st_mode):
+            return "a file name, not a folder" if stat.S_ISDIR(kind) else ""
         target = Path(os.path.realpath(path))
         if target.exists():
             kind = target.stat().st_mode

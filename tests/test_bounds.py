@@ -447,3 +447,12 @@ def test_a_name_with_mathtext_draws_in_a_png(tmp_path: Path) -> None:
     done = run("trace-diagram", str(trace), "--png", str(png))
     assert done.returncode == 0, done.stderr[-2000:]
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_dev_stdout_on_a_pipe_is_written_directly() -> None:
+    """/dev/stdout on a pipe is a link to no path (pipe:[N]): written where it is."""
+    done = run("solve-target", "--task", "3", "--footsteps", "exact", "--trace", "/dev/stdout")
+    assert done.returncode == 0, done.stderr[-2000:]
+    records = [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+    assert records and records[0]["performative"] == "INFORM"
+    assert "target reached" in done.stdout

@@ -378,3 +378,19 @@ def test_a_huge_footstep_on_the_command_line_is_refused_before_the_study(tmp_pat
         "1e+06 [deg]"
     )
     assert not (out / "results.csv").exists()
+
+
+def test_a_study_does_not_overwrite_its_own_scene_file(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    scene = out / "results.csv"  # the scene file, where the study would write its results
+    scene.write_text("[[box]]\nsize = [100, 100, 100]\nposition = [3000, 3000, 0]\n")
+    before = scene.read_text()
+    path = _study(
+        tmp_path, 'footsteps = [10]\ncases = ["none"]\nscene = "out/results.csv"\n' + ONE_TASK
+    )
+    done = run("study", "--config", str(path), "--out", str(out), "--workers", "1")
+    line = one_error(done)
+    assert line.startswith(f"invalid --out's results.csv: '{scene}'; expected "), line
+    assert "the study's scene" in line
+    assert scene.read_text() == before

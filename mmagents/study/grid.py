@@ -84,6 +84,8 @@ class StudyConfig:
     #: Obstacles every solve keeps ``margin`` [mm] from (None: empty space, the paper's).
     scene: Scene | None = None
     margin: float = DEFAULT_MARGIN_MM
+    #: The scene's file, when it came from one (an input no output may overwrite).
+    scene_file: Path | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         for what in ("joint", "translation", "rotation"):
@@ -272,6 +274,8 @@ def _from_file(path: str | Path) -> StudyConfig:
             fields[key] = data[key]  # checked, with the rest, by StudyConfig
     if "scene" in data:
         fields["scene"] = _scene(data["scene"], Path(path).parent)
+        if isinstance(data["scene"], str):
+            fields["scene_file"] = Path(path).parent / data["scene"]
     return StudyConfig(**fields)
 
 
