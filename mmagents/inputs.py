@@ -173,9 +173,14 @@ class SolveRequest:
         base = parse_numbers("base", self.base, 3, "X [mm] Y [mm] THETA [deg]") or (
             list(paper.base) if paper and robot.base else None
         )
+        orientation = self.orientation()
+        if orientation is None and self.pose_weight is not None:
+            raise InvalidInput(
+                "pose_weight", self.pose_weight, "none without rpy or quat (a pose target)"
+            )
         return {
             "target": target,
-            "orientation": self.orientation(),
+            "orientation": orientation,
             "epsilon_rot": self.epsilon_rot,
             "pose_weight": self.pose_weight,
             "configuration": configuration,

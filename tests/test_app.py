@@ -600,3 +600,12 @@ def test_a_sample_seed_out_of_range_is_400(server, seed) -> None:
     answer = server.client.post("/api/sample", json={"seed": seed})
     assert answer.status_code == 400
     assert answer.json()["error"].startswith(f"invalid seed: {seed!r}"[:20])
+
+
+def test_a_pose_weight_without_a_pose_is_400_as_in_the_cli(server) -> None:
+    for weight in (100, "nan", -1):
+        answer = server.solve(task=3, pose_weight=weight)
+        assert answer.status_code == 400
+        assert "expected none without rpy or quat (a pose target)" in answer.json()["error"]
+    with_pose = server.solve(task=3, rpy="0 0 0", pose_weight=100, max_iterations=1)
+    assert with_pose.status_code == 200, with_pose.text
