@@ -34,6 +34,21 @@ CASES = {
         "lower limit 1.0 above upper limit -1.0",
     ),
     "two roots": (f'<robot name="x">{LINKS}</robot>', "expected one root link, found 2: a, b"),
+    "a loop": (
+        f'<robot name="x">{LINKS}<joint name="j" type="fixed"><parent link="a"/><child link="b"/>'
+        '</joint><joint name="k" type="fixed"><parent link="b"/><child link="a"/></joint></robot>',
+        "expected one root link, found 0 (the joints make a loop)",
+    ),
+    "mimic of no joint": (
+        f'<robot name="x">{LINKS}<joint name="j" type="continuous"><parent link="a"/>'
+        '<child link="b"/><mimic joint="nope"/></joint></robot>',
+        "joint 'j' mimics 'nope', which is not another <joint>",
+    ),
+    "mimic of itself": (
+        f'<robot name="x">{LINKS}<joint name="j" type="continuous"><parent link="a"/>'
+        '<child link="b"/><mimic joint="j"/></joint></robot>',
+        "joint 'j' mimics 'j', which is not another <joint>",
+    ),
 }
 
 

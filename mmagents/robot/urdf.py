@@ -164,9 +164,15 @@ def _check_structure(root: etree._Element, path: Path) -> None:
         children[str(ends["child"])] = str(ends["parent"])
         if kind in ("revolute", "prismatic"):
             _check_limit(joint, name, fail)
+        mimic = joint.find("mimic")
+        if mimic is not None:
+            followed = mimic.get("joint")
+            if followed not in joints or followed == name:
+                raise fail(f"joint {name!r} mimics {followed!r}, which is not another <joint>")
     roots = [link for link in links if link not in children]
     if len(roots) != 1:
-        raise fail(f"expected one root link, found {len(roots)}: {', '.join(map(str, roots))}")
+        found = f": {', '.join(map(str, roots))}" if roots else " (the joints make a loop)"
+        raise fail(f"expected one root link, found {len(roots)}{found}")
     _check_numbers(root, fail)
 
 
