@@ -34,6 +34,16 @@ CASES = {
         "lower limit 1.0 above upper limit -1.0",
     ),
     "two roots": (f'<robot name="x">{LINKS}</robot>', "expected one root link, found 2: a, b"),
+    "a prismatic joint's limits past 1e6 m": (
+        f'<robot name="x">{LINKS}<joint name="j" type="prismatic"><parent link="a"/><child link="b"/>'
+        '<limit lower="-1e300" upper="1e300" effort="1" velocity="1"/></joint></robot>',
+        "prismatic joint 'j' has limits [-1e+300, 1e+300] m; expected limits within +-1e+06 m",
+    ),
+    "a nan limit": (
+        f'<robot name="x">{LINKS}<joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+        '<limit lower="nan" upper="1" effort="1" velocity="1"/></joint></robot>',
+        "joint 'j' has limits [nan, 1]; expected finite ones",
+    ),
     "a loop": (
         f'<robot name="x">{LINKS}<joint name="j" type="fixed"><parent link="a"/><child link="b"/>'
         '</joint><joint name="k" type="fixed"><parent link="b"/><child link="a"/></joint></robot>',

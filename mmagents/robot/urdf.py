@@ -243,10 +243,15 @@ def _check_limit(joint: etree._Element, name: str, fail: Callable[[str], UrdfErr
         lower, upper = float(limit.get("lower", "")), float(limit.get("upper", ""))
     except ValueError:
         raise fail(f"joint {name!r} has a non-numeric limit") from None
-    if not lower <= upper:
-        raise fail(f"joint {name!r} has lower limit {lower} above upper limit {upper}")
     if not (math.isfinite(lower) and math.isfinite(upper)):  # (real ones reach 1e16)
         raise fail(f"joint {name!r} has limits [{lower:g}, {upper:g}]; expected finite ones")
+    if not lower <= upper:
+        raise fail(f"joint {name!r} has lower limit {lower} above upper limit {upper}")
+    if joint.get("type") == "prismatic" and max(-lower, upper) > MAX_LENGTH_M:
+        raise fail(
+            f"prismatic joint {name!r} has limits [{lower:g}, {upper:g}] m; expected limits "
+            f"within +-{MAX_LENGTH_M:g} m"
+        )
 
 
 def _yourdfpy_validate(xml: str, path: Path) -> None:
