@@ -232,7 +232,8 @@ def test_the_redirect_is_thread_safe_and_loses_no_one_elses_output() -> None:
         "            errors.append(str(error))\n"
         "def talk():\n"
         "    for i in range(50):\n"
-        "        print(f'line {i}', file=sys.stderr, flush=True)\n"
+        "        sys.stderr.write(f'line {i}\\n')\n"  # one write a line: print() makes two
+        "        sys.stderr.flush()\n"
         "threads = [threading.Thread(target=parse, args=(x,)) for x in (good, bad) * 3]\n"
         "threads.append(threading.Thread(target=talk))\n"
         "[t.start() for t in threads]\n"
