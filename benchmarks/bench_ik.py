@@ -5,7 +5,7 @@ within the joint limits (and, for a mobile robot, random base poses within 2 m o
 origin), so every target is reachable. From the same fixed start (the zero configuration)
 and with the same epsilon (1 mm), five solvers try each target: the agents with the paper's
 fixed footsteps {1, 5, 1}, the agents with adaptive, fuzzy and exact footsteps, and
-Pinocchio damped least squares (``mmagents.baseline.solve_ik``), one attempt each (no
+Pinocchio damped least squares (``mmagents.solving.baseline.solve_ik``), one attempt each (no
 restarts: ``bench_suite.py`` measures them). All in one run; medians and
 95th percentiles, and the median of solve time over iterations (setup included); then the
 agents' cost split into a fixed setup and a cost per round, and the throughput on all the
@@ -31,9 +31,9 @@ import numpy as np
 
 from mmagents import Footsteps, Robot, Solution, State, Status, solve, solve_many
 from mmagents.agents.faults import Fault
-from mmagents.baseline import solve_ik
 from mmagents.robots import example_robot_data
 from mmagents.runtimes.messages import BusRuntime
+from mmagents.solving.baseline import solve_ik
 
 
 @dataclass

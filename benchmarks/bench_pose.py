@@ -4,7 +4,7 @@ For each arm (UR5, Panda, Kinova, UR10), N poses are made by forward kinematics 
 random joint values within the limits (continuous joints within +-pi), so every pose is
 reachable. Three solvers try each from the robot's default start: the agents with exact
 footsteps and their default restarts (one Solver per robot, as one TRAC-IK object), DLS
-(``mmagents.baseline.solve_ik``, 6-D error, the same restarts), and TRAC-IK (C++, through
+(``mmagents.solving.baseline.solve_ik``, 6-D error, the same restarts), and TRAC-IK (C++, through
 ``pytracik`` from PyPI: ``pip install 'mmagents[bench]'``; Speed mode, its default 5 ms
 timeout and 1e-5 tolerance, the joint limits set from the model, as its URDF reader loses
 Panda's). Every answer is checked by a forward kinematics of this script's own: success is
@@ -34,8 +34,8 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents import Robot, Solver, State
-from mmagents.baseline import solve_ik
 from mmagents.robots import example_robot_data
+from mmagents.solving.baseline import solve_ik
 
 #: name -> (URDF below example-robot-data's robots/, effector frame, with a base)
 ROBOTS = {

@@ -35,9 +35,9 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents import Robot, Scene, solve
-from mmagents.baseline import solve_ik
 from mmagents.robots import example_robot_data, example_robot_data_root
 from mmagents.scene.collisions import World
+from mmagents.solving.baseline import solve_ik
 
 #: name -> (URDF below example-robot-data's robots/, effector frame, with a base, scene)
 ROBOTS = {

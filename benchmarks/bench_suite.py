@@ -23,9 +23,9 @@ from collections.abc import Callable
 import numpy as np
 
 from mmagents import Footsteps, Robot, State, Status, solve
-from mmagents.baseline import solve_ik
 from mmagents.robots import example_robot_data
-from mmagents.solve import DEFAULT_RESTARTS
+from mmagents.solving.baseline import solve_ik
+from mmagents.solving.solve import DEFAULT_RESTARTS
 
 #: name -> (URDF below example-robot-data's robots/, or a bundled name; frame; add a base)
 SUITE = {

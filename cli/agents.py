@@ -8,8 +8,8 @@ from typing import Annotated
 
 import typer
 
-from mmagents.errors import InvalidInput
-from mmagents.files import atomic_write
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import atomic_write
 
 from .app import EeFrameOpt, MobileBaseOpt, app, check_output_file, reports_errors
 from .solve_target import read_password

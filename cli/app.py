@@ -10,8 +10,8 @@ from typing import Annotated, ParamSpec, TypeVar
 
 import typer
 
-from mmagents.errors import AmbiguousFrame, InvalidInput, MMAgentsError, printable, shown
-from mmagents.files import unwritable
+from mmagents.foundation.errors import AmbiguousFrame, InvalidInput, MMAgentsError, printable, shown
+from mmagents.foundation.files import unwritable
 
 #: Exit codes of every command.
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_UNREACHABLE = 0, 1, 2, 3

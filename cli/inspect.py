@@ -7,11 +7,11 @@ import math
 import typer
 
 from mmagents.agents.team import TeamPlan
-from mmagents.errors import printable
-from mmagents.paper import PAPER_TASKS
+from mmagents.foundation.errors import printable
+from mmagents.foundation.units import joint_from_si, m_to_mm
+from mmagents.problem.paper import PAPER_TASKS
 from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
-from mmagents.units import joint_from_si, m_to_mm
 
 from .app import EeFrameOpt, MobileBaseOpt, RobotArg, app, reports_errors
 

@@ -10,9 +10,15 @@ from typing import Annotated, TextIO
 
 import typer
 
-from mmagents.children import stop_on_signals
-from mmagents.files import check_apart
-from mmagents.trace import MAX_PNG_MESSAGES, check_drawable, mermaid, read_trace, sequence_png
+from mmagents.foundation.children import stop_on_signals
+from mmagents.foundation.files import check_apart
+from mmagents.solving.trace import (
+    MAX_PNG_MESSAGES,
+    check_drawable,
+    mermaid,
+    read_trace,
+    sequence_png,
+)
 
 from . import agents, inspect, solve_target, study, view, web  # noqa: F401  (they register commands)
 from .app import app, check_output_file, normalize_argv, reports_errors
@@ -31,7 +37,7 @@ def trace_diagram(
     ] = None,
 ) -> None:
     """Print a recorded trace as a Mermaid sequence diagram (the paper's Figure 4)."""
-    from mmagents.errors import InvalidInput
+    from mmagents.foundation.errors import InvalidInput
 
     if rounds < 0:
         raise InvalidInput("--rounds", rounds, "a whole number >= 0 (0 draws all)")
@@ -87,7 +93,7 @@ def main() -> None:
     """Entry point of the ``mmagents`` console script.
 
     SIGTERM and SIGHUP stop a command as Ctrl-C does: what it started stops with it
-    (:func:`mmagents.children.stop_on_signals`).
+    (:func:`mmagents.foundation.children.stop_on_signals`).
     """
     stop_on_signals()
     sys.exit(run(sys.argv[1:]))

@@ -8,14 +8,14 @@ from typing import Annotated
 
 import typer
 
-from mmagents import files
-from mmagents.errors import printable
-from mmagents.inputs import SolveRequest
+from mmagents.adapters.inputs import SolveRequest
+from mmagents.foundation import files
+from mmagents.foundation.errors import printable
+from mmagents.problem.solution import Solution
 from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
 from mmagents.robot.robot import Robot
-from mmagents.solution import Solution
-from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
-from mmagents.trace import write_jsonl
+from mmagents.solving.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
+from mmagents.solving.trace import write_jsonl
 
 from .app import (
     EXIT_UNREACHABLE,
@@ -345,7 +345,7 @@ def _check_options(
     """
     import os
 
-    from mmagents.errors import InvalidInput
+    from mmagents.foundation.errors import InvalidInput
     from mmagents.xmpp.server import PASSWORD_VARIABLE
 
     if orientation is None:

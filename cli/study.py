@@ -8,10 +8,10 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from mmagents.errors import InvalidInput
-from mmagents.files import check_apart, robot_file, unwritable_folder
-from mmagents.inputs import StudyRequest
-from mmagents.paper import PAPER_CASES
+from mmagents.adapters.inputs import StudyRequest
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import check_apart, robot_file, unwritable_folder
+from mmagents.problem.paper import PAPER_CASES
 
 from .app import EeFrameOpt, MobileBaseOpt, app, reports_errors
 
@@ -81,7 +81,7 @@ def study(
         TimeRemainingColumn,
     )
 
-    from mmagents.executor import usable_cores
+    from mmagents.batches.executor import usable_cores
     from mmagents.study import load_config, run_study
     from mmagents.study.grid import check_tasks
     from mmagents.study.outputs import write_outputs

@@ -7,14 +7,14 @@ from typing import Annotated
 
 import typer
 
-from mmagents.files import check_apart, robot_file
-from mmagents.inputs import parse_numbers
+from mmagents.adapters.inputs import parse_numbers
+from mmagents.foundation.files import check_apart, robot_file
+from mmagents.foundation.units import length_to_si, m_to_mm
+from mmagents.problem.solution import Solution
 from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative
 from mmagents.robot.robot import Robot
 from mmagents.scene.collisions import World
 from mmagents.scene.scene import Scene
-from mmagents.solution import Solution
-from mmagents.units import length_to_si, m_to_mm
 
 from .app import (
     EeFrameOpt,

@@ -76,7 +76,7 @@ PUBLIC = (
     "mmagents",
     "mmagents.scene",
     "mmagents.runtimes",
-    "mmagents.baseline",
+    "mmagents.solving.baseline",
     "mmagents.study",
     "mmagents.viz",
     "mmagents.robots",
@@ -173,7 +173,7 @@ def figure4() -> None:
     import json
 
     from mmagents import Robot, paper_task, solve
-    from mmagents.trace import sequence_png
+    from mmagents.solving.trace import sequence_png
 
     task = paper_task(1)
     robot = Robot.load("robuter_ulm")

@@ -13,10 +13,11 @@ problem as one value: :class:`SolveSpec`; the agents a robot gets: :class:`TeamP
 world of obstacles to keep clear of: :class:`Scene`.
 """
 
-from mmagents.agents.breakdown import Breakdown
+from mmagents.agents.breakdown import BREAKDOWN_PRESETS, Breakdown
+from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.agents.team import TeamPlan
-from mmagents.batch import solve_many
-from mmagents.errors import (
+from mmagents.batches.many import solve_many
+from mmagents.foundation.errors import (
     AmbiguousFrame,
     FrameNotFound,
     InCollision,
@@ -27,20 +28,17 @@ from mmagents.errors import (
     UnitsWarning,
     UrdfError,
 )
-from mmagents.footsteps import Footsteps
-from mmagents.paper import (
-    BREAKDOWN_PRESETS,
-    PAPER_FOOTSTEPS,
+from mmagents.problem import Orientation, SolveSpec
+from mmagents.problem.paper import (
     PAPER_TABLE6_ITERATIONS,
     PAPER_TASKS,
     PaperTask,
     paper_task,
 )
-from mmagents.problem import Orientation, SolveSpec
+from mmagents.problem.solution import PoseResult, Solution, Status, Step
 from mmagents.robot import Robot, State
 from mmagents.scene import Scene
-from mmagents.solution import PoseResult, Solution, Status, Step
-from mmagents.solve import Solver, solve
+from mmagents.solving.solve import Solver, solve
 
 __all__ = [
     "BREAKDOWN_PRESETS",

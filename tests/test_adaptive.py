@@ -9,7 +9,7 @@ import pytest
 
 from mmagents import PAPER_TASKS, Footsteps, InvalidInput, Robot, State, Status, paper_task, solve
 from mmagents.agents.policies import AdaptiveStep, parabola_vertex
-from mmagents.baseline import solve_ik
+from mmagents.solving.baseline import solve_ik
 from tests.conftest import THIRD_PARTY, third_party_path
 
 

@@ -23,8 +23,8 @@ httpx = pytest.importorskip("httpx")
 pytest.importorskip("starlette")  # the app extra; make test installs it
 
 from mmagents import Robot  # noqa: E402
-from mmagents.errors import InvalidInput  # noqa: E402
-from mmagents.inputs import SolveRequest, from_json  # noqa: E402
+from mmagents.adapters.inputs import SolveRequest, from_json  # noqa: E402
+from mmagents.foundation.errors import InvalidInput  # noqa: E402
 from tests.conftest import need_spade, run_cli, third_party_path  # noqa: E402
 
 

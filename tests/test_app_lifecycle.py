@@ -356,7 +356,7 @@ def test_the_tests_leave_no_dask_scratch_space(tmp_path) -> None:
 def test_robots_are_lent_to_as_many_solves_at_once_as_there_are_cores() -> None:
     """A third concurrent request on two slots waits, is lent a robot given back, and a
     wait that its job cancels ends at once."""
-    from mmagents.inputs import SolveRequest
+    from mmagents.adapters.inputs import SolveRequest
     from mmagents.web.jobs import Cancelled, Robots
 
     robots = Robots(at_once=2)

@@ -98,8 +98,8 @@ def test_a_bad_start_is_refused_before_any_worker_starts(robuter: Robot) -> None
 
 
 def test_a_worker_keeps_a_bounded_number_of_solvers(robuter: Robot, monkeypatch) -> None:
-    from mmagents import executor
     from mmagents.agents.breakdown import Breakdown
+    from mmagents.batches import executor
 
     monkeypatch.setattr(executor, "KEPT_SOLVERS", 2)
     monkeypatch.setattr(executor, "_SOLVERS", executor.OrderedDict())

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from mmagents.errors import InvalidInput
-from mmagents.files import (
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import (
     MAX_PASSWORD_BYTES,
     Unreadable,
     atomic_write,
@@ -27,7 +27,7 @@ from mmagents.files import (
     read_password,
 )
 from mmagents.robots import bundled_path
-from mmagents.trace import MAX_TRACE_BYTES
+from mmagents.solving.trace import MAX_TRACE_BYTES
 from tests.conftest import run_cli
 
 PASSWORD_VARIABLE = "MMAGENTS_XMPP_PASSWORD"

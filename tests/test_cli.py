@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from mmagents.cli.main import app, normalize_argv
-from mmagents.paper import PAPER_TASKS
+from mmagents.problem.paper import PAPER_TASKS
 from mmagents.robot.robot import Robot
 from mmagents.robots import example_robot_data
 from tests.conftest import run_cli

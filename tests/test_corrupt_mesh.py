@@ -18,7 +18,7 @@ import pytest
 
 from mmagents import Robot
 from mmagents.scene.collisions import World
-from mmagents.viz.meshes import MissingMeshWarning, collision_model, visual_model
+from mmagents.robot.meshes import MissingMeshWarning, collision_model, visual_model
 from tests.conftest import run_cli
 
 _TRIANGLE = struct.pack("<12fH", *([0.0] * 3 + [0, 0, 0, 1, 0, 0, 0, 1, 0]), 0)

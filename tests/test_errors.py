@@ -8,7 +8,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
-from mmagents import errors
+from mmagents.foundation import errors
 
 EXAMPLES = [
     errors.UrdfError("r.urdf", "no such file"),

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from mmagents.errors import OutputError
-from mmagents.files import atomic_write, unwritable
+from mmagents.foundation.errors import OutputError
+from mmagents.foundation.files import atomic_write, unwritable
 from tests.conftest import run_cli
 
 

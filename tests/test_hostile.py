@@ -7,7 +7,7 @@ import warnings
 import pytest
 
 from mmagents import Robot, UrdfError
-from mmagents.viz.meshes import MissingMeshWarning, resolve_mesh, visual_model
+from mmagents.robot.meshes import MissingMeshWarning, resolve_mesh, visual_model
 
 ARM = (
     '<link name="a"/><link name="b"><visual><geometry>{geometry}</geometry></visual></link>'

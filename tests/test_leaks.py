@@ -192,7 +192,7 @@ def app_url() -> Iterator[str]:
 
 
 def test_the_app_lets_go_of_the_robots_concurrent_scene_solves_took(app_url: str) -> None:
-    from mmagents.executor import usable_cores
+    from mmagents.batches.executor import usable_cores
 
     before = _live_robots()
     at_once = 6

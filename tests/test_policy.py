@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from mmagents import Footsteps, InvalidInput
+from mmagents.adapters.inputs import parse_footsteps
 from mmagents.agents.policies import POLICIES, AdaptiveStep, ExactStep, FixedStep, FuzzyStep
-from mmagents.inputs import parse_footsteps
 
 
 def test_registry_builds_each_policy() -> None:

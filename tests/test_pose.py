@@ -21,10 +21,10 @@ from mmagents.agents.policies.exact import arc
 from mmagents.agents.policies.policy import BaseSweep
 from mmagents.agents.protocol import CallForProposal
 from mmagents.agents.sweep import bend, slid_pose, turn_to_pose, turned_pose
-from mmagents.baseline import solve_ik
 from mmagents.problem.pose import default_weight
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.rotations import Aim
+from mmagents.solving.baseline import solve_ik
 from tests.conftest import THIRD_PARTY, run_cli, third_party_path
 
 GRID = 10_000

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from mmagents import Robot, paper_task, solve
-from mmagents.trace import mermaid, read_jsonl, write_jsonl
+from mmagents.solving.trace import mermaid, read_jsonl, write_jsonl
 
 AGENTS = [f"ulm_joint{i}" for i in range(1, 7)] + ["base"]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from mmagents import Footsteps, InvalidInput, Robot, Status, paper_task, solve
-from mmagents.baseline import solve_ik
+from mmagents.solving.baseline import solve_ik
 from tests.conftest import run_cli
 
 TASK = paper_task(3)  # {1, 5, 1} stops 2.09 mm short: a restart has something to do

@@ -8,8 +8,14 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from mmagents.errors import AmbiguousFrame, FrameNotFound, InvalidInput, RobotNotFound, UrdfError
-from mmagents.paper import PAPER_TASKS
+from mmagents.foundation.errors import (
+    AmbiguousFrame,
+    FrameNotFound,
+    InvalidInput,
+    RobotNotFound,
+    UrdfError,
+)
+from mmagents.problem.paper import PAPER_TASKS
 from mmagents.robot.robot import Robot
 from mmagents.robots import example_robot_data
 from tests.conftest import THIRD_PARTY, third_party_path

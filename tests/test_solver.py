@@ -21,7 +21,7 @@ from mmagents import (
     paper_task,
     solve,
 )
-from mmagents.errors import UnitsWarning
+from mmagents.foundation.errors import UnitsWarning
 from mmagents.robot.workspace import z_range
 from mmagents.robots import example_robot_data
 from tests.conftest import THIRD_PARTY, third_party_path

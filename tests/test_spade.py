@@ -211,7 +211,7 @@ peers.run(peer.stop())
 
 STRANGER = """
 import sys
-from mmagents.errors import PlatformUnreachable
+from mmagents.foundation.errors import PlatformUnreachable
 from mmagents.xmpp import peer as peers
 from mmagents.xmpp.tls import Trust
 port, jid, password, ca = sys.argv[1:]
@@ -248,7 +248,7 @@ def test_a_stranger_cannot_take_an_agents_account(robuter: Robot, server: Embedd
 
 GUESSER = """
 import asyncio, sys, time
-from mmagents.errors import PlatformUnreachable
+from mmagents.foundation.errors import PlatformUnreachable
 from mmagents.xmpp import peer as peers
 from mmagents.xmpp.tls import Trust
 port, team, ca = sys.argv[1:]

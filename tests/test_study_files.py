@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from mmagents.errors import InvalidInput
+from mmagents.foundation.errors import InvalidInput
 from mmagents.scene.scene import Scene
 from mmagents.study import StudyConfig, TaskSpec, load_config
 from mmagents.study.grid import MAX_CELLS

@@ -32,7 +32,7 @@ from tests.conftest import need_spade, run_cli
 need_spade()
 
 from mmagents import Robot, paper_task, solve  # noqa: E402
-from mmagents.errors import InvalidInput, PlatformUnreachable  # noqa: E402
+from mmagents.foundation.errors import InvalidInput, PlatformUnreachable  # noqa: E402
 from mmagents.xmpp import peer as peers  # noqa: E402
 from mmagents.xmpp.server import PASSWORD_VARIABLE, EmbeddedServer  # noqa: E402
 from mmagents.xmpp.tls import CA_FILE_LIMIT, Trust  # noqa: E402

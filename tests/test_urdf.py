@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from mmagents.errors import UrdfError
+from mmagents.foundation.errors import UrdfError
 from mmagents.robot.robot import Robot
 
 LINKS = '<link name="a"/><link name="b"/>'

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from mmagents import Robot, Scene, Solver, solve, solve_many
-from mmagents.errors import InvalidInput, MMAgentsError, UrdfError
+from mmagents.foundation.errors import InvalidInput, MMAgentsError, UrdfError
 from mmagents.problem.pose import Orientation
 from mmagents.scene.collisions import World
 from tests.conftest import run_cli, third_party_path
@@ -442,7 +442,7 @@ def test_spade_options_that_other_options_make_it_ignore_are_refused(tmp_path) -
         "embedded server makes its own password)",
     )
     from mmagents import Robot, solve
-    from mmagents.errors import InvalidInput
+    from mmagents.foundation.errors import InvalidInput
 
     robot = Robot.load("robuter_ulm")
     with pytest.raises(InvalidInput, match=r"^invalid password: '\(given\)'; expected no "):

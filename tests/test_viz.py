@@ -122,7 +122,7 @@ def test_solver_runs_without_meshcat() -> None:
     code = (
         "import sys; sys.modules['meshcat'] = None\n"
         "from mmagents import Robot, solve\n"
-        "from mmagents.errors import MMAgentsError\n"
+        "from mmagents.foundation.errors import MMAgentsError\n"
         "robot = Robot.load('robuter_ulm')\n"
         "print(solve(robot, (-330, -630, 1080)).status.value)\n"
         "from mmagents.viz import Viewer\n"

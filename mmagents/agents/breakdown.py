@@ -5,9 +5,18 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from mmagents.errors import InvalidInput, JointNotFound
-from mmagents.paper import BASE, BREAKDOWN_PRESETS
+from mmagents.foundation.errors import InvalidInput, JointNotFound
 from mmagents.robot.robot import Robot
+
+#: The name by which a breakdown names the mobile base.
+BASE = "base"
+
+#: The paper's three breakdown cases: none, joints 3 and 4 of the arm, the mobile base.
+BREAKDOWN_PRESETS: dict[str, tuple[str | int, ...]] = {
+    "none": (),
+    "joints_3_4": (3, 4),
+    BASE: (BASE,),
+}
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from mmagents.agents.bus import Bus
 from mmagents.agents.control import ControlAgent
 from mmagents.agents.protocol import Message, Performative, Proposal
-from mmagents.errors import InvalidInput
+from mmagents.foundation.errors import InvalidInput
 
 KINDS = ("raise", "hang", "garble")
 

@@ -21,7 +21,7 @@ from mmagents.robot.rotations import Aim
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from mmagents.footsteps import Footsteps
+    from mmagents.agents.footsteps import Footsteps
     from mmagents.scene.scene import WorldSpec
 
 

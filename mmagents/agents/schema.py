@@ -15,6 +15,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from mmagents.agents.footsteps import Footsteps
 from mmagents.agents.protocol import (
     Ack,
     CallForProposal,
@@ -24,11 +25,10 @@ from mmagents.agents.protocol import (
     Performative,
     Proposal,
 )
-from mmagents.footsteps import Footsteps
+from mmagents.foundation.units import joint_from_si, labelled_base, labelled_joints, length_from_si
 from mmagents.robot.joints import JointInfo, State
 from mmagents.robot.rotations import Aim, rpy_deg
 from mmagents.scene.scene import Scene, WorldSpec
-from mmagents.units import joint_from_si, labelled_base, labelled_joints, length_from_si
 
 if TYPE_CHECKING:
     from mmagents.robot.robot import Robot

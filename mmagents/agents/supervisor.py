@@ -13,15 +13,15 @@ import numpy as np
 
 from mmagents.agents.checks import confirms, malformed
 from mmagents.agents.protocol import Ack, Inform, Proposal, new
+from mmagents.problem.solution import AgentFailure, Status
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, Snapshot, set_base, set_joint
 from mmagents.robot.rotations import Aim
-from mmagents.solution import AgentFailure, Status
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from mmagents.runtimes.runtime import Failures, Runtime
+    from mmagents.agents.runtime import Failures, Runtime
     from mmagents.scene.collisions import World
 
 SUPERVISOR = "supervisor"

@@ -13,13 +13,13 @@ from typing import TYPE_CHECKING
 
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.control import ControlAgent
+from mmagents.agents.footsteps import Footsteps
 from mmagents.agents.joint import JointAgent
 from mmagents.agents.mobile_base import BASE_AGENT, MobileBaseAgent
 from mmagents.agents.policies import POLICIES, StepPolicy
-from mmagents.footsteps import Footsteps
+from mmagents.foundation.units import deg_to_rad, joint_to_si, mm_to_m
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
-from mmagents.units import deg_to_rad, joint_to_si, mm_to_m
 
 if TYPE_CHECKING:
     from mmagents.scene.collisions import World

@@ -7,8 +7,8 @@ import sys
 import warnings
 from typing import TYPE_CHECKING
 
-from mmagents.errors import UnitsWarning
-from mmagents.units import length_from_si
+from mmagents.foundation.errors import UnitsWarning
+from mmagents.foundation.units import length_from_si
 
 if TYPE_CHECKING:
     from types import FrameType

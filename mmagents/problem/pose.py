@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from mmagents.errors import InvalidInput
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.units import MAX_ANGLE_DEG
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.rotations import Matrix9, angle_between, rpy_deg
-from mmagents.units import MAX_ANGLE_DEG
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray

@@ -23,16 +23,15 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from mmagents.agents.breakdown import Breakdown
+from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.agents.policies import POLICIES
-from mmagents.errors import InvalidInput
-from mmagents.footsteps import Footsteps
-from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.units import bounded, length_to_si, point_to_si
 from mmagents.problem.pose import Orientation, default_weight
 from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
 from mmagents.robot.rotations import Aim
 from mmagents.scene.scene import Scene, WorldSpec, disabled_links
-from mmagents.units import bounded, length_to_si, point_to_si
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -70,7 +69,8 @@ def whole(name: str, value: object, minimum: int = 0, expected: str = "") -> int
 def positive(name: str, value: object, unit: str) -> float:
     """``value`` as a float if it is a finite number > 0 (not a bool), within its unit's bound.
 
-    Lengths and angles are bounded as every one given is (:func:`mmagents.units.bounded`).
+    Lengths and angles are bounded as every one given is
+    (:func:`mmagents.foundation.units.bounded`).
 
     Raises:
         InvalidInput: naming the field ``name``, and the ``unit`` it is in.

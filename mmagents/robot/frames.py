@@ -15,7 +15,7 @@ import re
 
 import pinocchio as pin
 
-from mmagents.errors import AmbiguousFrame
+from mmagents.foundation.errors import AmbiguousFrame
 
 #: Name words of a tool-like frame, by preference (lower is preferred).
 TOOL_WORDS = {

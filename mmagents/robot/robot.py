@@ -12,7 +12,18 @@ from typing import TYPE_CHECKING, TypeVar, cast
 import numpy as np
 import pinocchio as pin
 
-from mmagents.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
+from mmagents.foundation.errors import FrameNotFound, InvalidInput, RobotNotFound, UrdfError
+from mmagents.foundation.units import (
+    MAX_ANGLE_DEG,
+    MAX_LENGTH_MM,
+    base_from_si,
+    base_to_si,
+    check_bounds,
+    joint_from_si,
+    joint_to_si,
+    m_to_mm,
+    mm_to_m,
+)
 from mmagents.robot.frames import default_ee_frame
 from mmagents.robot.joints import (
     BaseInfo,
@@ -27,17 +38,6 @@ from mmagents.robot.kinematics import StateMap, effector_position
 from mmagents.robot.source import RobotSpec
 from mmagents.robot.urdf import UrdfDescription, build_model, read_urdf
 from mmagents.robots import bundled_names, bundled_path
-from mmagents.units import (
-    MAX_ANGLE_DEG,
-    MAX_LENGTH_MM,
-    base_from_si,
-    base_to_si,
-    check_bounds,
-    joint_from_si,
-    joint_to_si,
-    m_to_mm,
-    mm_to_m,
-)
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray

@@ -9,7 +9,7 @@ second.)
 URDF files come from anywhere, so the parse is closed: no DTD is loaded and none may be
 declared (so no entity is ever expanded or resolved), nothing is fetched from the network,
 and files over 10 MB or 200,000 elements are refused. Only this one file is read; meshes,
-read only for display, are vetted by :mod:`mmagents.viz.meshes`.
+read only for display, are vetted by :mod:`mmagents.robot.meshes`.
 """
 
 from __future__ import annotations
@@ -29,9 +29,9 @@ from pathlib import Path
 import pinocchio as pin
 from lxml import etree
 
-from mmagents.errors import UrdfError, printable
-from mmagents.files import read_bounded
-from mmagents.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
+from mmagents.foundation.errors import UrdfError, printable
+from mmagents.foundation.files import read_bounded
+from mmagents.foundation.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
 
 #: Largest URDF file accepted [bytes]; real robot descriptions are well under 1 MB.
 MAX_URDF_BYTES = 10_000_000
@@ -188,7 +188,8 @@ NUMBERS = {
     ("mesh", "scale"): ("scale", 3),
 }
 #: The largest length [m] and angle [rad] a URDF may hold: the bounds of every input
-#: (:data:`mmagents.units.MAX_LENGTH_MM`, :data:`~mmagents.units.MAX_ANGLE_DEG`).
+#: (:data:`mmagents.foundation.units.MAX_LENGTH_MM`,
+#: :data:`~mmagents.foundation.units.MAX_ANGLE_DEG`).
 MAX_LENGTH_M = MAX_LENGTH_MM / 1000.0
 MAX_ANGLE_RAD = math.radians(MAX_ANGLE_DEG)
 #: A joint axis shorter than this has no direction.

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from mmagents.files import atomic_write, read_bounded
+from mmagents.foundation.files import atomic_write, read_bounded
 from mmagents.robot.kinematics import Kinematics, set_joint
 from mmagents.robot.robot import Robot
 

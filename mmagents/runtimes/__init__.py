@@ -8,6 +8,6 @@
 
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
-from mmagents.runtimes.runtime import Answer, Record, Runtime
+from mmagents.agents.runtime import Answer, Record, Runtime
 
 __all__ = ["Answer", "BusRuntime", "DirectRuntime", "Record", "Runtime"]

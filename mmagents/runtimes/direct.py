@@ -16,13 +16,13 @@ from typing import TYPE_CHECKING
 
 from mmagents.agents.protocol import Performative, new
 from mmagents.agents.team import Team, spawn
-from mmagents.runtimes.runtime import Answer, Failures, Record, Target
+from mmagents.agents.runtime import Answer, Failures, Record, Target
 
 if TYPE_CHECKING:
     from mmagents.agents.control import ControlAgent
+    from mmagents.agents.footsteps import Footsteps
     from mmagents.agents.protocol import Inform
     from mmagents.agents.team import TeamPlan
-    from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
     from mmagents.robot.rotations import Aim
     from mmagents.scene.collisions import World

@@ -19,12 +19,12 @@ from mmagents.agents.faults import Fault, FaultyAgent
 from mmagents.agents.protocol import CallForProposal, Failure, Message, Performative
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import Team, spawn
-from mmagents.runtimes.runtime import Answer, Failures, Record, Target
+from mmagents.agents.runtime import Answer, Failures, Record, Target
 
 if TYPE_CHECKING:
+    from mmagents.agents.footsteps import Footsteps
     from mmagents.agents.protocol import Inform
     from mmagents.agents.team import TeamPlan
-    from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
     from mmagents.robot.rotations import Aim
     from mmagents.scene.collisions import World

@@ -33,7 +33,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from mmagents.errors import InCollision, InvalidInput
+from mmagents.foundation.errors import InCollision, InvalidInput
 from mmagents.scene import motions
 from mmagents.scene.motions import Motion, Start
 from mmagents.scene.scene import Obstacle, Scene, WorldSpec, srdf_root
@@ -208,9 +208,9 @@ class World:
 
         A mesh that has no hull (flat, or fewer than 4 vertices: qhull refuses it) is
         checked as it is. Meshes that cannot be read at all are left out, with a warning
-        (:func:`mmagents.viz.meshes.collision_model`).
+        (:func:`mmagents.robot.meshes.collision_model`).
         """
-        from mmagents.viz.meshes import collision_model
+        from mmagents.robot.meshes import collision_model
 
         geometry = collision_model(self.robot, package_dirs)
         for body in geometry.geometryObjects:

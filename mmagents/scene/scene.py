@@ -16,7 +16,7 @@ per kind::
     length = 400
     position = [0, 700, 200]
 
-:meth:`Scene.load` reads one; a bad one raises :class:`~mmagents.errors.InvalidInput`
+:meth:`Scene.load` reads one; a bad one raises :class:`~mmagents.foundation.errors.InvalidInput`
 naming the object and the field (``box 'table': size``). Inside, every length is in
 metres and every angle in radians, as in the rest of the library's internals.
 """
@@ -36,9 +36,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from mmagents.errors import InvalidInput
-from mmagents.files import read_bounded, read_toml
-from mmagents.units import length_to_si, limit_of, m_to_mm, point_to_si, real
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import read_bounded, read_toml
+from mmagents.foundation.units import length_to_si, limit_of, m_to_mm, point_to_si, real
 
 #: The kinds of object a scene holds, and the size fields of each [mm].
 KINDS: dict[str, tuple[str, ...]] = {

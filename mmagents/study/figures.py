@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from mmagents.files import atomic_write
+from mmagents.foundation.files import atomic_write
 from mmagents.study.ranking import task_names
 from mmagents.study.runner import CellResult
 

@@ -10,14 +10,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mmagents.errors import InvalidInput
-from mmagents.files import read_toml
-from mmagents.paper import BREAKDOWN_PRESETS, PAPER_CASES, PAPER_FOOTSTEP_SET, PAPER_TASKS
+from mmagents.agents.breakdown import BREAKDOWN_PRESETS
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import read_toml
+from mmagents.foundation.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
+from mmagents.problem.paper import PAPER_CASES, PAPER_FOOTSTEP_SET, PAPER_TASKS
 from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative, positive, whole
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
 from mmagents.scene.scene import Scene
-from mmagents.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from mmagents.files import atomic_write
+from mmagents.foundation.files import atomic_write
 from mmagents.study.figures import histogram
 from mmagents.study.ranking import Selection
 from mmagents.study.report import report

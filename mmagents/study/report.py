@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from mmagents.errors import printable
-from mmagents.paper import PAPER_TABLE6_ITERATIONS, PAPER_TABLES, PAPER_TOTALS
+from mmagents.foundation.errors import printable
+from mmagents.problem.paper import PAPER_TABLE6_ITERATIONS, PAPER_TABLES, PAPER_TOTALS
 from mmagents.study.ranking import (
     RANKED_CASES,
     ClassTable,
@@ -41,7 +41,7 @@ def cell(text: str) -> str:
     r"""``text`` as it may stand in a Markdown table's cell: one line, no column of its own.
 
     Control characters (a newline, an escape) are shown as Python writes them
-    (:func:`~mmagents.errors.printable`); ``\`` and ``|`` are escaped, so a task's name
+    (:func:`~mmagents.foundation.errors.printable`); ``\`` and ``|`` are escaped, so a task's name
     neither ends its cell nor starts a row, and so is every other character Markdown reads
     as markup (``<``, ``&``, ``*``, ...): a name renders as its own text, never as HTML.
     """

@@ -11,10 +11,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from mmagents.agents.breakdown import Breakdown
-from mmagents.errors import InvalidInput
-from mmagents.executor import run_each, usable_cores, worker_robot, worker_solver
-from mmagents.files import atomic_write, open_bounded
-from mmagents.footsteps import Footsteps
+from mmagents.agents.footsteps import Footsteps
+from mmagents.batches.executor import run_each, usable_cores, worker_robot, worker_solver
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import atomic_write, open_bounded
 from mmagents.study.grid import Cell, StudyConfig, check_tasks
 
 

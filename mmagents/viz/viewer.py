@@ -23,14 +23,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from mmagents.errors import ViewerUnavailable
-from mmagents.files import atomic_write
+from mmagents.foundation.errors import ViewerUnavailable
+from mmagents.foundation.files import atomic_write
+from mmagents.foundation.units import m_to_mm, mm_to_m
+from mmagents.problem.solution import Solution
 from mmagents.robot.joints import State
 from mmagents.robot.robot import Robot
 from mmagents.scene.scene import Scene
-from mmagents.solution import Solution
-from mmagents.units import m_to_mm, mm_to_m
-from mmagents.viz.meshes import visual_model
+from mmagents.robot.meshes import visual_model
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray

@@ -15,7 +15,7 @@ import socket
 from collections.abc import Callable
 from types import FrameType
 
-from mmagents.errors import AppUnavailable, InvalidInput
+from mmagents.foundation.errors import AppUnavailable, InvalidInput
 
 #: The only address the app listens on.
 HOST = "127.0.0.1"
@@ -69,7 +69,7 @@ def serve(
     try:
         import uvicorn
 
-        from mmagents.executor import stop_workers
+        from mmagents.batches.executor import stop_workers
         from mmagents.web.jobs import IDLE_CANCEL_S
         from mmagents.web.routes import create_app
     except ImportError as exc:

@@ -26,12 +26,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mmagents.errors import AppError, Busy
-from mmagents.executor import usable_cores
-from mmagents.inputs import SolveRequest, StudyRequest
+from mmagents.adapters.inputs import SolveRequest, StudyRequest
+from mmagents.batches.executor import usable_cores
+from mmagents.foundation.errors import AppError, Busy
+from mmagents.problem.solution import Solution
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
-from mmagents.solution import Solution
 
 #: Finished solves kept for their downloads; the oldest are forgotten first.
 KEPT_RUNS = 32

@@ -11,7 +11,7 @@ import anyio
 import anyio.to_thread
 from starlette.requests import Request
 
-from mmagents.errors import AppError
+from mmagents.foundation.errors import AppError
 
 T = TypeVar("T")
 

@@ -17,16 +17,16 @@ from markdown_it import MarkdownIt
 from starlette.requests import Request
 from starlette.responses import JSONResponse, Response
 
-from mmagents.errors import AppError, Busy, MMAgentsError
-from mmagents.paper import PAPER_ROBOT
+from mmagents.foundation.errors import AppError, Busy, MMAgentsError
+from mmagents.foundation.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
+from mmagents.problem.paper import PAPER_ROBOT
+from mmagents.problem.solution import Solution
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
 from mmagents.robot.rotations import rpy_deg
 from mmagents.scene.collisions import World
-from mmagents.solution import Solution
-from mmagents.solve import warn_if_metres
-from mmagents.units import joint_from_si, m_to_mm, mm_to_m, point_to_si
+from mmagents.solving.solve import warn_if_metres
 
 #: The start's preview stands the camera this far back at least [m]: the page's frame is
 #: wide and low, and the robot's top (where a start in collision mostly is) must show.
@@ -138,7 +138,7 @@ def sample_pose(robot: Robot, seed: int) -> dict[str, Any]:
 
 def figure4_png(records: tuple[dict[str, Any], ...], workdir: Path) -> bytes:
     """The first two rounds of a trace as the paper's Figure 4, a PNG drawn in ``workdir``."""
-    from mmagents.trace import sequence_png
+    from mmagents.solving.trace import sequence_png
 
     with tempfile.TemporaryDirectory(dir=workdir) as folder, _DRAWING_LOCK:
         path = Path(folder) / "figure4.png"

@@ -45,15 +45,15 @@ from starlette.responses import FileResponse, HTMLResponse, JSONResponse, Respon
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
-from mmagents.errors import AmbiguousFrame, AppError, InvalidInput
-from mmagents.inputs import (
+from mmagents.adapters.inputs import (
     SolveRequest,
     from_json,
     parse_numbers,
     read_flag,
     read_number,
 )
-from mmagents.solve import solve
+from mmagents.foundation.errors import AmbiguousFrame, AppError, InvalidInput
+from mmagents.solving.solve import solve
 from mmagents.viz.charts import path_clearance
 from mmagents.web.jobs import (
     IDLE_CANCEL_S,
@@ -127,7 +127,7 @@ class App(StudyRoutes):
 
     async def tasks(self, request: Request) -> Response:
         """GET /api/tasks: the paper's Table 2 (target [mm], configuration [deg], base)."""
-        from mmagents.paper import PAPER_TASKS
+        from mmagents.problem.paper import PAPER_TASKS
 
         return JSONResponse(
             [
@@ -143,7 +143,7 @@ class App(StudyRoutes):
 
     async def limits(self, request: Request) -> Response:
         """GET /api/limits: the largest request the app takes (its page shows them)."""
-        from mmagents.executor import usable_cores
+        from mmagents.batches.executor import usable_cores
         from mmagents.study.grid import MAX_CELLS
         from mmagents.web.reading import MAX_BODY_BYTES
 

@@ -11,9 +11,9 @@ import anyio.to_thread
 from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, Response
 
-from mmagents.errors import AppError, InvalidInput, MMAgentsError
-from mmagents.executor import usable_cores
-from mmagents.inputs import StudyRequest, from_json, read_number
+from mmagents.adapters.inputs import StudyRequest, from_json, read_number
+from mmagents.batches.executor import usable_cores
+from mmagents.foundation.errors import AppError, InvalidInput, MMAgentsError
 from mmagents.web.jobs import Cancelled, Job, Pages, Store, Study, kept
 from mmagents.web.reading import json_body, page_of
 from mmagents.web.render import attachment, error_text, markdown_html
@@ -29,7 +29,7 @@ class StudyRoutes:
     async def study(self, request: Request) -> Response:
         """POST /api/study: start a footstep study (study's options and "workers").
 
-        "workers" is 1 up to the machine's cores (:func:`~mmagents.executor.usable_cores`).
+        "workers" is 1 up to the machine's cores (:func:`~mmagents.batches.executor.usable_cores`).
         The study is cancelled when nobody asks about it (its ``GET /api/studies/ID`` or the
         page's ``GET /api/progress``) for the pages' idle time, and when the app forgets it
         (it keeps the last few), which removes its folder too.

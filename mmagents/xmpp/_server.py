@@ -16,7 +16,7 @@ Registration is closed to strangers: an account is created (in-band, XEP-0077) o
 the platform's password, ``$MMAGENTS_XMPP_PASSWORD``; any other is refused (not-allowed).
 Everything of the run lives in ``DIR`` (its certificates, and pyjabber's temporary folders,
 ``TMPDIR`` pointing there), which the server removes when it stops, on SIGTERM, SIGINT or
-SIGHUP, or once its parent is gone (:func:`mmagents.children.guard`).
+SIGHUP, or once its parent is gone (:func:`mmagents.foundation.children.guard`).
 ``MMAGENTS_XMPP_LOG=DEBUG`` in the environment shows its log on stderr.
 """
 
@@ -30,7 +30,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from mmagents.children import guard
+from mmagents.foundation.children import guard
 from mmagents.xmpp.server import PASSWORD_VARIABLE
 from mmagents.xmpp.tls import write_certificates
 

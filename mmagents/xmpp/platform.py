@@ -8,7 +8,7 @@ import uuid
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mmagents.errors import InvalidInput
+from mmagents.foundation.errors import InvalidInput
 from mmagents.runtimes.messages import BusRuntime
 from mmagents.xmpp.runtime import AgentHost, XmppBus, agent_jid
 from mmagents.xmpp.server import (

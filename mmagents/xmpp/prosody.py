@@ -10,7 +10,8 @@ what clients check it with), and a small module that lets only the platform's pa
 create an account (in-band registration, XEP-0077: anything else is refused, not-allowed).
 It listens on 127.0.0.1 unless another address is asked for, with client-to-server TLS
 required, no server-to-server, HTTP or components. It runs under
-:func:`mmagents.children.guarded`, so it stops, and its folder goes, with the command that
+:func:`mmagents.foundation.children.guarded`, so it stops, and its folder goes, with the
+command that
 started it however that ends. :class:`ProsodyServer` has :class:`EmbeddedServer`'s face.
 """
 
@@ -21,8 +22,8 @@ import subprocess
 from collections.abc import Iterable
 from pathlib import Path
 
-from mmagents.children import Child, guarded
-from mmagents.errors import PlatformUnreachable
+from mmagents.foundation.children import Child, guarded
+from mmagents.foundation.errors import PlatformUnreachable
 from mmagents.xmpp.server import RunServer, free_port
 from mmagents.xmpp.tls import write_certificates
 

@@ -28,11 +28,11 @@ from types import ModuleType
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from mmagents.agents.bus import Handler, Recorder
+from mmagents.agents.footsteps import PAPER_FOOTSTEPS
 from mmagents.agents.protocol import CallForProposal, Message, Performative
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import TeamPlan, spawn
-from mmagents.errors import PlatformUnreachable
-from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.foundation.errors import PlatformUnreachable
 from mmagents.scene.collisions import World
 from mmagents.xmpp import codec
 from mmagents.xmpp.server import parse_address

@@ -8,7 +8,8 @@ on 127.0.0.1 only (or the one address asked for), its accounts in a file of its 
 and certificates made for the run there; the accounts' password is random per run
 unless given, and only it can create an account. The process and its folder go when the
 server stops, and with the command that started it, however that ends
-(:mod:`mmagents.children`). :func:`parse_address` and :func:`check_reachable` serve servers
+(:mod:`mmagents.foundation.children`). :func:`parse_address` and :func:`check_reachable`
+serve servers
 given as ``HOST:PORT``.
 """
 
@@ -21,8 +22,8 @@ import tempfile
 import time
 from typing import Self
 
-from mmagents.children import Child
-from mmagents.errors import PlatformUnreachable
+from mmagents.foundation.children import Child
+from mmagents.foundation.errors import PlatformUnreachable
 from mmagents.xmpp.tls import CA_CERTIFICATE
 
 #: How long the embedded server may take to start [s].
@@ -39,7 +40,7 @@ def parse_address(address: str) -> tuple[str, int]:
     Raises:
         InvalidInput: not of that form.
     """
-    from mmagents.errors import InvalidInput
+    from mmagents.foundation.errors import InvalidInput
 
     host, _, port = address.rpartition(":")
     if not host or not port.isdigit() or not 0 < int(port) < 65536:
@@ -76,7 +77,7 @@ def check_can_listen(host: str, port: int) -> None:
     """
     import errno
 
-    from mmagents.errors import InvalidInput
+    from mmagents.foundation.errors import InvalidInput
 
     try:
         family = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0][0]
@@ -97,7 +98,7 @@ def check_can_listen(host: str, port: int) -> None:
 class RunServer:
     """An XMPP server process of one run, stopped with its run folder; a ``with`` block.
 
-    Subclasses start their :class:`~mmagents.children.Child` with :meth:`_start`, which
+    Subclasses start their :class:`~mmagents.foundation.children.Child` with :meth:`_start`, which
     waits until it listens. Its certificate is signed by an authority made for the run,
     whose certificate :attr:`ca_file` is what clients check the server with (``--ca``).
 

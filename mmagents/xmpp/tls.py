@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mmagents.errors import InvalidInput
-from mmagents.files import read_input
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import read_input
 
 if TYPE_CHECKING:
     from cryptography import x509
@@ -55,7 +55,8 @@ class Trust:
 
         Raises:
             InvalidInput: ``ca`` is not a regular, readable file of PEM certificates of at
-                most :data:`CA_FILE_LIMIT` bytes (read by :func:`mmagents.files.read_input`),
+                most :data:`CA_FILE_LIMIT` bytes (read by
+                :func:`mmagents.foundation.files.read_input`),
                 or it is given with ``insecure``.
         """
         if ca is not None and insecure:

@@ -11,8 +11,8 @@ from typing import Any
 
 from mmagents.agents import schema
 from mmagents.agents.protocol import Message
-from mmagents.errors import InvalidInput
-from mmagents.files import atomic_write, open_bounded
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import atomic_write, open_bounded
 from mmagents.robot.joints import JointInfo
 
 

@@ -13,9 +13,9 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 if TYPE_CHECKING:
+    from mmagents.agents.footsteps import Footsteps
     from mmagents.agents.protocol import Inform, Message
     from mmagents.agents.team import TeamPlan
-    from mmagents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
     from mmagents.robot.rotations import Aim
     from mmagents.scene.collisions import World

@@ -5,14 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mmagents.errors import InvalidInput
+from mmagents.foundation.errors import InvalidInput
 from mmagents.problem.spec import positive
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
 
 if TYPE_CHECKING:
     from mmagents.robot.robot import Robot
-    from mmagents.runtimes.runtime import Runtime
+    from mmagents.agents.runtime import Runtime
 
 #: Where the agents run: objects in this process, or SPADE agents over XMPP.
 RUNTIMES = ("local", "spade")

@@ -12,7 +12,8 @@ keeps its permissions; a new one gets those the umask allows (as ``open`` would 
 symbolic link is followed, and its target written the same way in the target's folder (the
 link stays a link). A FIFO, a character device (``/dev/stdout``, ``/dev/null``) or ``-``
 (standard output) is written directly: renaming a file over one would replace it. A failed
-write (a full device, a read-only place) raises :class:`~mmagents.errors.OutputError`, the
+write (a full device, a read-only place) raises
+:class:`~mmagents.foundation.errors.OutputError`, the
 path as it was. :func:`check_apart` refuses, before any work, an output that is one of the
 command's inputs or another of its outputs.
 """
@@ -31,7 +32,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
 
-from mmagents.errors import InvalidInput, OutputError
+from mmagents.foundation.errors import InvalidInput, OutputError
 
 #: The path that names standard output.
 STDOUT = "-"

@@ -7,7 +7,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 from mmagents.agents.policies import POLICIES
-from mmagents.errors import InvalidInput
+from mmagents.foundation.errors import InvalidInput
 
 
 @dataclass(frozen=True)
@@ -93,3 +93,7 @@ class Footsteps:
         return (
             "{" + ", ".join(f"{v:g}" for v in (self.joint, self.translation, self.rotation)) + "}"
         )
+
+
+#: The paper's chosen combination (its §3.2.4).
+PAPER_FOOTSTEPS = Footsteps(1.0, 5.0, 1.0)

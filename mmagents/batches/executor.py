@@ -14,14 +14,14 @@ from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any, TypeVar
 
-from mmagents.errors import InvalidInput
+from mmagents.foundation.errors import InvalidInput
 
 if TYPE_CHECKING:
     from mmagents.agents.breakdown import Breakdown
-    from mmagents.footsteps import Footsteps
+    from mmagents.agents.footsteps import Footsteps
     from mmagents.robot.robot import Robot
     from mmagents.robot.source import RobotSpec
-    from mmagents.solve import Solver
+    from mmagents.solving.solve import Solver
 
 Job = TypeVar("Job")
 Result = TypeVar("Result")
@@ -167,7 +167,7 @@ def worker_robot(spec: RobotSpec) -> Robot:
 
 def worker_solver(spec: RobotSpec, footsteps: Footsteps, breakdown: Breakdown) -> Solver:
     """This worker's Solver for the robot, footsteps and breakdown, its agents spawned once."""
-    from mmagents.solve import Solver
+    from mmagents.solving.solve import Solver
 
     key = (spec, repr(footsteps), breakdown)
     solver = _SOLVERS.get(key)

@@ -9,11 +9,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from mmagents.agents.breakdown import Breakdown
-from mmagents.errors import InvalidInput
-from mmagents.executor import run_each, worker_solver
-from mmagents.footsteps import Footsteps
-from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
+from mmagents.batches.executor import run_each, worker_solver
+from mmagents.foundation.errors import InvalidInput
 from mmagents.problem.pose import Orientation
+from mmagents.problem.solution import Solution
 from mmagents.problem.spec import (
     DEFAULT_EPSILON_MM,
     DEFAULT_EPSILON_ROT_DEG,
@@ -29,8 +29,7 @@ from mmagents.robot.robot import Robot, finite_vector
 from mmagents.robot.source import RobotSpec
 from mmagents.scene.collisions import World
 from mmagents.scene.scene import Scene
-from mmagents.solution import Solution
-from mmagents.solve import Solver
+from mmagents.solving.solve import Solver
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike

@@ -11,14 +11,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from mmagents.agents.breakdown import Breakdown
+from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.agents.supervisor import Supervisor
 from mmagents.agents.team import TeamPlan
-from mmagents.attempts import Attempts, pose_result
-from mmagents.errors import InvalidInput
-from mmagents.footsteps import Footsteps
-from mmagents.paper import PAPER_FOOTSTEPS
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.units import length_from_si, point_from_si
 from mmagents.problem.metres import warn_if_metres
 from mmagents.problem.pose import Orientation
+from mmagents.problem.solution import Solution, Status, Step
 from mmagents.problem.spec import (
     DEFAULT_EPSILON_MM,
     DEFAULT_EPSILON_ROT_DEG,
@@ -33,20 +33,19 @@ from mmagents.problem.spec import (
     checked_robot,
     footsteps_of,
 )
-from mmagents.restarts import clear_start
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
-from mmagents.runtimes.choose import RUNTIMES, make_runtime
 from mmagents.runtimes.direct import DirectRuntime
-from mmagents.solution import Solution, Status, Step
-from mmagents.trace import message_record
-from mmagents.units import length_from_si, point_from_si
+from mmagents.solving.attempts import Attempts, pose_result
+from mmagents.solving.choose import RUNTIMES, make_runtime
+from mmagents.solving.restarts import clear_start
+from mmagents.solving.trace import message_record
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-    from mmagents.runtimes.runtime import Runtime
+    from mmagents.agents.runtime import Runtime
     from mmagents.scene.collisions import World
     from mmagents.scene.scene import Scene
 

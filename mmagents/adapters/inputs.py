@@ -16,10 +16,11 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeVar
 
+from mmagents.agents.footsteps import Footsteps
 from mmagents.agents.policies import POLICIES
-from mmagents.errors import InvalidInput
-from mmagents.footsteps import Footsteps
-from mmagents.paper import paper_task
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.units import length_to_si
+from mmagents.problem.paper import paper_task
 from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import (
     DEFAULT_EPSILON_ROT_DEG,
@@ -31,11 +32,10 @@ from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
 from mmagents.scene.collisions import World
 from mmagents.scene.scene import Scene
-from mmagents.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
-from mmagents.units import length_to_si
+from mmagents.solving.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
 
 if TYPE_CHECKING:
-    from mmagents.solution import Solution
+    from mmagents.problem.solution import Solution
     from mmagents.study import StudyConfig
 
 

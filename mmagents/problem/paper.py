@@ -15,8 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mmagents.errors import InvalidInput
-from mmagents.footsteps import Footsteps
+from mmagents.foundation.errors import InvalidInput
 
 #: The paper's robot, bundled under this name: RobuTER/ULM, whose tasks these are.
 PAPER_ROBOT = "robuter_ulm"
@@ -75,19 +74,6 @@ def paper_task(number: int) -> PaperTask:
             return task
     raise InvalidInput("task", number, "one of 1, 2, 3, 4, 5 (the paper's Table 2)")
 
-
-#: The paper's chosen combination (its §3.2.4).
-PAPER_FOOTSTEPS = Footsteps(1.0, 5.0, 1.0)
-
-#: The name by which a breakdown names the mobile base.
-BASE = "base"
-
-#: The paper's three breakdown cases: none, joints 3 and 4 of the arm, the mobile base.
-BREAKDOWN_PRESETS: dict[str, tuple[str | int, ...]] = {
-    "none": (),
-    "joints_3_4": (3, 4),
-    BASE: (BASE,),
-}
 
 #: The breakdown cases the paper's study runs (the third is reported, not ranked).
 PAPER_CASES = ("none", "joints_3_4", "base")

@@ -20,13 +20,13 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents.agents.breakdown import Breakdown
+from mmagents.foundation.units import length_from_si, length_to_si, mm_to_m
 from mmagents.problem.pose import Orientation
+from mmagents.problem.solution import Status
 from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, positive, whole
-from mmagents.restarts import random_start
 from mmagents.robot.joints import State
 from mmagents.robot.robot import Robot, finite_vector
-from mmagents.solution import Status
-from mmagents.units import length_from_si, length_to_si, mm_to_m
+from mmagents.solving.restarts import random_start
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike

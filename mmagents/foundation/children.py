@@ -169,10 +169,11 @@ def guard(folder: Path, cleanup: Callable[[], None] | None = None) -> None:
 def guarded(folder: str | Path, *command: str) -> list[str]:
     """The command line that runs ``command`` (any program) under :func:`guard`.
 
-    ``python -P -m mmagents.children FOLDER COMMAND...``: a small Python parent that stops
+    ``python -P -m mmagents.foundation.children FOLDER COMMAND...``: a small Python parent
+    that stops
     the program and removes ``FOLDER`` on a stopping signal or once itself orphaned.
     """
-    return [sys.executable, "-P", "-m", "mmagents.children", str(folder), *command]
+    return [sys.executable, "-P", "-m", "mmagents.foundation.children", str(folder), *command]
 
 
 def _die_with_parent() -> None:

@@ -8,17 +8,17 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from mmagents.agents.supervisor import Outcome
+from mmagents.foundation.units import length_from_si
+from mmagents.problem.solution import AgentFailure, PoseResult, Status
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.rotations import rpy_deg
-from mmagents.solution import AgentFailure, PoseResult, Status
-from mmagents.units import length_from_si
 
 if TYPE_CHECKING:
     from mmagents.agents.protocol import Message
     from mmagents.problem.spec import SolveSpec
     from mmagents.robot.robot import Robot
-    from mmagents.runtimes.runtime import Runtime
+    from mmagents.agents.runtime import Runtime
 
 
 class Attempts:

@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
-from mmagents.errors import UrdfError
+from mmagents.foundation.errors import UrdfError
 from mmagents.robot.robot import Robot
 
 #: Largest mesh file read [bytes].

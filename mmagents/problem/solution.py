@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any, NamedTuple
 
+from mmagents.foundation.units import labelled_base, labelled_joints
 from mmagents.robot.joints import State
-from mmagents.units import labelled_base, labelled_joints
 
 
 class Status(StrEnum):
@@ -126,7 +126,7 @@ class Solution:
         joint_names: the actuated joints, in the order of ``configuration``.
         joint_units: each joint's unit in ``configuration``: "deg", or "mm" if prismatic.
         trace: every message, in order, as JSON-ready records (see
-            :func:`mmagents.trace.message_record`) when recorded; else empty.
+            :func:`mmagents.solving.trace.message_record`) when recorded; else empty.
         dropped: on an agent platform, the messages the supervisor dropped (from an agent
             it did not call, or of another conversation): sender, performative,
             conversation id and why.

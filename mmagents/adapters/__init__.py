@@ -1,0 +1,1 @@
+"""What the CLI and the app share: their fields read once into the problem (inputs)."""
