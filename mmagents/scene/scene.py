@@ -360,6 +360,10 @@ def _numbers(label: str, field: str, value: Any, count: int) -> list[float]:
     return numbers
 
 
+#: The default least clearance to a scene [mm]: a solve's, the CLI's, the app's and a study's.
+DEFAULT_MARGIN_MM = 10.0
+
+
 class WorldSpec(NamedTuple):
     """What a :class:`World` is built from, as a value.
 
@@ -375,7 +379,7 @@ class WorldSpec(NamedTuple):
     """
 
     scene: Scene
-    margin: float = 0.010
+    margin: float = length_to_si(DEFAULT_MARGIN_MM)
     self_collision: bool = True
     srdf: str | None = None
 
@@ -383,7 +387,7 @@ class WorldSpec(NamedTuple):
     def of(
         cls,
         scene: Scene | None = None,
-        margin: float = 0.010,
+        margin: float = length_to_si(DEFAULT_MARGIN_MM),
         self_collision: bool = True,
         srdf: str | Path | None = None,
     ) -> WorldSpec:
