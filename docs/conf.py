@@ -1,7 +1,7 @@
 """Sphinx configuration of mmagents' documentation site (``make docs`` builds it into site/).
 
 Sphinx rather than MkDocs: the docstrings cross-reference in Sphinx's roles
-(:class:`World`, :meth:`Robot.kept`), which autodoc and napoleon render as links and MkDocs'
+(:class:`World`, :meth:`Robot.cached`), which autodoc and napoleon render as links and MkDocs'
 mkdocstrings would print as text; myst-nb executes the notebooks at each build and fails it
 on a failing cell; ``-W`` makes every warning (a broken reference, an unknown page) an error.
 """

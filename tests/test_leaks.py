@@ -154,9 +154,9 @@ def test_what_a_robot_keeps_for_a_thread_goes_with_the_thread() -> None:
         made.append(object())
         return made[-1]
 
-    here = robot.kept_by_thread("x", build)
-    assert robot.kept_by_thread("x", build) is here and len(made) == 1
-    thread = threading.Thread(target=robot.kept_by_thread, args=("x", build))
+    here = robot.cached_per_thread("x", build)
+    assert robot.cached_per_thread("x", build) is here and len(made) == 1
+    thread = threading.Thread(target=robot.cached_per_thread, args=("x", build))
     thread.start()
     thread.join()
     assert len(made) == 2  # one each thread

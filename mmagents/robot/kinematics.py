@@ -157,11 +157,11 @@ class Kinematics:
         """An evaluator for ``robot`` on this thread's data buffer, made once (~30 us).
 
         For a caller that uses it only while it runs, in one thread (the supervisor). The
-        buffer is kept with the robot (:meth:`Robot.kept_by_thread`); it refers to nothing,
+        buffer is kept with the robot (:meth:`Robot.cached_per_thread`); it refers to nothing,
         so the robot is freed as soon as it is dropped, not at the next cycle collection.
         """
         kinematics = cls(robot)
-        kinematics.__dict__["_data"] = robot.kept_by_thread("dkm data", robot.model.createData)
+        kinematics.__dict__["_data"] = robot.cached_per_thread("dkm data", robot.model.createData)
         return kinematics
 
     @functools.cached_property

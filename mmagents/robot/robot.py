@@ -42,8 +42,8 @@ from mmagents.robots import bundled_names, bundled_path
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-#: How many built things a Robot keeps (:meth:`Robot.kept`).
-KEPT = 4
+#: How many built things a Robot's cache holds (:meth:`Robot.cached`).
+CACHED = 4
 T = TypeVar("T")
 
 
@@ -96,7 +96,7 @@ class Robot:
         self.state_map = StateMap(self.joints, self.base, self._neutral)
         support = set(model.supports[model.frames[self.ee_frame_id].parentJoint])
         self._chain = tuple(j for j in self.joints if j.joint_id in support)
-        self._kept: dict[Hashable, object] = {}
+        self._cache: dict[Hashable, object] = {}
         self._per_thread: weakref.WeakKeyDictionary[threading.Thread, dict[Hashable, object]]
         self._per_thread = weakref.WeakKeyDictionary()
 
@@ -195,34 +195,35 @@ class Robot:
         """The actuated joints between the root and the end-effector frame."""
         return self._chain
 
-    def kept(self, key: Hashable, build: Callable[[], T]) -> T:
-        """What ``build`` makes of this robot, made once per ``key`` and kept with it.
+    def cached(self, key: Hashable, build: Callable[[], T]) -> T:
+        """What ``build`` makes of this robot, from a cache kept with it: made once per ``key``.
 
         For what is slow to build and the same for every solve (a scene's collision
-        checks: :meth:`mmagents.scene.collisions.World.of`); the last
-        :data:`KEPT` are kept.
+        checks: :meth:`mmagents.scene.collisions.World.of`); the cache holds the last
+        :data:`CACHED`.
         """
-        if key not in self._kept:
-            self._kept[key] = build()
-            if len(self._kept) > KEPT:
-                del self._kept[next(iter(self._kept))]
-        return cast(T, self._kept[key])
+        cache = self._cache
+        if key not in cache:
+            cache[key] = build()
+            if len(cache) > CACHED:
+                del cache[next(iter(cache))]
+        return cast(T, cache[key])
 
-    def kept_by_thread(self, key: Hashable, build: Callable[[], T]) -> T:
+    def cached_per_thread(self, key: Hashable, build: Callable[[], T]) -> T:
         """What ``build`` makes of this robot for the calling thread, made once per thread.
 
         For what one thread uses at a time (a DKM evaluator's data buffer:
-        :meth:`mmagents.robot.kinematics.Kinematics.of_thread`). Kept with the robot, so
-        that it goes with it (a cache outside the robot whose values refer to it would keep
-        it alive for ever), and forgotten when the thread ends.
+        :meth:`mmagents.robot.kinematics.Kinematics.of_thread`). The cache is kept with the
+        robot, so that it goes with it (a cache outside the robot whose values refer to it
+        would keep it alive for ever), and a thread's part is forgotten when the thread ends.
         """
         thread = threading.current_thread()
-        kept = self._per_thread.get(thread)
-        if kept is None:
-            kept = self._per_thread[thread] = {}
-        if key not in kept:
-            kept[key] = build()
-        return cast(T, kept[key])
+        cache = self._per_thread.get(thread)
+        if cache is None:
+            cache = self._per_thread[thread] = {}
+        if key not in cache:
+            cache[key] = build()
+        return cast(T, cache[key])
 
     # --- configurations -------------------------------------------------------------
 

@@ -189,7 +189,7 @@ class World:
 
     @classmethod
     def built(cls, robot: Robot, spec: WorldSpec) -> World:
-        """The World of ``spec``, built once per robot and kept with it (:meth:`Robot.kept`).
+        """The World of ``spec``, built once per robot and cached with it (:meth:`Robot.cached`).
 
         Building reads the meshes and their hulls (tens of ms); solves of one robot in one
         scene share it. A scene changed since (:meth:`Scene.add`) is a new World.
@@ -201,7 +201,7 @@ class World:
             world._build(robot, spec, ())
             return world
 
-        return robot.kept(("world", spec.key()), build)
+        return robot.cached(("world", spec.key()), build)
 
     def _robot_geometry(self, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:
         """The robot's collision bodies, each mesh replaced by its convex hull.
