@@ -26,7 +26,7 @@ def test_footsteps_and_the_cli_accept_exactly_the_registry() -> None:
     for name, kind in POLICIES.items():
         assert Footsteps(policy=name).policy == name
         assert parse_footsteps(name).policy == name
-        if kind.sized:
+        if kind.takes_footsteps:
             assert parse_footsteps(f"{name} 2 4 3") == Footsteps(2, 4, 3, policy=name)
         else:
             with pytest.raises(InvalidInput, match=f"'{name}' alone"):

@@ -71,7 +71,7 @@ def parse_footsteps(text: str | None) -> Footsteps:
     if words and words[0] in POLICIES:
         kind = POLICIES[words[0]]
         rest = " ".join(words[1:]) or None
-        if not kind.sized:
+        if not kind.takes_footsteps:
             if rest is not None:
                 raise InvalidInput("footsteps", text, f"{kind.name!r} alone: {kind.summary}")
             return Footsteps(policy=kind.name)

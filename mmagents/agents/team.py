@@ -149,5 +149,5 @@ def spawn(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Team:
             policy = _policy(footsteps, joint_to_si(joint.kind, size), angular=True)
         agents.append(JointAgent(joint, member.joint, policy, Kinematics(robot)))
     for agent in agents:  # exact footsteps cut a move short of the scene; fixed ones do not
-        agent.shortens = not POLICIES[footsteps.policy].sized
+        agent.shortens = not POLICIES[footsteps.policy].takes_footsteps
     return Team(plan, tuple(agents))

@@ -19,25 +19,28 @@ POLICIES: dict[str, PolicyKind] = {
     kind.name: kind
     for kind in (
         PolicyKind(
-            "fixed", lambda step, _lo, _hi: FixedStep(step), True, "the paper's fixed steps"
+            "fixed",
+            lambda step, _lo, _hi: FixedStep(step),
+            takes_footsteps=True,
+            summary="the paper's fixed steps",
         ),
         PolicyKind(
             "adaptive",
             lambda step, lo, hi: AdaptiveStep(step, lo, hi),
-            True,
-            "steps grow on a streak and halve on a miss",
+            takes_footsteps=True,
+            summary="steps grow on a streak and halve on a miss",
         ),
         PolicyKind(
             "fuzzy",
             lambda step, lo, hi: FuzzyStep(step, lo, hi),
-            True,
-            "adaptive, with the factors from fuzzy rules",
+            takes_footsteps=True,
+            summary="adaptive, with the factors from fuzzy rules",
         ),
         PolicyKind(
             "exact",
             lambda _step, _lo, _hi: ExactStep(),
-            False,
-            "each agent moves to the minimum of f_Obj along its own axis",
+            takes_footsteps=False,
+            summary="each agent moves to the minimum of f_Obj along its own axis",
         ),
     )
 }

@@ -110,11 +110,12 @@ class PolicyKind:
         name: how users name it (``Footsteps(policy=...)``, ``--footsteps NAME``).
         make: builds one agent's policy from its starting step, smallest and largest step
             [rad or m].
-        sized: whether footsteps (J T R) size it; the exact policy sizes every move itself.
+        takes_footsteps: whether footsteps (J T R) size its moves; False for the exact
+            policy, which sizes every move itself.
         summary: one line for help texts.
     """
 
     name: str
     make: Callable[[float, float, float], StepPolicy]
-    sized: bool
+    takes_footsteps: bool
     summary: str
