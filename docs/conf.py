@@ -50,3 +50,36 @@ napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 napoleon_use_rtype = False
 napoleon_use_ivar = True  # "Attributes:" as fields: autodoc documents the attributes themselves
+
+# A reference to nothing fails the build (with -W): a docstring's :class:, :func:, :mod:...
+# and every type a signature names must be a documented object. There is no intersphinx:
+# the build runs offline, and neither numpy, Pinocchio, coal nor Python's own documentation
+# ships its objects.inv with the package (intersphinx would fetch them over the network).
+nitpicky = True
+# So the names other projects document, and only those, are let through unlinked (their
+# text still shows). Never an mmagents name: a reference to one of ours must resolve.
+nitpick_ignore = [
+    # numpy's array types, as the signatures write them (numpy.typing imported for the
+    # type checker only, so autodoc sees the names as written).
+    ("py:class", "ArrayLike"),
+    ("py:class", "NDArray"),
+    ("py:class", "np.float64"),
+    ("py:class", "numpy.ndarray"),
+    ("py:class", "numpy.dtype"),
+    ("py:class", "numpy.float64"),
+    # Pinocchio's model, data and placements; coal's collision geometry.
+    ("py:class", "pin.Model"),
+    ("py:class", "pin.Data"),
+    ("py:class", "pinocchio.pinocchio_pywrap_default.SE3"),
+    ("py:class", "coal.CollisionGeometry"),
+    # Python's standard library, as the signatures name it.
+    ("py:class", "Path"),
+    ("py:class", "pathlib.Path"),
+    ("py:class", "collections.Counter"),
+    ("py:class", "enum.StrEnum"),
+    ("py:func", "time.perf_counter"),
+]
+nitpick_ignore_regex = [
+    # Python's abstract containers (Mapping, Sequence, Iterable, Callable...), every one.
+    ("py:class", r"collections\.abc\.[A-Z]\w*"),
+]
