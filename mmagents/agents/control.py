@@ -13,7 +13,7 @@ from mmagents.agents.protocol import (
     Message,
     Performative,
     Proposal,
-    new,
+    unchecked,
 )
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, Snapshot
@@ -101,7 +101,7 @@ class ControlAgent(ABC):
         distance = kinematics.snapshot(kinematics.q(state), aim).cost(target)
         if distance >= inform.f_obj:
             return None
-        return new(Proposal, (self.name, proposal.move, distance, state))
+        return unchecked(Proposal, (self.name, proposal.move, distance, state))
 
     @abstractmethod
     def cut(self, state: State, moved: State, fraction: float) -> State:
@@ -116,7 +116,7 @@ class ControlAgent(ABC):
         if proposal is None:
             return None
         self.accepted(proposal)
-        return new(Ack, (proposal.move, proposal.state))
+        return unchecked(Ack, (proposal.move, proposal.state))
 
     @abstractmethod
     def best_move(

@@ -5,7 +5,7 @@ from __future__ import annotations
 from mmagents.agents.control import ControlAgent, Target
 from mmagents.agents.moves import DOWN, UP
 from mmagents.agents.policies.policy import JointSweep, StepPolicy
-from mmagents.agents.protocol import Proposal, new
+from mmagents.agents.protocol import Proposal, unchecked
 from mmagents.robot.joints import JointInfo, State
 from mmagents.robot.kinematics import Kinematics, Snapshot
 
@@ -52,14 +52,14 @@ class JointAgent(ControlAgent):
         lower, upper = self._limits
         alignment = snapshot.alignment
         twist = None if alignment is None else alignment.about((a0, a1, a2))
-        sweep = new(
+        sweep = unchecked(
             JointSweep, (state.joints[self.index], lower, upper, offset, velocity, bent, twist)
         )
         move = self.footstep.joint_move(sweep, f_obj)
         if move is None:
             return None
         name, value, distance = move
-        return new(Proposal, (self.name, name, distance, state.with_joint(self.index, value)))
+        return unchecked(Proposal, (self.name, name, distance, state.with_joint(self.index, value)))
 
     def cut(self, state: State, moved: State, fraction: float) -> State:
         """The joint ``fraction`` of the way to its moved value (a straight line in it)."""

@@ -7,7 +7,7 @@ import pinocchio as pin
 from mmagents.agents.control import ControlAgent, Target
 from mmagents.agents.moves import ARC_LEFT, ARC_RIGHT, BACKWARD, FORWARD, LEFT, RIGHT
 from mmagents.agents.policies.policy import BaseSweep, StepPolicy
-from mmagents.agents.protocol import Proposal, new
+from mmagents.agents.protocol import Proposal, unchecked
 from mmagents.agents.sweep import bend
 from mmagents.robot.joints import BaseInfo, State
 from mmagents.robot.kinematics import Kinematics, Snapshot
@@ -62,14 +62,14 @@ class MobileBaseAgent(ControlAgent):
         heading = (drive[0], drive[1], drive[2])
         alignment = snapshot.alignment
         twist = None if alignment is None else alignment.about(axis)
-        sweep = new(
+        sweep = unchecked(
             BaseSweep, (state.base, offset, heading, turning, bend(axis, turning), axis, twist)
         )
         move = self.translation.base_move(self.rotation, sweep, f_obj)
         if move is None:
             return None
         name, base, distance = move
-        return new(Proposal, (self.name, name, distance, state.with_base(base)))
+        return unchecked(Proposal, (self.name, name, distance, state.with_base(base)))
 
     def cut(self, state: State, moved: State, fraction: float) -> State:
         """The base ``fraction`` of the way to ``moved``'s, on its drive, turn or arc."""

@@ -104,10 +104,12 @@ class Failure(NamedTuple):
 Content = Inform | CallForProposal | Proposal | Ack | Failure | None
 
 
-#: Builds a NamedTuple from all its fields in order, as ``new(Proposal, (...))``: about half
-#: the cost of calling the class (whose generated ``__new__`` handles keywords and
-#: defaults), for the contents made every round by every agent on the direct path.
-new = tuple.__new__
+#: Makes a NamedTuple from all its fields in order, unchecked: ``unchecked(Proposal, (...))``
+#: is ``tuple.__new__``, which skips the class's generated ``__new__`` (its keywords,
+#: defaults and count of fields: a missing field goes unnoticed). For the contents every
+#: agent makes every round on the direct path: 135 ns for a Proposal, against 235 ns by
+#: calling the class (timeit, CPython 3.11).
+unchecked = tuple.__new__
 
 
 class Message(NamedTuple):

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from mmagents.agents.checks import confirms, malformed
-from mmagents.agents.protocol import Ack, Inform, Proposal, new
+from mmagents.agents.protocol import Ack, Inform, Proposal, unchecked
 from mmagents.problem.solution import AgentFailure, Status
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, Snapshot, set_base, set_joint
@@ -251,7 +251,7 @@ class Supervisor:
         if not (isinstance(ack, Ack) and ack.state == best.state):
             self._fail(winner, number, f"malformed ACK: {ack!r:.80}")
             return RoundResult(None, retry=True)
-        return new(RoundResult, (best, after, False))
+        return unchecked(RoundResult, (best, after, False))
 
     def _verified_best(
         self,
@@ -286,7 +286,7 @@ class Supervisor:
                     f"proposed f_Obj {proposal.distance!r} but the DKM gives {checked!r}",
                 )
             elif checked < inform.f_obj and self._admits(inform.q, q):
-                return proposal, new(Inform, (proposal.state, checked, q, snapshot))
+                return proposal, unchecked(Inform, (proposal.state, checked, q, snapshot))
             # Else the agent's gain was its rounding alone: by the DKM the move gains nothing.
         return None
 

@@ -88,16 +88,18 @@ class State(NamedTuple):
         """This state with joint ``index`` (0-based) set to ``value`` [rad or m]."""
         joints = self.joints
         # Concatenation: faster here than unpacking into a new tuple.
-        return _new_state(State, (self.base, joints[:index] + (value,) + joints[index + 1 :]))  # noqa: RUF005
+        return _unchecked(State, (self.base, joints[:index] + (value,) + joints[index + 1 :]))  # noqa: RUF005
 
     def with_base(self, base: tuple[float, float, float]) -> State:
         """This state with the base moved to ``base`` (x [m], y [m], theta [rad])."""
         return State(base, self.joints)
 
 
-#: Builds a State from (base, joints) without the generated ``__new__``'s call overhead:
-#: agents make one per proposal, many thousands a second.
-_new_state = tuple.__new__
+#: Makes a State from (base, joints), unchecked: ``tuple.__new__`` skips the generated
+#: ``__new__`` (its keywords, defaults and count of fields), 105 ns against 225 ns by calling
+#: the class (timeit, CPython 3.11); agents make one per proposal, thousands a second. As
+#: ``mmagents.agents.protocol.unchecked``, which this layer cannot import.
+_unchecked = tuple.__new__
 
 
 @dataclass(frozen=True)

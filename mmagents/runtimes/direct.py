@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from mmagents.agents.protocol import Performative, new
-from mmagents.agents.team import Team, spawn
+from mmagents.agents.protocol import Performative, unchecked
 from mmagents.agents.runtime import Answer, Failures, Record, Target
+from mmagents.agents.team import Team, spawn
 
 if TYPE_CHECKING:
     from mmagents.agents.control import ControlAgent
@@ -73,7 +73,7 @@ class DirectRuntime:
             except Exception as exc:  # an agent's failure must not take the others down
                 failures.append((name, f"raised {type(exc).__name__}: {exc}"))
                 continue
-            answers.append(new(Answer, (name, proposal)))
+            answers.append(unchecked(Answer, (name, proposal)))
             if proposal is not None:
                 proposed += 1
         counts[Performative.PROPOSE] += proposed
