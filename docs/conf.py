@@ -83,3 +83,27 @@ nitpick_ignore_regex = [
     # Python's abstract containers (Mapping, Sequence, Iterable, Callable...), every one.
     ("py:class", r"collections\.abc\.[A-Z]\w*"),
 ]
+
+
+def _keep_first_line(app, what, name, obj, options, lines):
+    """Give back the words napoleon took from a constant's or property's first line as a type.
+
+    Napoleon reads "Words: more" on the first line of a ``#:`` comment or a property's
+    docstring as "type: description" and links the words as a class ("The paper's Table 2"
+    a reference to nothing). mmagents writes no type in a docstring (autodoc takes them from
+    the annotations), so the line is put back as written.
+    """
+    if what in ("attribute", "data", "property") and len(lines) >= 2:
+        if lines[-1].startswith(":type: ") and lines[-2] == "":
+            words = lines.pop()[len(":type: ") :]
+            lines.pop()
+            first = next((i for i, line in enumerate(lines) if line.strip()), None)
+            if first is None:
+                lines.append(words)
+            else:
+                lines[first] = f"{words}: {lines[first]}"
+
+
+def setup(app):
+    """Sphinx's hook for this project: the handler above, after napoleon's (priority 500)."""
+    app.connect("autodoc-process-docstring", _keep_first_line, priority=600)
