@@ -139,12 +139,12 @@ def test_first_exact_move_is_the_minimum_along_the_joint(key: str) -> None:
                     assert moved == pytest.approx(half)
                 else:  # ... unless that is worse than staying (past the sweep's farthest point)
                     assert moved == pytest.approx(limit)
-                assert proposal.distance < f_obj
+                assert proposal.f_obj < f_obj
                 on_limit += 1
             else:
                 inside += 1
-                assert proposal.distance <= swept[at] + 1e-9  # no sampled value does better
-                assert proposal.distance == pytest.approx(swept[at], abs=1e-6)
+                assert proposal.f_obj <= swept[at] + 1e-9  # no sampled value does better
+                assert proposal.f_obj == pytest.approx(swept[at], abs=1e-6)
                 # The same angle (UR5's joints turn +-360 deg: the nearer of two is taken).
                 gap = math.remainder(moved - grid[at], 2 * math.pi)
                 assert abs(gap) <= 2 * (grid[1] - grid[0])
@@ -165,13 +165,13 @@ def test_first_exact_base_move_beats_driving_and_turning_with_an_arc(robuter: Ro
     ]
     turns = [State((x, y, theta + a), state.joints) for a in np.linspace(-math.pi, math.pi, 20_001)]
     best = min(math.dist(robuter.effector(s).tolist(), target) for s in drives + turns)
-    assert proposal.distance < best - 0.1  # no drive or turn comes near
+    assert proposal.f_obj < best - 0.1  # no drive or turn comes near
     assert proposal.move in ("ArcLeft", "ArcRight") and proposal.state.joints == state.joints
     moved = robuter.effector(proposal.state)
     # Its f_Obj is the DKM's at the proposed state, and the effector is right above or below
     # the target: an arc cannot change the effector's height.
-    assert proposal.distance == pytest.approx(math.dist(moved.tolist(), target), abs=1e-12)
-    assert proposal.distance == pytest.approx(abs(moved[2] - target[2]), abs=1e-12)
+    assert proposal.f_obj == pytest.approx(math.dist(moved.tolist(), target), abs=1e-12)
+    assert proposal.f_obj == pytest.approx(abs(moved[2] - target[2]), abs=1e-12)
     assert moved[2] == pytest.approx(robuter.effector(state)[2], abs=1e-12)
     assert _sideways(state.base, proposal.state.base) == pytest.approx(0.0, abs=1e-12)
 

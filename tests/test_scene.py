@@ -18,6 +18,7 @@ import pytest
 
 from mmagents import InvalidInput, Robot, Scene, solve
 from mmagents.scene.collisions import InCollision, World
+from mmagents.scene.scene import WorldSpec
 from mmagents.scene.motions import CUT_M, DIP_M
 from tests.conftest import THIRD_PARTY, third_party_path
 
@@ -156,7 +157,7 @@ def test_solves_over_a_table_never_come_within_the_margin(ur5: Robot) -> None:
     an independent check (within the checks' resolution), Solution.min_distance_mm is at
     least the margin, and the blind solves to the same targets do pass through it."""
     scene = _table()
-    world, check = World(ur5, scene), _Check(ur5, scene)
+    world, check = World.of(ur5, WorldSpec(scene)), _Check(ur5, scene)
     reached, blind_hits = 0, 0
     for target in _targets(ur5, world, 12, seed=5):
         aware = solve(ur5, target, footsteps="exact", scene=scene)
@@ -183,7 +184,7 @@ def test_without_a_scene_nothing_is_checked(ur5: Robot) -> None:
 
 def test_self_collision_pairs_touching_at_the_start_are_listed_and_left_out() -> None:
     panda = Robot.from_urdf(third_party_path("panda"), ee_frame=THIRD_PARTY["panda"][1])
-    world = World(panda, Scene())
+    world = World.of(panda, WorldSpec(Scene()))
     assert world.excluded  # the hand's fingers touch each other and the hand at the start
     assert all(" with " in pair for pair in world.excluded)
     start = panda.q(panda.neutral_state())
@@ -302,7 +303,7 @@ def test_an_exact_move_into_a_ball_is_cut_at_the_margin(ur5: Robot) -> None:
     ends = [data.oMi[ur5.model.getJointId(n)].translation for n in ("elbow_joint", "wrist_1_joint")]
     scene = Scene()
     scene.add("sphere", radius=40, position=list((ends[0] + ends[1]) * 500), name="ball")
-    world = World(ur5, scene)
+    world = World.of(ur5, WorldSpec(scene))
     assert world.admits(ur5.q(start)) and world.admits(ur5.q(goal))  # both ends are clear
     (agent,) = spawn(ur5, TeamPlan.of(ur5, only={"elbow_joint"}), Footsteps(policy="exact")).agents
     q = ur5.q(start)
@@ -318,7 +319,7 @@ def test_an_exact_move_into_a_ball_is_cut_at_the_margin(ur5: Robot) -> None:
     clearance, pair = world.clearance(ur5.q(cut.state))
     assert pair == "forearm_link with sphere 'ball'"
     assert 0.010 <= clearance <= 0.010 + CUT_M
-    assert cut.distance < inform.f_obj
+    assert cut.f_obj < inform.f_obj
 
 
 def test_panda_folding_its_hand_onto_its_shoulder_is_refused() -> None:

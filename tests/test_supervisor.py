@@ -46,7 +46,7 @@ def test_checks_catch_what_the_agent_does_not_drive(robuter: Robot) -> None:
     good = proposal._replace(state=start.with_joint(0, 0.1))
     assert malformed("ulm_joint1", good, inform, 0, robuter.joints) == ""
     assert malformed("ulm_joint2", good, inform, 0, robuter.joints).startswith("malformed")
-    assert malformed("ulm_joint1", good._replace(distance=2.0), inform, 0, robuter.joints) == (
+    assert malformed("ulm_joint1", good._replace(f_obj=2.0), inform, 0, robuter.joints) == (
         "proposed a move that does not lower f_Obj"
     )
     assert confirms(good, 0.5) and not confirms(good, 0.5 + 1e-6)

@@ -33,10 +33,10 @@ def malformed(
     state = inform.state
     if not isinstance(proposal, Proposal) or proposal.agent != sender:
         return f"malformed PROPOSE content: {proposal!r:.80}"
-    distance = proposal.distance
-    if not (isinstance(distance, float) and math.isfinite(distance)):
-        return f"proposed f_Obj is not a finite number: {distance!r:.40}"
-    if not distance < inform.f_obj:
+    f_obj = proposal.f_obj
+    if not (isinstance(f_obj, float) and math.isfinite(f_obj)):
+        return f"proposed f_Obj is not a finite number: {f_obj!r:.40}"
+    if not f_obj < inform.f_obj:
         return "proposed a move that does not lower f_Obj"
     moved = proposal.state
     if not isinstance(moved, State) or len(moved.joints) != len(state.joints):
@@ -70,4 +70,4 @@ def _finite(x: object, y: object, theta: object) -> bool:
 
 def confirms(proposal: Proposal, checked: float) -> bool:
     """Whether the supervisor's own f_Obj ``checked`` [m] confirms the proposal's."""
-    return abs(checked - proposal.distance) <= DKM_TOLERANCE * (1.0 + checked)
+    return abs(checked - proposal.f_obj) <= DKM_TOLERANCE * (1.0 + checked)

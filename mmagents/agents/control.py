@@ -98,10 +98,10 @@ class ControlAgent(ABC):
         if not self.shortens or reach <= 0.0:
             return None
         state = self.cut(inform.state, proposal.state, reach)
-        distance = kinematics.snapshot(kinematics.q(state), aim).cost(target)
-        if distance >= inform.f_obj:
+        f_obj = kinematics.snapshot(kinematics.q(state), aim).cost(target)
+        if f_obj >= inform.f_obj:
             return None
-        return unchecked(Proposal, (self.name, proposal.move, distance, state))
+        return unchecked(Proposal, (self.name, proposal.move, f_obj, state))
 
     @abstractmethod
     def cut(self, state: State, moved: State, fraction: float) -> State:

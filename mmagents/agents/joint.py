@@ -58,8 +58,8 @@ class JointAgent(ControlAgent):
         move = self.footstep.joint_move(sweep, f_obj)
         if move is None:
             return None
-        name, value, distance = move
-        return unchecked(Proposal, (self.name, name, distance, state.with_joint(self.index, value)))
+        name, value, after = move  # after: f_Obj after the move
+        return unchecked(Proposal, (self.name, name, after, state.with_joint(self.index, value)))
 
     def cut(self, state: State, moved: State, fraction: float) -> State:
         """The joint ``fraction`` of the way to its moved value (a straight line in it)."""

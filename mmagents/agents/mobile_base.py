@@ -68,8 +68,8 @@ class MobileBaseAgent(ControlAgent):
         move = self.translation.base_move(self.rotation, sweep, f_obj)
         if move is None:
             return None
-        name, base, distance = move
-        return unchecked(Proposal, (self.name, name, distance, state.with_base(base)))
+        name, base, after = move  # after: f_Obj after the move
+        return unchecked(Proposal, (self.name, name, after, state.with_base(base)))
 
     def cut(self, state: State, moved: State, fraction: float) -> State:
         """The base ``fraction`` of the way to ``moved``'s, on its drive, turn or arc."""

@@ -78,13 +78,13 @@ class Proposal(NamedTuple):
     Attributes:
         agent: the proposing agent's name.
         move: the elementary move, e.g. "MoveUp", "MoveForward", "TurnLeft".
-        distance: f_Obj after the move [m].
+        f_obj: f_Obj after the move [m] (for a pose target, the pose cost).
         state: the robot's state after the move.
     """
 
     agent: str
     move: str
-    distance: float
+    f_obj: float
     state: State
 
 

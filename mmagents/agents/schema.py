@@ -120,7 +120,7 @@ def to_dict(content: Content, units: Units) -> dict[str, Any] | None:
         return {
             "agent": content.agent,
             "move": content.move,
-            f"f_obj_{key}": length(content.distance),
+            f"f_obj_{key}": length(content.f_obj),
             "state": state(moved) if isinstance(moved, State) else repr(moved),
         }
     if isinstance(content, Ack):

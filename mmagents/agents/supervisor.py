@@ -283,7 +283,7 @@ class Supervisor:
                 self._fail(
                     proposal.agent,
                     number,
-                    f"proposed f_Obj {proposal.distance!r} but the DKM gives {checked!r}",
+                    f"proposed f_Obj {proposal.f_obj!r} but the DKM gives {checked!r}",
                 )
             elif checked < inform.f_obj and self._admits(inform.q, q):
                 return proposal, unchecked(Inform, (proposal.state, checked, q, snapshot))
