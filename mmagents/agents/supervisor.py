@@ -32,6 +32,8 @@ SUPERVISOR = "supervisor"
 STALL_WINDOW = 100
 STALL_GAIN = 1e-5
 _dist = math.dist
+#: A proposal's f_Obj (its field ``f_obj``), as a sort key.
+_PROPOSED_F_OBJ = operator.itemgetter(Proposal._fields.index("f_obj"))
 
 
 class RoundResult(NamedTuple):
@@ -268,7 +270,7 @@ class Supervisor:
         (:func:`malformed`; checked here as each is examined when ``vet``): each moves its
         own agent's coordinates alone, so its q is this round's with those rewritten.
         """
-        for proposal in sorted(proposals, key=_DISTANCE):  # stable: ties keep agent order
+        for proposal in sorted(proposals, key=_PROPOSED_F_OBJ):  # stable: ties keep agent order
             if vet and (problem := self._malformed(proposal.agent, proposal, inform)):
                 self._fail(proposal.agent, number, problem)
                 continue
@@ -337,7 +339,3 @@ def _stalled(steps: list[tuple[str, str, float]], f_obj_init: float) -> bool:
     # f_Obj STALL_WINDOW moves ago: a step's, or the start's.
     before = steps[-STALL_WINDOW - 1][2] if len(steps) > STALL_WINDOW else f_obj_init
     return before - steps[-1][2] < STALL_GAIN
-
-
-#: A proposal's f_Obj, as a sort key.
-_DISTANCE = operator.itemgetter(2)
