@@ -1,10 +1,11 @@
 """The one State <-> q mapping and the one forward-kinematics routine (the paper's DKM).
 
-:class:`StateMap` turns a :class:`State` into Pinocchio's configuration vector q and back;
-:func:`effector_position` runs forward kinematics to the end-effector frame. Everything
-else calls these. :class:`Kinematics` is one agent's DKM evaluator, with its own Pinocchio
-data buffer, so no two agents share mutable state; its :meth:`Kinematics.snapshot` is one
-DKM pass that also gives how the effector moves with each joint (a :class:`Snapshot`).
+:class:`StateMap` turns a :class:`~mmagents.robot.joints.State` into Pinocchio's
+configuration vector q and back; :func:`effector_position` runs forward kinematics to the
+end-effector frame. Everything else calls these. :class:`Kinematics` is one agent's DKM
+evaluator, with its own Pinocchio data buffer, so no two agents share mutable state; its
+:meth:`Kinematics.snapshot` is one DKM pass that also gives how the effector moves with each
+joint (a :class:`Snapshot`).
 """
 
 from __future__ import annotations
@@ -79,7 +80,7 @@ def set_joint(q: NDArray[np.float64], idx_q: int, continuous: bool, value: float
 
 
 class StateMap:
-    """Where each value of a :class:`State` sits in Pinocchio's q, shape (nq,).
+    """Where each value of a :class:`~mmagents.robot.joints.State` sits in Pinocchio's q (nq,).
 
     Args:
         joints: the actuated joints, in the State's order.
@@ -157,8 +158,9 @@ class Kinematics:
         """An evaluator for ``robot`` on this thread's data buffer, made once (~30 us).
 
         For a caller that uses it only while it runs, in one thread (the supervisor). The
-        buffer is kept with the robot (:meth:`Robot.cached_per_thread`); it refers to nothing,
-        so the robot is freed as soon as it is dropped, not at the next cycle collection.
+        buffer is kept with the robot
+        (:meth:`~mmagents.robot.robot.Robot.cached_per_thread`); it refers to nothing, so
+        the robot is freed as soon as it is dropped, not at the next cycle collection.
         """
         kinematics = cls(robot)
         kinematics.__dict__["_data"] = robot.cached_per_thread("dkm data", robot.model.createData)

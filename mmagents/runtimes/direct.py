@@ -1,13 +1,13 @@
 """Rounds as direct calls on agents in this process: no message objects, no mailbox.
 
 The contract-net is the same as on a bus: each active agent gets the round's INFORM content
-(and the target, as the CFP gives it) through :meth:`~mmagents.agents.control.ControlAgent.
-decide`, whose return value is its PROPOSE or REFUSE; the winner's ACCEPT_PROPOSAL is
-:meth:`~mmagents.agents.control.ControlAgent.execute`, whose return value is its ACK. Each
-agent still decides alone, from its own state and the INFORM content. Messages are counted
-as a bus would count them (each receiver once), so a Solution reports the same counts on
-either runtime; nothing is recorded message by message (a trace needs
-:class:`~mmagents.runtimes.bus.BusRuntime`).
+(and the target, as the CFP gives it) through
+:meth:`~mmagents.agents.control.ControlAgent.decide`, whose return value is its PROPOSE or
+REFUSE; the winner's ACCEPT_PROPOSAL is :meth:`~mmagents.agents.control.ControlAgent.execute`,
+whose return value is its ACK. Each agent still decides alone, from its own state and the
+INFORM content. Messages are counted as a bus would count them (each receiver once), so a
+Solution reports the same counts on either runtime; nothing is recorded message by message
+(a trace needs :class:`~mmagents.runtimes.messages.BusRuntime`).
 """
 
 from __future__ import annotations

@@ -83,7 +83,7 @@ MAX_RESULTS_BYTES = 100_000_000
 
 
 def read_results(path: str | Path) -> list[CellResult]:
-    """Read a results file written by :func:`write_results` (at most :data:`MAX_RESULTS_BYTES`).
+    """Read a results file written by :func:`write_results` (at most ``MAX_RESULTS_BYTES``, 100 MB).
 
     Raises:
         InvalidInput: the file is not a regular file within its bound (a link to

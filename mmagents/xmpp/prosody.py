@@ -12,7 +12,8 @@ It listens on 127.0.0.1 unless another address is asked for, with client-to-serv
 required, no server-to-server, HTTP or components. It runs under
 :func:`mmagents.foundation.children.guarded`, so it stops, and its folder goes, with the
 command that
-started it however that ends. :class:`ProsodyServer` has :class:`EmbeddedServer`'s face.
+started it however that ends. :class:`ProsodyServer` has
+:class:`~mmagents.xmpp.server.EmbeddedServer`'s face.
 """
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ VirtualHost {_lua(host)}
 
 
 class ProsodyServer(RunServer):
-    """Prosody for the life of the ``with`` block (or until :meth:`stop`).
+    """Prosody for the life of the ``with`` block (or until its ``stop()``).
 
     Args:
         port: its client port; default a free one.

@@ -53,7 +53,7 @@ def parse_address(address: str) -> tuple[str, int]:
 
 
 def check_reachable(address: str, timeout: float = 3.0) -> None:
-    """Raise :class:`PlatformUnreachable` unless something accepts connections there."""
+    """Raise :class:`~mmagents.foundation.errors.PlatformUnreachable` unless it listens."""
     host, port = parse_address(address)
     try:
         socket.create_connection((host, port), timeout=timeout).close()
@@ -98,9 +98,9 @@ def check_can_listen(host: str, port: int) -> None:
 class RunServer:
     """An XMPP server process of one run, stopped with its run folder; a ``with`` block.
 
-    Subclasses start their :class:`~mmagents.foundation.children.Child` with :meth:`_start`, which
+    Subclasses start their :class:`~mmagents.foundation.children.Child` with ``_start()``, which
     waits until it listens. Its certificate is signed by an authority made for the run,
-    whose certificate :attr:`ca_file` is what clients check the server with (``--ca``).
+    whose certificate ``ca_file`` is what clients check the server with (``--ca``).
 
     Args:
         port: its client port; default a free one.
@@ -167,7 +167,7 @@ class RunServer:
 
 
 class EmbeddedServer(RunServer):
-    """pyjabber for the life of the ``with`` block (or until :meth:`stop`).
+    """pyjabber for the life of the ``with`` block (or until its ``stop()``).
 
     Args:
         port: its client port; default a free one.
