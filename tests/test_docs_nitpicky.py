@@ -13,6 +13,7 @@ import re
 import shlex
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 from sphinx.ext.napoleon import Config
 from sphinx.ext.napoleon.docstring import GoogleDocstring
@@ -75,18 +76,22 @@ def test_only_other_projects_names_are_let_through() -> None:
     assert patterns[0].fullmatch("collections.abc.Mapping")
 
 
+def _napoleon(text: str, what: Any) -> list[str]:
+    """The lines napoleon makes of a docstring, configured as docs/conf.py configures it."""
+    config: Any = Config(napoleon_use_ivar=True)
+    return GoogleDocstring(text, config, what=what, name="X").lines()
+
+
 def _rendered(text: str, what: str) -> list[str]:
     """The lines autodoc gets for a docstring: napoleon's, then docs/conf.py's handler."""
-    lines = GoogleDocstring(text, Config(napoleon_use_ivar=True), what=what, name="X").lines()
+    lines = _napoleon(text, what)
     _conf()._keep_first_line(None, what, "X", None, {}, lines)
     return lines
 
 
 def test_a_constants_first_line_is_not_read_as_a_type() -> None:
     first = "The paper's Table 2: five tasks of RobuTER/ULM [mm]."
-    assert GoogleDocstring(first, Config(), what="data", name="X").lines()[-1] == (
-        ":type: The paper's Table 2"
-    )
+    assert _napoleon(first, "data")[-2:] == ["", ":type: The paper's Table 2"]
     assert _rendered(first, "data") == [first]
     assert _rendered(f"{first}\nThe second line.", "attribute") == [first, "The second line."]
     assert _rendered("What each agent drives: one name a joint.", "property") == [
