@@ -171,10 +171,10 @@ class Supervisor:
             moves[best.agent] += 1
             if errors:
                 errors.append(self._errors(inform, target))
-            met = f_obj < epsilon if not errors else self._met(errors, f_obj, epsilon)
+            met = self._met(errors, f_obj, epsilon)
             if on_move is not None:
                 on_move(len(steps), f_obj)
-            if not met and len(steps) >= STALL_WINDOW and _stalled(steps, f_obj_init):
+            if not met and _stalled(steps, f_obj_init):
                 status = Status.STALLED
                 break
         if met:
@@ -206,11 +206,6 @@ class Supervisor:
         assert snapshot is not None and snapshot.alignment is not None
         return _dist(snapshot.effector, target), snapshot.alignment.angle
 
-    @staticmethod
-    def _cost(snapshot: Snapshot, target: tuple[float, float, float]) -> float:
-        """f_Obj at ``snapshot``: the distance [m], or the pose cost [m] for a pose target."""
-        return snapshot.cost(target)
-
     def _frozen_q(self, state: State) -> NDArray[np.float64]:
         q = self._kinematics.q(state)
         q.flags.writeable = False
@@ -220,8 +215,15 @@ class Supervisor:
         self, state: State, q: NDArray[np.float64], target: tuple[float, float, float]
     ) -> Inform:
         """The INFORM content for ``state`` at ``q``: its f_Obj and DKM pass by the own DKM."""
+        snapshot, f_obj = self._measured(q, target)
+        return Inform(state, f_obj, q, snapshot)
+
+    def _measured(
+        self, q: NDArray[np.float64], target: tuple[float, float, float]
+    ) -> tuple[Snapshot, float]:
+        """The own DKM pass at ``q`` and f_Obj there: the distance [m], or the pose cost [m]."""
         snapshot = self._kinematics.snapshot(q, self._aim)
-        return Inform(state, self._cost(snapshot, target), q, snapshot)
+        return snapshot, snapshot.cost(target)
 
     def _round(
         self, number: int, inform: Inform, target: tuple[float, float, float]
@@ -235,11 +237,8 @@ class Supervisor:
             proposals = [proposal for _, proposal in answers if proposal is not None]
         else:
             for agent, proposal in answers:
-                if proposal is not None:
-                    if problem := self._malformed(agent, proposal, inform):
-                        self._fail(agent, number, problem)
-                    else:
-                        proposals.append(proposal)
+                if proposal is not None and self._well_formed(agent, proposal, inform, number):
+                    proposals.append(proposal)
         verified = self._verified_best(proposals, inform, number, target, runtime.trusted)  # type: ignore[arg-type]
         if verified is None:
             return RoundResult(None)
@@ -271,16 +270,10 @@ class Supervisor:
         own agent's coordinates alone, so its q is this round's with those rewritten.
         """
         for proposal in sorted(proposals, key=_PROPOSED_F_OBJ):  # stable: ties keep agent order
-            if vet and (problem := self._malformed(proposal.agent, proposal, inform)):
-                self._fail(proposal.agent, number, problem)
+            if vet and not self._well_formed(proposal.agent, proposal, inform, number):
                 continue
             q = self._moved(inform.q, proposal)
-            if self._aim is None:
-                snapshot = self._kinematics.snapshot(q)
-                checked = _dist(snapshot.effector, target)
-            else:
-                snapshot = self._kinematics.snapshot(q, self._aim)
-                checked = self._cost(snapshot, target)
+            snapshot, checked = self._measured(q, target)
             if not confirms(proposal, checked):
                 self._fail(
                     proposal.agent,
@@ -303,8 +296,12 @@ class Supervisor:
         self.clearance = least if self.clearance is None else min(self.clearance, least)
         return True
 
-    def _malformed(self, agent: str, proposal: object, inform: Inform) -> str:
-        return malformed(agent, proposal, inform, self._controls.get(agent), self._joints)
+    def _well_formed(self, agent: str, proposal: object, inform: Inform, number: int) -> bool:
+        """Whether ``agent``'s PROPOSE content is well formed (:func:`malformed`), else fail it."""
+        problem = malformed(agent, proposal, inform, self._controls.get(agent), self._joints)
+        if problem:
+            self._fail(agent, number, problem)
+        return not problem
 
     def _moved(self, q: NDArray[np.float64], proposal: Proposal) -> NDArray[np.float64]:
         """A read-only copy of ``q`` with the proposing agent's coordinates as it proposes."""
