@@ -37,6 +37,7 @@ import pinocchio as pin
 from mmagents import Robot, Scene, solve
 from mmagents.robots import example_robot_data, example_robot_data_root
 from mmagents.scene.collisions import World
+from mmagents.scene.scene import WorldSpec
 from mmagents.solving.baseline import solve_ik
 
 #: name -> (URDF below example-robot-data's robots/, effector frame, with a base, scene)
@@ -173,7 +174,7 @@ def main() -> None:
         robot = load(key)
         scene = scene_of(scene_name)
         srdf = str(example_robot_data(SRDFS[key])) if key in SRDFS else None
-        world, check = World.of(robot, scene, srdf=srdf), Independent(robot, scene)
+        world, check = World.of(robot, WorldSpec.of(scene, srdf=srdf)), Independent(robot, scene)
         goals = targets(robot, world, args.n, args.seed)
         aware, blind, dls = Runs(), Runs(), Runs()
         start_q = robot.q(robot.neutral_state())

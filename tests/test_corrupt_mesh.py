@@ -17,8 +17,9 @@ from pathlib import Path
 import pytest
 
 from mmagents import Robot
-from mmagents.scene.collisions import World
 from mmagents.robot.meshes import MissingMeshWarning, collision_model, visual_model
+from mmagents.scene.collisions import World
+from mmagents.scene.scene import WorldSpec
 from tests.conftest import run_cli
 
 _TRIANGLE = struct.pack("<12fH", *([0.0] * 3 + [0, 0, 0, 1, 0, 0, 0, 1, 0]), 0)
@@ -110,7 +111,7 @@ def test_a_mesh_without_a_hull_is_checked_as_it_is(tmp_path: Path) -> None:
     robot = Robot.from_urdf(_robot(tmp_path, "flat.stl", FLAT))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        world = World(robot, None, self_collision=True)
+        world = World.of(robot, WorldSpec.of(None, self_collision=True))
     assert world.labels == ["base", "arm"]
     assert type(world.geometry.geometryObjects[1].geometry).__name__ == "BVHModelOBBRSS"
 

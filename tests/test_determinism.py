@@ -13,7 +13,7 @@ import pytest
 
 from mmagents import Robot, solve
 from mmagents.scene.collisions import World
-from mmagents.scene.scene import Scene
+from mmagents.scene.scene import Scene, WorldSpec
 
 ROOM = "[[box]]\nsize = [150, 150, 150]\nposition = [900, 900, 300]\n"
 TASK = dict(target=(-2408, -108, 1472), configuration=(0, 60, 0, 0, 32, 0), footsteps=(1, 5, 1))
@@ -30,12 +30,13 @@ def path() -> tuple[Robot, Scene, list]:
 
 
 def test_a_state_s_clearance_does_not_depend_on_the_queries_before_it(path) -> None:
-    robot, scene, states = path
-    in_order = World(robot, scene)
+    _, scene, states = path
+    fresh = [Robot.load("robuter_ulm") for _ in range(2)]  # two Worlds, each measured afresh
+    in_order = World.of(fresh[0], WorldSpec(scene))
     forward = [in_order.clearance(q) for q in states]
     shuffled = list(range(len(states)))
     random.Random(7).shuffle(shuffled)
-    other = World(robot, scene)
+    other = World.of(fresh[1], WorldSpec(scene))
     answers = {i: other.clearance(states[i]) for i in shuffled}
     assert [answers[i] for i in range(len(states))] == forward  # exactly, name and distance
     again = [in_order.clearance(q) for q in reversed(states)][::-1]

@@ -18,6 +18,7 @@ import pytest
 
 from mmagents import Robot, Scene, solve, solve_many
 from mmagents.scene.collisions import World
+from mmagents.scene.scene import WorldSpec
 
 #: A box beside the paper's robot, away from its start (a scene solve, not a refused start).
 BOX = "[[box]]\nname = 'crate'\nsize = [200, 200, 200]\nposition = [1500, 0, 500]\n"
@@ -56,7 +57,7 @@ def test_a_robot_and_its_world_are_freed_after_a_scene_solve() -> None:
         scene = _scene()
         solution = solve(robot, TARGET, scene=scene, self_collision=False, max_iterations=30)
         assert solution.iterations > 0 and solution.min_distance_mm is not None
-        return World.of(robot, scene, self_collision=False)  # the solve's own, kept
+        return World.of(robot, WorldSpec(scene, self_collision=False))  # the solve's own
 
     refs = _dropped(run)
     assert refs[1] is not None
@@ -68,7 +69,7 @@ def test_a_robot_and_its_world_are_freed_after_a_solve_with_self_collision() -> 
         scene = _scene()
         solution = solve(robot, TARGET, scene=scene, self_collision=True, max_iterations=30)
         assert solution.iterations > 0
-        world = World.of(robot, scene, self_collision=True)
+        world = World.of(robot, WorldSpec(scene, self_collision=True))
         assert world.spec.self_collision and len(world.geometry.collisionPairs) > 0
         return world
 
@@ -89,7 +90,7 @@ def test_a_robot_and_its_world_are_freed_after_solve_many_with_a_scene() -> None
             robot, [TARGET, (700.0, -300.0, 800.0)], scene=scene, max_iterations=20
         )
         assert len(solutions) == 2
-        return World.of(robot, scene)
+        return World.of(robot, WorldSpec(scene))
 
     _assert_freed(_dropped(run))
 
@@ -102,7 +103,7 @@ def test_a_robot_solved_in_a_thread_that_lives_on_is_freed() -> None:
         def run(robot: Robot) -> World:
             scene = _scene()
             pool.submit(solve, robot, TARGET, scene=scene, max_iterations=30).result()
-            return World.of(robot, scene)
+            return World.of(robot, WorldSpec(scene))
 
         refs = _dropped(run)
         assert worker.is_alive()
@@ -121,7 +122,7 @@ def test_a_dropped_robot_is_freed_at_once_not_at_the_next_cycle_collection() -> 
         robot = Robot.load("robuter_ulm")
         scene = _scene()
         solve(robot, TARGET, scene=scene, max_iterations=30)
-        world = weakref.ref(World.of(robot, scene))
+        world = weakref.ref(World.of(robot, WorldSpec(scene)))
         dropped = weakref.ref(robot)
         del robot
         assert (dropped(), world()) == (None, None)
@@ -129,21 +130,18 @@ def test_a_dropped_robot_is_freed_at_once_not_at_the_next_cycle_collection() -> 
         gc.enable()
 
 
-def test_a_world_made_directly_keeps_its_robot_one_kept_by_the_robot_does_not() -> None:
-    scene = _scene()
-    made = World(Robot.load("robuter_ulm"), scene, self_collision=False)
-    assert (
-        made.robot.name == "robuter_ulm"
-        and made.clearance(made.robot.q(made.robot.neutral_state()))[0] > 0
-    )
+def test_a_world_does_not_keep_its_robot_its_checks_outlive_it() -> None:
     robot = Robot.load("robuter_ulm")
-    kept = World.of(robot, scene, self_collision=False)
+    kept = World.of(robot, WorldSpec(_scene(), self_collision=False))
     assert kept.robot is robot
     q = robot.q(robot.neutral_state())
+    before = kept.clearance(q)
+    assert before[0] > 0
     del robot
     with pytest.raises(ReferenceError, match="the robot of this World was dropped"):
         kept.robot  # noqa: B018
-    assert kept.clearance(q)[0] == pytest.approx(made.clearance(q)[0])  # its checks still work
+    kept._starts.clear()  # measured again, not remembered
+    assert kept.clearance(q) == before  # its checks still work
 
 
 def test_what_a_robot_keeps_for_a_thread_goes_with_the_thread() -> None:

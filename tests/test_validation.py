@@ -16,6 +16,7 @@ from mmagents import Robot, Scene, Solver, solve, solve_many
 from mmagents.foundation.errors import InvalidInput, MMAgentsError, UrdfError
 from mmagents.problem.pose import Orientation
 from mmagents.scene.collisions import World
+from mmagents.scene.scene import WorldSpec
 from tests.conftest import run_cli, third_party_path
 
 ROOM = '[[box]]\nname = "table"\nsize = [100, 100, 100]\nposition = [2000, 2000, 0]\n'
@@ -362,8 +363,16 @@ TARGET = [1000.0, 0.0, 500.0]
             "invalid targets: 5; expected an iterable of (x, y, z) [mm]",
         ),
         (lambda r: solve_many(r, [(1, 2, 3)], broken=5), "broken", "invalid broken: 5; expected"),
-        (lambda r: World.of(None), "robot", "invalid robot: None; expected a Robot"),
-        (lambda r: World("ur5"), "robot", "invalid robot: 'ur5'; expected a Robot"),
+        (
+            lambda r: World.of(None, WorldSpec.of()),
+            "robot",
+            "invalid robot: None; expected a Robot",
+        ),
+        (
+            lambda r: World.of("ur5", WorldSpec.of()),
+            "robot",
+            "invalid robot: 'ur5'; expected a Robot",
+        ),
         (
             lambda r: solve_many(r, [(1, 2, 3)], progress=5),
             "progress",

@@ -25,8 +25,6 @@ from __future__ import annotations
 import math
 import threading
 import weakref
-from collections.abc import Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import coal
@@ -34,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents.foundation.errors import InCollision, InvalidInput
+from mmagents.foundation.units import length_from_si
 from mmagents.scene import motions
 from mmagents.scene.motions import Motion, Start
 from mmagents.scene.scene import Obstacle, Scene, WorldSpec, srdf_root
@@ -55,6 +54,8 @@ STARTS_KEPT = 4
 #: queries before it: the same solve gave another least clearance the second time.
 _GJK_GUESS = np.array([1.0, 0.0, 0.0])
 _SUPPORT_HINT = np.zeros(2, dtype=np.int32)
+#: How a World is got, as errors say it.
+_ONE_WAY = "World.of(robot, WorldSpec.of(scene, margin, self_collision, srdf)) builds one"
 
 
 def _check_robot(robot: object) -> None:
@@ -102,39 +103,54 @@ def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
 class World:
     """The robot's bodies, a scene, and the checks that keep them apart.
 
-    Build one with :meth:`World.of` to share it between solves of the same robot.
-
-    Args:
-        robot: the robot (its URDF's collision geometry).
-        scene: the obstacles (default none: self-collision only).
-        margin: the least clearance admitted [m].
-        self_collision: check the robot against itself too.
-        srdf: an SRDF file whose disabled pairs are not checked.
-        package_dirs: where ``package://`` meshes are looked for.
+    There is one way to get one, :meth:`World.of` (``World()`` refuses): a World is built
+    once per robot and :class:`~mmagents.scene.scene.WorldSpec`, and shared by every solve
+    of that robot in that world.
     """
 
-    def __init__(
-        self,
-        robot: Robot,
-        scene: Scene | None = None,
-        margin: float = 0.010,
-        self_collision: bool = True,
-        srdf: str | Path | None = None,
-        package_dirs: Sequence[str | Path] = (),
-    ) -> None:
-        _check_robot(robot)
-        self._build(robot, WorldSpec.of(scene, margin, self_collision, srdf), package_dirs)
-        self._owner: Robot | None = robot  # made here, not kept by the robot: it may hold it
+    def __init__(self, *_: object, **__: object) -> None:
+        raise TypeError(f"World() makes no World: {_ONE_WAY}")
 
-    def _build(self, robot: Robot, spec: WorldSpec, package_dirs: Sequence[str | Path]) -> None:
-        # The robot is held weakly: a World the robot keeps (built) would otherwise make a
-        # cycle with it, and the robot's memory (its model, meshes and hulls) would wait for
-        # the next cycle collection once dropped.
+    @classmethod
+    def of(cls, robot: Robot, spec: WorldSpec | Scene | None = None, *_transition: Any) -> World:
+        """The World of ``spec``, built once per robot and cached with it (:meth:`Robot.cached`).
+
+        Building reads the meshes and their hulls (tens of ms); solves of one robot in one
+        scene share it. A scene changed since (:meth:`Scene.add`) is a new World.
+
+        Args:
+            robot: the robot (its URDF's collision geometry; ``package://`` meshes within
+                its folders).
+            spec: the world: scene, margin [m], self-collision, SRDF text
+                (:meth:`WorldSpec.of <mmagents.scene.scene.WorldSpec.of>` reads a file).
+
+        Raises:
+            InvalidInput: ``robot`` is not a Robot, ``spec`` not a WorldSpec, or its SRDF
+                not an SRDF.
+        """
+        _check_robot(robot)
+        if not isinstance(spec, WorldSpec):  # TRANSITION (issue 31): the old positional
+            # (scene, margin, self_collision, srdf) of callers not yet switched; remove it
+            # once every caller passes a WorldSpec.
+            spec = WorldSpec.of(spec, *_transition)
+        if not isinstance(spec.scene, Scene):
+            raise InvalidInput("world", spec, _ONE_WAY)
+
+        def build() -> World:
+            world = cls.__new__(cls)
+            world._build(robot, spec)
+            return world
+
+        return robot.cached(("world", spec.key()), build)
+
+    def _build(self, robot: Robot, spec: WorldSpec) -> None:
+        # The robot is held weakly: the robot caches its Worlds (of), and one holding it
+        # would make a cycle with it, and the robot's memory (its model, meshes and hulls)
+        # would wait for the next cycle collection once dropped.
         self._robot: weakref.ref[Robot] = weakref.ref(robot)
-        self._owner = None
         self.model: pin.Model = robot.model
         self.spec, self.scene, self.margin = spec, spec.scene, spec.margin
-        geometry = self._robot_geometry(package_dirs)
+        geometry = self._robot_geometry()
         self.bodies = geometry.ngeoms
         for obstacle in self.scene:
             geometry.addGeometryObject(
@@ -164,46 +180,14 @@ class World:
         """The robot whose bodies these are.
 
         Raises:
-            ReferenceError: a World its robot kept (:meth:`built`) outlived the robot.
+            ReferenceError: the World outlived its robot (which caches it: :meth:`of`).
         """
         robot = self._robot()
         if robot is None:
             raise ReferenceError("the robot of this World was dropped")
         return robot
 
-    @classmethod
-    def of(
-        cls,
-        robot: Robot,
-        scene: Scene | None = None,
-        margin: float = 0.010,
-        self_collision: bool = True,
-        srdf: str | Path | None = None,
-    ) -> World:
-        """The World of these settings, built once per robot (:meth:`built`).
-
-        Raises:
-            InvalidInput: ``srdf`` is not a readable file.
-        """
-        return cls.built(robot, WorldSpec.of(scene, margin, self_collision, srdf))
-
-    @classmethod
-    def built(cls, robot: Robot, spec: WorldSpec) -> World:
-        """The World of ``spec``, built once per robot and cached with it (:meth:`Robot.cached`).
-
-        Building reads the meshes and their hulls (tens of ms); solves of one robot in one
-        scene share it. A scene changed since (:meth:`Scene.add`) is a new World.
-        """
-        _check_robot(robot)
-
-        def build() -> World:
-            world = cls.__new__(cls)
-            world._build(robot, spec, ())
-            return world
-
-        return robot.cached(("world", spec.key()), build)
-
-    def _robot_geometry(self, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:
+    def _robot_geometry(self) -> pin.GeometryModel:
         """The robot's collision bodies, each mesh replaced by its convex hull.
 
         A mesh that has no hull (flat, or fewer than 4 vertices: qhull refuses it) is
@@ -212,7 +196,7 @@ class World:
         """
         from mmagents.robot.meshes import collision_model
 
-        geometry = collision_model(self.robot, package_dirs)
+        geometry = collision_model(self.robot)
         for body in geometry.geometryObjects:
             if isinstance(body.geometry, coal.BVHModelBase):
                 body.geometry = _hull(body.geometry)
@@ -500,13 +484,25 @@ class World:
         self._motions[moving] = motion
         return motion
 
+    def collision(self, q: NDArray[np.float64]) -> InCollision | None:
+        """What keeps ``q`` from being admitted, as the error a start there raises; None if none.
+
+        The pair nearest its limit (:meth:`worst`), when it is within it; its
+        :attr:`~mmagents.foundation.errors.InCollision.reason` is what the viewer shows.
+        """
+        distance, pair, limit = self.worst(q)
+        if distance >= limit:
+            return None
+        return InCollision(pair, length_from_si(distance), length_from_si(limit))
+
     def check_start(self, q: NDArray[np.float64]) -> float:
         """The start's clearance to the scene [m] (:meth:`clearance`).
 
         Raises:
-            InCollision: within the margin of the scene, or in contact with itself.
+            InCollision: within the margin of the scene, or in contact with itself
+                (:meth:`collision`).
         """
-        distance, pair, limit = self.worst(q)
-        if distance < limit:
-            raise InCollision(pair, distance * 1000, limit * 1000)
+        error = self.collision(q)
+        if error is not None:
+            raise error
         return self.clearance(q)[0]

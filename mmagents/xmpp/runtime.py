@@ -349,7 +349,7 @@ class AgentHost:
             if not team.agents:
                 return  # not an agent of this robot's effector chain
             if content.world is not None:  # the solve's scene: built once a process
-                team.reset(World.built(self.robot, content.world))
+                team.reset(World.of(self.robot, content.world))
             agent = team.agents[0]
             agent.attach(bus)
             self._remember(self._agents, conversation, (agent, bus))
