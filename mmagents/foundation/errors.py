@@ -144,9 +144,17 @@ class InCollision(MMAgentsError):
 
     def __init__(self, pair: str, distance_mm: float, margin_mm: float, where: str = "") -> None:
         self.pair, self.distance_mm, self.margin_mm = pair, distance_mm, margin_mm
-        super().__init__(
-            f"{where}the start is in collision: {pair} ({distance_mm:.1f} mm apart, "
-            f"the margin is {margin_mm:g} mm)"
+        super().__init__(f"{where}the start is {self.reason}")
+
+    @property
+    def reason(self) -> str:
+        """What is wrong, the one text of it: ``in collision: a with b (2.0 mm apart, ...)``.
+
+        The message's end, and what the viewer writes over a state in collision.
+        """
+        return (
+            f"in collision: {self.pair} ({self.distance_mm:.1f} mm apart, "
+            f"the margin is {self.margin_mm:g} mm)"
         )
 
 

@@ -10,6 +10,8 @@ from collections.abc import Sequence
 from html import escape
 from typing import TYPE_CHECKING
 
+from mmagents.foundation.units import length_from_si
+
 if TYPE_CHECKING:
     from mmagents.robot.joints import State
     from mmagents.scene.collisions import World
@@ -21,8 +23,8 @@ LEFT, RIGHT, TOP, BOTTOM = 56, 12, 12, 36
 
 def path_clearance(world: World, states: Sequence[State]) -> tuple[list[float], str]:
     """The clearance to the scene of each state of a path [mm], and its chart (SVG text)."""
-    found = [world.clearance(world.robot.q(s))[0] * 1000 for s in states]
-    return found, clearance_svg(found, world.margin * 1000)
+    found = [length_from_si(world.clearance(world.robot.q(s))[0]) for s in states]
+    return found, clearance_svg(found, length_from_si(world.margin))
 
 
 def clearance_svg(clearance_mm: Sequence[float], margin_mm: float, title: str = "") -> str:

@@ -28,9 +28,9 @@ from mmagents.foundation.files import atomic_write
 from mmagents.foundation.units import m_to_mm, mm_to_m
 from mmagents.problem.solution import Solution
 from mmagents.robot.joints import State
+from mmagents.robot.meshes import visual_model
 from mmagents.robot.robot import Robot
 from mmagents.scene.scene import Scene
-from mmagents.robot.meshes import visual_model
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -205,12 +205,14 @@ class Viewer:
         """If ``state`` breaks the world's margin, its two nearest bodies in red.
 
         The robot's body as the checks see it (its mesh's convex hull), the obstacle
-        redrawn red, and the reason above the scene. Returns the reason (the line a solve
-        from ``state`` is refused with), or None for a state clear of everything.
+        redrawn red, and the reason above the scene. Returns the reason (the end of the line
+        a solve from ``state`` is refused with: :attr:`InCollision.reason
+        <mmagents.foundation.errors.InCollision.reason>`), or None for a state clear of
+        everything.
         """
         q = self.robot.q(state)
-        distance, pair, limit = world.worst(q)
-        if distance >= limit:
+        collision = world.collision(q)
+        if collision is None:
             return None
         g = self._meshcat.geometry
         red = g.MeshLambertMaterial(color=0xE02020, opacity=0.8, transparent=True)
@@ -220,10 +222,7 @@ class Viewer:
             node = self.viewer[f"mmagents/contact/{body}"]
             node.set_object(drawn, red)
             node.set_transform(np.asarray(placement, dtype=float) @ local)
-        self._overlay = (
-            f"in collision: {pair} ({distance * 1000:.1f} mm apart, "
-            f"the limit is {limit * 1000:g} mm)"
-        )
+        self._overlay = collision.reason
         return self._overlay
 
     def show_clearance(self, world: World, states: Sequence[State]) -> list[float]:
