@@ -83,6 +83,30 @@ PUBLIC = (
 )
 
 
+#: The types the public names' signatures name that no package exports, documented where
+#: they are defined: a signature's every type links to its documentation (the nitpicky
+#: build refuses a type that names nothing). One a package exports is documented there.
+SIGNATURE_TYPES = (
+    "mmagents.robot.joints.JointInfo",
+    "mmagents.robot.kinematics.Snapshot",
+    "mmagents.robot.rotations.Aim",
+    "mmagents.robot.rotations.Alignment",
+    "mmagents.problem.solution.AgentFailure",
+    "mmagents.agents.team.Member",
+    "mmagents.agents.runtime.Target",
+    "mmagents.agents.runtime.Failures",
+    "mmagents.agents.bus.Bus",
+    "mmagents.agents.faults.Fault",
+    "mmagents.agents.protocol.Message",
+    "mmagents.agents.protocol.Performative",
+    "mmagents.agents.protocol.Inform",
+    "mmagents.agents.protocol.CallForProposal",
+    "mmagents.agents.protocol.Proposal",
+    "mmagents.agents.protocol.Ack",
+    "mmagents.agents.protocol.Failure",
+)
+
+
 def public_names() -> Iterator[tuple[str, str, object]]:
     """(package, name, object) of every public name, each object once (where first seen)."""
     import importlib
@@ -116,9 +140,37 @@ def api_markdown() -> str:
     for package, members in groups.items():
         summary = (importlib.import_module(package).__doc__ or "").strip().splitlines()[0]
         lines += ["", f"## `{package}`", "", summary, "", "```{eval-rst}"]
+        lines.append(f".. py:module:: {package}\n")
         lines += [_directive(package, name, value) for name, value in members]
         lines.append("```")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + signature_types()) + "\n"
+
+
+def signature_types() -> list[str]:
+    """The reference's last section: each of :data:`SIGNATURE_TYPES` no package exports."""
+    import importlib
+    import inspect
+
+    public = {id(value) for _, _, value in public_names()}
+    lines = [
+        "",
+        "## Types the signatures name",
+        "",
+        "Not exported: what a public name takes or gives, documented where it is defined.",
+        "",
+        "```{eval-rst}",
+    ]
+    for target in SIGNATURE_TYPES:
+        module, name = target.rsplit(".", 1)
+        value = getattr(importlib.import_module(module), name)
+        if id(value) in public:
+            continue
+        if inspect.isclass(value):
+            lines.append(f".. autoclass:: {target}\n   :members:\n")
+        else:
+            lines.append(f".. autodata:: {target}\n")
+    lines.append("```")
+    return lines
 
 
 def data_home(package: str, name: str) -> str:
