@@ -199,7 +199,7 @@ class Robot:
         """What ``build`` makes of this robot, from a cache kept with it: made once per ``key``.
 
         For what is slow to build and the same for every solve (a scene's collision
-        checks: :meth:`mmagents.scene.collisions.World.of`); the cache holds the last
+        checks, :class:`~mmagents.scene.collisions.World`); the cache holds the last
         :data:`CACHED`.
         """
         cache = self._cache

@@ -3,8 +3,14 @@
 The paper uses a fixed footstep per agent (:mod:`~.fixed`). Its future work asks for steps
 tuned on line: :mod:`~.adaptive` (and :mod:`~.fuzzy`, its fuzzy-rule variant). :mod:`~.exact`
 goes further: each agent moves straight to the minimum of f_Obj along its own axis. Each
-module holds all of its policy's rule (:mod:`~.policy` says what a policy is); a new policy
-is one module and one line of :data:`POLICIES`.
+module holds all of its policy's rule (:mod:`~.policy` says what a policy is).
+
+A new policy is one module and one entry of :data:`POLICIES`: the team, :class:`~mmagents.Footsteps`
+and the ``footsteps`` text of the CLI and of the app's API take it from there. A few places
+still name the policies by hand and are to be updated with it: Footsteps' docstring, the
+CLI's ``--footsteps`` help (``cli/solve_target.py``), the app's form
+(``mmagents/web/static/index.html``), the docs (``docs/method.md``), and for a policy that
+restarts by default, ``DEFAULT_RESTARTS`` (``mmagents/solving/options.py``).
 """
 
 from mmagents.agents.policies.adaptive import AdaptiveStep
@@ -14,7 +20,8 @@ from mmagents.agents.policies.fuzzy import FuzzyStep
 from mmagents.agents.policies.policy import BaseSweep, JointSweep, PolicyKind, StepPolicy
 from mmagents.agents.policies.stepped import parabola_vertex
 
-#: Every footstep policy, by name: the one place a new policy is added.
+#: Every footstep policy, by name: where a new policy is registered (the module's docstring
+#: lists the few places that also name the policies).
 POLICIES: dict[str, PolicyKind] = {
     kind.name: kind
     for kind in (

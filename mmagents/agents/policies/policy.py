@@ -3,8 +3,9 @@
 A policy holds all of its rule. An agent hands it the geometry of its own axis from the
 round's DKM pass (a :class:`JointSweep` or a :class:`BaseSweep`) and the round's f_Obj, and
 proposes what the policy returns; it tells the policy which way an accepted move went.
-Adding a policy is one module under :mod:`mmagents.agents.policies` and one line in
-:data:`~mmagents.agents.policies.POLICIES`.
+Adding a policy is one module under :mod:`mmagents.agents.policies` and one entry of
+:data:`~mmagents.agents.policies.POLICIES` (whose module lists the few places that also
+name the policies).
 """
 
 from __future__ import annotations
