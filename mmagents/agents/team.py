@@ -61,7 +61,7 @@ class TeamPlan:
         """One Joint agent per actuated joint on the effector chain, plus a base agent if any.
 
         Joints Pinocchio models as floating, spherical or planar (away from the root), and
-        mimic joints, are never driven: :attr:`Robot.passive_joints` lists them. ``only``, if
+        mimic joints, are never driven: ``Robot.passive_joints`` lists them. ``only``, if
         given, names the agents to plan (an agent host serves some of a team).
         """
         breakdown = breakdown or Breakdown()

@@ -117,7 +117,7 @@ class Robot:
             path: the URDF file.
             mobile_base: put a planar base (x, y, theta on the floor) under the robot's root.
             ee_frame: the end-effector frame; default the arm's tool-like frame
-                (:func:`mmagents.robot.frames.default_ee_frame`).
+                (``mmagents.robot.frames.default_ee_frame``).
             name: a display name; default the URDF's robot name.
 
         Raises:
@@ -200,7 +200,7 @@ class Robot:
 
         For what is slow to build and the same for every solve (a scene's collision
         checks, :class:`~mmagents.scene.collisions.World`); the cache holds the last
-        :data:`CACHED`.
+        ``CACHED``.
         """
         cache = self._cache
         if key not in cache:
@@ -213,7 +213,7 @@ class Robot:
         """What ``build`` makes of this robot for the calling thread, made once per thread.
 
         For what one thread uses at a time (a DKM evaluator's data buffer:
-        :meth:`mmagents.robot.kinematics.Kinematics.of_thread`). The cache is kept with the
+        ``mmagents.robot.kinematics.Kinematics.of_thread``). The cache is kept with the
         robot, so that it goes with it (a cache outside the robot whose values refer to it
         would keep it alive for ever), and a thread's part is forgotten when the thread ends.
         """
