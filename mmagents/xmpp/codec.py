@@ -2,7 +2,7 @@
 
 Every message carries, in its metadata, the FIPA ``performative``, the ``ontology``
 (:data:`ONTOLOGY`), the ``language`` (json), the ``conversation-id`` (one per solve) and
-the ``round``; its body is the content as JSON, states and distances in SI. The paper's
+the ``round``; its body is the content as JSON, states and f_Obj in SI. The paper's
 performatives map onto FIPA's as follows:
 
 ==================  ===================  ==============================================
@@ -10,7 +10,8 @@ paper / mmagents    FIPA performative    content (JSON)
 ==================  ===================  ==============================================
 INFORM              inform               ``{"state": S, "f_obj_m": f}``
 CFP                 cfp                  ``{"target_m": [x, y, z], "footsteps": F}``,
-                                         and ``"world": W`` in a scene
+                                         and ``"aim": A`` for a pose target,
+                                         ``"world": W`` in a scene
 PROPOSE             propose              ``{"agent", "move", "f_obj_m", "state": S}``
 REFUSE              refuse               ``null``
 ACCEPT_PROPOSAL     accept-proposal      ``null``
@@ -22,10 +23,12 @@ FAILURE             cancel               ``{"reason"}``: the initiator calls the
 
 ``S`` is ``{"base": [x, y, theta] or null, "joints": [...]}`` [m, rad]; ``F`` the
 :class:`~mmagents.Footsteps`' fields, so that one served team serves solves with any
-footsteps; ``W`` the scene's :class:`~mmagents.scene.scene.WorldSpec` (obstacles [m] with
-4x4 poses, ``margin_m``, ``self_collision``, the SRDF's text or null). INFORM and ACK,
-both ``inform``, differ by the metadata ``step`` ("state" or "done"). Floats travel as
-JSON numbers written by ``repr``: they arrive bit for bit.
+footsteps; ``A`` the target's orientation and the pose cost's weight,
+``{"rotation": [...], "weight_m_per_rad": w}`` (the rotation matrix's 9 numbers, row by
+row); ``W`` the scene's :class:`~mmagents.scene.scene.WorldSpec` (obstacles [m] with 4x4
+poses, ``margin_m``, ``self_collision``, the SRDF's text or null). INFORM and ACK, both
+``inform``, differ by the metadata ``step`` ("state" or "done"). Floats travel as JSON
+numbers written by ``repr``: they arrive bit for bit.
 """
 
 from __future__ import annotations
