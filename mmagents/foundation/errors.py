@@ -148,9 +148,10 @@ class InCollision(MMAgentsError):
 
     @property
     def reason(self) -> str:
-        """What is wrong, the one text of it: ``in collision: a with b (2.0 mm apart, ...)``.
+        """The collision in words, the one place they are written.
 
-        The message's end, and what the viewer writes over a state in collision.
+        ``in collision: forearm_link with box 'table' (2.0 mm apart, the margin is 10 mm)``:
+        the message's end, and what the viewer writes over a state in collision.
         """
         return (
             f"in collision: {self.pair} ({self.distance_mm:.1f} mm apart, "

@@ -104,7 +104,7 @@ class World:
     """The robot's bodies, a scene, and the checks that keep them apart.
 
     There is one way to get one, :meth:`World.of` (``World()`` refuses): a World is built
-    once per robot and :class:`~mmagents.scene.scene.WorldSpec`, and shared by every solve
+    once per robot and :class:`~mmagents.scene.WorldSpec`, and shared by every solve
     of that robot in that world.
     """
 
@@ -113,16 +113,17 @@ class World:
 
     @classmethod
     def of(cls, robot: Robot, spec: WorldSpec | Scene | None = None, *_transition: Any) -> World:
-        """The World of ``spec``, built once per robot and cached with it (:meth:`Robot.cached`).
+        """The World of ``spec``, built once per robot and spec, and cached with the robot.
 
         Building reads the meshes and their hulls (tens of ms); solves of one robot in one
-        scene share it. A scene changed since (:meth:`Scene.add`) is a new World.
+        scene share it (:meth:`Robot.cached <mmagents.Robot.cached>`). A scene changed
+        since (:meth:`Scene.add <mmagents.Scene.add>`) is a new World.
 
         Args:
             robot: the robot (its URDF's collision geometry; ``package://`` meshes within
                 its folders).
             spec: the world: scene, margin [m], self-collision, SRDF text
-                (:meth:`WorldSpec.of <mmagents.scene.scene.WorldSpec.of>` reads a file).
+                (:meth:`WorldSpec.of <mmagents.scene.WorldSpec.of>` reads a file).
 
         Raises:
             InvalidInput: ``robot`` is not a Robot, ``spec`` not a WorldSpec, or its SRDF
@@ -488,7 +489,7 @@ class World:
         """What keeps ``q`` from being admitted, as the error a start there raises; None if none.
 
         The pair nearest its limit (:meth:`worst`), when it is within it; its
-        :attr:`~mmagents.foundation.errors.InCollision.reason` is what the viewer shows.
+        :attr:`~mmagents.InCollision.reason` is what the viewer shows.
         """
         distance, pair, limit = self.worst(q)
         if distance >= limit:

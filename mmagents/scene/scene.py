@@ -365,10 +365,10 @@ DEFAULT_MARGIN_MM = 10.0
 
 
 class WorldSpec(NamedTuple):
-    """What a :class:`~mmagents.scene.collisions.World` is built from, as a value.
+    """What a :class:`~mmagents.scene.World` is built from, as a value.
 
     The one way to describe a World: :meth:`World.of
-    <mmagents.scene.collisions.World.of>` builds it, once per robot and spec. A CFP
+    <mmagents.scene.World.of>` builds it, once per robot and spec. A CFP
     carries it to agents served elsewhere, which build the same World from it.
     :meth:`of` makes one from an SRDF file's path (read then).
 

@@ -207,7 +207,7 @@ class Viewer:
         The robot's body as the checks see it (its mesh's convex hull), the obstacle
         redrawn red, and the reason above the scene. Returns the reason (the end of the line
         a solve from ``state`` is refused with: :attr:`InCollision.reason
-        <mmagents.foundation.errors.InCollision.reason>`), or None for a state clear of
+        <mmagents.InCollision.reason>`), or None for a state clear of
         everything.
         """
         q = self.robot.q(state)
