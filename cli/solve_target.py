@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
-from mmagents.adapters.inputs import SolveRequest
+from mmagents.adapters.inputs import SolveRequest, numbers_of, parse_footsteps, parse_names
 from mmagents.foundation import files
 from mmagents.foundation.errors import printable
 from mmagents.problem.solution import Solution
-from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, DEFAULT_MARGIN_MM
+from mmagents.problem.spec import DEFAULTS, SolveOptions
 from mmagents.robot.robot import Robot
-from mmagents.solving.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
+from mmagents.robot.rotations import FREE_AXES
 from mmagents.solving.trace import write_jsonl
 
 from .app import (
@@ -28,7 +28,8 @@ from .app import (
 from .progress import SolveProgress, on_terminal
 from .view import show_solution
 
-Text = str | None
+#: An option given as text, or not given.
+OptionalText = str | None
 
 
 @app.command("solve-target")
@@ -41,22 +42,22 @@ def solve_target(
     task: Annotated[
         int | None, typer.Option(help="A paper task, 1-5: its target, configuration and base.")
     ] = None,
-    target: Annotated[Text, typer.Option(help="X Y Z [mm], in the world frame.")] = None,
+    target: Annotated[OptionalText, typer.Option(help="X Y Z [mm], in the world frame.")] = None,
     rpy: Annotated[
-        Text,
+        OptionalText,
         typer.Option(
             help="ROLL PITCH YAW [deg]: make the target a pose, the effector turned so "
             "(URDF's rpy, R = Rz(yaw) Ry(pitch) Rx(roll), in the world frame)."
         ),
     ] = None,
     quat: Annotated[
-        Text, typer.Option(help="W X Y Z: the pose target's orientation as a quaternion.")
+        OptionalText, typer.Option(help="W X Y Z: the pose target's orientation as a quaternion.")
     ] = None,
     epsilon_rot: Annotated[
         float | None,
         typer.Option(
             help="With --rpy or --quat: stop when the orientation error < this [deg] "
-            f"(default: {DEFAULT_EPSILON_ROT_DEG:g})."
+            f"(default: {DEFAULTS.epsilon_rot:g})."
         ),
     ] = None,
     pose_weight: Annotated[
@@ -67,16 +68,26 @@ def solve_target(
             "longest lever of its last three revolute joints)."
         ),
     ] = None,
-    config: Annotated[
-        Text,
+    free_axis: Annotated[
+        OptionalText,
         typer.Option(
-            help="Q1 ... Qn [deg] ([mm] for prismatic joints): every actuated joint, or the "
-            "effector chain's alone (default: zero, mid-limit where zero is outside)."
+            help=f"With --rpy or --quat: an axis of the effector's frame ({', '.join(FREE_AXES)}) "
+            "the tool is free to turn about (a drill, a suction cup): only that axis is aimed, "
+            "and the orientation error is the angle between it and the target's."
         ),
     ] = None,
-    base: Annotated[Text, typer.Option(help="X [mm] Y [mm] THETA [deg].")] = None,
+    config: Annotated[
+        OptionalText,
+        typer.Option(
+            "--config",
+            "--configuration",
+            help="Q1 ... Qn [deg] ([mm] for prismatic joints): every actuated joint, or the "
+            "effector chain's alone (default: zero, mid-limit where zero is outside).",
+        ),
+    ] = None,
+    base: Annotated[OptionalText, typer.Option(help="X [mm] Y [mm] THETA [deg].")] = None,
     footsteps: Annotated[
-        Text,
+        OptionalText,
         typer.Option(
             help="J T R: joint [deg], translation [mm], rotation [deg]; or 'adaptive' or "
             "'fuzzy' (optionally followed by J T R, the starting steps); or 'exact' (each "
@@ -85,12 +96,12 @@ def solve_target(
     ] = None,
     epsilon: Annotated[
         float, typer.Option(help="Stop when f_Obj < epsilon [mm].")
-    ] = DEFAULT_EPSILON_MM,
+    ] = DEFAULTS.epsilon,
     max_iterations: Annotated[
         int, typer.Option(help="Stop after this many accepted moves [iterations].")
-    ] = DEFAULT_MAX_ITERATIONS,
+    ] = DEFAULTS.max_iterations,
     broken: Annotated[
-        Text, typer.Option(help="Broken agents: joint names, 1-based indices, or base.")
+        OptionalText, typer.Option(help="Broken agents: joint names, 1-based indices, or base.")
     ] = None,
     ee_frame: EeFrameOpt = None,
     as_json: Annotated[
@@ -115,7 +126,7 @@ def solve_target(
             "footsteps, 8 for exact)."
         ),
     ] = None,
-    seed: Annotated[int, typer.Option(help="The restarts' random seed.")] = 0,
+    seed: Annotated[int, typer.Option(help="The restarts' random seed.")] = DEFAULTS.seed,
     runtime: Annotated[
         str,
         typer.Option(
@@ -124,7 +135,7 @@ def solve_target(
         ),
     ] = "local",
     xmpp: Annotated[
-        Text,
+        OptionalText,
         typer.Option(
             help="With --runtime spade: the XMPP server HOST:PORT (default: an embedded one "
             "on 127.0.0.1 for this solve). The password comes from $MMAGENTS_XMPP_PASSWORD "
@@ -157,7 +168,7 @@ def solve_target(
         ),
     ] = False,
     team: Annotated[
-        Text,
+        OptionalText,
         typer.Option(help="With --remote-agents: the served team's name (default: the robot's)."),
     ] = None,
     scene: Annotated[
@@ -169,14 +180,14 @@ def solve_target(
     ] = None,
     margin: Annotated[
         float, typer.Option(help="With --scene: the least clearance to keep [mm].")
-    ] = DEFAULT_MARGIN_MM,
+    ] = DEFAULTS.margin,
     self_collision: Annotated[
         bool,
         typer.Option(
             "--self-collision/--no-self-collision",
             help="With --scene: keep the robot clear of itself too.",
         ),
-    ] = True,
+    ] = DEFAULTS.self_collision,
     srdf: Annotated[
         Path | None,
         typer.Option(
@@ -198,57 +209,17 @@ def solve_target(
     input; 3 target unreachable (its height is outside the workspace's); 1 an internal
     error.
     """
-    check_output_file("--trace", trace)
-    check_output_file("--html", html)
-    _check_options(runtime, xmpp, password_file, rpy or quat, epsilon_rot, pose_weight)
-    files.check_apart(
-        {"--trace": trace, "--html": html},
-        {
-            "robot's URDF": files.robot_file(robot),
-            "--scene": scene,
-            "--srdf": srdf,
-            "--password-file": password_file,
-        },
-    )
-    request = SolveRequest(
-        robot=robot,
-        mobile_base=mobile_base,
-        ee_frame=ee_frame,
-        task=task,
-        target=target,
-        rpy=rpy,
-        quat=quat,
-        epsilon_rot=DEFAULT_EPSILON_ROT_DEG if epsilon_rot is None else epsilon_rot,
-        pose_weight=pose_weight,
-        config=config,
-        base=base,
-        footsteps=footsteps,
-        epsilon=epsilon,
-        max_iterations=max_iterations,
-        broken=broken,
-        restarts=restarts,
-        seed=seed,
-        trace=trace is not None,
-        runtime=runtime,
-        xmpp=xmpp,
-        remote_agents=remote_agents,
-        team=team,
-        round_timeout=round_timeout,
-        scene=None if scene is None else str(scene),
-        margin=margin,
-        self_collision=self_collision,
-        srdf=None if srdf is None else str(srdf),
-    )
+    given = dict(locals())
+    _check_given(given)
+    request = _request(given)
     model = request.load_robot()
-    arguments = request.arguments(model)
     secret = read_password(password_file)
     with SolveProgress() as progress:
-        solution = solve(
+        solution = request.run(
             model,
-            **arguments,
             progress=None if as_json or not on_terminal() else progress,
             password=secret,
-            ca=ca,
+            ca=None if ca is None else str(ca),
             insecure=insecure,
         )
     if trace is not None:
@@ -258,17 +229,73 @@ def solve_target(
     else:
         _print_summary(model, solution, trace)
     if view or html is not None:
-        show_solution(
-            model,
-            solution,
-            arguments["target"],
-            view=view,
-            html=html,
-            quiet=as_json,
-            world=request.world(model, arguments["scene"]),
-        )
+        target_mm, world = request.target_mm(), request.world(model)
+        show_solution(model, solution, target_mm, view=view, html=html, quiet=as_json, world=world)
     if solution.status.value == "unreachable":
         raise typer.Exit(code=EXIT_UNREACHABLE)
+
+
+def _check_given(given: dict[str, Any]) -> None:
+    """Refuse, before any work, bad output paths and options that would be ignored."""
+    trace, html = given["trace"], given["html"]
+    check_output_file("--trace", trace)
+    check_output_file("--html", html)
+    _check_options(
+        given["runtime"],
+        given["xmpp"],
+        given["password_file"],
+        given["rpy"] or given["quat"],
+        {k: given[k] for k in ("epsilon_rot", "pose_weight", "free_axis")},
+    )
+    files.check_apart(
+        {"--trace": trace, "--html": html},
+        {
+            "robot's URDF": files.robot_file(given["robot"]),
+            "--scene": given["scene"],
+            "--srdf": given["srdf"],
+            "--password-file": given["password_file"],
+        },
+    )
+
+
+def _request(given: dict[str, Any]) -> SolveRequest:
+    """The solve the command's options describe, their text parsed.
+
+    The problem's options are the :class:`~mmagents.SolveOptions` of the same names.
+    """
+    options = {
+        name: given[name]
+        for name in ("epsilon", "max_iterations", "restarts", "seed", "pose_weight", "free_axis")
+    }
+    epsilon_rot = given["epsilon_rot"]
+    scene, srdf = given["scene"], given["srdf"]
+    return SolveRequest(
+        robot=given["robot"],
+        mobile_base=given["mobile_base"],
+        ee_frame=given["ee_frame"],
+        task=given["task"],
+        target=numbers_of("target", given["target"], 3, "[mm]"),
+        configuration=numbers_of("configuration", given["config"], None, "[deg]"),
+        base=numbers_of("base", given["base"], 3, "X [mm] Y [mm] THETA [deg]"),
+        rpy=numbers_of("rpy", given["rpy"], 3, "ROLL PITCH YAW [deg]"),
+        quat=numbers_of("quat", given["quat"], 4, "W X Y Z"),
+        scene=None if scene is None else str(scene),
+        options=SolveOptions(
+            **options,
+            epsilon_rot=DEFAULTS.epsilon_rot if epsilon_rot is None else epsilon_rot,
+            margin=given["margin"],
+            self_collision=given["self_collision"],
+            srdf=None if srdf is None else str(srdf),
+        ),
+        footsteps=parse_footsteps(given["footsteps"]),
+        broken=tuple(parse_names(given["broken"])),
+        trace=given["trace"] is not None,
+        runtime=given["runtime"],
+        xmpp=given["xmpp"],
+        remote_agents=given["remote_agents"],
+        team=given["team"],
+        round_timeout=given["round_timeout"],
+    )
 
 
 def read_password(path: Path | None) -> str | None:
@@ -329,13 +356,13 @@ def _check_options(
     runtime: str,
     xmpp: str | None,
     password_file: Path | None,
-    orientation: Text,
-    epsilon_rot: float | None,
-    pose_weight: float | None,
+    orientation: OptionalText,
+    pose_options: dict[str, object],
 ) -> None:
     """Refuse, before any work, options that would be ignored or a password that is empty.
 
-    ``--epsilon-rot`` and ``--pose-weight`` given without ``--rpy`` or ``--quat``;
+    ``--epsilon-rot``, ``--pose-weight`` and ``--free-axis`` given without ``--rpy`` or
+    ``--quat``;
     ``--password-file`` without ``--xmpp``; with
     ``--runtime spade --xmpp``, no ``--password-file`` and ``$MMAGENTS_XMPP_PASSWORD``
     unset or blank.
@@ -349,7 +376,8 @@ def _check_options(
     from mmagents.xmpp.server import PASSWORD_VARIABLE
 
     if orientation is None:
-        for option, value in (("--epsilon-rot", epsilon_rot), ("--pose-weight", pose_weight)):
+        for name, value in pose_options.items():
+            option = "--" + name.replace("_", "-")
             if value is not None:
                 raise InvalidInput(option, value, "none without --rpy or --quat (a pose target)")
     if password_file is not None and xmpp is None:

@@ -19,7 +19,8 @@ if TYPE_CHECKING:  # imported when the command runs: other commands need neither
     from rich.progress import Progress, TaskID
 
 
-Text = str | None
+#: An option given as text, or not given.
+OptionalText = str | None
 
 #: The files a study writes into its --out folder.
 OUTPUTS = ("results.csv", "tables.md", "figure7.png", "figure8.png")
@@ -38,17 +39,17 @@ def study(
     mobile_base: MobileBaseOpt = False,
     ee_frame: EeFrameOpt = None,
     footsteps: Annotated[
-        Text,
+        OptionalText,
         typer.Option(
             help="The footstep set for all three footsteps: joint [deg], translation [mm], "
             "rotation [deg] (default 1 5 10)."
         ),
     ] = None,
     tasks: Annotated[
-        Text, typer.Option(help="Task names or paper task numbers (default all).")
+        OptionalText, typer.Option(help="Task names or paper task numbers (default all).")
     ] = None,
     cases: Annotated[
-        Text, typer.Option(help=f"Breakdown cases (default {' '.join(PAPER_CASES)}).")
+        OptionalText, typer.Option(help=f"Breakdown cases (default {' '.join(PAPER_CASES)}).")
     ] = None,
     epsilon: Annotated[
         float | None, typer.Option(help="Stop a solve when f_Obj < epsilon [mm] (default 1).")

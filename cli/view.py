@@ -7,14 +7,13 @@ from typing import Annotated
 
 import typer
 
-from mmagents.adapters.inputs import parse_numbers
+from mmagents.adapters.inputs import SolveRequest, numbers_of
 from mmagents.foundation.files import check_apart, robot_file
-from mmagents.foundation.units import length_to_si, m_to_mm
+from mmagents.foundation.units import m_to_mm
 from mmagents.problem.solution import Solution
-from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative
+from mmagents.problem.spec import DEFAULTS, SolveOptions
 from mmagents.robot.robot import Robot
 from mmagents.scene.collisions import World
-from mmagents.scene.scene import Scene
 
 from .app import (
     EeFrameOpt,
@@ -76,22 +75,25 @@ def view(
     ] = None,
     margin: Annotated[
         float, typer.Option(help="With --scene, the clearance a body must keep [mm].")
-    ] = DEFAULT_MARGIN_MM,
+    ] = DEFAULTS.margin,
 ) -> None:
     """Show a robot in meshcat (127.0.0.1) in a given configuration (and a scene)."""
     from mmagents.viz import Viewer
 
     check_output_file("--html", html)
     check_apart({"--html": html}, {"robot's URDF": robot_file(robot), "--scene": scene})
-    model = Robot.load(robot, mobile_base=mobile_base, ee_frame=ee_frame)
-    state = model.state(
-        parse_numbers("--config", config, None, "[deg]"),
-        parse_numbers("--base", base, 3, "X [mm] Y [mm] THETA [deg]"),
+    request = SolveRequest(
+        robot=robot,
+        mobile_base=mobile_base,
+        ee_frame=ee_frame,
+        configuration=numbers_of("configuration", config, None, "[deg]"),
+        base=numbers_of("base", base, 3, "X [mm] Y [mm] THETA [deg]"),
+        scene=None if scene is None else str(scene),
+        options=SolveOptions(margin=margin),
     )
-    world = None
-    if scene is not None:
-        clearance = length_to_si(non_negative("--margin", margin, "[mm]"))
-        world = World.of(model, Scene.load(scene), clearance)
+    model = request.load_robot()
+    state = model.state(*request.start(model))
+    world = request.world(model)
     with Viewer(model) as viewer:
         viewer.show(state)
         if world is not None:

@@ -28,7 +28,7 @@ from mmagents.foundation.errors import (
     UnitsWarning,
     UrdfError,
 )
-from mmagents.problem import Orientation, SolveSpec
+from mmagents.problem import Orientation, PoseTarget, SolveOptions, SolveSpec
 from mmagents.problem.paper import (
     PAPER_TABLE6_ITERATIONS,
     PAPER_TASKS,
@@ -55,11 +55,13 @@ __all__ = [
     "MMAgentsError",
     "Orientation",
     "PaperTask",
+    "PoseTarget",
     "PoseResult",
     "Robot",
     "RobotNotFound",
     "Scene",
     "Solution",
+    "SolveOptions",
     "SolveSpec",
     "Solver",
     "State",

@@ -1,9 +1,11 @@
-"""A solve or a study as text fields: read once for the CLI and the app.
+"""A solve or a study as the CLI's options or the app's fields: read once for both.
 
 ``mmagents solve-target`` and the app's ``POST /api/solve`` take the same fields and reach
-:func:`mmagents.solve` through :class:`SolveRequest`, so equal fields give equal Solutions
-and equal errors. List values are text (``"0 60 0 0 32 0"``, commas allowed);
-:func:`from_json` also takes JSON lists of numbers. Errors name the field at fault as data
+the agents through :class:`SolveRequest`, which makes the problem (a
+:class:`~mmagents.SolveSpec`) of them, so equal fields give equal Solutions and equal
+errors. The CLI parses its text (``"0 60 0 0 32 0"``, commas allowed) with
+:func:`parse_numbers`; the app's JSON numbers and lists are read as they are
+(:func:`from_json`). Errors name the field at fault as data
 (:attr:`~mmagents.MMAgentsError.field`: ``target``, ``configuration``, ``footsteps``...);
 the CLI says its option, the app its form field.
 """
@@ -14,25 +16,20 @@ import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar, cast
 
-from mmagents.agents.footsteps import Footsteps
+from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.agents.policies import POLICIES
 from mmagents.foundation.errors import InvalidInput
-from mmagents.foundation.units import length_to_si
 from mmagents.problem.paper import paper_task
 from mmagents.problem.pose import Orientation
-from mmagents.problem.spec import (
-    DEFAULT_EPSILON_ROT_DEG,
-    DEFAULT_MARGIN_MM,
-    check_srdf_links,
-    non_negative,
-)
+from mmagents.problem.spec import DEFAULTS, SolveOptions, SolveSpec, world_spec
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
 from mmagents.scene.collisions import World
 from mmagents.scene.scene import Scene
-from mmagents.solving.solve import DEFAULT_EPSILON_MM, DEFAULT_MAX_ITERATIONS, solve
+from mmagents.solving.choose import RuntimeOptions
+from mmagents.solving.solve import solve_spec
 
 if TYPE_CHECKING:
     from mmagents.problem.solution import Solution
@@ -85,60 +82,48 @@ def parse_footsteps(text: str | None) -> Footsteps:
 
 @dataclass(frozen=True)
 class SolveRequest:
-    """``mmagents solve-target``'s options that describe a solve (the output options aside).
+    """A solve as ``mmagents solve-target``'s options or the app's fields give it.
+
+    The problem's own options are one :class:`~mmagents.SolveOptions` (the CLI's options and
+    the app's fields of those names); the rest is the robot, the start, the orientation and
+    the scene as given, the team and the runtime. :meth:`problem` makes the
+    :class:`~mmagents.SolveSpec`.
 
     Attributes:
         robot: a bundled robot name or a URDF path (read as any untrusted URDF).
         mobile_base: put a planar base under a fixed-base robot.
         ee_frame: the end-effector frame; None picks the arm's tool-like frame.
         task: a paper task, 1-5: its target, configuration and base, unless given.
-        target: "X Y Z" [mm].
-        config: joint values [deg] ([mm] for prismatic joints), all or the chain's.
-        base: "X Y THETA" ([mm], [mm], [deg]).
-        footsteps: "J T R", or a policy name, optionally followed by "J T R".
-        epsilon: the stopping threshold [mm].
-        max_iterations: the cap on accepted moves.
-        broken: broken agents: joint names, 1-based indices, ``base``, or a preset.
-        restarts: random restarts when a solve ends short of epsilon; None: the policy's
-            default.
-        seed: the restarts' seed.
-        rpy: for a pose target, "ROLL PITCH YAW" [deg] (URDF's rpy).
-        quat: for a pose target, "W X Y Z" (a quaternion; instead of ``rpy``).
-        epsilon_rot: with an orientation, its stopping threshold [deg].
-        pose_weight: with an orientation, the pose cost's weight [mm/rad]; None: the
-            robot's own.
+        target: (x, y, z) [mm].
+        configuration: joint values [deg] ([mm] for prismatic joints), all or the chain's.
+        base: (x [mm], y [mm], theta [deg]).
+        rpy: for a pose target, (roll, pitch, yaw) [deg] (URDF's rpy).
+        quat: for a pose target, (w, x, y, z) (a quaternion; instead of ``rpy``).
         scene: a scene file (TOML, see :mod:`mmagents.scene.scene`) to keep clear of.
-        scene_text: more obstacles, as a scene file's text (the app's boxes).
-        margin: with a scene, the least clearance [mm].
-        self_collision: with a scene, keep the robot clear of itself too.
-        srdf: with a scene, an SRDF file whose disabled pairs are not checked.
+        obstacles: more obstacles (the app's boxes).
+        options: the problem's other options; its ``orientation`` and ``scene`` are the
+            fields above.
+        footsteps: the team's footsteps and policy.
+        broken: broken agents: joint names, 1-based indices, ``base``, or a preset.
         trace: keep every message (``Solution.trace``).
         runtime, xmpp, remote_agents, team, round_timeout: where the agents run (see
-            :func:`mmagents.solve`).
+            :class:`~mmagents.solving.choose.RuntimeOptions`).
     """
 
     robot: str = "robuter_ulm"
     mobile_base: bool = False
     ee_frame: str | None = None
     task: int | None = None
-    target: str | None = None
-    config: str | None = None
-    base: str | None = None
-    footsteps: str | None = None
-    epsilon: float = DEFAULT_EPSILON_MM
-    max_iterations: int = DEFAULT_MAX_ITERATIONS
-    broken: str | None = None
-    restarts: int | None = None
-    seed: int = 0
-    rpy: str | None = None
-    quat: str | None = None
-    epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG
-    pose_weight: float | None = None
+    target: tuple[float, ...] | None = None
+    configuration: tuple[float, ...] | None = None
+    base: tuple[float, ...] | None = None
+    rpy: tuple[float, ...] | None = None
+    quat: tuple[float, ...] | None = None
     scene: str | None = None
-    scene_text: str | None = None
-    margin: float = DEFAULT_MARGIN_MM
-    self_collision: bool = True
-    srdf: str | None = None
+    obstacles: Scene | None = None
+    options: SolveOptions = DEFAULTS
+    footsteps: Footsteps = PAPER_FOOTSTEPS
+    broken: tuple[str | int, ...] = ()
     trace: bool = False
     runtime: str = "local"
     xmpp: str | None = None
@@ -155,85 +140,71 @@ class SolveRequest:
         """Load the robot this request names."""
         return self.robot_spec.load()
 
-    def arguments(self, robot: Robot) -> dict[str, Any]:
-        """:func:`mmagents.solve`'s arguments for ``robot``, the target's among them.
-
-        Raises:
-            InvalidInput: a list value that does not parse, or no target nor task.
-        """
+    def start(self, robot: Robot) -> tuple[list[float] | None, list[float] | None]:
+        """The start's configuration [deg] and base ([mm], [deg]): as given, else the task's."""
         paper = paper_task(self.task) if self.task is not None else None
-        target = parse_numbers("target", self.target, 3, "[mm]") or (
-            list(paper.target) if paper else None
-        )
-        if target is None:
-            raise InvalidInput("target", None, "X Y Z [mm], or a paper task 1..5")
-        configuration = parse_numbers("configuration", self.config, None, "[deg]") or (
+        configuration = _listed(self.configuration) or (
             list(paper.configuration) if paper else None
         )
-        base = parse_numbers("base", self.base, 3, "X [mm] Y [mm] THETA [deg]") or (
-            list(paper.base) if paper and robot.base else None
-        )
-        orientation = self.orientation()
-        if orientation is None and self.pose_weight is not None:
-            raise InvalidInput(
-                "pose_weight", self.pose_weight, "none without rpy or quat (a pose target)"
-            )
-        return {
-            "target": target,
-            "orientation": orientation,
-            "epsilon_rot": self.epsilon_rot,
-            "pose_weight": self.pose_weight,
-            "configuration": configuration,
-            "base": base,
-            "footsteps": parse_footsteps(self.footsteps),
-            "epsilon": self.epsilon,
-            "max_iterations": self.max_iterations,
-            "broken": parse_names(self.broken),
-            "record_trace": self.trace,
-            "round_timeout": self.round_timeout,
-            "restarts": self.restarts,
-            "seed": self.seed,
-            "runtime": self.runtime,
-            "xmpp": self.xmpp,
-            "remote_agents": self.remote_agents,
-            "team": self.team,
-            "scene": self.scene_of(),
-            "margin": self.margin,
-            "self_collision": self.self_collision,
-            "srdf": self.srdf,
-        }
+        base = _listed(self.base) or (list(paper.base) if paper and robot.base else None)
+        return configuration, base
 
-    def scene_of(self) -> Scene | None:
-        """The obstacles of ``scene`` (a file) and ``scene_text``; None for neither.
+    def target_mm(self) -> list[float]:
+        """The target [mm]: as given, else the task's.
 
         Raises:
-            InvalidInput: a bad file or text (naming the object and field), or an obstacle
-                named twice.
+            InvalidInput: no target nor task.
         """
-        if self.scene is None and self.scene_text is None:
+        paper = paper_task(self.task) if self.task is not None else None
+        target = _listed(self.target) or (list(paper.target) if paper else None)
+        if target is None:
+            raise InvalidInput("target", None, "X Y Z [mm], or a paper task 1..5")
+        return target
+
+    def problem(self, robot: Robot) -> SolveSpec:
+        """The problem this request describes, for ``robot``.
+
+        Raises:
+            MMAgentsError: a bad value (naming its field), or no target nor task.
+        """
+        target = self.target_mm()
+        configuration, base = self.start(robot)
+        options = self.solve_options()
+        if options.orientation is None and options.pose_weight is not None:
+            raise InvalidInput(
+                "pose_weight", options.pose_weight, "none without rpy or quat (a pose target)"
+            )
+        return SolveSpec.from_user_units(robot, target, configuration, base, options)
+
+    def solve_options(self) -> SolveOptions:
+        """:attr:`options` with the orientation and the scene of this request's fields."""
+        return dataclasses.replace(
+            self.options, orientation=self.orientation(), scene=self.scene_of()
+        )
+
+    def scene_of(self) -> Scene | None:
+        """The obstacles of ``scene`` (a file) and ``obstacles``; None for neither.
+
+        Raises:
+            InvalidInput: a bad file (naming the object and field), or an obstacle named twice.
+        """
+        if self.scene is None and self.obstacles is None:
             return None
         found = Scene.load(self.scene) if self.scene is not None else Scene()
-        if self.scene_text is not None:
-            found = Scene([*found, *Scene.loads(self.scene_text)])
+        if self.obstacles is not None:
+            found = Scene([*found, *self.obstacles])
         return found
 
-    def world(self, robot: Robot, scene: Scene | None = None) -> World | None:
+    def world(self, robot: Robot) -> World | None:
         """The checks of the request's scene for ``robot`` (built once); None without one.
 
-        Args:
-            robot: the robot the checks are for.
-            scene: the request's scene, if already read (:meth:`scene_of`).
+        The start is not checked: a page shows a start in collision, in red.
 
         Raises:
             InvalidInput: a bad scene, margin or SRDF (naming it).
         """
-        scene = scene if scene is not None else self.scene_of()
-        if scene is None:
-            return None
-        margin = length_to_si(non_negative("margin", self.margin, "[mm]"))
-        if self.srdf is not None:
-            check_srdf_links(robot, self.srdf)
-        return World.of(robot, scene, margin, self.self_collision, self.srdf)
+        spec = world_spec(robot, self.solve_options())
+        return None if spec is None else World.of(robot, spec)
 
     def orientation(self) -> Orientation | None:
         """The pose target's orientation from ``rpy`` or ``quat``; None for a position.
@@ -242,16 +213,14 @@ class SolveRequest:
             InvalidInput: naming ``rpy`` or ``quat``: both given, or not an orientation.
         """
         if self.rpy is not None and self.quat is not None:
-            raise InvalidInput("quat", self.quat, "no --quat with --rpy (one orientation)")
-        for field, text, count, make in (
-            ("rpy", self.rpy, 3, Orientation.from_rpy),
-            ("quat", self.quat, 4, Orientation.from_quaternion),
+            raise InvalidInput("quat", _text(self.quat), "no --quat with --rpy (one orientation)")
+        for field, values, make in (
+            ("rpy", self.rpy, Orientation.from_rpy),
+            ("quat", self.quat, Orientation.from_quaternion),
         ):
-            unit = "ROLL PITCH YAW [deg]" if field == "rpy" else "W X Y Z"
-            numbers = parse_numbers(field, text, count, unit)
-            if numbers is not None:
+            if values is not None:
                 try:
-                    return make(numbers)
+                    return make(list(values))
                 except InvalidInput as error:
                     raise InvalidInput(field, error.value, error.expected) from None
         return None
@@ -262,11 +231,115 @@ class SolveRequest:
         *,
         progress: Callable[[int, float], None] | None = None,
         password: str | None = None,
+        ca: str | None = None,
+        insecure: bool = False,
     ) -> Solution:
         """Solve: what ``mmagents solve-target`` runs for these options."""
         robot = robot or self.load_robot()
-        arguments = self.arguments(robot)
-        return solve(robot, **arguments, progress=progress, password=password)
+        runtime = RuntimeOptions(
+            runtime=self.runtime,
+            record_trace=self.trace,
+            round_timeout=self.round_timeout,
+            xmpp=self.xmpp,
+            remote_agents=self.remote_agents,
+            team=self.team,
+            password=password,
+            ca=ca,
+            insecure=insecure,
+        )
+        spec = self.problem(robot)
+        return solve_spec(
+            robot,
+            spec,
+            footsteps=self.footsteps,
+            broken=self.broken,
+            progress=progress,
+            runtime=runtime,
+        )
+
+
+def _listed(values: tuple[float, ...] | None) -> list[float] | None:
+    return None if values is None else list(values)
+
+
+def _text(values: tuple[float, ...]) -> str:
+    """A list field's values as typed."""
+    return " ".join(f"{v:g}" for v in values)
+
+
+def numbers_of(field: str, value: Any, count: int | None, unit: str) -> tuple[float, ...] | None:
+    """A list field's numbers, from text (``"0 60 0"``, commas allowed) or a JSON list.
+
+    Raises:
+        InvalidInput: naming ``field``: not numbers, or not ``count`` of them.
+    """
+    if value is None:
+        return None
+    if isinstance(value, str):
+        parsed = parse_numbers(field, value, count, unit)
+        return None if parsed is None else tuple(parsed)
+    expected = f"{count} numbers {unit}" if count else f"numbers {unit}"
+    if not isinstance(value, list) or not all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in value
+    ):
+        raise InvalidInput(field, value, f"text or a list of numbers ({expected})")
+    if not value or (count is not None and len(value) != count):
+        raise InvalidInput(field, _text(tuple(float(v) for v in value)), expected)
+    return tuple(float(v) for v in value)
+
+
+def names_of(field: str, value: Any) -> tuple[str | int, ...]:
+    """A names field's items, from text (commas or spaces) or a JSON list of names and numbers.
+
+    Numbers stay numbers (1-based indices); numbers in text stay text, as the CLI reads them.
+
+    Raises:
+        InvalidInput: naming ``field``: neither.
+    """
+    if value is None:
+        return ()
+    if isinstance(value, str):
+        return tuple(parse_names(value))
+    if isinstance(value, list) and all(
+        isinstance(v, str | int) and not isinstance(v, bool) for v in value
+    ):
+        return tuple(str(v) for v in value)
+    raise InvalidInput(field, value, "text or a list of names and numbers")
+
+
+def footsteps_from_json(value: Any) -> Footsteps:
+    """Footsteps from JSON: a policy, ``J T R`` text, [J, T, R] or an object of both.
+
+    The text is read as the CLI's (:func:`parse_footsteps`); the list is (joint [deg],
+    translation [mm], rotation [deg]); the object is ``{"policy": ..., "joint": ...,
+    "translation": ..., "rotation": ...}``, each key optional.
+
+    Raises:
+        InvalidInput: naming ``footsteps`` (or ``footsteps.KEY``) and the forms.
+    """
+    if value is None:
+        return PAPER_FOOTSTEPS
+    if isinstance(value, str):
+        return parse_footsteps(value)
+    if isinstance(value, list):
+        steps = numbers_of("footsteps", value, 3, "J [deg] T [mm] R [deg]") or ()
+        return Footsteps.of(steps)
+    if isinstance(value, Mapping):
+        keys = ("policy", "joint", "translation", "rotation")
+        unknown = sorted(str(k) for k in value if k not in keys)
+        if unknown:
+            raise InvalidInput("footsteps key", unknown[0], f"one of: {', '.join(keys)}")
+        policy = value.get("policy", "fixed")
+        if policy not in POLICIES:
+            raise InvalidInput("footsteps.policy", policy, f"one of: {', '.join(POLICIES)}")
+        sizes = {k: read_number(f"footsteps.{k}", value[k], float) for k in keys[1:] if k in value}
+        if sizes and not POLICIES[policy].takes_footsteps:
+            kind = POLICIES[policy]
+            raise InvalidInput("footsteps", dict(value), f"{kind.name!r} alone: {kind.summary}")
+        return Footsteps(**sizes, policy=policy)  # type: ignore[arg-type]
+    raise InvalidInput(
+        "footsteps", value, "a policy, J T R text, [J, T, R] or an object of policy and steps"
+    )
 
 
 def _json_value(name: str, kind: str, value: Any) -> Any:
@@ -281,6 +354,8 @@ def _json_value(name: str, kind: str, value: Any) -> Any:
         return value
     if kind.startswith(("int", "float")):
         return read_number(name, value, int if kind.startswith("int") else float)
+    if kind.startswith("str") and not isinstance(value, str):
+        raise InvalidInput(name, value, "text")
     if isinstance(value, str):
         # As the shell splits it and the CLI joins it: "0 60 0" reads as --config 0 60 0.
         return ",".join(value.replace(",", " ").split()) if name in LIST_FIELDS else value
@@ -370,10 +445,7 @@ class StudyRequest:
         from mmagents.study import RobotSpec, StudyConfig
         from mmagents.study.grid import TaskSpec
 
-        overrides: dict[str, object] = {
-            "epsilon": self.epsilon,
-            "max_iterations": self.max_iterations,
-        }
+        overrides: dict[str, object] = {}
         steps = parse_numbers("footsteps", self.footsteps, None, "[deg, mm, deg]")
         if steps:
             overrides.update(joint=tuple(steps), translation=tuple(steps), rotation=tuple(steps))
@@ -403,7 +475,9 @@ class StudyRequest:
                     TaskSpec(str(t.number), t.target, t.configuration, t.base) for t in numbers
                 )
         fields = {k: v for k, v in overrides.items() if v is not None}
-        return StudyConfig(**{**base.__dict__, **fields})
+        options = {"epsilon": self.epsilon, "max_iterations": self.max_iterations}
+        config = StudyConfig(**{**base.__dict__, **fields})
+        return config.with_options(**{k: v for k, v in options.items() if v is not None})
 
 
 Request = TypeVar("Request", SolveRequest, StudyRequest)
@@ -412,14 +486,17 @@ Request = TypeVar("Request", SolveRequest, StudyRequest)
 def from_json(kind: type[Request], fields: Any) -> Request:
     """A request from JSON fields named as the options: ``max_iterations`` or ``max-iterations``.
 
-    List fields are text as typed on the command line, or JSON lists: of numbers (target,
-    config, base, footsteps) or of names and numbers (broken, tasks, cases).
+    For a :class:`SolveRequest`, numbers are read as JSON numbers (or their text) and list
+    fields as JSON lists or text as typed on the command line (:func:`solve_request_of`).
 
     Raises:
         InvalidInput: not an object, an unknown field, or a value of the wrong type.
     """
     if not isinstance(fields, Mapping):
         raise InvalidInput("request", fields, "a JSON object of the command's options")
+    named = {str(key).replace("-", "_"): value for key, value in fields.items()}
+    if kind is SolveRequest:
+        return cast("Request", solve_request_of(named, {str(k): k for k in fields}))
     types = {f.name: str(f.type) for f in dataclasses.fields(kind)}
     values: dict[str, Any] = {}
     for key, value in fields.items():
@@ -428,6 +505,91 @@ def from_json(kind: type[Request], fields: Any) -> Request:
             raise InvalidInput("field", key, f"one of: {', '.join(types)}")
         values[name] = _json_value(name, types[name], value)
     return kind(**values)
+
+
+#: The app's fields of a solve that are not the problem's options, by kind.
+SOLVE_FIELDS = {
+    "robot": "str",
+    "mobile_base": "bool",
+    "ee_frame": "str | None",
+    "task": "int | None",
+    "target": "numbers",
+    "configuration": "numbers",
+    "base": "numbers",
+    "rpy": "numbers",
+    "quat": "numbers",
+    "scene": "str | None",
+    "scene_text": "scene text",
+    "obstacles": "scene tables",
+    "footsteps": "footsteps",
+    "broken": "names",
+    "trace": "bool",
+    "runtime": "str",
+    "xmpp": "str | None",
+    "remote_agents": "bool",
+    "team": "str | None",
+    "round_timeout": "float | None",
+}
+#: How many numbers a list field holds, and their unit (None: any number of them).
+_COUNTS = {
+    "target": (3, "[mm]"),
+    "configuration": (None, "[deg]"),
+    "base": (3, "X [mm] Y [mm] THETA [deg]"),
+    "rpy": (3, "ROLL PITCH YAW [deg]"),
+    "quat": (4, "W X Y Z"),
+}
+
+
+def solve_request_of(
+    fields: Mapping[str, Any], keys: Mapping[str, Any] | None = None
+) -> SolveRequest:
+    """A :class:`SolveRequest` from the app's fields (names with ``_``).
+
+    The problem's options are :class:`~mmagents.SolveOptions`'s fields (but ``orientation``
+    and ``scene``, given as ``rpy``/``quat`` and ``scene``/``obstacles``), each read by its
+    type; ``config`` is ``configuration``'s short name.
+
+    Raises:
+        InvalidInput: an unknown field, or a value of the wrong type.
+    """
+    options: dict[str, Any] = {}
+    values: dict[str, Any] = {}
+    obstacles: list[Scene] = []
+    option_types = {
+        f.name: str(f.type) for f in dataclasses.fields(SolveOptions) if f.name not in SHAPED
+    }
+    for given, value in fields.items():
+        name = "configuration" if given == "config" else given
+        if name in option_types:
+            options[name] = _json_value(name, option_types[name], value)
+        elif name not in SOLVE_FIELDS:
+            shown = (keys or {}).get(given, given)
+            valid = ", ".join((*SOLVE_FIELDS, *option_types))
+            raise InvalidInput("field", shown, f"one of: {valid}")
+        elif SOLVE_FIELDS[name] == "numbers":
+            count, unit = _COUNTS[name]
+            values[name] = numbers_of(name, value, count, unit)
+        elif name == "footsteps":
+            values[name] = footsteps_from_json(value)
+        elif name == "broken":
+            values[name] = names_of(name, value)
+        elif name == "scene_text":
+            if value is not None:
+                obstacles.append(Scene.loads(_json_value(name, "str", value)))
+        elif name == "obstacles":
+            if value is not None:
+                if not isinstance(value, Mapping):
+                    raise InvalidInput(name, value, "a scene's tables: {box: [...], ...}")
+                obstacles.append(Scene.from_dict(value))
+        else:
+            values[name] = _json_value(name, SOLVE_FIELDS[name], value)
+    if obstacles:
+        values["obstacles"] = Scene([body for scene in obstacles for body in scene])
+    return SolveRequest(**values, options=SolveOptions(**options))
+
+
+#: SolveOptions' fields a request gives by other fields: ``rpy``/``quat``, ``scene``.
+SHAPED = ("orientation", "scene")
 
 
 __all__ = [

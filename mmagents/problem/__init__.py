@@ -4,6 +4,6 @@ A pose target's orientation is an :class:`Orientation` (:mod:`mmagents.problem.p
 """
 
 from mmagents.problem.pose import Orientation
-from mmagents.problem.spec import SolveSpec
+from mmagents.problem.spec import PoseTarget, SolveOptions, SolveSpec
 
-__all__ = ["Orientation", "SolveSpec"]
+__all__ = ["Orientation", "PoseTarget", "SolveOptions", "SolveSpec"]

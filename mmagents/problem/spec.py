@@ -1,58 +1,54 @@
-"""One solve as one frozen value, checked once, SI inside.
+"""The problem a solve is given, as one frozen value: SI inside, checked on construction.
 
-:class:`SolveSpec` holds what a solve is given: the target, the start, the footsteps, the
-breakdown and when to stop. Each adapter (the Python call, the CLI, the app, a study or
-:func:`~mmagents.solve_many`) builds one, through :meth:`SolveSpec.from_paper` where its
-words are the paper's units (mm, deg), and never checks a field itself. An error names the
-field at fault as data (:attr:`~mmagents.MMAgentsError.field`): ``target``,
-``configuration``, ``base``, ``footsteps`` (or ``footsteps.joint`` and the like),
-``broken``, ``epsilon``, ``max_iterations``, ``restarts``, ``seed``, and for a pose target
-``orientation``, ``epsilon_rot`` and ``pose_weight``.
+:class:`SolveSpec` holds the problem and nothing else: the target, the start, a pose
+target's orientation half (:class:`PoseTarget`) or none, the world to keep clear of
+(:class:`~mmagents.scene.WorldSpec`) or none, and when to stop. How the agents go about it
+(their footsteps and breakdown) is the :class:`~mmagents.Solver`'s.
+
+:class:`SolveOptions` is every option of a problem in the user's units (mm, deg), with its
+default: the one place each is declared. :meth:`SolveSpec.from_user_units` makes a spec of
+a target, a start and options; :func:`~mmagents.solve` takes the options as keywords, the
+CLI and the app as their fields (:mod:`mmagents.adapters.inputs`), a study file as its
+keys. An error names the field at fault as data (:attr:`~mmagents.MMAgentsError.field`):
+``target``, ``configuration``, ``base``, ``epsilon``, ``max_iterations``, ``restarts``,
+``seed``, and for a pose target ``orientation``, ``epsilon_rot``, ``pose_weight`` and
+``free_axis``; with a scene ``scene``, ``margin``, ``self_collision`` and ``srdf``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import os
-from collections.abc import Iterable
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import TYPE_CHECKING, cast
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mmagents.agents.breakdown import Breakdown
-from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
-from mmagents.agents.policies import POLICIES
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.units import bounded, length_to_si, point_to_si
 from mmagents.problem.pose import Orientation, default_weight
 from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
-from mmagents.robot.rotations import Aim
-from mmagents.scene.scene import Scene, WorldSpec, disabled_links
+from mmagents.robot.rotations import FREE_AXES, Aim
+from mmagents.scene.scene import DEFAULT_MARGIN_MM, Scene, WorldSpec, disabled_links
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from mmagents.robot.robot import Robot
 
-#: Default least clearance to a scene [mm].
-DEFAULT_MARGIN_MM = 10.0
 #: Default stopping threshold on f_Obj [mm].
 DEFAULT_EPSILON_MM = 1.0
 #: Default stopping threshold on a pose target's orientation error [deg].
 DEFAULT_EPSILON_ROT_DEG = 1.0
 #: Default cap on accepted moves.
 DEFAULT_MAX_ITERATIONS = 20_000
-#: Restarts by footstep policy when none are asked for: the paper's fixed footsteps have
-#: none; exact footsteps, whose solves are short, restart (see benchmarks/bench_suite.py).
-DEFAULT_RESTARTS = {"exact": 8}
 
 
-def whole(name: str, value: object, minimum: int = 0, expected: str = "") -> int:
-    """``value`` if it is a whole number >= ``minimum`` (not a bool).
+def whole_number(name: str, value: object, minimum: int = 0, expected: str = "") -> int:
+    """``value`` as an int if it is a whole number >= ``minimum`` (not a bool).
 
     Raises:
         InvalidInput: naming the field ``name``.
@@ -87,47 +83,6 @@ def non_negative(name: str, value: object, unit: str) -> float:
     return bounded(name, value, unit, minimum=0.0)
 
 
-def footsteps_of(value: Footsteps | Iterable[float] | str) -> Footsteps:
-    """Footsteps from a :class:`Footsteps`, a (J [deg], T [mm], R [deg]) triple or a policy.
-
-    Raises:
-        InvalidInput: naming ``footsteps`` and the valid forms, policies listed.
-    """
-    if isinstance(value, Footsteps):
-        return _bounded_steps(value)
-    if isinstance(value, str):
-        if value in POLICIES:
-            return Footsteps(policy=value)
-        raise InvalidInput(
-            "footsteps",
-            value,
-            f"a policy ({', '.join(POLICIES)}), a Footsteps or a (J [deg], T [mm], R [deg]) triple",
-        )
-    try:
-        values = tuple(value)
-    except TypeError:
-        raise InvalidInput(
-            "footsteps", value, "a Footsteps or a (J [deg], T [mm], R [deg]) triple"
-        ) from None
-    return _bounded_steps(Footsteps.of(values))
-
-
-def _bounded_steps(steps: Footsteps) -> Footsteps:
-    """``steps`` if each is within the bound of its unit (a length's, an angle's)."""
-    sizes = [
-        ("joint", steps.joint, "[deg]"),
-        ("translation", steps.translation, "[mm]"),
-        ("rotation", steps.rotation, "[deg]"),
-        ("prismatic", steps.prismatic, "[mm]"),
-        *((f"per_agent.{k}", v, "[deg]") for k, v in steps.per_agent.items()),
-    ]
-    for name, value, unit in sizes:
-        if value is not None:
-            what = f"footstep of {name[10:]}" if "." in name else f"{name} footstep"
-            bounded(what, value, unit, minimum=0.0, strictly=True, field=f"footsteps.{name}")
-    return steps
-
-
 def checked_robot(robot: object) -> Robot:
     """``robot`` if it is a :class:`~mmagents.Robot`.
 
@@ -141,282 +96,28 @@ def checked_robot(robot: object) -> Robot:
     return robot
 
 
-def checked_broken(robot: Robot, broken: object) -> Breakdown:
-    """The :class:`Breakdown` of ``broken``: names, 1-based indices, "base" or a preset.
-
-    Raises:
-        InvalidInput: naming ``broken``: not None, a str, a Breakdown or a list of them.
-        JointNotFound: an item names no actuated joint.
-    """
-    listed = isinstance(broken, list | tuple | set | frozenset) and all(
-        isinstance(item, str | numbers.Integral) and not isinstance(item, bool) for item in broken
-    )
-    if not (broken is None or isinstance(broken, str | Breakdown) or listed):
-        raise InvalidInput(
-            "broken",
-            broken,
-            "joint names or 1-based indices (a list), 'base', a preset name, or None",
-        )
-    return Breakdown.parse(robot, cast("Iterable[str | int] | str | Breakdown | None", broken))
-
-
-def check_progress(progress: object) -> None:
-    """Refuse a ``progress`` that cannot be called.
-
-    Raises:
-        InvalidInput: naming ``progress``.
-    """
-    if progress is not None and not callable(progress):
-        raise InvalidInput(
-            "progress", progress, "a function of (iterations, f_Obj [mm]) to call, or None"
-        )
-
-
-def check_options(**options: object) -> None:
-    """Refuse a runtime option of the wrong type, naming it.
-
-    ``record_trace`` and ``remote_agents`` are True or False; ``xmpp``, ``team`` and
-    ``password`` a str or None.
-
-    Raises:
-        InvalidInput: naming the option.
-    """
-    for name, value in options.items():
-        if name in ("record_trace", "remote_agents", "insecure"):
-            if not isinstance(value, bool):
-                raise InvalidInput(name, value, "True or False")
-        elif value is not None and not isinstance(value, str):
-            expected = "HOST:PORT (a str), or None" if name == "xmpp" else "a str, or None"
-            # A secret is named by its type, never shown (an error may be logged or printed).
-            shown = f"(a {type(value).__name__})" if name == "password" else value
-            raise InvalidInput(name, shown, expected)
-
-
-def check_runtime(
-    runtime: object,
-    xmpp: object,
-    remote_agents: object,
-    team: object = None,
-    password: object = None,
-) -> None:
-    """Refuse options that the runtime and the other options make it ignore.
-
-    The "spade" runtime's ``xmpp`` and ``remote_agents`` given to the "local" one; a
-    ``team`` without ``remote_agents`` (only served agents have one); a ``password``
-    without ``xmpp`` (an embedded server makes its own).
-
-    Raises:
-        InvalidInput: naming ``xmpp``, ``remote_agents``, ``team`` or ``password``.
-    """
-    if team is not None and not remote_agents:
-        raise InvalidInput(
-            "team", team, "no team name unless the agents are served elsewhere (remote_agents)"
-        )
-    if password is not None and xmpp is None:
-        raise InvalidInput(
-            "password",
-            "(given)",
-            "no password without an XMPP server (xmpp=HOST:PORT); an embedded server makes its own",
-        )
-    if runtime != "local":
-        return
-    if xmpp is not None:
-        raise InvalidInput(
-            "xmpp", xmpp, "no XMPP server unless the runtime is 'spade' (local agents need none)"
-        )
-    if remote_agents:
-        raise InvalidInput(
-            "remote_agents",
-            remote_agents,
-            "False unless the runtime is 'spade' (with an XMPP server)",
-        )
-
-
-def check_srdf_links(robot: Robot, srdf: str | Path) -> None:
+def check_srdf_links(robot: Robot, world: WorldSpec, path: str) -> None:
     """Refuse an SRDF whose disabled pairs name a link the robot does not have.
+
+    Args:
+        robot: the robot.
+        world: the world whose SRDF text is checked.
+        path: the SRDF's file, as the error names it.
 
     Raises:
         InvalidInput: naming ``srdf``, the link, and the robot's links.
     """
     import pinocchio as pin
 
-    text = WorldSpec.of(None, srdf=srdf).srdf or ""
     links = [str(f.name) for f in robot.model.frames if f.type == pin.FrameType.BODY]
-    for name in disabled_links(text):
+    for name in disabled_links(world.srdf or ""):
         if name not in links:
             raise InvalidInput(
                 "srdf",
-                str(srdf),
+                path,
                 f"an SRDF of {robot.name}'s links ({name!r} is none of them; they are: "
                 f"{', '.join(links[:40])}{', ...' if len(links) > 40 else ''})",
             )
-
-
-@dataclass(frozen=True)
-class SolveSpec:
-    """One solve: what to reach, from where, with which agents, and when to stop.
-
-    Build it with :meth:`from_paper` from the paper's units, or directly in SI: it checks
-    itself on construction.
-
-    Attributes:
-        target: (x, y, z) [m] in the world frame.
-        start: the robot's start (SI: joints [rad] or [m], base (x [m], y [m], theta [rad])).
-        footsteps: the agents' footsteps and policy.
-        breakdown: the agents that never move.
-        epsilon: stop when f_Obj < epsilon [m].
-        max_iterations: stop after this many accepted moves, restarts' moves included.
-        restarts: how many random restarts may follow an attempt that ends short of epsilon.
-        seed: the restarts' random seed.
-        orientation: for a pose target, the effector's orientation in the world frame; None
-            for a position target (the paper's).
-        epsilon_rot: with an orientation, stop once the orientation error is below this
-            too [rad].
-        weight: with an orientation, the pose cost's rho [m per rad]; None: the robot's
-            own (:func:`~mmagents.problem.pose.pose_weight`).
-        scene: obstacles the robot must keep clear of (:class:`~mmagents.Scene`); None
-            checks no collisions at all (the paper's setting). An empty ``Scene()`` checks
-            self-collision alone.
-        margin: with a scene, the least clearance every robot body keeps [m].
-        self_collision: with a scene, keep the robot clear of itself too.
-        srdf: with a scene, an SRDF file whose disabled pairs are not checked for
-            self-collision (else the pairs in contact at the default start are not).
-    """
-
-    target: tuple[float, float, float]
-    start: State
-    footsteps: Footsteps = PAPER_FOOTSTEPS
-    breakdown: Breakdown = field(default_factory=Breakdown)
-    epsilon: float = length_to_si(DEFAULT_EPSILON_MM)
-    max_iterations: int = DEFAULT_MAX_ITERATIONS
-    restarts: int = 0
-    seed: int = 0
-    orientation: Orientation | None = None
-    epsilon_rot: float = math.radians(DEFAULT_EPSILON_ROT_DEG)
-    weight: float | None = None
-    scene: Scene | None = None
-    margin: float = DEFAULT_MARGIN_MM / 1000.0
-    self_collision: bool = True
-    srdf: str | None = None
-
-    def __post_init__(self) -> None:
-        target = finite_vector("target", self.target, size=3).tolist()
-        object.__setattr__(self, "target", (target[0], target[1], target[2]))
-        if not isinstance(self.start, State):
-            raise InvalidInput("start", self.start, "a State (Robot.state builds one)")
-        if not isinstance(self.footsteps, Footsteps):
-            raise InvalidInput("footsteps", self.footsteps, "a Footsteps")
-        if not isinstance(self.breakdown, Breakdown):
-            raise InvalidInput("broken", self.breakdown, "a Breakdown")
-        object.__setattr__(self, "epsilon", positive("epsilon", self.epsilon, "[m]"))
-        for name in ("max_iterations", "restarts", "seed"):  # NumPy's integers become int
-            object.__setattr__(self, name, whole(name, getattr(self, name)))
-        if self.orientation is not None and not isinstance(self.orientation, Orientation):
-            object.__setattr__(self, "orientation", Orientation.of(self.orientation))
-        object.__setattr__(self, "epsilon_rot", positive("epsilon_rot", self.epsilon_rot, "[rad]"))
-        if self.weight is not None:
-            object.__setattr__(self, "weight", positive("pose_weight", self.weight, "[m/rad]"))
-        if self.scene is not None and not isinstance(self.scene, Scene):
-            raise InvalidInput("scene", self.scene, "a Scene (Scene.load reads a TOML file)")
-        object.__setattr__(self, "margin", non_negative("margin", self.margin, "[m]"))
-        if not isinstance(self.self_collision, bool):
-            raise InvalidInput("self_collision", self.self_collision, "True or False")
-        if self.srdf is not None and not Path(self.srdf).is_file():
-            raise InvalidInput("srdf", self.srdf, "an existing SRDF file")
-
-    @property
-    def aim(self) -> Aim | None:
-        """The orientation half of the target as the agents take it; None for a position.
-
-        Needs an explicit ``weight`` (:meth:`from_paper` sets the robot's own).
-        """
-        if self.orientation is None:
-            return None
-        if self.weight is None:
-            raise InvalidInput("pose_weight", None, "a finite number > 0 [m/rad]")
-        return Aim(self.orientation.matrix, self.weight)
-
-    @classmethod
-    def from_paper(
-        cls,
-        robot: Robot,
-        target: ArrayLike,
-        configuration: ArrayLike | None = None,
-        base: ArrayLike | None = None,
-        *,
-        footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
-        broken: Breakdown | Iterable[str | int] | str | None = None,
-        epsilon: float = DEFAULT_EPSILON_MM,
-        max_iterations: int = DEFAULT_MAX_ITERATIONS,
-        restarts: int | None = None,
-        seed: int = 0,
-        orientation: Orientation | ArrayLike | None = None,
-        epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
-        pose_weight: float | None = None,
-        scene: Scene | None = None,
-        margin: float = DEFAULT_MARGIN_MM,
-        self_collision: bool = True,
-        srdf: str | Path | None = None,
-    ) -> SolveSpec:
-        """A spec from the paper's units: :func:`mmagents.solve`'s arguments of these names.
-
-        Args:
-            robot: the robot the start and the breakdown are read for.
-            target: (x, y, z) [mm] in the world frame.
-            configuration: initial joint values [deg] ([mm] for prismatic); default zero.
-            base: initial base (x [mm], y [mm], theta [deg]); default the origin.
-            footsteps: a :class:`Footsteps`, a (joint [deg], translation [mm], rotation
-                [deg]) triple, or a policy's name.
-            broken: joint names, 1-based joint indices, "base", or a preset name.
-            epsilon: stop when f_Obj < epsilon [mm].
-            max_iterations: the cap on accepted moves.
-            restarts: random restarts; None: the policy's default (:data:`DEFAULT_RESTARTS`).
-            seed: the restarts' seed.
-            orientation: a pose target's orientation: roll, pitch, yaw [deg] (URDF's rpy), a
-                quaternion (w, x, y, z), a 3x3 rotation matrix or an :class:`Orientation`;
-                None for a position target.
-            epsilon_rot: with an orientation, stop when its error < epsilon_rot [deg] too.
-            pose_weight: with an orientation, the pose cost's rho [mm per rad]; None: the
-                robot's own at the start (:func:`~mmagents.problem.pose.pose_weight`).
-            scene: obstacles to keep clear of; None checks no collisions.
-            margin: with a scene, the least clearance [mm].
-            self_collision: with a scene, keep the robot clear of itself too.
-            srdf: with a scene, an SRDF file: its disabled pairs are not checked.
-
-        Raises:
-            MMAgentsError: on any bad value, naming its field.
-        """
-        robot = checked_robot(robot)
-        steps = footsteps_of(footsteps)
-        if srdf is not None:
-            check_srdf_links(robot, _srdf_path(srdf) or "")
-        if restarts is None:
-            restarts = DEFAULT_RESTARTS.get(steps.policy, 0)
-        start = robot.state(configuration, base)
-        aimed = None if orientation is None else Orientation.of(orientation)
-        weight = None
-        if aimed is not None:
-            if pose_weight is None:
-                weight = default_weight(robot, start)
-            else:
-                weight = length_to_si(positive("pose_weight", pose_weight, "[mm/rad]"))
-        return cls(
-            target=_point_m(target),
-            start=start,
-            footsteps=steps,
-            breakdown=checked_broken(robot, broken),
-            epsilon=length_to_si(positive("epsilon", epsilon, "[mm]")),
-            max_iterations=max_iterations,
-            restarts=restarts,
-            seed=seed,
-            orientation=aimed,
-            epsilon_rot=math.radians(positive("epsilon_rot", epsilon_rot, "[deg]")),
-            weight=weight,
-            scene=scene,
-            margin=_margin_m(margin),
-            self_collision=self_collision,
-            srdf=_srdf_path(srdf),
-        )
 
 
 def _srdf_path(srdf: object) -> str | None:
@@ -428,9 +129,333 @@ def _srdf_path(srdf: object) -> str | None:
     return str(srdf)
 
 
-def _margin_m(margin: float) -> float:
-    """A margin [mm] in metres, checked."""
-    return length_to_si(non_negative("margin", margin, "[mm]"))
+@dataclass(frozen=True)
+class PoseTarget:
+    """The orientation half of a pose target (SI), checked on construction.
+
+    Attributes:
+        orientation: the effector's orientation in the world frame.
+        epsilon_rot: stop once the orientation error is below this too [rad].
+        weight: the pose cost's rho [m per rad]; None: the robot's own at the start
+            (:func:`~mmagents.problem.pose.default_weight`), set when the spec is solved.
+        free_axis: an axis of the effector's own frame ("x", "y" or "z") the tool is free to
+            turn about: only that axis is aimed (at the orientation's), the angle between the
+            two being the orientation error; None aims the whole orientation.
+    """
+
+    orientation: Orientation
+    epsilon_rot: float = math.radians(DEFAULT_EPSILON_ROT_DEG)
+    weight: float | None = None
+    free_axis: str | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.orientation, Orientation):
+            object.__setattr__(self, "orientation", Orientation.of(self.orientation))
+        object.__setattr__(self, "epsilon_rot", positive("epsilon_rot", self.epsilon_rot, "[rad]"))
+        if self.weight is not None:
+            object.__setattr__(self, "weight", positive("pose_weight", self.weight, "[m/rad]"))
+        if self.free_axis is not None and self.free_axis not in FREE_AXES:
+            raise InvalidInput(
+                "free_axis", self.free_axis, f"one of {', '.join(FREE_AXES)} (the effector's axes)"
+            )
+
+    def aim(self, weight: float) -> Aim:
+        """The target as the agents take it, with the pose weight ``weight`` [m/rad]."""
+        return Aim(self.orientation.matrix, weight, self.free_axis)
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Every option of a problem, in the user's units, with its default: the one declaration.
+
+    :func:`~mmagents.solve` takes these as keywords, the CLI and the app as their fields
+    (``orientation`` as ``rpy`` or ``quat``), a study file as its keys.
+
+    Attributes:
+        epsilon: stop when f_Obj < epsilon [mm].
+        max_iterations: stop after this many accepted moves, restarts' moves included.
+        restarts: random restarts after an attempt that ends short of epsilon (as TRAC-IK
+            does: from a random state within the joint limits, the base, broken and idle
+            joints as given; the best attempt is kept); None: the footstep policy's default
+            (:data:`~mmagents.solving.options.DEFAULT_RESTARTS`: none for the paper's
+            fixed footsteps).
+        seed: the restarts' random seed: equal seeds give equal Solutions.
+        orientation: make the target a pose: the effector's orientation, as roll, pitch,
+            yaw [deg] (URDF's rpy: R = Rz(yaw) Ry(pitch) Rx(roll)), a quaternion (w, x, y,
+            z), a 3x3 rotation matrix or an :class:`~mmagents.Orientation`. The agents then
+            lower the pose cost ``sqrt(d^2 + rho^2 (3 - tr(R_target^T R)))``, and the solve
+            is reached when f_Obj < epsilon and the orientation error < ``epsilon_rot``.
+        epsilon_rot: with an orientation, its threshold [deg].
+        pose_weight: with an orientation, rho [mm per rad]; None: the robot's own
+            (:func:`~mmagents.problem.pose.default_weight`).
+        free_axis: with an orientation, an axis of the effector's frame ("x", "y" or "z")
+            the tool may turn about freely (a drill, a suction cup): only that axis is aimed
+            at the orientation's, and the orientation error is the angle between the two.
+        scene: obstacles (:class:`~mmagents.Scene`) the robot keeps clear of, checked by
+            coal on the URDF's collision geometry: the agents propose, and the supervisor
+            accepts, only moves whose motion keeps every body at least ``margin`` from the
+            scene (and, with ``self_collision``, out of contact with the robot's other
+            links; exact footsteps cut a move short where it would leave the margin). None
+            checks no collisions (the paper's setting); ``Scene()`` checks self-collision
+            alone. A start within the margin is refused (:class:`~mmagents.InCollision`).
+        margin: with a scene, the least clearance [mm].
+        self_collision: with a scene, keep the robot clear of itself too.
+        srdf: with a scene, an SRDF file (example-robot-data ships them: Panda, Talos, ...)
+            whose disabled pairs are not checked for self-collision; without one, the pairs
+            in contact at the default start are not.
+    """
+
+    epsilon: float = DEFAULT_EPSILON_MM
+    max_iterations: int = DEFAULT_MAX_ITERATIONS
+    restarts: int | None = None
+    seed: int = 0
+    orientation: Orientation | ArrayLike | None = None
+    epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG
+    pose_weight: float | None = None
+    free_axis: str | None = None
+    scene: Scene | None = None
+    margin: float = DEFAULT_MARGIN_MM
+    self_collision: bool = True
+    srdf: str | os.PathLike[str] | None = None
+
+    def __post_init__(self) -> None:
+        """Check each option as far as it can be without a robot, naming the first bad one."""
+        positive("epsilon", self.epsilon, "[mm]")
+        whole_number("max_iterations", self.max_iterations)
+        if self.restarts is not None:
+            whole_number("restarts", self.restarts)
+        whole_number("seed", self.seed)
+        if self.orientation is not None:
+            object.__setattr__(self, "orientation", Orientation.of(self.orientation))
+        positive("epsilon_rot", self.epsilon_rot, "[deg]")
+        if self.pose_weight is not None:
+            positive("pose_weight", self.pose_weight, "[mm/rad]")
+        if self.free_axis is not None and self.free_axis not in FREE_AXES:
+            raise InvalidInput(
+                "free_axis", self.free_axis, f"one of {', '.join(FREE_AXES)} (the effector's axes)"
+            )
+        if self.scene is not None and not isinstance(self.scene, Scene):
+            raise InvalidInput("scene", self.scene, "a Scene (Scene.load reads a TOML file)")
+        non_negative("margin", self.margin, "[mm]")
+        if not isinstance(self.self_collision, bool):
+            raise InvalidInput("self_collision", self.self_collision, "True or False")
+        _srdf_path(self.srdf)
+
+    @classmethod
+    def of(cls, options: dict[str, Any]) -> SolveOptions:
+        """Options from keywords, an unknown one refused naming the valid ones.
+
+        Raises:
+            InvalidInput: naming ``option``: a keyword that is no option.
+        """
+        unknown = sorted(set(options) - set(OPTION_NAMES))
+        if unknown:
+            raise InvalidInput("option", unknown[0], f"one of: {', '.join(OPTION_NAMES)}")
+        return cls(**options)
+
+
+#: The problem's options, as :class:`SolveOptions` declares them, in order.
+OPTION_NAMES = tuple(f.name for f in dataclasses.fields(SolveOptions))
+#: Each option's default, from :class:`SolveOptions`.
+DEFAULTS = SolveOptions()
+
+#: Where each field of a :class:`SolveSpec` (nested ones by their path) comes from: the
+#: start's arguments, or an option of :class:`SolveOptions`.
+SPEC_SOURCES = {
+    "target": "target",
+    "start": "configuration, base",
+    "pose.orientation": "orientation",
+    "pose.epsilon_rot": "epsilon_rot",
+    "pose.weight": "pose_weight",
+    "pose.free_axis": "free_axis",
+    "world.scene": "scene",
+    "world.margin": "margin",
+    "world.self_collision": "self_collision",
+    "world.srdf": "srdf",
+    "epsilon": "epsilon",
+    "max_iterations": "max_iterations",
+    "restarts": "restarts",
+    "seed": "seed",
+}
+
+
+@dataclass(frozen=True)
+class SolveSpec:
+    """One problem: what to reach, from where, clear of what, and when to stop.
+
+    Build it with :meth:`from_user_units` from the user's units, or directly in SI: it
+    checks itself on construction.
+
+    Attributes:
+        target: (x, y, z) [m] in the world frame.
+        start: the robot's start (SI: joints [rad] or [m], base (x [m], y [m], theta [rad])).
+        pose: a pose target's orientation half; None for a position target (the paper's).
+        world: the obstacles to keep clear of, the margin [m], self-collision and the SRDF;
+            None checks no collisions at all (the paper's setting).
+        epsilon: stop when f_Obj < epsilon [m].
+        max_iterations: stop after this many accepted moves, restarts' moves included.
+        restarts: how many random restarts may follow an attempt that ends short of
+            epsilon; None: the Solver's footstep policy's default.
+        seed: the restarts' random seed.
+    """
+
+    target: tuple[float, float, float]
+    start: State
+    pose: PoseTarget | None = None
+    world: WorldSpec | None = None
+    epsilon: float = length_to_si(DEFAULT_EPSILON_MM)
+    max_iterations: int = DEFAULT_MAX_ITERATIONS
+    restarts: int | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        target = finite_vector("target", self.target, size=3).tolist()
+        object.__setattr__(self, "target", (target[0], target[1], target[2]))
+        if not isinstance(self.start, State):
+            raise InvalidInput("start", self.start, "a State (Robot.state builds one)")
+        if self.pose is not None and not isinstance(self.pose, PoseTarget):
+            raise InvalidInput("pose", self.pose, "a PoseTarget, or None")
+        if self.world is not None and not isinstance(self.world, WorldSpec):
+            raise InvalidInput("world", self.world, "a WorldSpec (WorldSpec.of makes one), or None")
+        if self.world is not None:
+            if not isinstance(self.world.scene, Scene):
+                raise InvalidInput("scene", self.world.scene, "a Scene (Scene.load reads a file)")
+            margin = non_negative("margin", self.world.margin, "[m]")
+            if not isinstance(self.world.self_collision, bool):
+                raise InvalidInput("self_collision", self.world.self_collision, "True or False")
+            object.__setattr__(self, "world", self.world._replace(margin=margin))
+        object.__setattr__(self, "epsilon", positive("epsilon", self.epsilon, "[m]"))
+        for name in ("max_iterations", "seed"):  # NumPy's integers become int
+            object.__setattr__(self, name, whole_number(name, getattr(self, name)))
+        if self.restarts is not None:
+            object.__setattr__(self, "restarts", whole_number("restarts", self.restarts))
+
+    @property
+    def orientation(self) -> Orientation | None:
+        """The pose target's orientation; None for a position target."""
+        return None if self.pose is None else self.pose.orientation
+
+    @property
+    def aim(self) -> Aim | None:
+        """The orientation half of the target as the agents take it; None for a position.
+
+        Needs the pose's weight set (:meth:`weighed` sets the robot's own).
+        """
+        if self.pose is None:
+            return None
+        if self.pose.weight is None:
+            raise InvalidInput("pose_weight", None, "a finite number > 0 [m/rad]")
+        return self.pose.aim(self.pose.weight)
+
+    def weighed(self, robot: Robot) -> SolveSpec:
+        """This spec, a pose target's weight set to the robot's own if it has none."""
+        if self.pose is None or self.pose.weight is not None:
+            return self
+        pose = dataclasses.replace(self.pose, weight=default_weight(robot, self.start))
+        return dataclasses.replace(self, pose=pose)
+
+    def aimed_at(
+        self, target: ArrayLike, orientation: Orientation | ArrayLike | None = None
+    ) -> SolveSpec:
+        """This problem with another target (x, y, z) [mm] and, for a pose, orientation.
+
+        The template of :func:`~mmagents.solve_many` and of a study: the start, the world
+        and the stopping rules stay. An orientation is given to a pose spec only (its
+        threshold, weight and free axis stay).
+
+        Raises:
+            InvalidInput: a bad target; an orientation for a position spec.
+        """
+        if orientation is not None and self.pose is None:
+            raise InvalidInput(
+                "orientation", orientation, "none for a position spec (make a pose spec)"
+            )
+        pose = self.pose
+        if pose is not None and orientation is not None:
+            pose = dataclasses.replace(pose, orientation=Orientation.of(orientation))
+        return dataclasses.replace(self, target=_point_m(target), pose=pose)
+
+    @classmethod
+    def from_user_units(
+        cls,
+        robot: Robot,
+        target: ArrayLike,
+        configuration: ArrayLike | None = None,
+        base: ArrayLike | None = None,
+        options: SolveOptions | None = None,
+        **keywords: Any,
+    ) -> SolveSpec:
+        """A spec from the user's units (mm, deg), as :func:`mmagents.solve` takes them.
+
+        Args:
+            robot: the robot the start, the pose weight and the SRDF are read for.
+            target: (x, y, z) [mm] in the world frame.
+            configuration: initial joint values [deg] ([mm] for prismatic); default zero.
+            base: initial base (x [mm], y [mm], theta [deg]); default the origin.
+            options: the problem's options; default :class:`SolveOptions`'s.
+            **keywords: options by name, over ``options``: :class:`SolveOptions`'s fields.
+
+        Raises:
+            MMAgentsError: on any bad value, naming its field.
+        """
+        robot = checked_robot(robot)
+        given = options if options is not None else DEFAULTS
+        if not isinstance(given, SolveOptions):
+            raise InvalidInput("options", given, "a SolveOptions, or None")
+        if keywords:
+            SolveOptions.of(keywords)  # an unknown keyword named
+            given = dataclasses.replace(given, **keywords)
+        world = world_spec(robot, given)
+        start = robot.state(configuration, base)
+        return cls(
+            target=_point_m(target),
+            start=start,
+            pose=_pose(robot, start, given),
+            world=world,
+            epsilon=length_to_si(positive("epsilon", given.epsilon, "[mm]")),
+            max_iterations=given.max_iterations,
+            restarts=given.restarts,
+            seed=given.seed,
+        )
+
+
+def _pose(robot: Robot, start: State, options: SolveOptions) -> PoseTarget | None:
+    """The options' pose target, its weight the robot's own unless given; None without one."""
+    if options.orientation is None:
+        for name in ("pose_weight", "free_axis"):
+            if getattr(options, name) is not None:
+                raise InvalidInput(
+                    name, getattr(options, name), "none without an orientation (a pose target)"
+                )
+        return None
+    orientation = Orientation.of(options.orientation)
+    if options.pose_weight is None:
+        weight = default_weight(robot, start)
+    else:
+        weight = length_to_si(positive("pose_weight", options.pose_weight, "[mm/rad]"))
+    return PoseTarget(
+        orientation,
+        math.radians(positive("epsilon_rot", options.epsilon_rot, "[deg]")),
+        weight,
+        options.free_axis,
+    )
+
+
+def world_spec(robot: Robot, options: SolveOptions) -> WorldSpec | None:
+    """The options' world (its SRDF read and checked against the robot); None without a scene.
+
+    The margin, self-collision and SRDF are checked with or without a scene.
+    """
+    margin = length_to_si(non_negative("margin", options.margin, "[mm]"))
+    if not isinstance(options.self_collision, bool):
+        raise InvalidInput("self_collision", options.self_collision, "True or False")
+    if options.scene is not None and not isinstance(options.scene, Scene):
+        raise InvalidInput("scene", options.scene, "a Scene (Scene.load reads a TOML file)")
+    srdf = _srdf_path(options.srdf)
+    world = WorldSpec.of(options.scene, margin, options.self_collision, srdf)
+    if srdf is not None:
+        check_srdf_links(robot, world, srdf)
+    return None if options.scene is None else world
 
 
 def _point_m(target: ArrayLike) -> tuple[float, float, float]:
@@ -439,9 +464,15 @@ def _point_m(target: ArrayLike) -> tuple[float, float, float]:
 
 
 __all__ = [
+    "DEFAULTS",
     "DEFAULT_EPSILON_MM",
     "DEFAULT_EPSILON_ROT_DEG",
+    "DEFAULT_MARGIN_MM",
     "DEFAULT_MAX_ITERATIONS",
-    "DEFAULT_RESTARTS",
+    "OPTION_NAMES",
+    "SPEC_SOURCES",
+    "PoseTarget",
+    "SolveOptions",
     "SolveSpec",
+    "world_spec",
 ]

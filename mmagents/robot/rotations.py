@@ -12,6 +12,15 @@ A turn by d about a world axis a makes it
 
 with ``w = (M12 - M21, M20 - M02, M01 - M10)``: :class:`Alignment` holds the round's
 ``rho^2``, ``tr M``, ``w`` and M, from which each agent takes its own axis's terms.
+
+A tool free to turn about an axis ``e`` of its own frame aims that axis alone: with
+``u = R e`` and ``v = R_target e`` (world axes), its term is ``rho^2 2 (1 - u.v)``
+(``rho^2 4 sin^2(angle / 2)`` again, the angle now between u and v). A turn by d about a
+world axis a rotates u, and the term becomes
+``rho^2 [2 (1 - u.v) + (1 - cos d) 2 (u.v - (a.u)(a.v)) - sin d a.(2 u x v)]``: the
+formula above, word for word, with ``M = 2 u v^T + I``, ``tr M`` read as ``2 u.v + 1`` and
+``w = 2 u x v`` (the skew part of that M). So :func:`align` builds that Alignment, and the
+agents' closed forms serve both targets unchanged.
 """
 
 from __future__ import annotations
@@ -26,6 +35,9 @@ import pinocchio as pin
 #: A rotation matrix, row by row (9 floats).
 Matrix9 = tuple[float, float, float, float, float, float, float, float, float]
 
+#: The axes of the effector's frame a tool may be free to turn about, by name.
+FREE_AXES = ("x", "y", "z")
+
 
 class Aim(NamedTuple):
     """The orientation half of a pose target, as the agents are given it (the CFP's).
@@ -33,10 +45,13 @@ class Aim(NamedTuple):
     Attributes:
         rotation: the target rotation R_target in the world frame, row by row.
         weight: rho, the pose cost's metres per radian of orientation error [m/rad].
+        free: the axis of the effector's frame ("x", "y" or "z") the tool is free to turn
+            about, only its direction aimed; None aims the whole rotation.
     """
 
     rotation: Matrix9
     weight: float
+    free: str | None = None
 
 
 class Alignment(NamedTuple):
@@ -87,9 +102,37 @@ class Alignment(NamedTuple):
 
 def align(rotation: Sequence[float], aim: Aim) -> Alignment:
     """The :class:`Alignment` of an effector rotation (row by row) with ``aim``."""
+    if aim.free is not None:
+        return _align_axis(rotation, aim)
     m = misalignment(rotation, aim.rotation)
     skew = (m[5] - m[7], m[6] - m[2], m[1] - m[3])
     return Alignment(aim.weight * aim.weight, m[0] + m[4] + m[8], skew, m)
+
+
+def _align_axis(rotation: Sequence[float], aim: Aim) -> Alignment:
+    """The Alignment of a tool free about ``aim.free``: its axis u = R e aimed at v = R_t e.
+
+    ``M = 2 u v^T + I``, ``tr M`` taken as ``2 u.v + 1`` and ``w = 2 u x v`` (see the
+    module's docstring), so the term, the angle and each axis's terms are the axis's own.
+    """
+    k = FREE_AXES.index(aim.free or "")
+    r, t = rotation, aim.rotation
+    u = (r[k], r[3 + k], r[6 + k])  # R's column k: the tool's axis in world axes
+    v = (t[k], t[3 + k], t[6 + k])
+    dot = u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+    m = (
+        2.0 * u[0] * v[0] + 1.0,
+        2.0 * u[0] * v[1],
+        2.0 * u[0] * v[2],
+        2.0 * u[1] * v[0],
+        2.0 * u[1] * v[1] + 1.0,
+        2.0 * u[1] * v[2],
+        2.0 * u[2] * v[0],
+        2.0 * u[2] * v[1],
+        2.0 * u[2] * v[2] + 1.0,
+    )
+    skew = (m[5] - m[7], m[6] - m[2], m[1] - m[3])
+    return Alignment(aim.weight * aim.weight, 2.0 * dot + 1.0, skew, m)
 
 
 def rpy_deg(rotation: object) -> tuple[float, float, float]:
@@ -123,4 +166,13 @@ def misalignment(rotation: Sequence[float], target: Sequence[float]) -> Matrix9:
     )
 
 
-__all__ = ["Aim", "Alignment", "Matrix9", "align", "angle_between", "misalignment", "rpy_deg"]
+__all__ = [
+    "FREE_AXES",
+    "Aim",
+    "Alignment",
+    "Matrix9",
+    "align",
+    "angle_between",
+    "misalignment",
+    "rpy_deg",
+]

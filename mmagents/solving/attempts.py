@@ -16,9 +16,9 @@ from mmagents.robot.rotations import rpy_deg
 
 if TYPE_CHECKING:
     from mmagents.agents.protocol import Message
+    from mmagents.agents.runtime import Runtime
     from mmagents.problem.spec import SolveSpec
     from mmagents.robot.robot import Robot
-    from mmagents.agents.runtime import Runtime
 
 
 class Attempts:
@@ -69,17 +69,18 @@ def pose_result(
     robot: Robot, spec: SolveSpec, best: Outcome, angles: list[float | None]
 ) -> PoseResult:
     """A pose target's Solution part: the orientations and their errors."""
-    assert spec.orientation is not None and spec.weight is not None
+    pose = spec.pose
+    assert pose is not None and pose.weight is not None
     first, last = angles[0], angles[-1]
     assert first is not None and last is not None
     rotation = Kinematics.of_thread(robot).rotation(robot.q(best.state))
     return PoseResult(
-        target=spec.orientation,
+        target=pose.orientation,
         orientation_error_init_deg=first,
         orientation_error_deg=last,
         effector_rpy_deg=rpy_deg(rotation),
-        epsilon_rot_deg=math.degrees(spec.epsilon_rot),
-        weight_mm_per_rad=length_from_si(spec.weight),
+        epsilon_rot_deg=math.degrees(pose.epsilon_rot),
+        weight_mm_per_rad=length_from_si(pose.weight),
     )
 
 

@@ -23,7 +23,7 @@ from mmagents.agents.breakdown import Breakdown
 from mmagents.foundation.units import length_from_si, length_to_si, mm_to_m
 from mmagents.problem.pose import Orientation
 from mmagents.problem.solution import Status
-from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, positive, whole
+from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, positive, whole_number
 from mmagents.robot.joints import State
 from mmagents.robot.robot import Robot, finite_vector
 from mmagents.solving.restarts import random_start
@@ -108,8 +108,8 @@ def solve_ik(
     model, data, frame = robot.model, robot.model.createData(), robot.ee_frame_id
     active = _active_columns(robot, Breakdown.parse(robot, broken))
     clamp = [(j.idx_q, j.lower, j.upper) for j in robot.joints if j.kind != "continuous"]
-    whole("restarts", restarts)
-    whole("seed", seed)
+    whole_number("restarts", restarts)
+    whole_number("seed", seed)
     movable = [
         i for i, j in enumerate(robot.joints) if active[robot.model.joints[j.joint_id].idx_v]
     ]

@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from mmagents.foundation.errors import InvalidInput
-from mmagents.problem.spec import positive
+from mmagents.problem.spec import OPTION_NAMES, positive
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
+from mmagents.solving.options import check_options, check_runtime
 
 if TYPE_CHECKING:
-    from mmagents.robot.robot import Robot
     from mmagents.agents.runtime import Runtime
+    from mmagents.robot.robot import Robot
 
 #: Where the agents run: objects in this process, or SPADE agents over XMPP.
 RUNTIMES = ("local", "spade")
@@ -22,19 +25,69 @@ RUNTIMES = ("local", "spade")
 MAX_ROUND_TIMEOUT_S = 86_400.0
 
 
-def make_runtime(
-    robot: Robot,
-    kind: str = "local",
-    record_trace: bool = False,
-    round_timeout: float | None = None,
-    xmpp: str | None = None,
-    remote_agents: bool = False,
-    team: str | None = None,
-    password: str | None = None,
-    ca: str | Path | None = None,
-    insecure: bool = False,
-) -> Runtime:
-    """The runtime :func:`solve`'s arguments of these names ask for.
+@dataclass(frozen=True)
+class RuntimeOptions:
+    """Where a solve's agents run, and what the runtime records: :func:`~mmagents.solve`'s.
+
+    Attributes:
+        runtime: "local" (the agents are objects in this process) or "spade" (SPADE agents
+            over XMPP: ``pip install 'mmagents[spade]'``; see :mod:`mmagents.xmpp`).
+        record_trace: keep every message in ``Solution.trace``.
+        round_timeout: how long the supervisor waits for a round's answers [s]; an agent
+            silent for longer is marked failed. Setting it runs the agents on a
+            :class:`~mmagents.agents.bus.ThreadedBus` (one thread each); None (the default)
+            runs them in this thread, where an agent cannot hang.
+        xmpp: with "spade", the XMPP server, "HOST:PORT"; None starts an embedded one on
+            127.0.0.1 for this solve.
+        remote_agents: with "spade", start no Control agent here: call the ones served
+            elsewhere (``mmagents agents serve``).
+        team: the served team's name on the platform; default the robot's name.
+        password: the accounts' password on ``xmpp``; default the environment variable
+            ``MMAGENTS_XMPP_PASSWORD``. Never shown (not in the repr).
+        ca: with ``xmpp``, a CA file (PEM) the server's certificate is checked against,
+            besides the system's trust store (``mmagents agents server`` writes one); the
+            password goes only to a server whose certificate is trusted and names its host.
+        insecure: with ``xmpp``, accept any certificate (warned).
+
+    Raises:
+        InvalidInput: an option of the wrong type, or one the others make it ignore.
+    """
+
+    runtime: str = "local"
+    record_trace: bool = False
+    round_timeout: float | None = None
+    xmpp: str | None = None
+    remote_agents: bool = False
+    team: str | None = None
+    password: str | None = field(default=None, repr=False)
+    ca: str | Path | None = None
+    insecure: bool = False
+
+    def __post_init__(self) -> None:
+        check_options(record_trace=self.record_trace, remote_agents=self.remote_agents)
+        check_options(xmpp=self.xmpp, team=self.team, password=self.password)
+        check_runtime(self.runtime, self.xmpp, self.remote_agents, self.team, self.password)
+
+    @classmethod
+    def of(cls, options: dict[str, Any]) -> RuntimeOptions:
+        """Options from keywords, an unknown one refused naming every valid keyword.
+
+        Raises:
+            InvalidInput: naming ``option``: a keyword that is no option.
+        """
+        unknown = sorted(set(options) - set(RUNTIME_OPTION_NAMES))
+        if unknown:
+            valid = (*RUNTIME_OPTION_NAMES, *OPTION_NAMES)
+            raise InvalidInput("option", unknown[0], f"one of: {', '.join(valid)}")
+        return cls(**options)
+
+
+#: The runtime's options, as :class:`RuntimeOptions` declares them.
+RUNTIME_OPTION_NAMES = tuple(f.name for f in dataclasses.fields(RuntimeOptions))
+
+
+def make_runtime(robot: Robot, options: RuntimeOptions) -> Runtime:
+    """The runtime ``options`` ask for.
 
     "local" without a trace or a round timeout: rounds as direct calls
     (:class:`~mmagents.runtimes.direct.DirectRuntime`); with either, message by message
@@ -45,6 +98,12 @@ def make_runtime(
         InvalidInput: an unknown runtime, a round timeout that is not > 0 [s], or a CA
             file or ``insecure`` for another runtime than "spade".
     """
+    kind, ca, insecure, round_timeout = (
+        options.runtime,
+        options.ca,
+        options.insecure,
+        options.round_timeout,
+    )
     if kind not in RUNTIMES:
         raise InvalidInput("runtime", kind, f"one of: {', '.join(RUNTIMES)}")
     if kind != "spade" and (ca is not None or insecure):
@@ -60,8 +119,16 @@ def make_runtime(
         # SPADE needs the spade extra: imported only when asked for.
         from mmagents.xmpp.platform import SpadePlatform, SpadeRuntime
 
-        platform = SpadePlatform(robot, xmpp, remote_agents, team, password, ca, insecure)
-        return SpadeRuntime(platform, record_trace, round_timeout)
-    if record_trace or round_timeout is not None:
-        return BusRuntime(record=record_trace, timeout=round_timeout)
+        platform = SpadePlatform(
+            robot,
+            options.xmpp,
+            options.remote_agents,
+            options.team,
+            options.password,
+            ca,
+            insecure,
+        )
+        return SpadeRuntime(platform, options.record_trace, round_timeout)
+    if options.record_trace or round_timeout is not None:
+        return BusRuntime(record=options.record_trace, timeout=round_timeout)
     return DirectRuntime()

@@ -1,12 +1,11 @@
-"""``solve``: the whole method of the paper in one call; :class:`Solver` for many targets."""
+"""``solve``: the whole method of the paper in one call; :class:`Solver` for many problems."""
 
 from __future__ import annotations
 
 import math
 import time
 from collections.abc import Callable, Iterable
-from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -17,28 +16,19 @@ from mmagents.agents.team import TeamPlan
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.units import length_from_si, point_from_si
 from mmagents.problem.metres import warn_if_metres
-from mmagents.problem.pose import Orientation
 from mmagents.problem.solution import Solution, Status, Step
-from mmagents.problem.spec import (
-    DEFAULT_EPSILON_MM,
-    DEFAULT_EPSILON_ROT_DEG,
-    DEFAULT_MARGIN_MM,
-    DEFAULT_MAX_ITERATIONS,
-    DEFAULT_RESTARTS,
-    SolveSpec,
-    check_options,
-    check_progress,
-    check_runtime,
-    checked_broken,
-    checked_robot,
-    footsteps_of,
-)
+from mmagents.problem.spec import OPTION_NAMES, SolveSpec, checked_robot
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
-from mmagents.runtimes.direct import DirectRuntime
 from mmagents.solving.attempts import Attempts, pose_result
-from mmagents.solving.choose import RUNTIMES, make_runtime
+from mmagents.solving.choose import RUNTIME_OPTION_NAMES, RUNTIMES, RuntimeOptions, make_runtime
+from mmagents.solving.options import (
+    DEFAULT_RESTARTS,
+    check_progress,
+    checked_broken,
+    footsteps_of,
+)
 from mmagents.solving.restarts import clear_start
 from mmagents.solving.trace import message_record
 
@@ -47,21 +37,20 @@ if TYPE_CHECKING:
 
     from mmagents.agents.runtime import Runtime
     from mmagents.scene.collisions import World
-    from mmagents.scene.scene import Scene
 
 __all__ = [
-    "DEFAULT_EPSILON_MM",
-    "DEFAULT_MAX_ITERATIONS",
     "DEFAULT_RESTARTS",
     "RUNTIMES",
     "Solver",
+    "checked_world",
     "make_runtime",
     "solve",
+    "solve_spec",
     "warn_if_metres",
 ]
 
-#: Statuses after which a restart may follow.
-_SHORT = (Status.NO_IMPROVING_MOVE, Status.STALLED)
+#: The statuses of an attempt that ended short of epsilon, after which a restart may follow.
+_RESTARTABLE = (Status.NO_IMPROVING_MOVE, Status.STALLED)
 
 
 def solve(
@@ -71,34 +60,16 @@ def solve(
     base: ArrayLike | None = None,
     *,
     footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
-    epsilon: float = DEFAULT_EPSILON_MM,
-    max_iterations: int = DEFAULT_MAX_ITERATIONS,
     broken: Iterable[str | int] | str | None = None,
-    record_trace: bool = False,
-    round_timeout: float | None = None,
     progress: Callable[[int, float], None] | None = None,
-    restarts: int | None = None,
-    seed: int = 0,
-    runtime: str | Runtime = "local",
-    xmpp: str | None = None,
-    remote_agents: bool = False,
-    team: str | None = None,
-    password: str | None = None,
-    ca: str | Path | None = None,
-    insecure: bool = False,
-    orientation: Orientation | ArrayLike | None = None,
-    epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
-    pose_weight: float | None = None,
-    scene: Scene | None = None,
-    margin: float = DEFAULT_MARGIN_MM,
-    self_collision: bool = True,
-    srdf: str | Path | None = None,
+    **options: Any,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
 
-    The agents are spawned for this one solve; :class:`Solver` keeps them for many. The
-    arguments make a :class:`~mmagents.problem.SolveSpec` (:meth:`SolveSpec.from_paper`)
-    and a runtime (:func:`make_runtime`).
+    The problem (the target, the start and the problem's options) is one
+    :class:`~mmagents.SolveSpec` (:meth:`SolveSpec.from_user_units`); the team (footsteps,
+    breakdown) a :class:`Solver`, spawned for this one solve (keep one for many); where the
+    agents run, a runtime (:class:`~mmagents.solving.choose.RuntimeOptions`).
 
     Args:
         robot: the robot, e.g. ``Robot.load("robuter_ulm")``.
@@ -107,60 +78,19 @@ def solve(
         base: initial base (x [mm], y [mm], theta [deg]); default the origin.
         footsteps: a :class:`Footsteps`, a (joint [deg], translation [mm], rotation [deg])
             triple, or a policy's name; default the paper's {1, 5, 1}.
-        epsilon: stop when f_Obj < epsilon [mm].
-        max_iterations: stop after this many accepted moves, restarts' moves included.
         broken: agents that never move: joint names, 1-based joint indices, "base", or a
             preset name ("none", "joints_3_4", "base").
-        record_trace: keep every message in ``Solution.trace``.
-        round_timeout: how long the supervisor waits for a round's answers [s]; an agent
-            silent for longer is marked failed. Setting it runs the agents on a
-            :class:`~mmagents.agents.bus.ThreadedBus` (one thread each); None (the default)
-            runs them in this thread, where an agent cannot hang.
         progress: called after each accepted move with the iterations so far and f_Obj
             [mm] (the CLI draws a progress bar with it).
-        restarts: when a solve ends short of epsilon (no improving move, or stalled), start
-            again from a random state within the joint limits (seeded by ``seed``; the base,
-            broken and idle joints stay as given), up to this many times, and keep the best
-            (as TRAC-IK does). Default :data:`DEFAULT_RESTARTS` for the policy: none for the
-            paper's fixed footsteps. ``Solution.restarts`` says how many ran;
-            ``Solution.initial`` is the best attempt's start; ``iterations`` and ``rounds``
-            count every attempt's.
-        seed: the restarts' random seed: equal seeds give equal Solutions.
-        runtime: "local" (the agents are objects in this process), "spade" (SPADE agents
-            over XMPP: ``pip install 'mmagents[spade]'``; see :mod:`mmagents.xmpp`), or a
-            runtime object (:mod:`mmagents.runtimes`). With "spade":
-        xmpp: the XMPP server, "HOST:PORT"; None starts an embedded one on 127.0.0.1 for
-            this solve.
-        remote_agents: start no Control agent here: call the ones served elsewhere
-            (``mmagents agents serve``).
-        team: the served team's name on the platform; default the robot's name.
-        password: the accounts' password on ``xmpp``; default the environment variable
-            ``MMAGENTS_XMPP_PASSWORD``.
-        ca: with ``xmpp``, a CA file (PEM) the server's certificate is checked against,
-            besides the system's trust store (``mmagents agents server`` writes one); the
-            password goes only to a server whose certificate is trusted and names its host.
-        insecure: with ``xmpp``, accept any certificate (warned).
-        orientation: make the target a pose: the effector's orientation, as roll, pitch,
-            yaw [deg] (URDF's rpy: R = Rz(yaw) Ry(pitch) Rx(roll)), a quaternion (w, x, y,
-            z), a 3x3 rotation matrix or an :class:`~mmagents.Orientation`. The agents then
-            lower the pose cost ``sqrt(d^2 + rho^2 (3 - tr(R_target^T R)))`` and the solve is
-            reached when f_Obj < epsilon and the orientation error < ``epsilon_rot``.
-        epsilon_rot: with an orientation, its threshold [deg].
-        pose_weight: with an orientation, rho [mm per rad]; default the robot's own
-            (:func:`~mmagents.problem.pose.default_weight`).
-        scene: obstacles (:class:`~mmagents.Scene`) the robot keeps clear of, checked by
-            coal on the URDF's collision geometry: the agents propose, and the supervisor
-            accepts, only moves whose motion keeps every body at least ``margin`` from the
-            scene (and, with ``self_collision``, out of contact with the robot's other
-            links; exact footsteps cut a move short where it would leave the margin).
-            None (the default) checks no collisions; ``Scene()`` checks self-collision
-            alone. A start within the margin is refused
-            (:class:`~mmagents.scene.collisions.InCollision`).
-        margin: with a scene, the least clearance [mm].
-        self_collision: with a scene, keep the robot clear of itself too.
-        srdf: with a scene, an SRDF file (example-robot-data ships them: Panda, Talos, ...)
-            whose disabled pairs are not checked for self-collision; without one, the pairs
-            in contact at the default start are not.
+        **options: the problem's options, :class:`~mmagents.SolveOptions`'s fields, each
+            documented there with its unit and default (``epsilon`` [mm],
+            ``max_iterations``, ``restarts``, ``seed``, ``orientation``, ``epsilon_rot``
+            [deg], ``pose_weight`` [mm/rad], ``free_axis``, ``scene``, ``margin`` [mm],
+            ``self_collision``, ``srdf``); and the runtime's,
+            :class:`~mmagents.solving.choose.RuntimeOptions`'s fields (``runtime``,
+            ``record_trace``, ``round_timeout`` [s], ``xmpp``, ``remote_agents``, ``team``,
+            ``password``, ``ca``, ``insecure``), ``runtime`` also a runtime object
+            (:mod:`mmagents.runtimes`).
 
     Raises:
         MMAgentsError: on any bad input (the subclass names the value and valid choices).
@@ -171,43 +101,75 @@ def solve(
     """
     started = time.perf_counter()
     check_progress(progress)
-    check_options(record_trace=record_trace, remote_agents=remote_agents)
-    check_options(xmpp=xmpp, team=team, password=password)
-    check_runtime(runtime, xmpp, remote_agents, team, password)
-    spec = SolveSpec.from_paper(
+    runtime = _runtime_of(options)
+    steps = footsteps_of(footsteps)
+    spec = SolveSpec.from_user_units(robot, target, configuration, base, **options)
+    return solve_spec(
         robot,
-        target,
-        configuration,
-        base,
-        footsteps=footsteps,
+        spec,
+        footsteps=steps,
         broken=broken,
-        epsilon=epsilon,
-        max_iterations=max_iterations,
-        restarts=restarts,
-        seed=seed,
-        orientation=orientation,
-        epsilon_rot=epsilon_rot,
-        pose_weight=pose_weight,
-        scene=scene,
-        margin=margin,
-        self_collision=self_collision,
-        srdf=srdf,
+        progress=progress,
+        runtime=runtime,
+        started=started,
     )
-    if isinstance(runtime, str):
-        runtime = make_runtime(
-            robot,
-            runtime,
-            record_trace,
-            round_timeout,
-            xmpp,
-            remote_agents,
-            team,
-            password,
-            ca,
-            insecure,
-        )
-    with Solver(robot, footsteps=spec.footsteps, broken=spec.breakdown, runtime=runtime) as solver:
-        return solver.run(spec, progress, started)
+
+
+def _runtime_of(options: dict[str, Any]) -> Runtime | RuntimeOptions:
+    """The runtime options among ``options`` (taken out of it), or the runtime object given.
+
+    Raises:
+        InvalidInput: a keyword that is neither a problem's nor a runtime's option, or a
+            runtime option beside a runtime object (which is made already).
+    """
+    given = options.pop("runtime", "local")
+    where = {name: options.pop(name) for name in RUNTIME_OPTION_NAMES if name in options}
+    unknown = sorted(name for name in options if name not in OPTION_NAMES)
+    if unknown:
+        valid = ", ".join((*RUNTIME_OPTION_NAMES, *OPTION_NAMES))
+        raise InvalidInput("option", unknown[0], f"one of: {valid}")
+    if isinstance(given, str):
+        return RuntimeOptions(runtime=given, **where)
+    defaults = RuntimeOptions()
+    for name, value in where.items():
+        if value != getattr(defaults, name):
+            raise InvalidInput(name, value, "no runtime option beside a runtime object")
+    return cast("Runtime", given)
+
+
+def solve_spec(
+    robot: Robot,
+    spec: SolveSpec,
+    *,
+    footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
+    broken: Breakdown | Iterable[str | int] | str | None = None,
+    progress: Callable[[int, float], None] | None = None,
+    runtime: Runtime | RuntimeOptions | None = None,
+    started: float | None = None,
+) -> Solution:
+    """Solve the problem ``spec`` with a team spawned for it: what :func:`solve` runs.
+
+    Args:
+        robot: the robot.
+        spec: the problem.
+        footsteps: as for :func:`solve`.
+        broken: as for :func:`solve`, or a :class:`Breakdown`.
+        progress: as for :func:`solve`.
+        runtime: where the agents run: a runtime object, or the options of one; None:
+            rounds as direct calls in this process.
+        started: when the solve began, as :func:`time.perf_counter` (default now).
+
+    Raises:
+        MMAgentsError: on any bad input.
+    """
+    started = time.perf_counter() if started is None else started
+    checked_robot(robot)
+    steps = footsteps_of(footsteps)
+    breakdown = checked_broken(robot, broken)
+    if isinstance(runtime, RuntimeOptions):
+        runtime = make_runtime(robot, runtime)
+    with Solver(robot, footsteps=steps, broken=breakdown, runtime=runtime) as solver:
+        return solver.solve(spec, progress, started)
 
 
 def _finite_mm(length: float | None) -> float | None:
@@ -215,15 +177,35 @@ def _finite_mm(length: float | None) -> float | None:
     return None if length is None or not math.isfinite(length) else length_from_si(length)
 
 
+def checked_world(robot: Robot, spec: SolveSpec) -> tuple[World | None, float | None]:
+    """The World of ``spec`` (built once per robot and world) and its start's clearance [m].
+
+    The one place a problem's World is built and its start checked: every door (a solve,
+    :func:`~mmagents.solve_many`, a study, the CLI's ``view``, the app) comes here.
+
+    Returns:
+        (None, None) without a world.
+
+    Raises:
+        InCollision: the start is within the margin, or in self-contact.
+    """
+    if spec.world is None:
+        return None, None
+    from mmagents.scene.collisions import World
+
+    world = World.of(robot, spec.world)
+    return world, world.check_start(robot.q(spec.start))
+
+
 class Solver:
-    """One robot's agents, spawned once, solving one target after another.
+    """One robot's agents, spawned once, solving one problem after another.
 
     :func:`solve` makes one per call. Keep one to pay for the agents' setup once over many
-    targets (or use :func:`solve_many`); each :meth:`solve` starts from agents that have
+    problems (or use :func:`solve_many`); each :meth:`solve` starts from agents that have
     forgotten the last one, so it returns what :func:`solve` returns for the same input::
 
         with Solver(robot, footsteps=Footsteps(policy="exact")) as solver:
-            solutions = [solver.solve(target) for target in targets]
+            solutions = [solver.solve(SolveSpec.from_user_units(robot, t)) for t in targets]
 
     Args:
         robot: the robot.
@@ -244,14 +226,16 @@ class Solver:
         broken: Breakdown | Iterable[str | int] | str | None = None,
         runtime: Runtime | None = None,
     ) -> None:
+        from mmagents.runtimes.direct import DirectRuntime
+
         self.robot = checked_robot(robot)
         if runtime is not None and not all(hasattr(runtime, m) for m in ("connect", "close")):
             raise InvalidInput("runtime", runtime, "'local', 'spade' or a runtime object")
         self.runtime: Runtime = runtime or DirectRuntime()
         try:
             self.footsteps = footsteps_of(footsteps)
-            self.breakdown = checked_broken(robot, broken)
-            self.plan = TeamPlan.of(robot, self.breakdown)
+            self.broken = checked_broken(robot, broken)
+            self.plan = TeamPlan.of(robot, self.broken)
             self.runtime.connect(robot, self.plan, self.footsteps)
         except BaseException:
             self.runtime.close()  # the embedded server, the agents' hosts: stop them
@@ -271,78 +255,38 @@ class Solver:
 
     def solve(
         self,
-        target: ArrayLike,
-        configuration: ArrayLike | None = None,
-        base: ArrayLike | None = None,
-        *,
-        epsilon: float = DEFAULT_EPSILON_MM,
-        max_iterations: int = DEFAULT_MAX_ITERATIONS,
-        progress: Callable[[int, float], None] | None = None,
-        restarts: int | None = None,
-        seed: int = 0,
-        orientation: Orientation | ArrayLike | None = None,
-        epsilon_rot: float = DEFAULT_EPSILON_ROT_DEG,
-        pose_weight: float | None = None,
-        scene: Scene | None = None,
-        margin: float = DEFAULT_MARGIN_MM,
-        self_collision: bool = True,
-        srdf: str | Path | None = None,
-    ) -> Solution:
-        """Drive the effector to ``target``: :func:`solve`'s arguments of the same names."""
-        started = time.perf_counter()
-        spec = SolveSpec.from_paper(
-            self.robot,
-            target,
-            configuration,
-            base,
-            footsteps=self.footsteps,
-            broken=self.breakdown,
-            epsilon=epsilon,
-            max_iterations=max_iterations,
-            restarts=restarts,
-            seed=seed,
-            orientation=orientation,
-            epsilon_rot=epsilon_rot,
-            pose_weight=pose_weight,
-            scene=scene,
-            margin=margin,
-            self_collision=self_collision,
-            srdf=srdf,
-        )
-        return self.run(spec, progress, started)
-
-    def run(
-        self,
         spec: SolveSpec,
         progress: Callable[[int, float], None] | None = None,
         started: float | None = None,
     ) -> Solution:
-        """Solve ``spec``, whose footsteps and breakdown must be this Solver's.
+        """Solve ``spec`` with this Solver's agents.
 
         Args:
-            spec: the problem.
+            spec: the problem (:meth:`SolveSpec.from_user_units` makes one).
             progress: called after each accepted move with the iterations so far (every
                 attempt's) and f_Obj [mm].
             started: when the solve began, as :func:`time.perf_counter` (default now).
 
         Raises:
-            InvalidInput: the spec's team is not this Solver's.
+            InvalidInput: ``spec`` is not a SolveSpec.
+            InCollision: the start is within the world's margin.
         """
         started = time.perf_counter() if started is None else started
         check_progress(progress)
         if not isinstance(spec, SolveSpec):
-            raise InvalidInput("spec", spec, "a SolveSpec")
-        if spec.footsteps != self.footsteps or spec.breakdown != self.breakdown:
-            raise InvalidInput(
-                "spec", spec.footsteps.label(), "the footsteps and breakdown of this Solver"
-            )
+            raise InvalidInput("spec", spec, "a SolveSpec (SolveSpec.from_user_units makes one)")
+        spec = spec.weighed(self.robot)
+        restarts = spec.restarts
+        if restarts is None:
+            restarts = DEFAULT_RESTARTS.get(self.footsteps.policy, 0)
         robot, runtime, start = self.robot, self.runtime, spec.start
         heights = self._heights(spec)
         attempts = Attempts(progress)
         active, attempt_start = self.plan.names, start
         rng: np.random.Generator | None = None  # made when a restart needs it
-        aim, world = spec.aim, self._world(spec)
-        clearance = None if world is None else world.check_start(robot.q(start))
+        aim = spec.aim
+        world, clearance = checked_world(robot, spec)
+        epsilon_rot = math.pi if spec.pose is None else spec.pose.epsilon_rot
         while True:
             runtime.begin(world)
             supervisor = Supervisor(
@@ -352,7 +296,7 @@ class Solver:
                 self.plan.controls,
                 runtime,
                 aim,
-                spec.epsilon_rot,
+                epsilon_rot,
                 world,
             )
             supervisor.clearance = clearance
@@ -366,9 +310,9 @@ class Solver:
             )
             attempts.add(outcome, attempt_start, runtime, supervisor.clearance)
             if (
-                attempts.restarts == spec.restarts
+                attempts.restarts == restarts
                 or attempts.iterations >= spec.max_iterations
-                or outcome.status not in _SHORT
+                or outcome.status not in _RESTARTABLE
             ):
                 break
             failed = {f.agent for f in attempts.failures}
@@ -388,14 +332,6 @@ class Solver:
         heights = (min(self._z_range[0], start_z), max(self._z_range[1], start_z))
         warn_if_metres(spec.target, heights)
         return heights
-
-    def _world(self, spec: SolveSpec) -> World | None:
-        """The checks of ``spec``'s scene, built once per robot and settings."""
-        if spec.scene is None:
-            return None
-        from mmagents.scene.collisions import World
-
-        return World.of(self.robot, spec.scene, spec.margin, spec.self_collision, spec.srdf)
 
     def _solution(
         self,

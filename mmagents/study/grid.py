@@ -15,7 +15,8 @@ from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.files import read_toml
 from mmagents.foundation.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
 from mmagents.problem.paper import PAPER_CASES, PAPER_FOOTSTEP_SET, PAPER_TASKS
-from mmagents.problem.spec import DEFAULT_MARGIN_MM, non_negative, positive, whole
+from mmagents.problem.pose import Orientation
+from mmagents.problem.spec import DEFAULTS, OPTION_NAMES, SolveOptions, SolveSpec
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
 from mmagents.scene.scene import Scene
@@ -80,11 +81,9 @@ class StudyConfig:
     breakdowns: Mapping[str, tuple[str | int, ...]] = field(
         default_factory=lambda: dict(BREAKDOWN_PRESETS)
     )
-    epsilon: float = 1.0
-    max_iterations: int = 20_000
-    #: Obstacles every solve keeps ``margin`` [mm] from (None: empty space, the paper's).
-    scene: Scene | None = None
-    margin: float = DEFAULT_MARGIN_MM
+    #: Every solve's problem but its task: when to stop, a pose's orientation, the scene to
+    #: keep clear of... (:class:`~mmagents.SolveOptions`, whose defaults are the paper's).
+    options: SolveOptions = DEFAULTS
     #: The scene's file, when it came from one (an input no output may overwrite).
     scene_file: Path | None = field(default=None, compare=False)
 
@@ -124,9 +123,8 @@ class StudyConfig:
                 f"{len(self.cases)} cases)",
                 field="footsteps",
             )
-        positive("epsilon", self.epsilon, "[mm]")
-        whole("max_iterations", self.max_iterations)
-        non_negative("margin", self.margin, "[mm]")
+        if not isinstance(self.options, SolveOptions):
+            raise InvalidInput("options", self.options, "a SolveOptions")
 
     def cells(self) -> list[Cell]:
         """Every cell, in a fixed order: combination, then task, then case."""
@@ -137,6 +135,24 @@ class StudyConfig:
             for task in self.tasks
             for case in self.cases
         ]
+
+    def with_options(self, **options: Any) -> StudyConfig:
+        """This study with some of its solves' options changed (:class:`SolveOptions`'s).
+
+        Raises:
+            InvalidInput: an unknown option, or a bad value (naming it).
+        """
+        SolveOptions.of(options)
+        return dataclasses.replace(self, options=dataclasses.replace(self.options, **options))
+
+    def problem(self, robot: Robot, task: TaskSpec) -> SolveSpec:
+        """The problem of ``task`` for ``robot``: its target and start, the study's options.
+
+        Raises:
+            MMAgentsError: a bad value of the task (naming it) or of the options.
+        """
+        base = task.base if robot.base is not None else None
+        return SolveSpec.from_user_units(robot, task.target, task.configuration, base, self.options)
 
     def task(self, name: str) -> TaskSpec:
         """The task called ``name``."""
@@ -204,12 +220,16 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
     """Read a study from a TOML file; keyword ``overrides`` win over the file.
 
     Keys (all optional): ``robot``, ``mobile_base``, ``ee_frame``, ``footsteps`` (one set
-    for all three) or ``joint`` / ``translation`` / ``rotation``, ``cases``, ``epsilon``,
-    ``max_iterations``, a ``[breakdowns]`` table (case name -> broken joints),
-    ``[[tasks]]`` entries with ``name``, ``target``, ``configuration``, ``base``, and a
-    ``scene``: a scene file (its path relative to the study file's folder) or its tables
-    inline (``[[scene.box]]``, ...; :meth:`~mmagents.Scene.from_dict`), with ``margin``
-    [mm] (default 10).
+    for all three) or ``joint`` / ``translation`` / ``rotation``, ``cases``, a
+    ``[breakdowns]`` table (case name -> broken joints), ``[[tasks]]`` entries with
+    ``name``, ``target``, ``configuration``, ``base``; and every solve's options, by
+    :class:`~mmagents.SolveOptions`'s names and units: ``epsilon`` [mm],
+    ``max_iterations``, ``restarts``, ``seed``, ``rpy`` [deg] or ``quat`` (the
+    ``orientation`` of a pose target), ``epsilon_rot`` [deg], ``pose_weight`` [mm/rad],
+    ``free_axis``, ``scene`` (a scene file, its path relative to the study file's folder,
+    or its tables inline: ``[[scene.box]]``, ...; :meth:`~mmagents.Scene.from_dict`),
+    ``margin`` [mm], ``self_collision`` and ``srdf`` (a path relative to the folder).
+    Overrides are the study's fields, or the options by name.
 
     Raises:
         InvalidInput: the file cannot be read, or a value of it is bad (field ``config``,
@@ -221,6 +241,8 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
         where = f"{error.what} in {path}" if error.what != "study file" else error.what
         raise InvalidInput(where, error.value, error.expected, field="config") from None
     given = {k: v for k, v in overrides.items() if v is not None}
+    options = {k: given.pop(k) for k in list(given) if k in OPTION_NAMES}
+    config = config.with_options(**options) if options else config
     return dataclasses.replace(config, **given) if given else config
 
 
@@ -234,12 +256,11 @@ STUDY_KEYS = (
     "translation",
     "rotation",
     "cases",
-    "epsilon",
-    "max_iterations",
     "breakdowns",
     "tasks",
-    "scene",
-    "margin",
+    *(name for name in OPTION_NAMES if name != "orientation"),
+    "rpy",
+    "quat",
 )
 
 
@@ -270,14 +291,32 @@ def _from_file(path: str | Path) -> StudyConfig:
         if not isinstance(data["cases"], list):
             raise InvalidInput("cases", data["cases"], "a list of case names")
         fields["cases"] = tuple(str(c) for c in data["cases"])
-    for key in ("epsilon", "max_iterations", "margin"):
-        if key in data:
-            fields[key] = data[key]  # checked, with the rest, by StudyConfig
+    options = {k: data[k] for k in OPTION_NAMES if k in data}  # checked by SolveOptions
+    folder = Path(path).parent
     if "scene" in data:
-        fields["scene"] = _scene(data["scene"], Path(path).parent)
+        options["scene"] = _scene(data["scene"], folder)
         if isinstance(data["scene"], str):
-            fields["scene_file"] = Path(path).parent / data["scene"]
-    return StudyConfig(**fields)
+            fields["scene_file"] = folder / data["scene"]
+    if isinstance(options.get("srdf"), str):
+        options["srdf"] = str(folder / options["srdf"])
+    options.update(_orientation(data))
+    return StudyConfig(**fields, options=SolveOptions(**options))
+
+
+def _orientation(data: Mapping[str, Any]) -> dict[str, Any]:
+    """A study file's ``rpy`` [deg] or ``quat``, as the ``orientation`` option; none without."""
+    given = [key for key in ("rpy", "quat") if key in data]
+    if len(given) > 1:
+        raise InvalidInput("quat", data["quat"], "no quat with rpy (one orientation)")
+    if not given:
+        return {}
+    key = given[0]
+    values = _floats(data[key], key)
+    make = Orientation.from_rpy if key == "rpy" else Orientation.from_quaternion
+    try:
+        return {"orientation": make(list(values))}
+    except InvalidInput as error:
+        raise InvalidInput(key, error.value, error.expected) from None
 
 
 def _robot(data: Mapping[str, Any]) -> RobotSpec:
@@ -315,23 +354,18 @@ def check_tasks(config: StudyConfig, robot: Robot, cases: Sequence[str] | None =
         MMAgentsError: naming the task (``task reach: target``) or the case.
     """
     from mmagents.agents.breakdown import Breakdown
-    from mmagents.problem.spec import SolveSpec
-    from mmagents.scene.collisions import InCollision, World
+    from mmagents.scene.collisions import InCollision
+    from mmagents.solving.solve import checked_world
 
-    world = None if config.scene is None else World.of(robot, config.scene, config.margin / 1000)
     for task in config.tasks:
-        base = task.base if robot.base else None
         try:
-            SolveSpec.from_paper(robot, task.target, task.configuration, base)
+            spec = config.problem(robot, task)
         except InvalidInput as error:
             raise InvalidInput(
                 f"task {task.name} {error.what}", error.value, error.expected, field="tasks"
             ) from None
-        if world is None:
-            continue
-        start = robot.state(task.configuration, base)
         try:
-            world.check_start(robot.q(start))
+            checked_world(robot, spec)
         except InCollision as error:
             where = f"task {task.name}: "
             raise InCollision(error.pair, error.distance_mm, error.margin_mm, where) from None

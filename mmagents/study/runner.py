@@ -41,16 +41,7 @@ def run_cell(config: StudyConfig, cell: Cell) -> CellResult:
     robot = worker_robot(config.robot)
     breakdown = Breakdown.parse(robot, config.breakdowns[cell.case])
     solver = worker_solver(config.robot, Footsteps.of(cell.combination), breakdown)
-    task = config.task(cell.task)
-    solution = solver.solve(
-        task.target,
-        task.configuration,
-        task.base if robot.base is not None else None,
-        epsilon=config.epsilon,
-        max_iterations=config.max_iterations,
-        scene=config.scene,
-        margin=config.margin,
-    )
+    solution = solver.solve(config.problem(robot, config.task(cell.task)))
     return CellResult(
         *cell.key,
         status=solution.status.value,

@@ -48,12 +48,10 @@ from starlette.staticfiles import StaticFiles
 from mmagents.adapters.inputs import (
     SolveRequest,
     from_json,
-    parse_numbers,
     read_flag,
     read_number,
 )
 from mmagents.foundation.errors import AmbiguousFrame, AppError, InvalidInput
-from mmagents.solving.solve import solve
 from mmagents.viz.charts import path_clearance
 from mmagents.web.jobs import (
     IDLE_CANCEL_S,
@@ -212,9 +210,8 @@ class App(StudyRoutes):
             job.check()
 
         with self.robots.use(request, job.cancel) as robot:
-            arguments = request.arguments(robot)
-            solution = solve(robot, **arguments, progress=progress)  # as solve-target runs it
-        target = arguments["target"]
+            solution = request.run(robot, progress=progress)  # as solve-target runs it
+        target = request.target_mm()
         return Run(request, solution, target, solution.summary(), units_warnings(solution, target))
 
     def _run(self, request: Request) -> Run:
@@ -239,7 +236,7 @@ class App(StudyRoutes):
                 "trace": bool(solution.trace) or run.request.runtime == "local",
                 "status_text": solution.status.description,
                 "scene": run.request.scene_of() is not None,
-                "margin_mm": run.request.margin,
+                "margin_mm": run.request.options.margin,
                 "min_distance_mm": solution.min_distance_mm,
             }
         )
@@ -345,12 +342,8 @@ class App(StudyRoutes):
 
     def _scene(self, req: SolveRequest) -> str:
         with self.robots.use(req) as robot:
-            state = robot.state(
-                parse_numbers("configuration", req.config, None, "[deg]"),
-                parse_numbers("base", req.base, 3, "X [mm] Y [mm] THETA [deg]")
-                if robot.base
-                else None,
-            )
+            configuration, base = req.start(robot)
+            state = robot.state(configuration, base if robot.base else None)
             return scene_html(robot, state, req.world(robot))
 
     # --- the page's job ---------------------------------------------------------------
