@@ -23,6 +23,7 @@ import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TypeVar
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "_generated"
@@ -88,6 +89,7 @@ PUBLIC = (
 #: build refuses a type that names nothing). One a package exports is documented there.
 SIGNATURE_TYPES = (
     "mmagents.robot.joints.JointInfo",
+    "mmagents.robot.robot.T",
     "mmagents.robot.kinematics.Snapshot",
     "mmagents.robot.rotations.Aim",
     "mmagents.robot.rotations.Alignment",
@@ -146,6 +148,9 @@ def api_markdown() -> str:
     return "\n".join(lines + signature_types()) + "\n"
 
 
+_TYPE_VARIABLE = "A type variable: a signature's arguments and result of one same type."
+
+
 def signature_types() -> list[str]:
     """The reference's last section: each of :data:`SIGNATURE_TYPES` no package exports."""
     import importlib
@@ -167,6 +172,8 @@ def signature_types() -> list[str]:
             continue
         if inspect.isclass(value):
             lines.append(f".. autoclass:: {target}\n   :members:\n")
+        elif isinstance(value, TypeVar):  # its docstring would be typing's own
+            lines.append(f".. py:data:: {name}\n   :module: {module}\n\n   {_TYPE_VARIABLE}\n")
         else:
             lines.append(f".. autodata:: {target}\n")
     lines.append("```")
