@@ -75,6 +75,7 @@ nitpick_ignore = [
     # Python's standard library, as the signatures name it.
     ("py:class", "Path"),
     ("py:class", "pathlib.Path"),
+    ("py:class", "os.PathLike"),
     ("py:class", "collections.Counter"),
     ("py:class", "enum.StrEnum"),
     ("py:func", "time.perf_counter"),

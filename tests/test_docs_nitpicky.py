@@ -68,7 +68,7 @@ def test_only_other_projects_names_are_let_through() -> None:
     ours = _defined_names()
     assert {"mmagents.robot.robot.Robot", "Robot", "World", "BusRuntime"} <= ours
     ignored = [target for _, target in conf.nitpick_ignore]
-    assert len(ignored) == len(conf.nitpick_ignore) == 15
+    assert len(ignored) == len(conf.nitpick_ignore) == 16
     assert not [t for t in ignored if t.startswith("mmagents") or t in ours]
     patterns = [re.compile(pattern) for _, pattern in conf.nitpick_ignore_regex]
     assert len(patterns) == 1
