@@ -95,6 +95,7 @@ SIGNATURE_TYPES = (
     "mmagents.robot.rotations.Alignment",
     "mmagents.problem.solution.AgentFailure",
     "mmagents.agents.team.Member",
+    "mmagents.solving.choose.RuntimeOptions",
     "mmagents.agents.runtime.Target",
     "mmagents.agents.runtime.Failures",
     "mmagents.agents.bus.Bus",
