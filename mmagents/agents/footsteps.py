@@ -25,10 +25,10 @@ class Footsteps:
             from these steps, doubles its step after two accepted moves in a row in the same
             direction and halves it when no move improves, between ``minimum`` and
             ``maximum`` times the starting step (angles capped at 45 deg). Fuzzy: the same,
-            with the factors from fuzzy rules (:class:`mmagents.agents.policies.FuzzyStep`).
+            with the factors from fuzzy rules (``FuzzyStep``).
             Exact: no footstep at all; each agent moves its coordinate straight to the
             minimum of f_Obj along it, which it computes from its own DKM
-            (:class:`mmagents.agents.policies.ExactStep`); the step values are ignored.
+            (``ExactStep``); the step values are ignored.
         minimum: the adaptive policy's smallest step, as a fraction of the starting step.
         maximum: the adaptive policy's largest step, as a multiple of the starting step.
     """

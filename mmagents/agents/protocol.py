@@ -61,7 +61,7 @@ class CallForProposal(NamedTuple):
     ``footsteps``, when given, are the solve's :class:`~mmagents.Footsteps`: an agent served
     for any solve (on an agent platform) sizes its moves by them. ``aim``, for a pose
     target, is its orientation and the pose cost's weight (the agents then minimise the
-    pose cost, :mod:`mmagents.agents.sweep`). ``world``, for a solve in a scene, is what
+    pose cost, ``mmagents.agents.sweep``). ``world``, for a solve in a scene, is what
     its checks are built from (:class:`~mmagents.scene.scene.WorldSpec`): an agent served
     elsewhere keeps to the same scene and margin.
     """

@@ -72,6 +72,8 @@ class PoseResult:
         epsilon_rot_deg: the threshold on the orientation error [deg].
         weight_mm_per_rad: rho, the pose cost's weight of orientation against position
             [mm per rad].
+        free_axis: the axis of the effector's frame the tool was free to turn about (the
+            errors are then the angles between that axis and the target's); None for none.
     """
 
     target: Any
@@ -80,6 +82,7 @@ class PoseResult:
     effector_rpy_deg: tuple[float, float, float]
     epsilon_rot_deg: float
     weight_mm_per_rad: float
+    free_axis: str | None = None
 
     def summary(self) -> dict[str, Any]:
         """The JSON keys a pose target adds to :meth:`Solution.summary`."""
@@ -90,6 +93,7 @@ class PoseResult:
             "target_orientation": self.target.label(),
             "epsilon_rot_deg": self.epsilon_rot_deg,
             "pose_weight_mm_per_rad": self.weight_mm_per_rad,
+            **({} if self.free_axis is None else {"free_axis": self.free_axis}),
         }
 
 
@@ -99,8 +103,8 @@ class Solution:
 
     Attributes:
         status: reached, no_improving_move, iteration_limit, stalled (f_Obj improved by less
-            than :data:`~mmagents.agents.supervisor.STALL_GAIN` over the last
-            :data:`~mmagents.agents.supervisor.STALL_WINDOW` moves) or unreachable.
+            than ``STALL_GAIN`` over the last
+            ``STALL_WINDOW`` moves) or unreachable.
         f_obj_init_mm: effector-to-target distance at the start [mm].
         f_obj_mm: the distance at the end [mm]; the best state found.
         iterations: accepted moves (contract-net rounds that ended in a move).
@@ -126,7 +130,7 @@ class Solution:
         joint_names: the actuated joints, in the order of ``configuration``.
         joint_units: each joint's unit in ``configuration``: "deg", or "mm" if prismatic.
         trace: every message, in order, as JSON-ready records (see
-            :func:`mmagents.solving.trace.message_record`) when recorded; else empty.
+            ``mmagents.solving.trace.message_record``) when recorded; else empty.
         dropped: on an agent platform, the messages the supervisor dropped (from an agent
             it did not call, or of another conversation): sender, performative,
             conversation id and why.

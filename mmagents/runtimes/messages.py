@@ -39,12 +39,12 @@ class BusRuntime:
     """The agents on a message bus: synchronous in this thread, or a thread each.
 
     Args:
-        bus: the bus to use; default a :class:`LocalBus`, or a :class:`ThreadedBus` when
+        bus: the bus to use; default a ``LocalBus``, or a ``ThreadedBus`` when
             ``timeout`` is set. A bus given is reset at each attempt, not closed.
         record: keep every message in the report's trace.
         timeout: how long to wait for a round's answers [s]; None waits for the bus to
-            deliver (right for a :class:`LocalBus`, where an agent cannot hang).
-        faults: for tests, agents to make fail (:mod:`mmagents.agents.faults`).
+            deliver (right for a ``LocalBus``, where an agent cannot hang).
+        faults: for tests, agents to make fail (``mmagents.agents.faults``).
         spawn_agents: spawn the plan's agents here; False when they are served elsewhere
             and the bus reaches them (SPADE).
     """

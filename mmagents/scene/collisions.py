@@ -376,7 +376,7 @@ class World:
     def worst(self, q: NDArray[np.float64]) -> tuple[float, str, float]:
         """The pair nearest its limit at ``q``: its distance [m], its name, its limit [m].
 
-        The limit is the margin from the scene, :data:`SELF_GAP_M` within the robot.
+        The limit is the margin from the scene, ``SELF_GAP_M`` within the robot.
         """
         if not self._required.size:
             return math.inf, "", 0.0
@@ -413,7 +413,7 @@ class World:
     def reach(self, q_from: NDArray[np.float64], q_to: NDArray[np.float64]) -> float:
         """How far along the motion from ``q_from`` (admitted) to ``q_to`` the margin holds.
 
-        1.0 all the way, else the fraction where it stops holding (:meth:`_reach`). The
+        1.0 all the way, else the fraction where it stops holding (``_reach``). The
         last few answers are kept: the supervisor's check of a winner is the motion its
         agent checked. Safe from several threads (agents on a threaded bus).
         """

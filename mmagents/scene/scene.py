@@ -145,7 +145,7 @@ class Scene:
         """The scene a TOML text describes (a scene file's contents).
 
         Raises:
-            InvalidInput: over :data:`MAX_SCENE_BYTES`, not TOML, or an object is bad.
+            InvalidInput: over ``MAX_SCENE_BYTES``, not TOML, or an object is bad.
         """
         if not isinstance(text, str):
             raise InvalidInput("scene", text, "a scene file's text (TOML)", field="scene")

@@ -31,11 +31,11 @@ class RuntimeOptions:
 
     Attributes:
         runtime: "local" (the agents are objects in this process) or "spade" (SPADE agents
-            over XMPP: ``pip install 'mmagents[spade]'``; see :mod:`mmagents.xmpp`).
+            over XMPP: ``pip install 'mmagents[spade]'``; see ``mmagents.xmpp``).
         record_trace: keep every message in ``Solution.trace``.
         round_timeout: how long the supervisor waits for a round's answers [s]; an agent
             silent for longer is marked failed. Setting it runs the agents on a
-            :class:`~mmagents.agents.bus.ThreadedBus` (one thread each); None (the default)
+            ``ThreadedBus`` (one thread each); None (the default)
             runs them in this thread, where an agent cannot hang.
         xmpp: with "spade", the XMPP server, "HOST:PORT"; None starts an embedded one on
             127.0.0.1 for this solve.

@@ -137,7 +137,7 @@ class StudyConfig:
         ]
 
     def with_options(self, **options: Any) -> StudyConfig:
-        """This study with some of its solves' options changed (:class:`SolveOptions`'s).
+        """This study with some of its solves' options changed (:class:`~mmagents.SolveOptions`'s).
 
         Raises:
             InvalidInput: an unknown option, or a bad value (naming it).

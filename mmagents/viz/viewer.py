@@ -330,7 +330,7 @@ class Viewer:
 
         Every name in it (the robot's, its bodies', the scene's objects') is escaped, and
         the page carries a Content-Security-Policy that lets only its own inline scripts
-        run (by their hashes, :func:`page_policy`): markup that came in with a name runs
+        run (by their hashes, ``page_policy``): markup that came in with a name runs
         nothing.
         """
         page = str(self.viewer.static_html())
