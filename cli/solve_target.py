@@ -324,7 +324,9 @@ def _print_summary(model: Robot, solution: Solution, trace: Path | None) -> None
         _line(
             f"  orientation error {pose.orientation_error_init_deg:.4f} -> "
             f"{pose.orientation_error_deg:.4f} deg (epsilon {pose.epsilon_rot_deg:g} deg; "
-            f"weight {pose.weight_mm_per_rad:.1f} mm/rad)"
+            f"weight {pose.weight_mm_per_rad:.1f} mm/rad"
+            + ("" if pose.free_axis is None else f"; free about its {pose.free_axis} axis")
+            + ")"
         )
     if solution.min_distance_mm is not None:
         _line(f"  least clearance along the path: {solution.min_distance_mm:.1f} mm")

@@ -27,7 +27,7 @@ from mmagents.agents.protocol import (
 )
 from mmagents.foundation.units import joint_from_si, labelled_base, labelled_joints, length_from_si
 from mmagents.robot.joints import JointInfo, State
-from mmagents.robot.rotations import Aim, rpy_deg
+from mmagents.robot.rotations import FREE_AXES, Aim, rpy_deg
 from mmagents.scene.scene import Scene, WorldSpec
 
 if TYPE_CHECKING:
@@ -58,12 +58,14 @@ def _si_state(state: State) -> dict[str, Any]:
 
 
 def _si_aim(aim: Aim) -> dict[str, Any]:
-    return {"rotation": list(aim.rotation), "weight_m_per_rad": aim.weight}
+    written = {"rotation": list(aim.rotation), "weight_m_per_rad": aim.weight}
+    return written if aim.free is None else {**written, "free_axis": aim.free}
 
 
 def _paper_aim(aim: Aim) -> dict[str, Any]:
     rotation = [aim.rotation[0:3], aim.rotation[3:6], aim.rotation[6:9]]
-    return {"rpy_deg": list(rpy_deg(rotation)), "weight_mm_per_rad": length_from_si(aim.weight)}
+    written = {"rpy_deg": list(rpy_deg(rotation)), "weight_mm_per_rad": length_from_si(aim.weight)}
+    return written if aim.free is None else {**written, "free_axis": aim.free}
 
 
 def _si_world(world: WorldSpec) -> dict[str, Any]:
@@ -173,9 +175,12 @@ def _read_aim(data: dict[str, Any] | None) -> Aim | None:
         return None
     rotation = tuple(float(v) for v in data["rotation"])
     weight = float(data["weight_m_per_rad"])
+    free = data.get("free_axis")
     if len(rotation) != 9 or not all(math.isfinite(v) for v in (*rotation, weight)):
         raise ValueError(f"aim: {data!r:.80}")
-    return Aim(rotation, weight)  # type: ignore[arg-type]
+    if free is not None and free not in FREE_AXES:
+        raise ValueError(f"aim: free_axis {free!r:.20}")
+    return Aim(rotation, weight, free)  # type: ignore[arg-type]
 
 
 def _read_world(data: dict[str, Any]) -> WorldSpec | None:

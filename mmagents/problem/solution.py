@@ -72,6 +72,8 @@ class PoseResult:
         epsilon_rot_deg: the threshold on the orientation error [deg].
         weight_mm_per_rad: rho, the pose cost's weight of orientation against position
             [mm per rad].
+        free_axis: the axis of the effector's frame the tool was free to turn about (the
+            errors are then the angles between that axis and the target's); None for none.
     """
 
     target: Any
@@ -80,6 +82,7 @@ class PoseResult:
     effector_rpy_deg: tuple[float, float, float]
     epsilon_rot_deg: float
     weight_mm_per_rad: float
+    free_axis: str | None = None
 
     def summary(self) -> dict[str, Any]:
         """The JSON keys a pose target adds to :meth:`Solution.summary`."""
@@ -90,6 +93,7 @@ class PoseResult:
             "target_orientation": self.target.label(),
             "epsilon_rot_deg": self.epsilon_rot_deg,
             "pose_weight_mm_per_rad": self.weight_mm_per_rad,
+            **({} if self.free_axis is None else {"free_axis": self.free_axis}),
         }
 
 

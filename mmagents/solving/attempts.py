@@ -81,6 +81,7 @@ def pose_result(
         effector_rpy_deg=rpy_deg(rotation),
         epsilon_rot_deg=math.degrees(pose.epsilon_rot),
         weight_mm_per_rad=length_from_si(pose.weight),
+        free_axis=pose.free_axis,
     )
 
 
