@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -12,11 +12,15 @@ from mmagents.adapters.inputs import StudyRequest
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.files import check_apart, robot_file, unwritable_folder
 from mmagents.problem.paper import PAPER_CASES
+from mmagents.problem.spec import DEFAULTS
 
 from .app import EeFrameOpt, MobileBaseOpt, app, reports_errors
 
 if TYPE_CHECKING:  # imported when the command runs: other commands need neither
     from rich.progress import Progress, TaskID
+
+    from mmagents.study.grid import StudyConfig
+    from mmagents.study.runner import CellResult
 
 
 #: An option given as text, or not given.
@@ -52,10 +56,14 @@ def study(
         OptionalText, typer.Option(help=f"Breakdown cases (default {' '.join(PAPER_CASES)}).")
     ] = None,
     epsilon: Annotated[
-        float | None, typer.Option(help="Stop a solve when f_Obj < epsilon [mm] (default 1).")
+        float | None,
+        typer.Option(
+            help=f"Stop a solve when f_Obj < epsilon [mm] (default {DEFAULTS.epsilon:g})."
+        ),
     ] = None,
     max_iterations: Annotated[
-        int | None, typer.Option(help="Iteration cap per solve (default 20000).")
+        int | None,
+        typer.Option(help=f"Iteration cap per solve (default {DEFAULTS.max_iterations})."),
     ] = None,
     workers: Annotated[
         int | None,
@@ -74,25 +82,33 @@ def study(
     ] = 0.1,
 ) -> None:
     """Run every footstep combination on every task and case; print Tables 3-6 and the choice."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeRemainingColumn,
-    )
-
-    from mmagents.batches.executor import usable_cores
-    from mmagents.study import load_config, run_study
-    from mmagents.study.grid import check_tasks
     from mmagents.study.outputs import write_outputs
+
+    given = dict(locals())
+    study_config = _checked_study(given)
+    results = _run_with_a_bar(study_config, out, workers, scheduler, resume)
+    outputs = write_outputs(results, study_config.cases, out, keep_within)
+    typer.echo(outputs.text)
+    typer.echo(f"wrote {out / 'results.csv'}, {out / 'tables.md'} and the figures in {out}/")
+
+
+def _checked_study(given: dict[str, Any]) -> StudyConfig:
+    """The study the options describe, every option and task checked, and --out made.
+
+    Raises:
+        InvalidInput: naming the option at fault, before any file is written.
+    """
+    from mmagents.batches.executor import usable_cores
+    from mmagents.study import load_config
+    from mmagents.study.grid import check_tasks
     from mmagents.study.runner import check_scheduler
 
+    out, workers, scheduler = given["out"], given["workers"], given["scheduler"]
     cores = usable_cores()
     if workers is not None and not 1 <= workers <= cores:
         raise InvalidInput("--workers", workers, f"a whole number from 1 to {cores} (the cores)")
-    if not 0 <= keep_within < 1:
-        raise InvalidInput("--keep-within", keep_within, "a fraction in [0, 1)")
+    if not 0 <= given["keep_within"] < 1:
+        raise InvalidInput("--keep-within", given["keep_within"], "a fraction in [0, 1)")
     if scheduler is not None:
         try:
             check_scheduler(scheduler)
@@ -101,9 +117,9 @@ def study(
     why = unwritable_folder(out)
     if why:
         raise InvalidInput("--out", str(out), why)
-    request = StudyRequest(
-        robot, mobile_base, ee_frame, footsteps, tasks, cases, epsilon, max_iterations
-    )
+    fields = ("robot", "mobile_base", "ee_frame", "footsteps", "tasks", "cases")
+    request = StudyRequest(**{name: given[name] for name in (*fields, "epsilon", "max_iterations")})
+    config = given["config"]
     study_config = request.config(load_config(config) if config is not None else None)
     check_apart(
         {f"--out's {name}": out / name for name in OUTPUTS},
@@ -117,8 +133,26 @@ def study(
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        why = f"a folder that can be made ({exc.strerror})"
-        raise InvalidInput("--out", str(out), why) from None
+        raise InvalidInput(
+            "--out", str(out), f"a folder that can be made ({exc.strerror})"
+        ) from None
+    return study_config
+
+
+def _run_with_a_bar(
+    study_config: StudyConfig, out: Path, workers: int | None, scheduler: str | None, resume: bool
+) -> list[CellResult]:
+    """Run the study's cells into OUT/results.csv, a progress bar showing the rate."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
+    from mmagents.study import run_study
+
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
@@ -128,7 +162,7 @@ def study(
     )
     with Progress(*columns) as bar:
         task_id = bar.add_task("study", total=len(study_config.cells()), rate="")
-        results = run_study(
+        return run_study(
             study_config,
             out / "results.csv",
             workers=workers,
@@ -136,9 +170,6 @@ def study(
             resume=resume,
             progress=_RateBar(bar, task_id),
         )
-    outputs = write_outputs(results, study_config.cases, out, keep_within)
-    typer.echo(outputs.text)
-    typer.echo(f"wrote {out / 'results.csv'}, {out / 'tables.md'} and the figures in {out}/")
 
 
 class _RateBar:
