@@ -5,10 +5,10 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from mmagents.foundation.errors import InvalidInput
-from mmagents.problem.spec import OPTION_NAMES, positive
+from mmagents.problem.spec import positive
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
 from mmagents.solving.options import check_options, check_runtime
@@ -67,19 +67,6 @@ class RuntimeOptions:
         check_options(record_trace=self.record_trace, remote_agents=self.remote_agents)
         check_options(xmpp=self.xmpp, team=self.team, password=self.password)
         check_runtime(self.runtime, self.xmpp, self.remote_agents, self.team, self.password)
-
-    @classmethod
-    def of(cls, options: dict[str, Any]) -> RuntimeOptions:
-        """Options from keywords, an unknown one refused naming every valid keyword.
-
-        Raises:
-            InvalidInput: naming ``option``: a keyword that is no option.
-        """
-        unknown = sorted(set(options) - set(RUNTIME_OPTION_NAMES))
-        if unknown:
-            valid = (*RUNTIME_OPTION_NAMES, *OPTION_NAMES)
-            raise InvalidInput("option", unknown[0], f"one of: {', '.join(valid)}")
-        return cls(**options)
 
 
 #: The runtime's options, as :class:`RuntimeOptions` declares them.
