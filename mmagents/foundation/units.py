@@ -59,6 +59,11 @@ def deg_to_rad(value_deg: float) -> float:
     return math.radians(value_deg)
 
 
+def rad_to_deg(value_rad: float) -> float:
+    """Radians to degrees."""
+    return math.degrees(value_rad)
+
+
 def joint_to_si(kind: str, value: float) -> float:
     """A joint value in paper units ([deg] or [mm] by kind) to SI ([rad] or [m])."""
     return value / MM_PER_M if kind == "prismatic" else math.radians(value)

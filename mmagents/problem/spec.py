@@ -18,7 +18,6 @@ keys. An error names the field at fault as data (:attr:`~mmagents.MMAgentsError.
 from __future__ import annotations
 
 import dataclasses
-import math
 import numbers
 import os
 from dataclasses import dataclass
@@ -27,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mmagents.foundation.errors import InvalidInput
-from mmagents.foundation.units import bounded, length_to_si, point_to_si
+from mmagents.foundation.units import bounded, deg_to_rad, length_to_si, point_to_si
 from mmagents.problem.pose import Orientation, default_weight
 from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
@@ -144,7 +143,7 @@ class PoseTarget:
     """
 
     orientation: Orientation
-    epsilon_rot: float = math.radians(DEFAULT_EPSILON_ROT_DEG)
+    epsilon_rot: float = deg_to_rad(DEFAULT_EPSILON_ROT_DEG)
     weight: float | None = None
     free_axis: str | None = None
 
@@ -435,7 +434,7 @@ def _pose(robot: Robot, start: State, options: SolveOptions) -> PoseTarget | Non
         weight = length_to_si(positive("pose_weight", options.pose_weight, "[mm/rad]"))
     return PoseTarget(
         orientation,
-        math.radians(positive("epsilon_rot", options.epsilon_rot, "[deg]")),
+        deg_to_rad(positive("epsilon_rot", options.epsilon_rot, "[deg]")),
         weight,
         options.free_axis,
     )

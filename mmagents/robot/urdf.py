@@ -31,7 +31,7 @@ from lxml import etree
 
 from mmagents.foundation.errors import UrdfError, printable
 from mmagents.foundation.files import read_bounded
-from mmagents.foundation.units import MAX_ANGLE_DEG, MAX_LENGTH_MM
+from mmagents.foundation.units import MAX_ANGLE_DEG, MAX_LENGTH_MM, deg_to_rad, length_to_si
 
 #: Largest URDF file accepted [bytes]; real robot descriptions are well under 1 MB.
 MAX_URDF_BYTES = 10_000_000
@@ -190,8 +190,8 @@ NUMBERS = {
 #: The largest length [m] and angle [rad] a URDF may hold: the bounds of every input
 #: (:data:`mmagents.foundation.units.MAX_LENGTH_MM`,
 #: :data:`~mmagents.foundation.units.MAX_ANGLE_DEG`).
-MAX_LENGTH_M = MAX_LENGTH_MM / 1000.0
-MAX_ANGLE_RAD = math.radians(MAX_ANGLE_DEG)
+MAX_LENGTH_M = length_to_si(MAX_LENGTH_MM)
+MAX_ANGLE_RAD = deg_to_rad(MAX_ANGLE_DEG)
 #: A joint axis shorter than this has no direction.
 MIN_AXIS_NORM = 1e-9
 

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from mmagents.agents.supervisor import Outcome
-from mmagents.foundation.units import length_from_si
+from mmagents.foundation.units import length_from_si, rad_to_deg
 from mmagents.problem.solution import AgentFailure, PoseResult, Status
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
@@ -79,7 +78,7 @@ def pose_result(
         orientation_error_init_deg=first,
         orientation_error_deg=last,
         effector_rpy_deg=rpy_deg(rotation),
-        epsilon_rot_deg=math.degrees(pose.epsilon_rot),
+        epsilon_rot_deg=rad_to_deg(pose.epsilon_rot),
         weight_mm_per_rad=length_from_si(pose.weight),
         free_axis=pose.free_axis,
     )

@@ -10,7 +10,6 @@ are respected by clamping after each step. Same start, target and epsilon as the
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -20,7 +19,13 @@ import numpy as np
 import pinocchio as pin
 
 from mmagents.agents.breakdown import Breakdown
-from mmagents.foundation.units import length_from_si, length_to_si, mm_to_m
+from mmagents.foundation.units import (
+    deg_to_rad,
+    length_from_si,
+    length_to_si,
+    mm_to_m,
+    rad_to_deg,
+)
 from mmagents.problem.pose import Orientation
 from mmagents.problem.solution import Status
 from mmagents.problem.spec import DEFAULT_EPSILON_ROT_DEG, positive, whole_number
@@ -100,7 +105,7 @@ def solve_ik(
     aim = None if orientation is None else Orientation.of(orientation).rotation
     limits = _Limits(
         epsilon,
-        math.radians(positive("epsilon_rot", epsilon_rot, "[deg]")),
+        deg_to_rad(positive("epsilon_rot", epsilon_rot, "[deg]")),
         max_iterations,
         damping,
     )
@@ -135,7 +140,7 @@ def solve_ik(
         best_start,
         robot.state_from_q(q),
         time.perf_counter() - started,
-        None if aim is None else math.degrees(run_.angle),
+        None if aim is None else rad_to_deg(run_.angle),
     )
 
 

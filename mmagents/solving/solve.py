@@ -14,7 +14,7 @@ from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.agents.supervisor import Supervisor
 from mmagents.agents.team import TeamPlan
 from mmagents.foundation.errors import InvalidInput
-from mmagents.foundation.units import length_from_si, point_from_si
+from mmagents.foundation.units import length_from_si, point_from_si, rad_to_deg
 from mmagents.problem.metres import warn_if_metres
 from mmagents.problem.solution import Solution, Status, Step
 from mmagents.problem.spec import OPTION_NAMES, SolveSpec, checked_robot
@@ -346,7 +346,7 @@ class Solver:
         angles: list[float | None] = [None] * len(distances)
         if best.errors:  # a pose target: its f_Obj was the pose cost
             distances = [position for position, _ in best.errors]
-            angles = [math.degrees(angle) for _, angle in best.errors]
+            angles = [rad_to_deg(angle) for _, angle in best.errors]
         return Solution(
             status=best.status,
             f_obj_init_mm=length_from_si(distances[0]),
