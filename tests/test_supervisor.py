@@ -2,15 +2,22 @@
 
 from __future__ import annotations
 
-from mmagents import Footsteps, Robot, Status
+from mmagents import Footsteps, Robot, SolveSpec, Status
 from mmagents.agents.bus import LocalBus
 from mmagents.agents.checks import confirms, malformed
 from mmagents.agents.protocol import Ack, Inform, Message, Performative, Proposal
 from mmagents.agents.supervisor import Supervisor
 from mmagents.agents.team import Member, TeamPlan
+from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics
+from mmagents.runtimes import Attempt
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
+
+
+def _attempt(start: State, target: tuple[float, float, float]) -> Attempt:
+    """An attempt at ``target`` [m] from ``start``, epsilon 1 mm, no world."""
+    return Attempt(SolveSpec(target, start, epsilon=1e-3), start)
 
 
 def test_refusing_agents_end_the_run_without_a_move(robuter: Robot) -> None:
@@ -29,7 +36,7 @@ def test_refusing_agents_end_the_run_without_a_move(robuter: Robot) -> None:
     bus.register("a", refuse)
     supervisor = Supervisor(Kinematics(robuter), (-10.0, 10.0), ("a",), {"a": 0}, runtime)
     start = robuter.neutral_state()
-    outcome = supervisor.run(start, (1.0, 0.0, 0.5), 1e-3, 10)
+    outcome = supervisor.run(_attempt(start, (1.0, 0.0, 0.5)), 10)
     assert outcome.status is Status.NO_IMPROVING_MOVE
     assert outcome.state == start and outcome.rounds == 1 and not outcome.failures
 
@@ -71,7 +78,7 @@ def test_direct_calls_vet_the_proposal_they_examine(robuter: Robot) -> None:
     runtime._agents["ulm_joint1"] = _Rogue()  # type: ignore[assignment]
     plan = TeamPlan((Member("ulm_joint1", 0),))
     supervisor = Supervisor(Kinematics(robuter), (-10.0, 10.0), plan.names, plan.controls, runtime)
-    outcome = supervisor.run(robuter.neutral_state(), (1.0, 0.0, 0.5), 1e-3, 10)
+    outcome = supervisor.run(_attempt(robuter.neutral_state(), (1.0, 0.0, 0.5)), 10)
     assert outcome.status is Status.NO_IMPROVING_MOVE and outcome.state == robuter.neutral_state()
     (failure,) = outcome.failures
     assert (failure.agent, failure.round) == ("ulm_joint1", 1)
@@ -91,8 +98,8 @@ def test_direct_calls_fail_an_agent_that_raises_and_go_on(robuter: Robot) -> Non
     runtime._agents["ulm_joint1"] = _Raising()  # type: ignore[assignment]
     supervisor = Supervisor(Kinematics(robuter), (-10.0, 10.0), plan.names, plan.controls, runtime)
     start = robuter.neutral_state()
-    target = tuple(robuter.effector(start.with_joint(1, 0.4)).tolist())
-    outcome = supervisor.run(start, target, 1e-3, 50)
+    x, y, z = robuter.effector(start.with_joint(1, 0.4)).tolist()
+    outcome = supervisor.run(_attempt(start, (x, y, z)), 50)
     (failure,) = outcome.failures
     assert (failure.agent, failure.round, failure.reason) == (
         "ulm_joint1",

@@ -21,7 +21,7 @@ from mmagents.robot.rotations import Aim
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from mmagents.agents.runtime import Failures, Runtime
+    from mmagents.agents.runtime import Attempt, Failures, Runtime
     from mmagents.scene.collisions import World
 
 SUPERVISOR = "supervisor"
@@ -83,10 +83,8 @@ class Supervisor:
         agents: names of the active Control agents, in tie-break order.
         controls: what each agent drives: its joint's index in the state, or None for the base.
         runtime: how the rounds reach the agents (connected to them).
-        aim: a pose target's orientation half; None for a position target.
-        epsilon_rot: with an aim, the orientation threshold [rad].
-        world: a scene's collision checks (:class:`~mmagents.scene.collisions.World`): a
-            proposal is accepted only if its motion keeps the margin; None checks nothing.
+
+    The problem comes with :meth:`run`: one attempt at it, given whole.
     """
 
     def __init__(
@@ -96,16 +94,17 @@ class Supervisor:
         agents: tuple[str, ...],
         controls: Mapping[str, int | None],
         runtime: Runtime,
-        aim: Aim | None = None,
-        epsilon_rot: float = math.pi,
-        world: World | None = None,
     ) -> None:
         self.name = SUPERVISOR
-        self._world = world
+        # The attempt's (run's): a scene's collision checks (a proposal is accepted only if
+        # its motion keeps the margin; None checks nothing), a pose target's aim and its
+        # orientation threshold [rad].
+        self._world: World | None = None
         #: With a world, the least clearance of the states so far [m] (each admitted motion
-        #: in between kept at least the margin): the start's, set by the caller, on.
-        self.clearance: float | None = None if world is None else math.inf
-        self._aim, self._epsilon_rot = aim, epsilon_rot
+        #: in between kept at least the margin): the attempt's start's, on.
+        self.clearance: float | None = None
+        self._aim: Aim | None = None
+        self._epsilon_rot = math.pi
         self._kinematics = kinematics
         self._joints = kinematics.robot.joints
         self._base = kinematics.robot.base
@@ -117,13 +116,16 @@ class Supervisor:
 
     def run(
         self,
-        state: State,
-        target: tuple[float, float, float],
-        epsilon: float,
+        attempt: Attempt,
         max_iterations: int,
         on_move: Callable[[int, float], None] | None = None,
     ) -> Outcome:
-        """Drive the effector from ``state`` towards ``target`` [m] until f_Obj < ``epsilon`` [m].
+        """Drive the effector from the attempt's start towards its target until f_Obj < epsilon.
+
+        The attempt (:class:`~mmagents.runtimes.Attempt`) is the problem whole: its spec's
+        target [m], epsilon [m], a pose target's aim and threshold, and its world. The
+        runtime is begun with it (:meth:`~mmagents.runtimes.Runtime.begin`), the one way the
+        problem reaches the agents; ``max_iterations`` caps this attempt's accepted moves.
 
         Each round: INFORM every active agent (the state, its f_Obj and the supervisor's DKM
         pass there), CFP (first round only: the target is stationary), collect
@@ -139,8 +141,9 @@ class Supervisor:
 
         With an aim (a pose target), f_Obj is the pose cost, and the solve is reached once
         the position error is below ``epsilon`` and the orientation error below the
-        supervisor's ``epsilon_rot`` [rad].
+        pose's ``epsilon_rot`` [rad].
         """
+        state, target, epsilon = self._begin(attempt)
         inform = self._inform(state, self._frozen_q(state), target)
         f_obj_init = f_obj = inform.f_obj
         errors = [self._errors(inform, target)] if self._aim is not None else []
@@ -192,6 +195,14 @@ class Supervisor:
             tuple(errors),
         )
 
+    def _begin(self, attempt: Attempt) -> tuple[State, tuple[float, float, float], float]:
+        """Take the attempt's problem and begin the runtime with it; its start, target, epsilon."""
+        spec = attempt.spec
+        self._world, self.clearance, self._aim = attempt.world, attempt.clearance, attempt.aim
+        self._epsilon_rot = math.pi if spec.pose is None else spec.pose.epsilon_rot
+        self._runtime.begin(attempt)
+        return attempt.start, spec.target, spec.epsilon
+
     def _met(self, errors: list[tuple[float, float]], f_obj: float, epsilon: float) -> bool:
         """Whether the target is met: f_Obj < epsilon, or both errors within theirs."""
         if not errors:
@@ -230,7 +241,7 @@ class Supervisor:
     ) -> RoundResult:
         """One round: INFORM (and CFP), collect, accept the best verified proposal, ACK."""
         runtime = self._runtime
-        answers, failures = runtime.call(number, inform, target, tuple(self._active), self._aim)
+        answers, failures = runtime.call(number, inform, tuple(self._active))
         self._fail_all(failures, number)
         proposals = []
         if runtime.trusted:  # vetted as examined, in _verified_best

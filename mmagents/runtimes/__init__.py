@@ -6,8 +6,8 @@
 - :class:`~mmagents.xmpp.platform.SpadeRuntime`: SPADE agents over XMPP (the spade extra).
 """
 
+from mmagents.agents.runtime import Answer, Attempt, Record, Runtime
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
-from mmagents.agents.runtime import Answer, Record, Runtime
 
-__all__ = ["Answer", "BusRuntime", "DirectRuntime", "Record", "Runtime"]
+__all__ = ["Answer", "Attempt", "BusRuntime", "DirectRuntime", "Record", "Runtime"]

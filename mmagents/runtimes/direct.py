@@ -1,7 +1,7 @@
 """Rounds as direct calls on agents in this process: no message objects, no mailbox.
 
 The contract-net is the same as on a bus: each active agent gets the round's INFORM content
-(and the target, as the CFP gives it) through
+(and the attempt's target and aim, as the CFP gives them) through
 :meth:`~mmagents.agents.control.ControlAgent.decide`, whose return value is its PROPOSE or
 REFUSE; the winner's ACCEPT_PROPOSAL is :meth:`~mmagents.agents.control.ControlAgent.execute`,
 whose return value is its ACK. Each agent still decides alone, from its own state and the
@@ -22,10 +22,10 @@ if TYPE_CHECKING:
     from mmagents.agents.control import ControlAgent
     from mmagents.agents.footsteps import Footsteps
     from mmagents.agents.protocol import Inform
+    from mmagents.agents.runtime import Attempt
     from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
     from mmagents.robot.rotations import Aim
-    from mmagents.scene.collisions import World
 
 _ORDER = tuple(Performative)
 
@@ -39,28 +39,29 @@ class DirectRuntime:
         self._team: Team | None = None
         self._agents: dict[str, ControlAgent] = {}
         self._counts = dict.fromkeys(_ORDER, 0)
+        self._target: Target = (0.0, 0.0, 0.0)  # the attempt's, from begin
+        self._aim: Aim | None = None
 
     def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
         """Spawn the plan's agents here."""
         self._team = spawn(robot, plan, footsteps)
         self._agents = {agent.name: agent for agent in self._team.agents}
 
-    def begin(self, world: World | None = None) -> None:
-        """The agents forget the last attempt (and keep to ``world``); the counts restart."""
+    def begin(self, attempt: Attempt) -> None:
+        """The agents forget the last attempt and keep to this one's world; counts restart.
+
+        The attempt's target and aim are kept for each agent's ``decide`` (the CFP's).
+        """
         if self._team is not None:
-            self._team.reset(world)
+            self._team.reset(attempt.world)
+        self._target, self._aim = attempt.target, attempt.aim
         self._counts = dict.fromkeys(_ORDER, 0)
 
     def call(
-        self,
-        number: int,
-        inform: Inform,
-        target: Target,
-        active: tuple[str, ...],
-        aim: Aim | None = None,
+        self, number: int, inform: Inform, active: tuple[str, ...]
     ) -> tuple[list[Answer], Failures]:
         """Each active agent's ``decide``; an agent that raises has failed."""
-        counts, agents = self._counts, self._agents
+        counts, agents, target, aim = self._counts, self._agents, self._target, self._aim
         counts[Performative.INFORM] += len(active)
         if number == 1:
             counts[Performative.CFP] += len(active)

@@ -17,18 +17,16 @@ from typing import TYPE_CHECKING
 from mmagents.agents.bus import Bus, LocalBus, ThreadedBus
 from mmagents.agents.faults import Fault, FaultyAgent
 from mmagents.agents.protocol import CallForProposal, Failure, Message, Performative
+from mmagents.agents.runtime import Answer, Failures, Record
 from mmagents.agents.supervisor import SUPERVISOR
 from mmagents.agents.team import Team, spawn
-from mmagents.agents.runtime import Answer, Failures, Record, Target
 
 if TYPE_CHECKING:
     from mmagents.agents.footsteps import Footsteps
     from mmagents.agents.protocol import Inform
+    from mmagents.agents.runtime import Attempt
     from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
-    from mmagents.robot.rotations import Aim
-    from mmagents.scene.collisions import World
-    from mmagents.scene.scene import WorldSpec
 
 INFORM, CFP, PROPOSE = Performative.INFORM, Performative.CFP, Performative.PROPOSE
 REFUSE, ACK, FAILURE = Performative.REFUSE, Performative.ACK, Performative.FAILURE
@@ -68,7 +66,7 @@ class BusRuntime:
         self._spawn = spawn_agents
         self._team: Team | None = None
         self._footsteps: Footsteps | None = None
-        self._world: WorldSpec | None = None
+        self._cfp: CallForProposal | None = None  # the attempt's, from begin
         self._inbox: queue.SimpleQueue[Message] = queue.SimpleQueue()
 
     @property
@@ -100,31 +98,30 @@ class BusRuntime:
         self._inbox = queue.SimpleQueue()
         self.bus.register(SUPERVISOR, self._inbox.put, mailbox=True)
 
-    def begin(self, world: World | None = None) -> None:
+    def begin(self, attempt: Attempt) -> None:
         """A fresh bus record and inbox; the agents forget the last attempt.
 
-        Agents spawned here keep to ``world`` (a scene's checks) from now on.
+        The attempt's CFP is made here: its target, the team's footsteps, its aim and its
+        world's spec (agents served elsewhere build their checks from it). Agents spawned
+        here keep to ``attempt.world`` from now on.
         """
         self.bus.reset()
-        self._world = None if world is None else world.spec  # for agents served elsewhere
+        spec = attempt.spec
+        self._cfp = CallForProposal(spec.target, self._footsteps, attempt.aim, spec.world)
         if self._team is not None:
-            self._team.reset(world)
+            self._team.reset(attempt.world)
         self._listen()
 
     def call(
-        self,
-        number: int,
-        inform: Inform,
-        target: Target,
-        active: tuple[str, ...],
-        aim: Aim | None = None,
+        self, number: int, inform: Inform, active: tuple[str, ...]
     ) -> tuple[list[Answer], Failures]:
         """INFORM (and CFP on round 1) to ``active``; their PROPOSE or REFUSE, in order."""
         send, conversation = self.bus.send, self.bus.conversation
         send(Message(INFORM, SUPERVISOR, active, conversation, number, inform))
         if number == 1:
-            cfp = CallForProposal(target, self._footsteps, aim, self._world)
-            send(Message(CFP, SUPERVISOR, active, conversation, number, cfp))
+            if self._cfp is None:
+                raise RuntimeError("begin() an attempt first")
+            send(Message(CFP, SUPERVISOR, active, conversation, number, self._cfp))
         messages, failures = self._collect(number, (PROPOSE, REFUSE), active)
         answers = [
             Answer(m.sender, m.content if m.performative is PROPOSE else None) for m in messages

@@ -11,6 +11,7 @@ import numpy as np
 
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
+from mmagents.agents.runtime import Attempt
 from mmagents.agents.supervisor import Supervisor
 from mmagents.agents.team import TeamPlan
 from mmagents.foundation.errors import InvalidInput
@@ -282,33 +283,17 @@ class Solver:
         robot, runtime, start = self.robot, self.runtime, spec.start
         heights = self._heights(spec)
         attempts = Attempts(progress)
-        active, attempt_start = self.plan.names, start
+        active = self.plan.names
         rng: np.random.Generator | None = None  # made when a restart needs it
-        aim = spec.aim
         world, clearance = checked_world(robot, spec)
-        epsilon_rot = math.pi if spec.pose is None else spec.pose.epsilon_rot
+        attempt = Attempt(spec, start, world, clearance)
         while True:
-            runtime.begin(world)
-            supervisor = Supervisor(
-                self._kinematics,
-                heights,
-                active,
-                self.plan.controls,
-                runtime,
-                aim,
-                epsilon_rot,
-                world,
-            )
-            supervisor.clearance = clearance
+            # The problem goes whole, once an attempt: run begins the runtime with it.
+            supervisor = Supervisor(self._kinematics, heights, active, self.plan.controls, runtime)
             # The iteration limit holds for all the attempts together.
-            outcome = supervisor.run(
-                attempt_start,
-                spec.target,
-                spec.epsilon,
-                spec.max_iterations - attempts.iterations,
-                attempts.on_move,
-            )
-            attempts.add(outcome, attempt_start, runtime, supervisor.clearance)
+            budget = spec.max_iterations - attempts.iterations
+            outcome = supervisor.run(attempt, budget, attempts.on_move)
+            attempts.add(outcome, attempt.start, runtime, supervisor.clearance)
             if (
                 attempts.restarts == restarts
                 or attempts.iterations >= spec.max_iterations
@@ -322,7 +307,7 @@ class Solver:
             drawn, clearance = clear_start(robot, start, movable, rng, world)
             if drawn is None:
                 break  # no collision-free start drawn: no more restarts
-            attempt_start = drawn
+            attempt = attempt._replace(start=drawn, clearance=clearance)
             attempts.restarts += 1
         return self._solution(spec, attempts, heights, started)
 
