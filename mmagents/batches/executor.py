@@ -165,14 +165,14 @@ def worker_robot(spec: RobotSpec) -> Robot:
     return robot
 
 
-def worker_solver(spec: RobotSpec, footsteps: Footsteps, breakdown: Breakdown) -> Solver:
-    """This worker's Solver for the robot, footsteps and breakdown, its agents spawned once."""
+def worker_solver(spec: RobotSpec, footsteps: Footsteps, broken: Breakdown) -> Solver:
+    """This worker's Solver for the robot, footsteps and broken agents, spawned once."""
     from mmagents.solving.solve import Solver
 
-    key = (spec, repr(footsteps), breakdown)
+    key = (spec, repr(footsteps), broken)
     solver = _SOLVERS.get(key)
     if solver is None:
-        solver = _SOLVERS[key] = Solver(worker_robot(spec), footsteps=footsteps, broken=breakdown)
+        solver = _SOLVERS[key] = Solver(worker_robot(spec), footsteps=footsteps, broken=broken)
         while len(_SOLVERS) > KEPT_SOLVERS:
             _SOLVERS.popitem(last=False)[1].close()
     _SOLVERS.move_to_end(key)

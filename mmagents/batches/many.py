@@ -120,10 +120,10 @@ class _Chunk(NamedTuple):
 
     robot: RobotSpec
     footsteps: Footsteps
-    breakdown: Breakdown
+    broken: Breakdown
     specs: list[SolveSpec]
 
 
 def _solve_chunk(chunk: _Chunk) -> list[Solution]:
-    solver = worker_solver(chunk.robot, chunk.footsteps, chunk.breakdown)
+    solver = worker_solver(chunk.robot, chunk.footsteps, chunk.broken)
     return [solver.solve(spec) for spec in chunk.specs]
