@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mmagents import Footsteps, Robot, Solution, State, Status, solve, solve_many
+from mmagents import Footsteps, Robot, Solution, SolveSpec, State, Status, solve, solve_many
 from mmagents.agents.faults import Fault
 from mmagents.robots import example_robot_data
 from mmagents.runtimes.messages import BusRuntime
@@ -101,10 +101,15 @@ def baseline(robot: Robot, epsilon: float) -> Solver:
 def throughput(robot: Robot, goals: list[np.ndarray], footsteps: Footsteps, eps: float) -> str:
     """Targets solved per second: one solve() each, solve_many here, solve_many over two."""
     rates = []
+
+    def specs() -> list[SolveSpec]:  # one template from the zero start, aimed at each goal
+        template = SolveSpec.from_user_units(robot, goals[0], epsilon=eps)
+        return [template.aimed_at(goal) for goal in goals]
+
     for run in (
         lambda: [solve(robot, goal, footsteps=footsteps, epsilon=eps) for goal in goals],
-        lambda: solve_many(robot, goals, footsteps=footsteps, epsilon=eps),
-        lambda: solve_many(robot, goals, footsteps=footsteps, epsilon=eps, processes=2),
+        lambda: solve_many(robot, specs(), footsteps=footsteps),
+        lambda: solve_many(robot, specs(), footsteps=footsteps, processes=2),
     ):
         started = time.perf_counter()
         run()

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from mmagents import Robot, Solver, State
+from mmagents import Robot, Solver, SolveSpec, State
 from mmagents.robots import example_robot_data
 from mmagents.solving.baseline import solve_ik
 
@@ -104,7 +104,10 @@ def agents(robot: Robot, goals: list[pin.SE3]) -> Runs:
     with Solver(robot, footsteps="exact") as solver:
         for pose in goals:
             started = time.perf_counter()
-            solution = solver.solve(pose.translation * 1e3, orientation=pose.rotation)
+            spec = SolveSpec.from_user_units(
+                robot, pose.translation * 1e3, orientation=pose.rotation
+            )
+            solution = solver.solve(spec)
             runs.seconds.append(time.perf_counter() - started)
             runs.rounds.append(solution.rounds)
             runs.ok.append(reached(robot, data, solution.final, pose))
