@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,7 @@ from mmagents import (
     Robot,
     Scene,
     Solver,
+    SolveSpec,
     State,
     paper_task,
     solve,
@@ -31,6 +34,17 @@ def _targets(robot: Robot, n: int, seed: int) -> list[list[float]]:
     return made
 
 
+def _specs(
+    robot: Robot,
+    goals: list[list[float]],
+    configuration: object = None,
+    base: object = None,
+    **options: Any,
+) -> list[SolveSpec]:
+    """One SolveSpec a goal [mm], all from one start (configuration [deg], base), one options."""
+    return [SolveSpec.from_user_units(robot, g, configuration, base, **options) for g in goals]
+
+
 @pytest.mark.parametrize("policy", ["fixed", "adaptive", "fuzzy", "exact"])
 def test_a_solver_forgets_each_solve(robuter: Robot, policy: str) -> None:
     footsteps = Footsteps(2, 10, 2, policy=policy)
@@ -41,8 +55,9 @@ def test_a_solver_forgets_each_solve(robuter: Robot, policy: str) -> None:
         for g in goals
     ]
     with Solver(robuter, footsteps=footsteps) as solver:
-        reused = [solver.solve(g, task.configuration, task.base, max_iterations=400) for g in goals]
-        again = solver.solve(goals[0], task.configuration, task.base, max_iterations=400)
+        specs = _specs(robuter, goals, task.configuration, task.base, max_iterations=400)
+        reused = [solver.solve(spec) for spec in specs]
+        again = solver.solve(specs[0])
     assert reused == one_by_one and again == one_by_one[0]
     assert len({s.iterations for s in reused}) > 1  # the targets differ: a real comparison
 
@@ -53,20 +68,33 @@ def test_solve_many_equals_one_solve_per_target_in_and_out_of_process() -> None:
     exact = Footsteps(policy="exact")
     expected = [solve(ur5, g, footsteps=exact) for g in goals]
     seen: list[tuple[int, int]] = []
-    here = solve_many(ur5, goals, footsteps=exact, progress=lambda d, t: seen.append((d, t)))
+    specs = _specs(ur5, goals)
+    here = solve_many(ur5, specs, footsteps=exact, progress=lambda d, t: seen.append((d, t)))
     assert here == expected and seen[-1] == (12, 12) and len(seen) == 12
-    pooled = solve_many(ur5, goals, footsteps=exact, processes=2)
+    pooled = solve_many(ur5, specs, footsteps=exact, processes=2)
     assert pooled == expected
     assert [s.wall_time_s > 0 for s in pooled] == [True] * 12
 
 
 def test_solve_many_checks_its_input_first(robuter: Robot) -> None:
+    spec = SolveSpec.from_user_units(robuter, (0, 0, 500))
     with pytest.raises(InvalidInput, match="processes"):
-        solve_many(robuter, [(0, 0, 500)], processes=-1)
+        solve_many(robuter, [spec], processes=-1)
+    # A bad target or start is refused as its spec is made, before solve_many is called.
     with pytest.raises(InvalidInput, match="target"):
-        solve_many(robuter, [(0, 0, 500), (0, float("nan"), 500)])
+        SolveSpec.from_user_units(robuter, (0, float("nan"), 500))
+    with pytest.raises(InvalidInput, match="target"):
+        spec.aimed_at((0, float("nan"), 500))
     with pytest.raises(InvalidInput, match="configuration"):
-        solve_many(robuter, [(0, 0, 500)], configuration=[1, 2])
+        SolveSpec.from_user_units(robuter, (0, 0, 500), configuration=[1, 2])
+    # What is no spec is refused naming the specs, the first good one unsolved.
+    with pytest.raises(InvalidInput, match=r"invalid specs: 1; expected SolveSpecs") as caught:
+        solve_many(robuter, [1, 2])
+    assert caught.value.field == "specs"
+    with pytest.raises(InvalidInput, match=r"invalid specs: \(0, 0, 500\); expected SolveSpecs"):
+        solve_many(robuter, [spec, (0, 0, 500)], progress=lambda d, t: pytest.fail("solved"))
+    with pytest.raises(InvalidInput, match=r"invalid specs: 5; expected an iterable of SolveSpec"):
+        solve_many(robuter, 5)
     assert solve_many(robuter, []) == []
 
 
@@ -81,7 +109,7 @@ def test_solve_many_on_a_dask_cluster_equals_one_solve_per_target(robuter: Robot
         seen: list[int] = []
         on_dask = solve_many(
             robuter,
-            goals,
+            _specs(robuter, goals),
             footsteps=exact,
             scheduler=cluster.scheduler_address,
             progress=lambda done, _: seen.append(done),
@@ -90,11 +118,12 @@ def test_solve_many_on_a_dask_cluster_equals_one_solve_per_target(robuter: Robot
 
 
 def test_a_bad_start_is_refused_before_any_worker_starts(robuter: Robot) -> None:
+    # The start and the options are checked as the specs are made: no worker is started.
     with pytest.raises(InvalidInput, match="configuration") as caught:
-        solve_many(robuter, [(0, 0, 500)] * 4, configuration=[999] * 6, processes=2)
+        solve_many(robuter, _specs(robuter, [[0, 0, 500]] * 4, [999] * 6), processes=2)
     assert caught.value.field == "configuration"
     with pytest.raises(InvalidInput, match="epsilon"):
-        solve_many(robuter, [(0, 0, 500)] * 4, epsilon=-1.0, processes=2)
+        solve_many(robuter, _specs(robuter, [[0, 0, 500]] * 4, epsilon=-1.0), processes=2)
 
 
 def test_a_worker_keeps_a_bounded_number_of_solvers(robuter: Robot, monkeypatch) -> None:
@@ -121,11 +150,13 @@ def test_solve_many_keeps_to_a_scene_as_solve_does() -> None:
     exact = Footsteps(policy="exact")
     expected = [solve(ur5, g, footsteps=exact, scene=scene) for g in goals]
     for processes in (1, 2):
-        found = solve_many(ur5, goals, footsteps=exact, scene=scene, processes=processes)
+        found = solve_many(
+            ur5, _specs(ur5, goals, scene=scene), footsteps=exact, processes=processes
+        )
         assert [s.trajectory for s in found] == [s.trajectory for s in expected]
         assert [s.min_distance_mm for s in found] == pytest.approx(
             [s.min_distance_mm for s in expected], abs=1e-9
         )
         assert all(s.min_distance_mm >= 10.0 for s in found)
     with pytest.raises(InCollision, match="table"):  # a start in the table, before any worker
-        solve_many(ur5, goals, configuration=[0, 45, 0, 0, 0, 0], scene=scene, processes=2)
+        solve_many(ur5, _specs(ur5, goals, [0, 45, 0, 0, 0, 0], scene=scene), processes=2)

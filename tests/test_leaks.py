@@ -16,7 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from mmagents import Robot, Scene, solve, solve_many
+from mmagents import Robot, Scene, SolveSpec, solve, solve_many
 from mmagents.scene.collisions import World
 from mmagents.scene.scene import WorldSpec
 
@@ -86,9 +86,9 @@ def test_a_robot_is_freed_after_a_solve_without_a_scene() -> None:
 def test_a_robot_and_its_world_are_freed_after_solve_many_with_a_scene() -> None:
     def run(robot: Robot) -> World:
         scene = _scene()
-        solutions = solve_many(
-            robot, [TARGET, (700.0, -300.0, 800.0)], scene=scene, max_iterations=20
-        )
+        template = SolveSpec.from_user_units(robot, TARGET, scene=scene, max_iterations=20)
+        specs = [template, template.aimed_at((700.0, -300.0, 800.0))]
+        solutions = solve_many(robot, specs)
         assert len(solutions) == 2
         return World.of(robot, WorldSpec(scene))
 

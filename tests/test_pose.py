@@ -15,7 +15,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from mmagents import Footsteps, InvalidInput, Orientation, Robot, State, Status, solve, solve_many
+from mmagents import (
+    Footsteps,
+    InvalidInput,
+    Orientation,
+    Robot,
+    SolveSpec,
+    State,
+    Status,
+    solve,
+    solve_many,
+)
 from mmagents.agents import schema
 from mmagents.agents.policies.exact import arc
 from mmagents.agents.policies.policy import BaseSweep
@@ -284,7 +294,11 @@ def test_solve_many_takes_orientations(ur5: Robot) -> None:
     placements = [_placement(ur5, _random_state(ur5, rng)) for _ in range(3)]
     targets = [p.translation * 1000 for p in placements]
     rotations = [p.rotation for p in placements]
-    many = solve_many(ur5, targets, orientations=rotations, footsteps="exact")
+    specs = [
+        SolveSpec.from_user_units(ur5, target, orientation=rotation)
+        for target, rotation in zip(targets, rotations, strict=True)
+    ]
+    many = solve_many(ur5, specs, footsteps="exact")
     for solution, target, rotation in zip(many, targets, rotations, strict=True):
         one = solve(ur5, target, orientation=rotation, footsteps="exact")
         assert (solution.status, solution.iterations, solution.final) == (

@@ -18,8 +18,8 @@ import pytest
 
 from mmagents import InvalidInput, Robot, Scene, solve
 from mmagents.scene.collisions import InCollision, World
-from mmagents.scene.scene import WorldSpec
 from mmagents.scene.motions import CUT_M, DIP_M
+from mmagents.scene.scene import WorldSpec
 from tests.conftest import THIRD_PARTY, third_party_path
 
 TABLE = {"size": [600, 600, 40], "position": [500, 0, -120], "name": "table"}
@@ -407,12 +407,15 @@ def test_a_hostile_scene_file_is_refused_without_reading_it(tmp_path: Path) -> N
 def test_a_solver_sees_obstacles_added_to_its_scene_since_the_last_solve(ur5: Robot) -> None:
     """The Solver keeps its collision model between solves; a box added to the same Scene
     object since is in the next solve's (here: right where the start's wrist is)."""
-    from mmagents import Solver
+    from mmagents import Solver, SolveSpec
 
     scene = _table()
     target = (400.0, 100.0, 200.0)
     with Solver(ur5, footsteps="exact") as solver:
-        assert solver.solve(target, scene=scene).min_distance_mm >= 10.0
+        spec = SolveSpec.from_user_units(ur5, target, scene=scene)
+        assert solver.solve(spec).min_distance_mm >= 10.0
         scene.add("box", size=[600, 600, 40], position=[500, 0, -60], name="low shelf")
         with pytest.raises(InCollision, match="box 'low shelf'"):
-            solver.solve(target, scene=scene)
+            solver.solve(SolveSpec.from_user_units(ur5, target, scene=scene))
+        with pytest.raises(InCollision, match="box 'low shelf'"):  # the spec holds the Scene
+            solver.solve(spec)
