@@ -43,7 +43,7 @@ def solve_many(
 
     Args:
         robot: the robot. Off this process it travels as its URDF file (see
-            :meth:`Robot.__reduce__`), which each worker loads once.
+            ``Robot.__reduce__``), which each worker loads once.
         specs: the problems (:meth:`SolveSpec.from_user_units` makes one).
         footsteps: as for :func:`~mmagents.solve`.
         broken: agents that never move, as for :func:`~mmagents.solve`.

@@ -136,7 +136,7 @@ class PoseTarget:
         orientation: the effector's orientation in the world frame.
         epsilon_rot: stop once the orientation error is below this too [rad].
         weight: the pose cost's rho [m per rad]; None: the robot's own at the start
-            (:func:`~mmagents.problem.pose.default_weight`), set when the spec is solved.
+            (``default_weight``), set when the spec is solved.
         free_axis: an axis of the effector's own frame ("x", "y" or "z") the tool is free to
             turn about: only that axis is aimed (at the orientation's), the angle between the
             two being the orientation error; None aims the whole orientation.
@@ -176,7 +176,7 @@ class SolveOptions:
         restarts: random restarts after an attempt that ends short of epsilon (as TRAC-IK
             does: from a random state within the joint limits, the base, broken and idle
             joints as given; the best attempt is kept); None: the footstep policy's default
-            (:data:`~mmagents.solving.options.DEFAULT_RESTARTS`: none for the paper's
+            (``DEFAULT_RESTARTS``: none for the paper's
             fixed footsteps).
         seed: the restarts' random seed: equal seeds give equal Solutions.
         orientation: make the target a pose: the effector's orientation, as roll, pitch,
@@ -186,7 +186,7 @@ class SolveOptions:
             is reached when f_Obj < epsilon and the orientation error < ``epsilon_rot``.
         epsilon_rot: with an orientation, its threshold [deg].
         pose_weight: with an orientation, rho [mm per rad]; None: the robot's own
-            (:func:`~mmagents.problem.pose.default_weight`).
+            (``default_weight``).
         free_axis: with an orientation, an axis of the effector's frame ("x", "y" or "z")
             the tool may turn about freely (a drill, a suction cup): only that axis is aimed
             at the orientation's, and the orientation error is the angle between the two.

@@ -98,7 +98,7 @@ def solve(
 
     Warns:
         UnitsWarning: the target looks as if it were given in metres (see
-            :func:`warn_if_metres`).
+            ``warn_if_metres``).
     """
     started = time.perf_counter()
     check_progress(progress)
