@@ -81,8 +81,9 @@ def inspect(
 def _collision_bodies(model: Robot) -> None:
     """The collision bodies a scene is checked against, and the self pairs left out."""
     from mmagents.scene.collisions import World
+    from mmagents.scene.scene import WorldSpec
 
-    world = World.of(model)
+    world = World.of(model, WorldSpec.of())
     if not world.bodies:
         _line("collision bodies: none (the URDF has no <collision>: scenes see nothing)")
         return

@@ -112,7 +112,7 @@ class World:
         raise TypeError(f"World() makes no World: {_ONE_WAY}")
 
     @classmethod
-    def of(cls, robot: Robot, spec: WorldSpec | Scene | None = None, *_transition: Any) -> World:
+    def of(cls, robot: Robot, spec: WorldSpec) -> World:
         """The World of ``spec``, built once per robot and spec, and cached with the robot.
 
         Building reads the meshes and their hulls (tens of ms); solves of one robot in one
@@ -130,11 +130,7 @@ class World:
                 not an SRDF.
         """
         _check_robot(robot)
-        if not isinstance(spec, WorldSpec):  # TRANSITION (issue 31): the old positional
-            # (scene, margin, self_collision, srdf) of callers not yet switched; remove it
-            # once every caller passes a WorldSpec.
-            spec = WorldSpec.of(spec, *_transition)
-        if not isinstance(spec.scene, Scene):
+        if not isinstance(spec, WorldSpec) or not isinstance(spec.scene, Scene):
             raise InvalidInput("world", spec, _ONE_WAY)
 
         def build() -> World:
