@@ -22,15 +22,6 @@ from mmagents.robot.rotations import Aim
 if TYPE_CHECKING:
     from mmagents.scene.collisions import World
 
-INFORM = Performative.INFORM
-CFP = Performative.CFP
-PROPOSE = Performative.PROPOSE
-REFUSE = Performative.REFUSE
-ACCEPT = Performative.ACCEPT_PROPOSAL
-REJECT = Performative.REJECT_PROPOSAL
-ACK = Performative.ACK
-FAILURE = Performative.FAILURE
-
 #: A target (x, y, z) [m].
 Target = tuple[float, float, float]
 
@@ -163,7 +154,7 @@ class ControlAgent(ABC):
     def _on_accept(self, message: Message) -> None:
         ack = self.execute()
         if ack is not None:
-            self._reply(message, ACK, ack)
+            self._reply(message, Performative.ACK, ack)
 
     def _on_reject(self, message: Message) -> None:
         self._proposal = None
@@ -175,7 +166,8 @@ class ControlAgent(ABC):
     def _answer(self, message: Message, inform: Inform, target: Target) -> None:
         """PROPOSE the best move from the INFORM's state, or REFUSE."""
         proposal = self.decide(inform, target, self._aim)
-        self._reply(message, REFUSE if proposal is None else PROPOSE, proposal)
+        answer = Performative.REFUSE if proposal is None else Performative.PROPOSE
+        self._reply(message, answer, proposal)
 
     def _reply(
         self, message: Message, performative: Performative, content: Ack | Proposal | None
@@ -196,9 +188,9 @@ class ControlAgent(ABC):
 #: What a Control agent does on each performative it can receive (a table of functions, not
 #: of bound methods, so that an agent holds no reference to itself).
 _HANDLERS = {
-    INFORM: ControlAgent._on_inform,
-    CFP: ControlAgent._on_cfp,
-    ACCEPT: ControlAgent._on_accept,
-    REJECT: ControlAgent._on_reject,
-    FAILURE: ControlAgent._on_failure,
+    Performative.INFORM: ControlAgent._on_inform,
+    Performative.CFP: ControlAgent._on_cfp,
+    Performative.ACCEPT_PROPOSAL: ControlAgent._on_accept,
+    Performative.REJECT_PROPOSAL: ControlAgent._on_reject,
+    Performative.FAILURE: ControlAgent._on_failure,
 }
