@@ -27,7 +27,7 @@ import stat
 import sys
 import tempfile
 import tomllib
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -334,24 +334,9 @@ def unwritable(path: str | Path) -> str:
     """
     if str(path) == STDOUT:
         return ""
-    try:
-        if os.path.exists(path) and not stat.S_ISREG(kind := os.stat(path).st_mode):
-            return "a file name, not a folder" if stat.S_ISDIR(kind) else ""
-        target = Path(os.path.realpath(path))
-        if target.exists():
-            kind = target.stat().st_mode
-            if stat.S_ISDIR(kind):
-                return "a file name, not a folder"
-            if not stat.S_ISREG(kind):
-                return ""
-        folder = target.parent
-        if not folder.is_dir():
-            return f"a file in an existing folder (there is no folder {folder})"
-    except OSError as exc:  # a name too long, a loop of links
-        return f"a path that can be written ({exc.strerror or exc})"
-    if not os.access(folder, os.W_OK):
-        return f"a file in a writable folder ({folder} is not)"
-    return ""
+    return _unwritable_by(
+        _file_folder, path, "a path that can be written", "a file in a writable folder ({} is not)"
+    )
 
 
 def unwritable_folder(path: str | Path) -> str:
@@ -360,20 +345,62 @@ def unwritable_folder(path: str | Path) -> str:
     The nearest part of the path that exists is judged: a folder that can be written, not
     a file, nor a link that leads nowhere (which ``mkdir`` could not make a folder).
     """
-    existing = Path(path)
+    return _unwritable_by(
+        _nearest_folder,
+        path,
+        "a folder that can be made",
+        "a writable folder ({} is not writable)",
+    )
+
+
+def _unwritable_by(
+    judge: Callable[[str | Path], Path | str], path: str | Path, cannot: str, locked: str
+) -> str:
+    """Why ``path`` cannot be written, as ``judge`` finds it, or "" when it can.
+
+    ``judge`` gives the folder to be written in, whose write permission decides (``locked``
+    names it at ``{}`` when it is refused), or the answer itself (a reason, or "" when there
+    is nothing more to check); an OSError on the way is ``cannot``, with its reason.
+    """
     try:
-        while not os.path.lexists(existing) and existing != existing.parent:
-            existing = existing.parent
-        if existing.is_symlink() and not existing.exists():
-            leads = os.readlink(existing)
-            return f"a folder ({existing} is a link to {leads}, which leads nowhere)"
-        if not existing.is_dir():
-            return f"a folder ({existing} is a file)"
+        judged = judge(path)
     except OSError as exc:  # a name too long, a loop of links
-        return f"a folder that can be made ({exc.strerror or exc})"
-    if not os.access(existing, os.W_OK):
-        return f"a writable folder ({existing} is not writable)"
+        return f"{cannot} ({exc.strerror or exc})"
+    if isinstance(judged, str):
+        return judged
+    if not os.access(judged, os.W_OK):
+        return locked.format(judged)
     return ""
+
+
+def _file_folder(path: str | Path) -> Path | str:
+    """The folder an output file ``path`` is written in, or why there is none to check."""
+    if os.path.exists(path) and not stat.S_ISREG(kind := os.stat(path).st_mode):
+        return "a file name, not a folder" if stat.S_ISDIR(kind) else ""
+    target = Path(os.path.realpath(path))
+    if target.exists():
+        kind = target.stat().st_mode
+        if stat.S_ISDIR(kind):
+            return "a file name, not a folder"
+        if not stat.S_ISREG(kind):
+            return ""
+    folder = target.parent
+    if not folder.is_dir():
+        return f"a file in an existing folder (there is no folder {folder})"
+    return folder
+
+
+def _nearest_folder(path: str | Path) -> Path | str:
+    """The nearest part of ``path`` that exists, when it is a folder, or why it is not one."""
+    existing = Path(path)
+    while not os.path.lexists(existing) and existing != existing.parent:
+        existing = existing.parent
+    if existing.is_symlink() and not existing.exists():
+        leads = os.readlink(existing)
+        return f"a folder ({existing} is a link to {leads}, which leads nowhere)"
+    if not existing.is_dir():
+        return f"a folder ({existing} is a file)"
+    return existing
 
 
 def same_file(first: str | Path, second: str | Path) -> bool:
