@@ -247,7 +247,9 @@ def test_a_study_in_a_scene_keeps_every_solve_clear(tmp_path, inline: bool) -> N
         f"{scene if inline else ''}"
     )
     config = load_config(study_file)
-    assert config.scene is not None and [o.label for o in config.scene] == ["sphere 'ball'"]
+    obstacles = config.options.scene
+    assert obstacles is not None and [o.label for o in obstacles] == ["sphere 'ball'"]
+    assert config.options.margin == 15
     (result,) = run_study(config, tmp_path / "results.csv", workers=1)
     direct = solve(
         Robot.load("robuter_ulm"),
@@ -255,7 +257,7 @@ def test_a_study_in_a_scene_keeps_every_solve_clear(tmp_path, inline: bool) -> N
         task.configuration,
         task.base,
         footsteps=(10, 10, 10),
-        scene=config.scene,
+        scene=obstacles,
         margin=15,
     )
     assert result.min_distance_mm == pytest.approx(direct.min_distance_mm, abs=1e-9)

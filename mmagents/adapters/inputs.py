@@ -354,7 +354,7 @@ def _json_value(name: str, kind: str, value: Any) -> Any:
         return value
     if kind.startswith(("int", "float")):
         return read_number(name, value, int if kind.startswith("int") else float)
-    if kind.startswith("str") and not isinstance(value, str):
+    if kind.startswith("str") and name not in LIST_FIELDS and not isinstance(value, str):
         raise InvalidInput(name, value, "text")
     if isinstance(value, str):
         # As the shell splits it and the CLI joins it: "0 60 0" reads as --config 0 60 0.
