@@ -12,7 +12,7 @@ import json
 import numpy as np
 import pytest
 
-from mmagents import Robot, Scene, Solver, solve, solve_many
+from mmagents import Robot, Scene, Solver, SolveSpec, solve, solve_many
 from mmagents.foundation.errors import InvalidInput, MMAgentsError, UrdfError
 from mmagents.problem.pose import Orientation
 from mmagents.scene.collisions import World
@@ -280,6 +280,12 @@ def robuter_ulm() -> Robot:
 TARGET = [1000.0, 0.0, 500.0]
 
 
+def _solver_solve(robot: Robot, spec: object) -> None:
+    """A Solver of ``robot`` given ``spec`` to solve (closed after)."""
+    with Solver(robot) as solver:
+        solver.solve(spec)
+
+
 @pytest.mark.parametrize(
     ("call", "field", "message"),
     [
@@ -359,10 +365,39 @@ TARGET = [1000.0, 0.0, 500.0]
         ),
         (
             lambda r: solve_many(r, 5),
-            "targets",
-            "invalid targets: 5; expected an iterable of (x, y, z) [mm]",
+            "specs",
+            "invalid specs: 5; expected an iterable of SolveSpec",
         ),
-        (lambda r: solve_many(r, [(1, 2, 3)], broken=5), "broken", "invalid broken: 5; expected"),
+        (
+            lambda r: solve_many(r, [1, 2]),
+            "specs",
+            "invalid specs: 1; expected SolveSpecs (SolveSpec.from_user_units makes one)",
+        ),
+        (
+            lambda r: solve_many(r, [SolveSpec.from_user_units(r, TARGET)], broken=5),
+            "broken",
+            "invalid broken: 5; expected",
+        ),
+        (
+            lambda r: _solver_solve(r, (1, 2, 3)),
+            "spec",
+            "invalid spec: (1, 2, 3); expected a SolveSpec (SolveSpec.from_user_units makes one)",
+        ),
+        (
+            lambda r: solve(r, TARGET, bogus=1),
+            "option",
+            "invalid option: 'bogus'; expected one of: runtime, record_trace, round_timeout, "
+            "xmpp, remote_agents, team, password, ca, insecure, epsilon, max_iterations, "
+            "restarts, seed, orientation, epsilon_rot, pose_weight, free_axis, scene, margin, "
+            "self_collision, srdf",
+        ),
+        (
+            lambda r: SolveSpec.from_user_units(r, TARGET, bogus=1),
+            "option",
+            "invalid option: 'bogus'; expected one of: epsilon, max_iterations, restarts, seed, "
+            "orientation, epsilon_rot, pose_weight, free_axis, scene, margin, self_collision, "
+            "srdf",
+        ),
         (
             lambda r: World.of(None, WorldSpec.of()),
             "robot",
@@ -374,7 +409,7 @@ TARGET = [1000.0, 0.0, 500.0]
             "invalid robot: 'ur5'; expected a Robot",
         ),
         (
-            lambda r: solve_many(r, [(1, 2, 3)], progress=5),
+            lambda r: solve_many(r, [SolveSpec.from_user_units(r, TARGET)], progress=5),
             "progress",
             "invalid progress: 5; expected None or a function of (done, total)",
         ),
@@ -544,15 +579,13 @@ def test_the_apps_query_flags_are_true_or_false(app_server, field) -> None:
 
 
 def test_numpy_whole_numbers_become_ints(robuter_ulm) -> None:
-    from mmagents.problem.spec import SolveSpec
-
-    spec = SolveSpec.from_paper(
+    spec = SolveSpec.from_user_units(
         robuter_ulm, TARGET, max_iterations=np.int64(3), seed=np.int32(2), restarts=np.int8(1)
     )
     assert (spec.max_iterations, spec.seed, spec.restarts) == (3, 2, 1)
     assert {type(v) for v in (spec.max_iterations, spec.seed, spec.restarts)} == {int}
     with pytest.raises(InvalidInput, match=r"invalid max_iterations: np.True_; expected a whole"):
-        SolveSpec.from_paper(robuter_ulm, TARGET, max_iterations=np.True_)
+        SolveSpec.from_user_units(robuter_ulm, TARGET, max_iterations=np.True_)
 
 
 def test_a_password_of_the_wrong_type_is_not_shown_in_the_error(robuter_ulm) -> None:
