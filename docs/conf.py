@@ -1,4 +1,4 @@
-"""Sphinx configuration of mmagents' documentation site (``make docs`` builds it into site/).
+"""Sphinx configuration of mmagents' site (``make docs`` builds it into docs/_build/html/).
 
 Sphinx rather than MkDocs: the docstrings cross-reference in Sphinx's roles
 (:class:`World`, :meth:`Robot.cached`), which autodoc and napoleon render as links and MkDocs'
