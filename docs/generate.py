@@ -298,7 +298,8 @@ def app_screenshots() -> None:
         row.locator('input[name="box_size"]').fill("200 200 200")
         page.click("#run")
         page.locator('.error[data-field="start"]').wait_for(state="visible", timeout=60_000)
-        page.wait_for_function("() => document.querySelector('#scene').src.includes('scene_text')")
+        # The preview's query holds the page's boxes (as the app sends them): the crate.
+        page.wait_for_function("() => document.querySelector('#scene').src.includes('crate')")
         banner = page.frame_locator("#scene").locator("#mmagents-banner")
         banner.filter(has_text="in collision").wait_for(timeout=60_000)
         page.wait_for_timeout(1500)
