@@ -24,6 +24,7 @@ from mmagents.foundation.files import read_input
 
 if TYPE_CHECKING:
     from cryptography import x509
+    from cryptography.hazmat.primitives.asymmetric import ec
 
 #: The largest CA file a client reads [bytes] (a bundle of every public CA is ~0.2 MB).
 CA_FILE_LIMIT = 1 << 20
@@ -150,14 +151,37 @@ def write_certificates(folder: Path, host: str, key_file: str, certificate_file:
     Returns:
         The authority's certificate (``folder/ca.crt``): what clients are given as ``--ca``.
     """
-    from cryptography import x509
-    from cryptography.hazmat.primitives import hashes, serialization
-    from cryptography.hazmat.primitives.asymmetric import ec
-    from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
+    from cryptography.hazmat.primitives import serialization
 
     folder.mkdir(mode=0o700, exist_ok=True)
     now = datetime.datetime.now(datetime.UTC)
     start, end = now - datetime.timedelta(minutes=5), now + datetime.timedelta(days=VALID_DAYS)
+    authority_key, authority_certificate = _authority(host, start, end)
+    key, certificate = _server_certificate(host, authority_key, authority_certificate, start, end)
+    private = folder / key_file
+    private.touch(mode=0o600)
+    private.write_bytes(
+        key.private_bytes(
+            serialization.Encoding.PEM,
+            serialization.PrivateFormat.TraditionalOpenSSL,
+            serialization.NoEncryption(),
+        )
+    )
+    (folder / certificate_file).write_bytes(certificate.public_bytes(serialization.Encoding.PEM))
+    ca = folder / CA_CERTIFICATE
+    ca.write_bytes(authority_certificate.public_bytes(serialization.Encoding.PEM))
+    return ca
+
+
+def _authority(
+    host: str, start: datetime.datetime, end: datetime.datetime
+) -> tuple[ec.EllipticCurvePrivateKey, x509.Certificate]:
+    """A run's certificate authority: its key, and its self-signed certificate (for ``host``)."""
+    from cryptography import x509
+    from cryptography.hazmat.primitives import hashes
+    from cryptography.hazmat.primitives.asymmetric import ec
+    from cryptography.x509.oid import NameOID
+
     authority_key = ec.generate_private_key(ec.SECP256R1())
     authority = x509.Name(
         [x509.NameAttribute(NameOID.COMMON_NAME, f"mmagents XMPP run CA for {host}")]
@@ -177,6 +201,22 @@ def write_certificates(folder: Path, host: str, key_file: str, certificate_file:
         )
         .sign(authority_key, hashes.SHA256())
     )
+    return authority_key, authority_certificate
+
+
+def _server_certificate(
+    host: str,
+    authority_key: ec.EllipticCurvePrivateKey,
+    authority_certificate: x509.Certificate,
+    start: datetime.datetime,
+    end: datetime.datetime,
+) -> tuple[ec.EllipticCurvePrivateKey, x509.Certificate]:
+    """The server's key, and its certificate for ``host`` signed by the authority."""
+    from cryptography import x509
+    from cryptography.hazmat.primitives import hashes
+    from cryptography.hazmat.primitives.asymmetric import ec
+    from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
+
     key = ec.generate_private_key(ec.SECP256R1())
     try:
         name: x509.GeneralName = x509.IPAddress(ipaddress.ip_address(host))
@@ -185,7 +225,7 @@ def write_certificates(folder: Path, host: str, key_file: str, certificate_file:
     certificate = (
         x509.CertificateBuilder()
         .subject_name(x509.Name([x509.NameAttribute(NameOID.COMMON_NAME, host)]))
-        .issuer_name(authority)
+        .issuer_name(authority_certificate.subject)
         .public_key(key.public_key())
         .serial_number(x509.random_serial_number())
         .not_valid_before(start)
@@ -200,19 +240,7 @@ def write_certificates(folder: Path, host: str, key_file: str, certificate_file:
         )
         .sign(authority_key, hashes.SHA256())
     )
-    private = folder / key_file
-    private.touch(mode=0o600)
-    private.write_bytes(
-        key.private_bytes(
-            serialization.Encoding.PEM,
-            serialization.PrivateFormat.TraditionalOpenSSL,
-            serialization.NoEncryption(),
-        )
-    )
-    (folder / certificate_file).write_bytes(certificate.public_bytes(serialization.Encoding.PEM))
-    ca = folder / CA_CERTIFICATE
-    ca.write_bytes(authority_certificate.public_bytes(serialization.Encoding.PEM))
-    return ca
+    return key, certificate
 
 
 def _usage(signs: bool) -> x509.KeyUsage:
