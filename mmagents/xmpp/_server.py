@@ -36,12 +36,7 @@ from mmagents.xmpp.tls import write_certificates
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--port", type=int, required=True, help="client-to-server port")
-    parser.add_argument("--server-port", type=int, required=True, help="server-to-server port")
-    parser.add_argument("--folder", required=True, help="the run's folder, removed at exit")
-    parser.add_argument("--host", default="127.0.0.1", help="the one address to listen on")
-    args = parser.parse_args()
+    args = _arguments()
     folder = Path(args.folder)
     guard(folder)
     # The server's key and certificate for --host, signed by an authority made for this
@@ -52,8 +47,6 @@ def main() -> None:
     if not password:
         sys.exit(f"no platform password: set ${PASSWORD_VARIABLE}")
 
-    import attrs
-    import pyjabber.AppConfig
     import pyjabber.server
     from loguru import logger
     from pyjabber.server_parameters import Parameters
@@ -79,15 +72,34 @@ def main() -> None:
     server = pyjabber.server.Server(parameters)
     server._public_ip = None  # it would also listen on the LAN address: --host alone
     server._http_server = None  # and serve file uploads over HTTP on every interface
-    # It hashes passwords (PBKDF2) in a pool of forked processes; a fork of this threaded
-    # process now and then never answers, and every later login waits on it. Threads do the
-    # same work here (hashlib releases the GIL).
+    _hash_in_threads()
+    asyncio.run(server.start())
+
+
+def _arguments() -> argparse.Namespace:
+    """The command line's --port, --server-port, --folder and --host."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--port", type=int, required=True, help="client-to-server port")
+    parser.add_argument("--server-port", type=int, required=True, help="server-to-server port")
+    parser.add_argument("--folder", required=True, help="the run's folder, removed at exit")
+    parser.add_argument("--host", default="127.0.0.1", help="the one address to listen on")
+    return parser.parse_args()
+
+
+def _hash_in_threads() -> None:
+    """Passwords are hashed (PBKDF2) in threads, not in pyjabber's pool of forked processes.
+
+    A fork of this threaded process now and then never answers, and every later login waits
+    on it. Threads do the same work here (hashlib releases the GIL).
+    """
+    import attrs
+    import pyjabber.AppConfig
+
     config = pyjabber.AppConfig.app_config
     config.process_pool_exe.shutdown(wait=False)
     pyjabber.AppConfig.app_config = attrs.evolve(
         config, process_pool_exe=ThreadPoolExecutor(max_workers=4)
     )
-    asyncio.run(server.start())
 
 
 #: A refused registration is answered after this long [s], one refusal at a time over all
