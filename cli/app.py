@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Annotated, ParamSpec, TypeVar
@@ -123,21 +122,6 @@ def check_output_file(option: str, path: Path | None) -> None:
     why = unwritable(path)
     if why:
         raise InvalidInput(option, str(path), why)
-
-
-def check_output_folder(option: str, path: Path) -> None:
-    """Check, before any work, that ``path`` is or can be made a writable folder.
-
-    Raises:
-        InvalidInput: ``path`` or one of its parents is a file, or it cannot be written.
-    """
-    existing = path
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    if not existing.is_dir():
-        raise InvalidInput(option, str(path), f"a folder ({existing} is a file)")
-    if not os.access(existing, os.W_OK):
-        raise InvalidInput(option, str(path), f"a writable folder ({existing} is not writable)")
 
 
 def normalize_argv(argv: Sequence[str]) -> list[str]:
