@@ -4,15 +4,21 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.files import atomic_write
 
-from .app import EeFrameOpt, MobileBaseOpt, app, check_output_file, reports_errors
+from .app import EeFrameOpt, MobileBaseOpt, RobotOpt, app, check_output_file, reports_errors
 from .solve_target import read_password
+
+
+def password_file_option(whose: str) -> Any:
+    """``--password-file``: a file holding ``whose`` password, else the environment's."""
+    return typer.Option(help=f"A file holding {whose} password (default: $MMAGENTS_XMPP_PASSWORD).")
+
 
 agents_app = typer.Typer(
     help="Control agents served apart from the solver (SPADE over XMPP).",
@@ -30,12 +36,7 @@ def server(
         str,
         typer.Option(help="The one address to listen on; another machine's agents need a LAN one."),
     ] = "127.0.0.1",
-    password_file: Annotated[
-        Path | None,
-        typer.Option(
-            help="A file holding the platform's password (default: $MMAGENTS_XMPP_PASSWORD)."
-        ),
-    ] = None,
+    password_file: Annotated[Path | None, password_file_option("the platform's")] = None,
     kind: Annotated[
         str,
         typer.Option(
@@ -137,9 +138,7 @@ def platform_password(path: Path | None) -> str:
 @reports_errors
 def serve(
     xmpp: Annotated[str, typer.Option(help="The XMPP server, HOST:PORT.")],
-    robot: Annotated[
-        str, typer.Option(help="A bundled robot name or a URDF path.")
-    ] = "robuter_ulm",
+    robot: RobotOpt = "robuter_ulm",
     mobile_base: MobileBaseOpt = False,
     ee_frame: EeFrameOpt = None,
     agent: Annotated[
@@ -149,12 +148,7 @@ def serve(
     team: Annotated[
         str | None, typer.Option(help="The team's name on the platform (default: the robot's).")
     ] = None,
-    password_file: Annotated[
-        Path | None,
-        typer.Option(
-            help="A file holding the accounts' password (default: $MMAGENTS_XMPP_PASSWORD)."
-        ),
-    ] = None,
+    password_file: Annotated[Path | None, password_file_option("the accounts'")] = None,
     ca: Annotated[
         Path | None,
         typer.Option(

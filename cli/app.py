@@ -1,4 +1,4 @@
-"""The Typer application and what every command shares: error reporting and list parsing."""
+"""The Typer application and what its commands share: error reporting, list parsing, options."""
 
 from __future__ import annotations
 
@@ -148,6 +148,7 @@ def normalize_argv(argv: Sequence[str]) -> list[str]:
 RobotArg = Annotated[
     str, typer.Argument(help="A bundled robot name (e.g. robuter_ulm) or a URDF path.")
 ]
+RobotOpt = Annotated[str, typer.Option(help="A bundled robot name or a URDF path.")]
 MobileBaseOpt = Annotated[
     bool, typer.Option("--mobile-base", help="Put a planar base under a fixed-base robot.")
 ]
@@ -158,3 +159,4 @@ EeFrameOpt = Annotated[
         help="End-effector frame (default: the arm's tool-like frame, e.g. tool0, *_tcp).",
     ),
 ]
+BaseOpt = Annotated[str | None, typer.Option(help="X [mm] Y [mm] THETA [deg].")]

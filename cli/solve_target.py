@@ -19,8 +19,10 @@ from mmagents.solving.trace import write_jsonl
 
 from .app import (
     EXIT_UNREACHABLE,
+    BaseOpt,
     EeFrameOpt,
     MobileBaseOpt,
+    RobotOpt,
     app,
     check_output_file,
     reports_errors,
@@ -35,9 +37,7 @@ OptionalText = str | None
 @app.command("solve-target")
 @reports_errors
 def solve_target(
-    robot: Annotated[
-        str, typer.Option(help="A bundled robot name or a URDF path.")
-    ] = "robuter_ulm",
+    robot: RobotOpt = "robuter_ulm",
     mobile_base: MobileBaseOpt = False,
     task: Annotated[
         int | None, typer.Option(help="A paper task, 1-5: its target, configuration and base.")
@@ -85,7 +85,7 @@ def solve_target(
             "effector chain's alone (default: zero, mid-limit where zero is outside).",
         ),
     ] = None,
-    base: Annotated[OptionalText, typer.Option(help="X [mm] Y [mm] THETA [deg].")] = None,
+    base: BaseOpt = None,
     footsteps: Annotated[
         OptionalText,
         typer.Option(

@@ -16,6 +16,7 @@ from mmagents.robot.robot import Robot
 from mmagents.scene.collisions import World
 
 from .app import (
+    BaseOpt,
     EeFrameOpt,
     MobileBaseOpt,
     RobotArg,
@@ -65,7 +66,7 @@ def view(
     config: Annotated[
         str | None, typer.Option(help="Q1 ... Qn [deg] ([mm] for prismatic joints).")
     ] = None,
-    base: Annotated[str | None, typer.Option(help="X [mm] Y [mm] THETA [deg].")] = None,
+    base: BaseOpt = None,
     html: Annotated[
         Path | None, typer.Option(help="Write the scene as one HTML file and quit.")
     ] = None,
