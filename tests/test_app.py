@@ -6,6 +6,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -379,8 +380,9 @@ def test_a_bad_study_is_refused_before_it_starts(server) -> None:
 
 
 def test_solve_request_from_json_names_the_field() -> None:
-    assert from_json(SolveRequest, {"max-iterations": 5}).max_iterations == 5
-    assert from_json(SolveRequest, {"target": [1, 2.5, -3]}).target == "1,2.5,-3"
+    assert from_json(SolveRequest, {"max-iterations": 5}).options.max_iterations == 5
+    assert from_json(SolveRequest, {"target": [1, 2.5, -3]}).target == (1.0, 2.5, -3.0)
+    assert from_json(SolveRequest, {"target": "1, 2.5 -3"}).target == (1.0, 2.5, -3.0)
     with pytest.raises(InvalidInput, match=r"invalid target: \[1, True, 3\]") as caught:
         from_json(SolveRequest, {"target": [1, True, 3]})
     assert caught.value.field == "target"
@@ -609,3 +611,98 @@ def test_a_pose_weight_without_a_pose_is_400_as_in_the_cli(server) -> None:
         assert "expected none without rpy or quat (a pose target)" in answer.json()["error"]
     with_pose = server.solve(task=3, rpy="0 0 0", pose_weight=100, max_iterations=1)
     assert with_pose.status_code == 200, with_pose.text
+    free = server.solve(task=3, free_axis="z")
+    cli = run_cli("solve-target", "--task", "3", "--free-axis", "z")
+    assert free.status_code == 400 and free.headers["X-Error-Field"] == "free_axis"
+    assert (
+        cli.stderr
+        == "error: "
+        + free.json()["error"]
+        .replace("invalid free_axis:", "invalid --free-axis:")
+        .replace("without rpy or quat", "without --rpy or --quat")
+        + "\n"
+    )
+
+
+def _crate_on_the_blind_path() -> dict:
+    """A box (as the page sends it) where task 3's blind exact solve passes midway."""
+    from mmagents import paper_task, solve
+
+    robot, task = Robot.load("robuter_ulm"), paper_task(3)
+    blind = solve(robot, task.target, task.configuration, task.base, footsteps="exact")
+    centre = robot.effector(blind.trajectory[len(blind.trajectory) // 2]) * 1000
+    return {
+        "name": "crate",
+        "size": [150, 150, 150],
+        "position": [round(float(v), 1) for v in centre],
+        "rpy": [0, 0, 30],
+    }
+
+
+def test_api_solve_takes_obstacles_and_footsteps_as_json_as_the_cli_its_text(
+    server, tmp_path
+) -> None:
+    """The page's boxes as a scene's tables and its footsteps as an object: the same
+    Solution as solve-target's --scene file and --footsteps text."""
+    crate = _crate_on_the_blind_path()
+    scene = tmp_path / "crate.toml"
+    scene.write_text(
+        "[[box]]\nname = 'crate'\n"
+        + "".join(f"{key} = {crate[key]}\n" for key in ("size", "position", "rpy"))
+    )
+    blind = cli_json("--task", "3", "--footsteps", "exact")
+    for footsteps, words in [
+        ({"policy": "exact"}, ["exact"]),
+        ({"policy": "adaptive", "joint": 2, "translation": 4, "rotation": 3}, ["adaptive", "2", "4", "3"]),
+        ({"policy": "fixed", "joint": 1, "translation": 5, "rotation": 1}, ["1", "5", "1"]),
+    ]:  # fmt: skip
+        expected = cli_json("--task", "3", "--footsteps", *words, "--scene", str(scene))
+        answer = server.solve(task=3, footsteps=footsteps, obstacles={"box": [crate]})
+        assert answer.status_code == 200, answer.text
+        assert without_time(answer.json()) == without_time(expected)
+        assert expected["min_distance_mm"] >= 10.0
+        info = server.client.get(f"/api/runs/{answer.headers['X-Run']}").json()
+        assert info["scene"] and info["min_distance_mm"] == expected["min_distance_mm"]
+        if words == ["exact"]:  # the box is in the way: the solve goes round it
+            assert expected["effector_mm"] != blind["effector_mm"]
+            assert expected["message_counts"] != blind["message_counts"]
+    # A bad box is named as in the scene file; the boxes and scene_text (TOML) are one scene.
+    bad = server.solve(task=3, obstacles={"box": [{**crate, "size": [150, -1, 150]}]})
+    assert bad.status_code == 400 and bad.headers["X-Error-Field"] == "scene"
+    assert bad.json()["error"] == (
+        "invalid box 'crate': size: [150, -1, 150]; expected three lengths > 0 [mm] (x, y, z)"
+    )
+    twice = server.solve(task=3, obstacles={"box": [crate]}, scene_text=scene.read_text())
+    assert twice.status_code == 400 and twice.headers["X-Error-Field"] == "scene"
+    assert twice.json()["error"] == "invalid box: name: 'crate'; expected a name of its own"
+
+
+def _without_uuids(drawn: list[dict]) -> str:
+    """Meshcat commands as text, without the uuids each drawing makes anew."""
+    uuid = r'"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}"'
+    return re.sub(uuid, '""', json.dumps(drawn, default=repr))
+
+
+def test_scene_html_takes_the_pages_boxes_as_json_text(server) -> None:
+    """GET /api/scene.html's ``obstacles``: the boxes as POST /api/solve takes them."""
+    pytest.importorskip("umsgpack")
+    from tests.test_viz import commands
+
+    crate = {"name": "crate", "size": [200, 200, 200], "position": [-200, 300, 700]}
+    shown = server.client.get(
+        "/api/scene.html", params={"obstacles": json.dumps({"box": [crate]}), "margin": "20"}
+    )
+    assert shown.status_code == 200, shown.text
+    toml = "[[box]]\nname = 'crate'\nsize = [200, 200, 200]\nposition = [-200, 300, 700]\n"
+    same = server.client.get("/api/scene.html", params={"scene_text": toml, "margin": "20"})
+    drawn = commands(shown.text)
+    assert _without_uuids(drawn) == _without_uuids(commands(same.text))
+    assert "/meshcat/mmagents/scene/1" in {c["path"] for c in drawn if c["type"] == "set_object"}
+    for text, error in [
+        ("{box", "invalid obstacles: '{box'; expected JSON nested at most 16 deep"),
+        ("[" * 20 + "]" * 20, "expected JSON nested at most 16 deep"),
+        ('{"box": 3}', "invalid scene: 'box'; expected [[box]] tables, each one box"),
+    ]:
+        refused = server.client.get("/api/scene.html", params={"obstacles": text})
+        assert refused.status_code == 400 and error in refused.json()["error"]
+    assert refused.headers["X-Error-Field"] == "scene"

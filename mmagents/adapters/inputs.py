@@ -170,10 +170,8 @@ class SolveRequest:
         target = self.target_mm()
         configuration, base = self.start(robot)
         options = self.solve_options()
-        if options.orientation is None and options.pose_weight is not None:
-            raise InvalidInput(
-                "pose_weight", options.pose_weight, "none without rpy or quat (a pose target)"
-            )
+        pose_options = {"pose_weight": options.pose_weight, "free_axis": options.free_axis}
+        _check_pose_options(options.orientation is not None, pose_options)
         return SolveSpec.from_user_units(robot, target, configuration, base, options)
 
     def solve_options(self) -> SolveOptions:
@@ -258,13 +256,24 @@ class SolveRequest:
         )
 
 
+def _check_pose_options(pose: bool, options: Mapping[str, Any]) -> None:
+    """Refuse a pose target's options (``pose_weight``, ``free_axis``) without one.
+
+    Raises:
+        InvalidInput: naming the option, as the CLI does (before its value is checked).
+    """
+    for name in ("pose_weight", "free_axis"):
+        if not pose and options.get(name) is not None:
+            raise InvalidInput(name, options[name], "none without rpy or quat (a pose target)")
+
+
 def _listed(values: tuple[float, ...] | None) -> list[float] | None:
     return None if values is None else list(values)
 
 
 def _text(values: tuple[float, ...]) -> str:
-    """A list field's values as typed."""
-    return " ".join(f"{v:g}" for v in values)
+    """A list field's values as the CLI joins what was typed (``1,0,0,0``)."""
+    return ",".join(f"{v:g}" for v in values)
 
 
 def numbers_of(field: str, value: Any, count: int | None, unit: str) -> tuple[float, ...] | None:
@@ -284,7 +293,7 @@ def numbers_of(field: str, value: Any, count: int | None, unit: str) -> tuple[fl
     ):
         raise InvalidInput(field, value, f"text or a list of numbers ({expected})")
     if not value or (count is not None and len(value) != count):
-        raise InvalidInput(field, _text(tuple(float(v) for v in value)), expected)
+        raise InvalidInput(field, ",".join(repr(v) for v in value), expected)  # as the CLI's
     return tuple(float(v) for v in value)
 
 
@@ -568,6 +577,8 @@ def solve_request_of(
             raise InvalidInput("field", shown, f"one of: {valid}")
         elif SOLVE_FIELDS[name] == "numbers":
             count, unit = _COUNTS[name]
+            if isinstance(value, str):  # as the shell splits it and the CLI joins it
+                value = ",".join(value.replace(",", " ").split())
             values[name] = numbers_of(name, value, count, unit)
         elif name == "footsteps":
             values[name] = footsteps_from_json(value)
@@ -585,6 +596,7 @@ def solve_request_of(
             values[name] = _json_value(name, SOLVE_FIELDS[name], value)
     if obstacles:
         values["obstacles"] = Scene([body for scene in obstacles for body in scene])
+    _check_pose_options(values.get("rpy") is not None or values.get("quat") is not None, options)
     return SolveRequest(**values, options=SolveOptions(**options))
 
 

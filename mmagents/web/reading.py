@@ -11,7 +11,7 @@ import anyio
 import anyio.to_thread
 from starlette.requests import Request
 
-from mmagents.foundation.errors import AppError
+from mmagents.foundation.errors import AppError, InvalidInput
 
 T = TypeVar("T")
 
@@ -80,6 +80,22 @@ async def json_body(request: Request) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise AppError(f"the request body must be a JSON object, not {type(data).__name__}")
     return data
+
+
+def json_query(field: str, text: str) -> Any:
+    """A query parameter's JSON value (``/api/scene.html``'s ``obstacles``).
+
+    Raises:
+        InvalidInput: naming ``field``: not JSON, or nested too deep.
+    """
+    expected = f"JSON nested at most {MAX_JSON_DEPTH} deep"
+    try:
+        value = json.loads(text)
+    except (ValueError, RecursionError):
+        raise InvalidInput(field, text, expected) from None
+    if _depth(value) > MAX_JSON_DEPTH:
+        raise InvalidInput(field, text, expected)
+    return value
 
 
 def is_json(content_type: str) -> bool:

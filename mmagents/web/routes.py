@@ -64,7 +64,7 @@ from mmagents.web.jobs import (
     Studies,
     kept,
 )
-from mmagents.web.reading import json_body, page_of, while_connected
+from mmagents.web.reading import json_body, json_query, page_of, while_connected
 from mmagents.web.render import (
     animation_html,
     attachment,
@@ -318,13 +318,19 @@ class App(StudyRoutes):
             return path_clearance(world, [run.solution.initial, *run.solution.trajectory])[1]
 
     async def scene(self, request: Request) -> Response:
-        """GET /api/scene.html?robot=&...&config=&base=&scene=&scene_text=&margin=: a start.
+        """GET /api/scene.html?robot=&...&config=&base=&scene=&obstacles=&margin=: a start.
 
-        With a scene, it is drawn, and a start that breaks the margin shows the two bodies
-        at fault in red.
+        The query's values are text as typed, but ``obstacles``: a scene's tables as JSON
+        text, as ``POST /api/solve`` takes them (the page's boxes); ``scene_text`` is a
+        scene file's TOML text. With a scene, it is drawn, and a start that breaks the margin
+        shows the two bodies at fault in red.
         """
         query = request.query_params
-        scene = {k: query[k] for k in ("scene", "scene_text", "srdf", "margin") if query.get(k)}
+        scene: dict[str, Any] = {
+            k: query[k] for k in ("scene", "scene_text", "srdf", "margin") if query.get(k)
+        }
+        if query.get("obstacles"):
+            scene["obstacles"] = json_query("obstacles", query["obstacles"])
         req = from_json(
             SolveRequest,
             {
