@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 
 import pytest
@@ -10,7 +11,7 @@ playwright = pytest.importorskip("playwright.sync_api")
 pytest.importorskip("starlette")
 
 from tests.conftest import run_cli, third_party_path  # noqa: E402
-from tests.test_app import AppServer, cli_json  # noqa: E402
+from tests.test_app import AppServer, cli_json, without_time  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -288,8 +289,16 @@ def test_a_box_added_on_the_page_is_kept_clear_of(page, server, tmp_path) -> Non
     )
     page.select_option('select[name="policy"]', "exact")
     _fill_box(page, "crate", "150 150 150", centre)
-    page.click("#run")
+    with page.expect_request(lambda r: r.url.endswith("/api/solve")) as sent:
+        page.click("#run")
     page.wait_for_selector("#result:not([hidden])", timeout=120_000)
+    # The boxes go as a scene's tables, their numbers as JSON numbers; the footsteps as JSON.
+    body = json.loads(sent.value.post_data)
+    position = [float(v) for v in centre.split()]
+    assert body["obstacles"] == {
+        "box": [{"name": "crate", "size": [150, 150, 150], "position": position, "rpy": [0, 0, 0]}]
+    }
+    assert body["footsteps"] == {"policy": "exact"} and body["margin"] == 10
     status = page.inner_text('#result-table tr[data-row="Status"] td')
     assert status.startswith(expected["status"])
     clearance = page.inner_text('#result-table tr[data-row="Least clearance"] td')
@@ -325,7 +334,7 @@ def test_a_start_in_a_box_is_refused_and_drawn_in_red(page, server) -> None:
     assert "with box 'crate'" in error.inner_text()
     assert server.client.get("/api/runs").json()["runs"] == runs_before
     # The preview shows the start in its scene, the two bodies at fault in red.
-    page.wait_for_function("() => document.querySelector('#scene').src.includes('scene_text')")
+    page.wait_for_function("() => document.querySelector('#scene').src.includes('obstacles')")
     preview = page.frame_locator("#scene")
     banner = preview.locator("#mmagents-banner")
     banner.wait_for(timeout=60_000)
@@ -351,3 +360,58 @@ def test_the_study_workers_field_starts_within_the_apps_cap(page, server) -> Non
     assert page.get_attribute('#study-form [name="workers"]', "title") == (
         f"1 to {cap} (this machine's cores)"
     )
+
+
+def test_a_pose_weight_and_a_free_axis_go_as_json_and_solve_as_the_cli(page, server) -> None:
+    """The pose fields the API has: the page sends them as JSON and answers as the CLI."""
+    urdf = str(third_party_path("ur5"))
+    page.fill("#robot-path", urdf)
+    page.dispatch_event("#robot-path", "change")
+    page.wait_for_function(
+        "() => document.querySelector('#robot-summary').textContent.startsWith('ur5: ')",
+        timeout=60_000,
+    )
+    page.fill('#solve-form input[name="target"]', "400, -200 500")
+    page.fill('#solve-form input[name="rpy"]', "180 0 30")
+    page.fill('#solve-form input[name="pose_weight"]', "250")
+    page.select_option('#solve-form select[name="free_axis"]', "z")
+    page.select_option('select[name="policy"]', "adaptive")
+    page.fill('#solve-form input[name="steps"]', "2 4 3")
+    with page.expect_response(lambda r: r.url.endswith("/api/solve")) as answered:
+        page.click("#run")
+    page.wait_for_selector("#result:not([hidden])", timeout=120_000)
+    body = json.loads(answered.value.request.post_data)
+    assert body == {
+        "robot": urdf,
+        "mobile_base": False,
+        "target": [400, -200, 500],
+        "rpy": [180, 0, 30],
+        "footsteps": {"policy": "adaptive", "joint": 2, "translation": 4, "rotation": 3},
+        "epsilon": 1,
+        "epsilon_rot": 1,
+        "max_iterations": 20000,
+        "seed": 0,
+        "pose_weight": 250,
+        "free_axis": "z",
+    }
+    expected = cli_json(
+        "--robot", urdf, "--target", "400", "-200", "500", "--rpy", "180", "0", "30",
+        "--pose-weight", "250", "--free-axis", "z", "--footsteps", "adaptive", "2", "4", "3",
+    )  # fmt: skip
+    assert without_time(answered.value.json()) == without_time(expected)
+    free = cli_json(
+        "--robot", urdf, "--target", "400", "-200", "500", "--rpy", "180", "0", "30",
+        "--footsteps", "adaptive", "2", "4", "3",
+    )  # fmt: skip
+    assert without_time(free) != without_time(expected)  # the two fields made a difference
+    status = page.inner_text('#result-table tr[data-row="Status"] td')
+    assert status.startswith(f"{expected['status']} (")
+    turned = page.inner_text('#result-table tr[data-row="Orientation error"] td')
+    assert turned.endswith(f"→ {expected['orientation_error_deg']:.3f} deg (ε 1 deg)")
+    # Without an orientation, the pose weight is refused beside its field, as the CLI does.
+    page.fill('#solve-form input[name="rpy"]', "")
+    page.click("#run")
+    error = page.locator('.error[data-form="solve"][data-field="pose_weight"]')
+    error.wait_for(state="visible", timeout=30_000)
+    assert error.inner_text().endswith("expected none without rpy or quat (a pose target)")
+    assert not [p for p in page.problems if p.startswith("uncaught")]  # 400s are logged

@@ -56,11 +56,23 @@ function showError(form, answer) {
   slot.textContent = answer.data.error;
 }
 
+// A decimal number as the CLI reads one (not JavaScript's "0x10" nor "Infinity").
+const DECIMAL = /^[+-]?(\d+\.?\d*|\.\d+)(e[+-]?\d+)?$/i;
+const isDecimal = (text) => DECIMAL.test(text) && Number.isFinite(Number(text));
+
 // A number field's text goes as a number when it is one, else as typed (the server
 // names the bad value in its error).
 function numberOrText(text) {
   const trimmed = text.trim();
-  return trimmed !== "" && Number.isFinite(Number(trimmed)) ? Number(trimmed) : trimmed;
+  return isDecimal(trimmed) ? Number(trimmed) : trimmed;
+}
+
+// A list field's text (numbers split by spaces or commas) goes as a list of numbers when
+// every item is one, else as typed (the server names the bad value in its error).
+function numbersOrText(text) {
+  const trimmed = text.trim();
+  const items = trimmed.split(/[\s,]+/).filter(Boolean);
+  return items.length && items.every(isDecimal) ? items.map(Number) : trimmed;
 }
 
 // --- the robot --------------------------------------------------------------------
@@ -181,36 +193,28 @@ function addBox(values = {}) {
   showScene();
 }
 
-// A TOML value of what was typed: numbers as numbers, anything else quoted (the server
-// names the bad value in its error).
-function tomlValue(text) {
-  const items = text.trim().split(/[\s,]+/).filter(Boolean);
-  return `[${items.map((v) => (Number.isFinite(Number(v)) ? String(Number(v)) : JSON.stringify(v))).join(", ")}]`;
-}
-
-function sceneText() {
-  return $$("#boxes .box")
-    .map((row) => {
-      const value = (name) => $(`[name="box_${name}"]`, row).value;
-      const name = value("name").trim();
-      return (
-        "[[box]]\n" +
-        (name ? `name = ${JSON.stringify(name)}\n` : "") +
-        `size = ${tomlValue(value("size"))}\nposition = ${tomlValue(value("position"))}\n` +
-        `rpy = ${tomlValue(value("rpy"))}\n`
-      );
-    })
-    .join("");
+// The page's boxes as a scene's tables ({"box": [{name, size, position, rpy}]}), their
+// numbers as JSON numbers; null for none.
+function obstacles() {
+  const boxes = $$("#boxes .box").map((row) => {
+    const value = (name) => $(`[name="box_${name}"]`, row).value;
+    const box = {};
+    const name = value("name").trim();
+    if (name) box.name = name;
+    for (const key of ["size", "position", "rpy"]) box[key] = numbersOrText(value(key));
+    return box;
+  });
+  return boxes.length ? { box: boxes } : null;
 }
 
 function sceneFields() {
   const form = $("#solve-form");
   const fields = {};
   const file = form.scene.value.trim();
-  const text = sceneText();
+  const boxes = obstacles();
   if (file) fields.scene = file;
-  if (text) fields.scene_text = text;
-  if (file || text) {
+  if (boxes) fields.obstacles = boxes;
+  if (file || boxes) {
     fields.margin = numberOrText(form.margin.value);
     fields.self_collision = form.self_collision.checked;
     const srdf = form.srdf.value.trim();
@@ -223,7 +227,10 @@ function showScene() {
   if (!state.robot) return;
   const form = $("#solve-form");
   const query = new URLSearchParams({ ...robotFields(), mobile_base: String($("#mobile-base").checked) });
-  for (const [key, value] of Object.entries(sceneFields())) query.set(key, String(value));
+  // The boxes go as their JSON text, the rest as text (the server reads both).
+  for (const [key, value] of Object.entries(sceneFields())) {
+    query.set(key, typeof value === "object" ? JSON.stringify(value) : String(value));
+  }
   const config = form.config.value.trim() || taskValue("configuration");
   const base = form.base.value.trim() || taskValue("base");
   if (config) query.set("config", config);
@@ -245,19 +252,37 @@ function showTask() {
 
 // --- solving ----------------------------------------------------------------------
 
+// The footsteps as the API's object: the policy and, for a policy that takes them, the
+// steps J [deg] T [mm] R [deg] as numbers; steps that are not three numbers go as typed,
+// after the policy, for the server to name them.
+function footstepsField(form) {
+  const policy = form.policy.value;
+  if (policy === "exact") return { policy };
+  const steps = numbersOrText(form.steps.value);
+  if (Array.isArray(steps) && steps.length === 3) {
+    const [joint, translation, rotation] = steps;
+    return { policy, joint, translation, rotation };
+  }
+  const typed = form.steps.value.trim();
+  return policy === "fixed" ? typed : `${policy} ${typed}`;
+}
+
 function solveFields() {
   const form = $("#solve-form");
   const fields = robotFields();
   if (form.task.value) fields.task = Number(form.task.value);
-  for (const name of ["target", "rpy", "quat", "config", "base", "broken"]) {
+  for (const name of ["target", "rpy", "quat", "config", "base"]) {
     const text = form[name].value.trim();
-    if (text && !form[name].disabled) fields[name] = text;
+    if (text && !form[name].disabled) fields[name] = numbersOrText(text);
   }
-  const policy = form.policy.value;
-  const steps = form.steps.value.trim();
-  fields.footsteps = policy === "exact" ? "exact" : policy === "fixed" ? steps : `${policy} ${steps}`;
+  const broken = form.broken.value.trim();
+  if (broken) fields.broken = broken;
+  fields.footsteps = footstepsField(form);
   for (const name of ["epsilon", "epsilon_rot", "max_iterations", "seed"]) fields[name] = numberOrText(form[name].value);
-  if (form.restarts.value.trim()) fields.restarts = numberOrText(form.restarts.value);
+  for (const name of ["restarts", "pose_weight"]) {
+    if (form[name].value.trim()) fields[name] = numberOrText(form[name].value);
+  }
+  if (form.free_axis.value) fields.free_axis = form.free_axis.value;
   return { ...fields, ...sceneFields() };
 }
 
