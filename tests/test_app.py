@@ -508,7 +508,8 @@ JSON_VALUE = st.one_of(
 #: kinds of text the options take.
 KEYS = st.sampled_from(
     ["robot", "mobile_base", "ee_frame", "task", "target", "config", "base", "footsteps",
-     "epsilon", "broken", "restarts", "seed", "trace", "max-iterations"]
+     "epsilon", "broken", "restarts", "seed", "trace", "max-iterations", "rpy", "pose_weight",
+     "free_axis", "obstacles"]
 )  # fmt: skip
 TEXTS = st.sampled_from(["robuter_ulm", "exact", "adaptive 2 4 3", "1 5 1", "0 60 0 0 32 0", "3"])
 FIELDS = st.dictionaries(
