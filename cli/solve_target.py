@@ -267,6 +267,8 @@ def _request(given: dict[str, Any]) -> SolveRequest:
         name: given[name]
         for name in ("epsilon", "max_iterations", "restarts", "seed", "pose_weight", "free_axis")
     }
+    if given["rpy"] is not None and given["quat"] is not None:  # named as typed
+        raise InvalidInput("quat", given["quat"], "no --quat with --rpy (one orientation)")
     epsilon_rot = given["epsilon_rot"]
     scene, srdf = given["scene"], given["srdf"]
     return SolveRequest(
