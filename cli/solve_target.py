@@ -10,7 +10,7 @@ import typer
 
 from mmagents.adapters.inputs import SolveRequest, numbers_of, parse_footsteps, parse_names
 from mmagents.foundation import files
-from mmagents.foundation.errors import printable
+from mmagents.foundation.errors import InvalidInput, printable
 from mmagents.problem.solution import Solution
 from mmagents.problem.spec import DEFAULTS, SolveOptions
 from mmagents.robot.robot import Robot
