@@ -20,7 +20,7 @@ import socket
 import sys
 import tempfile
 import time
-from typing import Self
+from contextlib import AbstractContextManager
 
 from mmagents.foundation.children import Child
 from mmagents.foundation.errors import PlatformUnreachable
@@ -95,7 +95,7 @@ def check_can_listen(host: str, port: int) -> None:
         raise InvalidInput("host", host, expected) from None
 
 
-class RunServer:
+class RunServer(AbstractContextManager["RunServer"]):
     """An XMPP server process of one run, stopped with its run folder; a ``with`` block.
 
     Subclasses start their :class:`~mmagents.foundation.children.Child` with ``_start()``, which
@@ -159,9 +159,6 @@ class RunServer:
         self._child.stop()
         self._stderr.close()
 
-    def __enter__(self) -> Self:
-        return self
-
     def __exit__(self, *_exc: object) -> None:
         self.stop()
 
@@ -169,11 +166,7 @@ class RunServer:
 class EmbeddedServer(RunServer):
     """pyjabber for the life of the ``with`` block (or until its ``stop()``).
 
-    Args:
-        port: its client port; default a free one.
-        host: the one address it listens on.
-        password: the platform's password (the only one that can create an account);
-            default a random one.
+    Its arguments are :class:`RunServer`'s.
     """
 
     label = "the embedded server"
