@@ -16,7 +16,7 @@ from .solve_target import read_password
 
 
 def password_file_option(whose: str) -> Any:
-    """``--password-file``: a file holding ``whose`` password, else the environment's."""
+    """The ``--password-file`` option: a file holding ``whose`` password, else the variable's."""
     return typer.Option(help=f"A file holding {whose} password (default: $MMAGENTS_XMPP_PASSWORD).")
 
 
