@@ -8,6 +8,7 @@ warning, a C++ parser's lines or a bare TypeError.
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import pytest
 from mmagents import Robot, Scene, Solver, SolveSpec, solve, solve_many
 from mmagents.foundation.errors import InvalidInput, MMAgentsError, UrdfError
 from mmagents.problem.pose import Orientation
+from mmagents.robot.joints import State
 from mmagents.scene.collisions import World
 from mmagents.scene.scene import WorldSpec
 from tests.conftest import run_cli, third_party_path
@@ -671,3 +673,26 @@ def test_a_round_timeout_past_a_day_is_one_line() -> None:
         run_cli("solve-target", "--task", "3", "--round-timeout", "1e10"),
         "invalid --round-timeout: 10000000000.0; expected at most 86400 [s], or None",
     )
+
+
+@pytest.mark.parametrize(
+    ("start", "expected"),
+    [
+        (State((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), "a State of 6 joint values"),
+        (State((0.0, 0.0, 0.0), (0.0,) * 9), "a State of 6 joint values"),
+        (State(None, (0.0,) * 6), "a State with a base (x, y, theta)"),
+        (State((0.0, 0.0, 0.0), (99.0,) * 6), "ulm_joint1 within its limits"),
+        (State((math.nan, 0.0, 0.0), (0.0,) * 6), "a base of finite numbers"),
+    ],
+)
+def test_a_spec_made_in_si_for_another_robot_is_refused_naming_its_start(
+    robuter_ulm: Robot, start: State, expected: str
+) -> None:
+    """A SolveSpec built by hand is checked against the Solver's robot before it is solved."""
+    spec = SolveSpec((-0.33, -0.63, 1.08), start)
+    with Solver(robuter_ulm) as solver, pytest.raises(InvalidInput) as error:
+        solver.solve(spec)
+    assert error.value.field == "start" and expected in str(error.value)
+    with pytest.raises(InvalidInput) as batch:
+        solve_many(robuter_ulm, [spec])
+    assert batch.value.field == "start"

@@ -70,6 +70,7 @@ def solve_many(
     for spec in problems:
         if not isinstance(spec, SolveSpec):
             raise InvalidInput("specs", spec, "SolveSpecs (SolveSpec.from_user_units makes one)")
+        robot.check_state(spec.start)
     whole_number("processes", processes, expected="a whole number >= 0 (0: one per CPU core)")
     workers = processes or os.cpu_count() or 1
     steps, breakdown = footsteps_of(footsteps), checked_broken(robot, broken)

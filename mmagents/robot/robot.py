@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import threading
 import weakref
@@ -292,6 +293,35 @@ class Robot:
             _within_limits(j, joint_to_si(j.kind, given[j]), given[j]) if j in given else value
             for j, value in zip(self.joints, default, strict=True)
         )
+
+    def check_state(self, state: State, field: str = "start") -> None:
+        """Refuse a State that is not this robot's.
+
+        Its State has one value per actuated joint, each finite and within its limits, and a
+        base exactly when the robot has one. :meth:`state` makes only such States; one made
+        by hand in SI (a :class:`~mmagents.SolveSpec`'s start) is checked here before it is
+        solved.
+
+        Raises:
+            InvalidInput: naming ``field``, and what is wrong.
+        """
+        if len(state.joints) != len(self.joints):
+            raise InvalidInput(
+                field, state, f"a State of {len(self.joints)} joint values ({self.name}'s joints)"
+            )
+        if (state.base is None) != (self.base is None):
+            expected = "a base (x, y, theta)" if self.base is not None else "no base"
+            raise InvalidInput(field, state, f"a State with {expected}, as {self.name} has")
+        if state.base is not None and not all(math.isfinite(v) for v in state.base):
+            raise InvalidInput(field, state, "a base of finite numbers [m, m, rad]")
+        for joint, value in zip(self.joints, state.joints, strict=True):
+            if not (math.isfinite(value) and joint.within_limits(value)):
+                raise InvalidInput(
+                    field,
+                    state,
+                    f"{joint.name} within its limits [{joint.lower:g}, {joint.upper:g}] "
+                    f"[{'m' if joint.kind == 'prismatic' else 'rad'}]",
+                )
 
     def state_from_q(self, q: ArrayLike) -> State:
         """The State of a Pinocchio configuration vector q, shape (nq,)."""

@@ -276,6 +276,7 @@ class Solver:
         check_progress(progress)
         if not isinstance(spec, SolveSpec):
             raise InvalidInput("spec", spec, "a SolveSpec (SolveSpec.from_user_units makes one)")
+        self.robot.check_state(spec.start)  # a spec made in SI may be another robot's
         spec = spec.weighed(self.robot)
         restarts = spec.restarts
         if restarts is None:
