@@ -34,9 +34,11 @@ ROBOTS = {
 EPSILON_MM, EPSILON_DEG = 1.0, 1.0
 
 
-def goals(
-    robot: Robot, count: int, rng: np.random.Generator
-) -> list[tuple[np.ndarray, np.ndarray]]:
+#: A target: its position [mm] and rotation (3x3).
+Goal = tuple[np.ndarray, np.ndarray]
+
+
+def goals(robot: Robot, count: int, rng: np.random.Generator) -> list[Goal]:
     """``count`` reachable (position [mm], rotation) targets, each turned about the tool's z."""
     data = robot.model.createData()
     made = []
@@ -50,9 +52,7 @@ def goals(
     return made
 
 
-def errors(
-    robot: Robot, state: object, goal: tuple[np.ndarray, np.ndarray]
-) -> tuple[float, float, float]:
+def errors(robot: Robot, state: object, goal: Goal) -> tuple[float, float, float]:
     """Position error [mm], z-axis angle [deg] and whole-orientation angle [deg], by FK here."""
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.q(state))
