@@ -145,7 +145,7 @@ class Supervisor:
         """
         state, target, epsilon = self._begin(attempt)
         inform = self._inform(state, self._frozen_q(state), target)
-        f_obj_init = f_obj = inform.f_obj
+        f_obj_init = inform.f_obj
         errors = [self._errors(inform, target)] if self._aim is not None else []
         # A target within epsilon of the range's heights can still be met within epsilon.
         z_min, z_max = self._z_range
@@ -153,6 +153,24 @@ class Supervisor:
             return Outcome(
                 Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {}, errors=(*errors,)
             )
+        return self._rounds(inform, target, epsilon, errors, max_iterations, on_move)
+
+    def _rounds(
+        self,
+        inform: Inform,
+        target: tuple[float, float, float],
+        epsilon: float,
+        errors: list[tuple[float, float]],
+        max_iterations: int,
+        on_move: Callable[[int, float], None] | None,
+    ) -> Outcome:
+        """The rounds from ``inform`` on, until the target is met or the solve ends short.
+
+        ``errors`` holds a pose target's errors at the start (empty for a position target);
+        the outcome's status says why the rounds ended (:meth:`run`).
+        """
+        state = inform.state
+        f_obj_init = f_obj = inform.f_obj
         trajectory: list[State] = []
         steps: list[tuple[str, str, float]] = []
         moves: Counter[str] = Counter()
