@@ -160,3 +160,13 @@ EeFrameOpt = Annotated[
     ),
 ]
 BaseOpt = Annotated[str | None, typer.Option(help="X [mm] Y [mm] THETA [deg].")]
+ConfigOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--config",
+        "--configuration",
+        help="Q1 ... Qn [deg] ([mm] for prismatic joints): every actuated joint, or the "
+        "effector chain's alone (default: zero, mid-limit where zero is outside).",
+    ),
+]
+MarginOpt = Annotated[float, typer.Option(help="With --scene: the least clearance to keep [mm].")]

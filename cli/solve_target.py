@@ -20,7 +20,9 @@ from mmagents.solving.trace import write_jsonl
 from .app import (
     EXIT_UNREACHABLE,
     BaseOpt,
+    ConfigOpt,
     EeFrameOpt,
+    MarginOpt,
     MobileBaseOpt,
     RobotOpt,
     app,
@@ -76,15 +78,7 @@ def solve_target(
             "and the orientation error is the angle between it and the target's."
         ),
     ] = None,
-    config: Annotated[
-        OptionalText,
-        typer.Option(
-            "--config",
-            "--configuration",
-            help="Q1 ... Qn [deg] ([mm] for prismatic joints): every actuated joint, or the "
-            "effector chain's alone (default: zero, mid-limit where zero is outside).",
-        ),
-    ] = None,
+    config: ConfigOpt = None,
     base: BaseOpt = None,
     footsteps: Annotated[
         OptionalText,
@@ -178,9 +172,7 @@ def solve_target(
             "keeps clear of."
         ),
     ] = None,
-    margin: Annotated[
-        float, typer.Option(help="With --scene: the least clearance to keep [mm].")
-    ] = DEFAULTS.margin,
+    margin: MarginOpt = DEFAULTS.margin,
     self_collision: Annotated[
         bool,
         typer.Option(

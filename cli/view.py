@@ -17,7 +17,9 @@ from mmagents.scene.collisions import World
 
 from .app import (
     BaseOpt,
+    ConfigOpt,
     EeFrameOpt,
+    MarginOpt,
     MobileBaseOpt,
     RobotArg,
     app,
@@ -63,9 +65,7 @@ def view(
     robot: RobotArg,
     mobile_base: MobileBaseOpt = False,
     ee_frame: EeFrameOpt = None,
-    config: Annotated[
-        str | None, typer.Option(help="Q1 ... Qn [deg] ([mm] for prismatic joints).")
-    ] = None,
+    config: ConfigOpt = None,
     base: BaseOpt = None,
     html: Annotated[
         Path | None, typer.Option(help="Write the scene as one HTML file and quit.")
@@ -74,9 +74,7 @@ def view(
         Path | None,
         typer.Option(help="A scene file (TOML, mm and deg) to draw; bodies in collision red."),
     ] = None,
-    margin: Annotated[
-        float, typer.Option(help="With --scene, the clearance a body must keep [mm].")
-    ] = DEFAULTS.margin,
+    margin: MarginOpt = DEFAULTS.margin,
 ) -> None:
     """Show a robot in meshcat (127.0.0.1) in a given configuration (and a scene)."""
     from mmagents.viz import Viewer
