@@ -181,8 +181,10 @@ def _finite_mm(length: float | None) -> float | None:
 def checked_world(robot: Robot, spec: SolveSpec) -> tuple[World | None, float | None]:
     """The World of ``spec`` (built once per robot and world) and its start's clearance [m].
 
-    The one place a problem's World is built and its start checked: every door (a solve,
-    :func:`~mmagents.solve_many`, a study, the CLI's ``view``, the app) comes here.
+    The one place a solve's World is built and its start checked: every solve (a
+    :class:`Solver`'s, :func:`~mmagents.solve_many`'s, a study's, solve-target's and the
+    app's) comes here. The CLI's ``view`` and the app's scene pages, which draw a start in
+    collision in red, build theirs unchecked (``SolveRequest.world``).
 
     Returns:
         (None, None) without a world.
