@@ -1,4 +1,4 @@
-"""``mmagents agents serve``: a robot's Control agents on an agent platform, until interrupted."""
+"""``mmagents agents server`` and ``agents serve``: an XMPP server, a robot's agents on it."""
 
 from __future__ import annotations
 
