@@ -82,7 +82,7 @@ class StudyConfig:
         default_factory=lambda: dict(BREAKDOWN_PRESETS)
     )
     #: Every solve's problem but its task: when to stop, a pose's orientation, the scene to
-    #: keep clear of... (:class:`~mmagents.SolveOptions`, whose defaults are the paper's).
+    #: keep clear of... (:class:`~mmagents.SolveOptions`, with solve()'s defaults).
     options: SolveOptions = DEFAULTS
     #: The scene's file, when it came from one (an input no output may overwrite).
     scene_file: Path | None = field(default=None, compare=False)
