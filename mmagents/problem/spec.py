@@ -322,6 +322,10 @@ class SolveSpec:
             margin = non_negative("margin", self.world.margin, "[m]")
             if not isinstance(self.world.self_collision, bool):
                 raise InvalidInput("self_collision", self.world.self_collision, "True or False")
+            if self.world.srdf is not None and not isinstance(self.world.srdf, str):
+                raise InvalidInput(
+                    "srdf", self.world.srdf, "an SRDF's text (WorldSpec.of reads a file), or None"
+                )
             object.__setattr__(self, "world", self.world._replace(margin=margin))
         object.__setattr__(self, "epsilon", positive("epsilon", self.epsilon, "[m]"))
         for name in ("max_iterations", "seed"):  # NumPy's integers become int

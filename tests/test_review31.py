@@ -1,0 +1,46 @@
+"""Issue 31's hostile review: inputs the new doors took wrongly, one test each."""
+
+from __future__ import annotations
+
+import pytest
+
+from mmagents import Robot, SolveSpec
+from mmagents.adapters.inputs import solve_request_of
+from mmagents.foundation.errors import InvalidInput
+from mmagents.scene.scene import Scene, WorldSpec
+
+
+@pytest.fixture(scope="module")
+def robot() -> Robot:
+    return Robot.load("robuter_ulm")
+
+
+def test_app_refuses_config_beside_configuration() -> None:
+    """Both names of one field: the later one won silently (two different starts)."""
+    with pytest.raises(InvalidInput) as error:
+        solve_request_of(
+            {"target": [500, 100, 500], "config": [10, 0, 0, 0, 0, 0], "configuration": [0] * 6}
+        )
+    assert str(error.value) == (
+        "invalid configuration: 'config'; expected one of config or configuration, not both"
+    )
+    assert solve_request_of({"config": [10, 0, 0, 0, 0, 0]}).configuration == (
+        10.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    )
+
+
+def test_a_spec_in_si_refuses_a_world_whose_srdf_is_not_text(robot: Robot) -> None:
+    """WorldSpec(srdf=5) made by hand: a TypeError at the solve, not an InvalidInput."""
+    with pytest.raises(InvalidInput) as error:
+        SolveSpec((0.5, 0.1, 0.5), robot.state(), world=WorldSpec(Scene(), 0.01, True, 5))  # type: ignore[arg-type]
+    assert str(error.value) == (
+        "invalid srdf: 5; expected an SRDF's text (WorldSpec.of reads a file), or None"
+    )
+    spec = SolveSpec((0.5, 0.1, 0.5), robot.state(), world=WorldSpec(Scene(), 0.01, True, None))
+    assert spec.world is not None
+    assert (spec.world.margin, spec.world.self_collision, spec.world.srdf) == (0.01, True, None)
