@@ -569,6 +569,8 @@ def solve_request_of(
     }
     for given, value in fields.items():
         name = "configuration" if given == "config" else given
+        if name == "configuration" and {"config", "configuration"} <= set(fields):
+            raise InvalidInput(name, "config", "one of config or configuration, not both")
         if name in option_types:
             options[name] = _json_value(name, option_types[name], value)
         elif name not in SOLVE_FIELDS:
