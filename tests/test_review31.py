@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from mmagents import Robot, SolveSpec
+from mmagents import Robot, SolveOptions, SolveSpec
 from mmagents.adapters.inputs import solve_request_of
 from mmagents.foundation.errors import InvalidInput
 from mmagents.scene.scene import Scene, WorldSpec
@@ -44,3 +44,13 @@ def test_a_spec_in_si_refuses_a_world_whose_srdf_is_not_text(robot: Robot) -> No
     spec = SolveSpec((0.5, 0.1, 0.5), robot.state(), world=WorldSpec(Scene(), 0.01, True, None))
     assert spec.world is not None
     assert (spec.world.margin, spec.world.self_collision, spec.world.srdf) == (0.01, True, None)
+
+
+@pytest.mark.parametrize("given", [None, 5, "epsilon"])
+def test_solve_options_of_refuses_what_is_no_mapping(given: object) -> None:
+    """``SolveOptions.of(None)`` raised a TypeError; ``of("epsilon")`` named option 'e'."""
+    with pytest.raises(InvalidInput) as error:
+        SolveOptions.of(given)  # type: ignore[arg-type]
+    assert str(error.value) == (
+        f"invalid options: {given!r}; expected a mapping of option names to values"
+    )

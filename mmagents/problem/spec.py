@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import numbers
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -245,8 +246,11 @@ class SolveOptions:
         """Options from keywords, an unknown one refused naming the valid ones.
 
         Raises:
-            InvalidInput: naming ``option``: a keyword that is no option.
+            InvalidInput: naming ``option``: a keyword that is no option; ``options``: no
+                mapping.
         """
+        if not isinstance(options, Mapping):
+            raise InvalidInput("options", options, "a mapping of option names to values")
         unknown = sorted(set(options) - set(OPTION_NAMES))
         if unknown:
             raise InvalidInput("option", unknown[0], f"one of: {', '.join(OPTION_NAMES)}")
