@@ -116,8 +116,8 @@ def solve_target(
         int | None,
         typer.Option(
             help="When a solve ends short of epsilon, start again from a random state within "
-            "the limits, up to N times, and keep the best (default: none for fixed "
-            "footsteps, 8 for exact)."
+            "the limits, up to N times, and keep the best (default: none for fixed, "
+            "adaptive and fuzzy footsteps, 8 for exact)."
         ),
     ] = None,
     seed: Annotated[int, typer.Option(help="The restarts' random seed.")] = DEFAULTS.seed,

@@ -37,7 +37,10 @@ def study(
         Path, typer.Option(help="Folder for results.csv, tables.md, figure7.png, figure8.png.")
     ] = Path("study"),
     config: Annotated[
-        Path | None, typer.Option(help="A TOML study file (grid, tasks, cases, robot).")
+        Path | None,
+        typer.Option(
+            help="A TOML study file (grid, tasks, cases, robot, and every solve's options)."
+        ),
     ] = None,
     robot: Annotated[str | None, typer.Option(help="A bundled robot name or a URDF path.")] = None,
     mobile_base: MobileBaseOpt = False,
