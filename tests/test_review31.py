@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from mmagents import Robot, SolveOptions, SolveSpec
+from mmagents import Robot, SolveOptions, Solver, SolveSpec, solve
 from mmagents.adapters.inputs import solve_request_of
 from mmagents.foundation.errors import InvalidInput
 from mmagents.scene.scene import Scene, WorldSpec
+from mmagents.solving.solve import solve_spec
 
 
 @pytest.fixture(scope="module")
@@ -54,3 +55,21 @@ def test_solve_options_of_refuses_what_is_no_mapping(given: object) -> None:
     assert str(error.value) == (
         f"invalid options: {given!r}; expected a mapping of option names to values"
     )
+
+
+def test_solver_refuses_a_runtime_name_without_saying_the_name_is_valid(robot: Robot) -> None:
+    """``Solver(robot, runtime="spade")`` said: expected 'local', 'spade' or a runtime object."""
+    with pytest.raises(InvalidInput) as error:
+        Solver(robot, runtime="spade")  # type: ignore[arg-type]
+    assert str(error.value) == (
+        "invalid runtime: 'spade'; expected a runtime object (mmagents.runtimes), or None"
+    )
+    spec = SolveSpec.from_user_units(robot, (500, 100, 500))
+    with pytest.raises(InvalidInput) as error:
+        solve_spec(robot, spec, runtime="local")  # type: ignore[arg-type]
+    assert str(error.value) == (
+        "invalid runtime: 'local'; expected a runtime object, RuntimeOptions or None"
+    )
+    with pytest.raises(InvalidInput) as error:
+        solve(robot, (500, 100, 500), runtime=5)
+    assert str(error.value) == "invalid runtime: 5; expected 'local', 'spade' or a runtime object"

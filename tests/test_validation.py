@@ -323,7 +323,7 @@ def _solver_solve(robot: Robot, spec: object) -> None:
         (
             lambda r: Solver(r, runtime=5),
             "runtime",
-            "invalid runtime: 5; expected 'local', 'spade'",
+            "invalid runtime: 5; expected a runtime object (mmagents.runtimes), or None",
         ),
         (
             lambda r: Scene.from_dict(None),

@@ -131,6 +131,8 @@ def _runtime_of(options: dict[str, Any]) -> Runtime | RuntimeOptions:
         raise InvalidInput("option", unknown[0], f"one of: {valid}")
     if isinstance(given, str):
         return RuntimeOptions(runtime=given, **where)
+    if not _is_runtime(given):
+        raise InvalidInput("runtime", given, "'local', 'spade' or a runtime object")
     defaults = RuntimeOptions()
     for name, value in where.items():
         if value != getattr(defaults, name):
@@ -169,8 +171,15 @@ def solve_spec(
     breakdown = checked_broken(robot, broken)
     if isinstance(runtime, RuntimeOptions):
         runtime = make_runtime(robot, runtime)
+    elif runtime is not None and not _is_runtime(runtime):
+        raise InvalidInput("runtime", runtime, "a runtime object, RuntimeOptions or None")
     with Solver(robot, footsteps=steps, broken=breakdown, runtime=runtime) as solver:
         return solver.solve(spec, progress, started)
+
+
+def _is_runtime(runtime: object) -> bool:
+    """Whether ``runtime`` is a runtime object (it connects and closes)."""
+    return all(hasattr(runtime, m) for m in ("connect", "close"))
 
 
 def _finite_mm(length: float | None) -> float | None:
@@ -232,8 +241,8 @@ class Solver:
         from mmagents.runtimes.direct import DirectRuntime
 
         self.robot = checked_robot(robot)
-        if runtime is not None and not all(hasattr(runtime, m) for m in ("connect", "close")):
-            raise InvalidInput("runtime", runtime, "'local', 'spade' or a runtime object")
+        if runtime is not None and not _is_runtime(runtime):
+            raise InvalidInput("runtime", runtime, "a runtime object (mmagents.runtimes), or None")
         self.runtime: Runtime = runtime or DirectRuntime()
         try:
             self.footsteps = footsteps_of(footsteps)
