@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from mmagents import Robot, SolveOptions, Solver, SolveSpec, solve
@@ -9,6 +11,7 @@ from mmagents.adapters.inputs import solve_request_of
 from mmagents.foundation.errors import InvalidInput
 from mmagents.scene.scene import Scene, WorldSpec
 from mmagents.solving.solve import solve_spec
+from mmagents.study.grid import load_config
 
 
 @pytest.fixture(scope="module")
@@ -73,3 +76,15 @@ def test_solver_refuses_a_runtime_name_without_saying_the_name_is_valid(robot: R
     with pytest.raises(InvalidInput) as error:
         solve(robot, (500, 100, 500), runtime=5)
     assert str(error.value) == "invalid runtime: 5; expected 'local', 'spade' or a runtime object"
+
+
+def test_load_config_refuses_an_unknown_override(tmp_path: Path) -> None:
+    """``load_config(path, foo=1)`` raised a TypeError from StudyConfig's constructor."""
+    study = tmp_path / "study.toml"
+    study.write_text('max_iterations = 50\ntasks = [{name = "a", target = [500, 100, 500]}]\n')
+    with pytest.raises(InvalidInput) as error:
+        load_config(study, foo=1)
+    assert error.value.field == "option"
+    assert str(error.value).startswith("invalid option: 'foo'; expected one of: robot, joint, ")
+    assert str(error.value).endswith(", margin, self_collision, srdf")
+    assert load_config(study, epsilon=2.0, cases=("none",)).options.epsilon == 2.0

@@ -241,6 +241,10 @@ def load_config(path: str | Path, **overrides: Any) -> StudyConfig:
         where = f"{error.what} in {path}" if error.what != "study file" else error.what
         raise InvalidInput(where, error.value, error.expected, field="config") from None
     given = {k: v for k, v in overrides.items() if v is not None}
+    valid = (*(f.name for f in dataclasses.fields(StudyConfig)), *OPTION_NAMES)
+    unknown = [k for k in given if k not in valid]
+    if unknown:
+        raise InvalidInput("option", unknown[0], f"one of: {', '.join(valid)}")
     options = {k: given.pop(k) for k in list(given) if k in OPTION_NAMES}
     config = config.with_options(**options) if options else config
     return dataclasses.replace(config, **given) if given else config
