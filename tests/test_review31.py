@@ -12,6 +12,7 @@ from mmagents.foundation.errors import InvalidInput
 from mmagents.scene.scene import Scene, WorldSpec
 from mmagents.solving.solve import solve_spec
 from mmagents.study.grid import load_config
+from tests.conftest import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -88,3 +89,18 @@ def test_load_config_refuses_an_unknown_override(tmp_path: Path) -> None:
     assert str(error.value).startswith("invalid option: 'foo'; expected one of: robot, joint, ")
     assert str(error.value).endswith(", margin, self_collision, srdf")
     assert load_config(study, epsilon=2.0, cases=("none",)).options.epsilon == 2.0
+
+
+def test_the_app_refuses_epsilon_rot_without_a_pose_as_the_cli_does() -> None:
+    """Given alone, epsilon_rot would be ignored: both doors refuse it, naming it."""
+    with pytest.raises(InvalidInput) as error:
+        solve_request_of({"task": 3, "epsilon_rot": 5})
+    assert error.value.field == "epsilon_rot"
+    assert (
+        str(error.value)
+        == "invalid epsilon_rot: 5.0; expected none without rpy or quat (a pose target)"
+    )
+    cli = run_cli("solve-target", "--task", "3", "--epsilon-rot", "5")
+    assert cli.returncode == 2 and "invalid --epsilon-rot: 5.0" in cli.stderr
+    with_pose = solve_request_of({"task": 3, "rpy": [0, 0, 0], "epsilon_rot": 5})
+    assert with_pose.options.epsilon_rot == 5.0

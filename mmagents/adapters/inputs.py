@@ -257,12 +257,15 @@ class SolveRequest:
 
 
 def _check_pose_options(pose: bool, options: Mapping[str, Any]) -> None:
-    """Refuse a pose target's options (``pose_weight``, ``free_axis``) without one.
+    """Refuse a pose target's options given without one.
+
+    ``options`` holds those given: ``pose_weight`` and ``free_axis``, and ``epsilon_rot``
+    where the fields say whether it was given (the app's), as the CLI refuses them all.
 
     Raises:
         InvalidInput: naming the option, as the CLI does (before its value is checked).
     """
-    for name in ("pose_weight", "free_axis"):
+    for name in ("epsilon_rot", "pose_weight", "free_axis"):
         if not pose and options.get(name) is not None:
             raise InvalidInput(name, options[name], "none without rpy or quat (a pose target)")
 

@@ -278,7 +278,8 @@ function solveFields() {
   const broken = form.broken.value.trim();
   if (broken) fields.broken = broken;
   fields.footsteps = footstepsField(form);
-  for (const name of ["epsilon", "epsilon_rot", "max_iterations", "seed"]) fields[name] = numberOrText(form[name].value);
+  for (const name of ["epsilon", "max_iterations", "seed"]) fields[name] = numberOrText(form[name].value);
+  if (fields.rpy !== undefined || fields.quat !== undefined) fields.epsilon_rot = numberOrText(form.epsilon_rot.value);
   for (const name of ["restarts", "pose_weight"]) {
     if (form[name].value.trim()) fields[name] = numberOrText(form[name].value);
   }
