@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import atexit
+import importlib.util
 import os
 import resource
 import shutil
@@ -11,6 +12,7 @@ import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -42,6 +44,16 @@ def need_spade() -> None:
         load_spade()
     except ImportError:
         pytest.skip("SPADE is not installed (the spade extra)", allow_module_level=True)
+
+
+def load_docs_module(name: str) -> ModuleType:
+    """docs/NAME.py (conf, generate) as a module: the docs' scripts are no package."""
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location(f"docs_{name}", root / "docs" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def third_party_path(key: str) -> Path:

@@ -200,7 +200,8 @@ def test_a_bad_number_shows_its_error_beside_its_field(page, server) -> None:
     assert error == "invalid epsilon: 'abc'; expected a number"
 
 
-def test_ur5_with_a_sampled_pose_reaches_it(page, server) -> None:
+def _load_ur5(page) -> str:
+    """Load example-robot-data's UR5 on the page by its path; the path."""
     urdf = str(third_party_path("ur5"))
     page.fill("#robot-path", urdf)
     page.dispatch_event("#robot-path", "change")
@@ -208,6 +209,11 @@ def test_ur5_with_a_sampled_pose_reaches_it(page, server) -> None:
         "() => document.querySelector('#robot-summary').textContent.startsWith('ur5: ')",
         timeout=60_000,
     )
+    return urdf
+
+
+def test_ur5_with_a_sampled_pose_reaches_it(page, server) -> None:
+    urdf = _load_ur5(page)
     # The paper's tasks are RobuTER/ULM's: a UR5 starts from its own default start.
     assert page.input_value("#task") == ""
     page.click("#sample")
@@ -364,13 +370,7 @@ def test_the_study_workers_field_starts_within_the_apps_cap(page, server) -> Non
 
 def test_a_pose_weight_and_a_free_axis_go_as_json_and_solve_as_the_cli(page, server) -> None:
     """The pose fields the API has: the page sends them as JSON and answers as the CLI."""
-    urdf = str(third_party_path("ur5"))
-    page.fill("#robot-path", urdf)
-    page.dispatch_event("#robot-path", "change")
-    page.wait_for_function(
-        "() => document.querySelector('#robot-summary').textContent.startsWith('ur5: ')",
-        timeout=60_000,
-    )
+    urdf = _load_ur5(page)
     page.fill('#solve-form input[name="target"]', "400, -200 500")
     page.fill('#solve-form input[name="rpy"]', "180 0 30")
     page.fill('#solve-form input[name="pose_weight"]', "250")

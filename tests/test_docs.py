@@ -7,7 +7,6 @@ link or reference fails it, and so does a failing notebook cell.
 
 from __future__ import annotations
 
-import importlib.util
 import inspect
 import re
 import textwrap
@@ -17,6 +16,7 @@ import pytest
 import typer.main
 
 from mmagents.cli.main import app
+from tests.conftest import load_docs_module
 
 ROOT = Path(__file__).parents[1]
 #: The pages whose ``python`` blocks run: the README and the site's own pages. A block that
@@ -30,11 +30,7 @@ def _blocks(page: Path) -> list[str]:
 
 
 def _generate() -> object:
-    spec = importlib.util.spec_from_file_location("generate", ROOT / "docs" / "generate.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_docs_module("generate")
 
 
 def test_the_pages_have_python_examples() -> None:

@@ -8,7 +8,6 @@ defines), and a constant's first line "Words: more" is not read as a type.
 from __future__ import annotations
 
 import ast
-import importlib.util
 import re
 import shlex
 from pathlib import Path
@@ -18,15 +17,13 @@ from typing import Any
 from sphinx.ext.napoleon import Config
 from sphinx.ext.napoleon.docstring import GoogleDocstring
 
+from tests.conftest import load_docs_module
+
 ROOT = Path(__file__).parents[1]
 
 
 def _conf() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("docs_conf", ROOT / "docs" / "conf.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_docs_module("conf")
 
 
 def _defined_names() -> set[str]:
