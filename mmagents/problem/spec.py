@@ -451,13 +451,10 @@ def _pose(robot: Robot, start: State, options: SolveOptions) -> PoseTarget | Non
 def world_spec(robot: Robot, options: SolveOptions) -> WorldSpec | None:
     """The options' world (its SRDF read and checked against the robot); None without a scene.
 
-    The margin, self-collision and SRDF are checked with or without a scene.
+    The options checked themselves (:class:`SolveOptions`); the SRDF is read, and its links
+    checked against the robot, with or without a scene.
     """
-    margin = length_to_si(non_negative("margin", options.margin, "[mm]"))
-    if not isinstance(options.self_collision, bool):
-        raise InvalidInput("self_collision", options.self_collision, "True or False")
-    if options.scene is not None and not isinstance(options.scene, Scene):
-        raise InvalidInput("scene", options.scene, "a Scene (Scene.load reads a TOML file)")
+    margin = length_to_si(non_negative("margin", options.margin, "[mm]"))  # as a float
     srdf = _srdf_path(options.srdf)
     world = WorldSpec.of(options.scene, margin, options.self_collision, srdf)
     if srdf is not None:
