@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from mmagents.foundation.errors import InvalidInput
 from mmagents.problem.spec import positive
+from mmagents.runtimes.compiled import CompiledRuntime, default_runtime
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.runtimes.messages import BusRuntime
 from mmagents.solving.options import check_options, check_runtime
@@ -17,8 +18,10 @@ if TYPE_CHECKING:
     from mmagents.agents.runtime import Runtime
     from mmagents.robot.robot import Robot
 
-#: Where the agents run: objects in this process, or SPADE agents over XMPP.
-RUNTIMES = ("local", "spade")
+#: Where the agents run: in this process (compiled where the core runs them, else the
+#: Python agents), the Python agents in this process, the compiled core (refused where it
+#: is not built), or SPADE agents over XMPP.
+RUNTIMES = ("local", "python", "compiled", "spade")
 
 
 #: The longest round timeout [s]: a day (a thread's wait cannot be much longer).
@@ -30,8 +33,12 @@ class RuntimeOptions:
     """Where a solve's agents run, and what the runtime records: :func:`~mmagents.solve`'s.
 
     Attributes:
-        runtime: "local" (the agents are objects in this process) or "spade" (SPADE agents
-            over XMPP: ``pip install 'mmagents[spade]'``; see ``mmagents.xmpp``).
+        runtime: "local" (the agents in this process: compiled where the core runs them,
+            :mod:`mmagents.runtimes.compiled`, else the Python agents), "python" (the
+            Python agents in this process, the reference), "compiled" (the core, refused
+            where it is not built; the attempts it does not run go to the Python agents)
+            or "spade" (SPADE agents over XMPP: ``pip install 'mmagents[spade]'``; see
+            ``mmagents.xmpp``).
         record_trace: keep every message in ``Solution.trace``.
         round_timeout: how long the supervisor waits for a round's answers [s]; an agent
             silent for longer is marked failed. Setting it runs the agents on a
@@ -76,8 +83,10 @@ RUNTIME_OPTION_NAMES = tuple(f.name for f in dataclasses.fields(RuntimeOptions))
 def make_runtime(robot: Robot, options: RuntimeOptions) -> Runtime:
     """The runtime ``options`` ask for.
 
-    "local" without a trace or a round timeout: rounds as direct calls
-    (:class:`~mmagents.runtimes.direct.DirectRuntime`); with either, message by message
+    "local" without a trace or a round timeout: each attempt in the compiled core where it
+    runs it (:class:`~mmagents.runtimes.compiled.CompiledRuntime`), else rounds as direct
+    calls (:class:`~mmagents.runtimes.direct.DirectRuntime`, what "python" asks for); with
+    either, message by message
     (:class:`~mmagents.runtimes.messages.BusRuntime`, a thread per agent when timed).
     "spade": :class:`~mmagents.xmpp.platform.SpadeRuntime`.
 
@@ -117,5 +126,14 @@ def make_runtime(robot: Robot, options: RuntimeOptions) -> Runtime:
         )
         return SpadeRuntime(platform, options.record_trace, round_timeout)
     if options.record_trace or round_timeout is not None:
+        if kind == "compiled":  # the core runs a whole attempt in one call
+            what = "record_trace" if options.record_trace else "round_timeout"
+            value: object = True if options.record_trace else round_timeout
+            valid = "runtime 'local' or 'python' (the core records no messages)"
+            raise InvalidInput(what, value, valid)
         return BusRuntime(record=options.record_trace, timeout=round_timeout)
-    return DirectRuntime()
+    if kind == "python":
+        return DirectRuntime()
+    if kind == "compiled":
+        return CompiledRuntime()
+    return default_runtime()

@@ -144,7 +144,7 @@ def check_runtime(
             "(given)",
             "no password without an XMPP server (xmpp=HOST:PORT); an embedded server makes its own",
         )
-    if runtime != "local":
+    if runtime == "spade":
         return
     if xmpp is not None:
         raise InvalidInput(

@@ -12,7 +12,7 @@ import numpy as np
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.agents.runtime import Attempt
-from mmagents.agents.supervisor import Supervisor
+from mmagents.agents.supervisor import Outcome, Supervisor
 from mmagents.agents.team import TeamPlan
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.units import length_from_si, point_from_si, rad_to_deg
@@ -238,12 +238,12 @@ class Solver:
         broken: Breakdown | Iterable[str | int] | str | None = None,
         runtime: Runtime | None = None,
     ) -> None:
-        from mmagents.runtimes.direct import DirectRuntime
+        from mmagents.runtimes.compiled import default_runtime
 
         self.robot = checked_robot(robot)
         if runtime is not None and not _is_runtime(runtime):
             raise InvalidInput("runtime", runtime, "a runtime object (mmagents.runtimes), or None")
-        self.runtime: Runtime = runtime or DirectRuntime()
+        self.runtime: Runtime = runtime or default_runtime()
         try:
             self.footsteps = footsteps_of(footsteps)
             self.broken = checked_broken(robot, broken)
@@ -300,12 +300,10 @@ class Solver:
         world, clearance = checked_world(robot, spec)
         attempt = Attempt(spec, start, world, clearance)
         while True:
-            # The problem goes whole, once an attempt: run begins the runtime with it.
-            supervisor = Supervisor(self._kinematics, heights, active, self.plan.controls, runtime)
             # The iteration limit holds for all the attempts together.
             budget = spec.max_iterations - attempts.iterations
-            outcome = supervisor.run(attempt, budget, attempts.on_move)
-            attempts.add(outcome, attempt.start, runtime, supervisor.clearance)
+            outcome, clear = self._attempt(attempt, heights, active, budget, attempts)
+            attempts.add(outcome, attempt.start, runtime, clear)
             if (
                 attempts.restarts == restarts
                 or attempts.iterations >= spec.max_iterations
@@ -322,6 +320,31 @@ class Solver:
             attempt = attempt._replace(start=drawn, clearance=clearance)
             attempts.restarts += 1
         return self._solution(spec, attempts, heights, started)
+
+    def _attempt(
+        self,
+        attempt: Attempt,
+        heights: tuple[float, float],
+        active: tuple[str, ...],
+        budget: int,
+        attempts: Attempts,
+    ) -> tuple[Outcome, float | None]:
+        """One attempt's outcome and, with a world, its least clearance [m].
+
+        In the compiled core where the runtime has one that runs it
+        (:meth:`~mmagents.runtimes.compiled.CompiledRuntime.run_attempt`), else by a
+        Supervisory agent over the runtime's agents. The problem goes whole, once an
+        attempt: the supervisor's run begins the runtime with it.
+        """
+        run_attempt = getattr(self.runtime, "run_attempt", None)
+        if run_attempt is not None:
+            q = self.robot.q(attempt.start)
+            outcome = run_attempt(attempt, q, heights, active, budget, attempts.on_move)
+            if outcome is not None:
+                return outcome, None
+        controls = self.plan.controls
+        supervisor = Supervisor(self._kinematics, heights, active, controls, self.runtime)
+        return supervisor.run(attempt, budget, attempts.on_move), supervisor.clearance
 
     def _heights(self, spec: SolveSpec) -> tuple[float, float]:
         """The reachable heights [m], the start's included; warns of a target in metres."""

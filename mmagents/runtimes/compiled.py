@@ -1,0 +1,282 @@
+"""The compiled runtime: a whole attempt's rounds in C++ on Pinocchio, in one call.
+
+The core (``mmagents.runtimes._core``, built from ``core/`` by ``pip install .`` where a
+compiler is found) holds a twin of each Python agent for the exact and fixed footstep
+policies: the Joint agents' and the Mobile base agent's decisions, their policies, the
+closed forms of :mod:`mmagents.agents.sweep` and :mod:`mmagents.robot.rotations`, and the
+Supervisory agent's rounds, checks and stopping rules. Each twin does its Python
+original's operations in the same order (no fused multiply-add, CPython's own ``hypot``),
+so an attempt ends as the Python agents' does, move for move. The Python agents stay the
+reference, and run what the core does not: the adaptive and fuzzy policies, a scene's
+solves, a trace.
+
+:class:`CompiledRuntime` is the in-process default (:func:`default_runtime`) when the core
+is built and matches the installed Pinocchio; ``runtime="python"`` asks for the Python
+agents instead, ``runtime="compiled"`` for the core (refused where it is not built).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import warnings
+from collections import Counter
+from typing import TYPE_CHECKING, Any
+
+from mmagents.agents.mobile_base import MobileBaseAgent
+from mmagents.agents.moves import ARC_LEFT, ARC_RIGHT, BACKWARD, DOWN, FORWARD, LEFT, RIGHT, UP
+from mmagents.agents.policies import ExactStep, FixedStep, StepPolicy
+from mmagents.agents.protocol import Performative
+from mmagents.agents.runtime import Record
+from mmagents.agents.supervisor import Outcome
+from mmagents.agents.team import spawn
+from mmagents.problem.solution import AgentFailure, Status
+from mmagents.robot.rotations import FREE_AXES
+from mmagents.runtimes.direct import DirectRuntime
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from mmagents.agents.footsteps import Footsteps
+    from mmagents.agents.runtime import Attempt
+    from mmagents.agents.team import TeamPlan
+    from mmagents.robot.joints import State
+    from mmagents.robot.robot import Robot
+
+#: The footstep policies the core runs; the others stay on the Python agents.
+CORE_POLICIES = ("exact", "fixed")
+#: The moves as the core numbers them (core/src/policies.hpp's Move).
+_MOVES = (UP, DOWN, FORWARD, BACKWARD, RIGHT, LEFT, ARC_LEFT, ARC_RIGHT)
+#: The statuses as the core numbers them (core/src/supervisor.hpp's Status).
+_STATUSES = (
+    Status.REACHED,
+    Status.NO_IMPROVING_MOVE,
+    Status.ITERATION_LIMIT,
+    Status.STALLED,
+    Status.UNREACHABLE,
+)
+_PERFORMATIVES = tuple(str(p) for p in Performative)
+
+
+def _load_core() -> tuple[Any, str | None]:
+    """The core module and None, or None and why it cannot run."""
+    import os
+
+    import pinocchio  # loads the libraries the core was linked against
+
+    if os.environ.get("MMAGENTS_NO_CORE", "") not in ("", "0"):
+        return None, "MMAGENTS_NO_CORE is set"
+
+    try:
+        core = importlib.import_module("mmagents.runtimes._core")
+    except ImportError as exc:
+        return None, f"the compiled core is not built ({exc})"
+    import coal
+
+    for name, built, installed in (
+        ("Pinocchio", core.pinocchio_version, pinocchio.__version__),
+        ("coal", core.coal_version, coal.__version__),
+    ):
+        if built != installed:
+            return None, (
+                f"the compiled core was built against {name} {built} but {name} {installed}"
+                " is installed: reinstall mmagents (pip install .) to rebuild it"
+            )
+    return core, None
+
+
+_CORE, WHY_NOT = _load_core()
+_warned = False
+
+
+def available() -> bool:
+    """Whether the compiled core is built, and built against the installed Pinocchio."""
+    return _CORE is not None
+
+
+def default_runtime() -> DirectRuntime:
+    """The in-process runtime: compiled where the core runs, else the Python agents.
+
+    A core built against another Pinocchio than the installed one is said once (a warning)
+    and the Python agents run.
+    """
+    global _warned
+    if _CORE is not None:
+        return CompiledRuntime()
+    if WHY_NOT is not None and "built against" in WHY_NOT and not _warned:
+        _warned = True
+        warnings.warn(f"{WHY_NOT}; the Python agents run meanwhile", RuntimeWarning, stacklevel=3)
+    return DirectRuntime()
+
+
+def _policy(policy: StepPolicy) -> tuple[int, float, float, float, float]:
+    """A policy as the core takes it: (kind, step, gain, cap, to_limit)."""
+    if isinstance(policy, ExactStep):
+        return (1, 0.0, policy.gain, policy.cap, policy.to_limit)
+    assert isinstance(policy, FixedStep)
+    return (0, policy.step, 0.0, 1.0, 1.0)
+
+
+_NO_POLICY = (0, 0.0, 0.0, 1.0, 1.0)
+
+
+class CompiledRuntime(DirectRuntime):
+    """The agents compiled: each attempt's rounds in one call of the core.
+
+    It is a :class:`DirectRuntime` too: an attempt the core does not run (a scene's, or a
+    policy other than :data:`CORE_POLICIES`) goes to the Python agents, round by round,
+    without a word from the user. :meth:`run_attempt` says which.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        if _CORE is None:
+            from mmagents.foundation.errors import InvalidInput
+
+            raise InvalidInput("runtime", "compiled", f"'local' or 'python': {WHY_NOT}")
+        self._core: Any = None
+        self._plan: TeamPlan | None = None
+        self._compiled_counts: dict[str, int] | None = None
+
+    def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
+        """Spawn the plan's agents here, and their compiled twins for a core policy."""
+        super().connect(robot, plan, footsteps)
+        self._plan, self._core = plan, None
+        if footsteps.policy not in CORE_POLICIES:
+            return
+        agents = []
+        for agent in spawn(robot, plan, footsteps).agents:
+            if isinstance(agent, MobileBaseAgent):
+                assert robot.base is not None
+                base = robot.base
+                policies = (_policy(agent.translation), _policy(agent.rotation))
+                agents.append((True, -1, base.idx_q, base.idx_v, False, False, 0.0, 0.0, *policies))
+                continue
+            joint = agent.joint  # type: ignore[attr-defined]
+            agents.append(
+                (
+                    False,
+                    agent.index,  # type: ignore[attr-defined]
+                    joint.idx_q,
+                    joint.idx_v,
+                    joint.kind == "prismatic",
+                    joint.kind == "continuous",
+                    float(joint.lower),
+                    float(joint.upper),
+                    _policy(agent.footstep),  # type: ignore[attr-defined]
+                    _NO_POLICY,
+                )
+            )
+        self._core = _CORE.Team(
+            robot.model,
+            robot.ee_frame_id,
+            agents,
+            [j.idx_q for j in robot.joints],
+            [j.kind == "continuous" for j in robot.joints],
+            -1 if robot.base is None else robot.base.idx_q,
+        )
+
+    def begin(self, attempt: Attempt) -> None:
+        """An attempt on the Python agents (one the core does not run)."""
+        self._compiled_counts = None
+        super().begin(attempt)
+
+    def run_attempt(
+        self,
+        attempt: Attempt,
+        q: Any,
+        heights: tuple[float, float],
+        active: tuple[str, ...],
+        max_iterations: int,
+        on_move: Callable[[int, float], None] | None = None,
+    ) -> Outcome | None:
+        """The attempt's rounds in the core; None where the core does not run it.
+
+        Args:
+            attempt: the attempt (its spec, start and world).
+            q: the start's configuration vector (nq,).
+            heights: the reachable heights (z_min, z_max) [m].
+            active: the active agents, in tie-break order.
+            max_iterations: this attempt's budget of accepted moves.
+            on_move: told the moves so far and f_Obj [m] after each accepted move.
+        """
+        if self._core is None or attempt.world is not None:
+            return None
+        plan = self._plan
+        assert plan is not None
+        spec, start, aim = attempt.spec, attempt.start, attempt.aim
+        names = plan.names
+        place = {name: i for i, name in enumerate(names)}
+        core_aim = None
+        if aim is not None:
+            free = -1 if aim.free is None else FREE_AXES.index(aim.free)
+            core_aim = (list(aim.rotation), aim.weight, free)
+        epsilon_rot = math.pi if spec.pose is None else spec.pose.epsilon_rot
+        status, f_init, f_obj, steps, errors, failures, rounds, counts = self._core.run(
+            q,
+            list(start.joints),
+            start.base,
+            spec.target,
+            spec.epsilon,
+            heights[0],
+            heights[1],
+            core_aim,
+            epsilon_rot,
+            max_iterations,
+            [place[name] for name in active],
+            on_move,
+        )
+        self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
+        trajectory, moves, state = self._replayed(start, steps)
+        return Outcome(
+            _STATUSES[status],
+            f_init,
+            f_obj,
+            state,
+            tuple(trajectory),
+            tuple((names[a], _MOVES[m], f) for a, m, f, *_ in steps),
+            dict(moves),
+            tuple(_failure(names[a], *rest) for a, *rest in failures),
+            rounds,
+            tuple(errors),
+        )
+
+    def _replayed(
+        self, start: State, steps: list[tuple[Any, ...]]
+    ) -> tuple[list[State], Counter[str], State]:
+        """The states after each step, the moves by agent (first mover first), the last."""
+        plan = self._plan
+        assert plan is not None
+        members = plan.members
+        trajectory: list[State] = []
+        moves: Counter[str] = Counter()
+        state = start
+        for agent, _, _, value, x, y, theta in steps:
+            member = members[agent]
+            if member.joint is None:
+                state = state.with_base((x, y, theta))
+            else:
+                state = state.with_joint(member.joint, value)
+            trajectory.append(state)
+            moves[member.name] += 1
+        return trajectory, moves, state
+
+    def report(self) -> Record:
+        """The last attempt's counts: the core's, or the Python agents'."""
+        if self._compiled_counts is not None:
+            return Record((), self._compiled_counts, ())
+        return super().report()
+
+
+def _failure(agent: str, round: int, reason: int, proposed: float, checked: float) -> AgentFailure:
+    """An agent the core left out, in the words the Python supervisor uses."""
+    if reason == 0:
+        text = f"proposed f_Obj {proposed!r} but the DKM gives {checked!r}"
+    elif reason == 1:
+        text = f"proposed f_Obj is not a finite number: {proposed!r:.40}"
+    else:
+        text = "proposed a malformed base: not finite"
+    return AgentFailure(agent, round, text)
+
+
+__all__ = ["CORE_POLICIES", "WHY_NOT", "CompiledRuntime", "available", "default_runtime"]

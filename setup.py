@@ -1,0 +1,73 @@
+"""Builds the compiled core (core/, CMake) into mmagents.runtimes._core; the rest is pyproject.
+
+The core is optional: with ``MMAGENTS_NO_CORE=1``, or where no C++ compiler or CMake is
+found, the install goes on without it, says so in one line, and the Python agents run
+everything. A compiler that is found but fails stops the install (set MMAGENTS_NO_CORE=1
+to install without the core).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+HERE = Path(__file__).resolve().parent
+
+
+class CMakeExtension(Extension):
+    """An extension CMake builds from ``core/``."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name, sources=[])
+
+
+def _why_not() -> str | None:
+    """Why the core is not to be built here, or None."""
+    if os.environ.get("MMAGENTS_NO_CORE", "") not in ("", "0"):
+        return "MMAGENTS_NO_CORE is set"
+    compiler = os.environ.get("CXX", "c++")
+    if shutil.which(compiler) is None:
+        return f"no C++ compiler ({compiler}) found"
+    if shutil.which("cmake") is None:
+        return "no cmake found"
+    return None
+
+
+class BuildCore(build_ext):
+    """Configure and build core/ with CMake against the pin wheel's libraries."""
+
+    def build_extension(self, ext: Extension) -> None:
+        """Build ``ext`` with CMake, or say in one line why it is not built."""
+        why = _why_not()
+        if why is not None:
+            print(f"mmagents: {why}: the compiled core is not built, the Python agents will run")
+            return
+        import nanobind
+
+        prefix = subprocess.check_output([sys.executable, "-m", "cmeel", "cmake"], text=True)
+        out = Path(self.get_ext_fullpath(ext.name)).resolve().parent
+        build = Path(self.build_temp).resolve() / "core"
+        build.mkdir(parents=True, exist_ok=True)
+        configure = [
+            "cmake",
+            "-S",
+            str(HERE / "core"),
+            "-B",
+            str(build),
+            "-DCMAKE_BUILD_TYPE=Release",
+            f"-DCMAKE_PREFIX_PATH={prefix.strip()};{nanobind.cmake_dir()}",
+            f"-DPython_EXECUTABLE={sys.executable}",
+            f"-DCMAKE_LIBRARY_OUTPUT_DIRECTORY={out}",
+        ]
+        subprocess.check_call(configure)
+        jobs = str(os.cpu_count() or 1)
+        subprocess.check_call(["cmake", "--build", str(build), "--parallel", jobs])
+
+
+setup(ext_modules=[CMakeExtension("mmagents.runtimes._core")], cmdclass={"build_ext": BuildCore})
