@@ -128,9 +128,9 @@ def make_runtime(robot: Robot, options: RuntimeOptions) -> Runtime:
     if options.record_trace or round_timeout is not None:
         if kind == "compiled":  # the core runs a whole attempt in one call
             what = "record_trace" if options.record_trace else "round_timeout"
-            value: object = True if options.record_trace else round_timeout
+            given = True if options.record_trace else round_timeout
             valid = "runtime 'local' or 'python' (the core records no messages)"
-            raise InvalidInput(what, value, valid)
+            raise InvalidInput(what, given, valid)
         return BusRuntime(record=options.record_trace, timeout=round_timeout)
     if kind == "python":
         return DirectRuntime()
