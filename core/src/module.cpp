@@ -109,11 +109,27 @@ class Team {
       nb::gil_scoped_release free;
       out = supervisor_->run(q, start, problem, std::move(active), progress);
     }
-    nb::list steps;
+    // The steps (agent, move, f_Obj), and the states after each as (base, joints) pairs
+    // (the State's fields): an unmoved value is the previous state's own object, as
+    // State.with_joint shares them.
+    nb::list steps, trajectory;
+    std::vector<nb::object> values;
+    for (double value : joints) values.push_back(nb::float_(value));
+    nb::object place = base ? nb::object(nb::make_tuple(std::get<0>(*base), std::get<1>(*base),
+                                                        std::get<2>(*base)))
+                            : nb::none();
     for (const Step& step : out.steps) {
       const Proposal& p = step.proposal;
-      steps.append(nb::make_tuple(p.agent, static_cast<int>(p.move), step.f_obj, p.value,
-                                  p.base.x, p.base.y, p.base.theta));
+      steps.append(nb::make_tuple(p.agent, static_cast<int>(p.move), step.f_obj));
+      const int index = supervisor_->index_of(p.agent);
+      if (index < 0)
+        place = nb::make_tuple(p.base.x, p.base.y, p.base.theta);
+      else
+        values[static_cast<size_t>(index)] = nb::float_(p.value);
+      nb::object state = nb::steal(PyTuple_New(static_cast<Py_ssize_t>(values.size())));
+      for (size_t i = 0; i < values.size(); ++i)
+        PyTuple_SET_ITEM(state.ptr(), static_cast<Py_ssize_t>(i), values[i].inc_ref().ptr());
+      trajectory.append(nb::make_tuple(place, state));
     }
     nb::list errors;
     for (const auto& e : out.errors) errors.append(nb::make_tuple(e[0], e[1]));
@@ -123,7 +139,7 @@ class Team {
     nb::list counts;
     for (long count : out.counts) counts.append(count);
     return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps,
-                          errors, failures, out.rounds, counts);
+                          trajectory, errors, failures, out.rounds, counts);
   }
 
  private:

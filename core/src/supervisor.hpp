@@ -79,6 +79,9 @@ class Supervisor {
         base_q_(base_q),
         jacobian_(6, model.nv) {}
 
+  // The state's joint value an agent drives (its place), -1 for the base agent.
+  int index_of(int agent) const { return agents_[agent].is_base ? -1 : agents_[agent].index; }
+
   // Supervisor.run: from `start` (q0 its configuration) until the target is met or the
   // attempt ends short; `active` the agents' places, in tie-break order.
   Outcome run(const Eigen::VectorXd& q0, const State& start, const Problem& problem,

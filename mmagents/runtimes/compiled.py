@@ -17,6 +17,7 @@ agents instead, ``runtime="compiled"`` for the core (refused where it is not bui
 
 from __future__ import annotations
 
+import functools
 import importlib
 import math
 import warnings
@@ -31,6 +32,7 @@ from mmagents.agents.runtime import Record
 from mmagents.agents.supervisor import Outcome
 from mmagents.agents.team import spawn
 from mmagents.problem.solution import AgentFailure, Status
+from mmagents.robot.joints import State
 from mmagents.robot.rotations import FREE_AXES
 from mmagents.runtimes.direct import DirectRuntime
 
@@ -40,7 +42,6 @@ if TYPE_CHECKING:
     from mmagents.agents.footsteps import Footsteps
     from mmagents.agents.runtime import Attempt
     from mmagents.agents.team import TeamPlan
-    from mmagents.robot.joints import State
     from mmagents.robot.robot import Robot
 
 #: The footstep policies the core runs; the others stay on the Python agents.
@@ -56,6 +57,8 @@ _STATUSES = (
     Status.UNREACHABLE,
 )
 _PERFORMATIVES = tuple(str(p) for p in Performative)
+#: A State from its fields, unchecked (the core's values are the agents' own).
+_STATE = functools.partial(tuple.__new__, State)
 
 
 def _load_core() -> tuple[Any, str | None]:
@@ -212,7 +215,7 @@ class CompiledRuntime(DirectRuntime):
             free = -1 if aim.free is None else FREE_AXES.index(aim.free)
             core_aim = (list(aim.rotation), aim.weight, free)
         epsilon_rot = math.pi if spec.pose is None else spec.pose.epsilon_rot
-        status, f_init, f_obj, steps, errors, failures, rounds, counts = self._core.run(
+        status, f_init, f_obj, steps, trajectory, errors, failures, rounds, counts = self._core.run(
             q,
             list(start.joints),
             start.base,
@@ -227,39 +230,20 @@ class CompiledRuntime(DirectRuntime):
             on_move,
         )
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
-        trajectory, moves, state = self._replayed(start, steps)
+        states = tuple(map(_STATE, trajectory))  # the core gives each State's fields
+        agents = list(map(names.__getitem__, (a for a, _, _ in steps)))
         return Outcome(
             _STATUSES[status],
             f_init,
             f_obj,
-            state,
-            tuple(trajectory),
-            tuple((names[a], _MOVES[m], f) for a, m, f, *_ in steps),
-            dict(moves),
+            states[-1] if states else start,
+            states,
+            tuple((name, _MOVES[m], f) for name, (_, m, f) in zip(agents, steps, strict=True)),
+            dict(Counter(agents)),  # each agent at its first move, as the supervisor counts
             tuple(_failure(names[a], *rest) for a, *rest in failures),
             rounds,
             tuple(errors),
         )
-
-    def _replayed(
-        self, start: State, steps: list[tuple[Any, ...]]
-    ) -> tuple[list[State], Counter[str], State]:
-        """The states after each step, the moves by agent (first mover first), the last."""
-        plan = self._plan
-        assert plan is not None
-        members = plan.members
-        trajectory: list[State] = []
-        moves: Counter[str] = Counter()
-        state = start
-        for agent, _, _, value, x, y, theta in steps:
-            member = members[agent]
-            if member.joint is None:
-                state = state.with_base((x, y, theta))
-            else:
-                state = state.with_joint(member.joint, value)
-            trajectory.append(state)
-            moves[member.name] += 1
-        return trajectory, moves, state
 
     def report(self) -> Record:
         """The last attempt's counts: the core's, or the Python agents'."""
