@@ -109,10 +109,10 @@ class Team {
       nb::gil_scoped_release free;
       out = supervisor_->run(q, start, problem, std::move(active), progress);
     }
-    // The steps (agent, move, f_Obj), and the states after each as (base, joints) pairs
+    // The steps (agents, moves, f_Obj [m], a list each), and the states after each as (base, joints) pairs
     // (the State's fields): an unmoved value is the previous state's own object, as
     // State.with_joint shares them.
-    nb::list steps, trajectory;
+    nb::list agents, moves, f_objs, trajectory;
     std::vector<nb::object> values;
     for (double value : joints) values.push_back(nb::float_(value));
     nb::object place = base ? nb::object(nb::make_tuple(std::get<0>(*base), std::get<1>(*base),
@@ -120,7 +120,9 @@ class Team {
                             : nb::none();
     for (const Step& step : out.steps) {
       const Proposal& p = step.proposal;
-      steps.append(nb::make_tuple(p.agent, static_cast<int>(p.move), step.f_obj));
+      agents.append(p.agent);
+      moves.append(static_cast<int>(p.move));
+      f_objs.append(step.f_obj);
       const int index = supervisor_->index_of(p.agent);
       if (index < 0)
         place = nb::make_tuple(p.base.x, p.base.y, p.base.theta);
@@ -138,8 +140,8 @@ class Team {
       failures.append(nb::make_tuple(f.agent, f.round, f.reason, f.proposed, f.checked));
     nb::list counts;
     for (long count : out.counts) counts.append(count);
-    return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps,
-                          trajectory, errors, failures, out.rounds, counts);
+    return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj,
+                          nb::make_tuple(agents, moves, f_objs), trajectory, errors, failures, out.rounds, counts);
   }
 
  private:

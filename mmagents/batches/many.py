@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from collections.abc import Callable, Iterable
 from typing import NamedTuple
 
@@ -29,6 +30,7 @@ def solve_many(
     footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
     broken: Iterable[str | int] | str | None = None,
     processes: int = 1,
+    workers: int = 1,
     scheduler: str | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> list[Solution]:
@@ -49,6 +51,11 @@ def solve_many(
         broken: agents that never move, as for :func:`~mmagents.solve`.
         processes: local worker processes; 1 (the default) solves in this process, 0 uses
             one per CPU core.
+        workers: threads of this process, each with a Solver of its own; 1 (the default)
+            solves in the calling thread, 0 uses one per CPU core. No process starts: the
+            compiled core (:mod:`mmagents.runtimes.compiled`) runs each attempt without
+            the GIL, so threads solve side by side (the Python agents' rounds hold it, and
+            gain nothing from threads). Not with ``processes`` or ``scheduler``.
         scheduler: a Dask distributed scheduler address (``tcp://host:8786``) to solve on
             instead of local processes (``pip install 'mmagents[dask]'``).
         progress: called with (problems done, problems in all) as solutions come in.
@@ -72,9 +79,12 @@ def solve_many(
             raise InvalidInput("specs", spec, "SolveSpecs (SolveSpec.from_user_units makes one)")
         robot.check_state(spec.start)
     whole_number("processes", processes, expected="a whole number >= 0 (0: one per CPU core)")
+    threads = _threads(workers, processes, scheduler)
     workers = processes or os.cpu_count() or 1
     steps, breakdown = footsteps_of(footsteps), checked_broken(robot, broken)
     _check_starts(robot, problems)
+    if threads > 1 and len(problems) > 1:
+        return _on_threads(robot, problems, steps, breakdown, threads, progress)
     if scheduler is None and (workers == 1 or len(problems) <= 1):
         solutions = []
         with Solver(robot, footsteps=steps, broken=breakdown) as solver:
@@ -98,6 +108,50 @@ def solve_many(
         if progress is not None:
             progress(done, len(problems))
     return [solution for chunk in solved for solution in chunk or ()]
+
+
+def _threads(workers: int, processes: int, scheduler: str | None) -> int:
+    """How many threads ``workers`` asks for (0: one per core), checked against the rest.
+
+    Raises:
+        InvalidInput: not a whole number >= 0, or beside processes or a scheduler.
+    """
+    whole_number("workers", workers, expected="a whole number >= 0 (0: one per CPU core)")
+    threads = workers or os.cpu_count() or 1
+    if threads > 1 and (processes != 1 or scheduler is not None):
+        raise InvalidInput("workers", workers, "1 with processes or a scheduler (one or the other)")
+    return threads
+
+
+def _on_threads(
+    robot: Robot,
+    problems: list[SolveSpec],
+    footsteps: Footsteps,
+    broken: Breakdown,
+    threads: int,
+    progress: Callable[[int, int], None] | None,
+) -> list[Solution]:
+    """The problems solved on ``threads`` threads, a Solver each, in interleaved shares."""
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    threads = min(threads, len(problems))
+    solved: list[Solution | None] = [None] * len(problems)
+    lock = threading.Lock()
+    done = [0]
+
+    def share(first: int) -> None:
+        with Solver(robot, footsteps=footsteps, broken=broken) as solver:
+            for index in range(first, len(problems), threads):
+                solved[index] = solver.solve(problems[index])
+                with lock:
+                    done[0] += 1
+                    if progress is not None:
+                        progress(done[0], len(problems))
+
+    with ThreadPoolExecutor(threads, thread_name_prefix="mmagents-solve") as pool:
+        for future in as_completed([pool.submit(share, i) for i in range(threads)]):
+            future.result()  # a share's error, raised here
+    return [solution for solution in solved if solution is not None]
 
 
 def _check_starts(robot: Robot, specs: list[SolveSpec]) -> None:

@@ -351,9 +351,11 @@ class Robot:
 
         Args:
             state: where the robot is.
-            data: a Pinocchio data buffer to compute in; default the robot's own.
+            data: a Pinocchio data buffer to compute in; default the robot's own for this
+                thread.
         """
-        data = self._data if data is None else data
+        if data is None:  # this thread's own: solves may run on several threads
+            data = self.cached_per_thread("effector data", self.model.createData)
         return effector_position(self.model, data, self.ee_frame_id, self.q(state)).copy()
 
     def dkm(

@@ -231,14 +231,15 @@ class CompiledRuntime(DirectRuntime):
         )
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
         states = tuple(map(_STATE, trajectory))  # the core gives each State's fields
-        agents = list(map(names.__getitem__, (a for a, _, _ in steps)))
+        places, moved, f_objs = steps
+        agents = list(map(names.__getitem__, places))
         return Outcome(
             _STATUSES[status],
             f_init,
             f_obj,
             states[-1] if states else start,
             states,
-            tuple((name, _MOVES[m], f) for name, (_, m, f) in zip(agents, steps, strict=True)),
+            tuple(zip(agents, map(_MOVES.__getitem__, moved), f_objs, strict=True)),
             dict(Counter(agents)),  # each agent at its first move, as the supervisor counts
             tuple(_failure(names[a], *rest) for a, *rest in failures),
             rounds,
