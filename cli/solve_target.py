@@ -124,8 +124,10 @@ def solve_target(
     runtime: Annotated[
         str,
         typer.Option(
-            help="Where the agents run: 'local' (objects in this process) or 'spade' (SPADE "
-            "agents over XMPP; needs the spade extra)."
+            help="Where the agents run: 'local' (in this process: compiled where the core "
+            "runs them, else the Python agents), 'python' (the Python agents in this process, "
+            "the reference), 'compiled' (the compiled core; refused where it is not built) "
+            "or 'spade' (SPADE agents over XMPP; needs the spade extra)."
         ),
     ] = "local",
     xmpp: Annotated[
