@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 CORE_STAMP := $(VENV)/.installed-core
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint check-install browser prosody docs clean
+.PHONY: demo test lint check-install check-fallback browser prosody docs clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -39,8 +39,26 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 
-test: lint check-install browser prosody docs
+test: lint check-install check-fallback browser prosody docs
 	$(BIN)/python -m pytest
+
+# The install where no C++ compiler is found (CXX names none): it still succeeds, says in
+# one line that the Python agents will run, and the solver, pose and scene tests pass on
+# that install (the tests copied out of the source tree, so that none of it is imported).
+FALLBACK := .fallback-check
+FALLBACK_TESTS := tests/test_solver.py tests/test_pose.py tests/test_scene.py tests/test_compiled.py
+check-fallback:
+	rm -rf $(FALLBACK)
+	$(PYTHON) -m venv $(FALLBACK)
+	CXX=no-such-compiler $(FALLBACK)/bin/python -m pip wheel -v --no-deps -w $(FALLBACK)/wheel . \
+	  > $(FALLBACK)/build.log 2>&1 || { tail -20 $(FALLBACK)/build.log; exit 1; }
+	grep -F "mmagents: no C++ compiler (no-such-compiler) found: the compiled core is not built, the Python agents will run" $(FALLBACK)/build.log
+	$(FALLBACK)/bin/python -m pip install --quiet "$$(ls $(FALLBACK)/wheel/mmagents-*.whl)[test,viz]"
+	mkdir $(FALLBACK)/run && cp -r tests $(FALLBACK)/run/
+	cd $(FALLBACK)/run && ../bin/python -c "from mmagents.runtimes import compiled; \
+	  assert not compiled.available() and 'not built' in compiled.WHY_NOT, compiled.WHY_NOT"
+	cd $(FALLBACK)/run && ../bin/python -m pytest -q -p no:cacheprovider $(FALLBACK_TESTS)
+	rm -rf $(FALLBACK)
 
 # The documentation site, into docs/_build/html/: what the sources make (docs/generate.py:
 # the CLI and API references, Figure 4 from a real trace, the study, the app's
@@ -96,6 +114,9 @@ check-install:
 	.install-check/bin/mmagents solve-target --task 3 --html .install-check/task3.html
 	test -s .install-check/task3.html
 	cd /tmp && $(CURDIR)/.install-check/bin/mmagents app --help > /dev/null
+	@# Where a compiler is, the install built the compiled core and it runs.
+	if command -v $${CXX:-c++} >/dev/null 2>&1; then cd /tmp && $(CURDIR)/.install-check/bin/python -c \
+	  "from mmagents.runtimes import compiled; assert compiled.available(), compiled.WHY_NOT"; fi
 	cd /tmp && $(CURDIR)/.install-check/bin/python -c "from importlib.resources import files; \
 	  assert all((files('mmagents.web') / 'static' / f).is_file() for f in ('index.html', 'app.js', 'app.css'))"
 	rm -rf .install-check
