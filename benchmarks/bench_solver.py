@@ -4,14 +4,16 @@ On RobuTER/ULM Task 2 ({1, 5, 1}, no breakdown) an iteration asks 6 Joint agents
 virtual moves each and the base agent for four: 16 forward-kinematics calls. This script
 times, side by side in one run and over several repeats:
 
-- the solver's wall time per iteration (agents, 22 messages a round, the FK calls);
+- the solver's wall time per iteration (agents, 22 messages a round, the FK calls), on the
+  compiled core (the default) and on the Python agents (``runtime="python"``);
 - 16 bare ``pin.forwardKinematics`` + ``pin.updateFramePlacement`` calls;
 - 16 f_Obj evaluations as a DKM call each would make them (FK, the effector's position,
   its distance to the target), as the agents did before they shared one DKM pass a round;
 - the agents' decisions alone: each of the 7 agents' ``best_move`` on one shared snapshot,
   without messages or checks: the floor of the agents' share of an iteration;
 
-and prints the medians and the ratio iteration / bare FK.
+and prints the medians, the ratio Python / compiled and the ratio of a compiled iteration
+to its 16 bare FK calls through Pinocchio's Python API (the goal: at most 0.5).
 
     python benchmarks/bench_solver.py [--repeats 9]
 """
@@ -33,9 +35,10 @@ from mmagents.robot.kinematics import Kinematics
 FK_PER_ITERATION = 16
 
 
-def solver_iteration_us(robot: Robot) -> tuple[float, int]:
+def solver_iteration_us(robot: Robot, runtime: str = "compiled") -> tuple[float, int]:
+    """A solve's wall time per iteration [us] (setup included), and its iterations."""
     task = paper_task(2)
-    solution = solve(robot, task.target, task.configuration, task.base)
+    solution = solve(robot, task.target, task.configuration, task.base, runtime=runtime)
     return solution.wall_time_s / solution.iterations * 1e6, solution.iterations
 
 
@@ -94,25 +97,29 @@ def main() -> None:
     args = parser.parse_args()
     robot = Robot.load("robuter_ulm")
     solver_iteration_us(robot)  # warm-up: builds the cached workspace heights
-    solver, fk, f_obj, decisions = [], [], [], []
+    solver, python, fk, f_obj, decisions = [], [], [], [], []
     iterations = 0
     for _ in range(args.repeats):
         cost, iterations = solver_iteration_us(robot)
         solver.append(cost)
+        python.append(solver_iteration_us(robot, "python")[0])
         fk.append(bare_fk_us(robot, iterations))
         f_obj.append(f_obj_evaluations_us(robot, iterations))
         decisions.append(decisions_us(robot, iterations))
     ratios = [s / f for s, f in zip(solver, fk, strict=True)]
     print(f"RobuTER/ULM Task 2, {{1, 5, 1}}: {iterations} iterations; medians of {args.repeats}")
-    print(f"solver cost per iteration:          {statistics.median(solver):8.2f} us")
+    print(f"solver cost per iteration, compiled: {statistics.median(solver):8.2f} us")
+    print(f"solver cost per iteration, Python:   {statistics.median(python):8.2f} us")
     print(f"{FK_PER_ITERATION} bare FK calls:                    {statistics.median(fk):8.2f} us")
     print(
         f"{FK_PER_ITERATION} f_Obj evaluations (FK + distance): {statistics.median(f_obj):8.2f} us"
     )
-    print(f"the 7 agents' decisions alone:      {statistics.median(decisions):8.2f} us")
-    rest = statistics.median(solver) - statistics.median(decisions)
-    print(f"one DKM pass, messages and checks:  {rest:8.2f} us")
-    print(f"iteration/fk ratio: {statistics.median(ratios):.2f}")
+    print(f"the 7 Python agents' decisions alone: {statistics.median(decisions):8.2f} us")
+    rest = statistics.median(python) - statistics.median(decisions)
+    print(f"Python: one DKM pass, messages, checks: {rest:8.2f} us")
+    speedup = [p / s for p, s in zip(python, solver, strict=True)]
+    print(f"Python/compiled iteration ratio: {statistics.median(speedup):.2f}")
+    print(f"iteration/fk ratio (compiled): {statistics.median(ratios):.2f}")
 
 
 if __name__ == "__main__":
