@@ -24,6 +24,7 @@ import warnings
 from collections import Counter
 from typing import TYPE_CHECKING, Any
 
+from mmagents.agents.joint import JointAgent
 from mmagents.agents.mobile_base import MobileBaseAgent
 from mmagents.agents.moves import ARC_LEFT, ARC_RIGHT, BACKWARD, DOWN, FORWARD, LEFT, RIGHT, UP
 from mmagents.agents.policies import ExactStep, FixedStep, StepPolicy
@@ -139,48 +140,29 @@ class CompiledRuntime(DirectRuntime):
             raise InvalidInput("runtime", "compiled", f"'local' or 'python': {WHY_NOT}")
         self._core: Any = None
         self._plan: TeamPlan | None = None
+        self._connected: tuple[Robot, TeamPlan, Footsteps] | None = None
         self._compiled_counts: dict[str, int] | None = None
 
     def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
-        """Spawn the plan's agents here, and their compiled twins for a core policy."""
-        super().connect(robot, plan, footsteps)
-        self._plan, self._core = plan, None
-        if footsteps.policy not in CORE_POLICIES:
-            return
-        agents = []
-        for agent in spawn(robot, plan, footsteps).agents:
-            if isinstance(agent, MobileBaseAgent):
-                assert robot.base is not None
-                base = robot.base
-                policies = (_policy(agent.translation), _policy(agent.rotation))
-                agents.append((True, -1, base.idx_q, base.idx_v, False, False, 0.0, 0.0, *policies))
-                continue
-            joint = agent.joint  # type: ignore[attr-defined]
-            agents.append(
-                (
-                    False,
-                    agent.index,  # type: ignore[attr-defined]
-                    joint.idx_q,
-                    joint.idx_v,
-                    joint.kind == "prismatic",
-                    joint.kind == "continuous",
-                    float(joint.lower),
-                    float(joint.upper),
-                    _policy(agent.footstep),  # type: ignore[attr-defined]
-                    _NO_POLICY,
-                )
+        """The plan's compiled agents, for a core policy; the Python ones when first needed.
+
+        The compiled team is made once per robot, plan, footsteps and thread (kept with the
+        robot, :meth:`~mmagents.robot.robot.Robot.cached_per_thread`): a Solver made for
+        each solve (:func:`~mmagents.solve`) pays for it once.
+        """
+        self._connected = (robot, plan, footsteps)
+        self._plan, self._core, self._team = plan, None, None
+        if footsteps.policy in CORE_POLICIES:
+            key = ("compiled team", plan, repr(footsteps))
+            self._core = robot.cached_per_thread(
+                key, lambda: _compiled_team(robot, plan, footsteps)
             )
-        self._core = _CORE.Team(
-            robot.model,
-            robot.ee_frame_id,
-            agents,
-            [j.idx_q for j in robot.joints],
-            [j.kind == "continuous" for j in robot.joints],
-            -1 if robot.base is None else robot.base.idx_q,
-        )
 
     def begin(self, attempt: Attempt) -> None:
-        """An attempt on the Python agents (one the core does not run)."""
+        """An attempt on the Python agents (one the core does not run): spawned the first time."""
+        if self._team is None:
+            assert self._connected is not None, "connect() the runtime first"
+            super().connect(*self._connected)
         self._compiled_counts = None
         super().begin(attempt)
 
@@ -251,6 +233,31 @@ class CompiledRuntime(DirectRuntime):
         if self._compiled_counts is not None:
             return Record((), self._compiled_counts, ())
         return super().report()
+
+
+def _compiled_team(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Any:
+    """The plan's agents as the core's Team: each one's joint, limits and footstep policy.
+
+    The policies are the Python factory's own (:func:`~mmagents.agents.team.spawn`), read.
+    """
+    agents: list[tuple[Any, ...]] = []
+    for agent in spawn(robot, plan, footsteps).agents:
+        if isinstance(agent, MobileBaseAgent):
+            base = agent.base
+            policies = (_policy(agent.translation), _policy(agent.rotation))
+            agents.append((True, -1, base.idx_q, base.idx_v, False, False, 0.0, 0.0, *policies))
+            continue
+        assert isinstance(agent, JointAgent)
+        joint = agent.joint
+        kind = joint.kind
+        limits = (float(joint.lower), float(joint.upper))
+        flags = (kind == "prismatic", kind == "continuous")
+        policies = (_policy(agent.footstep), _NO_POLICY)
+        agents.append((False, agent.index, joint.idx_q, joint.idx_v, *flags, *limits, *policies))
+    base_q = -1 if robot.base is None else robot.base.idx_q
+    continuous = [j.kind == "continuous" for j in robot.joints]
+    q_places = [j.idx_q for j in robot.joints]
+    return _CORE.Team(robot.model, robot.ee_frame_id, agents, q_places, continuous, base_q)
 
 
 def _failure(agent: str, round: int, reason: int, proposed: float, checked: float) -> AgentFailure:
