@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -20,6 +20,8 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
 MM_PER_M = 1000.0
+#: x * MM_PER_M, as a C function (``length_from_si`` over many values).
+_MM_PER_M_TIMES = MM_PER_M.__rmul__
 
 
 def mm_to_m(value_mm: ArrayLike) -> NDArray[np.float64]:
@@ -42,6 +44,11 @@ def length_from_si(value_m: float) -> float:
     return value_m * MM_PER_M
 
 
+def lengths_from_si(values_m: Iterable[float]) -> list[float]:
+    """Lengths [m] in millimetres, each as :func:`length_from_si` makes it (in C: many)."""
+    return list(map(_MM_PER_M_TIMES, values_m))
+
+
 def point_to_si(point_mm: Sequence[float]) -> tuple[float, float, float]:
     """A point (x, y, z) [mm] to metres, as plain floats."""
     x, y, z = point_mm
@@ -62,6 +69,11 @@ def deg_to_rad(value_deg: float) -> float:
 def rad_to_deg(value_rad: float) -> float:
     """Radians to degrees."""
     return math.degrees(value_rad)
+
+
+def rads_to_deg(values_rad: Iterable[float]) -> list[float]:
+    """Angles [rad] in degrees, each as :func:`rad_to_deg` makes it (in C: many)."""
+    return list(map(math.degrees, values_rad))
 
 
 def joint_to_si(kind: str, value: float) -> float:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import math
+import operator
 import time
 from collections.abc import Callable, Iterable
 from typing import TYPE_CHECKING, Any, cast
@@ -15,7 +17,7 @@ from mmagents.agents.runtime import Attempt
 from mmagents.agents.supervisor import Outcome, Supervisor
 from mmagents.agents.team import TeamPlan
 from mmagents.foundation.errors import InvalidInput
-from mmagents.foundation.units import length_from_si, point_from_si, rad_to_deg
+from mmagents.foundation.units import length_from_si, lengths_from_si, point_from_si, rads_to_deg
 from mmagents.problem.metres import warn_if_metres
 from mmagents.problem.solution import Solution, Status, Step
 from mmagents.problem.spec import OPTION_NAMES, SolveSpec, checked_robot
@@ -175,6 +177,21 @@ def solve_spec(
         raise InvalidInput("runtime", runtime, "a runtime object, RuntimeOptions or None")
     with Solver(robot, footsteps=steps, broken=breakdown, runtime=runtime) as solver:
         return solver.solve(spec, progress, started)
+
+
+#: A Step from its fields, unchecked (a solve's own values).
+_STEP = functools.partial(tuple.__new__, Step)
+
+
+def _steps(best: Outcome, distances: list[float], angles: list[float | None]) -> tuple[Step, ...]:
+    """The attempt's steps in the user's units, after the start's distance and angle.
+
+    Made by maps, in C: a solve may have thousands.
+    """
+    agents = map(operator.itemgetter(0), best.steps)
+    moves = map(operator.itemgetter(1), best.steps)
+    millimetres = lengths_from_si(distances[1:])
+    return tuple(map(_STEP, zip(agents, moves, millimetres, angles[1:], strict=True)))
 
 
 def _is_runtime(runtime: object) -> bool:
@@ -366,7 +383,7 @@ class Solver:
         angles: list[float | None] = [None] * len(distances)
         if best.errors:  # a pose target: its f_Obj was the pose cost
             distances = [position for position, _ in best.errors]
-            angles = [rad_to_deg(angle) for _, angle in best.errors]
+            angles = cast("list[float | None]", rads_to_deg(angle for _, angle in best.errors))
         return Solution(
             status=best.status,
             f_obj_init_mm=length_from_si(distances[0]),
@@ -379,12 +396,7 @@ class Solver:
             initial=attempts.best_start or spec.start,
             final=best.state,
             trajectory=best.trajectory,
-            steps=tuple(
-                Step(agent, move, length_from_si(f), angle)
-                for (agent, move, _), f, angle in zip(
-                    best.steps, distances[1:], angles[1:], strict=True
-                )
-            ),
+            steps=_steps(best, distances, angles),
             message_counts={k: v for k, v in attempts.counts.items() if v},
             agents=self.plan.names,
             broken=tuple(sorted(self.plan.broken)),
