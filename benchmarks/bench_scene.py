@@ -1,4 +1,4 @@
-"""The agents in a scene against the same solves without one, and a DLS blind to it.
+"""The agents in a scene against the same solves without one, a blind DLS, and roboplan.
 
 Three scenes, each with FK-made position targets whose configurations keep the margin
 (10 mm) from the scene and from the robot itself (our check), exact footsteps:
@@ -17,6 +17,16 @@ drive; the median time per solve, and its ratio to the same solves without the s
 The DLS baseline (blind to the scene) on the same targets: how many of its straight
 joint-space paths from the start to its answer touch the scene.
 
+Then, for UR5 and Panda over their tables, poses: the effector's placement at the same
+configurations, solved by the agents with the scene and by roboplan's SimpleIk (C++ on
+Pinocchio, ``pip install 'mmagents[bench]'``; ``benchmarks/peers.py``) with its collision
+checks on, one after the other on each pose, from the same start. roboplan is given the
+URDF's collision meshes, the same SRDF, and the table as a box grown by the margin on each
+side (its check has no margin of its own); tolerances 1 mm and 1 deg, 8 restarts, its
+defaults otherwise (100 iterations a try, 5 ms in all). Reached: within 1 mm and 1 deg by
+an independent FK; colliding: by the independent check, of the agents' whole path and of
+roboplan's answer (an IK answer, no path); the median time and its ratio to roboplan's.
+
     python benchmarks/bench_scene.py [--n 100] [--seed 7] [--robots ur5,tiago,robuter]
 """
 
@@ -33,8 +43,9 @@ from pathlib import Path
 import coal
 import numpy as np
 import pinocchio as pin
+from peers import EPSILON_DEG, EPSILON_MM, RoboplanIk, reached
 
-from mmagents import Robot, Scene, solve
+from mmagents import Robot, Scene, State, solve
 from mmagents.robots import example_robot_data, example_robot_data_root
 from mmagents.scene.collisions import World
 from mmagents.scene.scene import WorldSpec
@@ -70,7 +81,8 @@ SCENES = {  # [mm]
         {"kind": "box", "name": "wall", "size": [4000, 100, 2500], "position": [0, -1100, 1250]},
     ],
 }
-EPSILON_MM = 1.0
+#: The robots whose scene also gets pose targets, beside roboplan's SimpleIk.
+POSES = ("ur5", "panda")
 
 
 def scene_of(name: str) -> Scene:
@@ -143,9 +155,30 @@ class Runs:
     hits: list[bool] = field(default_factory=list)
     seconds: list[float] = field(default_factory=list)
 
+    def row(self, name: str, reference: float) -> str:
+        """One line of a table, its median's ratio to ``reference`` [s]."""
+        median = statistics.median(self.seconds)
+        return (
+            f"  {name:<26}{100 * sum(self.ok) / len(self.ok):>8.1f}%{sum(self.hits):>11d}"
+            f"{median * 1e3:>11.2f}{median / reference:>11.2f}"
+        )
 
-def targets(robot: Robot, world: World, n: int, seed: int) -> list[np.ndarray]:
-    """FK-made targets of configurations (and bases) that keep the margin."""
+
+@dataclass(frozen=True)
+class Case:
+    """One robot in its scene, with the configurations its targets are made of."""
+
+    key: str
+    robot: Robot
+    scene: Scene
+    srdf: str | None
+    world: World
+    check: Independent
+    states: list[State]
+
+
+def admitted(robot: Robot, world: World, n: int, seed: int) -> list[State]:
+    """Random configurations (and bases) that keep the margin, for FK-made targets."""
     rng = np.random.default_rng(seed)
     found = []
     joints = robot.chain_joints
@@ -156,8 +189,90 @@ def targets(robot: Robot, world: World, n: int, seed: int) -> list[np.ndarray]:
             base = (rng.uniform(-500, 500), rng.uniform(-500, 500), rng.uniform(-180, 180))
         state = robot.state(np.degrees(values) if joints else None, base)
         if world.admits(robot.q(state)):
-            found.append(robot.effector(state) * 1000)
+            found.append(state)
     return found
+
+
+def case_of(key: str, n: int, seed: int) -> Case:
+    robot = load(key)
+    scene = scene_of(ROBOTS[key][3])
+    srdf = str(example_robot_data(SRDFS[key])) if key in SRDFS else None
+    world = World.of(robot, WorldSpec.of(scene, srdf=srdf))
+    return Case(
+        key, robot, scene, srdf, world, Independent(robot, scene), admitted(robot, world, n, seed)
+    )
+
+
+def position_rows(case: Case) -> None:
+    """The agents with the scene and without, and DLS blind, on position targets."""
+    robot, check = case.robot, case.check
+    aware, blind, dls = Runs(), Runs(), Runs()
+    start_q = robot.q(robot.neutral_state())
+    for goal in (robot.effector(state) * 1000 for state in case.states):
+        for runs, options in ((aware, {"scene": case.scene, "srdf": case.srdf}), (blind, {})):
+            started = time.perf_counter()
+            solution = solve(robot, goal, footsteps="exact", **options)
+            runs.seconds.append(time.perf_counter() - started)
+            runs.ok.append(solution.status.value == "reached" and solution.f_obj_mm < EPSILON_MM)
+            runs.hits.append(
+                check.path_hits([robot.q(s) for s in solution.trajectory] or [start_q])
+            )
+        started = time.perf_counter()
+        result = solve_ik(robot, goal, restarts=8)
+        dls.seconds.append(time.perf_counter() - started)
+        dls.ok.append(result.f_obj_mm < EPSILON_MM)
+        dls.hits.append(check.path_hits([robot.q(result.initial), robot.q(result.final)]))
+    plain = statistics.median(blind.seconds)
+    print(f"  {'solver':<26}{'reached':>9}{'colliding':>11}{'median ms':>11}{'/ no scene':>11}")
+    for name, runs in (("agents, scene", aware), ("agents, no scene", blind), ("DLS, blind", dls)):
+        print(runs.row(name, plain), flush=True)
+
+
+def pose_rows(case: Case) -> None:
+    """The agents with the scene, and roboplan's SimpleIk with its collision checks, on poses."""
+    robot, check = case.robot, case.check
+    data = robot.model.createData()
+    start_q = robot.q(robot.neutral_state())
+    srdf = Path(case.srdf) if case.srdf else None
+    urdf = example_robot_data(ROBOTS[case.key][0])
+    peer = RoboplanIk(
+        robot,
+        urdf,
+        start_q,
+        srdf=srdf,
+        obstacles=case.scene,
+        margin=case.world.margin,
+        check_collisions=True,
+    )
+    aware, roboplan = Runs(), Runs()
+    for state in case.states:
+        pin.framesForwardKinematics(robot.model, data, robot.q(state))
+        pose = data.oMf[robot.ee_frame_id].copy()
+        started = time.perf_counter()
+        solution = solve(
+            robot,
+            pose.translation * 1e3,
+            orientation=pose.rotation,
+            footsteps="exact",
+            scene=case.scene,
+            srdf=case.srdf,
+        )
+        aware.seconds.append(time.perf_counter() - started)
+        aware.ok.append(reached(robot, data, robot.q(solution.final), pose))
+        aware.hits.append(check.path_hits([robot.q(s) for s in solution.trajectory] or [start_q]))
+        answer = peer.solve(pose)
+        roboplan.seconds.append(answer.seconds)
+        roboplan.ok.append(answer.found and reached(robot, data, answer.q, pose))
+        roboplan.hits.append(check.hits(answer.q))
+    print(
+        f"  poses of the same configurations, reached: within {EPSILON_MM:g} mm and "
+        f"{EPSILON_DEG:g} deg by an independent FK;\n  colliding: the agents' paths, "
+        "roboplan's answers (it makes no path)"
+    )
+    print(f"  {'solver':<26}{'reached':>9}{'colliding':>11}{'median ms':>11}{'/ roboplan':>11}")
+    reference = statistics.median(roboplan.seconds)
+    for name, runs in (("agents, scene, pose", aware), ("roboplan, collisions on", roboplan)):
+        print(runs.row(name, reference), flush=True)
 
 
 def main() -> None:
@@ -168,51 +283,17 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{args.n} FK-made targets a robot (seed {args.seed}), exact footsteps, margin 10 mm;")
     print("collisions by an independent check of every path (meshes, not hulls)")
-    header = f"  {'solver':<22}{'reached':>9}{'colliding':>11}{'median ms':>11}{'/ no scene':>11}"
     for key in args.robots.split(","):
-        scene_name = ROBOTS[key][3]
-        robot = load(key)
-        scene = scene_of(scene_name)
-        srdf = str(example_robot_data(SRDFS[key])) if key in SRDFS else None
-        world, check = World.of(robot, WorldSpec.of(scene, srdf=srdf)), Independent(robot, scene)
-        goals = targets(robot, world, args.n, args.seed)
-        aware, blind, dls = Runs(), Runs(), Runs()
-        start_q = robot.q(robot.neutral_state())
-        for goal in goals:
-            for runs, options in ((aware, {"scene": scene, "srdf": srdf}), (blind, {})):
-                started = time.perf_counter()
-                solution = solve(robot, goal, footsteps="exact", **options)
-                runs.seconds.append(time.perf_counter() - started)
-                runs.ok.append(
-                    solution.status.value == "reached" and solution.f_obj_mm < EPSILON_MM
-                )
-                runs.hits.append(
-                    check.path_hits([robot.q(s) for s in solution.trajectory] or [start_q])
-                )
-            started = time.perf_counter()
-            result = solve_ik(robot, goal, restarts=8)
-            dls.seconds.append(time.perf_counter() - started)
-            dls.ok.append(result.f_obj_mm < EPSILON_MM)
-            dls.hits.append(check.path_hits([robot.q(result.initial), robot.q(result.final)]))
-        plain = statistics.median(blind.seconds)
-        pairs = len(world.geometry.collisionPairs)
+        case = case_of(key, args.n, args.seed)
+        pairs = len(case.world.geometry.collisionPairs)
         source = f"SRDF {Path(SRDFS[key]).name}" if key in SRDFS else "no SRDF"
         print(
-            f"{key} ({scene_name}: {', '.join(o.label for o in scene)}; {world.bodies} bodies, "
-            f"{pairs} pairs checked, {source})"
+            f"{key} ({ROBOTS[key][3]}: {', '.join(o.label for o in case.scene)}; "
+            f"{case.world.bodies} bodies, {pairs} pairs checked, {source})"
         )
-        print(header)
-        for name, runs in (
-            ("agents, scene", aware),
-            ("agents, no scene", blind),
-            ("DLS, blind", dls),
-        ):
-            median = statistics.median(runs.seconds)
-            print(
-                f"  {name:<22}{100 * sum(runs.ok) / len(runs.ok):>8.1f}%{sum(runs.hits):>11d}"
-                f"{median * 1e3:>11.2f}{median / plain:>11.2f}",
-                flush=True,
-            )
+        position_rows(case)
+        if key in POSES:
+            pose_rows(case)
 
 
 if __name__ == "__main__":
