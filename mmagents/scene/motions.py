@@ -90,17 +90,33 @@ def rates(
     bounds the pair better than the arm does). Several joints: the bound
     ``weights . |delta|`` of the moved body, and the sum of the turning coordinates' turns
     (``turning``: which coordinates turn).
+
+    Plain arithmetic in a fixed order, element by element (no BLAS product, no einsum,
+    whose sums' order and fused multiply-adds vary with the machine's kernels): a bound's
+    last bit, which decides where a motion is cut short, is the same on every machine and
+    in the compiled core's twin (``core/src/motions.hpp``).
     """
     if motion.columns is None:
-        bound = max(float(np.dot(weights, np.abs(delta))), _SLOWEST)
-        return np.full(len(motion.pairs), bound), float(np.abs(delta[turning]).sum())
+        bound = turn = 0.0
+        coordinates = zip(weights.tolist(), delta.tolist(), turning.tolist(), strict=True)
+        for weight, step, turns in coordinates:
+            bound += weight * abs(step)
+            if turns:
+                turn += abs(step)
+        return np.full(len(motion.pairs), max(bound, _SLOWEST)), turn
     columns = motion.columns
-    twist = start.jacobian[:, columns] @ delta[columns]
-    v, (wx, wy, wz) = twist[:3], twist[3:].tolist()
-    cross = np.array([[0.0, wz, -wy], [-wz, 0.0, wx], [wy, -wx, 0.0]])
-    velocity = v + start.centres[motion.ends] @ cross  # v + w x p, a row each
+    jacobian, steps = start.jacobian[:, columns], delta[columns].tolist()
+    twist = jacobian[:, 0] * steps[0]  # the joint's twist, column after column
+    for column, step in enumerate(steps[1:], 1):
+        twist = twist + jacobian[:, column] * step
+    v0, v1, v2, wx, wy, wz = twist.tolist()
+    ends = start.centres[motion.ends]
+    x, y, z = ends[:, 0], ends[:, 1], ends[:, 2]
+    vx = v0 + (wy * z - wz * y)  # v + w x p, at each end
+    vy = v1 + (wz * x - wx * z)
+    vz = v2 + (wx * y - wy * x)
     turn = math.sqrt(wx * wx + wy * wy + wz * wz)
-    speeds = np.sqrt(np.einsum("ij,ij->i", velocity, velocity)) + turn * motion.radii
+    speeds = np.sqrt(vx * vx + vy * vy + vz * vz) + turn * motion.radii
     half = len(motion.pairs)
     return np.maximum(np.minimum(speeds[:half], speeds[half:]), _SLOWEST), turn
 
