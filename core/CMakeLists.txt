@@ -13,12 +13,15 @@ endif()
 find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(nanobind CONFIG REQUIRED)
 find_package(pinocchio REQUIRED)
+find_package(coal REQUIRED)
 find_package(Boost REQUIRED COMPONENTS python${Python_VERSION_MAJOR}${Python_VERSION_MINOR})
 
 nanobind_add_module(_core NB_STATIC src/module.cpp)
 target_include_directories(_core PRIVATE src)
-target_link_libraries(_core PRIVATE pinocchio::pinocchio_default
-  Boost::python${Python_VERSION_MAJOR}${Python_VERSION_MINOR})
+# pinocchio_collision: a World's GeometryModel and its distances through coal (the Python
+# World's own objects, so the C++ types must be those of Pinocchio built with collision).
+target_link_libraries(_core PRIVATE pinocchio::pinocchio_default pinocchio::pinocchio_collision
+  coal::coal Boost::python${Python_VERSION_MAJOR}${Python_VERSION_MINOR})
 # The Python agents' arithmetic, operation by operation: IEEE doubles, no contraction of
 # a*b+c into one fused multiply-add, no reassociation (the twins must agree to the bit).
 target_compile_options(_core PRIVATE -ffp-contract=off -fno-fast-math)

@@ -1,34 +1,20 @@
 // The Control agents that run compiled: the Joint agent (mmagents/agents/joint.py) and the
 // Mobile base agent (mobile_base.py). Each decides from the round's DKM pass alone, as its
-// Python twin does, and learns which way its accepted moves went.
+// Python twin does, keeps its move to a scene's margin (control.py's _kept_clear), and
+// learns which way its accepted moves went.
 #pragma once
 
 #include <Eigen/Core>
 #include <optional>
 #include <vector>
 
+#include "kinematics.hpp"
 #include "policies.hpp"
 #include "rotations.hpp"
 #include "sweep.hpp"
+#include "world.hpp"
 
 namespace mmagents {
-
-// One DKM pass at a configuration (Snapshot): the effector's position, its
-// LOCAL_WORLD_ALIGNED Jacobian (6 x nv, a column per velocity coordinate), the alignment.
-struct Snapshot {
-  Vec3 effector{0.0, 0.0, 0.0};
-  Eigen::Matrix<double, 6, Eigen::Dynamic> columns;
-  std::optional<Alignment> alignment;
-
-  // f_Obj here: the distance to the target [m], or with an alignment the pose cost.
-  double cost(const Vec3& target) const {
-    const double p[3] = {effector.x, effector.y, effector.z};
-    const double t[3] = {target.x, target.y, target.z};
-    const double distance = py_dist(p, t);
-    if (!alignment) return distance;
-    return std::sqrt(distance * distance + alignment->term());
-  }
-};
 
 // The robot's state: the base (x [m], y [m], theta [rad]) if any, and the joint values.
 struct State {
@@ -55,6 +41,7 @@ struct Agent {
   double lower = 0.0, upper = 0.0;
   StepPolicy footstep;  // a joint's, or the base's translation
   StepPolicy rotation;  // the base's rotation
+  bool shortens = false;  // a move that would leave the margin is cut short (exact footsteps)
   std::optional<Proposal> kept;  // this round's proposal, until it is accepted
 };
 
@@ -116,11 +103,81 @@ inline std::optional<Proposal> base_best_move(const Agent& agent, int self, cons
   return proposal;
 }
 
-// ControlAgent.decide (no scene: a scene's solves run on the Python agents).
-inline std::optional<Proposal> decide(Agent& agent, int self, const State& state, double f_obj,
-                                      const Vec3& target, const Snapshot& snap) {
-  agent.kept = agent.is_base ? base_best_move(agent, self, state, f_obj, target, snap)
-                             : joint_best_move(agent, self, state, f_obj, target, snap);
+// An INFORM's content: the round's state, its f_Obj, its q (nq,) and the supervisor's DKM
+// pass there (shared read-only by the agents).
+struct Inform {
+  const State& state;
+  double f_obj;
+  const Eigen::VectorXd& q;
+  const Snapshot& snapshot;
+};
+
+// The agent's own coordinates of q as `proposal` moves them (Supervisor._moved's write, and
+// Kinematics.q of the proposed state: the other coordinates are the round's).
+inline void set_own(Eigen::VectorXd& q, const Agent& agent, const Proposal& proposal) {
+  if (agent.is_base)
+    set_base(q, agent.idx_q, proposal.base);
+  else
+    set_joint(q, agent.idx_q, agent.continuous, proposal.value);
+}
+
+// JointAgent.cut: the joint `fraction` of the way to its moved value (a straight line in it).
+inline Proposal joint_cut(const Agent& agent, const State& state, const Proposal& moved,
+                          double fraction) {
+  const double start = state.joints[agent.index];
+  Proposal cut = moved;
+  cut.value = start + fraction * (moved.value - start);
+  return cut;
+}
+
+// MobileBaseAgent.cut: the base `fraction` of the way to the moved one's, on its drive, turn
+// or arc (pin.integrate of pin.difference, then the State's base of that q).
+inline Proposal base_cut(const Agent& agent, const pinocchio::Model& model,
+                         const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to,
+                         const Proposal& moved, double fraction) {
+  Eigen::VectorXd delta(model.nv), q(model.nq);
+  pinocchio::difference(model, q_from, q_to, delta);
+  const Eigen::VectorXd step = delta * fraction;
+  pinocchio::integrate(model, q_from, step, q);
+  const int i = agent.idx_q;
+  Proposal cut = moved;
+  cut.base = {q[i], q[i + 1], std::atan2(q[i + 3], q[i + 2])};
+  return cut;
+}
+
+// ControlAgent._kept_clear: the proposal if its motion keeps the world's margin, else cut
+// short (an agent that shortens) at the last point that keeps it, if that still lowers
+// f_Obj by a fresh DKM pass there, else none.
+inline std::optional<Proposal> kept_clear(const Agent& agent, const Proposal& proposal,
+                                          const Inform& inform, const Vec3& target, World& world,
+                                          Kinematics& kinematics) {
+  Eigen::VectorXd q_to = inform.q;
+  set_own(q_to, agent, proposal);
+  const double reach = world.reach(inform.q, q_to);
+  if (reach >= 1.0) return proposal;
+  if (!agent.shortens || reach <= 0.0) return std::nullopt;
+  Proposal cut = agent.is_base
+                     ? base_cut(agent, kinematics.model(), inform.q, q_to, proposal, reach)
+                     : joint_cut(agent, inform.state, proposal, reach);
+  Eigen::VectorXd q = inform.q;
+  set_own(q, agent, cut);
+  Snapshot there;
+  kinematics.snapshot(q, there);
+  cut.f_obj = there.cost(target);
+  if (cut.f_obj >= inform.f_obj) return std::nullopt;
+  return cut;
+}
+
+// ControlAgent.decide: the best move, kept to the world's margin (none: no scene).
+inline std::optional<Proposal> decide(Agent& agent, int self, const Inform& inform,
+                                      const Vec3& target, World* world,
+                                      Kinematics& kinematics) {
+  const Snapshot& snap = inform.snapshot;
+  agent.kept = agent.is_base
+                   ? base_best_move(agent, self, inform.state, inform.f_obj, target, snap)
+                   : joint_best_move(agent, self, inform.state, inform.f_obj, target, snap);
+  if (agent.kept && world != nullptr)
+    agent.kept = kept_clear(agent, *agent.kept, inform, target, *world, kinematics);
   return agent.kept;
 }
 

@@ -1,6 +1,7 @@
 // mmagents.runtimes._core: the compiled agents, bound with nanobind. The Robot's own
-// Pinocchio Model comes in through its Boost.Python object (the one the hardened loader
-// built: the URDF is never read here); a whole attempt runs in one call, the GIL released.
+// Pinocchio Model and a World's own GeometryModel come in through their Boost.Python
+// objects (the ones the hardened loader and World.of built: no URDF or mesh is read here);
+// a whole attempt runs in one call, the GIL released.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/function.h>
@@ -24,14 +25,130 @@ using namespace mmagents;
 
 namespace {
 
-// The C++ Model inside a pinocchio.Model (Boost.Python's registry resolves it).
-const pinocchio::Model& model_of(nb::handle object) {
+// The C++ object inside a Pinocchio Python object (Boost.Python's registry resolves it).
+template <class Held>
+const Held& held_by(nb::handle object, const char* expected) {
   namespace bp = boost::python;
   bp::object held{bp::handle<>(bp::borrowed(object.ptr()))};
-  bp::extract<const pinocchio::Model&> extracted(held);
-  if (!extracted.check()) throw nb::type_error("expected a pinocchio.Model");
+  bp::extract<const Held&> extracted(held);
+  if (!extracted.check()) throw nb::type_error(expected);
   return extracted();
 }
+
+const pinocchio::Model& model_of(nb::handle object) {
+  return held_by<pinocchio::Model>(object, "expected a pinocchio.Model");
+}
+
+const pinocchio::GeometryModel& geometry_of(nb::handle object) {
+  return held_by<pinocchio::GeometryModel>(object, "expected a pinocchio.GeometryModel");
+}
+
+Eigen::VectorXd vector_of(const nb::ndarray<const double, nb::ndim<1>, nb::c_contig>& given) {
+  Eigen::VectorXd q(static_cast<Eigen::Index>(given.shape(0)));
+  for (size_t i = 0; i < given.shape(0); ++i) q[static_cast<Eigen::Index>(i)] = given(i);
+  return q;
+}
+
+Eigen::Vector3d point_of(const std::vector<double>& given) {
+  if (given.size() != 3) throw nb::value_error("a point is 3 floats");
+  return {given[0], given[1], given[2]};
+}
+
+template <class Item>
+std::vector<Item> field(nb::handle tables, const char* name) {
+  return nb::cast<std::vector<Item>>(tables.attr(name));
+}
+
+std::vector<Eigen::Vector3d> points(nb::handle tables, const char* name) {
+  std::vector<Eigen::Vector3d> found;
+  for (const auto& given : field<std::vector<double>>(tables, name))
+    found.push_back(point_of(given));
+  return found;
+}
+
+// (kind, dimensions, rotation row by row, centre), as CheckTables gives an obstacle.
+using ObstacleArgs =
+    std::tuple<int, std::vector<double>, std::vector<double>, std::vector<double>>;
+
+Obstacle obstacle_of(const ObstacleArgs& given) {
+  const auto& [kind, dimensions, rotation, translation] = given;
+  if (kind < 0 || kind > 2 || dimensions.size() > 3 || rotation.size() != 9)
+    throw nb::value_error("an obstacle is (kind 0-2, its dimensions, 9 floats, 3 floats)");
+  Obstacle o;
+  o.kind = kind;
+  std::copy(dimensions.begin(), dimensions.end(), o.dimensions);
+  for (int i = 0; i < 9; ++i) o.rotation(i / 3, i % 3) = rotation[i];
+  o.translation = point_of(translation);
+  return o;
+}
+
+// World.tables() (a CheckTables of plain lists) as the C++ World takes it.
+Tables tables_of(nb::handle given) {
+  Tables t;
+  t.bodies = nb::cast<int>(given.attr("bodies"));
+  t.required = field<double>(given, "required");
+  t.scene_pairs = field<int>(given, "scene_pairs");
+  t.centres = points(given, "centres");
+  t.radii = field<double>(given, "radii");
+  t.fixed = points(given, "fixed");
+  t.firsts = field<int>(given, "firsts");
+  t.seconds = field<int>(given, "seconds");
+  t.reaches = field<double>(given, "reaches");
+  t.scene_at = field<int>(given, "scene_at");
+  t.scene_radii = field<double>(given, "scene_radii");
+  t.joint_of = field<int>(given, "joint_of");
+  for (bool turns : field<bool>(given, "turning")) t.turning.push_back(turns ? 1 : 0);
+  t.weights = field<double>(given, "weights");
+  for (const ObstacleArgs& obstacle : field<ObstacleArgs>(given, "obstacles"))
+    t.obstacles.push_back(obstacle_of(obstacle));
+  return t;
+}
+
+// Whether the tables are those of this model and GeometryModel (their sizes agree).
+Tables checked(Tables t, const pinocchio::Model& model, const pinocchio::GeometryModel& geometry) {
+  const size_t pairs = geometry.collisionPairs.size(), objects = geometry.ngeoms;
+  const size_t nv = static_cast<size_t>(model.nv);
+  const size_t obstacles = objects - static_cast<size_t>(t.bodies);
+  const bool agree =
+      t.bodies >= 0 && static_cast<size_t>(t.bodies) <= objects && t.required.size() == pairs &&
+      t.firsts.size() == pairs && t.seconds.size() == pairs && t.reaches.size() == pairs &&
+      t.centres.size() == objects && t.radii.size() == objects && t.fixed.size() == obstacles &&
+      t.obstacles.size() == obstacles && t.scene_at.size() == t.scene_pairs.size() &&
+      t.scene_radii.size() == t.scene_pairs.size() && t.joint_of.size() == nv &&
+      t.turning.size() == nv && t.weights.size() == nv;
+  if (!agree) throw nb::value_error("the tables are not those of this World's GeometryModel");
+  return t;
+}
+
+// A World's checks compiled (mmagents.scene.collisions.World's twin), over its own
+// GeometryModel; it keeps the Python Model and GeometryModel alive.
+class WorldChecks {
+ public:
+  WorldChecks(nb::object model, nb::object geometry, nb::handle tables)
+      : model_ref_(std::move(model)),
+        geometry_ref_(std::move(geometry)),
+        world_(model_of(model_ref_), geometry_of(geometry_ref_),
+               checked(tables_of(tables), model_of(model_ref_), geometry_of(geometry_ref_))) {}
+
+  World& world() { return world_; }
+
+  double reach(nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q_from,
+               nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q_to) {
+    const Eigen::VectorXd from = vector_of(q_from), to = vector_of(q_to);
+    nb::gil_scoped_release free;
+    return world_.reach(from, to);
+  }
+
+  double clearance(nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q) {
+    const Eigen::VectorXd at = vector_of(q);
+    nb::gil_scoped_release free;
+    return world_.clearance(at);
+  }
+
+ private:
+  nb::object model_ref_, geometry_ref_;
+  World world_;
+};
 
 // One agent's policy from its Python description (kind, step, gain, cap, to_limit).
 StepPolicy policy_of(const std::tuple<int, double, double, double, double>& given) {
@@ -46,14 +163,17 @@ StepPolicy policy_of(const std::tuple<int, double, double, double, double>& give
 }
 
 using PolicyArgs = std::tuple<int, double, double, double, double>;
-// (is_base, index, idx_q, idx_v, prismatic, continuous, lower, upper, footstep, rotation)
+using Point = std::tuple<double, double, double>;
+// A pose target's aim: (rotation row by row, weight, free axis or -1).
+using AimArgs = std::tuple<std::vector<double>, double, int>;
+// (is_base, index, idx_q, idx_v, prismatic, continuous, lower, upper, footstep, rotation,
+// shortens)
 using AgentArgs =
-    std::tuple<bool, int, int, int, bool, bool, double, double, PolicyArgs, PolicyArgs>;
+    std::tuple<bool, int, int, int, bool, bool, double, double, PolicyArgs, PolicyArgs, bool>;
 
 class Team {
  public:
-  Team(nb::object model, pinocchio::FrameIndex frame, const std::vector<AgentArgs>& agents,
-       std::vector<int> joint_q, std::vector<int> joint_continuous, int base_q)
+  Team(nb::object model, pinocchio::FrameIndex frame, const std::vector<AgentArgs>& agents)
       : model_ref_(std::move(model)) {
     const pinocchio::Model& m = model_of(model_ref_);
     if (frame >= m.frames.size()) throw nb::index_error("no such frame");
@@ -61,26 +181,52 @@ class Team {
     for (const AgentArgs& given : agents) {
       Agent agent;
       std::tie(agent.is_base, agent.index, agent.idx_q, agent.idx_v, agent.prismatic,
-               agent.continuous, agent.lower, agent.upper, std::ignore, std::ignore) = given;
+               agent.continuous, agent.lower, agent.upper, std::ignore, std::ignore,
+               agent.shortens) = given;
       agent.footstep = policy_of(std::get<8>(given));
       agent.rotation = policy_of(std::get<9>(given));
       team.push_back(agent);
     }
-    supervisor_ = std::make_unique<Supervisor>(m, frame, std::move(team), std::move(joint_q),
-                                               std::move(joint_continuous), base_q);
+    supervisor_ = std::make_unique<Supervisor>(m, frame, std::move(team));
   }
 
   nb::tuple run(nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q0,
-                const std::vector<double>& joints, std::optional<std::tuple<double, double, double>> base,
-                std::tuple<double, double, double> target, double epsilon, double z_min,
-                double z_max, std::optional<std::tuple<std::vector<double>, double, int>> aim,
+                const std::vector<double>& joints, std::optional<Point> base, Point target,
+                double epsilon, double z_min, double z_max, std::optional<AimArgs> aim,
                 double epsilon_rot, long max_iterations, std::vector<int> active,
-                std::optional<nb::callable> on_move) {
-    Eigen::VectorXd q(static_cast<Eigen::Index>(q0.shape(0)));
-    for (size_t i = 0; i < q0.shape(0); ++i) q[static_cast<Eigen::Index>(i)] = q0(i);
+                std::optional<nb::callable> on_move, WorldChecks* world,
+                std::optional<double> clearance) {
+    const Eigen::VectorXd q = vector_of(q0);
     State start;
     start.joints = joints;
     if (base) start.base = {std::get<0>(*base), std::get<1>(*base), std::get<2>(*base)};
+    const Problem problem =
+        problem_of(target, epsilon, z_min, z_max, aim, epsilon_rot, max_iterations);
+    const std::function<void(long, double)> progress = progress_of(on_move);
+    Outcome out;
+    {
+      nb::gil_scoped_release free;
+      out = supervisor_->run(q, start, problem, std::move(active), progress,
+                             world == nullptr ? nullptr : &world->world(), clearance);
+    }
+    nb::list errors;
+    for (const auto& e : out.errors) errors.append(nb::make_tuple(e[0], e[1]));
+    nb::list failures;
+    for (const Failure& f : out.failures)
+      failures.append(nb::make_tuple(f.agent, f.round, f.reason, f.proposed, f.checked));
+    nb::list counts;
+    for (long count : out.counts) counts.append(count);
+    nb::object least = out.clearance ? nb::object(nb::float_(*out.clearance)) : nb::none();
+    const auto [steps, trajectory] = steps_of(out, joints, base);
+    return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps,
+                          trajectory, errors, failures, out.rounds, counts, least);
+  }
+
+ private:
+  // The attempt's problem, from its parts as CompiledRuntime.run_attempt gives them.
+  static Problem problem_of(const Point& target, double epsilon, double z_min, double z_max,
+                            const std::optional<AimArgs>& aim, double epsilon_rot,
+                            long max_iterations) {
     Problem problem;
     problem.target = {std::get<0>(target), std::get<1>(target), std::get<2>(target)};
     problem.epsilon = epsilon;
@@ -96,22 +242,24 @@ class Team {
       problem.aim.weight = std::get<1>(*aim);
       problem.aim.free = std::get<2>(*aim);
     }
-    std::function<void(long, double)> progress;
-    if (on_move) {
-      nb::callable callback = *on_move;
-      progress = [callback](long moves, double f_obj) {
-        nb::gil_scoped_acquire hold;
-        callback(moves, f_obj);
-      };
-    }
-    Outcome out;
-    {
-      nb::gil_scoped_release free;
-      out = supervisor_->run(q, start, problem, std::move(active), progress);
-    }
-    // The steps (agent, move, f_Obj), and the states after each as (base, joints) pairs
-    // (the State's fields): an unmoved value is the previous state's own object, as
-    // State.with_joint shares them.
+    return problem;
+  }
+
+  // on_move, called with the GIL held.
+  static std::function<void(long, double)> progress_of(const std::optional<nb::callable>& on_move) {
+    if (!on_move) return {};
+    nb::callable callback = *on_move;
+    return [callback](long moves, double f_obj) {
+      nb::gil_scoped_acquire hold;
+      callback(moves, f_obj);
+    };
+  }
+
+  // The steps (agent, move, f_Obj), and the states after each as (base, joints) pairs (the
+  // State's fields): an unmoved value is the previous state's own object, as
+  // State.with_joint shares them.
+  std::pair<nb::list, nb::list> steps_of(const Outcome& out, const std::vector<double>& joints,
+                                         const std::optional<Point>& base) const {
     nb::list steps, trajectory;
     std::vector<nb::object> values;
     for (double value : joints) values.push_back(nb::float_(value));
@@ -131,15 +279,7 @@ class Team {
         PyTuple_SET_ITEM(state.ptr(), static_cast<Py_ssize_t>(i), values[i].inc_ref().ptr());
       trajectory.append(nb::make_tuple(place, state));
     }
-    nb::list errors;
-    for (const auto& e : out.errors) errors.append(nb::make_tuple(e[0], e[1]));
-    nb::list failures;
-    for (const Failure& f : out.failures)
-      failures.append(nb::make_tuple(f.agent, f.round, f.reason, f.proposed, f.checked));
-    nb::list counts;
-    for (long count : out.counts) counts.append(count);
-    return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps,
-                          trajectory, errors, failures, out.rounds, counts);
+    return {steps, trajectory};
   }
 
  private:
@@ -154,13 +294,17 @@ NB_MODULE(_core, m) {
   m.attr("pinocchio_version") = PINOCCHIO_VERSION;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;
+  nb::class_<WorldChecks>(m, "World")
+      .def(nb::init<nb::object, nb::object, nb::handle>(), nb::arg("model"), nb::arg("geometry"),
+           nb::arg("tables"))
+      .def("reach", &WorldChecks::reach, nb::arg("q_from"), nb::arg("q_to"))
+      .def("clearance", &WorldChecks::clearance, nb::arg("q"));
   nb::class_<Team>(m, "Team")
-      .def(nb::init<nb::object, pinocchio::FrameIndex, const std::vector<AgentArgs>&,
-                    std::vector<int>, std::vector<int>, int>(),
-           nb::arg("model"), nb::arg("frame"), nb::arg("agents"), nb::arg("joint_q"),
-           nb::arg("joint_continuous"), nb::arg("base_q"))
+      .def(nb::init<nb::object, pinocchio::FrameIndex, const std::vector<AgentArgs>&>(),
+           nb::arg("model"), nb::arg("frame"), nb::arg("agents"))
       .def("run", &Team::run, nb::arg("q0"), nb::arg("joints"), nb::arg("base").none(),
            nb::arg("target"), nb::arg("epsilon"), nb::arg("z_min"), nb::arg("z_max"),
            nb::arg("aim").none(), nb::arg("epsilon_rot"), nb::arg("max_iterations"),
-           nb::arg("active"), nb::arg("on_move").none());
+           nb::arg("active"), nb::arg("on_move").none(), nb::arg("world").none(),
+           nb::arg("clearance").none());
 }

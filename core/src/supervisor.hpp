@@ -11,12 +11,11 @@
 #include <functional>
 #include <vector>
 
-#include <pinocchio/algorithm/frames.hpp>
-#include <pinocchio/algorithm/kinematics.hpp>
-#include <pinocchio/multibody/data.hpp>
-#include <pinocchio/multibody/model.hpp>
+#include <optional>
 
 #include "agents.hpp"
+#include "kinematics.hpp"
+#include "world.hpp"
 
 namespace mmagents {
 
@@ -54,6 +53,7 @@ struct Outcome {
   int rounds = 0;
   std::array<long, COUNT> counts{};
   State state;
+  std::optional<double> clearance;  // with a world, the least clearance of the states [m]
 };
 
 // One attempt's problem, as the Attempt gives it (SI units).
@@ -68,110 +68,135 @@ struct Problem {
 
 class Supervisor {
  public:
-  Supervisor(const pinocchio::Model& model, pinocchio::FrameIndex frame, std::vector<Agent> agents,
-             std::vector<int> joint_q, std::vector<int> joint_continuous, int base_q)
-      : model_(model),
-        data_(model),
-        frame_(frame),
-        agents_(std::move(agents)),
-        joint_q_(std::move(joint_q)),
-        joint_continuous_(std::move(joint_continuous)),
-        base_q_(base_q),
-        jacobian_(6, model.nv) {}
+  Supervisor(const pinocchio::Model& model, pinocchio::FrameIndex frame, std::vector<Agent> agents)
+      : kinematics_(model, frame), agents_(std::move(agents)) {}
+
+  const pinocchio::Model& model() const { return kinematics_.model(); }
 
   // The state's joint value an agent drives (its place), -1 for the base agent.
   int index_of(int agent) const { return agents_[agent].is_base ? -1 : agents_[agent].index; }
 
   // Supervisor.run: from `start` (q0 its configuration) until the target is met or the
-  // attempt ends short; `active` the agents' places, in tie-break order.
+  // attempt ends short; `active` the agents' places, in tie-break order. With a world, every
+  // accepted motion keeps its margin, and the outcome's clearance (from `clearance`, the
+  // start's) is the least of the states'.
   Outcome run(const Eigen::VectorXd& q0, const State& start, const Problem& problem,
-              std::vector<int> active, const std::function<void(long, double)>& on_move) {
+              std::vector<int> active, const std::function<void(long, double)>& on_move,
+              World* world = nullptr, std::optional<double> clearance = std::nullopt) {
     for (Agent& agent : agents_) reset(agent);
-    aim_ = problem.aim;
+    kinematics_.set_aim(problem.aim);
+    world_ = world;
     Outcome out;
     out.state = start;
-    Eigen::VectorXd q = q0;
+    out.clearance = clearance;
     Snapshot snap;
-    measured(q, problem.target, snap);
-    double f_obj = snap.cost(problem.target);
-    out.f_obj_init = out.f_obj = f_obj;
-    const bool pose = aim_.set;
-    if (pose) out.errors.push_back(errors(snap, problem.target));
+    kinematics_.snapshot(q0, snap);
+    out.f_obj_init = out.f_obj = snap.cost(problem.target);
+    if (problem.aim.set) out.errors.push_back(errors(snap, problem.target));
     const double epsilon = problem.epsilon;
-    if (!(problem.z_min - epsilon <= problem.target.z && problem.target.z <= problem.z_max + epsilon)) {
+    if (!(problem.z_min - epsilon <= problem.target.z &&
+          problem.target.z <= problem.z_max + epsilon)) {
       out.status = Status::UNREACHABLE;
       return out;
     }
+    rounds(q0, snap, problem, active, on_move, out);
+    return out;
+  }
+
+ private:
+  // Supervisor._rounds: the rounds from q (its DKM pass `snap`) on.
+  void rounds(Eigen::VectorXd q, Snapshot snap, const Problem& problem, std::vector<int>& active,
+              const std::function<void(long, double)>& on_move, Outcome& out) {
+    double f_obj = out.f_obj;
     bool met = is_met(out, f_obj, problem);
     int number = 0;
-    std::vector<Proposal> proposals;
     Snapshot after;
     Eigen::VectorXd moved(q.size());
+    out.status = Status::ITERATION_LIMIT;
     while (!met && static_cast<long>(out.steps.size()) < problem.max_iterations) {
       number += 1;
-      // INFORM (and the first round's CFP) to every active agent; PROPOSE or REFUSE.
-      const long n_active = static_cast<long>(active.size());
-      out.counts[INFORM] += n_active;
-      if (number == 1) out.counts[CFP] += n_active;
-      proposals.clear();
-      for (int self : active) {
-        std::optional<Proposal> proposal =
-            decide(agents_[self], self, out.state, f_obj, problem.target, snap);
-        if (proposal) proposals.push_back(*proposal);
-      }
-      out.counts[PROPOSE] += static_cast<long>(proposals.size());
-      out.counts[REFUSE] += n_active - static_cast<long>(proposals.size());
-      // The lowest proposal the own DKM confirms (sorted stably: ties keep agent order).
-      std::stable_sort(proposals.begin(), proposals.end(),
-                       [](const Proposal& a, const Proposal& b) { return a.f_obj < b.f_obj; });
-      const Proposal* best = nullptr;
-      double checked = 0.0;
-      for (const Proposal& proposal : proposals) {
-        if (!well_formed(proposal, f_obj, number, active, out)) continue;
-        moved = q;
-        move(moved, proposal);
-        measured(moved, problem.target, after);
-        checked = after.cost(problem.target);
-        if (!(std::fabs(checked - proposal.f_obj) <= DKM_TOLERANCE * (1.0 + checked))) {
-          fail(proposal.agent, number, 0, proposal.f_obj, checked, active, out);
-        } else if (checked < f_obj) {
-          best = &proposal;
-          break;
-        }
-      }
-      if (best == nullptr) {
+      const Inform inform{out.state, f_obj, q, snap};
+      const std::optional<Proposal> best =
+          round(number, inform, problem.target, active, moved, after, out);
+      if (!best) {
         out.status = Status::NO_IMPROVING_MOVE;
-        out.rounds = number;
-        return finish(out, met);
+        break;
       }
-      // ACCEPT_PROPOSAL to the winner, REJECT_PROPOSAL to the others; its ACK.
-      out.counts[ACCEPT] += 1;
-      out.counts[REJECT] += static_cast<long>(active.size()) - 1;
-      if (execute(agents_[best->agent])) out.counts[ACK] += 1;
       apply(out.state, *best);
       q = moved;
       std::swap(snap, after);
-      f_obj = checked;
+      f_obj = checked_;
       out.steps.push_back({*best, f_obj});
       out.f_obj = f_obj;
-      if (pose) out.errors.push_back(errors(snap, problem.target));
+      if (problem.aim.set) out.errors.push_back(errors(snap, problem.target));
       met = is_met(out, f_obj, problem);
       if (on_move) on_move(static_cast<long>(out.steps.size()), f_obj);
       if (!met && stalled(out)) {
         out.status = Status::STALLED;
-        out.rounds = number;
-        return finish(out, met);
+        break;
       }
     }
     out.rounds = number;
-    out.status = Status::ITERATION_LIMIT;
-    return finish(out, met);
+    if (met) out.status = Status::REACHED;
   }
 
- private:
-  static Outcome& finish(Outcome& out, bool met) {
-    if (met) out.status = Status::REACHED;
-    return out;
+  // Supervisor._round: INFORM (and the first round's CFP) to every active agent; PROPOSE or
+  // REFUSE; the best verified proposal accepted and executed (its q `moved`, its DKM pass
+  // `after`), or none.
+  std::optional<Proposal> round(int number, const Inform& inform, const Vec3& target,
+                                std::vector<int>& active, Eigen::VectorXd& moved,
+                                Snapshot& after, Outcome& out) {
+    const long n_active = static_cast<long>(active.size());
+    out.counts[INFORM] += n_active;
+    if (number == 1) out.counts[CFP] += n_active;
+    proposals_.clear();
+    for (int self : active) {
+      std::optional<Proposal> proposal =
+          decide(agents_[self], self, inform, target, world_, kinematics_);
+      if (proposal) proposals_.push_back(*proposal);
+    }
+    out.counts[PROPOSE] += static_cast<long>(proposals_.size());
+    out.counts[REFUSE] += n_active - static_cast<long>(proposals_.size());
+    const Proposal* best = verified_best(inform, number, target, active, moved, after, out);
+    if (best == nullptr) return std::nullopt;
+    // ACCEPT_PROPOSAL to the winner, REJECT_PROPOSAL to the others; its ACK.
+    out.counts[ACCEPT] += 1;
+    out.counts[REJECT] += static_cast<long>(active.size()) - 1;
+    if (execute(agents_[best->agent])) out.counts[ACK] += 1;
+    return *best;
+  }
+
+  // Supervisor._verified_best: the lowest proposal (sorted stably: ties keep agent order)
+  // the own DKM confirms, that lowers f_Obj and whose motion the world admits.
+  const Proposal* verified_best(const Inform& inform, int number, const Vec3& target,
+                                std::vector<int>& active, Eigen::VectorXd& moved,
+                                Snapshot& after, Outcome& out) {
+    std::stable_sort(proposals_.begin(), proposals_.end(),
+                     [](const Proposal& a, const Proposal& b) { return a.f_obj < b.f_obj; });
+    for (const Proposal& proposal : proposals_) {
+      if (!well_formed(proposal, inform.f_obj, number, active, out)) continue;
+      moved = inform.q;
+      set_own(moved, agents_[proposal.agent], proposal);
+      kinematics_.snapshot(moved, after);
+      const double checked = after.cost(target);
+      if (!(std::fabs(checked - proposal.f_obj) <= DKM_TOLERANCE * (1.0 + checked))) {
+        fail(proposal.agent, number, 0, proposal.f_obj, checked, active, out);
+      } else if (checked < inform.f_obj && admits(inform.q, moved, out)) {
+        checked_ = checked;
+        return &proposal;
+      }
+    }
+    return nullptr;
+  }
+
+  // Supervisor._admits: with a world, whether the motion keeps the margin (its end's least
+  // clearance noted).
+  bool admits(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to, Outcome& out) {
+    if (world_ == nullptr) return true;
+    if (!world_->admits_motion(q_from, q_to)) return false;
+    const double least = world_->clearance(q_to);
+    out.clearance = out.clearance ? py_min(*out.clearance, least) : least;
+    return true;
   }
 
   bool is_met(const Outcome& out, double f_obj, const Problem& problem) const {
@@ -184,42 +209,6 @@ class Supervisor {
     const double p[3] = {snap.effector.x, snap.effector.y, snap.effector.z};
     const double t[3] = {target.x, target.y, target.z};
     return {py_dist(p, t), snap.alignment->angle()};
-  }
-
-  // Kinematics.snapshot: one DKM pass (Pinocchio's frame Jacobian, which also places the
-  // frame) and, for a pose target, the alignment.
-  void measured(const Eigen::VectorXd& q, const Vec3& target, Snapshot& snap) {
-    jacobian_.setZero();
-    pinocchio::computeFrameJacobian(model_, data_, q, frame_, pinocchio::LOCAL_WORLD_ALIGNED,
-                                    jacobian_);
-    const pinocchio::SE3& placement = data_.oMf[frame_];
-    const auto& t = placement.translation();
-    snap.effector = {t[0], t[1], t[2]};
-    snap.columns = jacobian_;
-    if (aim_.set) {
-      const auto& r = placement.rotation();
-      const Matrix9 rotation{r(0, 0), r(0, 1), r(0, 2), r(1, 0), r(1, 1),
-                             r(1, 2), r(2, 0), r(2, 1), r(2, 2)};
-      snap.alignment = align(rotation, aim_);
-    } else {
-      snap.alignment.reset();
-    }
-  }
-
-  // Supervisor._moved: q with the proposing agent's coordinates as it proposes.
-  void move(Eigen::VectorXd& q, const Proposal& proposal) const {
-    const Agent& agent = agents_[proposal.agent];
-    if (agent.is_base) {
-      q[base_q_] = proposal.base.x;
-      q[base_q_ + 1] = proposal.base.y;
-      q[base_q_ + 2] = std::cos(proposal.base.theta);
-      q[base_q_ + 3] = std::sin(proposal.base.theta);
-    } else if (joint_continuous_[agent.index]) {
-      q[joint_q_[agent.index]] = std::cos(proposal.value);
-      q[joint_q_[agent.index] + 1] = std::sin(proposal.value);
-    } else {
-      q[joint_q_[agent.index]] = proposal.value;
-    }
   }
 
   void apply(State& state, const Proposal& proposal) const {
@@ -262,15 +251,11 @@ class Supervisor {
     return before - steps[n - 1].f_obj < STALL_GAIN;
   }
 
-  const pinocchio::Model& model_;
-  pinocchio::Data data_;
-  pinocchio::FrameIndex frame_;
+  Kinematics kinematics_;
   std::vector<Agent> agents_;
-  std::vector<int> joint_q_;
-  std::vector<int> joint_continuous_;
-  int base_q_;
-  pinocchio::Data::Matrix6x jacobian_;
-  Aim aim_;
+  World* world_ = nullptr;  // the attempt's, or none
+  std::vector<Proposal> proposals_;  // this round's
+  double checked_ = 0.0;  // the accepted proposal's f_Obj by the own DKM
 };
 
 }  // namespace mmagents

@@ -3,12 +3,13 @@
 The core (``mmagents.runtimes._core``, built from ``core/`` by ``pip install .`` where a
 compiler is found) holds a twin of each Python agent for the exact and fixed footstep
 policies: the Joint agents' and the Mobile base agent's decisions, their policies, the
-closed forms of :mod:`mmagents.agents.sweep` and :mod:`mmagents.robot.rotations`, and the
-Supervisory agent's rounds, checks and stopping rules. Each twin does its Python
-original's operations in the same order (no fused multiply-add, CPython's own ``hypot``),
-so an attempt ends as the Python agents' does, move for move. The Python agents stay the
-reference, and run what the core does not: the adaptive and fuzzy policies, a scene's
-solves, a trace.
+closed forms of :mod:`mmagents.agents.sweep` and :mod:`mmagents.robot.rotations`, the
+Supervisory agent's rounds, checks and stopping rules, and a scene's checks: the World's
+motion check and clearance (:mod:`mmagents.scene.collisions`, :mod:`mmagents.scene.motions`)
+over the World's own GeometryModel, through coal. Each twin does its Python original's
+operations in the same order (no fused multiply-add, CPython's own ``hypot``), so an attempt
+ends as the Python agents' does, move for move. The Python agents stay the reference, and
+run what the core does not: the adaptive and fuzzy policies, a trace.
 
 :class:`CompiledRuntime` is the in-process default (:func:`default_runtime`) when the core
 is built and matches the installed Pinocchio; ``runtime="python"`` asks for the Python
@@ -43,6 +44,7 @@ if TYPE_CHECKING:
     from mmagents.agents.runtime import Attempt
     from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
+    from mmagents.scene.collisions import World
 
 #: The footstep policies the core runs; the others stay on the Python agents.
 CORE_POLICIES = ("exact", "fixed")
@@ -126,9 +128,9 @@ _NO_POLICY = (0, 0.0, 0.0, 1.0, 1.0)
 class CompiledRuntime(DirectRuntime):
     """The agents compiled: each attempt's rounds in one call of the core.
 
-    It is a :class:`DirectRuntime` too: an attempt the core does not run (a scene's, or a
-    policy other than :data:`CORE_POLICIES`) goes to the Python agents, round by round,
-    without a word from the user. :meth:`run_attempt` says which.
+    It is a :class:`DirectRuntime` too: an attempt the core does not run (a policy other
+    than :data:`CORE_POLICIES`) goes to the Python agents, round by round, without a word
+    from the user. :meth:`run_attempt` says which.
     """
 
     def __init__(self) -> None:
@@ -140,6 +142,8 @@ class CompiledRuntime(DirectRuntime):
         self._core: Any = None
         self._plan: TeamPlan | None = None
         self._compiled_counts: dict[str, int] | None = None
+        #: The last World met and its compiled twin (built once a World, kept while it is).
+        self._world: tuple[World, Any] | None = None
 
     def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
         """Spawn the plan's agents here, and their compiled twins for a core policy."""
@@ -153,7 +157,8 @@ class CompiledRuntime(DirectRuntime):
                 assert robot.base is not None
                 base = robot.base
                 policies = (_policy(agent.translation), _policy(agent.rotation))
-                agents.append((True, -1, base.idx_q, base.idx_v, False, False, 0.0, 0.0, *policies))
+                place = (True, -1, base.idx_q, base.idx_v, False, False, 0.0, 0.0)
+                agents.append((*place, *policies, agent.shortens))
                 continue
             joint = agent.joint  # type: ignore[attr-defined]
             agents.append(
@@ -168,16 +173,10 @@ class CompiledRuntime(DirectRuntime):
                     float(joint.upper),
                     _policy(agent.footstep),  # type: ignore[attr-defined]
                     _NO_POLICY,
+                    agent.shortens,
                 )
             )
-        self._core = _CORE.Team(
-            robot.model,
-            robot.ee_frame_id,
-            agents,
-            [j.idx_q for j in robot.joints],
-            [j.kind == "continuous" for j in robot.joints],
-            -1 if robot.base is None else robot.base.idx_q,
-        )
+        self._core = _CORE.Team(robot.model, robot.ee_frame_id, agents)
 
     def begin(self, attempt: Attempt) -> None:
         """An attempt on the Python agents (one the core does not run)."""
@@ -192,7 +191,7 @@ class CompiledRuntime(DirectRuntime):
         active: tuple[str, ...],
         max_iterations: int,
         on_move: Callable[[int, float], None] | None = None,
-    ) -> Outcome | None:
+    ) -> tuple[Outcome, float | None] | None:
         """The attempt's rounds in the core; None where the core does not run it.
 
         Args:
@@ -202,8 +201,14 @@ class CompiledRuntime(DirectRuntime):
             active: the active agents, in tie-break order.
             max_iterations: this attempt's budget of accepted moves.
             on_move: told the moves so far and f_Obj [m] after each accepted move.
+
+        Returns:
+            the outcome and, with a world, the least clearance of its states [m] (the
+            start's, ``attempt.clearance``, and each accepted move's end: what the Python
+            Supervisor keeps as its ``clearance``), else None beside it; or None where the
+            core does not run the attempt.
         """
-        if self._core is None or attempt.world is not None:
+        if self._core is None:
             return None
         plan = self._plan
         assert plan is not None
@@ -215,7 +220,7 @@ class CompiledRuntime(DirectRuntime):
             free = -1 if aim.free is None else FREE_AXES.index(aim.free)
             core_aim = (list(aim.rotation), aim.weight, free)
         epsilon_rot = math.pi if spec.pose is None else spec.pose.epsilon_rot
-        status, f_init, f_obj, steps, trajectory, errors, failures, rounds, counts = self._core.run(
+        result = self._core.run(
             q,
             list(start.joints),
             start.base,
@@ -228,11 +233,14 @@ class CompiledRuntime(DirectRuntime):
             max_iterations,
             [place[name] for name in active],
             on_move,
+            None if attempt.world is None else self._checks(attempt.world),
+            attempt.clearance,
         )
+        status, f_init, f_obj, steps, trajectory, errors, failures, rounds, counts, least = result
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
         states = tuple(map(_STATE, trajectory))  # the core gives each State's fields
         agents = list(map(names.__getitem__, (a for a, _, _ in steps)))
-        return Outcome(
+        outcome = Outcome(
             _STATUSES[status],
             f_init,
             f_obj,
@@ -244,6 +252,15 @@ class CompiledRuntime(DirectRuntime):
             rounds,
             tuple(errors),
         )
+        return outcome, least
+
+    def _checks(self, world: World) -> Any:
+        """The compiled twin of ``world``'s checks, on its own GeometryModel (made once)."""
+        if self._world is None or self._world[0] is not world:
+            assert _CORE is not None
+            twin = _CORE.World(world.model, world.geometry, world.tables())
+            self._world = (world, twin)
+        return self._world[1]
 
     def report(self) -> Record:
         """The last attempt's counts: the core's, or the Python agents'."""

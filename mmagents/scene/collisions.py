@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import threading
 import weakref
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import coal
 import numpy as np
@@ -98,6 +98,52 @@ def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
         return coal.Sphere(obstacle.dimensions[0])
     radius, length = obstacle.dimensions
     return coal.Cylinder(radius, length)
+
+
+class CheckTables(NamedTuple):
+    """A World's checks as plain lists (its :meth:`World._index`), for a twin of them.
+
+    What the compiled core's World (``core/src/world.hpp``) is built from, beside the World's
+    own GeometryModel: nothing is re-read or rebuilt.
+
+    Attributes:
+        bodies: the first so many geometry objects are the robot's; the scene's follow.
+        required: each pair's limit [m] (the margin from the scene, 0 within the robot).
+        scene_pairs: the pairs of a body and an obstacle.
+        centres: each object's bounding sphere centre in its own frame [m].
+        radii: each object's bounding sphere radius [m].
+        fixed: each obstacle's centre in the world [m].
+        firsts: each pair's first object.
+        seconds: each pair's second object.
+        reaches: each pair's two radii summed [m].
+        scene_at: each scene pair's place among the obstacles' distances (obstacle-major).
+        scene_radii: each scene pair's body radius plus the margin [m].
+        joint_of: the joint of each tangent coordinate.
+        turning: which tangent coordinates turn (not slide).
+        weights: how far a body can move per unit of each coordinate (motions.weights).
+        obstacles: each obstacle as (kind: 0 box, 1 sphere, 2 cylinder; its dimensions [m];
+            its rotation, row by row; its centre [m]).
+    """
+
+    bodies: int
+    required: list[float]
+    scene_pairs: list[int]
+    centres: list[list[float]]
+    radii: list[float]
+    fixed: list[list[float]]
+    firsts: list[int]
+    seconds: list[int]
+    reaches: list[float]
+    scene_at: list[int]
+    scene_radii: list[float]
+    joint_of: list[int]
+    turning: list[bool]
+    weights: list[float]
+    obstacles: list[tuple[int, list[float], list[float], list[float]]]
+
+
+#: An obstacle's kind as :class:`CheckTables` numbers it.
+_KIND_NUMBERS = {"box": 0, "sphere": 1, "cylinder": 2}
 
 
 class World:
@@ -227,6 +273,35 @@ class World:
             self._turning[columns] = motions.turning_components(
                 model.joints[j].shortname(), model.nvs[j]
             )
+
+    def tables(self) -> CheckTables:
+        """The arrays this World's checks run on, as plain lists (:class:`CheckTables`)."""
+        obstacles = [
+            (
+                _KIND_NUMBERS[o.kind],
+                [float(d) for d in o.dimensions],
+                o.placement.rotation.reshape(-1).tolist(),
+                o.placement.translation.tolist(),
+            )
+            for o in self.scene
+        ]
+        return CheckTables(
+            self.bodies,
+            self._required.tolist(),
+            self._scene_pairs.tolist(),
+            [np.asarray(c, dtype=float).tolist() for c in self._centres],
+            self._radii.tolist(),
+            [np.asarray(c, dtype=float).tolist() for c in self._fixed],
+            self._firsts.tolist(),
+            self._seconds.tolist(),
+            self._reaches.tolist(),
+            self._scene_at.tolist(),
+            self._scene_radii.tolist(),
+            self._joint_of.tolist(),
+            self._turning.tolist(),
+            self.weights.tolist(),
+            obstacles,
+        )
 
     def _label(self, geometry: pin.GeometryModel, index: int) -> str:
         if index >= self.bodies:

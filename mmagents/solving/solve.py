@@ -332,16 +332,16 @@ class Solver:
         """One attempt's outcome and, with a world, its least clearance [m].
 
         In the compiled core where the runtime has one that runs it
-        (:meth:`~mmagents.runtimes.compiled.CompiledRuntime.run_attempt`), else by a
-        Supervisory agent over the runtime's agents. The problem goes whole, once an
-        attempt: the supervisor's run begins the runtime with it.
+        (:meth:`~mmagents.runtimes.compiled.CompiledRuntime.run_attempt`, which gives both,
+        or None), else by a Supervisory agent over the runtime's agents. The problem goes
+        whole, once an attempt: the supervisor's run begins the runtime with it.
         """
         run_attempt = getattr(self.runtime, "run_attempt", None)
         if run_attempt is not None:
             q = self.robot.q(attempt.start)
-            outcome = run_attempt(attempt, q, heights, active, budget, attempts.on_move)
-            if outcome is not None:
-                return outcome, None
+            compiled = run_attempt(attempt, q, heights, active, budget, attempts.on_move)
+            if compiled is not None:
+                return cast("tuple[Outcome, float | None]", compiled)
         controls = self.plan.controls
         supervisor = Supervisor(self._kinematics, heights, active, controls, self.runtime)
         return supervisor.run(attempt, budget, attempts.on_move), supervisor.clearance

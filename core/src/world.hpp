@@ -1,0 +1,303 @@
+// Which motions keep the robot clear of a scene and of itself (mmagents/scene/collisions.py's
+// World): its motion check (reach) and its clearance, over the World's own
+// pinocchio::GeometryModel and the arrays its checks run on (World.tables()), measured by
+// coal through Pinocchio on this World's own GeometryData. One function per Python twin,
+// the same operations in the same order; each distance query starts from the same guess as
+// the Python's, so the same placements give the same distance.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <vector>
+
+#include <pinocchio/algorithm/geometry.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/collision/distance.hpp>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/geometry.hpp>
+#include <pinocchio/multibody/model.hpp>
+
+#include "motions.hpp"
+
+namespace mmagents {
+
+// collisions.REACHES_KEPT and STARTS_KEPT: how many motions' answers and states' facts kept.
+constexpr size_t REACHES_KEPT = 32;
+constexpr size_t STARTS_KEPT = 4;
+
+// A scene's obstacle as Obstacle.distances reads it (kind 0 box, 1 sphere, 2 cylinder).
+struct Obstacle {
+  int kind = 0;
+  double dimensions[3] = {0.0, 0.0, 0.0};  // a box's size, a sphere's radius, a cylinder's
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // world_R_obstacle
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();  // its centre in the world [m]
+};
+
+// World.tables(): the arrays a World's checks run on (its _index), as the Python built them.
+struct Tables {
+  int bodies = 0;  // the first so many geometry objects are the robot's
+  std::vector<double> required;  // each pair's limit [m]
+  std::vector<int> scene_pairs;  // the pairs of a body and an obstacle
+  std::vector<Eigen::Vector3d> centres;  // each object's bounding sphere centre, own frame
+  std::vector<double> radii;  // and its radius [m]
+  std::vector<Eigen::Vector3d> fixed;  // the obstacles' centres in the world [m]
+  std::vector<int> firsts, seconds;  // each pair's objects
+  std::vector<double> reaches;  // each pair's two radii summed
+  std::vector<int> scene_at;  // each scene pair's place in the obstacle-major distances
+  std::vector<double> scene_radii;  // each scene pair's body radius plus the margin
+  std::vector<int> joint_of;  // the joint of each tangent coordinate
+  std::vector<char> turning;  // which tangent coordinates turn
+  std::vector<double> weights;  // motions.weights
+  std::vector<Obstacle> obstacles;  // the scene's, in its order
+};
+
+// Obstacle.distances: how far each point (world frame [m]) is from the obstacle; negative
+// inside (a lower bound's ingredient only: the checks measure every pair that matters).
+inline void obstacle_distances(const Obstacle& o, const std::vector<Eigen::Vector3d>& points,
+                               int count, std::vector<double>& out) {
+  for (int i = 0; i < count; ++i) {
+    const Eigen::Vector3d d = points[i] - o.translation;
+    double local[3];
+    for (int j = 0; j < 3; ++j)
+      local[j] = (d[0] * o.rotation(0, j) + d[1] * o.rotation(1, j)) + d[2] * o.rotation(2, j);
+    if (o.kind == 1) {
+      out.push_back(std::sqrt((local[0] * local[0] + local[1] * local[1]) + local[2] * local[2]) -
+                    o.dimensions[0]);
+      continue;
+    }
+    double excess[3];
+    int n = 3;
+    if (o.kind == 0) {
+      for (int j = 0; j < 3; ++j) excess[j] = std::fabs(local[j]) - 0.5 * o.dimensions[j];
+    } else {
+      excess[0] = std::sqrt(local[0] * local[0] + local[1] * local[1]) - o.dimensions[0];
+      excess[1] = std::fabs(local[2]) - 0.5 * o.dimensions[1];
+      n = 2;
+    }
+    double squares = 0.0, largest = excess[0];
+    for (int j = 0; j < n; ++j) {
+      const double e = std::fmax(excess[j], 0.0);
+      squares += e * e;
+      largest = std::fmax(largest, excess[j]);
+    }
+    out.push_back(std::sqrt(squares) + std::fmin(largest, 0.0));
+  }
+}
+
+class World {
+ public:
+  World(const pinocchio::Model& model, const pinocchio::GeometryModel& geometry, Tables tables)
+      : model_(model),
+        geometry_(geometry),
+        tables_(std::move(tables)),
+        model_data_(model),
+        data_(geometry) {
+    for (coal::DistanceRequest& request : data_.distanceRequests)
+      request.gjk_initial_guess = coal::GJKInitialGuess::CachedGuess;
+  }
+
+  // World.clearance: the least distance between a robot body and the scene at q [m] (inf
+  // for an empty scene).
+  double clearance(const Eigen::VectorXd& q) {
+    if (tables_.scene_pairs.empty()) return std::numeric_limits<double>::infinity();
+    Start& at = start(q);
+    const int index = least(at, tables_.scene_pairs);
+    return at.slack[index] + tables_.required[index];
+  }
+
+  // World.admits_motion: whether the motion from q_from (admitted) to q_to keeps the margin.
+  bool admits_motion(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to) {
+    return reach(q_from, q_to) >= 1.0;
+  }
+
+  // World.reach: how far along the motion the margin holds (the last few answers kept).
+  double reach(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to) {
+    for (const Reached& known : reached_)
+      if (same(known.from, q_from) && same(known.to, q_to)) return known.reach;
+    const double found = unkept_reach(q_from, q_to);
+    reached_.push_back({q_from, q_to, found});
+    if (reached_.size() > REACHES_KEPT) reached_.pop_front();
+    return found;
+  }
+
+ private:
+  struct Reached {
+    Eigen::VectorXd from, to;
+    double reach;
+  };
+
+  // q.tobytes() == other.tobytes()
+  static bool same(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    return a.size() == b.size() &&
+           std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<size_t>(a.size())) == 0;
+  }
+
+  // World._start: the facts of q every motion from it needs (computed once, a few kept);
+  // each pair's slack starts as its bounding spheres' (a lower bound).
+  Start& start(const Eigen::VectorXd& q) {
+    for (Start& known : starts_)
+      if (same(known.q, q)) return known;
+    pinocchio::computeJointJacobians(model_, model_data_, q);
+    pinocchio::updateGeometryPlacements(model_, model_data_, geometry_, data_);
+    Start made;
+    made.q = q;
+    const int bodies = tables_.bodies;
+    for (int i = 0; i < bodies; ++i) made.centres.push_back(data_.oMg[i].act(tables_.centres[i]));
+    for (const Eigen::Vector3d& centre : tables_.fixed) made.centres.push_back(centre);
+    made.slack = bounds(made.centres);
+    made.exact.assign(made.slack.size(), 0);
+    made.jacobian = model_data_.J;
+    starts_.push_back(std::move(made));
+    if (starts_.size() > STARTS_KEPT) starts_.pop_front();
+    return starts_.back();
+  }
+
+  // _start's bounds: the bounding spheres' gaps less each limit, and from a body's sphere
+  // to the obstacle itself for a scene pair.
+  std::vector<double> bounds(const std::vector<Eigen::Vector3d>& centres) const {
+    const size_t pairs = tables_.firsts.size();
+    std::vector<double> slack(pairs);
+    for (size_t k = 0; k < pairs; ++k) {
+      const Eigen::Vector3d d = centres[tables_.firsts[k]] - centres[tables_.seconds[k]];
+      const double apart = std::sqrt((d[0] * d[0] + d[2] * d[2]) + d[1] * d[1]);
+      slack[k] = (apart - tables_.reaches[k]) - tables_.required[k];
+    }
+    if (tables_.obstacles.empty()) return slack;
+    std::vector<double> away;
+    for (const Obstacle& obstacle : tables_.obstacles)
+      obstacle_distances(obstacle, centres, tables_.bodies, away);
+    for (size_t s = 0; s < tables_.scene_pairs.size(); ++s)
+      slack[tables_.scene_pairs[s]] = away[tables_.scene_at[s]] - tables_.scene_radii[s];
+    return slack;
+  }
+
+  // World._distance: pair `index`'s distance at the placements in data_ [m], each query
+  // started from the same guess (coal's default direction, no support hint).
+  double distance(int index) {
+    coal::DistanceRequest& request = data_.distanceRequests[index];
+    request.cached_gjk_guess = coal::Vec3s(1.0, 0.0, 0.0);
+    request.cached_support_func_guess = coal::support_func_guess_t::Zero();
+    return pinocchio::computeDistance(geometry_, data_, static_cast<pinocchio::PairIndex>(index))
+        .min_distance;
+  }
+
+  // World._measure: these pairs' slack at the start measured exactly (those not yet).
+  void measure(Start& at, const std::vector<int>& pairs) {
+    std::vector<int> left;
+    for (int index : pairs)
+      if (!at.exact[index]) left.push_back(index);
+    if (left.empty()) return;
+    pinocchio::updateGeometryPlacements(model_, model_data_, geometry_, data_, at.q);
+    for (int index : left) {
+      at.slack[index] = distance(index) - tables_.required[index];
+      at.exact[index] = 1;
+    }
+  }
+
+  // World._least: the pair of `among` of least slack at the start, measured exactly (in the
+  // order of their bounds, until the next bound is no less than the least measured).
+  int least(Start& at, const std::vector<int>& among) {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int index : among)
+      if (at.exact[index]) lowest = py_min(lowest, at.slack[index]);
+    std::vector<int> order(among);
+    std::stable_sort(order.begin(), order.end(),
+                     [&at](int a, int b) { return at.slack[a] < at.slack[b]; });
+    for (int index : order) {
+      if (at.slack[index] >= lowest) break;
+      if (!at.exact[index]) measure(at, {index});
+      lowest = py_min(lowest, at.slack[index]);
+    }
+    int found = among[0];
+    for (int index : among)
+      if (at.slack[index] < at.slack[found]) found = index;
+    return found;
+  }
+
+  // World._reach: how far the margin holds along the motion (1.0 all the way), the pairs it
+  // can bring closer followed by conservative advancement from the start's distances.
+  double unkept_reach(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to) {
+    Eigen::VectorXd delta(model_.nv);
+    pinocchio::difference(model_, q_from, q_to, delta);
+    std::vector<int> moving;
+    for (Eigen::Index i = 0; i < delta.size(); ++i)
+      if (delta[i] != 0.0 || std::isnan(delta[i])) moving.push_back(tables_.joint_of[i]);
+    if (moving.empty()) return 1.0;
+    std::sort(moving.begin(), moving.end());
+    moving.erase(std::unique(moving.begin(), moving.end()), moving.end());
+    const Motion& along = motion(moving);
+    if (along.pairs.empty()) return 1.0;
+    Start& at = start(q_from);
+    std::vector<double> speeds;
+    const double turn = rates(at, delta, along, tables_.weights, tables_.turning, speeds);
+    std::vector<int> pairs;
+    std::vector<double> pending_speeds, slack;
+    for (size_t k = 0; k < along.pairs.size(); ++k) {
+      if (!(at.slack[along.pairs[k]] < speeds[k])) continue;  // proven by the spheres
+      pairs.push_back(along.pairs[k]);
+      pending_speeds.push_back(speeds[k]);
+    }
+    if (pairs.empty()) return 1.0;
+    measure(at, pairs);
+    for (int index : pairs) slack.push_back(at.slack[index]);
+    Eigen::VectorXd q(model_.nq), step(model_.nv);
+    auto slack_at = [&](double t, const std::vector<int>& which, std::vector<double>& found) {
+      if (t < 1.0) {
+        step = delta * t;
+        pinocchio::integrate(model_, q_from, step, q);
+      } else {
+        q = q_to;
+      }
+      pinocchio::updateGeometryPlacements(model_, model_data_, geometry_, data_, q);
+      found.clear();
+      for (int i : which) found.push_back(distance(pairs[i]) - tables_.required[pairs[i]]);
+    };
+    return advance(slack_at, slack, pending_speeds, turn);
+  }
+
+  // World._motion: the pairs a motion of `moving` can change (one body moved, the other
+  // not), and their bodies.
+  const Motion& motion(const std::vector<int>& moving) {
+    auto cached = motions_.find(moving);
+    if (cached != motions_.end()) return cached->second;
+    std::vector<char> moved(model_.njoints, 0);
+    for (int j : moving)
+      for (pinocchio::JointIndex k : model_.subtrees[j]) moved[k] = 1;
+    Motion made;
+    std::vector<int> still;
+    const auto& objects = geometry_.geometryObjects;
+    for (size_t index = 0; index < geometry_.collisionPairs.size(); ++index) {
+      const pinocchio::CollisionPair& pair = geometry_.collisionPairs[index];
+      const bool first = moved[objects[pair.first].parentJoint] != 0;
+      if (first == (moved[objects[pair.second].parentJoint] != 0)) continue;
+      made.pairs.push_back(static_cast<int>(index));
+      made.ends.push_back(static_cast<int>(first ? pair.first : pair.second));
+      still.push_back(static_cast<int>(first ? pair.second : pair.first));
+    }
+    made.ends.insert(made.ends.end(), still.begin(), still.end());
+    for (int end : made.ends) made.radii.push_back(tables_.radii[end]);
+    if (moving.size() == 1) {
+      made.column = model_.idx_vs[moving[0]];
+      made.columns = model_.nvs[moving[0]];
+    }
+    return motions_.emplace(moving, std::move(made)).first->second;
+  }
+
+  const pinocchio::Model& model_;
+  const pinocchio::GeometryModel& geometry_;
+  Tables tables_;
+  pinocchio::Data model_data_;
+  pinocchio::GeometryData data_;
+  std::deque<Start> starts_;
+  std::deque<Reached> reached_;
+  std::map<std::vector<int>, Motion> motions_;
+};
+
+}  // namespace mmagents
