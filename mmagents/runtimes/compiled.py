@@ -3,12 +3,13 @@
 The core (``mmagents.runtimes._core``, built from ``core/`` by ``pip install .`` where a
 compiler is found) holds a twin of each Python agent for the exact and fixed footstep
 policies: the Joint agents' and the Mobile base agent's decisions, their policies, the
-closed forms of :mod:`mmagents.agents.sweep` and :mod:`mmagents.robot.rotations`, and the
-Supervisory agent's rounds, checks and stopping rules. Each twin does its Python
-original's operations in the same order (no fused multiply-add, CPython's own ``hypot``),
-so an attempt ends as the Python agents' does, move for move. The Python agents stay the
-reference, and run what the core does not: the adaptive and fuzzy policies, a scene's
-solves, a trace.
+closed forms of :mod:`mmagents.agents.sweep` and :mod:`mmagents.robot.rotations`, the
+Supervisory agent's rounds, checks and stopping rules, and a scene's checks: the World's
+motion check and clearance (:mod:`mmagents.scene.collisions`, :mod:`mmagents.scene.motions`)
+over the World's own GeometryModel, through coal. Each twin does its Python original's
+operations in the same order (no fused multiply-add, CPython's own ``hypot``), so an attempt
+ends as the Python agents' does, move for move. The Python agents stay the reference, and
+run what the core does not: the adaptive and fuzzy policies, a trace.
 
 :class:`CompiledRuntime` is the in-process default (:func:`default_runtime`) when the core
 is built and matches the installed Pinocchio; ``runtime="python"`` asks for the Python
@@ -44,6 +45,7 @@ if TYPE_CHECKING:
     from mmagents.agents.runtime import Attempt
     from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
+    from mmagents.scene.collisions import World
 
 #: The footstep policies the core runs; the others stay on the Python agents.
 CORE_POLICIES = ("exact", "fixed")
@@ -127,9 +129,9 @@ _NO_POLICY = (0, 0.0, 0.0, 1.0, 1.0)
 class CompiledRuntime(DirectRuntime):
     """The agents compiled: each attempt's rounds in one call of the core.
 
-    It is a :class:`DirectRuntime` too: an attempt the core does not run (a scene's, or a
-    policy other than :data:`CORE_POLICIES`) goes to the Python agents, round by round,
-    without a word from the user. :meth:`run_attempt` says which.
+    It is a :class:`DirectRuntime` too: an attempt the core does not run (a policy other
+    than :data:`CORE_POLICIES`) goes to the Python agents, round by round, without a word
+    from the user. :meth:`run_attempt` says which.
     """
 
     def __init__(self) -> None:
@@ -142,6 +144,8 @@ class CompiledRuntime(DirectRuntime):
         self._plan: TeamPlan | None = None
         self._connected: tuple[Robot, TeamPlan, Footsteps] | None = None
         self._compiled_counts: dict[str, int] | None = None
+        #: The last World met and its compiled twin (built once a World, kept while it is).
+        self._world: tuple[World, Any] | None = None
 
     def connect(self, robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> None:
         """The plan's compiled agents, for a core policy; the Python ones when first needed.
@@ -174,7 +178,7 @@ class CompiledRuntime(DirectRuntime):
         active: tuple[str, ...],
         max_iterations: int,
         on_move: Callable[[int, float], None] | None = None,
-    ) -> Outcome | None:
+    ) -> tuple[Outcome, float | None] | None:
         """The attempt's rounds in the core; None where the core does not run it.
 
         Args:
@@ -184,8 +188,14 @@ class CompiledRuntime(DirectRuntime):
             active: the active agents, in tie-break order.
             max_iterations: this attempt's budget of accepted moves.
             on_move: told the moves so far and f_Obj [m] after each accepted move.
+
+        Returns:
+            the outcome and, with a world, the least clearance of its states [m] (the
+            start's, ``attempt.clearance``, and each accepted move's end: what the Python
+            Supervisor keeps as its ``clearance``), else None beside it; or None where the
+            core does not run the attempt.
         """
-        if self._core is None or attempt.world is not None:
+        if self._core is None:
             return None
         plan = self._plan
         assert plan is not None
@@ -197,7 +207,7 @@ class CompiledRuntime(DirectRuntime):
             free = -1 if aim.free is None else FREE_AXES.index(aim.free)
             core_aim = (list(aim.rotation), aim.weight, free)
         epsilon_rot = math.pi if spec.pose is None else spec.pose.epsilon_rot
-        status, f_init, f_obj, steps, trajectory, errors, failures, rounds, counts = self._core.run(
+        result = self._core.run(
             q,
             list(start.joints),
             start.base,
@@ -210,12 +220,15 @@ class CompiledRuntime(DirectRuntime):
             max_iterations,
             [place[name] for name in active],
             on_move,
+            None if attempt.world is None else self._checks(attempt.world),
+            attempt.clearance,
         )
+        status, f_init, f_obj, steps, trajectory, errors, failures, rounds, counts, least = result
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
         states = tuple(map(_STATE, trajectory))  # the core gives each State's fields
         places, moved, f_objs = steps
         agents = list(map(names.__getitem__, places))
-        return Outcome(
+        outcome = Outcome(
             _STATUSES[status],
             f_init,
             f_obj,
@@ -227,6 +240,15 @@ class CompiledRuntime(DirectRuntime):
             rounds,
             tuple(errors),
         )
+        return outcome, least
+
+    def _checks(self, world: World) -> Any:
+        """The compiled twin of ``world``'s checks, on its own GeometryModel (made once)."""
+        if self._world is None or self._world[0] is not world:
+            assert _CORE is not None
+            twin = _CORE.World(world.model, world.geometry, world.tables())
+            self._world = (world, twin)
+        return self._world[1]
 
     def report(self) -> Record:
         """The last attempt's counts: the core's, or the Python agents'."""
@@ -245,7 +267,8 @@ def _compiled_team(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Any:
         if isinstance(agent, MobileBaseAgent):
             base = agent.base
             policies = (_policy(agent.translation), _policy(agent.rotation))
-            agents.append((True, -1, base.idx_q, base.idx_v, False, False, 0.0, 0.0, *policies))
+            place = (True, -1, base.idx_q, base.idx_v, False, False, 0.0, 0.0)
+            agents.append((*place, *policies, agent.shortens))
             continue
         assert isinstance(agent, JointAgent)
         joint = agent.joint
@@ -253,11 +276,9 @@ def _compiled_team(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Any:
         limits = (float(joint.lower), float(joint.upper))
         flags = (kind == "prismatic", kind == "continuous")
         policies = (_policy(agent.footstep), _NO_POLICY)
-        agents.append((False, agent.index, joint.idx_q, joint.idx_v, *flags, *limits, *policies))
-    base_q = -1 if robot.base is None else robot.base.idx_q
-    continuous = [j.kind == "continuous" for j in robot.joints]
-    q_places = [j.idx_q for j in robot.joints]
-    return _CORE.Team(robot.model, robot.ee_frame_id, agents, q_places, continuous, base_q)
+        place = (False, agent.index, joint.idx_q, joint.idx_v, *flags, *limits)
+        agents.append((*place, *policies, agent.shortens))
+    return _CORE.Team(robot.model, robot.ee_frame_id, agents)
 
 
 def _failure(agent: str, round: int, reason: int, proposed: float, checked: float) -> AgentFailure:
