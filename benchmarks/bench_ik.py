@@ -99,7 +99,7 @@ def baseline(robot: Robot, epsilon: float) -> Solver:
 
 
 def throughput(robot: Robot, goals: list[np.ndarray], footsteps: Footsteps, eps: float) -> str:
-    """Targets solved per second: one solve() each, solve_many here, solve_many over two."""
+    """Targets solved per second: one solve() each, solve_many here, over 2 processes, 2 threads."""
     rates = []
 
     def specs() -> list[SolveSpec]:  # one template from the zero start, aimed at each goal
@@ -110,13 +110,15 @@ def throughput(robot: Robot, goals: list[np.ndarray], footsteps: Footsteps, eps:
         lambda: [solve(robot, goal, footsteps=footsteps, epsilon=eps) for goal in goals],
         lambda: solve_many(robot, specs(), footsteps=footsteps),
         lambda: solve_many(robot, specs(), footsteps=footsteps, processes=2),
+        lambda: solve_many(robot, specs(), footsteps=footsteps, workers=2),
     ):
         started = time.perf_counter()
         run()
         rates.append(len(goals) / (time.perf_counter() - started))
     return (
         f"targets/s: solve() each {rates[0]:.0f}, solve_many {rates[1]:.0f}, "
-        f"solve_many on 2 processes {rates[2]:.0f} (their start-up included)"
+        f"solve_many on 2 processes {rates[2]:.0f} (their start-up included), "
+        f"on 2 threads {rates[3]:.0f}"
     )
 
 
