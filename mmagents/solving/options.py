@@ -51,8 +51,17 @@ def footsteps_of(value: Footsteps | Iterable[float] | str) -> Footsteps:
     return _bounded_steps(Footsteps.of(values))
 
 
+#: The footstep sizes found within their bounds so far (each solve checks its footsteps
+#: where it is given them; a size checked once need not be again).
+_WITHIN_BOUNDS: set[tuple[object, ...]] = set()
+
+
 def _bounded_steps(steps: Footsteps) -> Footsteps:
     """``steps`` if each is within the bound of its unit (a length's, an angle's)."""
+    key: tuple[object, ...] = (steps.joint, steps.translation, steps.rotation, steps.prismatic)
+    key += tuple(steps.per_agent.items())
+    if key in _WITHIN_BOUNDS:
+        return steps
     sizes = [
         ("joint", steps.joint, "[deg]"),
         ("translation", steps.translation, "[mm]"),
@@ -64,6 +73,8 @@ def _bounded_steps(steps: Footsteps) -> Footsteps:
         if value is not None:
             what = f"footstep of {name[10:]}" if "." in name else f"{name} footstep"
             bounded(what, value, unit, minimum=0.0, strictly=True, field=f"footsteps.{name}")
+    if len(_WITHIN_BOUNDS) < 1024:  # bounded: a study's combinations, a few per_agent
+        _WITHIN_BOUNDS.add(key)
     return steps
 
 
