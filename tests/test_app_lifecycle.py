@@ -22,10 +22,12 @@ import pytest
 httpx = pytest.importorskip("httpx")
 pytest.importorskip("starlette")  # the app extra; make test installs it
 
-#: A solve of some 470,000 rounds (the base drives 4.7 m in steps of 0.01 mm): minutes.
+#: A solve of some 470,000 rounds (the base drives 4.7 m in steps of 0.01 mm): seconds on the
+#: compiled core, minutes on the Python agents.
 LONG_SOLVE = {"task": 2, "footsteps": "0.001 0.01 0.001", "max_iterations": 1_000_000}
-#: A study of 405 cells (27 combinations, five tasks, three cases): minutes.
-LONG_STUDY = {"footsteps": "1 5 10", "workers": 1}
+#: A study of 405 cells (27 combinations, five tasks, three cases) of tiny footsteps: each
+#: cell runs to its iteration limit, tens of seconds in all on the compiled core.
+LONG_STUDY = {"footsteps": "0.01 0.02 0.05", "workers": 1}
 #: A study of one cell.
 ONE_CELL = {"tasks": [3], "cases": ["none"], "footsteps": "5", "workers": 1}
 
@@ -137,12 +139,13 @@ def test_a_solve_whose_client_disconnects_is_cancelled_at_once(start) -> None:
 
 def test_a_solve_whose_client_waits_is_not_cancelled_by_the_idle_time(start) -> None:
     # Nothing polls it: the open request is what says its client is there.
-    app = start("--idle-cancel", "1")
+    app = start("--idle-cancel", "0.2")
     began = time.monotonic()
-    answer = app.post("/api/solve", "api", **{**LONG_SOLVE, "max_iterations": 60_000})
-    assert time.monotonic() - began > 1  # it outlived the idle time (some 6 s here)
+    answer = app.post("/api/solve", "api", **{**LONG_SOLVE, "max_iterations": 200_000})
+    # It outlived the idle time (some 1 s here on the compiled core, 11 s on the Python agents).
+    assert time.monotonic() - began > 0.2
     assert answer.status_code == 200
-    assert answer.json()["status"] == "iteration_limit" and answer.json()["iterations"] == 60_000
+    assert answer.json()["status"] == "iteration_limit" and answer.json()["iterations"] == 200_000
 
 
 def test_a_study_nobody_asks_about_is_cancelled_after_the_idle_time(start) -> None:
