@@ -50,8 +50,10 @@ FALLBACK_TESTS := tests/test_solver.py tests/test_pose.py tests/test_scene.py te
 check-fallback:
 	rm -rf $(FALLBACK)
 	$(PYTHON) -m venv $(FALLBACK)
-	CXX=no-such-compiler $(FALLBACK)/bin/python -m pip wheel -v --no-deps -w $(FALLBACK)/wheel . \
-	  > $(FALLBACK)/build.log 2>&1 || { tail -20 $(FALLBACK)/build.log; exit 1; }
+	@# From a copy of the tracked files: a build/ left by another install holds a built core.
+	mkdir -p $(FALLBACK)/src && git ls-files -z | tar --null -T - -cf - | tar -xf - -C $(FALLBACK)/src
+	cd $(FALLBACK)/src && CXX=no-such-compiler ../bin/python -m pip wheel -v --no-deps -w ../wheel . \
+	  > ../build.log 2>&1 || { tail -20 ../build.log; exit 1; }
 	grep -F "mmagents: no C++ compiler (no-such-compiler) found: the compiled core is not built, the Python agents will run" $(FALLBACK)/build.log
 	$(FALLBACK)/bin/python -m pip install --quiet "$$(ls $(FALLBACK)/wheel/mmagents-*.whl)[test,viz]"
 	mkdir $(FALLBACK)/run && cp -r tests $(FALLBACK)/run/
