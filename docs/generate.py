@@ -89,6 +89,8 @@ PUBLIC = (
 #: build refuses a type that names nothing). One a package exports is documented there.
 SIGNATURE_TYPES = (
     "mmagents.robot.joints.JointInfo",
+    "mmagents.scene.collisions.CheckTables",
+    "mmagents.agents.supervisor.Outcome",
     "mmagents.robot.robot.T",
     "mmagents.robot.kinematics.Snapshot",
     "mmagents.robot.rotations.Aim",

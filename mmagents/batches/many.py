@@ -53,9 +53,10 @@ def solve_many(
             one per CPU core.
         workers: threads of this process, each with a Solver of its own; 1 (the default)
             solves in the calling thread, 0 uses one per CPU core. No process starts: the
-            compiled core (:mod:`mmagents.runtimes.compiled`) runs each attempt without
-            the GIL, so threads solve side by side (the Python agents' rounds hold it, and
-            gain nothing from threads). Not with ``processes`` or ``scheduler``.
+            compiled core (:class:`~mmagents.runtimes.compiled.CompiledRuntime`) runs each
+            attempt without the GIL, so threads solve side by side (the Python agents'
+            rounds hold it, and gain nothing from threads). Not with ``processes`` or
+            ``scheduler``.
         scheduler: a Dask distributed scheduler address (``tcp://host:8786``) to solve on
             instead of local processes (``pip install 'mmagents[dask]'``).
         progress: called with (problems done, problems in all) as solutions come in.

@@ -130,7 +130,7 @@ class CompiledRuntime(DirectRuntime):
     """The agents compiled: each attempt's rounds in one call of the core.
 
     It is a :class:`DirectRuntime` too: an attempt the core does not run (a policy other
-    than :data:`CORE_POLICIES`) goes to the Python agents, round by round, without a word
+    than ``CORE_POLICIES``) goes to the Python agents, round by round, without a word
     from the user. :meth:`run_attempt` says which.
     """
 
@@ -151,7 +151,7 @@ class CompiledRuntime(DirectRuntime):
         """The plan's compiled agents, for a core policy; the Python ones when first needed.
 
         The compiled team is made once per robot, plan, footsteps and thread (kept with the
-        robot, :meth:`~mmagents.robot.robot.Robot.cached_per_thread`): a Solver made for
+        robot, ``Robot.cached_per_thread``): a Solver made for
         each solve (:func:`~mmagents.solve`) pays for it once.
         """
         self._connected = (robot, plan, footsteps)

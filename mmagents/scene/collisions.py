@@ -101,7 +101,7 @@ def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
 
 
 class CheckTables(NamedTuple):
-    """A World's checks as plain lists (its :meth:`World._index`), for a twin of them.
+    """A World's checks as plain lists (its ``World._index``), for a twin of them.
 
     What the compiled core's World (``core/src/world.hpp``) is built from, beside the World's
     own GeometryModel: nothing is re-read or rebuilt.
@@ -142,7 +142,7 @@ class CheckTables(NamedTuple):
     obstacles: list[tuple[int, list[float], list[float], list[float]]]
 
 
-#: An obstacle's kind as :class:`CheckTables` numbers it.
+#: An obstacle's kind as :class:`~mmagents.scene.collisions.CheckTables` numbers it.
 _KIND_NUMBERS = {"box": 0, "sphere": 1, "cylinder": 2}
 
 
@@ -275,7 +275,7 @@ class World:
             )
 
     def tables(self) -> CheckTables:
-        """The arrays this World's checks run on, as plain lists (:class:`CheckTables`)."""
+        """The arrays this World's checks run on, as plain lists (a ``CheckTables``)."""
         obstacles = [
             (
                 _KIND_NUMBERS[o.kind],

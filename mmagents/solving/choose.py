@@ -34,9 +34,10 @@ class RuntimeOptions:
 
     Attributes:
         runtime: "local" (the agents in this process: compiled where the core runs them,
-            :mod:`mmagents.runtimes.compiled`, else the Python agents), "python" (the
-            Python agents in this process, the reference), "compiled" (the core, refused
-            where it is not built; the attempts it does not run go to the Python agents)
+            :class:`~mmagents.runtimes.compiled.CompiledRuntime`, else the Python agents),
+            "python" (the Python agents in this process, the reference), "compiled" (the
+            core, refused where it is not built; the attempts it does not run go to the
+            Python agents)
             or "spade" (SPADE agents over XMPP: ``pip install 'mmagents[spade]'``; see
             ``mmagents.xmpp``).
         record_trace: keep every message in ``Solution.trace``.
