@@ -243,9 +243,10 @@ def test_a_signal_with_a_solve_in_flight_exits_within_2_s(start, sig) -> None:
 def test_sigterm_with_a_study_on_worker_processes_exits_within_2_s(start) -> None:
     workers = min(2, cores())
     app = start()
-    # Cells of minutes each (steps of 0.001 mm), on worker processes.
+    # Cells of tens of seconds each on the compiled core (steps of 0.001 mm, up to ten
+    # million of them), on worker processes.
     slow = {"tasks": [1, 2], "cases": ["none"], "footsteps": "0.001", "workers": workers}
-    study = app.post("/api/study", "tab", **slow, max_iterations=1_000_000).json()["id"]
+    study = app.post("/api/study", "tab", **slow, max_iterations=10_000_000).json()["id"]
     eventually(lambda: len(children_of(app.process.pid)) >= workers, within_s=30)
     time.sleep(2)  # the workers are well into their cells
     assert app.client.get(f"/api/studies/{study}").json()["done"] == 0
