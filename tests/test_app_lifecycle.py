@@ -245,7 +245,7 @@ def test_sigterm_with_a_study_on_worker_processes_exits_within_2_s(start) -> Non
     app = start()
     # Cells of tens of seconds each on the compiled core (steps of 0.001 mm, up to ten
     # million of them), on worker processes.
-    slow = {"tasks": [1, 2], "cases": ["none"], "footsteps": "0.001", "workers": workers}
+    slow = {"tasks": [3, 5], "cases": ["none"], "footsteps": "0.001", "workers": workers}
     study = app.post("/api/study", "tab", **slow, max_iterations=10_000_000).json()["id"]
     eventually(lambda: len(children_of(app.process.pid)) >= workers, within_s=30)
     time.sleep(2)  # the workers are well into their cells
