@@ -99,13 +99,7 @@ inline std::optional<JointMove> exact_joint_move(const StepPolicy& policy, const
     const double candidate = py_min(py_max(value + move_by, lowest), highest);
     if (candidate == value) return std::nullopt;
     const double by = candidate - value;
-    double distance;
-    if (s.twist.set)
-      distance = moved_by(s.offset, s.velocity, s.bent, by, s.twist);
-    else if (s.bent == nullptr)
-      distance = slid(s.offset, s.velocity, by);
-    else
-      distance = turned(s.offset, s.velocity, *s.bent, by);
+    const double distance = moved_by(s.offset, s.velocity, s.bent, by, s.twist);
     if (distance < enough) return JointMove{candidate > value ? UP : DOWN, candidate, distance};
   }
   return std::nullopt;
@@ -204,13 +198,7 @@ inline std::optional<JointMove> fixed_joint_move(const StepPolicy& policy, const
     const double candidate = candidates[i];
     if (!(s.lower <= candidate && candidate <= s.upper)) continue;
     const double by = candidate - value;
-    double distance;
-    if (s.twist.set)
-      distance = moved_by(s.offset, s.velocity, s.bent, by, s.twist);
-    else if (s.bent == nullptr)
-      distance = slid(s.offset, s.velocity, by);
-    else
-      distance = turned(s.offset, s.velocity, *s.bent, by);
+    const double distance = moved_by(s.offset, s.velocity, s.bent, by, s.twist);
     if (distance < best_distance) {
       best = JointMove{moves[i], candidate, distance};
       best_distance = distance;
