@@ -173,8 +173,17 @@ using AgentArgs =
 
 class Team {
  public:
-  Team(nb::object model, pinocchio::FrameIndex frame, const std::vector<AgentArgs>& agents)
-      : model_ref_(std::move(model)) {
+  // names: each agent's name, in the plan's order; moves: each Move's name, as the enum
+  // numbers them; state: the State type (a NamedTuple of base and joints).
+  Team(nb::object model, pinocchio::FrameIndex frame, const std::vector<AgentArgs>& agents,
+       std::vector<nb::object> names, std::vector<nb::object> moves, nb::type_object state)
+      : model_ref_(std::move(model)),
+        names_(std::move(names)),
+        moves_(std::move(moves)),
+        state_type_(std::move(state)) {
+    if (names_.size() != agents.size()) throw nb::value_error("one name per agent");
+    if (!PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(state_type_.ptr()), &PyTuple_Type))
+      throw nb::type_error("the State type is a tuple's");
     const pinocchio::Model& m = model_of(model_ref_);
     if (frame >= m.frames.size()) throw nb::index_error("no such frame");
     std::vector<Agent> team;
@@ -209,16 +218,20 @@ class Team {
       out = supervisor_->run(q, start, problem, std::move(active), progress,
                              world == nullptr ? nullptr : &world->world(), clearance);
     }
-    nb::list errors;
-    for (const auto& e : out.errors) errors.append(nb::make_tuple(e[0], e[1]));
+    nb::object errors = nb::steal(PyTuple_New(static_cast<Py_ssize_t>(out.errors.size())));
+    for (size_t i = 0; i < out.errors.size(); ++i) {
+      const auto& e = out.errors[i];
+      PyTuple_SET_ITEM(errors.ptr(), static_cast<Py_ssize_t>(i),
+                       nb::make_tuple(e[0], e[1]).release().ptr());
+    }
     nb::list failures;
     for (const Failure& f : out.failures)
       failures.append(nb::make_tuple(f.agent, f.round, f.reason, f.proposed, f.checked));
     nb::list counts;
     for (long count : out.counts) counts.append(count);
     nb::object least = out.clearance ? nb::object(nb::float_(*out.clearance)) : nb::none();
-    const auto [steps, trajectory] = steps_of(out, joints, base);
-    return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps,
+    const auto [steps, moves, trajectory] = steps_of(out, joints, base);
+    return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps, moves,
                           trajectory, errors, failures, out.rounds, counts, least);
   }
 
@@ -255,37 +268,57 @@ class Team {
     };
   }
 
-  // The steps (agents, moves, f_Obj [m], a list each), and the states after each as (base, joints) pairs (the
-  // State's fields): an unmoved value is the previous state's own object, as
+  // What Outcome holds of the steps, as Python objects: the (agent, move, f_Obj [m]) of each,
+  // the moves per agent (each at its first move, as the Python supervisor counts them), and
+  // the State after each. An unmoved value is the previous state's own object, as
   // State.with_joint shares them.
-  std::pair<nb::tuple, nb::list> steps_of(const Outcome& out, const std::vector<double>& joints,
-                                          const std::optional<Point>& base) const {
-    nb::list agents, moves, f_objs, trajectory;
+  std::tuple<nb::object, nb::dict, nb::object> steps_of(const Outcome& out,
+                                                       const std::vector<double>& joints,
+                                                       const std::optional<Point>& base) const {
+    const auto n = static_cast<Py_ssize_t>(out.steps.size());
+    nb::object steps = nb::steal(PyTuple_New(n));
+    nb::object trajectory = nb::steal(PyTuple_New(n));
     std::vector<nb::object> values;
     for (double value : joints) values.push_back(nb::float_(value));
     nb::object place = base ? nb::object(nb::make_tuple(std::get<0>(*base), std::get<1>(*base),
                                                         std::get<2>(*base)))
                             : nb::none();
-    for (const Step& step : out.steps) {
+    std::vector<long> counts(names_.size(), 0);
+    std::vector<int> order;  // the agents by their first move
+    auto* state_type = reinterpret_cast<PyTypeObject*>(state_type_.ptr());
+    for (Py_ssize_t i = 0; i < n; ++i) {
+      const Step& step = out.steps[static_cast<size_t>(i)];
       const Proposal& p = step.proposal;
-      agents.append(p.agent);
-      moves.append(static_cast<int>(p.move));
-      f_objs.append(step.f_obj);
+      const auto agent = static_cast<size_t>(p.agent);
+      if (counts[agent]++ == 0) order.push_back(p.agent);
+      PyTuple_SET_ITEM(steps.ptr(), i,
+                       nb::make_tuple(names_[agent], moves_[static_cast<size_t>(p.move)], step.f_obj)
+                           .release()
+                           .ptr());
       const int index = supervisor_->index_of(p.agent);
       if (index < 0)
         place = nb::make_tuple(p.base.x, p.base.y, p.base.theta);
       else
         values[static_cast<size_t>(index)] = nb::float_(p.value);
-      nb::object state = nb::steal(PyTuple_New(static_cast<Py_ssize_t>(values.size())));
-      for (size_t i = 0; i < values.size(); ++i)
-        PyTuple_SET_ITEM(state.ptr(), static_cast<Py_ssize_t>(i), values[i].inc_ref().ptr());
-      trajectory.append(nb::make_tuple(place, state));
+      nb::object fields = nb::steal(PyTuple_New(static_cast<Py_ssize_t>(values.size())));
+      for (size_t j = 0; j < values.size(); ++j)
+        PyTuple_SET_ITEM(fields.ptr(), static_cast<Py_ssize_t>(j), values[j].inc_ref().ptr());
+      // A State as tuple.__new__(State, (place, fields)) makes it: the subtype's own alloc.
+      PyObject* state = state_type->tp_alloc(state_type, 2);
+      if (state == nullptr) throw nb::python_error();
+      PyTuple_SET_ITEM(state, 0, place.inc_ref().ptr());
+      PyTuple_SET_ITEM(state, 1, fields.release().ptr());
+      PyTuple_SET_ITEM(trajectory.ptr(), i, state);
     }
-    return {nb::make_tuple(agents, moves, f_objs), trajectory};
+    nb::dict moves;
+    for (int agent : order) moves[names_[static_cast<size_t>(agent)]] = counts[static_cast<size_t>(agent)];
+    return {steps, moves, trajectory};
   }
 
  private:
   nb::object model_ref_;  // keeps the Python Model (and so the C++ one) alive
+  std::vector<nb::object> names_, moves_;
+  nb::type_object state_type_;
   std::unique_ptr<Supervisor> supervisor_;
 };
 
@@ -302,8 +335,10 @@ NB_MODULE(_core, m) {
       .def("reach", &WorldChecks::reach, nb::arg("q_from"), nb::arg("q_to"))
       .def("clearance", &WorldChecks::clearance, nb::arg("q"));
   nb::class_<Team>(m, "Team")
-      .def(nb::init<nb::object, pinocchio::FrameIndex, const std::vector<AgentArgs>&>(),
-           nb::arg("model"), nb::arg("frame"), nb::arg("agents"))
+      .def(nb::init<nb::object, pinocchio::FrameIndex, const std::vector<AgentArgs>&,
+                    std::vector<nb::object>, std::vector<nb::object>, nb::type_object>(),
+           nb::arg("model"), nb::arg("frame"), nb::arg("agents"), nb::arg("names"),
+           nb::arg("moves"), nb::arg("state"))
       .def("run", &Team::run, nb::arg("q0"), nb::arg("joints"), nb::arg("base").none(),
            nb::arg("target"), nb::arg("epsilon"), nb::arg("z_min"), nb::arg("z_max"),
            nb::arg("aim").none(), nb::arg("epsilon_rot"), nb::arg("max_iterations"),

@@ -7,6 +7,7 @@ serve``, the Solver and the SPADE hosts read it. :func:`spawn` makes the agents 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Collection
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -85,9 +86,9 @@ class TeamPlan:
                 members.append(Member(BASE_AGENT, None))
         return cls(tuple(members), tuple(broken), tuple(idle))
 
-    @property
+    @functools.cached_property
     def names(self) -> tuple[str, ...]:
-        """The active agents' names, in tie-break order."""
+        """The active agents' names, in tie-break order (made once: every solve asks)."""
         return tuple(member.name for member in self.members)
 
     @property

@@ -7,6 +7,7 @@ label of a value with its unit at the edges (JSON, traces).
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from collections.abc import Iterable, Sequence
@@ -135,6 +136,7 @@ LIMITS = {
 }
 
 
+@functools.cache
 def limit_of(unit: str) -> float:
     """The largest magnitude accepted in ``unit`` (``"[mm]"``, ``"[deg]"``...); inf for others."""
     return LIMITS.get(unit.split(",")[0].strip(), math.inf)
@@ -142,6 +144,8 @@ def limit_of(unit: str) -> float:
 
 def real(value: object) -> float | None:
     """``value`` as a float if it is a real number (Python's or NumPy's, not a bool), else None."""
+    if type(value) is float:  # the common case, before the ABC's slower check
+        return value
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         return None
     try:

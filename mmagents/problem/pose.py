@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import pinocchio as pin
@@ -30,6 +30,9 @@ if TYPE_CHECKING:
 #: How far from orthonormal (max |R^T R - I|) a given matrix may be: one printed to 7
 #: digits still passes; anything further is not a rotation.
 ROTATION_TOLERANCE = 1e-6
+#: How far from orthonormal a matrix may be and be kept as given: a rotation to rounding (a
+#: forward kinematics', a quaternion's); one further off is replaced by its nearest rotation.
+ORTHONORMAL_TO_ROUNDING = 1e-14
 #: A quaternion shorter than this has no direction to normalise.
 MIN_QUATERNION_NORM = 1e-9
 
@@ -53,8 +56,7 @@ class Orientation:
     matrix: Matrix9
 
     def __post_init__(self) -> None:
-        rows = _checked_matrix(self.matrix)
-        object.__setattr__(self, "matrix", tuple(rows.reshape(-1).tolist()))
+        object.__setattr__(self, "matrix", _checked_matrix(self.matrix))
 
     @classmethod
     def of(cls, value: Orientation | ArrayLike) -> Orientation:
@@ -75,7 +77,7 @@ class Orientation:
         if array.shape == (4,):
             return cls.from_quaternion(array)
         if array.shape in ((3, 3), (9,)):
-            return cls.from_matrix(array.reshape(3, 3))
+            return cls(array)  # type: ignore[arg-type]  # checked, as a tuple, on construction
         raise InvalidInput("orientation", value, _FORMS)
 
     @classmethod
@@ -115,7 +117,7 @@ class Orientation:
         array = _numbers(matrix, "a 3x3 rotation matrix")
         if array.shape != (3, 3):
             raise InvalidInput("orientation", array.tolist(), "a 3x3 rotation matrix")
-        return cls(tuple(array.reshape(-1).tolist()))  # type: ignore[arg-type]
+        return cls(array)  # type: ignore[arg-type]  # checked, as a tuple, on construction
 
     @property
     def rotation(self) -> NDArray[np.float64]:
@@ -151,31 +153,48 @@ def _numbers(value: object, expected: str = _FORMS) -> NDArray[np.float64]:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise InvalidInput("orientation", value, expected) from None
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise InvalidInput("orientation", array.tolist(), "finite numbers (no NaN or inf)")
     return array
 
 
-def _checked_matrix(matrix: object) -> NDArray[np.float64]:
-    """A rotation matrix (3, 3), orthonormalised, or an error naming ``orientation``."""
+def _checked_matrix(matrix: object) -> Matrix9:
+    """A rotation matrix, row by row, or an error naming ``orientation``.
+
+    One orthonormal to rounding (within :data:`ORTHONORMAL_TO_ROUNDING`) is kept as given;
+    one off by up to :data:`ROTATION_TOLERANCE` is replaced by its nearest rotation (SVD).
+    The checks are plain arithmetic on the nine numbers: a solve may make thousands.
+    """
     array = _numbers(matrix, "a 3x3 rotation matrix")
     if array.size != 9:
         raise InvalidInput("orientation", array.tolist(), "a 3x3 rotation matrix")
-    rows = array.reshape(3, 3)
-    off = float(np.abs(rows.T @ rows - np.eye(3)).max())
-    if off > ROTATION_TOLERANCE or np.linalg.det(rows) < 0:
+    a, b, c, d, e, f, g, h, i = values = array.reshape(-1).tolist()
+    off = max(  # |R^T R - I|, entry by entry: each column's norm and the columns' products
+        abs(a * a + d * d + g * g - 1.0),
+        abs(b * b + e * e + h * h - 1.0),
+        abs(c * c + f * f + i * i - 1.0),
+        abs(a * b + d * e + g * h),
+        abs(a * c + d * f + g * i),
+        abs(b * c + e * f + h * i),
+    )
+    determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if off > ROTATION_TOLERANCE or determinant < 0:
         raise InvalidInput(
             "orientation",
-            rows.round(6).tolist(),
+            array.reshape(3, 3).round(6).tolist(),
             "a rotation matrix (orthonormal rows, determinant +1)",
         )
-    u, _, vt = np.linalg.svd(rows)  # the nearest rotation: exact to rounding
-    return np.asarray(u @ vt)
+    if off <= ORTHONORMAL_TO_ROUNDING:
+        return tuple(values)  # type: ignore[return-value]
+    u, _, vt = np.linalg.svd(array.reshape(3, 3))  # the nearest rotation: exact to rounding
+    return tuple((u @ vt).reshape(-1).tolist())  # type: ignore[return-value]
 
 
 #: The pose weight's bounds [m/rad]: a wrist whose levers are all ~0 (the effector on every
 #: axis) still weighs a degree against a millimetre or more; none weighs it past half a metre.
 MIN_WEIGHT, MAX_WEIGHT = 0.02, 0.5
+#: How many starts' weights a thread keeps for its robot (a Solver's spec after spec has one).
+WEIGHTS_KEPT = 64
 #: How many of the chain's last revolute joints make its wrist.
 WRIST_JOINTS = 3
 
@@ -190,13 +209,26 @@ def default_weight(robot: Robot, state: State) -> float:
     position error asks as much of the wrist for either. (Measured on UR5, UR10 and Panda,
     it needs fewer rounds than the levers' mean or fixed weights; see the README.)
     """
-    snapshot = Kinematics(robot).snapshot(robot.q(state))
+    weights = robot.cached_per_thread("pose weights", dict)
+    if state in weights:
+        return cast(float, weights[state])
+    snapshot = Kinematics.of_thread(robot).snapshot(robot.q(state))
     levers = [
         math.hypot(*snapshot.columns[joint.idx_v][:3])
         for joint in robot.chain_joints
         if joint.kind != "prismatic"
     ][-WRIST_JOINTS:]
-    return min(max(max(levers, default=MIN_WEIGHT), MIN_WEIGHT), MAX_WEIGHT)
+    weight = min(max(max(levers, default=MIN_WEIGHT), MIN_WEIGHT), MAX_WEIGHT)
+    if len(weights) >= WEIGHTS_KEPT:
+        weights.clear()
+    weights[state] = weight
+    return weight
 
 
-__all__ = ["MIN_QUATERNION_NORM", "ROTATION_TOLERANCE", "Orientation", "default_weight"]
+__all__ = [
+    "MIN_QUATERNION_NORM",
+    "ORTHONORMAL_TO_ROUNDING",
+    "ROTATION_TOLERANCE",
+    "Orientation",
+    "default_weight",
+]

@@ -53,6 +53,8 @@ def whole_number(name: str, value: object, minimum: int = 0, expected: str = "")
     Raises:
         InvalidInput: naming the field ``name``.
     """
+    if type(value) is int and value >= minimum:  # the common case, before the ABC's check
+        return value
     if (
         isinstance(value, bool | np.bool_)
         or not isinstance(value, numbers.Integral)
@@ -249,12 +251,17 @@ class SolveOptions:
             InvalidInput: naming ``option``: a keyword that is no option; ``options``: no
                 mapping.
         """
-        if not isinstance(options, Mapping):
-            raise InvalidInput("options", options, "a mapping of option names to values")
-        unknown = sorted(set(options) - set(OPTION_NAMES))
-        if unknown:
-            raise InvalidInput("option", unknown[0], f"one of: {', '.join(OPTION_NAMES)}")
-        return cls(**options)
+        return cls(**_known(options))
+
+
+def _known(options: object) -> Mapping[str, Any]:
+    """``options``, a mapping of option names; else an error naming the first unknown one."""
+    if not isinstance(options, Mapping):
+        raise InvalidInput("options", options, "a mapping of option names to values")
+    unknown = sorted(set(options) - set(OPTION_NAMES))
+    if unknown:
+        raise InvalidInput("option", unknown[0], f"one of: {', '.join(OPTION_NAMES)}")
+    return options
 
 
 #: The problem's options, as :class:`SolveOptions` declares them, in order.
@@ -410,8 +417,11 @@ class SolveSpec:
         if not isinstance(given, SolveOptions):
             raise InvalidInput("options", given, "a SolveOptions, or None")
         if keywords:
-            SolveOptions.of(keywords)  # an unknown keyword named
-            given = dataclasses.replace(given, **keywords)
+            _known(keywords)
+            if options is None:  # the defaults' fields, over which the keywords go
+                given = SolveOptions(**keywords)
+            else:
+                given = dataclasses.replace(given, **keywords)
         world = world_spec(robot, given)
         start = robot.state(configuration, base)
         return cls(

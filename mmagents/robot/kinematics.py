@@ -195,6 +195,15 @@ class Kinematics:
         alignment = align(placement.rotation.reshape(-1).tolist(), aim)
         return Snapshot(placement.translation.tolist(), jacobian.T.tolist(), alignment)
 
+    def placement(self, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The effector's position [m], shape (3,), and rotation, (3, 3), at ``q`` (fresh arrays).
+
+        One DKM pass for both: the values of :meth:`effector` and :meth:`rotation`.
+        """
+        _forward_kinematics(self._model, self._data, q)
+        placement = _frame_placement(self._model, self._data, self._frame)
+        return placement.translation.copy(), np.array(placement.rotation)
+
     def rotation(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """The effector's rotation in the world at ``q``, shape (3, 3) (a fresh array)."""
         _forward_kinematics(self._model, self._data, q)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import threading
@@ -181,10 +182,19 @@ class Robot:
 
     # --- what the robot is ----------------------------------------------------------
 
-    @property
+    @functools.cached_property
     def joint_names(self) -> tuple[str, ...]:
         """Names of the actuated joints, in order."""
         return tuple(j.name for j in self.joints)
+
+    @functools.cached_property
+    def _joint_kinds(self) -> tuple[str, ...]:
+        return tuple(j.kind for j in self.joints)
+
+    @functools.cached_property
+    def joint_units(self) -> tuple[str, ...]:
+        """Each actuated joint's paper unit, in order: "deg", or "mm" if prismatic."""
+        return tuple(j.unit for j in self.joints)
 
     @property
     def frame_names(self) -> tuple[str, ...]:
@@ -329,9 +339,9 @@ class Robot:
 
     def configuration_deg(self, state: State) -> tuple[float, ...]:
         """The state's joint values in paper units: [deg], or [mm] for prismatic joints."""
-        return tuple(
-            joint_from_si(j.kind, v) for j, v in zip(self.joints, state.joints, strict=True)
-        )
+        if len(state.joints) != len(self.joints):
+            raise ValueError(f"{len(state.joints)} joint values for {len(self.joints)} joints")
+        return tuple(map(joint_from_si, self._joint_kinds, state.joints))
 
     def base_paper(self, state: State) -> tuple[float, float, float] | None:
         """The state's base as (x [mm], y [mm], theta [deg]), or None without a base."""

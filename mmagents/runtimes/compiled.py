@@ -18,11 +18,9 @@ agents instead, ``runtime="compiled"`` for the core (refused where it is not bui
 
 from __future__ import annotations
 
-import functools
 import importlib
 import math
 import warnings
-from collections import Counter
 from typing import TYPE_CHECKING, Any
 
 from mmagents.agents.joint import JointAgent
@@ -60,8 +58,6 @@ _STATUSES = (
     Status.UNREACHABLE,
 )
 _PERFORMATIVES = tuple(str(p) for p in Performative)
-#: A State from its fields, unchecked (the core's values are the agents' own).
-_STATE = functools.partial(tuple.__new__, State)
 
 
 def _load_core() -> tuple[Any, str | None]:
@@ -156,6 +152,8 @@ class CompiledRuntime(DirectRuntime):
         """
         self._connected = (robot, plan, footsteps)
         self._plan, self._core, self._team = plan, None, None
+        #: Each agent's place in the plan, as the core numbers them.
+        self._place = {name: i for i, name in enumerate(plan.names)}
         if footsteps.policy in CORE_POLICIES:
             key = ("compiled team", plan, repr(footsteps))
             self._core = robot.cached_per_thread(
@@ -200,8 +198,7 @@ class CompiledRuntime(DirectRuntime):
         plan = self._plan
         assert plan is not None
         spec, start, aim = attempt.spec, attempt.start, attempt.aim
-        names = plan.names
-        place = {name: i for i, name in enumerate(names)}
+        names, place = plan.names, self._place
         core_aim = None
         if aim is not None:
             free = -1 if aim.free is None else FREE_AXES.index(aim.free)
@@ -223,22 +220,21 @@ class CompiledRuntime(DirectRuntime):
             None if attempt.world is None else self._checks(attempt.world),
             attempt.clearance,
         )
-        status, f_init, f_obj, steps, trajectory, errors, failures, rounds, counts, least = result
+        status, f_init, f_obj, steps, moves, states, errors, failures, rounds, counts, least = (
+            result
+        )
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
-        states = tuple(map(_STATE, trajectory))  # the core gives each State's fields
-        places, moved, f_objs = steps
-        agents = list(map(names.__getitem__, places))
         outcome = Outcome(
             _STATUSES[status],
             f_init,
             f_obj,
             states[-1] if states else start,
-            states,
-            tuple(zip(agents, map(_MOVES.__getitem__, moved), f_objs, strict=True)),
-            dict(Counter(agents)),  # each agent at its first move, as the supervisor counts
+            states,  # the core makes the objects the Python supervisor would
+            steps,
+            moves,
             tuple(_failure(names[a], *rest) for a, *rest in failures),
             rounds,
-            tuple(errors),
+            errors,
         )
         return outcome, least
 
@@ -278,7 +274,7 @@ def _compiled_team(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Any:
         policies = (_policy(agent.footstep), _NO_POLICY)
         place = (False, agent.index, joint.idx_q, joint.idx_v, *flags, *limits)
         agents.append((*place, *policies, agent.shortens))
-    return _CORE.Team(robot.model, robot.ee_frame_id, agents)
+    return _CORE.Team(robot.model, robot.ee_frame_id, agents, list(plan.names), list(_MOVES), State)
 
 
 def _failure(agent: str, round: int, reason: int, proposed: float, checked: float) -> AgentFailure:

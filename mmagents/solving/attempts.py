@@ -10,14 +10,15 @@ from mmagents.agents.supervisor import Outcome
 from mmagents.foundation.units import length_from_si, rad_to_deg
 from mmagents.problem.solution import AgentFailure, PoseResult, Status
 from mmagents.robot.joints import State
-from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.rotations import rpy_deg
 
 if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
     from mmagents.agents.protocol import Message
     from mmagents.agents.runtime import Runtime
     from mmagents.problem.spec import SolveSpec
-    from mmagents.robot.robot import Robot
 
 
 class Attempts:
@@ -65,14 +66,16 @@ def _better(outcome: Outcome, best: Outcome) -> bool:
 
 
 def pose_result(
-    robot: Robot, spec: SolveSpec, best: Outcome, angles: list[float | None]
+    spec: SolveSpec, angles: list[float | None], rotation: NDArray[np.float64]
 ) -> PoseResult:
-    """A pose target's Solution part: the orientations and their errors."""
+    """A pose target's Solution part: the orientations and their errors.
+
+    ``rotation``: the effector's at the best attempt's end, shape (3, 3).
+    """
     pose = spec.pose
     assert pose is not None and pose.weight is not None
     first, last = angles[0], angles[-1]
     assert first is not None and last is not None
-    rotation = Kinematics.of_thread(robot).rotation(robot.q(best.state))
     return PoseResult(
         target=pose.orientation,
         orientation_error_init_deg=first,

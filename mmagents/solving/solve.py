@@ -39,6 +39,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from mmagents.agents.runtime import Runtime
+    from mmagents.robot.joints import State
     from mmagents.scene.collisions import World
 
 __all__ = [
@@ -179,6 +180,9 @@ def solve_spec(
         return solver.solve(spec, progress, started)
 
 
+_FIRST, _SECOND, _THIRD = map(operator.itemgetter, range(3))
+#: How many starts' heights a Solver keeps.
+_STARTS_KEPT = 64
 #: A Step from its fields, unchecked (a solve's own values).
 _STEP = functools.partial(tuple.__new__, Step)
 
@@ -188,8 +192,8 @@ def _steps(best: Outcome, distances: list[float], angles: list[float | None]) ->
 
     Made by maps, in C: a solve may have thousands.
     """
-    agents = map(operator.itemgetter(0), best.steps)
-    moves = map(operator.itemgetter(1), best.steps)
+    agents = map(_FIRST, best.steps)
+    moves = map(_SECOND, best.steps)
     millimetres = lengths_from_si(distances[1:])
     return tuple(map(_STEP, zip(agents, moves, millimetres, angles[1:], strict=True)))
 
@@ -271,6 +275,8 @@ class Solver:
             raise
         self._kinematics = Kinematics.of_thread(robot)
         self._z_range = z_range(robot)
+        #: The reachable heights from each start met (a Solver's specs share theirs).
+        self._heights_from: dict[State, tuple[float, float]] = {}
 
     def __enter__(self) -> Solver:
         return self
@@ -304,13 +310,12 @@ class Solver:
         check_progress(progress)
         if not isinstance(spec, SolveSpec):
             raise InvalidInput("spec", spec, "a SolveSpec (SolveSpec.from_user_units makes one)")
-        self.robot.check_state(spec.start)  # a spec made in SI may be another robot's
+        heights = self._heights(spec)  # the start checked first
         spec = spec.weighed(self.robot)
         restarts = spec.restarts
         if restarts is None:
             restarts = DEFAULT_RESTARTS.get(self.footsteps.policy, 0)
         robot, runtime, start = self.robot, self.runtime, spec.start
-        heights = self._heights(spec)
         attempts = Attempts(progress)
         active = self.plan.names
         rng: np.random.Generator | None = None  # made when a restart needs it
@@ -364,9 +369,19 @@ class Solver:
         return supervisor.run(attempt, budget, attempts.on_move), supervisor.clearance
 
     def _heights(self, spec: SolveSpec) -> tuple[float, float]:
-        """The reachable heights [m], the start's included; warns of a target in metres."""
-        start_z = float(self.robot.effector(spec.start)[2])
-        heights = (min(self._z_range[0], start_z), max(self._z_range[1], start_z))
+        """The reachable heights [m], the start's included; warns of a target in metres.
+
+        The start is checked to be the robot's first (a spec made in SI may be another
+        robot's), once per start: the heights are kept for the next spec from it.
+        """
+        heights = self._heights_from.get(spec.start)
+        if heights is None:
+            self.robot.check_state(spec.start)
+            start_z = float(self.robot.effector(spec.start)[2])
+            heights = (min(self._z_range[0], start_z), max(self._z_range[1], start_z))
+            if len(self._heights_from) >= _STARTS_KEPT:
+                self._heights_from.clear()
+            self._heights_from[spec.start] = heights
         warn_if_metres(spec.target, heights)
         return heights
 
@@ -379,18 +394,21 @@ class Solver:
     ) -> Solution:
         robot, best = self.robot, attempts.best
         assert best is not None
-        distances = [best.f_obj_init, *(f for _, _, f in best.steps)]
-        angles: list[float | None] = [None] * len(distances)
+        # By maps, in C: a solve may have thousands of steps.
         if best.errors:  # a pose target: its f_Obj was the pose cost
-            distances = [position for position, _ in best.errors]
-            angles = cast("list[float | None]", rads_to_deg(angle for _, angle in best.errors))
+            distances = list(map(_FIRST, best.errors))
+            angles = cast("list[float | None]", rads_to_deg(map(_SECOND, best.errors)))
+        else:
+            distances = [best.f_obj_init, *map(_THIRD, best.steps)]
+            angles = [None] * len(distances)
+        effector, rotation = self._kinematics.placement(robot.q(best.state))
         return Solution(
             status=best.status,
             f_obj_init_mm=length_from_si(distances[0]),
             f_obj_mm=length_from_si(distances[-1]),
             iterations=attempts.iterations,
             moves=best.moves,
-            effector_mm=point_from_si(robot.effector(best.state).tolist()),
+            effector_mm=point_from_si(effector.tolist()),
             base=robot.base_paper(best.state),
             configuration=robot.configuration_deg(best.state),
             initial=attempts.best_start or spec.start,
@@ -407,12 +425,12 @@ class Solver:
             rounds=attempts.rounds,
             wall_time_s=time.perf_counter() - started,
             joint_names=robot.joint_names,
-            joint_units=tuple(j.unit for j in robot.joints),
+            joint_units=robot.joint_units,
             trace=tuple(
                 message_record(i, m, robot.joints) for i, m in enumerate(attempts.trace, 1)
             ),
             dropped=tuple(attempts.dropped),
             restarts=attempts.restarts,
-            pose=None if spec.orientation is None else pose_result(robot, spec, best, angles),
+            pose=None if spec.orientation is None else pose_result(spec, angles, rotation),
             min_distance_mm=_finite_mm(attempts.best_clearance),
         )
