@@ -417,3 +417,34 @@ def test_the_dls_baseline_takes_poses(ur5: Robot) -> None:
         assert np.linalg.norm(after.translation - placement.translation) * 1000 < 1.0
         angle = math.degrees(np.linalg.norm(pin.log3(placement.rotation.T @ after.rotation)))
         assert angle < 1.0 and result.orientation_error_deg == pytest.approx(angle, abs=1e-6)
+
+
+def test_a_rotation_to_rounding_is_kept_and_one_nearly_so_made_one() -> None:
+    """A forward kinematics' rotation is kept to the bit; one off by 1e-8 gets its nearest."""
+    ur5 = Robot.from_urdf(third_party_path("ur5"), ee_frame=THIRD_PARTY["ur5"][1])
+    data = ur5.model.createData()
+    pin.framesForwardKinematics(ur5.model, data, pin.randomConfiguration(ur5.model))
+    rotation = data.oMf[ur5.ee_frame_id].rotation.copy()
+    assert Orientation.of(rotation).matrix == tuple(rotation.reshape(-1).tolist())
+    skewed = rotation + 1e-8 * np.arange(9.0).reshape(3, 3)
+    made = Orientation.of(skewed).rotation
+    assert np.abs(made.T @ made - np.eye(3)).max() < 1e-15
+    u, _, vt = np.linalg.svd(skewed)  # the nearest rotation, computed here independently
+    assert np.abs(made - u @ vt).max() < 1e-15
+    assert np.abs(made - rotation).max() < 1e-7
+    with pytest.raises(InvalidInput, match="orthonormal"):
+        Orientation.of(rotation + 1e-5)
+
+
+def test_the_pose_weight_kept_per_start_is_the_one_computed() -> None:
+    """default_weight's memo gives what a fresh computation gives, start by start."""
+    ur5 = Robot.from_urdf(third_party_path("ur5"), ee_frame=THIRD_PARTY["ur5"][1])
+    starts = [ur5.state([5.0 * i, -20.0, 30.0, 0.0, 2.0 * i, 0.0]) for i in range(70)]
+    first = [default_weight(ur5, s) for s in starts]  # past the memo's size: it is cleared
+    again = [default_weight(ur5, s) for s in reversed(starts)][::-1]
+    fresh = []
+    for s in starts:
+        ur5._per_thread.clear()
+        fresh.append(default_weight(ur5, s))
+    assert first == again == fresh
+    assert len(set(first)) > 1
