@@ -105,6 +105,39 @@ def test_a_start_in_collision_is_refused_naming_the_two_bodies(ur5: Robot) -> No
     assert "with box 'table'" in message and "the margin is 10 mm" in message
 
 
+def test_a_start_refused_once_is_refused_again_with_its_own_error(ur5: Robot) -> None:
+    """The World remembers a start's check: the second solve from it raises as the first."""
+    scene = Scene()
+    scene.add("box", size=[600, 600, 40], position=[500, 0, -60], name="table")
+    messages, errors = [], []
+    for _ in range(2):
+        with pytest.raises(InCollision) as raised:
+            solve(ur5, (400, 100, 300), footsteps="exact", scene=scene)
+        messages.append(str(raised.value))
+        errors.append(raised.value)
+    assert messages[0] == messages[1] and errors[0] is not errors[1]
+    assert errors[1].distance_mm < 10.0 and errors[1].margin_mm == 10.0
+
+
+def test_an_srdf_rewritten_between_solves_is_read_again(ur5: Robot, tmp_path: Path) -> None:
+    """WorldSpec.of keeps a file's text while the file is the same; a new one is read anew."""
+    path = tmp_path / "ur5.srdf"
+    first = (
+        '<robot name="ur5"><disable_collisions link1="base_link" link2="shoulder_link"/></robot>'
+    )
+    path.write_text(first)
+    assert WorldSpec.of(Scene(), srdf=path).srdf == first
+    second = first.replace("shoulder_link", "upper_arm_link") + "\n"
+    path.write_text(second)
+    assert WorldSpec.of(Scene(), srdf=path).srdf == second
+    path.write_text("<robot")
+    with pytest.raises(InvalidInput, match="srdf"):
+        WorldSpec.of(Scene(), srdf=path)
+    path.unlink()
+    with pytest.raises(InvalidInput, match="srdf"):
+        WorldSpec.of(Scene(), srdf=path)
+
+
 class _Check:
     """An independent check: Pinocchio's reading of the collision meshes, a coal box."""
 

@@ -98,6 +98,10 @@ def checked_robot(robot: object) -> Robot:
     return robot
 
 
+#: How many SRDF texts a thread remembers as checked against a robot.
+SRDFS_KEPT = 8
+
+
 def check_srdf_links(robot: Robot, world: WorldSpec, path: str) -> None:
     """Refuse an SRDF whose disabled pairs name a link the robot does not have.
 
@@ -111,6 +115,9 @@ def check_srdf_links(robot: Robot, world: WorldSpec, path: str) -> None:
     """
     import pinocchio as pin
 
+    checked = robot.cached_per_thread("srdfs checked", set)
+    if world.srdf in checked:  # the same text checked before: a solve after solve reads it
+        return
     links = [str(f.name) for f in robot.model.frames if f.type == pin.FrameType.BODY]
     for name in disabled_links(world.srdf or ""):
         if name not in links:
@@ -120,6 +127,9 @@ def check_srdf_links(robot: Robot, world: WorldSpec, path: str) -> None:
                 f"an SRDF of {robot.name}'s links ({name!r} is none of them; they are: "
                 f"{', '.join(links[:40])}{', ...' if len(links) > 40 else ''})",
             )
+    if len(checked) >= SRDFS_KEPT:
+        checked.clear()
+    checked.add(world.srdf)
 
 
 def _srdf_path(srdf: object) -> str | None:

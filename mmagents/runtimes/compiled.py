@@ -21,6 +21,7 @@ from __future__ import annotations
 import importlib
 import math
 import warnings
+import weakref
 from typing import TYPE_CHECKING, Any
 
 from mmagents.agents.joint import JointAgent
@@ -239,10 +240,18 @@ class CompiledRuntime(DirectRuntime):
         return outcome, least
 
     def _checks(self, world: World) -> Any:
-        """The compiled twin of ``world``'s checks, on its own GeometryModel (made once)."""
+        """The compiled twin of ``world``'s checks, on its own GeometryModel.
+
+        Made once per World and thread (a twin measures on its own data, so one thread uses
+        it at a time), and kept with the robot beside the World, which it outlives not:
+        a Solver made for each solve (:func:`~mmagents.solve`) pays for it once.
+        """
         if self._world is None or self._world[0] is not world:
-            assert _CORE is not None
-            twin = _CORE.World(world.model, world.geometry, world.tables())
+            assert _CORE is not None and self._connected is not None
+            twins = self._connected[0].cached_per_thread("world twins", weakref.WeakKeyDictionary)
+            twin = twins.get(world)
+            if twin is None:
+                twin = twins[world] = _CORE.World(world.model, world.geometry, world.tables())
             self._world = (world, twin)
         return self._world[1]
 

@@ -217,6 +217,8 @@ class World:
         self._reached: dict[tuple[bytes, bytes], float] = {}
         self._starts: dict[bytes, Start] = {}
         self._motions: dict[frozenset[int], Motion] = {}
+        #: check_start's answers (a clearance, or the error), by start.
+        self._checked: dict[bytes, float | InCollision] = {}
 
     @property
     def robot(self) -> Robot:
@@ -574,7 +576,16 @@ class World:
             InCollision: within the margin of the scene, or in contact with itself
                 (:meth:`collision`).
         """
-        error = self.collision(q)
-        if error is not None:
-            raise error
-        return self.clearance(q)[0]
+        key = np.asarray(q, dtype=float).tobytes()
+        with self._lock:
+            answer = self._checked.get(key)
+            if answer is None:  # measured once a start: every solve from it asks
+                answer = self.collision(q)
+                if answer is None:
+                    answer = self.clearance(q)[0]
+                self._checked[key] = answer
+                if len(self._checked) > STARTS_KEPT:
+                    del self._checked[next(iter(self._checked))]
+        if isinstance(answer, InCollision):
+            raise InCollision(answer.pair, answer.distance_mm, answer.margin_mm)  # a fresh one
+        return answer

@@ -398,22 +398,43 @@ class WorldSpec(NamedTuple):
         Raises:
             InvalidInput: ``srdf`` is not a readable file (of at most 1 MB).
         """
-        text = None
-        if srdf is not None:
-            path = Path(srdf)
-            try:
-                text = read_bounded(path, MAX_SRDF_BYTES).decode("utf-8", errors="replace")
-            except OSError as exc:
-                why = exc.strerror or exc
-                raise InvalidInput(
-                    "srdf", str(path), f"an SRDF file of at most {MAX_SRDF_BYTES} bytes ({why})"
-                ) from None
-            srdf_root(text, str(path))
+        text = None if srdf is None else _srdf_text(Path(srdf))
         return cls(scene or Scene(), margin, self_collision, text)
 
     def key(self) -> tuple[object, ...]:
         """The spec as a hashable value: equal keys, the same World."""
         return (self.scene.key(), self.margin, self.self_collision, self.srdf)
+
+
+#: The SRDF files read and found good, by path and the file's identity and change time.
+_SRDFS_READ: dict[tuple[str, int, int, int, int], str] = {}
+#: How many of them are kept.
+SRDFS_READ_KEPT = 8
+
+
+def _srdf_text(path: Path) -> str:
+    """An SRDF file's text, checked (:func:`srdf_root`); read again only once it changed.
+
+    Raises:
+        InvalidInput: not a readable file of at most :data:`MAX_SRDF_BYTES`, or no SRDF.
+    """
+    try:
+        found = path.stat()
+        key = (str(path), found.st_dev, found.st_ino, found.st_size, found.st_mtime_ns)
+        text = _SRDFS_READ.get(key)
+        if text is not None:
+            return text
+        text = read_bounded(path, MAX_SRDF_BYTES).decode("utf-8", errors="replace")
+    except OSError as exc:
+        why = exc.strerror or exc
+        raise InvalidInput(
+            "srdf", str(path), f"an SRDF file of at most {MAX_SRDF_BYTES} bytes ({why})"
+        ) from None
+    srdf_root(text, str(path))
+    if len(_SRDFS_READ) >= SRDFS_READ_KEPT:
+        _SRDFS_READ.clear()
+    _SRDFS_READ[key] = text
+    return text
 
 
 #: How deeply an SRDF's elements may nest (one has 3 levels; Pinocchio's reader recurses,
