@@ -113,6 +113,9 @@ class Supervisor {
     Snapshot after;
     Eigen::VectorXd moved(q.size());
     out.status = Status::ITERATION_LIMIT;
+    const auto expected = static_cast<size_t>(std::max(0L, std::min(problem.max_iterations, 512L)));
+    out.steps.reserve(expected);
+    if (problem.aim.set) out.errors.reserve(expected + 1);
     while (!met && static_cast<long>(out.steps.size()) < problem.max_iterations) {
       number += 1;
       const Inform inform{out.state, f_obj, q, snap};
@@ -171,8 +174,7 @@ class Supervisor {
   const Proposal* verified_best(const Inform& inform, int number, const Vec3& target,
                                 std::vector<int>& active, Eigen::VectorXd& moved,
                                 Snapshot& after, Outcome& out) {
-    std::stable_sort(proposals_.begin(), proposals_.end(),
-                     [](const Proposal& a, const Proposal& b) { return a.f_obj < b.f_obj; });
+    sort_by_f_obj(proposals_);
     for (const Proposal& proposal : proposals_) {
       if (!well_formed(proposal, inform.f_obj, number, active, out)) continue;
       moved = inform.q;
@@ -197,6 +199,35 @@ class Supervisor {
     const double least = world_->clearance(q_to);
     out.clearance = out.clearance ? py_min(*out.clearance, least) : least;
     return true;
+  }
+
+  // sorted(proposals, key=f_obj) as CPython sorts fewer than 64 floats: the first run
+  // (a strictly descending one reversed), then a binary insertion of the rest; comparisons
+  // by `<` alone, so that even a NaN lands where the Python's sort puts it. No heap buffer
+  // (std::stable_sort takes one a round).
+  static void sort_by_f_obj(std::vector<Proposal>& items) {
+    const size_t n = items.size();
+    if (n < 2) return;
+    size_t run = 2;  // count_run
+    if (items[1].f_obj < items[0].f_obj) {
+      while (run < n && items[run].f_obj < items[run - 1].f_obj) ++run;
+      std::reverse(items.begin(), items.begin() + static_cast<std::ptrdiff_t>(run));
+    } else {
+      while (run < n && !(items[run].f_obj < items[run - 1].f_obj)) ++run;
+    }
+    for (size_t start = run; start < n; ++start) {  // binarysort
+      const Proposal pivot = items[start];
+      size_t l = 0, r = start;
+      do {
+        const size_t p = l + ((r - l) >> 1);
+        if (pivot.f_obj < items[p].f_obj)
+          r = p;
+        else
+          l = p + 1;
+      } while (l < r);
+      for (size_t k = start; k > l; --k) items[k] = items[k - 1];
+      items[l] = pivot;
+    }
   }
 
   bool is_met(const Outcome& out, double f_obj, const Problem& problem) const {

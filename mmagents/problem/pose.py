@@ -187,7 +187,7 @@ def _checked_matrix(matrix: object) -> Matrix9:
     if off <= ORTHONORMAL_TO_ROUNDING:
         return tuple(values)  # type: ignore[return-value]
     u, _, vt = np.linalg.svd(array.reshape(3, 3))  # the nearest rotation: exact to rounding
-    return tuple((u @ vt).reshape(-1).tolist())  # type: ignore[return-value]
+    return tuple((u @ vt).reshape(-1).tolist())
 
 
 #: The pose weight's bounds [m/rad]: a wrist whose levers are all ~0 (the effector on every
@@ -209,7 +209,7 @@ def default_weight(robot: Robot, state: State) -> float:
     position error asks as much of the wrist for either. (Measured on UR5, UR10 and Panda,
     it needs fewer rounds than the levers' mean or fixed weights; see the README.)
     """
-    weights = robot.cached_per_thread("pose weights", dict)
+    weights: dict[State, float] = robot.cached_per_thread("pose weights", dict)
     if state in weights:
         return cast(float, weights[state])
     snapshot = Kinematics.of_thread(robot).snapshot(robot.q(state))

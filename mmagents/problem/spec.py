@@ -115,7 +115,7 @@ def check_srdf_links(robot: Robot, world: WorldSpec, path: str) -> None:
     """
     import pinocchio as pin
 
-    checked = robot.cached_per_thread("srdfs checked", set)
+    checked: set[str | None] = robot.cached_per_thread("srdfs checked", set)
     if world.srdf in checked:  # the same text checked before: a solve after solve reads it
         return
     links = [str(f.name) for f in robot.model.frames if f.type == pin.FrameType.BODY]

@@ -248,7 +248,9 @@ class CompiledRuntime(DirectRuntime):
         """
         if self._world is None or self._world[0] is not world:
             assert _CORE is not None and self._connected is not None
-            twins = self._connected[0].cached_per_thread("world twins", weakref.WeakKeyDictionary)
+            twins: weakref.WeakKeyDictionary[World, Any] = self._connected[0].cached_per_thread(
+                "world twins", weakref.WeakKeyDictionary
+            )
             twin = twins.get(world)
             if twin is None:
                 twin = twins[world] = _CORE.World(world.model, world.geometry, world.tables())
