@@ -4,7 +4,9 @@ N UR5 pose targets (FK-made from seeded random joint values, so each is reachabl
 solved by ``solve_many`` with exact footsteps on 1 thread and on 2 (``workers=2``: a Solver
 each, no process started), in turn, several times; the Solutions must be equal. Prints the
 median wall times and their ratio (the goal: at least 1.8 on 2 cores), and how much of a
-solve the core's call takes (the part that runs without the GIL), which bounds the gain.
+solve the core's call takes (most of it runs without the GIL), which bounds the gain; then
+the same core calls replayed alone on 2 threads (their arguments and result objects are
+made under the GIL), and the machine's own ceiling: SHA-256 on 2 threads, no GIL held.
 
     python benchmarks/bench_threads.py [--n 1000] [--repeats 3]
 """
@@ -12,12 +14,15 @@ solve the core's call takes (the part that runs without the GIL), which bounds t
 from __future__ import annotations
 
 import argparse
+import hashlib
 import statistics
 import sys
+import threading
 import time
 from pathlib import Path
+from typing import Any
 
-from mmagents import Footsteps, Solver, SolveSpec, solve_many
+from mmagents import Footsteps, Robot, Solver, SolveSpec, solve_many
 from mmagents.runtimes import compiled
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -25,7 +30,7 @@ from bench_identity import poses
 from bench_pose import load
 
 
-def core_share(robot: object, specs: list[SolveSpec]) -> float:
+def core_share(robot: Robot, specs: list[SolveSpec]) -> float:
     """The fraction of one thread's solve time spent in the core's calls."""
     inside = [0.0]
     with Solver(robot, footsteps=Footsteps(policy="exact")) as solver:  # type: ignore[arg-type]
@@ -43,6 +48,67 @@ def core_share(robot: object, specs: list[SolveSpec]) -> float:
         for spec in specs:
             solver.solve(spec)
         return inside[0] / (time.perf_counter() - started)
+
+
+def machine_ceiling(seconds: float = 1.0) -> float:
+    """What 2 threads gain here on work that never holds the GIL: SHA-256 of 4 MB buffers."""
+    block = bytes(4 << 20)
+    started = time.perf_counter()
+    rounds = 0
+    while time.perf_counter() - started < seconds:
+        hashlib.sha256(block).digest()
+        rounds += 1
+    one = time.perf_counter() - started
+
+    def work() -> None:
+        for _ in range(rounds):
+            hashlib.sha256(block).digest()
+
+    threads = [threading.Thread(target=work) for _ in range(2)]
+    started = time.perf_counter()
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    return 2 * one / (time.perf_counter() - started)
+
+
+def core_calls_on_threads(robot: Robot, specs: list[SolveSpec]) -> float:
+    """What 2 threads gain on the core's calls alone (each thread its own team), replayed."""
+    calls: list[list[tuple[Any, tuple[object, ...]]]] = [[], []]
+
+    def record(place: int) -> None:
+        with Solver(robot, footsteps=Footsteps(policy="exact")) as solver:  # type: ignore[arg-type]
+            team = solver.runtime._core  # type: ignore[attr-defined]
+
+            class Recorded:
+                def run(self, *args: object) -> object:
+                    calls[place].append((team, args))
+                    return team.run(*args)
+
+            solver.runtime._core = Recorded()  # type: ignore[attr-defined]
+            for spec in specs[place::2]:
+                solver.solve(spec)
+
+    def replay(place: int) -> None:
+        for team, args in calls[place]:
+            team.run(*args)
+
+    for place in (0, 1):  # each thread's team is its own (the core's are kept per thread)
+        thread = threading.Thread(target=record, args=(place,))
+        thread.start()
+        thread.join()
+    started = time.perf_counter()
+    replay(0)
+    replay(1)
+    one = time.perf_counter() - started
+    threads = [threading.Thread(target=replay, args=(place,)) for place in (0, 1)]
+    started = time.perf_counter()
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    return one / (time.perf_counter() - started)
 
 
 def main() -> None:
@@ -71,6 +137,11 @@ def main() -> None:
     print(f"  solve_many, 2 threads:  {two:7.3f} s   (same Solutions)")
     print(f"  speed-up 2 threads / 1: {one / two:.2f}")
     print(f"  the core's calls, share of a solve: {core_share(robot, specs):.2f}")
+    print(
+        "  the core's calls alone, replayed, 2 threads / 1: "
+        f"{core_calls_on_threads(robot, specs):.2f}  (arguments and result objects under the GIL)"
+    )
+    print(f"  this machine's ceiling, SHA-256 (no GIL), 2 threads / 1: {machine_ceiling():.2f}")
 
 
 if __name__ == "__main__":
