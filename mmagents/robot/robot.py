@@ -241,8 +241,13 @@ class Robot:
     def neutral_state(self) -> State:
         """The default start: each joint at zero, or mid-limit where zero is outside its limits.
 
-        The base (if any) is at the origin, heading +x.
+        The base (if any) is at the origin, heading +x. (A State is immutable: the same one
+        is given each time.)
         """
+        return self._neutral_state
+
+    @functools.cached_property
+    def _neutral_state(self) -> State:
         joints = tuple(
             0.0 if j.within_limits(0.0) else (j.lower + j.upper) / 2 for j in self.joints
         )
