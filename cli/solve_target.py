@@ -11,8 +11,16 @@ import typer
 from mmagents.adapters.inputs import SolveRequest, numbers_of, parse_footsteps, parse_names
 from mmagents.foundation import files
 from mmagents.foundation.errors import InvalidInput, printable
+from mmagents.motion.timing import (
+    DEFAULT_JOINT_VELOCITY,
+    DEFAULT_MAX_ACCELERATION,
+    Limits,
+    Trajectory,
+    timed,
+    write_trajectory,
+)
 from mmagents.problem.solution import Solution
-from mmagents.problem.spec import DEFAULTS, SolveOptions
+from mmagents.problem.spec import DEFAULTS, SolveOptions, positive
 from mmagents.robot.robot import Robot
 from mmagents.robot.rotations import FREE_AXES
 from mmagents.solving.trace import write_jsonl
@@ -196,6 +204,29 @@ def solve_target(
             "agent failed (default: none locally, 10 s with --runtime spade)."
         ),
     ] = None,
+    trajectory: Annotated[
+        Path | None,
+        typer.Option(
+            help="Write the motion timed within the robot's limits to FILE: JSON as ROS's "
+            "JointTrajectory has it (joint_names, points of positions, velocities, "
+            "accelerations, time_from_start; SI: rad or m, s), or CSV if FILE ends in .csv."
+        ),
+    ] = None,
+    velocity_scale: Annotated[
+        float,
+        typer.Option(help="With --trajectory: a fraction in (0, 1] of the URDF's velocity limits."),
+    ] = 1.0,
+    max_acceleration: Annotated[
+        float,
+        typer.Option(
+            help="With --trajectory: every joint's acceleration limit [rad/s^2, or m/s^2 for a "
+            "prismatic joint]."
+        ),
+    ] = DEFAULT_MAX_ACCELERATION,
+    sample_period: Annotated[
+        float,
+        typer.Option(help="With --trajectory: the time between the file's points [s]."),
+    ] = 0.01,
 ) -> None:
     """Drive the end-effector to a target with the paper's agents.
 
@@ -207,6 +238,8 @@ def solve_target(
     _check_given(given)
     request = _request(given)
     model = request.load_robot()
+    limits = None if trajectory is None else _limits(model, velocity_scale, max_acceleration)
+    positive("sample_period", sample_period, "[s]")
     secret = read_password(password_file)
     with SolveProgress() as progress:
         solution = request.run(
@@ -218,10 +251,22 @@ def solve_target(
         )
     if trace is not None:
         write_jsonl(solution.trace, trace)
+    timed_motion = None
+    if trajectory is not None and limits is not None:
+        start = request.problem(model).start
+        timed_motion = timed(
+            model, solution, start=start, world=request.world(model), limits=limits
+        )
+        write_trajectory(timed_motion, trajectory, sample_period)
     if as_json:
-        typer.echo(json.dumps(solution.summary()))
+        summary = solution.summary()
+        if timed_motion is not None:
+            summary["trajectory"] = {"file": str(trajectory), **timed_motion.summary()}
+        typer.echo(json.dumps(summary))
     else:
         _print_summary(model, solution, trace)
+        if timed_motion is not None:
+            _print_motion(timed_motion, trajectory)
     if view or html is not None:
         target_mm, world = request.target_mm(), request.world(model)
         show_solution(model, solution, target_mm, view=view, html=html, quiet=as_json, world=world)
@@ -229,11 +274,39 @@ def solve_target(
         raise typer.Exit(code=EXIT_UNREACHABLE)
 
 
+def _limits(model: Robot, velocity_scale: float, max_acceleration: float) -> Limits:
+    """The limits a --trajectory keeps to, checked before the solve."""
+    return Limits.of(model, velocity_scale=velocity_scale, max_acceleration=max_acceleration)
+
+
+def _print_motion(motion: Trajectory, path: Path | None) -> None:
+    summary = motion.summary()
+    _line(
+        f"  trajectory: {summary['duration_s']:.3f} s over {summary['segments']} segments "
+        f"(the agents' own path: {summary['unsmoothed_duration_s']:.3f} s), written to {path}"
+    )
+    if motion.limits.defaulted:
+        _line(
+            "  no velocity limit in the URDF for "
+            f"{', '.join(motion.limits.defaulted)}: {DEFAULT_JOINT_VELOCITY:g} rad/s (or m/s) used"
+        )
+
+
 def _check_given(given: dict[str, Any]) -> None:
     """Refuse, before any work, bad output paths and options that would be ignored."""
-    trace, html = given["trace"], given["html"]
+    trace, html, trajectory = given["trace"], given["html"], given["trajectory"]
     check_output_file("--trace", trace)
     check_output_file("--html", html)
+    check_output_file("--trajectory", trajectory)
+    if trajectory is None:
+        for name, default in (
+            ("velocity_scale", 1.0),
+            ("max_acceleration", DEFAULT_MAX_ACCELERATION),
+            ("sample_period", 0.01),
+        ):
+            if given[name] != default:
+                option = "--" + name.replace("_", "-")
+                raise InvalidInput(name, given[name], f"no {option} without --trajectory")
     _check_options(
         given["runtime"],
         given["xmpp"],
@@ -242,7 +315,7 @@ def _check_given(given: dict[str, Any]) -> None:
         {k: given[k] for k in ("epsilon_rot", "pose_weight", "free_axis")},
     )
     files.check_apart(
-        {"--trace": trace, "--html": html},
+        {"--trace": trace, "--html": html, "--trajectory": trajectory},
         {
             "robot's URDF": files.robot_file(given["robot"]),
             "--scene": given["scene"],

@@ -76,6 +76,7 @@ def _commands(group: object, prefix: str = "") -> Iterator[tuple[str, object]]:
 PUBLIC = (
     "mmagents",
     "mmagents.scene",
+    "mmagents.motion",
     "mmagents.runtimes",
     "mmagents.solving.baseline",
     "mmagents.study",
@@ -90,6 +91,8 @@ PUBLIC = (
 SIGNATURE_TYPES = (
     "mmagents.robot.joints.JointInfo",
     "mmagents.scene.collisions.CheckTables",
+    "mmagents.motion.timing.TimedSegment",
+    "mmagents.motion.timing.Profile",
     "mmagents.agents.supervisor.Outcome",
     "mmagents.robot.robot.T",
     "mmagents.robot.kinematics.Snapshot",

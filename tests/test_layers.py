@@ -22,6 +22,7 @@ LAYERS = (
     ("xmpp",),
     ("solving",),
     ("batches",),
+    ("motion",),
     ("study",),
     ("viz",),
     ("adapters",),

@@ -1,0 +1,226 @@
+"""A Solution's path as a robot drives it: straight joint segments and the base's own moves.
+
+The agents' path is a list of states, one per accepted move: a single joint's move, or the
+base's (a drive along its heading, a turn in place, or an arc of a circle about a point
+of its wheels' axis). :func:`segments` reads it as the motions between consecutive kept
+states: a :class:`JointSegment` is the straight line in joint space (the line the scene's
+motion check follows, :meth:`World.reach <mmagents.scene.collisions.World.reach>`); a
+:class:`BaseSegment` is the base's drive, turn or arc, which never slides sideways (a
+differential drive's). :func:`shortcut` merges runs of joint moves into one straight
+segment where that keeps the joint limits and, with a World, the margin.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from mmagents.foundation.errors import InvalidInput
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import NDArray
+
+    from mmagents.robot.joints import State
+    from mmagents.robot.robot import Robot
+    from mmagents.scene.collisions import World
+
+#: How far a base move's end may be from the drive, turn or arc that starts as it did [m]:
+#: the agents' moves end on theirs to rounding; a larger gap is a base that slid sideways.
+BASE_TOLERANCE_M = 1e-6
+#: Below this turn [rad] a base move is a drive (no arc); below this drive [m], a turn.
+STRAIGHT_RAD, IN_PLACE_M = 1e-12, 1e-12
+
+
+@dataclass(frozen=True)
+class JointSegment:
+    """The straight line in joint space from ``start`` to ``end`` (joint values, SI), base still.
+
+    Attributes:
+        start: the joints' values at the start [rad or m], one per actuated joint.
+        end: and at the end.
+        base: the base the whole segment keeps (x [m], y [m], theta [rad]); None without one.
+    """
+
+    start: tuple[float, ...]
+    end: tuple[float, ...]
+    base: tuple[float, float, float] | None
+
+    @property
+    def delta(self) -> NDArray[np.float64]:
+        """The joints' change over the segment, shape (n,)."""
+        return np.subtract(self.end, self.start)
+
+
+@dataclass(frozen=True)
+class BaseSegment:
+    """The base's move from ``start``: a drive of ``length`` [m] while it turns by ``turn`` [rad].
+
+    ``turn`` 0 is a drive along the heading, ``length`` 0 a turn in place, both an arc of
+    constant curvature ``turn / length``: the base never moves sideways.
+
+    Attributes:
+        start: the base at the start (x [m], y [m], theta [rad]).
+        length: the signed distance driven along the heading [m] (negative: backward).
+        turn: the signed change of heading [rad] (positive: counter-clockwise).
+        joints: the joints' values the whole segment keeps.
+    """
+
+    start: tuple[float, float, float]
+    length: float
+    turn: float
+    joints: tuple[float, ...]
+
+    def at(self, driven: float, heading: float) -> tuple[float, float]:
+        """The base's (x, y) [m] once it drove ``driven`` [m] and heads at ``heading`` [rad]."""
+        x0, y0, theta0 = self.start
+        if abs(self.turn) < STRAIGHT_RAD:  # a drive: the heading stays
+            return x0 + driven * math.cos(theta0), y0 + driven * math.sin(theta0)
+        if abs(self.length) < IN_PLACE_M:  # a turn in place
+            return x0, y0
+        radius = self.length / self.turn  # signed: the circle's centre on the left if > 0
+        return (
+            x0 + radius * (math.sin(heading) - math.sin(theta0)),
+            y0 - radius * (math.cos(heading) - math.cos(theta0)),
+        )
+
+    @property
+    def end(self) -> tuple[float, float, float]:
+        """The base at the end (x [m], y [m], theta [rad])."""
+        heading = self.start[2] + self.turn
+        return (*self.at(self.length, heading), heading)
+
+
+Segment = JointSegment | BaseSegment
+
+
+def base_segment(
+    start: tuple[float, float, float], end: tuple[float, float, float], joints: tuple[float, ...]
+) -> BaseSegment:
+    """The drive, turn or arc from the base ``start`` that ends at ``end``.
+
+    Raises:
+        InvalidInput: naming ``trajectory``: no such move ends there (the base would slide
+            sideways by more than :data:`BASE_TOLERANCE_M`).
+    """
+    x0, y0, theta0 = start
+    dx, dy = end[0] - x0, end[1] - y0
+    turn = end[2] - theta0
+    middle = theta0 + 0.5 * turn  # a circle's chord lies along the mean heading
+    along = dx * math.cos(middle) + dy * math.sin(middle)
+    sideways = -dx * math.sin(middle) + dy * math.cos(middle)
+    half = 0.5 * turn
+    length = along if abs(half) < STRAIGHT_RAD else along * half / math.sin(half)
+    segment = BaseSegment(start, length, turn, joints)
+    reached = segment.end
+    gap = math.hypot(reached[0] - end[0], reached[1] - end[1])
+    if abs(sideways) > BASE_TOLERANCE_M or gap > BASE_TOLERANCE_M:
+        raise InvalidInput(
+            "trajectory",
+            f"a base move from {start} to {end}",
+            "a drive, a turn or an arc (a differential drive does not move sideways: "
+            f"{1e3 * max(abs(sideways), gap):.3g} mm off)",
+        )
+    return segment
+
+
+def segments(states: Sequence[State]) -> list[Segment]:
+    """The motions between consecutive states: a joint segment, or the base's move.
+
+    A change of the base and of joints at once is two segments: the joints first (at the
+    base's start), then the base.
+    """
+    found: list[Segment] = []
+    for before, after in itertools.pairwise(states):
+        if before.joints != after.joints:
+            found.append(JointSegment(before.joints, after.joints, before.base))
+        if before.base != after.base:
+            if before.base is None or after.base is None:
+                raise InvalidInput("trajectory", after, "states that all have a base, or none")
+            found.append(base_segment(before.base, after.base, after.joints))
+    return found
+
+
+def shortcut(robot: Robot, states: Sequence[State], world: World | None = None) -> list[State]:
+    """The states kept once runs of joint moves are merged into straight segments.
+
+    From each kept state, the farthest later state reached by joint moves alone (the base
+    still) whose straight segment is admitted becomes the next kept state: each joint stays
+    within its limits (a straight line between values within them does), a continuous
+    joint turns by less than half a turn (the scene's check goes the short way), and with a
+    ``world`` the segment keeps its margin and the robot clear of itself
+    (:meth:`World.admits_motion <mmagents.scene.collisions.World.admits_motion>`). Base
+    moves are kept as they are. The first and the last state are always kept.
+    """
+    if len(states) < 3:
+        return list(states)
+    continuous = [i for i, j in enumerate(robot.joints) if j.kind == "continuous"]
+    kept = [states[0]]
+    i = 0
+    while i < len(states) - 1:
+        j = i + 1
+        for k in range(i + 2, len(states)):
+            if states[k].base != states[i].base or not _admitted(
+                robot, states[i], states[k], continuous, world
+            ):
+                break
+            j = k
+        kept.append(states[j])
+        i = j
+    return kept
+
+
+#: A shortcut's states checked on the way, every so much of its largest joint move [rad].
+SAMPLE_RAD = math.radians(0.5)
+
+
+def _admitted(
+    robot: Robot, start: State, end: State, continuous: list[int], world: World | None
+) -> bool:
+    """Whether the straight segment from ``start`` to ``end`` may replace the moves between.
+
+    With a world: its motion check, and each state every :data:`SAMPLE_RAD` of the
+    largest joint move admitted too. (The motion check alone was found to let a segment of
+    several joints dip 0.08 mm into a self-contact it bounds at 0.02 mm; the agents' own
+    moves turn one joint at a time.)
+    """
+    change = np.subtract(end.joints, start.joints)
+    if any(abs(change[i]) >= math.pi for i in continuous):
+        return False
+    if world is None:
+        return True
+    if not world.admits_motion(robot.q(start), robot.q(end)):
+        return False
+    samples = int(float(np.abs(change).max(initial=0.0)) / SAMPLE_RAD) + 2
+    for fraction in np.linspace(0.0, 1.0, samples)[1:-1]:
+        joints = tuple(np.add(start.joints, fraction * change).tolist())
+        if not world.admits(robot.q(start._replace(joints=joints))):
+            return False
+    return True
+
+
+def length(path: Sequence[Segment]) -> tuple[float, float]:
+    """The path's joint-space length [rad or m] and the base's driven distance [m].
+
+    The first is the sum of the joint segments' Euclidean norms.
+    """
+    joints = sum(float(np.linalg.norm(s.delta)) for s in path if isinstance(s, JointSegment))
+    base = sum(abs(s.length) for s in path if isinstance(s, BaseSegment))
+    return joints, base
+
+
+__all__ = [
+    "BASE_TOLERANCE_M",
+    "BaseSegment",
+    "JointSegment",
+    "Segment",
+    "base_segment",
+    "length",
+    "segments",
+    "shortcut",
+]

@@ -1,0 +1,222 @@
+"""Timed trajectories (mmagents.motion): within the limits, through every kept state, exported.
+
+Every check here is independent of the timing's own arithmetic: the trajectory is sampled
+every millisecond and differentiated by finite differences; a straight segment's duration
+is compared with the closed-form time-optimal rest-to-rest profile; the shortcut's
+segments are sampled and each sample checked by the World's distances.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from mmagents import InvalidInput, Robot, Scene, State, solve
+from mmagents.motion import Limits, shortcut, timed
+from mmagents.motion.path import base_segment
+from mmagents.motion.timing import write_trajectory
+from mmagents.scene.collisions import World
+from mmagents.scene.motions import DIP_M
+from mmagents.scene.scene import WorldSpec
+from tests.conftest import THIRD_PARTY, run_cli, third_party_path
+
+#: The sampling of the independent check [s], and the tolerance of its limits (1 %).
+STEP_S, OVER = 1e-3, 1.01
+
+
+@pytest.fixture(scope="module")
+def ur5() -> Robot:
+    return Robot.from_urdf(third_party_path("ur5"), ee_frame=THIRD_PARTY["ur5"][1])
+
+
+def _fk_targets(robot: Robot, n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Poses made by forward kinematics of random joint values: (position [mm], rotation)."""
+    rng = np.random.default_rng(seed)
+    data = robot.model.createData()
+    made = []
+    for _ in range(n):
+        joints = tuple(
+            float(rng.uniform(max(j.lower, -math.pi), min(j.upper, math.pi))) for j in robot.joints
+        )
+        pin.framesForwardKinematics(robot.model, data, robot.q(State(None, joints)))
+        placement = data.oMf[robot.ee_frame_id]
+        made.append((placement.translation * 1e3, placement.rotation.copy()))
+    return made
+
+
+def _finite_differences(motion, coordinates: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    times = np.arange(0.0, motion.duration + STEP_S / 2, STEP_S)
+    positions = np.array([motion.sample(t)[0] for t in times])
+    velocities = np.diff(positions, axis=0) / STEP_S
+    accelerations = np.diff(velocities, axis=0) / STEP_S
+    return positions, velocities[:, coordinates], accelerations[:, coordinates]
+
+
+def test_a_timed_pose_solve_keeps_every_limit_and_passes_every_kept_state(ur5: Robot) -> None:
+    for position, rotation in _fk_targets(ur5, 6, seed=3):
+        solution = solve(ur5, position, footsteps="exact", orientation=rotation)
+        limits = Limits.of(ur5, velocity_scale=0.5, max_acceleration=1.5)
+        for smooth in (True, False):
+            motion = timed(ur5, solution, limits=limits, smooth=smooth)
+            _, velocities, accelerations = _finite_differences(motion, slice(None))
+            stated = 0.5 * np.asarray(ur5.model.velocityLimit[:6])  # UR5's URDF's, halved
+            assert (np.abs(velocities) / stated).max(initial=0) <= OVER
+            assert (np.abs(velocities) / np.array(limits.velocity)).max(initial=0) <= OVER
+            assert np.abs(accelerations).max(initial=0) <= OVER * 1.5
+            for piece, kept in zip(motion.timed, motion.kept[1:], strict=True):
+                np.testing.assert_allclose(motion.sample(piece.end)[0], kept.joints, atol=1e-9)
+            assert motion.kept[-1] == solution.final and motion.kept[0] == solution.initial
+            end = motion.sample(motion.duration)
+            np.testing.assert_allclose(end[0], solution.final.joints, atol=1e-12)
+            assert np.abs(end[1]).max() < 1e-9  # at rest at the end
+        smoothed = timed(ur5, solution, limits=limits)
+        staircase = timed(ur5, solution, limits=limits, smooth=False)
+        assert smoothed.duration <= staircase.duration + 1e-9
+        assert smoothed.unsmoothed_duration == pytest.approx(staircase.duration, rel=1e-12)
+
+
+def test_a_straight_segment_takes_the_time_optimal_rest_to_rest_time(ur5: Robot) -> None:
+    """toppra's timing of one segment against the closed-form bang-bang (or trapezoid) one."""
+    limits = Limits.of(ur5, max_acceleration=2.0)
+    start = ur5.neutral_state()
+    for change in ([0.4, -0.2, 0.1, 0.0, 0.0, 0.3], [3.0, 2.5, 0.0, 0.0, 0.0, 0.0]):
+        end = State(None, tuple(a + b for a, b in zip(start.joints, change, strict=True)))
+        motion = timed(ur5, [start, end], limits=limits)
+        delta = np.abs(change)
+        length = float(np.linalg.norm(delta))
+        unit = delta / length
+        moving = unit > 0
+        speed = float((np.array(limits.velocity)[moving] / unit[moving]).min())
+        push = float((2.0 / unit[moving]).min())
+        if length < speed * speed / push:  # never at full speed: accelerate, then brake
+            optimal = 2.0 * math.sqrt(length / push)
+        else:
+            optimal = length / speed + speed / push
+        assert motion.duration == pytest.approx(optimal, rel=2e-3)
+        assert motion.duration >= optimal * (1 - 1e-9)
+
+
+def test_a_mobile_base_drives_turns_and_arcs_never_sideways(robuter: Robot) -> None:
+    """RobuTER/ULM's base in its limits; its velocity always along its heading."""
+    solution = solve(robuter, (-330, -630, 1080), footsteps="exact")
+    moves = {s.move for s in solution.steps if s.agent == "base"}
+    assert moves, "the base moved"
+    limits = Limits.of(robuter, base_velocity=(300.0, 30.0), base_acceleration=(400.0, 60.0))
+    motion = timed(robuter, solution, limits=limits)
+    positions, velocities, _ = _finite_differences(motion, slice(None))
+    heading = 0.5 * (positions[:-1, 2] + positions[1:, 2])
+    along = velocities[:, 0] * np.cos(heading) + velocities[:, 1] * np.sin(heading)
+    sideways = -velocities[:, 0] * np.sin(heading) + velocities[:, 1] * np.cos(heading)
+    assert np.abs(sideways).max() < 1e-6  # [m/s]
+    assert np.abs(along).max() <= OVER * 0.300
+    assert np.abs(velocities[:, 2]).max() <= OVER * math.radians(30.0)
+    assert np.abs(np.diff(along)).max() / STEP_S <= OVER * 0.400
+    assert (np.abs(velocities[:, 3:]) / np.array(limits.velocity)).max() <= OVER
+    assert motion.joint_names[:3] == ("base_x", "base_y", "base_theta")
+    final = motion.sample(motion.duration)[0]
+    assert solution.final.base is not None
+    np.testing.assert_allclose(final[:3], solution.final.base, atol=1e-6)
+    np.testing.assert_allclose(final[3:], solution.final.joints, atol=1e-12)
+
+
+def test_a_base_that_would_slide_sideways_is_refused() -> None:
+    with pytest.raises(InvalidInput, match="sideways"):
+        base_segment((0.0, 0.0, 0.0), (0.0, 0.1, 0.0), ())
+    drive = base_segment((1.0, 2.0, 0.5), (1.0 + math.cos(0.5), 2.0 + math.sin(0.5), 0.5), ())
+    assert drive.length == pytest.approx(1.0) and drive.turn == 0.0
+    radius, turn = 0.8, 1.2  # an arc to the left about (0, radius)
+    arc = base_segment(
+        (0.0, 0.0, 0.0), (radius * math.sin(turn), radius * (1 - math.cos(turn)), turn), ()
+    )
+    assert arc.length == pytest.approx(radius * turn, rel=1e-12)
+
+
+def test_shortcuts_keep_the_scene_margin(ur5: Robot) -> None:
+    """Each shortcut segment, sampled every 0.1 deg of its largest joint move, keeps the margin.
+
+    To within what the World's motion check promises of any motion it admits, the agents'
+    own included: a body may dip into the margin by at most ``DIP_M`` (0.02 mm) between
+    two of its measurements.
+    """
+    scene = Scene()
+    scene.add("box", size=[600, 600, 40], position=[500, 0, -120], name="table")
+    world = World.of(ur5, WorldSpec.of(scene))
+    merged = 0
+    for position, _ in _fk_targets(ur5, 12, seed=5):
+        if position[2] < -60:
+            continue
+        solution = solve(ur5, position, footsteps="exact", scene=scene)
+        states = [solution.initial, *solution.trajectory]
+        kept = shortcut(ur5, states, world)
+        merged += len(states) - len(kept)
+        assert kept[0] == states[0] and kept[-1] == states[-1]
+        for before, after in itertools.pairwise(kept):
+            change = np.subtract(after.joints, before.joints)
+            samples = max(2, int(np.abs(change).max() / math.radians(0.1)) + 2)
+            for fraction in np.linspace(0.0, 1.0, samples):
+                joints = tuple(np.add(before.joints, fraction * change).tolist())
+                distance, pair, limit = world.worst(ur5.q(State(None, joints)))
+                assert distance >= limit - DIP_M - 1e-9, pair  # the motion check's own bound
+        motion = timed(ur5, solution, world=world)
+        assert len(motion.timed) == len(kept) - 1
+    assert merged > 0
+
+
+def test_limits_refuse_bad_values_naming_them(ur5: Robot) -> None:
+    for keywords, field in (
+        ({"velocity_scale": 0.0}, "velocity_scale"),
+        ({"velocity_scale": 1.5}, "velocity_scale"),
+        ({"max_acceleration": -1.0}, "max_acceleration"),
+        ({"max_acceleration": {"no_such_joint": 1.0}}, "max_acceleration"),
+        ({"base_velocity": (math.nan, 10.0)}, "base_velocity"),
+    ):
+        with pytest.raises(InvalidInput) as raised:
+            Limits.of(ur5, **keywords)
+        assert raised.value.field == field
+    limits = Limits.of(ur5, max_acceleration={"elbow_joint": 0.5})
+    assert limits.acceleration[ur5.joint_names.index("elbow_joint")] == 0.5
+    assert limits.velocity == pytest.approx(tuple(ur5.model.velocityLimit[:6]))
+
+
+def test_a_written_trajectory_says_its_units_and_reads_back(ur5: Robot, tmp_path) -> None:
+    solution = solve(ur5, (400, 100, 300), footsteps="exact")
+    motion = timed(ur5, solution)
+    write_trajectory(motion, tmp_path / "motion.json", period=0.05)
+    written = json.loads((tmp_path / "motion.json").read_text())
+    assert written["joint_names"] == list(ur5.joint_names)
+    assert "rad" in written["units"] and "time_from_start in s" in written["units"]
+    times = [p["time_from_start"] for p in written["points"]]
+    assert times[0] == 0.0 and times[-1] == pytest.approx(motion.duration)
+    assert all(b > a for a, b in itertools.pairwise(times))
+    np.testing.assert_allclose(
+        written["points"][-1]["positions"], solution.final.joints, atol=1e-12
+    )
+    write_trajectory(motion, tmp_path / "motion.csv", period=0.05)
+    rows = (tmp_path / "motion.csv").read_text().splitlines()
+    assert rows[0].split(",")[:2] == ["time_from_start", "shoulder_pan_joint_position"]
+    assert len(rows) == len(written["points"]) + 1
+
+
+def test_solve_target_writes_a_trajectory_and_refuses_its_options_alone(tmp_path) -> None:
+    out = tmp_path / "t.json"
+    done = run_cli(
+        "solve-target", "--task", "2", "--footsteps", "exact", "--trajectory", str(out), "--json"
+    )
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    written = json.loads(out.read_text())
+    assert summary["trajectory"]["duration_s"] == pytest.approx(written["duration_s"])
+    assert written["joint_names"][:3] == ["base_x", "base_y", "base_theta"]
+    alone = run_cli("solve-target", "--task", "2", "--velocity-scale", "0.5")
+    assert alone.returncode == 2 and "--velocity-scale" in alone.stderr
+    assert "Traceback" not in alone.stderr and len(alone.stderr.strip().splitlines()) == 1
+    bad = run_cli("solve-target", "--task", "2", "--trajectory", str(out), "--velocity-scale", "2")
+    assert (
+        bad.returncode == 2 and "--velocity-scale: 2.0; expected a fraction in (0, 1]" in bad.stderr
+    )
+    assert json.loads(out.read_text()) == written  # nothing written over
