@@ -20,7 +20,7 @@ from mmagents.solving.trace import (
     sequence_png,
 )
 
-from . import agents, inspect, solve_target, study, view, web  # noqa: F401  (they register commands)
+from . import agents, inspect, solve_target, study, track, view, web  # noqa: F401  (they register commands)
 from .app import app, check_output_file, normalize_argv, reports_errors
 
 

@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 
 from mmagents import InvalidInput, Robot, Scene, State, solve
-from mmagents.motion import Limits, shortcut, timed
+from mmagents.motion import Limits, line, read_targets, shortcut, timed, track
 from mmagents.motion.path import base_segment
 from mmagents.motion.timing import write_trajectory
 from mmagents.scene.collisions import World
@@ -220,3 +220,95 @@ def test_solve_target_writes_a_trajectory_and_refuses_its_options_alone(tmp_path
         bad.returncode == 2 and "--velocity-scale: 2.0; expected a fraction in (0, 1]" in bad.stderr
     )
     assert json.loads(out.read_text()) == written  # nothing written over
+
+
+def _pose_at(robot: Robot, degrees: list[float]) -> tuple[np.ndarray, np.ndarray]:
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.q(robot.state(degrees)))
+    placement = data.oMf[robot.ee_frame_id]
+    return placement.translation * 1e3, placement.rotation.copy()
+
+
+def test_tracking_a_line_reaches_each_target_without_flips(ur5: Robot) -> None:
+    """20 targets 5 mm apart with the tool's orientation fixed; each checked by our own FK."""
+    start = ur5.state([0, -90, 90, -90, -90, 0])
+    position, rotation = _pose_at(ur5, [0, -90, 90, -90, -90, 0])
+    points = line(position, position + np.array([0.0, 100.0, -50.0]), 20)
+    tracking = track(ur5, [(p, rotation) for p in points], start=start, period=0.05)
+    assert len(tracking.targets) == 20 and tracking.flips == 0
+    assert tracking.within(1.0, 1.0) == 1.0
+    data = ur5.model.createData()
+    for point, state, record in zip(points, tracking.states, tracking.targets, strict=True):
+        pin.framesForwardKinematics(ur5.model, data, ur5.q(state))
+        placement = data.oMf[ur5.ee_frame_id]
+        assert np.linalg.norm(placement.translation * 1e3 - point) < 1.0
+        angle = np.linalg.norm(pin.log3(rotation.T @ placement.rotation))
+        assert math.degrees(angle) < 1.0
+        assert record.f_obj_mm == pytest.approx(np.linalg.norm(placement.translation * 1e3 - point))
+    motion = tracking.trajectory
+    assert motion is not None
+    ends = {0.0} | {piece.end for piece in motion.timed}
+    passed = [motion.sample(t)[0] for t in sorted(ends)]
+    for state in tracking.states:  # the motion comes to rest at every target's state
+        assert min(np.abs(p - np.asarray(state.joints)).max() for p in passed) < 1e-9
+    summary = tracking.summary()
+    assert summary["flips"] == 0 and len(summary["targets"]) == 20
+
+
+def test_a_moving_target_is_asked_for_with_the_last_state(ur5: Robot) -> None:
+    start = ur5.state([0, -90, 90, -90, -90, 0])
+    position, _ = _pose_at(ur5, [0, -90, 90, -90, -90, 0])
+    seen: list[State] = []
+
+    def next_target(index: int, state: State) -> tuple[float, ...] | None:
+        seen.append(state)
+        return None if index == 10 else tuple(position + np.array([0.0, 5.0 * index, 0.0]))
+
+    tracking = track(ur5, next_target, start=start, trajectory=False)
+    assert len(tracking.targets) == 10 and tracking.trajectory is None
+    assert seen[0] == start and seen[1:] == list(tracking.states)
+
+
+def test_a_jump_between_consecutive_targets_is_a_flip(ur5: Robot) -> None:
+    start = ur5.state([0, -90, 90, -90, -90, 0])
+    near, _ = _pose_at(ur5, [0, -90, 90, -90, -90, 0])
+    far, _ = _pose_at(ur5, [150, -60, 60, -90, -90, 0])
+    tracking = track(ur5, [near, far, far], start=start, period=0.01, trajectory=False)
+    assert [t.flipped for t in tracking.targets] == [False, True, False]
+
+
+def test_targets_files_are_read_and_bad_ones_refused_naming_the_line(tmp_path) -> None:
+    path = tmp_path / "p.csv"
+    path.write_text("x,y,z,roll,pitch,yaw\n400,100,300,180,0,0\n\n410,100,300,180,0,90\n")
+    read = read_targets(path)
+    assert [t[0] for t in read] == [(400.0, 100.0, 300.0), (410.0, 100.0, 300.0)]
+    assert read[1][1] is not None and read[1][1].rpy_deg == pytest.approx((180.0, 0.0, 90.0))
+    path.write_text("x,y,z\n400,100,300\n1,2\n")
+    with pytest.raises(InvalidInput, match="line 3") as raised:
+        read_targets(path)
+    assert raised.value.field == "path line 3"
+    path.write_text("a,b,c\n1,2,3\n")
+    with pytest.raises(InvalidInput, match="header row x,y,z"):
+        read_targets(path)
+    document = tmp_path / "p.json"
+    document.write_text(
+        json.dumps([{"position_mm": [1, 2, 3]}, {"position_mm": [4, 5, 6], "rpy_deg": [0, 0, 45]}])
+    )
+    assert [t[0] for t in read_targets(document)] == [(1.0, 2.0, 3.0), (4.0, 5.0, 6.0)]
+    document.write_text(json.dumps([{"position_mm": [1, 2]}]))
+    with pytest.raises(InvalidInput, match=r"targets\[0\]"):
+        read_targets(document)
+
+
+def test_the_track_command_prints_each_target_and_the_flips(tmp_path) -> None:
+    path = tmp_path / "p.csv"
+    path.write_text("x,y,z\n-330,-630,1080\n-330,-600,1080\n-330,-570,1080\n")
+    out = tmp_path / "t.csv"
+    done = run_cli("track", "--path", str(path), "--json", "--trajectory", str(out))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    assert [t["target_mm"] for t in summary["targets"]][1] == [-330.0, -600.0, 1080.0]
+    assert all(t["f_obj_mm"] < 1.0 for t in summary["targets"]) and summary["flips"] == 0
+    assert out.read_text().startswith("time_from_start,base_x_position")
+    bad = run_cli("track", "--path", str(tmp_path / "none.csv"))
+    assert bad.returncode == 2 and "--path" in bad.stderr and "Traceback" not in bad.stderr

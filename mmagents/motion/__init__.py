@@ -6,7 +6,8 @@ controller): its staircase of single-joint moves first shortened into straight j
 segments where they keep the limits and the scene's margin (:func:`shortcut`), each
 segment then timed by toppra within the joints' velocity limits (the URDF's), the given
 acceleration limits, and the base's own; the base drives, turns and follows its arcs,
-never sliding sideways.
+never sliding sideways. :func:`track` follows a sequence of targets (or one that moves),
+each solved from the last, into one timed motion.
 """
 
 from mmagents.motion.path import BaseSegment, JointSegment, segments, shortcut
@@ -16,7 +17,9 @@ from mmagents.motion.timing import (
     Limits,
     Trajectory,
     timed,
+    write_trajectory,
 )
+from mmagents.motion.tracking import Tracked, Tracking, circle, line, read_targets, track
 
 __all__ = [
     "BASE_NAMES",
@@ -24,8 +27,15 @@ __all__ = [
     "BaseSegment",
     "JointSegment",
     "Limits",
+    "Tracked",
+    "Tracking",
     "Trajectory",
+    "circle",
+    "line",
+    "read_targets",
     "segments",
     "shortcut",
     "timed",
+    "track",
+    "write_trajectory",
 ]

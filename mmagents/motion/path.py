@@ -4,7 +4,7 @@ The agents' path is a list of states, one per accepted move: a single joint's mo
 base's (a drive along its heading, a turn in place, or an arc of a circle about a point
 of its wheels' axis). :func:`segments` reads it as the motions between consecutive kept
 states: a :class:`JointSegment` is the straight line in joint space (the line the scene's
-motion check follows, :meth:`World.reach <mmagents.scene.collisions.World.reach>`); a
+motion check follows, :meth:`World.reach <mmagents.scene.World.reach>`); a
 :class:`BaseSegment` is the base's drive, turn or arc, which never slides sideways (a
 differential drive's). :func:`shortcut` merges runs of joint moves into one straight
 segment where that keeps the joint limits and, with a World, the margin.
@@ -129,13 +129,13 @@ def base_segment(
     return segment
 
 
-def segments(states: Sequence[State]) -> list[Segment]:
+def segments(states: Sequence[State]) -> list[JointSegment | BaseSegment]:
     """The motions between consecutive states: a joint segment, or the base's move.
 
     A change of the base and of joints at once is two segments: the joints first (at the
     base's start), then the base.
     """
-    found: list[Segment] = []
+    found: list[JointSegment | BaseSegment] = []
     for before, after in itertools.pairwise(states):
         if before.joints != after.joints:
             found.append(JointSegment(before.joints, after.joints, before.base))
@@ -154,7 +154,7 @@ def shortcut(robot: Robot, states: Sequence[State], world: World | None = None) 
     within its limits (a straight line between values within them does), a continuous
     joint turns by less than half a turn (the scene's check goes the short way), and with a
     ``world`` the segment keeps its margin and the robot clear of itself
-    (:meth:`World.admits_motion <mmagents.scene.collisions.World.admits_motion>`). Base
+    (:meth:`World.admits_motion <mmagents.scene.World.admits_motion>`). Base
     moves are kept as they are. The first and the last state are always kept.
     """
     if len(states) < 3:
@@ -204,7 +204,7 @@ def _admitted(
     return True
 
 
-def length(path: Sequence[Segment]) -> tuple[float, float]:
+def length(path: Sequence[JointSegment | BaseSegment]) -> tuple[float, float]:
     """The path's joint-space length [rad or m] and the base's driven distance [m].
 
     The first is the sum of the joint segments' Euclidean norms.

@@ -27,7 +27,7 @@ import numpy as np
 
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.files import atomic_write
-from mmagents.motion.path import JointSegment, Segment, length, segments, shortcut
+from mmagents.motion.path import BaseSegment, JointSegment, length, segments, shortcut
 from mmagents.problem.spec import positive
 
 if TYPE_CHECKING:
@@ -63,7 +63,8 @@ class Limits:
         acceleration: each joint's acceleration limit [rad/s^2 or m/s^2].
         base_velocity: the base's (linear [m/s], angular [rad/s]) limits, scale applied.
         base_acceleration: and its (linear [m/s^2], angular [rad/s^2]) ones.
-        defaulted: the joints whose URDF gave no velocity limit (:data:`DEFAULT_JOINT_VELOCITY`).
+        defaulted: the joints whose URDF gave no velocity limit: they move at
+            ``DEFAULT_JOINT_VELOCITY`` (1 rad/s or m/s), scaled.
     """
 
     velocity: tuple[float, ...]
@@ -266,7 +267,7 @@ class TimedSegment:
         begin: when it starts [s].
     """
 
-    segment: Segment
+    segment: JointSegment | BaseSegment
     profile: Profile
     begin: float
 
@@ -418,7 +419,9 @@ def _at_rest(state: State, has_base: bool) -> tuple[NDArray[np.float64], ...]:
     return positions, np.zeros(len(positions)), np.zeros(len(positions))
 
 
-def time_path(robot: Robot, path: Sequence[Segment], limits: Limits) -> list[TimedSegment]:
+def time_path(
+    robot: Robot, path: Sequence[JointSegment | BaseSegment], limits: Limits
+) -> list[TimedSegment]:
     """Each segment timed from rest to rest (toppra), one after another."""
     velocity, acceleration = np.asarray(limits.velocity), np.asarray(limits.acceleration)
     base_velocity = np.asarray(limits.base_velocity)

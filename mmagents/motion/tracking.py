@@ -1,0 +1,376 @@
+"""Following a target: a sequence of targets (or one that moves), each solved from the last.
+
+:func:`track` solves each target with the same agents (one :class:`~mmagents.Solver`),
+from the state the previous one ended in, within a budget of accepted moves a target, the
+base included and a scene kept clear of; no restarts (a restart draws a random start: a
+jump). It returns each target's errors and solve time, the count of *flips* (consecutive
+targets' states farther apart than the joints' velocity limits allow over the targets'
+spacing in time), and one timed trajectory through every target's state
+(:func:`~mmagents.motion.timed`; each target's own path shortened, never past a target).
+
+Targets come as a sequence — (x, y, z) [mm], or ((x, y, z), orientation) with any of
+:class:`~mmagents.Orientation`'s forms — or as a callable ``next_target(index, state)``
+that returns the next one (None: done), for a target that moves. :func:`read_targets`
+reads a CSV (header ``x,y,z`` [mm], optionally ``roll,pitch,yaw`` [deg]) or JSON file.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import math
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from mmagents.foundation.errors import InvalidInput
+from mmagents.foundation.files import read_input
+from mmagents.motion.path import shortcut
+from mmagents.motion.timing import Limits, Trajectory, timed
+from mmagents.problem.pose import Orientation
+from mmagents.problem.spec import SolveOptions, SolveSpec, positive
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from numpy.typing import ArrayLike
+
+    from mmagents.problem.solution import Solution
+    from mmagents.robot.joints import State
+    from mmagents.robot.robot import Robot
+    from mmagents.scene.collisions import World
+
+#: A target: (x, y, z) [mm], or its position and an orientation.
+Target = tuple[tuple[float, float, float], Orientation | None]
+#: The most a targets file may hold [bytes], and the most targets.
+MAX_TARGETS_BYTES, MAX_TARGETS = 10_000_000, 100_000
+#: The default budget of accepted moves a target.
+DEFAULT_BUDGET = 500
+#: The default spacing in time of consecutive targets [s] (what a flip is judged against).
+DEFAULT_PERIOD_S = 0.1
+
+
+@dataclass(frozen=True)
+class Tracked:
+    """One target's outcome.
+
+    Attributes:
+        target_mm: its position (x, y, z) [mm].
+        f_obj_mm: the effector's distance from it at the end [mm].
+        orientation_error_deg: for a pose, the orientation error at the end [deg]; else None.
+        status: how its solve ended.
+        iterations: the moves accepted for it.
+        solve_time_s: how long its solve took [s].
+        flipped: whether the state moved farther from the last target's than the limits
+            allow over the targets' spacing (never for the first target, reached from the
+            start).
+    """
+
+    target_mm: tuple[float, float, float]
+    f_obj_mm: float
+    orientation_error_deg: float | None
+    status: str
+    iterations: int
+    solve_time_s: float
+    flipped: bool
+
+    def summary(self) -> dict[str, Any]:
+        """As ``--json`` prints it."""
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """What :func:`track` returns.
+
+    Attributes:
+        targets: each target's outcome, in order.
+        states: the state each target's solve ended in.
+        trajectory: the timed motion through them all (None when not asked for).
+        start: where the robot began.
+    """
+
+    targets: tuple[Tracked, ...]
+    states: tuple[State, ...]
+    trajectory: Trajectory | None
+    start: State
+
+    @property
+    def flips(self) -> int:
+        """How many targets' states jumped farther than the limits allow (a new branch)."""
+        return sum(t.flipped for t in self.targets)
+
+    def within(self, epsilon_mm: float = 1.0, epsilon_deg: float = 1.0) -> float:
+        """The fraction of the targets ended within ``epsilon_mm`` and ``epsilon_deg``."""
+        if not self.targets:
+            return 0.0
+        ok = sum(
+            t.f_obj_mm < epsilon_mm
+            and (t.orientation_error_deg is None or t.orientation_error_deg < epsilon_deg)
+            for t in self.targets
+        )
+        return ok / len(self.targets)
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON-ready record: every target's figures, the flips, the trajectory's."""
+        times = [t.solve_time_s for t in self.targets]
+        return {
+            "targets": [t.summary() for t in self.targets],
+            "flips": self.flips,
+            "within_1mm_1deg": self.within(),
+            "median_solve_time_s": float(np.median(times)) if times else None,
+            **({} if self.trajectory is None else {"trajectory": self.trajectory.summary()}),
+        }
+
+
+def track(
+    robot: Robot,
+    targets: Iterable[Any] | Callable[[int, State], Any],
+    *,
+    start: State | None = None,
+    footsteps: Any = "exact",
+    options: SolveOptions | None = None,
+    max_iterations: int = DEFAULT_BUDGET,
+    period: float = DEFAULT_PERIOD_S,
+    trajectory: bool = True,
+    limits: Limits | None = None,
+    on_target: Callable[[int, Tracked], None] | None = None,
+) -> Tracking:
+    """Follow ``targets``: each solved from the state the last one ended in.
+
+    Args:
+        robot: the robot.
+        targets: a sequence of targets, or ``next_target(index, state)`` returning each
+            (None ends the tracking); a target is (x, y, z) [mm] or ((x, y, z), orientation).
+        start: where the robot begins; default its default start.
+        footsteps: the agents' footsteps (default exact).
+        options: the problem's options (:class:`~mmagents.SolveOptions`: epsilon, the pose
+            thresholds, a scene and its margin...); ``max_iterations`` and ``restarts`` are
+            this function's own.
+        max_iterations: the budget of accepted moves a target.
+        period: the targets' spacing in time [s]: a flip is a joint (or the base) that moved
+            between two targets' states by more than its velocity limit allows over it.
+        trajectory: time the motion through every target (:func:`~mmagents.motion.timed`).
+        limits: the limits the trajectory and the flips keep to (:meth:`Limits.of`).
+        on_target: told each target's index and outcome once solved (progress).
+
+    Raises:
+        InvalidInput: a bad target (naming its index), option or budget.
+    """
+    from mmagents.solving.solve import Solver, checked_world
+
+    period = positive("period", period, "[s]")
+    limits = limits or Limits.of(robot)
+    base = options or SolveOptions()
+    state = start or robot.neutral_state()
+    robot.check_state(state)
+    next_target = targets if callable(targets) else _from(targets)
+    records: list[Tracked] = []
+    states: list[State] = []
+    paths: list[list[State]] = []
+    world: World | None = None
+    with Solver(robot, footsteps=footsteps) as solver:
+        index = 0
+        while True:
+            given = next_target(index, state)
+            if given is None:
+                break
+            position, orientation = target_of(given, index)
+            spec = _spec(robot, state, position, orientation, base, max_iterations)
+            if index == 0:
+                world, _ = checked_world(robot, spec)
+            started = time.perf_counter()
+            solution = solver.solve(spec)
+            elapsed = time.perf_counter() - started
+            # A flip is between consecutive targets: the first is reached from the start.
+            flipped = index > 0 and _flipped(robot, state, solution.final, limits, period)
+            record = Tracked(
+                position,
+                solution.f_obj_mm,
+                solution.orientation_error_deg,
+                solution.status.value,
+                solution.iterations,
+                elapsed,
+                flipped,
+            )
+            records.append(record)
+            states.append(solution.final)
+            paths.append(_path(solution))
+            if on_target is not None:
+                on_target(index, record)
+            state = solution.final
+            index += 1
+            if index > MAX_TARGETS:
+                raise InvalidInput("targets", index, f"at most {MAX_TARGETS} targets")
+    first = start or robot.neutral_state()
+    motion = None
+    if trajectory and states:
+        kept = [first]
+        for path in paths:
+            kept += shortcut(robot, path, world)[1:]
+        motion = timed(robot, kept, smooth=False, world=world, limits=limits)
+    return Tracking(tuple(records), tuple(states), motion, first)
+
+
+def _from(targets: Iterable[Any]) -> Callable[[int, State], Any]:
+    found: Iterator[Any] = iter(targets)
+
+    def next_target(_index: int, _state: State) -> Any:
+        return next(found, None)
+
+    return next_target
+
+
+def _path(solution: Solution) -> list[State]:
+    return [solution.initial, *solution.trajectory]
+
+
+def target_of(given: Any, index: int) -> Target:
+    """A target's position [mm] and orientation, checked; errors name ``targets[index]``."""
+    field = f"targets[{index}]"
+    orientation = None
+    if isinstance(given, tuple | list) and len(given) == 2 and not _is_number(given[0]):
+        given, rotation = given
+        try:
+            orientation = None if rotation is None else Orientation.of(rotation)
+        except InvalidInput as error:
+            raise InvalidInput(field, rotation, error.expected) from None
+    try:
+        values = np.asarray(given, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidInput(field, given, "x, y, z [mm] (and an orientation)") from None
+    if values.shape != (3,) or not np.isfinite(values).all():
+        raise InvalidInput(field, given, "x, y, z [mm]: 3 finite numbers")
+    x, y, z = values.tolist()
+    return (x, y, z), orientation
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float | np.floating | np.integer)
+
+
+def _spec(
+    robot: Robot,
+    state: State,
+    position: tuple[float, float, float],
+    orientation: Orientation | None,
+    options: SolveOptions,
+    budget: int,
+) -> SolveSpec:
+    chosen = dataclasses.replace(
+        options, orientation=orientation, max_iterations=budget, restarts=0
+    )
+    spec = SolveSpec.from_user_units(robot, position, options=chosen)
+    return dataclasses.replace(spec, start=state)
+
+
+def _flipped(robot: Robot, before: State, after: State, limits: Limits, period: float) -> bool:
+    """Whether a joint (or the base) moved more than its limit allows over ``period``."""
+    for value, previous, velocity in zip(after.joints, before.joints, limits.velocity, strict=True):
+        if abs(value - previous) > velocity * period:
+            return True
+    if before.base is not None and after.base is not None:
+        drive = math.hypot(after.base[0] - before.base[0], after.base[1] - before.base[1])
+        turn = abs(after.base[2] - before.base[2])
+        if drive > limits.base_velocity[0] * period or turn > limits.base_velocity[1] * period:
+            return True
+    return False
+
+
+def read_targets(path: str | Path) -> list[Target]:
+    """Targets from a file: CSV, or JSON for a path ending in ``.json``.
+
+    A CSV has a header row ``x,y,z`` [mm], optionally ``roll,pitch,yaw`` [deg]; a JSON
+    file a list of ``{"position_mm": [x, y, z], "rpy_deg": [r, p, y]}``, the orientation
+    optional.
+
+    Raises:
+        InvalidInput: naming ``--path`` (or the row), and what a file holds.
+    """
+    text = read_input(path, "--path", MAX_TARGETS_BYTES, field="path")
+    if str(path).lower().endswith(".json"):
+        return _json_targets(text, str(path))
+    return _csv_targets(text, str(path))
+
+
+def _csv_targets(text: str, name: str) -> list[Target]:
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise InvalidInput("path", name, "a CSV with a header row x,y,z (and roll,pitch,yaw)")
+    header = [h.strip() for h in rows[0]]
+    if header not in (["x", "y", "z"], ["x", "y", "z", "roll", "pitch", "yaw"]):
+        raise InvalidInput(
+            "path", ",".join(header)[:80], "a header row x,y,z [mm] or x,y,z,roll,pitch,yaw [deg]"
+        )
+    found: list[Target] = []
+    for number, row in enumerate(rows[1:], 2):
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) != len(header):
+            raise InvalidInput(f"path line {number}", ",".join(row)[:80], f"{len(header)} numbers")
+        try:
+            values = [float(cell) for cell in row]
+        except ValueError:
+            raise InvalidInput(f"path line {number}", ",".join(row)[:80], "numbers") from None
+        given: Any = values[:3] if len(values) == 3 else (values[:3], values[3:])
+        found.append(target_of(given, len(found)))
+        if len(found) > MAX_TARGETS:
+            raise InvalidInput("path", name, f"at most {MAX_TARGETS} targets")
+    return found
+
+
+def _json_targets(text: str, name: str) -> list[Target]:
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise InvalidInput("path", name, f"JSON ({error.msg} at line {error.lineno})") from None
+    if not isinstance(document, list) or len(document) > MAX_TARGETS:
+        raise InvalidInput("path", name, f"a JSON list of at most {MAX_TARGETS} targets")
+    found: list[Target] = []
+    for index, item in enumerate(document):
+        if not isinstance(item, dict) or "position_mm" not in item:
+            raise InvalidInput(f"targets[{index}]", item, 'an object with "position_mm"')
+        rpy = item.get("rpy_deg")
+        found.append(target_of((item["position_mm"], rpy), index))
+    return found
+
+
+def line(start: ArrayLike, end: ArrayLike, n: int) -> list[tuple[float, float, float]]:
+    """``n`` evenly spaced points from ``start`` to ``end`` [mm], both included."""
+    a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    return [tuple(a + (b - a) * k / (n - 1)) for k in range(n)]
+
+
+def circle(
+    centre: ArrayLike, radius: float, n: int, normal: Sequence[float] = (1.0, 0.0, 0.0)
+) -> list[tuple[float, float, float]]:
+    """``n`` points round a circle [mm] about ``centre`` in the plane normal to ``normal``."""
+    axis = np.asarray(normal, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(axis, u)
+    c = np.asarray(centre, dtype=float)
+    return [
+        tuple(c + radius * (math.cos(a) * u + math.sin(a) * v))
+        for a in np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    ]
+
+
+__all__ = [
+    "DEFAULT_BUDGET",
+    "DEFAULT_PERIOD_S",
+    "Tracked",
+    "Tracking",
+    "circle",
+    "line",
+    "read_targets",
+    "target_of",
+    "track",
+]
