@@ -15,7 +15,16 @@ joint, against Pinocchio's own reading of the collision meshes (not our convex h
 coal boxes of the scene: collisions, and the least distance to the scene against the
 margin. Medians of the durations before and after smoothing, and of the timing's cost.
 
+Then tracking (UR5, Panda, TIAGo + its base): a 1 m straight line and a circle of 0.3 m
+radius, 100 targets each with the tool's orientation fixed, each target solved from the
+last (``mmagents.motion.track``; its base must drive for TIAGo's line): the share within
+1 mm and 1 deg by the agents' own FK, the flips, the median solve a target, beside the
+same loop with pink (``bench`` extra) from the same state on the same targets; and a
+target moving 5 mm a tick at 100 Hz round the circle: the share of ticks solved within
+the 10 ms budget, and the tracking error.
+
     python benchmarks/bench_motion.py [--n 300] [--scene-n 100] [--seed 7] [--only ur5,panda]
+        [--no-tracking]
 """
 
 from __future__ import annotations
@@ -36,7 +45,7 @@ import bench_scene
 from bench_pose import load, poses
 
 from mmagents import Robot, Solver, SolveSpec, State
-from mmagents.motion import Trajectory, timed
+from mmagents.motion import Trajectory, circle, line, timed, track
 
 #: The sampling of the independent check [s]; the tolerance of the limits (1 %).
 STEP_S, OVER = 1e-3, 1.01
@@ -193,12 +202,118 @@ def _state_at(motion: Trajectory, t: float, robot: Robot) -> State:
     return State(tuple(positions[:3].tolist()), tuple(positions[3:].tolist()))  # type: ignore[arg-type]
 
 
+#: Each robot's tracking start (joint values [deg], chain order; the base at the origin), the
+#: line's direction (1 m, centred on the start's effector) and the circle's plane normal.
+TRACKS = {
+    "ur5": ([0, -100, 100, -90, -90, 0], (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)),
+    "panda": ([0, 0, 0, -120, 0, 120, 45, 0, 0], (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)),
+    "tiago+base": ([150, 20, -60, -60, 120, 0, 0, 0], (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+}
+#: The moving target: 100 Hz, 5 mm a tick, a 10 ms budget a tick.
+TICK_S, TICK_MM, TICKS = 0.01, 5.0, 200
+
+
+def tracking_start(robot: Robot, key: str) -> tuple[State, np.ndarray, np.ndarray]:
+    """The start, its effector position [mm] and rotation (the tool's fixed orientation)."""
+    degrees = TRACKS[key][0][: len(robot.joints)]
+    start = robot.state(degrees, (0.0, 0.0, 0.0) if robot.base is not None else None)
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.q(start))
+    placement = data.oMf[robot.ee_frame_id]
+    return start, placement.translation * 1e3, placement.rotation.copy()
+
+
+def pink_loop(robot: Robot, start: State, goals: list[pin.SE3]) -> tuple[float, float]:
+    """Pink from target to target, each from the last answer: (within 1 mm/1 deg, median s)."""
+    from peers import PinkIk
+
+    solver = PinkIk(robot, robot.q(start))
+    ok, seconds = 0, []
+    for goal in goals:
+        answer = solver.solve(goal)
+        seconds.append(answer.seconds)
+        ok += answer.found
+        solver.q_start = answer.q
+    return ok / len(goals), statistics.median(seconds)
+
+
+def tracking_rows(key: str) -> None:
+    robot = load(key)
+    start, centre, rotation = tracking_start(robot, key)
+    _, direction, normal = TRACKS[key]
+    half = 500.0 * np.asarray(direction)  # [mm]
+    shapes = {
+        "line 1 m": line(centre - half, centre + half, 100),
+        "circle r 0.3 m": circle(centre, 300.0, 100, normal=normal),
+    }
+    for name, points in shapes.items():
+        # The first target reached from the start, untimed, as a robot gets to a path's start.
+        first = track(robot, [(points[0], rotation)], start=start, trajectory=False)
+        begin = first.states[-1]
+        tracking = track(robot, [(p, rotation) for p in points], start=begin)
+        goals = [pin.SE3(rotation, np.asarray(p) / 1e3) for p in points]
+        pink_within, pink_median = pink_loop(robot, begin, goals)
+        median = statistics.median(t.solve_time_s for t in tracking.targets)
+        assert tracking.trajectory is not None
+        base = ""
+        if robot.base is not None:
+            driven = tracking.trajectory.path_length[1]
+            base = f", the base drove {driven:.2f} m"
+        print(
+            f"  {name}, 100 targets, tool orientation fixed: within 1 mm and 1 deg "
+            f"{100 * tracking.within():.0f} %, flips {tracking.flips}, median solve "
+            f"{median * 1e3:.2f} ms; pink {100 * pink_within:.0f} %, {pink_median * 1e3:.2f} ms "
+            f"(ratio {median / pink_median:.2f}); timed {tracking.trajectory.duration:.1f} s{base}",
+            flush=True,
+        )
+    moving(robot, start, centre, rotation, shapes["circle r 0.3 m"])
+
+
+def moving(
+    robot: Robot, start: State, centre: np.ndarray, rotation: np.ndarray, circle_points: list
+) -> None:
+    """A target moving 5 mm a tick at 100 Hz round the circle; each tick's solve timed."""
+    radius_points = np.asarray(circle_points)
+    first = track(robot, [(radius_points[0], rotation)], start=start, trajectory=False)
+    angle_step = TICK_MM / 300.0  # [rad] round the circle of radius 300 mm
+
+    def at(tick: int) -> np.ndarray:
+        u = (radius_points[0] - centre) / 300.0
+        v = (radius_points[1] - centre) - np.dot(radius_points[1] - centre, u) * u
+        v /= np.linalg.norm(v)
+        a = tick * angle_step
+        return centre + 300.0 * (math.cos(a) * u + math.sin(a) * v)
+
+    def next_target(index: int, _state: State) -> object:
+        return None if index == TICKS else (at(index + 1), rotation)
+
+    tracking = track(
+        robot,
+        next_target,
+        start=first.states[-1],
+        period=TICK_S,
+        trajectory=False,
+        max_iterations=200,
+    )
+    within = sum(t.solve_time_s <= TICK_S for t in tracking.targets) / TICKS
+    errors = [t.f_obj_mm for t in tracking.targets]
+    print(
+        f"  a target moving {TICK_MM:g} mm a tick at {1 / TICK_S:.0f} Hz, {TICKS} ticks: solved "
+        f"within the {TICK_S * 1e3:.0f} ms budget {100 * within:.1f} %, tracking error median "
+        f"{statistics.median(errors):.3f} mm, max {max(errors):.3f} mm, flips {tracking.flips}",
+        flush=True,
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=300, help="pose solves per robot")
     parser.add_argument("--scene-n", type=int, default=100, help="solves in a scene per robot")
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--only", default="", help="robots, comma-separated")
+    parser.add_argument(
+        "--no-tracking", dest="tracking", action="store_false", help="skip the tracking rows"
+    )
     args = parser.parse_args()
     only = set(args.only.split(",")) if args.only else None
     print(
@@ -206,11 +321,15 @@ def main() -> None:
         f"over by more than {100 * (OVER - 1):g} % counted (seed {args.seed})"
     )
     for key in ROBOTS:
-        if only is None or key in only:
+        if args.n and (only is None or key in only):
             timed_rows(key, args.n, args.seed)
     for key in SCENE_ROBOTS:
         if args.scene_n and (only is None or key in only):
             scene_rows(key, args.scene_n, args.seed)
+    for key in TRACKS:
+        if args.tracking and (only is None or key in only):
+            print(f"{key}: tracking, each target from the last (exact footsteps, budget 500)")
+            tracking_rows(key)
 
 
 if __name__ == "__main__":
