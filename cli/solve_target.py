@@ -269,7 +269,16 @@ def solve_target(
             _print_motion(timed_motion, trajectory)
     if view or html is not None:
         target_mm, world = request.target_mm(), request.world(model)
-        show_solution(model, solution, target_mm, view=view, html=html, quiet=as_json, world=world)
+        show_solution(
+            model,
+            solution,
+            target_mm,
+            view=view,
+            html=html,
+            quiet=as_json,
+            world=world,
+            motion=timed_motion,
+        )
     if solution.status.value == "unreachable":
         raise typer.Exit(code=EXIT_UNREACHABLE)
 

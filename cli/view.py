@@ -10,6 +10,7 @@ import typer
 from mmagents.adapters.inputs import SolveRequest, numbers_of
 from mmagents.foundation.files import check_apart, robot_file
 from mmagents.foundation.units import m_to_mm
+from mmagents.motion.timing import Trajectory
 from mmagents.problem.solution import Solution
 from mmagents.problem.spec import DEFAULTS, SolveOptions
 from mmagents.robot.robot import Robot
@@ -45,12 +46,16 @@ def show_solution(
     html: Path | None,
     quiet: bool,
     world: World | None = None,
+    motion: Trajectory | None = None,
 ) -> None:
-    """Play a solve in meshcat, its scene and clearance drawn; as HTML; until Enter if ``view``."""
+    """Play a solve in meshcat, its scene and clearance drawn; as HTML; until Enter if ``view``.
+
+    With ``motion`` (its timed trajectory), at real time.
+    """
     from mmagents.viz import Viewer
 
     with Viewer(robot) as viewer:
-        frames = viewer.play(solution, target, world=world)
+        frames = viewer.play(solution, target, world=world, motion=motion)
         if html is not None:
             viewer.save_html(html)
             if not quiet:

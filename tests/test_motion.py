@@ -312,3 +312,25 @@ def test_the_track_command_prints_each_target_and_the_flips(tmp_path) -> None:
     assert out.read_text().startswith("time_from_start,base_x_position")
     bad = run_cli("track", "--path", str(tmp_path / "none.csv"))
     assert bad.returncode == 2 and "--path" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_the_html_animation_plays_a_timed_motion_at_real_time(tmp_path) -> None:
+    """--html with --trajectory: a frame every 1/30 s of the motion (at most 300)."""
+    pytest.importorskip("meshcat")
+    out, page = tmp_path / "t.json", tmp_path / "v.html"
+    done = run_cli(
+        "solve-target",
+        "--task",
+        "3",
+        "--footsteps",
+        "exact",
+        "--trajectory",
+        str(out),
+        "--html",
+        str(page),
+    )
+    assert done.returncode == 0, done.stderr
+    duration = json.loads(out.read_text())["duration_s"]
+    frames = min(300, max(2, math.ceil(duration * 30) + 1))
+    assert f"html: {frames} animation frames" in done.stdout
+    assert "at real time" in page.read_text()

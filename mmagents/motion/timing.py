@@ -348,6 +348,16 @@ class Trajectory:
             ),
         )
 
+    def state_at(self, t: float) -> State:
+        """The robot's State at ``t`` [s] (SI), for a viewer or a check."""
+        from mmagents.robot.joints import State
+
+        positions = self.sample(t)[0].tolist()
+        if self.has_base:
+            x, y, theta = positions[:3]
+            return State((x, y, theta), tuple(positions[3:]))
+        return State(None, tuple(positions))
+
     def points(self, period: float = 0.01) -> list[dict[str, Any]]:
         """Samples every ``period`` [s] and at each segment's end, as JointTrajectory points.
 

@@ -11,6 +11,7 @@ import contextlib
 import hashlib
 import html as html_text
 import io
+import math
 import re
 import subprocess
 import sys
@@ -35,6 +36,7 @@ from mmagents.scene.scene import Scene
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
+    from mmagents.motion.timing import Trajectory
     from mmagents.scene.collisions import World
 
 #: What to install for the viewer (meshcat).
@@ -236,12 +238,21 @@ class Viewer:
         return found
 
     def play(
-        self, solution: Solution, target: ArrayLike, fps: int = 30, world: World | None = None
+        self,
+        solution: Solution,
+        target: ArrayLike,
+        fps: int = 30,
+        world: World | None = None,
+        motion: Trajectory | None = None,
     ) -> int:
         """Animate a solve: base and arm together, path, target, and the final f_Obj.
 
         With ``world``, its scene is drawn and the clearance along the path charted
-        (:meth:`show_clearance`).
+        (:meth:`show_clearance`). With ``motion`` (the solve timed,
+        :func:`mmagents.motion.timed`), the animation plays it at real time: a frame every
+        1/fps s of its clock (fewer a second for a motion longer than ``MAX_FRAMES`` / fps
+        seconds, the playback still lasting its duration); meshcat's animation controls
+        give its time slider.
 
         Returns:
             The number of animation frames (at most ``MAX_FRAMES``, evenly subsampled).
@@ -253,16 +264,22 @@ class Viewer:
         picks = np.unique(
             np.linspace(0, len(states) - 1, min(len(states), MAX_FRAMES)).round().astype(int)
         )
+        frames: list[State] = [states[i] for i in picks]
+        if motion is not None and motion.duration > 0:
+            count = min(MAX_FRAMES, max(2, math.ceil(motion.duration * fps) + 1))
+            times = np.linspace(0.0, motion.duration, count)
+            frames = [motion.state_at(float(t)) for t in times]
+            fps = max(1, round((count - 1) / motion.duration))
         effector = [m_to_mm(self.robot.effector(s)) for s in states]
         pose = solution.pose
         self.show_target(target, orientation=None if pose is None else pose.target.rotation)
         self.show_path(effector)
         animation = self._meshcat.animation.Animation(default_framerate=fps)
-        for frame_index, state_index in enumerate(picks):
+        for frame_index, state in enumerate(frames):
             with animation.at_frame(self.viewer, frame_index) as frame:
                 self._visualizer.viewer = frame
                 try:
-                    self.show(states[state_index])
+                    self.show(state)
                 finally:
                     self._visualizer.viewer = self.viewer
         self.show(solution.final)
@@ -282,7 +299,9 @@ class Viewer:
         self.show_label(label, np.asarray(target, dtype=float))
         bodies = [*self.body_points(solution.initial), *self.body_points(solution.final)]
         self.frame_view([*effector, *bodies, np.asarray(target, dtype=float)])
-        return len(picks)
+        if motion is not None:
+            self._overlay += f"; timed: {motion.duration:.2f} s at real time"
+        return len(frames)
 
     def show_label(self, text: str, at_mm: np.ndarray) -> None:
         """A text panel in the scene, 20 cm above ``at_mm`` [mm], readable in the live viewer."""
