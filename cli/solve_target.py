@@ -214,7 +214,9 @@ def solve_target(
     ] = None,
     velocity_scale: Annotated[
         float,
-        typer.Option(help="With --trajectory: a fraction in (0, 1] of the URDF's velocity limits."),
+        typer.Option(
+            help="With --trajectory: a fraction in (0, 1] of the URDF's velocity limits [1]."
+        ),
     ] = 1.0,
     max_acceleration: Annotated[
         float,

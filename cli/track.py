@@ -78,7 +78,7 @@ def track_command(
         ),
     ] = None,
     velocity_scale: Annotated[
-        float, typer.Option(help="A fraction in (0, 1] of the URDF's velocity limits.")
+        float, typer.Option(help="A fraction in (0, 1] of the URDF's velocity limits [1].")
     ] = 1.0,
     max_acceleration: Annotated[
         float, typer.Option(help="Every joint's acceleration limit [rad/s^2, or m/s^2].")
