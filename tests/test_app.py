@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
 import os
@@ -303,6 +304,35 @@ def test_downloads_of_a_run(server) -> None:
     again = server.client.get(f"/api/runs/{no_trace}/trace.jsonl").text.splitlines()
     assert [json.loads(line) for line in again] == [json.loads(line) for line in trace]
     assert server.client.get("/api/runs/0000/solution.json").status_code == 404
+
+
+def test_a_run_timed_plots_positions_and_velocities_and_downloads_its_trajectory(
+    server, tmp_path
+) -> None:
+    """The page's motion: what solve-target --trajectory writes for the same solve."""
+    response = server.solve(task=2, footsteps="exact")
+    run = response.headers["x-run"]
+    motion = server.client.get(f"/api/runs/{run}/motion").json()
+    assert motion["joint_names"][:3] == ["base_x", "base_y", "base_theta"]
+    times = motion["times_s"]
+    assert times[0] == 0.0 and times[-1] == pytest.approx(motion["duration_s"])
+    assert all(b > a for a, b in itertools.pairwise(times)) and len(times) <= 200
+    limits = motion["velocity_limits"]
+    assert limits[:3] == [None, None, None]
+    for row in motion["velocities"]:
+        for value, limit in zip(row[3:], limits[3:], strict=True):
+            assert abs(value) <= limit * (1 + 1e-9)
+    download = server.client.get(f"/api/runs/{run}/trajectory.json")
+    assert download.headers["content-disposition"] == 'attachment; filename="trajectory.json"'
+    written = tmp_path / "t.json"
+    done = run_cli(
+        "solve-target", "--task", "2", "--footsteps", "exact", "--trajectory", str(written)
+    )
+    assert done.returncode == 0, done.stderr
+    page, cli = download.json(), json.loads(written.read_text())
+    assert page["duration_s"] == pytest.approx(cli["duration_s"], rel=1e-12)
+    assert page["points"][-1]["positions"] == pytest.approx(cli["points"][-1]["positions"])
+    assert page["joint_names"] == motion["joint_names"]
 
 
 def test_a_page_runs_one_job_at_a_time_and_can_cancel_it(server) -> None:

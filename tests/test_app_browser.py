@@ -62,9 +62,22 @@ def test_task_3_with_exact_footsteps(page, server) -> None:
     assert [links.nth(i).inner_text() for i in range(links.count())] == [
         "Solution (JSON)",
         "animation (HTML)",
+        "trajectory (JSON, timed)",
         "trace (JSON lines)",
         "Figure 4 (PNG)",
     ]
+    # The motion timed: positions and velocities over time, a line a coordinate (the base's
+    # x, y and theta, then the six joints), and the download solve-target --trajectory writes.
+    page.wait_for_selector("#motion-panel:not([hidden])", timeout=60_000)
+    for chart in ("#motion-positions", "#motion-velocities"):
+        assert page.locator(f"{chart} polyline").count() == 9
+    names = page.locator("#motion-plot .legend .agent").all_inner_texts()
+    assert names[:3] == ["base_x", "base_y", "base_theta"] and len(names) == 9
+    motion = server.client.get(f"/api/runs/{run}/motion").json()
+    assert f"{motion['duration_s']:.2f} s over" in page.inner_text("#motion-note")
+    with page.expect_download() as timed:
+        links.nth(2).click()
+    assert timed.value.suggested_filename == "trajectory.json"
     # Under the plot, the agent of every accepted move; the legend names them in order.
     assert page.locator("#agent-strip rect").count() == expected["iterations"]
     legend = page.locator("#plot .legend .agent").all_inner_texts()

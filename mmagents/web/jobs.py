@@ -24,7 +24,7 @@ from collections import OrderedDict
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mmagents.adapters.inputs import SolveRequest, StudyRequest
 from mmagents.batches.executor import usable_cores
@@ -32,6 +32,9 @@ from mmagents.foundation.errors import AppError, Busy
 from mmagents.problem.solution import Solution
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
+
+if TYPE_CHECKING:
+    from mmagents.motion.timing import Trajectory
 
 #: Finished solves kept for their downloads; the oldest are forgotten first.
 KEPT_RUNS = 32
@@ -298,6 +301,8 @@ class Run:
     summary: dict[str, Any]
     warnings: list[str]
     html: str | None = None
+    #: The solve timed within the robot's limits (made when first asked for).
+    motion: Trajectory | None = None
 
 
 class Studies(Store):

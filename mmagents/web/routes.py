@@ -52,6 +52,7 @@ from mmagents.adapters.inputs import (
     read_number,
 )
 from mmagents.foundation.errors import AmbiguousFrame, AppError, InvalidInput
+from mmagents.motion.timing import Trajectory, timed
 from mmagents.viz.charts import path_clearance
 from mmagents.web.jobs import (
     IDLE_CANCEL_S,
@@ -85,6 +86,8 @@ from mmagents.web.study_routes import StudyRoutes
 STATIC = Path(__file__).with_name("static")
 #: Host names the app answers to: its own address only.
 HOSTS = ("127.0.0.1", "localhost")
+#: The most samples of a timed motion the page's plot gets.
+MOTION_SAMPLES = 200
 
 
 class App(StudyRoutes):
@@ -302,6 +305,44 @@ class App(StudyRoutes):
         with self.robots.use(run.request) as robot:
             return animation_html(robot, run.solution, run.target_mm, run.request.world(robot))
 
+    async def run_motion(self, request: Request) -> Response:
+        """GET /api/runs/ID/motion: the solve timed, sampled for the page's plot (SI).
+
+        At most :data:`MOTION_SAMPLES` samples of every joint's position [rad or m] and
+        velocity [rad/s or m/s] (the base's x, y [m] and theta [rad] first), with their
+        times [s]; the duration before and after smoothing.
+        """
+        run = self._run(request)
+        motion = await anyio.to_thread.run_sync(self._motion, run)
+        count = min(MOTION_SAMPLES, max(2, int(motion.duration / 0.01) + 1))
+        times = [motion.duration * k / (count - 1) for k in range(count)]
+        samples = [motion.sample(t) for t in times]
+        base = len(motion.joint_names) - len(motion.limits.velocity)  # the base's, unlimited
+        return JSONResponse(
+            {
+                "joint_names": list(motion.joint_names),
+                "times_s": times,
+                "positions": [p.tolist() for p, _, _ in samples],
+                "velocities": [v.tolist() for _, v, _ in samples],
+                "velocity_limits": [*([None] * base), *motion.limits.velocity],
+                **motion.summary(),
+            }
+        )
+
+    async def run_trajectory(self, request: Request) -> Response:
+        """GET /api/runs/ID/trajectory.json: the solve timed, as solve-target --trajectory."""
+        run = self._run(request)
+        motion = await anyio.to_thread.run_sync(self._motion, run)
+        text = json.dumps(motion.to_dict()) + "\n"
+        return Response(text, media_type="application/json", headers=attachment("trajectory.json"))
+
+    def _motion(self, run: Run) -> Trajectory:
+        if run.motion is None:
+            with self.robots.use(run.request) as robot:
+                start = run.request.problem(robot).start
+                run.motion = timed(robot, run.solution, start=start, world=run.request.world(robot))
+        return run.motion
+
     async def run_clearance(self, request: Request) -> Response:
         """GET /api/runs/ID/clearance.svg: the clearance along a scene solve's path."""
         run = self._run(request)
@@ -381,6 +422,8 @@ ROUTES = (
     ("/api/runs/{run}/animation.html", "run_animation", "GET"),
     ("/api/runs/{run}/figure4.png", "run_figure4", "GET"),
     ("/api/runs/{run}/clearance.svg", "run_clearance", "GET"),
+    ("/api/runs/{run}/motion", "run_motion", "GET"),
+    ("/api/runs/{run}/trajectory.json", "run_trajectory", "GET"),
     ("/api/scene.html", "scene", "GET"),
     ("/api/progress", "progress", "GET"),
     ("/api/cancel", "cancel", "POST"),

@@ -4,7 +4,7 @@ const PAGE = crypto.randomUUID();
 const $ = (selector, root = document) => root.querySelector(selector);
 const $$ = (selector, root = document) => [...root.querySelectorAll(selector)];
 
-const state = { tasks: [], robot: null, robotRequests: 0, solving: false, study: null, samples: 0, taskCleared: false };
+const state = { tasks: [], robot: null, robotRequests: 0, solving: false, study: null, samples: 0, taskCleared: false, run: null };
 
 // An element with attributes set as attributes (never parsed as markup); an SVG element
 // likewise, with its text as a text node.
@@ -311,6 +311,9 @@ async function runSolve(event) {
     $("#clearance-panel").hidden = !details.scene;
     if (details.scene) $("#clearance").src = `/api/runs/${run}/clearance.svg`;
     plot(details.f_obj_history_mm, answer.data.epsilon_mm, details.agents_of_steps, details.orientation_history_deg, answer.data.epsilon_rot_deg);
+    // The motion is timed once the animation has loaded: the two would share the server.
+    state.run = run;
+    $("#scene").addEventListener("load", () => showMotion(run), { once: true });
     $("#scene").src = `/api/runs/${run}/animation.html`;
     $("#solve-progress").textContent = `done: ${details.status_text}`;
   } finally {
@@ -391,6 +394,7 @@ function showResult(summary, details, run) {
   const links = [
     [`/api/runs/${run}/solution.json`, "Solution (JSON)"],
     [`/api/runs/${run}/animation.html?download=1`, "animation (HTML)"],
+    [`/api/runs/${run}/trajectory.json`, "trajectory (JSON, timed)"],
   ];
   if (details.trace) {
     links.push([`/api/runs/${run}/trace.jsonl`, "trace (JSON lines)"]);
@@ -490,6 +494,62 @@ function plot(history, epsilon, agents, orientation = [], epsilonRot = null) {
   if (names.length) legend.append(...names.map((name) => entry(name, "", colour(name))));
   else legend.append("none");
   $("#plot").replaceChildren(chart, strip, legend);
+}
+
+// The solve timed (the server's mmagents.motion.timed): each joint's position and velocity
+// over time, two charts sharing the time axis. Joint names come from the URDF: text only.
+async function showMotion(run) {
+  const panel = $("#motion-panel");
+  if (run !== state.run) return; // a later solve's page: its own motion comes
+  const answer = await api(`/api/runs/${run}/motion`);
+  if (run !== state.run) return;
+  if (!answer.ok) {
+    panel.hidden = true;
+    return;
+  }
+  const data = answer.data;
+  panel.hidden = false;
+  $("#motion-note").textContent =
+    `${fmt(data.duration_s, 2)} s over ${data.segments} segments (the agents' own path: ` +
+    `${fmt(data.unsmoothed_duration_s, 2)} s); velocities within the URDF's limits, ` +
+    "accelerations within 2 rad/s² (the defaults of solve-target --trajectory).";
+  const charts = [
+    ["positions", "position [rad or m]", "motion-positions"],
+    ["velocities", "velocity [rad/s or m/s]", "motion-velocities"],
+  ].map(([key, title, id]) => lines(data.times_s, data[key], data.joint_names, title, id));
+  const legend = element("p", { class: "legend" });
+  data.joint_names.forEach((name, j) => {
+    const swatch = element("span", { class: "swatch" });
+    swatch.style.background = PALETTE[j % PALETTE.length];
+    const span = element("span", { class: "agent" });
+    span.append(swatch, name);
+    legend.append(span);
+  });
+  $("#motion-plot").replaceChildren(...charts, legend);
+}
+
+// One chart: a line per coordinate (columns of `rows`) against `times` [s].
+function lines(times, rows, names, title, id) {
+  const width = 640, height = 200, left = 64, right = 16, top = 12, bottom = 36;
+  const values = rows.flat();
+  let low = Math.min(...values), high = Math.max(...values);
+  if (!(high > low)) { low -= 1; high += 1; }
+  const end = times[times.length - 1] || 1;
+  const x = (t) => left + (t / end) * (width - left - right);
+  const y = (v) => top + ((high - v) / (high - low)) * (height - top - bottom);
+  const chart = svg("svg", { id, viewBox: `0 0 ${width} ${height}`, role: "img", "aria-label": `${title} over time` });
+  chart.append(
+    svg("line", { class: "grid", x1: left, x2: width - right, y1: y(0), y2: y(0) }),
+    svg("text", { class: "tick", x: left - 6, y: y(high) + 4, "text-anchor": "end" }, fmt(high, 2)),
+    svg("text", { class: "tick", x: left - 6, y: y(low) + 4, "text-anchor": "end" }, fmt(low, 2)),
+    svg("text", { class: "tick", x: x(end), y: height - bottom + 16, "text-anchor": "end" }, `${fmt(end, 2)} s`),
+    svg("text", { class: "axis", x: (left + width - right) / 2, y: height - 4, "text-anchor": "middle" }, `${title}, time [s]`),
+  );
+  names.forEach((_, j) => {
+    const points = times.map((t, i) => `${x(t).toFixed(1)},${y(rows[i][j]).toFixed(1)}`).join(" ");
+    chart.append(svg("polyline", { points, fill: "none", stroke: PALETTE[j % PALETTE.length], "stroke-width": 1.5 }));
+  });
+  return chart;
 }
 
 // --- the study --------------------------------------------------------------------
