@@ -12,7 +12,14 @@ from mmagents.adapters.inputs import RobotSpec, parse_footsteps
 from mmagents.foundation import files
 from mmagents.foundation.errors import InvalidInput, printable
 from mmagents.motion.timing import DEFAULT_MAX_ACCELERATION, Limits, write_trajectory
-from mmagents.motion.tracking import DEFAULT_BUDGET, DEFAULT_PERIOD_S, read_targets, track
+from mmagents.motion.tracking import (
+    DEFAULT_BUDGET,
+    DEFAULT_PERIOD_S,
+    Tracked,
+    Tracking,
+    read_targets,
+    track,
+)
 from mmagents.problem.spec import DEFAULTS, SolveOptions
 from mmagents.scene import Scene
 
@@ -108,19 +115,6 @@ def track_command(
         srdf=None if srdf is None else str(srdf),
     )
 
-    def report(index: int, done: object) -> None:
-        if not as_json:
-            record = done.summary()  # type: ignore[attr-defined]
-            angle = record["orientation_error_deg"]
-            typer.echo(
-                printable(
-                    f"  target {index + 1}: f_Obj {record['f_obj_mm']:.3f} mm"
-                    + ("" if angle is None else f", orientation error {angle:.3f} deg")
-                    + f", {record['iterations']} moves in {record['solve_time_s'] * 1e3:.1f} ms"
-                    + (", flipped" if record["flipped"] else "")
-                )
-            )
-
     tracking = track(
         model,
         targets,
@@ -130,17 +124,35 @@ def track_command(
         period=period,
         trajectory=trajectory is not None,
         limits=limits,
-        on_target=report,
+        on_target=None if as_json else _report,
     )
     if trajectory is not None and tracking.trajectory is not None:
         write_trajectory(tracking.trajectory, trajectory)
-    summary = tracking.summary()
     if as_json:
-        typer.echo(json.dumps(summary))
-        return
+        typer.echo(json.dumps(tracking.summary()))
+    else:
+        _print_tracking(model.name, tracking, trajectory)
+
+
+def _report(index: int, done: Tracked) -> None:
+    """One line a target, as it is solved."""
+    record = done.summary()
+    angle = record["orientation_error_deg"]
     typer.echo(
         printable(
-            f"{model.name}: {len(tracking.targets)} targets, "
+            f"  target {index + 1}: f_Obj {record['f_obj_mm']:.3f} mm"
+            + ("" if angle is None else f", orientation error {angle:.3f} deg")
+            + f", {record['iterations']} moves in {record['solve_time_s'] * 1e3:.1f} ms"
+            + (", flipped" if record["flipped"] else "")
+        )
+    )
+
+
+def _print_tracking(name: str, tracking: Tracking, trajectory: Path | None) -> None:
+    summary = tracking.summary()
+    typer.echo(
+        printable(
+            f"{name}: {len(tracking.targets)} targets, "
             f"{100 * summary['within_1mm_1deg']:.1f} % within 1 mm and 1 deg, "
             f"{tracking.flips} flips, median solve "
             f"{summary['median_solve_time_s'] * 1e3:.1f} ms"

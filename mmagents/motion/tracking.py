@@ -189,15 +189,7 @@ def track(
             elapsed = time.perf_counter() - started
             # A flip is between consecutive targets: the first is reached from the start.
             flipped = index > 0 and _flipped(robot, state, solution.final, limits, period)
-            record = Tracked(
-                position,
-                solution.f_obj_mm,
-                solution.orientation_error_deg,
-                solution.status.value,
-                solution.iterations,
-                elapsed,
-                flipped,
-            )
+            record = _record(position, solution, elapsed, flipped)
             records.append(record)
             states.append(solution.final)
             paths.append(_path(solution))
@@ -215,6 +207,20 @@ def track(
             kept += shortcut(robot, path, world)[1:]
         motion = timed(robot, kept, smooth=False, world=world, limits=limits)
     return Tracking(tuple(records), tuple(states), motion, first)
+
+
+def _record(
+    position: tuple[float, float, float], solution: Solution, elapsed: float, flipped: bool
+) -> Tracked:
+    return Tracked(
+        position,
+        solution.f_obj_mm,
+        solution.orientation_error_deg,
+        solution.status.value,
+        solution.iterations,
+        elapsed,
+        flipped,
+    )
 
 
 def _from(targets: Iterable[Any]) -> Callable[[int, State], Any]:
