@@ -31,7 +31,7 @@ from mmagents.agents.policies.exact import arc
 from mmagents.agents.policies.policy import BaseSweep
 from mmagents.agents.protocol import CallForProposal
 from mmagents.agents.sweep import bend, slid_pose, turn_to_pose, turned_pose
-from mmagents.problem.pose import default_weight
+from mmagents.problem.pose import ORTHONORMAL_TO_ROUNDING, default_weight
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.rotations import Aim
 from mmagents.solving.baseline import solve_ik
@@ -423,17 +423,25 @@ def test_a_rotation_to_rounding_is_kept_and_one_nearly_so_made_one() -> None:
     """A forward kinematics' rotation is kept to the bit; one off by 1e-8 gets its nearest."""
     ur5 = Robot.from_urdf(third_party_path("ur5"), ee_frame=THIRD_PARTY["ur5"][1])
     data = ur5.model.createData()
-    pin.framesForwardKinematics(ur5.model, data, pin.randomConfiguration(ur5.model))
-    rotation = data.oMf[ur5.ee_frame_id].rotation.copy()
+    for seed in range(20):
+        pin.seed(seed)
+        pin.framesForwardKinematics(ur5.model, data, pin.randomConfiguration(ur5.model))
+        rotation = data.oMf[ur5.ee_frame_id].rotation.copy()
+        _kept_or_made_nearest(rotation)
+    with pytest.raises(InvalidInput, match="orthonormal"):
+        Orientation.of(rotation + 1e-5)
+
+
+def _kept_or_made_nearest(rotation: np.ndarray) -> None:
+    """``rotation`` kept to the bit; skewed by 1e-8, made its nearest rotation."""
     assert Orientation.of(rotation).matrix == tuple(rotation.reshape(-1).tolist())
     skewed = rotation + 1e-8 * np.arange(9.0).reshape(3, 3)
     made = Orientation.of(skewed).rotation
-    assert np.abs(made.T @ made - np.eye(3)).max() < 1e-15
+    # orthonormal to rounding as the module defines it (an SVD's product is a few ulps off)
+    assert np.abs(made.T @ made - np.eye(3)).max() <= ORTHONORMAL_TO_ROUNDING
     u, _, vt = np.linalg.svd(skewed)  # the nearest rotation, computed here independently
     assert np.abs(made - u @ vt).max() < 1e-15
     assert np.abs(made - rotation).max() < 1e-7
-    with pytest.raises(InvalidInput, match="orthonormal"):
-        Orientation.of(rotation + 1e-5)
 
 
 def test_the_pose_weight_kept_per_start_is_the_one_computed() -> None:
