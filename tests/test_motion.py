@@ -18,8 +18,8 @@ import pytest
 
 from mmagents import InvalidInput, Robot, Scene, State, solve
 from mmagents.motion import Limits, line, read_targets, shortcut, timed, track
-from mmagents.motion.path import base_segment
-from mmagents.motion.timing import write_trajectory
+from mmagents.motion.path import base_segment, segments
+from mmagents.motion.timing import optimal_duration, write_trajectory
 from mmagents.scene.collisions import World
 from mmagents.scene.motions import DIP_M
 from mmagents.scene.scene import WorldSpec
@@ -77,7 +77,9 @@ def test_a_timed_pose_solve_keeps_every_limit_and_passes_every_kept_state(ur5: R
         smoothed = timed(ur5, solution, limits=limits)
         staircase = timed(ur5, solution, limits=limits, smooth=False)
         assert smoothed.duration <= staircase.duration + 1e-9
-        assert smoothed.unsmoothed_duration == pytest.approx(staircase.duration, rel=1e-12)
+        # the staircase in closed form against toppra's timing of it: within 0.2 %, above
+        assert smoothed.unsmoothed_duration == pytest.approx(staircase.duration, rel=2e-3)
+        assert staircase.duration >= smoothed.unsmoothed_duration * (1 - 1e-9)
 
 
 def test_a_straight_segment_takes_the_time_optimal_rest_to_rest_time(ur5: Robot) -> None:
@@ -98,6 +100,7 @@ def test_a_straight_segment_takes_the_time_optimal_rest_to_rest_time(ur5: Robot)
         else:
             optimal = length / speed + speed / push
         assert motion.duration == pytest.approx(optimal, rel=2e-3)
+        assert optimal_duration(motion.timed[0].segment, limits) == pytest.approx(optimal)
         assert motion.duration >= optimal * (1 - 1e-9)
 
 
@@ -134,6 +137,40 @@ def test_a_base_that_would_slide_sideways_is_refused() -> None:
         (0.0, 0.0, 0.0), (radius * math.sin(turn), radius * (1 - math.cos(turn)), turn), ()
     )
     assert arc.length == pytest.approx(radius * turn, rel=1e-12)
+
+
+def test_the_base_s_moves_are_merged_into_a_turn_a_drive_and_a_turn(robuter: Robot) -> None:
+    """A staircase of joint moves, drives and turns becomes at most five kept states."""
+    rng = np.random.default_rng(11)
+    state = robuter.neutral_state()
+    assert state.base is not None
+    states = [state]
+    for _ in range(60):
+        x, y, theta = state.base
+        kind = rng.integers(3)
+        if kind == 0:  # one joint moves, within its limits
+            joints = list(state.joints)
+            k = int(rng.integers(len(joints)))
+            joint = robuter.joints[k]
+            joints[k] = float(np.clip(joints[k] + rng.normal(0, 0.1), joint.lower, joint.upper))
+            state = state._replace(joints=tuple(joints))
+        elif kind == 1:  # a drive along the heading [m]
+            d = float(rng.normal(0, 0.05))
+            state = state._replace(base=(x + d * math.cos(theta), y + d * math.sin(theta), theta))
+        else:  # a turn in place [rad]
+            state = state._replace(base=(x, y, theta + float(rng.normal(0, 0.1))))
+        states.append(state)
+    kept = shortcut(robuter, states)
+    assert kept[0] == states[0] and kept[-1] == states[-1]
+    assert len(kept) <= 5 and len(segments(kept)) == len(kept) - 1
+    motion = timed(robuter, states)
+    assert len(motion.timed) == len(kept) - 1
+    positions, velocities, _ = _finite_differences(motion, slice(None))
+    heading = 0.5 * (positions[:-1, 2] + positions[1:, 2])
+    sideways = -velocities[:, 0] * np.sin(heading) + velocities[:, 1] * np.cos(heading)
+    assert np.abs(sideways).max() < 1e-6  # [m/s]
+    np.testing.assert_allclose(positions[-1], [*states[-1].base, *states[-1].joints], atol=1e-9)
+    assert motion.duration < motion.unsmoothed_duration
 
 
 def test_shortcuts_keep_the_scene_margin(ur5: Robot) -> None:

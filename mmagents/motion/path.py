@@ -6,8 +6,9 @@ of its wheels' axis). :func:`segments` reads it as the motions between consecuti
 states: a :class:`JointSegment` is the straight line in joint space (the line the scene's
 motion check follows, :meth:`World.reach <mmagents.scene.World.reach>`); a
 :class:`BaseSegment` is the base's drive, turn or arc, which never slides sideways (a
-differential drive's). :func:`shortcut` merges runs of joint moves into one straight
-segment where that keeps the joint limits and, with a World, the margin.
+differential drive's). :func:`shortcut` replaces runs of moves, the base's among them, by
+a straight joint segment and the base's few moves (turn, drive, turn) where that keeps
+the joint limits and, with a World, the margin.
 """
 
 from __future__ import annotations
@@ -147,15 +148,23 @@ def segments(states: Sequence[State]) -> list[JointSegment | BaseSegment]:
 
 
 def shortcut(robot: Robot, states: Sequence[State], world: World | None = None) -> list[State]:
-    """The states kept once runs of joint moves are merged into straight segments.
+    """The states kept once runs of moves are replaced by fewer, longer motions.
 
-    From each kept state, the farthest later state reached by joint moves alone (the base
-    still) whose straight segment is admitted becomes the next kept state: each joint stays
-    within its limits (a straight line between values within them does), a continuous
-    joint turns by less than half a turn (the scene's check goes the short way), and with a
-    ``world`` the segment keeps its margin and the robot clear of itself
-    (:meth:`World.admits_motion <mmagents.scene.World.admits_motion>`). Base
-    moves are kept as they are. The first and the last state are always kept.
+    From each kept state, a later state as far along as found (doubling the reach, then
+    halving back: the farthest admitted one is not looked for past a refused one) becomes
+    the next kept state, reached by a *direct* motion: the joints' straight segment (the
+    base still), then, if the base moved, its own drive, turn or arc when one such move
+    ends there, or else a turn toward where it goes, a drive there (forward or backward,
+    whichever turns less) and a turn to its heading. The base's intermediate states are
+    kept too: each consecutive pair of kept states is one joint segment or one base move.
+
+    A direct motion is admitted when each joint stays within its limits (a straight line
+    between values within them does), a continuous joint turns by less than half a turn
+    (the scene's check goes the short way), and with a ``world`` every piece keeps the
+    margin and the robot clear of itself (:meth:`World.admits_motion
+    <mmagents.scene.World.admits_motion>`; joint segments sampled too, see
+    :func:`_admitted`). The first and the last state are always kept; one agents' move is
+    kept as it is.
     """
     if len(states) < 3:
         return list(states)
@@ -163,16 +172,105 @@ def shortcut(robot: Robot, states: Sequence[State], world: World | None = None) 
     kept = [states[0]]
     i = 0
     while i < len(states) - 1:
-        j = i + 1
-        for k in range(i + 2, len(states)):
-            if states[k].base != states[i].base or not _admitted(
-                robot, states[i], states[k], continuous, world
-            ):
-                break
-            j = k
-        kept.append(states[j])
+        j, plan = _farthest(robot, states, i, continuous, world)
+        kept += plan
         i = j
     return kept
+
+
+def _farthest(
+    robot: Robot,
+    states: Sequence[State],
+    i: int,
+    continuous: list[int],
+    world: World | None,
+) -> tuple[int, list[State]]:
+    """A far state directly reached from ``states[i]``, and the states its motion passes."""
+    last = len(states) - 1
+    good, plan = i + 1, [states[i + 1]]  # the agents' own move: admitted by their solve
+    bad = last + 1
+    reach = 2
+    while i + reach <= last:  # doubling: 2, 4, 8, ... moves ahead, then the last state
+        found = _direct(robot, states[i], states[i + reach], continuous, world)
+        if found is None:
+            bad = i + reach
+            break
+        good, plan = i + reach, found
+        reach *= 2
+    else:
+        if good < last:
+            found = _direct(robot, states[i], states[last], continuous, world)
+            if found is not None:
+                return last, found
+            bad = last
+    while bad - good > 1:  # halving back between the farthest admitted and a refused one
+        middle = (good + bad) // 2
+        found = _direct(robot, states[i], states[middle], continuous, world)
+        if found is None:
+            bad = middle
+        else:
+            good, plan = middle, found
+    return good, plan
+
+
+def _direct(
+    robot: Robot, start: State, end: State, continuous: list[int], world: World | None
+) -> list[State] | None:
+    """The states the direct motion from ``start`` to ``end`` passes (``end`` last), or None."""
+    passed: list[State] = []
+    here = start
+    if start.joints != end.joints:
+        here = start._replace(joints=end.joints)
+        if not _admitted(robot, start, here, continuous, world):
+            return None
+        passed.append(here)
+    if start.base is not None and end.base is not None and start.base != end.base:
+        for base in _base_route(start.base, end.base):
+            after = here._replace(base=base)
+            if world is not None and not world.admits_motion(robot.q(here), robot.q(after)):
+                return None
+            passed.append(after)
+            here = after
+    elif start.base != end.base:
+        return None
+    return passed if passed and passed[-1] == end else [*passed, end]
+
+
+def _base_route(
+    start: tuple[float, float, float], end: tuple[float, float, float]
+) -> list[tuple[float, float, float]]:
+    """The base's states from ``start`` to ``end``: one drive, turn or arc; or turn, drive, turn.
+
+    The drive goes forward or backward, whichever makes the two turns less; the last state
+    is ``end`` itself.
+    """
+    try:
+        base_segment(start, end, ())
+    except InvalidInput:
+        pass
+    else:
+        return [end]
+    x0, y0, theta0 = start
+    x1, y1, theta1 = end
+    toward = math.atan2(y1 - y0, x1 - x0)
+    best: tuple[float, float] | None = None
+    for heading in (toward, toward + math.pi):  # forward, backward
+        first = _wrapped(heading - theta0)
+        cost = abs(first) + abs(theta1 - theta0 - first)
+        if best is None or cost < best[0]:
+            best = (cost, first)
+    assert best is not None
+    heading = theta0 + best[1]
+    route = [] if best[1] == 0.0 else [(x0, y0, heading)]
+    route.append((x1, y1, heading))
+    if heading != theta1:
+        route.append(end)
+    return route
+
+
+def _wrapped(angle: float) -> float:
+    """``angle`` [rad] within [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 #: A shortcut's states checked on the way, every so much of its largest joint move [rad].
