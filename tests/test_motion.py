@@ -20,6 +20,7 @@ from mmagents import InvalidInput, Robot, Scene, State, solve
 from mmagents.motion import Limits, line, read_targets, shortcut, timed, track
 from mmagents.motion.path import base_segment, segments
 from mmagents.motion.timing import optimal_duration, write_trajectory
+from mmagents.motion.tracking import too_fast
 from mmagents.scene.collisions import World
 from mmagents.scene.motions import DIP_M
 from mmagents.scene.scene import WorldSpec
@@ -312,6 +313,22 @@ def test_a_jump_between_consecutive_targets_is_a_flip(ur5: Robot) -> None:
     far, _ = _pose_at(ur5, [150, -60, 60, -90, -90, 0])
     tracking = track(ur5, [near, far, far], start=start, period=0.01, trajectory=False)
     assert [t.flipped for t in tracking.targets] == [False, True, False]
+
+
+def test_too_fast_names_the_joints_and_the_base_past_their_limits(robuter: Robot) -> None:
+    limits = Limits.of(robuter, base_velocity=(100.0, 10.0))  # 0.1 m/s, 10 deg/s
+    before = robuter.neutral_state()
+    assert before.base is not None
+    joints = list(before.joints)
+    joints[1] += 1.01 * limits.velocity[1] * 0.5  # over its limit over 0.5 s
+    joints[2] += 0.99 * limits.velocity[2] * 0.5  # within it
+    x, y, theta = before.base
+    after = State((x + 0.049, y, theta + math.radians(4.9)), tuple(joints))
+    assert too_fast(robuter, before, after, limits, 0.5) == {robuter.joints[1].name}
+    drove = after._replace(base=(x + 0.051, y, theta))
+    assert too_fast(robuter, before, drove, limits, 0.5) == {robuter.joints[1].name, "base"}
+    with pytest.raises(InvalidInput, match="tolerance"):
+        track(robuter, [(0.0, 0.0, 1000.0)], tolerance=(1.0, -1.0))
 
 
 def test_targets_files_are_read_and_bad_ones_refused_naming_the_line(tmp_path) -> None:

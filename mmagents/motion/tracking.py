@@ -139,6 +139,7 @@ def track(
     period: float = DEFAULT_PERIOD_S,
     trajectory: bool = True,
     limits: Limits | None = None,
+    tolerance: tuple[float, float] = (1.0, 1.0),
     on_target: Callable[[int, Tracked], None] | None = None,
 ) -> Tracking:
     """Follow ``targets``: each solved from the state the last one ended in.
@@ -157,12 +158,15 @@ def track(
             between two targets' states by more than its velocity limit allows over it.
         trajectory: time the motion through every target (:func:`~mmagents.motion.timed`).
         limits: the limits the trajectory and the flips keep to (:meth:`Limits.of`).
+        tolerance: how near a target [mm, deg] a state may end to be kept rather than one
+            that flips: a target whose solve moves an agent too fast is solved again with
+            that agent held (:data:`RETRIES` times at most).
         on_target: told each target's index and outcome once solved (progress).
 
     Raises:
         InvalidInput: a bad target (naming its index), option or budget.
     """
-    from mmagents.solving.solve import Solver, checked_world
+    from mmagents.solving.solve import checked_world
 
     period = positive("period", period, "[s]")
     limits = limits or Limits.of(robot)
@@ -174,7 +178,7 @@ def track(
     states: list[State] = []
     paths: list[list[State]] = []
     world: World | None = None
-    with Solver(robot, footsteps=footsteps) as solver:
+    with _Solvers(robot, footsteps, _tolerance(tolerance)) as solvers:
         index = 0
         while True:
             given = next_target(index, state)
@@ -185,10 +189,9 @@ def track(
             if index == 0:
                 world, _ = checked_world(robot, spec)
             started = time.perf_counter()
-            solution = solver.solve(spec)
-            elapsed = time.perf_counter() - started
             # A flip is between consecutive targets: the first is reached from the start.
-            flipped = index > 0 and _flipped(robot, state, solution.final, limits, period)
+            solution, flipped = solvers.solve(spec, limits, period if index > 0 else None)
+            elapsed = time.perf_counter() - started
             record = _record(position, solution, elapsed, flipped)
             records.append(record)
             states.append(solution.final)
@@ -207,6 +210,14 @@ def track(
             kept += shortcut(robot, path, world)[1:]
         motion = timed(robot, kept, smooth=False, world=world, limits=limits)
     return Tracking(tuple(records), tuple(states), motion, first)
+
+
+def _tolerance(tolerance: tuple[float, float]) -> tuple[float, float]:
+    try:
+        millimetres, degrees = tolerance
+    except (TypeError, ValueError):
+        raise InvalidInput("tolerance", tolerance, "(mm, deg): two positive numbers") from None
+    return positive("tolerance", millimetres, "[mm]"), positive("tolerance", degrees, "[deg]")
 
 
 def _record(
@@ -275,17 +286,87 @@ def _spec(
     return dataclasses.replace(spec, start=state)
 
 
-def _flipped(robot: Robot, before: State, after: State, limits: Limits, period: float) -> bool:
-    """Whether a joint (or the base) moved more than its limit allows over ``period``."""
-    for value, previous, velocity in zip(after.joints, before.joints, limits.velocity, strict=True):
-        if abs(value - previous) > velocity * period:
-            return True
+#: How many times a target is solved again with the agents that moved too fast held.
+RETRIES = 3
+
+
+class _Solvers:
+    """The tracking's Solvers: all the agents, and teams with some held, made when needed.
+
+    A held agent is declared broken: it keeps the last state's value.
+    """
+
+    def __init__(self, robot: Robot, footsteps: Any, tolerance: tuple[float, float]) -> None:
+        from mmagents.solving.solve import Solver
+
+        self.robot, self.footsteps, self.tolerance = robot, footsteps, tolerance
+        self.made: dict[frozenset[str], Solver] = {frozenset(): Solver(robot, footsteps=footsteps)}
+
+    def __enter__(self) -> _Solvers:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        for solver in self.made.values():
+            solver.close()
+
+    def _within(self, solution: Solution) -> bool:
+        millimetres, degrees = self.tolerance
+        angle = solution.orientation_error_deg
+        return solution.f_obj_mm < millimetres and (angle is None or angle < degrees)
+
+    def solve(self, spec: SolveSpec, limits: Limits, period: float | None) -> tuple[Solution, bool]:
+        """The target's Solution, and whether it flipped.
+
+        One that moves an agent (a joint, or the base) farther than its velocity limit
+        allows over ``period`` is solved again from the same state with those agents held,
+        and again with those the retry moved too fast (at most :data:`RETRIES` times); the
+        first retry without a flip that reaches the target, or ends within ``tolerance``
+        of it, is kept, else the first Solution (a flip). No ``period``: no check (the
+        first target).
+        """
+        from mmagents.problem.solution import Status
+        from mmagents.solving.solve import Solver
+
+        solution = self.made[frozenset()].solve(spec)
+        if period is None:
+            return solution, False
+        fast = too_fast(self.robot, spec.start, solution.final, limits, period)
+        held: frozenset[str] = frozenset()
+        for _ in range(RETRIES):
+            if not fast:
+                break
+            held |= fast
+            if len(held) >= len(self.robot.joints) + (self.robot.base is not None):
+                break
+            solver = self.made.get(held)
+            if solver is None:
+                solver = self.made[held] = Solver(self.robot, footsteps=self.footsteps, broken=held)
+            retry = solver.solve(spec)
+            fast = too_fast(self.robot, spec.start, retry.final, limits, period)
+            if not fast and (retry.status is Status.REACHED or self._within(retry)):
+                return retry, False
+            if retry.status is not Status.REACHED:
+                break
+        return solution, bool(too_fast(self.robot, spec.start, solution.final, limits, period))
+
+
+def too_fast(
+    robot: Robot, before: State, after: State, limits: Limits, period: float
+) -> frozenset[str]:
+    """The joints (by name) and ``base`` that moved more than their limits allow over ``period``."""
+    found = {
+        joint.name
+        for joint, value, previous, velocity in zip(
+            robot.joints, after.joints, before.joints, limits.velocity, strict=True
+        )
+        if abs(value - previous) > velocity * period
+    }
     if before.base is not None and after.base is not None:
         drive = math.hypot(after.base[0] - before.base[0], after.base[1] - before.base[1])
         turn = abs(after.base[2] - before.base[2])
         if drive > limits.base_velocity[0] * period or turn > limits.base_velocity[1] * period:
-            return True
-    return False
+            found.add("base")
+    return frozenset(found)
 
 
 def read_targets(path: str | Path) -> list[Target]:
