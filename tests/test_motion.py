@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 
 from mmagents import InvalidInput, Robot, Scene, State, solve
-from mmagents.motion import Limits, line, read_targets, shortcut, timed, track
+from mmagents.motion import Limits, circle, line, read_targets, shortcut, timed, track
 from mmagents.motion.path import base_segment, segments
 from mmagents.motion.timing import optimal_duration, write_trajectory
 from mmagents.motion.tracking import too_fast
@@ -291,6 +291,46 @@ def test_tracking_a_line_reaches_each_target_without_flips(ur5: Robot) -> None:
         assert min(np.abs(p - np.asarray(state.joints)).max() for p in passed) < 1e-9
     summary = tracking.summary()
     assert summary["flips"] == 0 and len(summary["targets"]) == 20
+
+
+def test_a_flip_is_repaired_by_holding_what_moved_too_fast(monkeypatch) -> None:
+    """TIAGo round a vertical circle: its torso (0.07 m/s) would flip; held, it does not.
+
+    Each pair of consecutive targets' states is checked against the URDF's velocity limits
+    and the base's here, and each state's pose by our own forward kinematics.
+    """
+    from mmagents.motion import tracking as tracking_module
+    from mmagents.robots import example_robot_data
+
+    tiago = Robot.from_urdf(
+        example_robot_data("tiago_description/robots/tiago_no_hand.urdf"),
+        ee_frame="arm_tool_link",
+        mobile_base=True,
+    )
+    start = tiago.state([150, 20, -60, -60, 120, 0, 0, 0], (0.0, 0.0, 0.0))
+    data = tiago.model.createData()
+    pin.framesForwardKinematics(tiago.model, data, tiago.q(start))
+    centre, rotation = (
+        data.oMf[tiago.ee_frame_id].translation * 1e3,
+        data.oMf[tiago.ee_frame_id].rotation.copy(),
+    )
+    points = [(p, rotation) for p in circle(centre, 300.0, 100, normal=(0.0, 1.0, 0.0))[:40]]
+    begin = track(tiago, points[:1], start=start, trajectory=False).states[-1]
+    monkeypatch.setattr(tracking_module, "RETRIES", 0)
+    unrepaired = track(tiago, points, start=begin, trajectory=False)
+    monkeypatch.undo()
+    repaired = track(tiago, points, start=begin, trajectory=False)
+    assert unrepaired.flips > 0 and repaired.flips == 0 and repaired.within() == 1.0
+    stated = np.asarray(tiago.model.velocityLimit)[[j.idx_v for j in tiago.joints]]
+    for before, after in itertools.pairwise(repaired.states):
+        assert (np.abs(np.subtract(after.joints, before.joints)) <= stated * 0.1).all()
+        assert math.dist(after.base[:2], before.base[:2]) <= 0.5 * 0.1  # 500 mm/s over 0.1 s
+        assert abs(after.base[2] - before.base[2]) <= math.radians(45.0) * 0.1
+    for (point, _), state in zip(points, repaired.states, strict=True):
+        pin.framesForwardKinematics(tiago.model, data, tiago.q(state))
+        placement = data.oMf[tiago.ee_frame_id]
+        assert np.linalg.norm(placement.translation * 1e3 - point) < 1.0
+        assert math.degrees(np.linalg.norm(pin.log3(rotation.T @ placement.rotation))) < 1.0
 
 
 def test_a_moving_target_is_asked_for_with_the_last_state(ur5: Robot) -> None:

@@ -225,7 +225,7 @@ def _direct(
             return None
         passed.append(here)
     if start.base is not None and end.base is not None and start.base != end.base:
-        for base in _base_route(start.base, end.base):
+        for base in base_route(start.base, end.base):
             after = here._replace(base=base)
             if world is not None and not world.admits_motion(robot.q(here), robot.q(after)):
                 return None
@@ -236,7 +236,7 @@ def _direct(
     return passed if passed and passed[-1] == end else [*passed, end]
 
 
-def _base_route(
+def base_route(
     start: tuple[float, float, float], end: tuple[float, float, float]
 ) -> list[tuple[float, float, float]]:
     """The base's states from ``start`` to ``end``: one drive, turn or arc; or turn, drive, turn.
@@ -317,6 +317,7 @@ __all__ = [
     "BaseSegment",
     "JointSegment",
     "Segment",
+    "base_route",
     "base_segment",
     "length",
     "segments",

@@ -51,6 +51,9 @@ DEFAULT_BASE_ACCELERATION_MM_S2, DEFAULT_BASE_TURN_ACCELERATION_DEG_S2 = 500.0, 
 #: toppra's grid points along a segment: its timing is then within 0.1 % of the time-optimal
 #: one (a bang-bang profile, exact where its switch falls on a grid point).
 GRID_POINTS = 21
+#: A segment shorter than this [rad or m] is timed in closed form (a bang-bang profile at
+#: the acceleration limit; it never reaches a velocity limit), not by toppra.
+TINY = 1e-9
 #: The base's coordinates in a trajectory, before the joints'.
 BASE_NAMES = ("base_x", "base_y", "base_theta")
 
@@ -232,6 +235,13 @@ def _profile(
     if not moving.any():
         return Profile(np.ones(1), np.zeros(1), np.zeros(1))
     path = _Line(start[moving], end[moving])
+    if path.length < TINY:  # a move of rounding's size: toppra finds it uncontrollable
+        push = float((acceleration[moving] / np.abs(path.delta)).min())
+        half = math.sqrt(path.length / push)  # accelerate for half, brake for half
+        peak = push * half / path.length  # [1/s]
+        return Profile(
+            np.array([0.0, 0.5, 1.0]), np.array([0.0, peak, 0.0]), np.array([0.0, half, 2 * half])
+        )
     velocity_limit = constraint.JointVelocityConstraint(
         np.column_stack([-velocity[moving], velocity[moving]])
     )

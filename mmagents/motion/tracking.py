@@ -30,7 +30,7 @@ import numpy as np
 
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.files import read_input
-from mmagents.motion.path import shortcut
+from mmagents.motion.path import base_route, base_segment, shortcut
 from mmagents.motion.timing import Limits, Trajectory, timed
 from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import SolveOptions, SolveSpec, positive
@@ -188,14 +188,15 @@ def track(
             spec = _spec(robot, state, position, orientation, base, max_iterations)
             if index == 0:
                 world, _ = checked_world(robot, spec)
+                solvers.world = world
             started = time.perf_counter()
             # A flip is between consecutive targets: the first is reached from the start.
-            solution, flipped = solvers.solve(spec, limits, period if index > 0 else None)
+            solution, flipped, path = solvers.solve(spec, limits, period if index > 0 else None)
             elapsed = time.perf_counter() - started
             record = _record(position, solution, elapsed, flipped)
             records.append(record)
             states.append(solution.final)
-            paths.append(_path(solution))
+            paths.append(path)
             if on_target is not None:
                 on_target(index, record)
             state = solution.final
@@ -286,20 +287,30 @@ def _spec(
     return dataclasses.replace(spec, start=state)
 
 
-#: How many times a target is solved again with the agents that moved too fast held.
-RETRIES = 3
+#: How many times a target is solved again with the agents that moved too fast held, and
+#: each retry's budget, as a multiple of the target's.
+RETRIES, RETRY_BUDGET = 3, 4
+#: A held agent moves this fraction of what its limit allows: rounding keeps it within.
+INSIDE = 1.0 - 1e-9
 
 
 class _Solvers:
     """The tracking's Solvers: all the agents, and teams with some held, made when needed.
 
-    A held agent is declared broken: it keeps the last state's value.
+    A held agent is declared broken: it keeps the value the retry starts it at.
     """
 
-    def __init__(self, robot: Robot, footsteps: Any, tolerance: tuple[float, float]) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        footsteps: Any,
+        tolerance: tuple[float, float],
+        world: World | None = None,
+    ) -> None:
         from mmagents.solving.solve import Solver
 
         self.robot, self.footsteps, self.tolerance = robot, footsteps, tolerance
+        self.world = world
         self.made: dict[frozenset[str], Solver] = {frozenset(): Solver(robot, footsteps=footsteps)}
 
     def __enter__(self) -> _Solvers:
@@ -314,40 +325,166 @@ class _Solvers:
         angle = solution.orientation_error_deg
         return solution.f_obj_mm < millimetres and (angle is None or angle < degrees)
 
-    def solve(self, spec: SolveSpec, limits: Limits, period: float | None) -> tuple[Solution, bool]:
-        """The target's Solution, and whether it flipped.
+    def solve(
+        self, spec: SolveSpec, limits: Limits, period: float | None
+    ) -> tuple[Solution, bool, list[State]]:
+        """The target's Solution, whether it flipped, and the path from the last state.
 
-        One that moves an agent (a joint, or the base) farther than its velocity limit
-        allows over ``period`` is solved again from the same state with those agents held,
-        and again with those the retry moved too fast (at most :data:`RETRIES` times); the
-        first retry without a flip that reaches the target, or ends within ``tolerance``
-        of it, is kept, else the first Solution (a flip). No ``period``: no check (the
-        first target).
+        A Solution that moves joints farther than their velocity limits allow over
+        ``period`` is solved again with those joints *held*: each moved from the last state
+        as far toward where the Solution took it as its limit allows, and declared broken
+        (the base, if it went too far, moved toward where it went as far as its limits
+        allow, and held); again with those the retry moved
+        too fast (at most :data:`RETRIES` times, each with :data:`RETRY_BUDGET` times the
+        target's budget). The first retry without a flip that reaches the target, or ends
+        within ``tolerance`` of it, is kept, else the first Solution (a flip). No
+        ``period``: no check (the first target).
         """
-        from mmagents.problem.solution import Status
+        before = spec.start
+        solution = self.made[frozenset()].solve(spec)
+        path = _path(solution)
+        if period is None:
+            return solution, False, path
+        fast = too_fast(self.robot, before, solution.final, limits, period)
+        if fast:
+            retried = self._retried(spec, solution, fast, limits, period)
+            if retried is not None:
+                return retried[0], False, retried[1]
+        return solution, bool(fast), path
+
+    def _retried(
+        self,
+        spec: SolveSpec,
+        solution: Solution,
+        fast: frozenset[str],
+        limits: Limits,
+        period: float,
+    ) -> tuple[Solution, list[State]] | None:
+        """A retry of ``spec`` without a flip, within the tolerance, and its path; or None.
+
+        After a retry that ends short without a new flip, the whole team finishes from
+        where it ended (a held agent may have stopped it at a local minimum).
+        """
         from mmagents.solving.solve import Solver
 
-        solution = self.made[frozenset()].solve(spec)
-        if period is None:
-            return solution, False
-        fast = too_fast(self.robot, spec.start, solution.final, limits, period)
-        held: frozenset[str] = frozenset()
+        before, names = spec.start, self.robot.joint_names
+        wanted: dict[str, float] = {}  # each held joint: where a solve took it
+        base: tuple[float, float, float] | None = None  # and the base's, once held
+        latest = solution
+        budget = RETRY_BUDGET * spec.max_iterations
         for _ in range(RETRIES):
-            if not fast:
-                break
-            held |= fast
-            if len(held) >= len(self.robot.joints) + (self.robot.base is not None):
-                break
+            wanted.update((n, latest.final.joints[names.index(n)]) for n in fast if n != "base")
+            if "base" in fast and base is None:
+                base = latest.final.base
+            held = frozenset(wanted) | ({"base"} if base is not None else set())
+            if len(held) >= len(names) + (self.robot.base is not None):
+                return None
+            passed = self._held_start(before, wanted, base, limits, period)
             solver = self.made.get(held)
             if solver is None:
                 solver = self.made[held] = Solver(self.robot, footsteps=self.footsteps, broken=held)
-            retry = solver.solve(spec)
-            fast = too_fast(self.robot, spec.start, retry.final, limits, period)
-            if not fast and (retry.status is Status.REACHED or self._within(retry)):
-                return retry, False
-            if retry.status is not Status.REACHED:
-                break
-        return solution, bool(too_fast(self.robot, spec.start, solution.final, limits, period))
+            latest = solver.solve(
+                dataclasses.replace(spec, start=passed[-1], max_iterations=budget)
+            )
+            route = [before, *passed[:-1], *_path(latest)]
+            fast = too_fast(self.robot, before, latest.final, limits, period)
+            if not fast and not self._reached(latest):
+                finish = dataclasses.replace(spec, start=latest.final, max_iterations=budget)
+                finished = self.made[frozenset()].solve(finish)
+                if not too_fast(self.robot, before, finished.final, limits, period):
+                    latest, route = finished, [*route, *finished.trajectory]
+            if not too_fast(self.robot, before, latest.final, limits, period) and self._reached(
+                latest
+            ):
+                return latest, route
+            if not fast:
+                return None
+        return None
+
+    def _reached(self, solution: Solution) -> bool:
+        from mmagents.problem.solution import Status
+
+        return solution.status is Status.REACHED or self._within(solution)
+
+    def _held_start(
+        self,
+        before: State,
+        wanted: dict[str, float],
+        base: tuple[float, float, float] | None,
+        limits: Limits,
+        period: float,
+    ) -> list[State]:
+        """The states from ``before`` to a retry's start (``before`` excluded, the start last).
+
+        Each held joint moved toward its wanted value as far as its limit allows over
+        ``period``, then, if the base is held, the base toward ``base`` as far as its
+        limits allow, along the route a shortcut takes (a turn, a drive, a turn). With a
+        world, a piece it does not admit leaves the start where that piece began.
+        """
+        joints = list(before.joints)
+        for k, joint in enumerate(self.robot.joints):
+            if joint.name in wanted:
+                step = limits.velocity[k] * period * INSIDE
+                joints[k] += min(max(wanted[joint.name] - joints[k], -step), step)
+        candidates = [before._replace(joints=tuple(joints))]
+        if base is not None and before.base is not None:
+            bases = _base_toward(before.base, base, limits, period)
+            candidates += [candidates[0]._replace(base=b) for b in bases]
+        passed: list[State] = []
+        here = before
+        for state in candidates:
+            if state == here:
+                continue
+            if self.world is not None:
+                q_here, q_state = self.robot.q(here), self.robot.q(state)
+                if not (self.world.admits(q_state) and self.world.admits_motion(q_here, q_state)):
+                    break
+            passed.append(state)
+            here = state
+        return passed or [before]
+
+
+def _base_toward(
+    start: tuple[float, float, float],
+    end: tuple[float, float, float],
+    limits: Limits,
+    period: float,
+) -> list[tuple[float, float, float]]:
+    """The base's states along its route from ``start`` toward ``end``, as far as allowed.
+
+    Allowed: a drive of at most its linear limit times ``period`` from ``start`` and a
+    net turn of at most its angular limit times it (what :func:`too_fast` measures).
+    """
+    reach, swing = (v * period * INSIDE for v in limits.base_velocity)
+    x0, y0, theta0 = start
+    passed: list[tuple[float, float, float]] = []
+    here = start
+    for piece in base_route(start, end):
+        segment = base_segment(here, piece, ())
+        fraction = 1.0
+        if segment.length:
+            fraction = min(
+                fraction,
+                max(reach - math.hypot(here[0] - x0, here[1] - y0), 0.0) / abs(segment.length),
+            )
+        if segment.turn:
+            room = (
+                swing - abs(here[2] - theta0)
+                if (here[2] - theta0) * segment.turn >= 0
+                else swing + abs(here[2] - theta0)
+            )
+            fraction = min(fraction, max(room, 0.0) / abs(segment.turn))
+        if fraction <= 0.0:
+            break
+        heading = here[2] + fraction * segment.turn
+        reached = (
+            piece if fraction == 1.0 else (*segment.at(fraction * segment.length, heading), heading)
+        )
+        passed.append(reached)
+        here = reached
+        if fraction < 1.0:
+            break
+    return passed
 
 
 def too_fast(
