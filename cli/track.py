@@ -53,6 +53,10 @@ def track_command(
     max_iterations: Annotated[
         int, typer.Option(help="The budget of accepted moves a target [iterations].")
     ] = DEFAULT_BUDGET,
+    max_seconds: Annotated[
+        float | None,
+        typer.Option(help="A time budget a target, its retries included [s]; default none."),
+    ] = None,
     epsilon: Annotated[float, typer.Option(help="A target is reached within this [mm].")] = (
         DEFAULTS.epsilon
     ),
@@ -121,6 +125,7 @@ def track_command(
         footsteps=parse_footsteps(footsteps),
         options=options,
         max_iterations=max_iterations,
+        max_seconds=max_seconds,
         period=period,
         trajectory=trajectory is not None,
         limits=limits,

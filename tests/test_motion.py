@@ -406,6 +406,21 @@ def test_the_track_command_prints_each_target_and_the_flips(tmp_path) -> None:
     assert out.read_text().startswith("time_from_start,base_x_position")
     bad = run_cli("track", "--path", str(tmp_path / "none.csv"))
     assert bad.returncode == 2 and "--path" in bad.stderr and "Traceback" not in bad.stderr
+    bad = run_cli("track", "--path", str(path), "--max-seconds", "0")
+    assert bad.returncode == 2 and "--max-seconds: 0.0" in bad.stderr, bad.stderr
+    assert "Traceback" not in bad.stderr
+
+
+def test_a_time_budget_a_target_stops_its_rounds(ur5: Robot) -> None:
+    """A budget spent before a round begins: no target moves, each says time_limit."""
+    start = ur5.state([0, -90, 90, -90, -90, 0])
+    position, rotation = _pose_at(ur5, [0, -90, 90, -90, -90, 0])
+    points = line(position + np.array([0.0, 10.0, 0.0]), position + np.array([0.0, 50.0, 0.0]), 5)
+    cut = track(ur5, [(p, rotation) for p in points], start=start, max_seconds=1e-12)
+    assert [t.status for t in cut.targets] == ["time_limit"] * 5
+    assert all(t.iterations == 0 for t in cut.targets) and set(cut.states) == {start}
+    whole = track(ur5, [(p, rotation) for p in points], start=start, max_seconds=60.0)
+    assert [t.status for t in whole.targets] == ["reached"] * 5
 
 
 def test_the_html_animation_plays_a_timed_motion_at_real_time(tmp_path) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 import warnings
 from itertools import pairwise
 
@@ -312,3 +313,29 @@ def test_a_crawling_solve_ends_stalled(robuter: Robot) -> None:
     for paper in PAPER_TASKS:
         solution = solve(robuter, paper.target, paper.configuration, paper.base)
         assert solution.status is not Status.STALLED
+
+
+@pytest.mark.parametrize("runtime", ["python", "compiled"])
+def test_a_time_budget_ends_the_rounds_with_a_prefix_of_the_whole_solve(
+    robuter: Robot, runtime: str
+) -> None:
+    """Each move made slow (2 ms, by the progress callback): 0.05 s lets few of them be."""
+    task = paper_task(2)
+    whole = solve(robuter, task.target, task.configuration, task.base, runtime=runtime)
+    assert whole.status is not Status.TIME_LIMIT and whole.iterations > 100
+    started = time.perf_counter()
+    cut = solve(
+        robuter,
+        task.target,
+        task.configuration,
+        task.base,
+        runtime=runtime,
+        progress=lambda *_: time.sleep(0.002),
+        max_seconds=0.05,
+    )
+    elapsed = time.perf_counter() - started
+    assert cut.status is Status.TIME_LIMIT and 0 < cut.iterations < whole.iterations
+    assert cut.trajectory == whole.trajectory[: cut.iterations]  # the same moves, fewer
+    assert elapsed < 0.05 + 1.0  # one move's time past it, with room for a loaded machine
+    with pytest.raises(InvalidInput, match="max_seconds"):
+        solve(robuter, task.target, max_seconds=0)

@@ -204,13 +204,13 @@ class Team {
                 double epsilon, double z_min, double z_max, std::optional<AimArgs> aim,
                 double epsilon_rot, long max_iterations, std::vector<int> active,
                 std::optional<nb::callable> on_move, WorldChecks* world,
-                std::optional<double> clearance) {
+                std::optional<double> clearance, double seconds) {
     const Eigen::VectorXd q = vector_of(q0);
     State start;
     start.joints = joints;
     if (base) start.base = {std::get<0>(*base), std::get<1>(*base), std::get<2>(*base)};
-    const Problem problem =
-        problem_of(target, epsilon, z_min, z_max, aim, epsilon_rot, max_iterations);
+    Problem problem = problem_of(target, epsilon, z_min, z_max, aim, epsilon_rot, max_iterations);
+    problem.seconds = seconds;
     const std::function<void(long, double)> progress = progress_of(on_move);
     Outcome out;
     {
@@ -343,5 +343,5 @@ NB_MODULE(_core, m) {
            nb::arg("target"), nb::arg("epsilon"), nb::arg("z_min"), nb::arg("z_max"),
            nb::arg("aim").none(), nb::arg("epsilon_rot"), nb::arg("max_iterations"),
            nb::arg("active"), nb::arg("on_move").none(), nb::arg("world").none(),
-           nb::arg("clearance").none());
+           nb::arg("clearance").none(), nb::arg("seconds") = INFINITY);
 }

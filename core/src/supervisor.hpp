@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -24,7 +25,14 @@ constexpr double DKM_TOLERANCE = 1e-9;
 constexpr int STALL_WINDOW = 100;
 constexpr double STALL_GAIN = 1e-5;
 
-enum class Status : int { REACHED, NO_IMPROVING_MOVE, ITERATION_LIMIT, STALLED, UNREACHABLE };
+enum class Status : int {
+  REACHED,
+  NO_IMPROVING_MOVE,
+  ITERATION_LIMIT,
+  STALLED,
+  UNREACHABLE,
+  TIME_LIMIT
+};
 
 // Performatives in mmagents.agents.protocol.Performative's order.
 enum Performative : int { INFORM, CFP, PROPOSE, REFUSE, ACCEPT, REJECT, ACK, FAILURE, COUNT };
@@ -64,6 +72,7 @@ struct Problem {
   Aim aim;
   double epsilon_rot = M_PI;
   long max_iterations = 0;
+  double seconds = INFINITY;  // the time the rounds may take [s], from when they begin
 };
 
 class Supervisor {
@@ -113,10 +122,21 @@ class Supervisor {
     Snapshot after;
     Eigen::VectorXd moved(q.size());
     out.status = Status::ITERATION_LIMIT;
+    // A round that would begin at or past the deadline does not (Supervisor._rounds).
+    using Clock = std::chrono::steady_clock;
+    const bool timed = std::isfinite(problem.seconds);
+    const Clock::time_point deadline =
+        timed ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                   std::chrono::duration<double>(std::max(problem.seconds, 0.0)))
+              : Clock::time_point::max();
     const auto expected = static_cast<size_t>(std::max(0L, std::min(problem.max_iterations, 512L)));
     out.steps.reserve(expected);
     if (problem.aim.set) out.errors.reserve(expected + 1);
     while (!met && static_cast<long>(out.steps.size()) < problem.max_iterations) {
+      if (timed && Clock::now() >= deadline) {
+        out.status = Status::TIME_LIMIT;
+        break;
+      }
       number += 1;
       const Inform inform{out.state, f_obj, q, snap};
       const std::optional<Proposal> best =

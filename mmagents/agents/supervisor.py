@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import operator
+import time
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -119,6 +120,7 @@ class Supervisor:
         attempt: Attempt,
         max_iterations: int,
         on_move: Callable[[int, float], None] | None = None,
+        deadline: float | None = None,
     ) -> Outcome:
         """Drive the effector from the attempt's start towards its target until f_Obj < epsilon.
 
@@ -137,7 +139,9 @@ class Supervisor:
         ``epsilon`` outside the reachable heights is refused (``unreachable``) before any
         round. A solve whose last :data:`STALL_WINDOW` moves gained less than
         :data:`STALL_GAIN` ends ``stalled``. ``on_move``, if given, is told the iterations
-        and f_Obj [m] after each accepted move.
+        and f_Obj [m] after each accepted move. A round that would begin at or past
+        ``deadline`` (a :func:`time.perf_counter` time [s]) does not: the attempt ends
+        ``time_limit``.
 
         With an aim (a pose target), f_Obj is the pose cost, and the solve is reached once
         the position error is below ``epsilon`` and the orientation error below the
@@ -153,7 +157,7 @@ class Supervisor:
             return Outcome(
                 Status.UNREACHABLE, f_obj_init, f_obj_init, state, (), (), {}, errors=(*errors,)
             )
-        return self._rounds(inform, target, epsilon, errors, max_iterations, on_move)
+        return self._rounds(inform, target, epsilon, errors, max_iterations, on_move, deadline)
 
     def _rounds(
         self,
@@ -163,6 +167,7 @@ class Supervisor:
         errors: list[tuple[float, float]],
         max_iterations: int,
         on_move: Callable[[int, float], None] | None,
+        deadline: float | None = None,
     ) -> Outcome:
         """The rounds from ``inform`` on, until the target is met or the solve ends short.
 
@@ -178,6 +183,9 @@ class Supervisor:
         number = 0
         met = self._met(errors, f_obj, epsilon)
         while not met and len(steps) < max_iterations:
+            if deadline is not None and time.perf_counter() >= deadline:
+                status = Status.TIME_LIMIT
+                break
             number += 1
             result = self._round(number, inform, target)
             if result.retry:

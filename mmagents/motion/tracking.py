@@ -44,6 +44,7 @@ if TYPE_CHECKING:
     from mmagents.robot.joints import State
     from mmagents.robot.robot import Robot
     from mmagents.scene.collisions import World
+    from mmagents.solving.solve import Solver
 
 #: A target: (x, y, z) [mm], or its position and an orientation.
 Target = tuple[tuple[float, float, float], Orientation | None]
@@ -136,6 +137,7 @@ def track(
     footsteps: Any = "exact",
     options: SolveOptions | None = None,
     max_iterations: int = DEFAULT_BUDGET,
+    max_seconds: float | None = None,
     period: float = DEFAULT_PERIOD_S,
     trajectory: bool = True,
     limits: Limits | None = None,
@@ -154,6 +156,8 @@ def track(
             thresholds, a scene and its margin...); ``max_iterations`` and ``restarts`` are
             this function's own.
         max_iterations: the budget of accepted moves a target.
+        max_seconds: a time budget a target [s], its retries included: no round begins
+            past it (the target's status is then ``time_limit``); None: moves alone.
         period: the targets' spacing in time [s]: a flip is a joint (or the base) that moved
             between two targets' states by more than its velocity limit allows over it.
         trajectory: time the motion through every target (:func:`~mmagents.motion.timed`).
@@ -169,6 +173,8 @@ def track(
     from mmagents.solving.solve import checked_world
 
     period = positive("period", period, "[s]")
+    if max_seconds is not None:
+        max_seconds = positive("max_seconds", max_seconds, "[s]")
     limits = limits or Limits.of(robot)
     base = options or SolveOptions()
     state = start or robot.neutral_state()
@@ -191,7 +197,9 @@ def track(
                 solvers.world = world
             started = time.perf_counter()
             # A flip is between consecutive targets: the first is reached from the start.
-            solution, flipped, path = solvers.solve(spec, limits, period if index > 0 else None)
+            solution, flipped, path = solvers.solve(
+                spec, limits, period if index > 0 else None, Budget(started, max_seconds)
+            )
             elapsed = time.perf_counter() - started
             record = _record(position, solution, elapsed, flipped)
             records.append(record)
@@ -294,6 +302,22 @@ RETRIES, RETRY_BUDGET = 3, 4
 INSIDE = 1.0 - 1e-9
 
 
+@dataclass(frozen=True)
+class Budget:
+    """A target's time budget: from ``started`` (:func:`time.perf_counter` [s]) on."""
+
+    started: float
+    seconds: float | None
+
+    def spent(self) -> bool:
+        """Whether the time is up."""
+        return self.seconds is not None and time.perf_counter() >= self.started + self.seconds
+
+    def solve(self, solver: Solver, spec: SolveSpec) -> Solution:
+        """``solver`` on ``spec`` within the budget."""
+        return solver.solve(spec, started=self.started, max_seconds=self.seconds)
+
+
 class _Solvers:
     """The tracking's Solvers: all the agents, and teams with some held, made when needed.
 
@@ -326,7 +350,7 @@ class _Solvers:
         return solution.f_obj_mm < millimetres and (angle is None or angle < degrees)
 
     def solve(
-        self, spec: SolveSpec, limits: Limits, period: float | None
+        self, spec: SolveSpec, limits: Limits, period: float | None, budget: Budget
     ) -> tuple[Solution, bool, list[State]]:
         """The target's Solution, whether it flipped, and the path from the last state.
 
@@ -338,16 +362,16 @@ class _Solvers:
         too fast (at most :data:`RETRIES` times, each with :data:`RETRY_BUDGET` times the
         target's budget). The first retry without a flip that reaches the target, or ends
         within ``tolerance`` of it, is kept, else the first Solution (a flip). No
-        ``period``: no check (the first target).
+        ``period``: no check (the first target). Every solve keeps to ``budget``'s time.
         """
         before = spec.start
-        solution = self.made[frozenset()].solve(spec)
+        solution = budget.solve(self.made[frozenset()], spec)
         path = _path(solution)
         if period is None:
             return solution, False, path
         fast = too_fast(self.robot, before, solution.final, limits, period)
         if fast:
-            retried = self._retried(spec, solution, fast, limits, period)
+            retried = self._retried(spec, solution, fast, limits, period, budget)
             if retried is not None:
                 return retried[0], False, retried[1]
         return solution, bool(fast), path
@@ -359,6 +383,7 @@ class _Solvers:
         fast: frozenset[str],
         limits: Limits,
         period: float,
+        budget: Budget,
     ) -> tuple[Solution, list[State]] | None:
         """A retry of ``spec`` without a flip, within the tolerance, and its path; or None.
 
@@ -371,8 +396,10 @@ class _Solvers:
         wanted: dict[str, float] = {}  # each held joint: where a solve took it
         base: tuple[float, float, float] | None = None  # and the base's, once held
         latest = solution
-        budget = RETRY_BUDGET * spec.max_iterations
+        moves = RETRY_BUDGET * spec.max_iterations
         for _ in range(RETRIES):
+            if budget.spent():
+                return None
             wanted.update((n, latest.final.joints[names.index(n)]) for n in fast if n != "base")
             if "base" in fast and base is None:
                 base = latest.final.base
@@ -383,14 +410,14 @@ class _Solvers:
             solver = self.made.get(held)
             if solver is None:
                 solver = self.made[held] = Solver(self.robot, footsteps=self.footsteps, broken=held)
-            latest = solver.solve(
-                dataclasses.replace(spec, start=passed[-1], max_iterations=budget)
+            latest = budget.solve(
+                solver, dataclasses.replace(spec, start=passed[-1], max_iterations=moves)
             )
             route = [before, *passed[:-1], *_path(latest)]
             fast = too_fast(self.robot, before, latest.final, limits, period)
             if not fast and not self._reached(latest):
-                finish = dataclasses.replace(spec, start=latest.final, max_iterations=budget)
-                finished = self.made[frozenset()].solve(finish)
+                finish = dataclasses.replace(spec, start=latest.final, max_iterations=moves)
+                finished = budget.solve(self.made[frozenset()], finish)
                 if not too_fast(self.robot, before, finished.final, limits, period):
                     latest, route = finished, [*route, *finished.trajectory]
             if not too_fast(self.robot, before, latest.final, limits, period) and self._reached(

@@ -19,6 +19,7 @@ class Status(StrEnum):
     ITERATION_LIMIT = "iteration_limit"
     STALLED = "stalled"
     UNREACHABLE = "unreachable"
+    TIME_LIMIT = "time_limit"
 
     @property
     def description(self) -> str:
@@ -29,6 +30,7 @@ class Status(StrEnum):
             "iteration_limit": "iteration limit",
             "stalled": "stalled (f_Obj no longer improves)",
             "unreachable": "target unreachable",
+            "time_limit": "time limit",
         }[self.value]
 
 
@@ -101,10 +103,12 @@ class PoseResult:
 class Solution:
     """What :func:`mmagents.solve` returns. Equal inputs give equal Solutions (wall time aside).
 
+    A solve within a time budget (``max_seconds``) stops where the machine's clock says.
+
     Attributes:
         status: reached, no_improving_move, iteration_limit, stalled (f_Obj improved by less
-            than ``STALL_GAIN`` over the last
-            ``STALL_WINDOW`` moves) or unreachable.
+            than ``STALL_GAIN`` over the last ``STALL_WINDOW`` moves), unreachable, or
+            time_limit (a time budget spent).
         f_obj_init_mm: effector-to-target distance at the start [mm].
         f_obj_mm: the distance at the end [mm]; the best state found.
         iterations: accepted moves (contract-net rounds that ended in a move).

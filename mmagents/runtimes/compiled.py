@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import time
 import warnings
 import weakref
 from typing import TYPE_CHECKING, Any
@@ -57,6 +58,7 @@ _STATUSES = (
     Status.ITERATION_LIMIT,
     Status.STALLED,
     Status.UNREACHABLE,
+    Status.TIME_LIMIT,
 )
 _PERFORMATIVES = tuple(str(p) for p in Performative)
 
@@ -177,6 +179,7 @@ class CompiledRuntime(DirectRuntime):
         active: tuple[str, ...],
         max_iterations: int,
         on_move: Callable[[int, float], None] | None = None,
+        deadline: float | None = None,
     ) -> tuple[Outcome, float | None] | None:
         """The attempt's rounds in the core; None where the core does not run it.
 
@@ -187,6 +190,7 @@ class CompiledRuntime(DirectRuntime):
             active: the active agents, in tie-break order.
             max_iterations: this attempt's budget of accepted moves.
             on_move: told the moves so far and f_Obj [m] after each accepted move.
+            deadline: a :func:`time.perf_counter` time [s] no round begins at or past.
 
         Returns:
             the outcome and, with a world, the least clearance of its states [m] (the
@@ -220,6 +224,7 @@ class CompiledRuntime(DirectRuntime):
             on_move,
             None if attempt.world is None else self._checks(attempt.world),
             attempt.clearance,
+            math.inf if deadline is None else deadline - time.perf_counter(),
         )
         status, f_init, f_obj, steps, moves, states, errors, failures, rounds, counts, least = (
             result

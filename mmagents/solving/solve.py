@@ -20,7 +20,7 @@ from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.units import length_from_si, lengths_from_si, point_from_si, rads_to_deg
 from mmagents.problem.metres import warn_if_metres
 from mmagents.problem.solution import Solution, Status, Step
-from mmagents.problem.spec import OPTION_NAMES, SolveSpec, checked_robot
+from mmagents.problem.spec import OPTION_NAMES, SolveSpec, checked_robot, positive
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
 from mmagents.robot.workspace import z_range
@@ -66,6 +66,7 @@ def solve(
     footsteps: Footsteps | Iterable[float] | str = PAPER_FOOTSTEPS,
     broken: Iterable[str | int] | str | None = None,
     progress: Callable[[int, float], None] | None = None,
+    max_seconds: float | None = None,
     **options: Any,
 ) -> Solution:
     """Drive the robot's end-effector to ``target`` with the paper's agents.
@@ -86,6 +87,7 @@ def solve(
             preset name ("none", "joints_3_4", "base").
         progress: called after each accepted move with the iterations so far and f_Obj
             [mm] (the CLI draws a progress bar with it).
+        max_seconds: a time budget [s]: no round begins past it (status ``time_limit``).
         **options: the problem's options, :class:`~mmagents.SolveOptions`'s fields, each
             documented there with its unit and default (``epsilon`` [mm],
             ``max_iterations``, ``restarts``, ``seed``, ``orientation``, ``epsilon_rot``
@@ -116,6 +118,7 @@ def solve(
         progress=progress,
         runtime=runtime,
         started=started,
+        max_seconds=max_seconds,
     )
 
 
@@ -152,6 +155,7 @@ def solve_spec(
     progress: Callable[[int, float], None] | None = None,
     runtime: Runtime | RuntimeOptions | None = None,
     started: float | None = None,
+    max_seconds: float | None = None,
 ) -> Solution:
     """Solve the problem ``spec`` with a team spawned for it: what :func:`solve` runs.
 
@@ -164,6 +168,7 @@ def solve_spec(
         runtime: where the agents run: a runtime object, or the options of one; None:
             rounds as direct calls in this process.
         started: when the solve began, as :func:`time.perf_counter` (default now).
+        max_seconds: as for :meth:`Solver.solve`.
 
     Raises:
         MMAgentsError: on any bad input.
@@ -177,7 +182,7 @@ def solve_spec(
     elif runtime is not None and not _is_runtime(runtime):
         raise InvalidInput("runtime", runtime, "a runtime object, RuntimeOptions or None")
     with Solver(robot, footsteps=steps, broken=breakdown, runtime=runtime) as solver:
-        return solver.solve(spec, progress, started)
+        return solver.solve(spec, progress, started, max_seconds)
 
 
 _FIRST, _SECOND, _THIRD = map(operator.itemgetter, range(3))
@@ -293,6 +298,7 @@ class Solver:
         spec: SolveSpec,
         progress: Callable[[int, float], None] | None = None,
         started: float | None = None,
+        max_seconds: float | None = None,
     ) -> Solution:
         """Solve ``spec`` with this Solver's agents.
 
@@ -301,6 +307,9 @@ class Solver:
             progress: called after each accepted move with the iterations so far (every
                 attempt's) and f_Obj [mm].
             started: when the solve began, as :func:`time.perf_counter` (default now).
+            max_seconds: a time budget [s] from ``started``: no round begins past it (the
+                Solution is then ``time_limit``'s, the best attempt's so far). A budget is
+                the machine's: a Solution within one is not reproducible move for move.
 
         Raises:
             InvalidInput: ``spec`` is not a SolveSpec.
@@ -308,6 +317,9 @@ class Solver:
         """
         started = time.perf_counter() if started is None else started
         check_progress(progress)
+        deadline = None
+        if max_seconds is not None:
+            deadline = started + positive("max_seconds", max_seconds, "[s]")
         if not isinstance(spec, SolveSpec):
             raise InvalidInput("spec", spec, "a SolveSpec (SolveSpec.from_user_units makes one)")
         heights = self._heights(spec)  # the start checked first
@@ -324,12 +336,13 @@ class Solver:
         while True:
             # The iteration limit holds for all the attempts together.
             budget = spec.max_iterations - attempts.iterations
-            outcome, clear = self._attempt(attempt, heights, active, budget, attempts)
+            outcome, clear = self._attempt(attempt, heights, active, budget, attempts, deadline)
             attempts.add(outcome, attempt.start, runtime, clear)
             if (
                 attempts.restarts == restarts
                 or attempts.iterations >= spec.max_iterations
                 or outcome.status not in _RESTARTABLE
+                or (deadline is not None and time.perf_counter() >= deadline)
             ):
                 break
             failed = {f.agent for f in attempts.failures}
@@ -350,6 +363,7 @@ class Solver:
         active: tuple[str, ...],
         budget: int,
         attempts: Attempts,
+        deadline: float | None = None,
     ) -> tuple[Outcome, float | None]:
         """One attempt's outcome and, with a world, its least clearance [m].
 
@@ -361,12 +375,13 @@ class Solver:
         run_attempt = getattr(self.runtime, "run_attempt", None)
         if run_attempt is not None:
             q = self.robot.q(attempt.start)
-            compiled = run_attempt(attempt, q, heights, active, budget, attempts.on_move)
+            compiled = run_attempt(attempt, q, heights, active, budget, attempts.on_move, deadline)
             if compiled is not None:
                 return cast("tuple[Outcome, float | None]", compiled)
         controls = self.plan.controls
         supervisor = Supervisor(self._kinematics, heights, active, controls, self.runtime)
-        return supervisor.run(attempt, budget, attempts.on_move), supervisor.clearance
+        run = supervisor.run(attempt, budget, attempts.on_move, deadline)
+        return run, supervisor.clearance
 
     def _heights(self, spec: SolveSpec) -> tuple[float, float]:
         """The reachable heights [m], the start's included; warns of a target in metres.
