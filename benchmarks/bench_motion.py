@@ -20,8 +20,9 @@ radius, 100 targets each with the tool's orientation fixed, each target solved f
 last (``mmagents.motion.track``; its base must drive for TIAGo's line): the share within
 1 mm and 1 deg by the agents' own FK, the flips, the median solve a target, beside the
 same loop with pink (``bench`` extra) from the same state on the same targets; and a
-target moving 5 mm a tick at 100 Hz round the circle: the share of ticks solved within
-the 10 ms budget, and the tracking error.
+target moving 5 mm a tick at 100 Hz round the circle, each tick's solve given a 10 ms
+budget (``max_seconds``): the share of ticks solved within it, those it cut, and the
+tracking error.
 
     python benchmarks/bench_motion.py [--n 300] [--scene-n 100] [--seed 7] [--only ur5,panda]
         [--no-tracking]
@@ -294,13 +295,17 @@ def moving(
         period=TICK_S,
         trajectory=False,
         max_iterations=200,
+        max_seconds=TICK_S,
     )
     within = sum(t.solve_time_s <= TICK_S for t in tracking.targets) / TICKS
+    cut = sum(t.status == "time_limit" for t in tracking.targets)
     errors = [t.f_obj_mm for t in tracking.targets]
+    angles = [t.orientation_error_deg or 0.0 for t in tracking.targets]
     print(
-        f"  a target moving {TICK_MM:g} mm a tick at {1 / TICK_S:.0f} Hz, {TICKS} ticks: solved "
-        f"within the {TICK_S * 1e3:.0f} ms budget {100 * within:.1f} %, tracking error median "
-        f"{statistics.median(errors):.3f} mm, max {max(errors):.3f} mm, flips {tracking.flips}",
+        f"  a target moving {TICK_MM:g} mm a tick at {1 / TICK_S:.0f} Hz, {TICKS} ticks, a "
+        f"{TICK_S * 1e3:.0f} ms budget a tick: solved within it {100 * within:.1f} % "
+        f"(cut by it {cut}); tracking error median {statistics.median(errors):.3f} mm, max "
+        f"{max(errors):.3f} mm, {max(angles):.2f} deg; flips {tracking.flips}",
         flush=True,
     )
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import atexit
 import importlib.util
+import math
 import os
 import resource
 import shutil
@@ -14,8 +15,11 @@ from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 
+import numpy as np
+import pinocchio as pin
 import pytest
 
+from mmagents.robot.joints import State
 from mmagents.robot.robot import Robot
 from mmagents.robots import example_robot_data
 
@@ -113,3 +117,23 @@ def browser() -> Iterator[object]:
         launched = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
         yield launched
         launched.close()
+
+
+def fk_poses(robot: Robot, n: int, seed: int) -> list[pin.SE3]:
+    """Effector poses at seeded random joint values within the limits (and bases within 2 m).
+
+    Targets made by forward kinematics: each is reachable, and its answer known.
+    """
+    rng = np.random.default_rng(seed)
+    data = robot.model.createData()
+    poses = []
+    for _ in range(n):
+        joints = tuple(
+            float(rng.uniform(max(j.lower, -math.pi), min(j.upper, math.pi))) for j in robot.joints
+        )
+        base = None
+        if robot.base is not None:
+            base = tuple(float(v) for v in rng.uniform((-2, -2, -math.pi), (2, 2, math.pi)))
+        pin.framesForwardKinematics(robot.model, data, robot.q(State(base, joints)))
+        poses.append(data.oMf[robot.ee_frame_id].copy())
+    return poses

@@ -9,22 +9,19 @@ floating-point operations in the same order, so equal here means to the last bit
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 import warnings
 
-import numpy as np
-import pinocchio as pin
 import pytest
 
-from mmagents import Footsteps, Robot, Solver, SolveSpec, State, solve, solve_many
+from mmagents import Footsteps, Robot, Solver, SolveSpec, solve, solve_many
 from mmagents.foundation.errors import InvalidInput
 from mmagents.runtimes import compiled
 from mmagents.runtimes.compiled import CompiledRuntime
 from mmagents.runtimes.direct import DirectRuntime
 from mmagents.solving.choose import RuntimeOptions, make_runtime
-from tests.conftest import THIRD_PARTY, third_party_path
+from tests.conftest import THIRD_PARTY, fk_poses, third_party_path
 
 pytestmark = pytest.mark.skipif(not compiled.available(), reason=f"{compiled.WHY_NOT}")
 
@@ -46,27 +43,10 @@ def _robot(name: str) -> Robot:
 ROBOTS = {name: _robot(name) for name in ("robuter_ulm", "ur5", "panda", "tiago+base")}
 
 
-def _poses(robot: Robot, n: int, seed: int) -> list[pin.SE3]:
-    """Effector poses at seeded random joint values within the limits (and bases within 2 m)."""
-    rng = np.random.default_rng(seed)
-    data = robot.model.createData()
-    poses = []
-    for _ in range(n):
-        joints = tuple(
-            float(rng.uniform(max(j.lower, -math.pi), min(j.upper, math.pi))) for j in robot.joints
-        )
-        base = None
-        if robot.base is not None:
-            base = tuple(float(v) for v in rng.uniform((-2, -2, -math.pi), (2, 2, math.pi)))
-        pin.framesForwardKinematics(robot.model, data, robot.q(State(base, joints)))
-        poses.append(data.oMf[robot.ee_frame_id].copy())
-    return poses
-
-
 def _specs(robot: Robot, kind: str, policy: str, seed: int) -> list[SolveSpec]:
     budget = {"max_iterations": FIXED_BUDGET} if policy == "fixed" else {}
     specs = []
-    for pose in _poses(robot, N, seed):
+    for pose in fk_poses(robot, N, seed):
         target = (pose.translation * 1000.0).tolist()
         extra = {"orientation": pose.rotation} if kind == "pose" else {}
         specs.append(SolveSpec.from_user_units(robot, target, **budget, **extra))
@@ -101,7 +81,7 @@ def test_the_core_solves_as_the_python_agents(name: str, kind: str, policy: str)
 
 def test_restarts_broken_agents_and_budgets_are_the_same() -> None:
     robot = ROBOTS["ur5"]
-    pose = _poses(robot, 1, seed=3)[0]
+    pose = fk_poses(robot, 1, seed=3)[0]
     target = (pose.translation * 1000.0).tolist()
     cases = [
         {"footsteps": "exact", "restarts": 3, "seed": 5, "max_iterations": 40},
@@ -128,7 +108,7 @@ def test_an_unreachable_height_and_a_met_start_end_alike() -> None:
 def test_progress_is_told_each_move_from_the_core() -> None:
     robot = ROBOTS["panda"]
     told: list[tuple[int, float]] = []
-    pose = _poses(robot, 1, seed=11)[0]
+    pose = fk_poses(robot, 1, seed=11)[0]
     target = (pose.translation * 1000.0).tolist()
     got = solve(
         robot, target, footsteps="exact", runtime="compiled", progress=lambda *a: told.append(a)

@@ -24,7 +24,7 @@ from mmagents.motion.tracking import too_fast
 from mmagents.scene.collisions import World
 from mmagents.scene.motions import DIP_M
 from mmagents.scene.scene import WorldSpec
-from tests.conftest import THIRD_PARTY, run_cli, third_party_path
+from tests.conftest import THIRD_PARTY, fk_poses, run_cli, third_party_path
 
 #: The sampling of the independent check [s], and the tolerance of its limits (1 %).
 STEP_S, OVER = 1e-3, 1.01
@@ -36,18 +36,8 @@ def ur5() -> Robot:
 
 
 def _fk_targets(robot: Robot, n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Poses made by forward kinematics of random joint values: (position [mm], rotation)."""
-    rng = np.random.default_rng(seed)
-    data = robot.model.createData()
-    made = []
-    for _ in range(n):
-        joints = tuple(
-            float(rng.uniform(max(j.lower, -math.pi), min(j.upper, math.pi))) for j in robot.joints
-        )
-        pin.framesForwardKinematics(robot.model, data, robot.q(State(None, joints)))
-        placement = data.oMf[robot.ee_frame_id]
-        made.append((placement.translation * 1e3, placement.rotation.copy()))
-    return made
+    """Poses made by forward kinematics (position [mm], rotation)."""
+    return [(p.translation * 1e3, p.rotation.copy()) for p in fk_poses(robot, n, seed)]
 
 
 def _finite_differences(motion, coordinates: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
