@@ -195,6 +195,31 @@ def test_shortcuts_keep_the_scene_margin(ur5: Robot) -> None:
     assert merged > 0
 
 
+@pytest.mark.parametrize("crate", [(-400, -1000), (-400, -600), (-200, -600), (200, -1000)])
+def test_a_base_s_shortcuts_keep_the_scene_margin(robuter: Robot, crate: tuple[int, int]) -> None:
+    """RobuTER's base drives by a crate its solve passed at the margin: each kept motion,
+    sampled every 0.1 deg of a joint and 1 mm of the base's travel (Pinocchio's own
+    interpolation: the planar joint's arcs), keeps the margin to the motion check's bound.
+    """
+    scene = Scene()
+    scene.add("box", size=[200, 200, 600], position=[*crate, 300], name="crate")
+    solution = solve(robuter, (-330, -630, 1080), footsteps="exact", scene=scene)
+    assert solution.min_distance_mm is not None and solution.min_distance_mm < 10.5
+    world = World.of(robuter, WorldSpec.of(scene))
+    motion = timed(robuter, solution, world=world)
+    assert motion.duration <= motion.unsmoothed_duration * (1 + 1e-9)
+    model = robuter.model
+    for before, after in itertools.pairwise(motion.kept):
+        q0, q1 = robuter.q(before), robuter.q(after)
+        turned = np.abs(np.subtract(after.joints, before.joints)).max(initial=0.0)
+        travel = 0.0 if before.base == after.base else math.dist(before.base[:2], after.base[:2])
+        spin = 0.0 if before.base == after.base else abs(after.base[2] - before.base[2])
+        samples = 2 + int(max(turned / math.radians(0.1), travel / 1e-3, spin / math.radians(0.1)))
+        for fraction in np.linspace(0.0, 1.0, samples):
+            distance, pair, limit = world.worst(pin.interpolate(model, q0, q1, fraction))
+            assert distance >= limit - DIP_M - 1e-9, pair
+
+
 def test_limits_refuse_bad_values_naming_them(ur5: Robot) -> None:
     for keywords, field in (
         ({"velocity_scale": 0.0}, "velocity_scale"),

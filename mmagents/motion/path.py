@@ -23,7 +23,7 @@ import numpy as np
 from mmagents.foundation.errors import InvalidInput
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
+    from collections.abc import Callable, Sequence
 
     from numpy.typing import NDArray
 
@@ -147,7 +147,12 @@ def segments(states: Sequence[State]) -> list[JointSegment | BaseSegment]:
     return found
 
 
-def shortcut(robot: Robot, states: Sequence[State], world: World | None = None) -> list[State]:
+def shortcut(
+    robot: Robot,
+    states: Sequence[State],
+    world: World | None = None,
+    duration: Callable[[Segment], float] | None = None,
+) -> list[State]:
     """The states kept once runs of moves are replaced by fewer, longer motions.
 
     From each kept state, a later state as far along as found (doubling the reach, then
@@ -160,80 +165,98 @@ def shortcut(robot: Robot, states: Sequence[State], world: World | None = None) 
 
     A direct motion is admitted when each joint stays within its limits (a straight line
     between values within them does), a continuous joint turns by less than half a turn
-    (the scene's check goes the short way), and with a ``world`` every piece keeps the
-    margin and the robot clear of itself (:meth:`World.admits_motion
+    (the scene's check goes the short way), with a ``world`` every piece keeps the margin
+    and the robot clear of itself (:meth:`World.admits_motion
     <mmagents.scene.World.admits_motion>`; joint segments sampled too, see
-    :func:`_admitted`). The first and the last state are always kept; one agents' move is
-    kept as it is.
+    :func:`_admitted`), and, given ``duration`` (a segment's time [s]), it takes no longer
+    than the moves it replaces (a turn, a drive and a turn may take longer than the base's
+    arcs). The first and the last state are always kept; one agents' move is kept as it is.
     """
     if len(states) < 3:
         return list(states)
-    continuous = [i for i, j in enumerate(robot.joints) if j.kind == "continuous"]
+    search = _Search(robot, states, world, duration)
     kept = [states[0]]
     i = 0
     while i < len(states) - 1:
-        j, plan = _farthest(robot, states, i, continuous, world)
+        j, plan = search.farthest(i)
         kept += plan
         i = j
     return kept
 
 
-def _farthest(
-    robot: Robot,
-    states: Sequence[State],
-    i: int,
-    continuous: list[int],
-    world: World | None,
-) -> tuple[int, list[State]]:
-    """A far state directly reached from ``states[i]``, and the states its motion passes."""
-    last = len(states) - 1
-    good, plan = i + 1, [states[i + 1]]  # the agents' own move: admitted by their solve
-    bad = last + 1
-    reach = 2
-    while i + reach <= last:  # doubling: 2, 4, 8, ... moves ahead, then the last state
-        found = _direct(robot, states[i], states[i + reach], continuous, world)
-        if found is None:
-            bad = i + reach
-            break
-        good, plan = i + reach, found
-        reach *= 2
-    else:
-        if good < last:
-            found = _direct(robot, states[i], states[last], continuous, world)
-            if found is not None:
-                return last, found
-            bad = last
-    while bad - good > 1:  # halving back between the farthest admitted and a refused one
-        middle = (good + bad) // 2
-        found = _direct(robot, states[i], states[middle], continuous, world)
-        if found is None:
-            bad = middle
+class _Search:
+    """The shortcut's search over one path: which later states a direct motion reaches."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        states: Sequence[State],
+        world: World | None,
+        duration: Callable[[Segment], float] | None,
+    ) -> None:
+        self.robot, self.states, self.world, self.duration = robot, states, world, duration
+        self.continuous = [i for i, j in enumerate(robot.joints) if j.kind == "continuous"]
+        self.elapsed = [0.0]  # the agents' path's time to each state, by ``duration``
+        if duration is not None:
+            for before, after in itertools.pairwise(states):
+                moved = sum(duration(s) for s in segments([before, after]))
+                self.elapsed.append(self.elapsed[-1] + moved)
+
+    def farthest(self, i: int) -> tuple[int, list[State]]:
+        """A far state directly reached from state ``i``, and the states its motion passes."""
+        last = len(self.states) - 1
+        good, plan = i + 1, [self.states[i + 1]]  # the agents' own move: admitted by their solve
+        bad = last + 1
+        reach = 2
+        while i + reach <= last:  # doubling: 2, 4, 8, ... moves ahead, then the last state
+            found = self.direct(i, i + reach)
+            if found is None:
+                bad = i + reach
+                break
+            good, plan = i + reach, found
+            reach *= 2
         else:
-            good, plan = middle, found
-    return good, plan
+            if good < last:
+                found = self.direct(i, last)
+                if found is not None:
+                    return last, found
+                bad = last
+        while bad - good > 1:  # halving back between the farthest admitted and a refused one
+            middle = (good + bad) // 2
+            found = self.direct(i, middle)
+            if found is None:
+                bad = middle
+            else:
+                good, plan = middle, found
+        return good, plan
 
-
-def _direct(
-    robot: Robot, start: State, end: State, continuous: list[int], world: World | None
-) -> list[State] | None:
-    """The states the direct motion from ``start`` to ``end`` passes (``end`` last), or None."""
-    passed: list[State] = []
-    here = start
-    if start.joints != end.joints:
-        here = start._replace(joints=end.joints)
-        if not _admitted(robot, start, here, continuous, world):
-            return None
-        passed.append(here)
-    if start.base is not None and end.base is not None and start.base != end.base:
-        for base in base_route(start.base, end.base):
-            after = here._replace(base=base)
-            if world is not None and not world.admits_motion(robot.q(here), robot.q(after)):
+    def direct(self, i: int, k: int) -> list[State] | None:
+        """The states the direct motion from state ``i`` to ``k`` passes (``k`` last), or None."""
+        robot, world = self.robot, self.world
+        start, end = self.states[i], self.states[k]
+        passed: list[State] = []
+        here = start
+        if start.joints != end.joints:
+            here = start._replace(joints=end.joints)
+            if not _admitted(robot, start, here, self.continuous, world):
                 return None
-            passed.append(after)
-            here = after
-    elif start.base != end.base:
-        return None
-    return passed if passed and passed[-1] == end else [*passed, end]
+            passed.append(here)
+        if start.base is not None and end.base is not None and start.base != end.base:
+            for base in base_route(start.base, end.base):
+                after = here._replace(base=base)
+                if world is not None and not world.admits_motion(robot.q(here), robot.q(after)):
+                    return None
+                passed.append(after)
+                here = after
+        elif start.base != end.base:
+            return None
+        if not passed or passed[-1] != end:
+            passed.append(end)
+        if self.duration is not None:
+            taken = sum(self.duration(s) for s in segments([start, *passed]))
+            if taken > self.elapsed[k] - self.elapsed[i]:
+                return None
+        return passed
 
 
 def base_route(

@@ -77,6 +77,10 @@ class Limits:
     base_acceleration: tuple[float, float]
     defaulted: tuple[str, ...] = ()
 
+    def duration(self, segment: JointSegment | BaseSegment) -> float:
+        """The segment's time-optimal rest-to-rest duration within these limits [s]."""
+        return optimal_duration(segment, self)
+
     @classmethod
     def of(
         cls,
@@ -526,7 +530,7 @@ def timed(
         states = [start, *states]
     limits = limits or Limits.of(robot)
     agents_path = segments(states)
-    kept = shortcut(robot, states, world) if smooth else list(states)
+    kept = shortcut(robot, states, world, limits.duration) if smooth else list(states)
     path = segments(kept) if smooth else agents_path
     timed_path = time_path(robot, path, limits)
     if smooth:  # the staircase's thousands of moves: in closed form, not by toppra

@@ -216,7 +216,7 @@ def track(
     if trajectory and states:
         kept = [first]
         for path in paths:
-            kept += shortcut(robot, path, world)[1:]
+            kept += shortcut(robot, path, world, limits.duration)[1:]
         motion = timed(robot, kept, smooth=False, world=world, limits=limits)
     return Tracking(tuple(records), tuple(states), motion, first)
 
