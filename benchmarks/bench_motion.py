@@ -9,11 +9,12 @@ differences: the joints' velocities and accelerations against their limits (over
 than 1 % is counted), the base's speed along its heading, turn rate and acceleration
 against its limits, its speed sideways (a differential drive has none), and how far the
 trajectory is from each kept state at its segment's end (each must be passed to 1e-6).
-Then, with a scene (bench_scene's table under UR5 and Panda, 10 mm margin), position
-targets at configurations the scene admits: the timed path, sampled every 0.5 deg of any
-joint, against Pinocchio's own reading of the collision meshes (not our convex hulls) and
-coal boxes of the scene: collisions, and the least distance to the scene against the
-margin. Medians of the durations before and after smoothing, and of the timing's cost.
+Then, with a scene (bench_scene's: a table under UR5 and Panda, TIAGo + its base in a room
+with a table and a wall; 10 mm margin), position targets at configurations the scene
+admits: the timed path, sampled every 0.5 deg of any joint and 5 mm of the base's travel,
+against Pinocchio's own reading of the collision meshes (not our convex hulls) and coal
+boxes of the scene: collisions, and the least distance to the scene against the margin.
+Medians of the durations before and after smoothing, and of the timing's cost.
 
 Then tracking (UR5, Panda, TIAGo + its base): a 1 m straight line and a circle of 0.3 m
 radius, 100 targets each with the tool's orientation fixed, each target solved from the
@@ -24,7 +25,7 @@ target moving 5 mm a tick at 100 Hz round the circle, each tick's solve given a 
 budget (``max_seconds``): the share of ticks solved within it, those it cut, and the
 tracking error.
 
-    python benchmarks/bench_motion.py [--n 300] [--scene-n 100] [--seed 7] [--only ur5,panda]
+    python benchmarks/bench_motion.py [--n 300] [--scene-n 300] [--seed 7] [--only ur5,panda]
         [--no-tracking]
 """
 
@@ -53,7 +54,7 @@ STEP_S, OVER = 1e-3, 1.01
 #: A kept state must be passed this closely [rad or m].
 PASSED = 1e-6
 ROBOTS = ("ur5", "panda", "tiago+base")
-SCENE_ROBOTS = ("ur5", "panda")
+SCENE_ROBOTS = ("ur5", "panda", "tiago")
 
 
 @dataclass
@@ -313,7 +314,7 @@ def moving(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=300, help="pose solves per robot")
-    parser.add_argument("--scene-n", type=int, default=100, help="solves in a scene per robot")
+    parser.add_argument("--scene-n", type=int, default=300, help="solves in a scene per robot")
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--only", default="", help="robots, comma-separated")
     parser.add_argument(
