@@ -257,3 +257,22 @@ def test_cli_exact_footsteps() -> None:
 
     assert run(["solve-target", "--task", "3", "--footsteps", "exact", "--epsilon", "0.1"]) == 0
     assert run(["solve-target", "--task", "3", "--footsteps", "exact 1 5 1"]) == 2
+
+
+def test_a_base_move_cut_short_keeps_its_heading_continuous(robuter: Robot) -> None:
+    """An arc across theta = pi, cut at half: the heading goes on past pi, never wraps to -pi.
+
+    Its position is the arc's own at half its length (a circle of radius 2 m, by hand).
+    """
+    agent = _team_member(robuter, "base")
+    turn, radius = 0.4, 2.0
+    start = robuter.neutral_state()._replace(base=(0.0, 0.0, 3.0))
+    chord = 2 * radius * math.sin(turn / 2)
+    heading = 3.0 + turn / 2  # the chord's direction
+    moved = start._replace(base=(chord * math.cos(heading), chord * math.sin(heading), 3.0 + turn))
+    cut = agent.cut(start, moved, 0.5)
+    assert cut.base is not None
+    assert cut.base[2] == pytest.approx(3.0 + turn / 2, abs=1e-12) and cut.base[2] > math.pi
+    half = 2 * radius * math.sin(turn / 4)
+    expected = (half * math.cos(3.0 + turn / 4), half * math.sin(3.0 + turn / 4))
+    assert cut.base[:2] == pytest.approx(expected, abs=1e-12)

@@ -95,6 +95,20 @@ def test_a_straight_segment_takes_the_time_optimal_rest_to_rest_time(ur5: Robot)
         assert motion.duration >= optimal * (1 - 1e-9)
 
 
+def test_a_tiny_segment_is_timed_in_closed_form_within_its_limits(ur5: Robot) -> None:
+    """A move of 5e-7 rad, at a millionth of the URDF's speed: a trapezoid, not toppra's."""
+    limits = Limits.of(ur5, velocity_scale=1e-6)
+    start = ur5.neutral_state()
+    end = start._replace(joints=(start.joints[0] + 5e-7, *start.joints[1:]))
+    motion = timed(ur5, [start, end], limits=limits)
+    speed, push = limits.velocity[0], limits.acceleration[0]
+    assert 5e-7 > speed * speed / push  # it does reach full speed: the cruise is timed
+    assert motion.duration == pytest.approx(5e-7 / speed + speed / push, rel=1e-12)
+    _, velocities, _ = _finite_differences(motion, slice(0, 1))
+    assert np.abs(velocities).max() <= OVER * speed
+    assert motion.sample(motion.duration)[0][0] == pytest.approx(end.joints[0], abs=1e-15)
+
+
 def test_a_mobile_base_drives_turns_and_arcs_never_sideways(robuter: Robot) -> None:
     """RobuTER/ULM's base in its limits; its velocity always along its heading."""
     solution = solve(robuter, (-330, -630, 1080), footsteps="exact")
@@ -306,6 +320,9 @@ def test_tracking_a_line_reaches_each_target_without_flips(ur5: Robot) -> None:
         assert min(np.abs(p - np.asarray(state.joints)).max() for p in passed) < 1e-9
     summary = tracking.summary()
     assert summary["flips"] == 0 and len(summary["targets"]) == 20
+    # the agents' own paths, joined, timed move by move: longer than the shortened motion
+    assert motion.unsmoothed_duration > motion.duration
+    assert summary["trajectory"]["unsmoothed_duration_s"] == motion.unsmoothed_duration
 
 
 def test_a_flip_is_repaired_by_holding_what_moved_too_fast(monkeypatch) -> None:

@@ -134,14 +134,15 @@ inline Proposal joint_cut(const Agent& agent, const State& state, const Proposal
 // or arc (pin.integrate of pin.difference, then the State's base of that q).
 inline Proposal base_cut(const Agent& agent, const pinocchio::Model& model,
                          const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to,
-                         const Proposal& moved, double fraction) {
+                         const Proposal& moved, double fraction, double theta_from) {
   Eigen::VectorXd delta(model.nv), q(model.nq);
   pinocchio::difference(model, q_from, q_to, delta);
   const Eigen::VectorXd step = delta * fraction;
   pinocchio::integrate(model, q_from, step, q);
   const int i = agent.idx_q;
   Proposal cut = moved;
-  cut.base = {q[i], q[i + 1], std::atan2(q[i + 3], q[i + 2])};
+  // The heading turned by the fraction of the move's turn, continuous with the path's.
+  cut.base = {q[i], q[i + 1], theta_from + step[agent.idx_v + 2]};
   return cut;
 }
 
@@ -157,7 +158,8 @@ inline std::optional<Proposal> kept_clear(const Agent& agent, const Proposal& pr
   if (reach >= 1.0) return proposal;
   if (!agent.shortens || reach <= 0.0) return std::nullopt;
   Proposal cut = agent.is_base
-                     ? base_cut(agent, kinematics.model(), inform.q, q_to, proposal, reach)
+                     ? base_cut(agent, kinematics.model(), inform.q, q_to, proposal, reach,
+                                inform.state.base.theta)
                      : joint_cut(agent, inform.state, proposal, reach);
   Eigen::VectorXd q = inform.q;
   set_own(q, agent, cut);

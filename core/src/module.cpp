@@ -205,12 +205,17 @@ class Team {
                 double epsilon_rot, long max_iterations, std::vector<int> active,
                 std::optional<nb::callable> on_move, WorldChecks* world,
                 std::optional<double> clearance, double seconds) {
+    const auto begun = std::chrono::steady_clock::now();  // the time budget's start
     const Eigen::VectorXd q = vector_of(q0);
     State start;
     start.joints = joints;
     if (base) start.base = {std::get<0>(*base), std::get<1>(*base), std::get<2>(*base)};
     Problem problem = problem_of(target, epsilon, z_min, z_max, aim, epsilon_rot, max_iterations);
-    problem.seconds = seconds;
+    if (std::isfinite(seconds)) {  // within +-1e9 s: a time_point's range, and forever enough
+      problem.timed = true;
+      problem.deadline = begun + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                     std::chrono::duration<double>(std::clamp(seconds, -1e9, 1e9)));
+    }
     const std::function<void(long, double)> progress = progress_of(on_move);
     Outcome out;
     {
@@ -327,6 +332,8 @@ class Team {
 NB_MODULE(_core, m) {
   m.doc() = "The agents' rounds compiled (mmagents.runtimes.compiled is its Python face).";
   m.attr("pinocchio_version") = PINOCCHIO_VERSION;
+  // The interface mmagents/runtimes/compiled.py calls (its CORE_API): 2 added run's seconds.
+  m.attr("API") = 2;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;
   nb::class_<WorldChecks>(m, "World")

@@ -72,7 +72,8 @@ struct Problem {
   Aim aim;
   double epsilon_rot = M_PI;
   long max_iterations = 0;
-  double seconds = INFINITY;  // the time the rounds may take [s], from when they begin
+  bool timed = false;  // whether no round begins at or past `deadline`
+  std::chrono::steady_clock::time_point deadline{};
 };
 
 class Supervisor {
@@ -122,18 +123,12 @@ class Supervisor {
     Snapshot after;
     Eigen::VectorXd moved(q.size());
     out.status = Status::ITERATION_LIMIT;
-    // A round that would begin at or past the deadline does not (Supervisor._rounds).
-    using Clock = std::chrono::steady_clock;
-    const bool timed = std::isfinite(problem.seconds);
-    const Clock::time_point deadline =
-        timed ? Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                   std::chrono::duration<double>(std::max(problem.seconds, 0.0)))
-              : Clock::time_point::max();
     const auto expected = static_cast<size_t>(std::max(0L, std::min(problem.max_iterations, 512L)));
     out.steps.reserve(expected);
     if (problem.aim.set) out.errors.reserve(expected + 1);
     while (!met && static_cast<long>(out.steps.size()) < problem.max_iterations) {
-      if (timed && Clock::now() >= deadline) {
+      // A round that would begin at or past the deadline does not (Supervisor._rounds).
+      if (problem.timed && std::chrono::steady_clock::now() >= problem.deadline) {
         out.status = Status::TIME_LIMIT;
         break;
       }

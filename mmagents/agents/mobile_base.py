@@ -72,14 +72,18 @@ class MobileBaseAgent(ControlAgent):
         return unchecked(Proposal, (self.name, name, after, state.with_base(base)))
 
     def cut(self, state: State, moved: State, fraction: float) -> State:
-        """The base ``fraction`` of the way to ``moved``'s, on its drive, turn or arc."""
+        """The base ``fraction`` of the way to ``moved``'s, on its drive, turn or arc.
+
+        Its heading is the state's turned by the fraction of the move's turn: continuous
+        with the path (an angle read back from the configuration would wrap at pi).
+        """
         kinematics = self._kinematics
         model = kinematics.robot.model
         q_from, q_to = kinematics.q(state), kinematics.q(moved)
-        q = pin.integrate(model, q_from, pin.difference(model, q_from, q_to) * fraction)
-        base = kinematics.robot.state_from_q(q).base
-        assert base is not None
-        return state.with_base(base)
+        step = pin.difference(model, q_from, q_to) * fraction
+        base = kinematics.robot.state_from_q(pin.integrate(model, q_from, step)).base
+        assert base is not None and state.base is not None
+        return state.with_base((base[0], base[1], state.base[2] + float(step[self._turn])))
 
     def reset(self) -> None:
         """Forget the last solve, both footsteps included."""

@@ -168,7 +168,8 @@ def shortcut(
     (the scene's check goes the short way), with a ``world`` every piece keeps the margin
     and the robot clear of itself (:meth:`World.admits_motion
     <mmagents.scene.World.admits_motion>`; joint segments sampled too, see
-    :func:`_admitted`), and, given ``duration`` (a segment's time [s]), it takes no longer
+    :func:`admitted`; a base's turn by less than half a turn, as the check goes the short
+    way), and, given ``duration`` (a segment's time [s]), it takes no longer
     than the moves it replaces (a turn, a drive and a turn may take longer than the base's
     arcs). The first and the last state are always kept; one agents' move is kept as it is.
     """
@@ -238,13 +239,13 @@ class _Search:
         here = start
         if start.joints != end.joints:
             here = start._replace(joints=end.joints)
-            if not _admitted(robot, start, here, self.continuous, world):
+            if not admitted(robot, start, here, world, self.continuous):
                 return None
             passed.append(here)
         if start.base is not None and end.base is not None and start.base != end.base:
             for base in base_route(start.base, end.base):
                 after = here._replace(base=base)
-                if world is not None and not world.admits_motion(robot.q(here), robot.q(after)):
+                if world is not None and not _base_admitted(robot, here, after, world):
                     return None
                 passed.append(after)
                 here = after
@@ -296,20 +297,35 @@ def _wrapped(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def _base_admitted(robot: Robot, start: State, end: State, world: World) -> bool:
+    """Whether the world admits the base's move from ``start`` to ``end`` (one piece).
+
+    A turn of half a turn or more is not: the World's check would follow the other way.
+    """
+    assert start.base is not None and end.base is not None
+    if abs(end.base[2] - start.base[2]) >= math.pi:
+        return False
+    return world.admits_motion(robot.q(start), robot.q(end))
+
+
 #: A shortcut's states checked on the way, every so much of its largest joint move [rad].
 SAMPLE_RAD = math.radians(0.5)
 
 
-def _admitted(
-    robot: Robot, start: State, end: State, continuous: list[int], world: World | None
+def admitted(
+    robot: Robot, start: State, end: State, world: World | None, continuous: list[int] | None = None
 ) -> bool:
-    """Whether the straight segment from ``start`` to ``end`` may replace the moves between.
+    """Whether the straight joint segment from ``start`` to ``end`` (the base still) may run.
+
+    ``continuous``: the continuous joints' places (default: the robot's).
 
     With a world: its motion check, and each state every :data:`SAMPLE_RAD` of the
     largest joint move admitted too. (The motion check alone was found to let a segment of
     several joints dip 0.08 mm into a self-contact it bounds at 0.02 mm; the agents' own
     moves turn one joint at a time.)
     """
+    if continuous is None:
+        continuous = [i for i, j in enumerate(robot.joints) if j.kind == "continuous"]
     change = np.subtract(end.joints, start.joints)
     if any(abs(change[i]) >= math.pi for i in continuous):
         return False
@@ -340,6 +356,7 @@ __all__ = [
     "BaseSegment",
     "JointSegment",
     "Segment",
+    "admitted",
     "base_route",
     "base_segment",
     "length",

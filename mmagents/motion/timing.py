@@ -28,7 +28,14 @@ import numpy as np
 
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.files import atomic_write
-from mmagents.motion.path import BaseSegment, JointSegment, length, segments, shortcut
+from mmagents.motion.path import (
+    BaseSegment,
+    JointSegment,
+    admitted,
+    length,
+    segments,
+    shortcut,
+)
 from mmagents.problem.spec import positive
 
 if TYPE_CHECKING:
@@ -48,12 +55,12 @@ DEFAULT_JOINT_VELOCITY = 1.0
 #: Default limits of a mobile base: [mm/s], [deg/s], [mm/s^2], [deg/s^2].
 DEFAULT_BASE_SPEED_MM_S, DEFAULT_BASE_TURN_DEG_S = 500.0, 45.0
 DEFAULT_BASE_ACCELERATION_MM_S2, DEFAULT_BASE_TURN_ACCELERATION_DEG_S2 = 500.0, 90.0
-#: toppra's grid points along a segment: its timing is then within 0.1 % of the time-optimal
-#: one (a bang-bang profile, exact where its switch falls on a grid point).
+#: toppra's grid points along a segment: its timing is then within 0.2 % of the time-optimal
+#: one (:func:`optimal_duration`), never below it.
 GRID_POINTS = 21
-#: A segment shorter than this [rad or m] is timed in closed form (a bang-bang profile at
-#: the acceleration limit; it never reaches a velocity limit), not by toppra.
-TINY = 1e-9
+#: A segment shorter than this [rad or m] is timed in closed form (:func:`_closed_form`),
+#: not by toppra, whose tolerances are of its order (as is one toppra finds no timing of).
+TINY = 1e-6
 #: The base's coordinates in a trajectory, before the joints'.
 BASE_NAMES = ("base_x", "base_y", "base_theta")
 
@@ -239,13 +246,10 @@ def _profile(
     if not moving.any():
         return Profile(np.ones(1), np.zeros(1), np.zeros(1))
     path = _Line(start[moving], end[moving])
+    speed = float((velocity[moving] / np.abs(path.delta)).min())  # the path's limits
+    push = float((acceleration[moving] / np.abs(path.delta)).min())
     if path.length < TINY:  # a move of rounding's size: toppra finds it uncontrollable
-        push = float((acceleration[moving] / np.abs(path.delta)).min())
-        half = math.sqrt(path.length / push)  # accelerate for half, brake for half
-        peak = push * half / path.length  # [1/s]
-        return Profile(
-            np.array([0.0, 0.5, 1.0]), np.array([0.0, peak, 0.0]), np.array([0.0, half, 2 * half])
-        )
+        return _closed_form(path.length, speed, push)
     velocity_limit = constraint.JointVelocityConstraint(
         np.column_stack([-velocity[moving], velocity[moving]])
     )
@@ -260,7 +264,7 @@ def _profile(
     solver.compute_parameterization(0.0, 0.0)
     data = solver.problem_data
     if data.return_code != algorithm.ParameterizationReturnCode.Ok or data.sd_vec is None:
-        raise RuntimeError(f"toppra found no timing of a segment: {data.return_code}")
+        return _closed_form(path.length, speed, push)  # the same optimum, in closed form
     speeds = np.maximum(np.asarray(data.sd_vec, dtype=float), 0.0)  # ds/dt, toppra's sd
     del toppra  # imported for its submodules
     steps = np.diff(grid)
@@ -270,6 +274,28 @@ def _profile(
     fractions = grid / path.length
     fractions[-1] = 1.0
     return Profile(fractions, speeds / path.length, np.concatenate([[0.0], np.cumsum(dt)]))
+
+
+def _closed_form(distance: float, speed: float, push: float) -> Profile:
+    """The time-optimal rest-to-rest timing of a straight path of length ``distance``.
+
+    At most ``speed`` and ``push`` along it (its velocity and acceleration limits): it
+    accelerates, cruises if it gets to ``speed``, and brakes (:func:`optimal_duration`).
+    """
+    rise = speed / push  # the time to full speed [s]
+    if distance < speed * rise:  # never at full speed
+        half = math.sqrt(distance / push)
+        peak = push * half / distance  # [1/s]
+        return Profile(
+            np.array([0.0, 0.5, 1.0]), np.array([0.0, peak, 0.0]), np.array([0.0, half, 2 * half])
+        )
+    ramp = 0.5 * speed * rise / distance  # the fraction of the path each ramp takes
+    cruise = (distance - speed * rise) / speed  # [s]
+    return Profile(
+        np.array([0.0, ramp, 1.0 - ramp, 1.0]),
+        np.array([0.0, speed, speed, 0.0]) / distance,
+        np.array([0.0, rise, rise + cruise, 2 * rise + cruise]),
+    )
 
 
 @dataclass(frozen=True)
@@ -320,7 +346,10 @@ class Trajectory:
     has_base: bool
     unsmoothed_duration: float = 0.0
     unsmoothed_length: tuple[float, float] = (0.0, 0.0)
-    _begins: tuple[float, ...] = field(default=(), repr=False)
+    _begins: tuple[float, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_begins", tuple(t.begin for t in self.timed))
 
     @property
     def duration(self) -> float:
@@ -519,11 +548,11 @@ def timed(
         InvalidInput: a base move that is no drive, turn or arc; a start the world does not
             let reach the path's first state in a straight line.
     """
-    states = _states(solution)
+    states = _states(robot, solution)
     if start is not None and start != states[0]:
         if start.base != states[0].base:
             raise InvalidInput("start", start, "the base the path starts at (a restart keeps it)")
-        if world is not None and not world.admits_motion(robot.q(start), robot.q(states[0])):
+        if not admitted(robot, start, states[0], world):
             raise InvalidInput(
                 "start", start, "a start from which the path's first state is reached clear"
             )
@@ -548,7 +577,6 @@ def timed(
         has_base,
         unsmoothed,
         length(agents_path),
-        tuple(t.begin for t in timed_path),
     )
 
 
@@ -568,7 +596,7 @@ def write_trajectory(motion: Trajectory, path: str | Path, period: float = 0.01)
         stream.write(text)
 
 
-def _states(solution: Solution | Sequence[State]) -> list[State]:
+def _states(robot: Robot, solution: Solution | Sequence[State]) -> list[State]:
     from mmagents.problem.solution import Solution
 
     if isinstance(solution, Solution):
@@ -576,6 +604,8 @@ def _states(solution: Solution | Sequence[State]) -> list[State]:
     states = list(solution)
     if not states:
         raise InvalidInput("solution", solution, "a Solution, or at least one State")
+    for index, state in enumerate(states):  # the robot's: its joints, and a base if it has one
+        robot.check_state(state, f"states[{index}]")
     return states
 
 

@@ -24,13 +24,13 @@ import math
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.files import read_input
-from mmagents.motion.path import base_route, base_segment, shortcut
+from mmagents.motion.path import admitted, base_route, base_segment, length, segments, shortcut
 from mmagents.motion.timing import Limits, Trajectory, timed
 from mmagents.problem.pose import Orientation
 from mmagents.problem.spec import SolveOptions, SolveSpec, positive
@@ -65,7 +65,7 @@ class Tracked:
         f_obj_mm: the effector's distance from it at the end [mm].
         orientation_error_deg: for a pose, the orientation error at the end [deg]; else None.
         status: how its solve ended.
-        iterations: the moves accepted for it.
+        iterations: the moves accepted for it (a kept retry's, and its finish's).
         solve_time_s: how long its solve took [s].
         flipped: whether the state moved farther from the last target's than the limits
             allow over the targets' spacing (never for the first target, reached from the
@@ -190,6 +190,8 @@ def track(
             given = next_target(index, state)
             if given is None:
                 break
+            if index == MAX_TARGETS:
+                raise InvalidInput("targets", index + 1, f"at most {MAX_TARGETS} targets")
             position, orientation = target_of(given, index)
             spec = _spec(robot, state, position, orientation, base, max_iterations)
             if index == 0:
@@ -197,28 +199,44 @@ def track(
                 solvers.world = world
             started = time.perf_counter()
             # A flip is between consecutive targets: the first is reached from the start.
-            solution, flipped, path = solvers.solve(
+            done = solvers.solve(
                 spec, limits, period if index > 0 else None, Budget(started, max_seconds)
             )
-            elapsed = time.perf_counter() - started
-            record = _record(position, solution, elapsed, flipped)
+            record = _record(position, done, time.perf_counter() - started)
             records.append(record)
-            states.append(solution.final)
-            paths.append(path)
+            states.append(done.solution.final)
+            paths.append(done.path)
             if on_target is not None:
                 on_target(index, record)
-            state = solution.final
+            state = done.solution.final
             index += 1
-            if index > MAX_TARGETS:
-                raise InvalidInput("targets", index, f"at most {MAX_TARGETS} targets")
     first = start or robot.neutral_state()
-    motion = None
-    if trajectory and states:
-        kept = [first]
-        for path in paths:
-            kept += shortcut(robot, path, world, limits.duration)[1:]
-        motion = timed(robot, kept, smooth=False, world=world, limits=limits)
+    motion = _through(robot, first, paths, world, limits) if trajectory and states else None
     return Tracking(tuple(records), tuple(states), motion, first)
+
+
+def _through(
+    robot: Robot,
+    first: State,
+    paths: list[list[State]],
+    world: World | None,
+    limits: Limits,
+) -> Trajectory:
+    """One timed motion through every target's path, each shortened, never past a target.
+
+    Its unsmoothed figures are the joined paths' own (each move timed in closed form).
+    """
+    kept, raw = [first], [first]
+    for path in paths:
+        kept += shortcut(robot, path, world, limits.duration)[1:]
+        raw += path[1:]
+    motion = timed(robot, kept, smooth=False, world=world, limits=limits)
+    moves = segments(raw)
+    return dataclasses.replace(
+        motion,
+        unsmoothed_duration=sum(limits.duration(s) for s in moves),
+        unsmoothed_length=length(moves),
+    )
 
 
 def _tolerance(tolerance: tuple[float, float]) -> tuple[float, float]:
@@ -229,17 +247,16 @@ def _tolerance(tolerance: tuple[float, float]) -> tuple[float, float]:
     return positive("tolerance", millimetres, "[mm]"), positive("tolerance", degrees, "[deg]")
 
 
-def _record(
-    position: tuple[float, float, float], solution: Solution, elapsed: float, flipped: bool
-) -> Tracked:
+def _record(position: tuple[float, float, float], done: Done, elapsed: float) -> Tracked:
+    solution = done.solution
     return Tracked(
         position,
         solution.f_obj_mm,
         solution.orientation_error_deg,
         solution.status.value,
-        solution.iterations,
+        done.iterations,
         elapsed,
-        flipped,
+        done.flipped,
     )
 
 
@@ -302,6 +319,15 @@ RETRIES, RETRY_BUDGET = 3, 4
 INSIDE = 1.0 - 1e-9
 
 
+class Done(NamedTuple):
+    """A target's outcome as the tracking keeps it."""
+
+    solution: Solution  # the last solve kept (a retry's finish, or the retry, or the first)
+    flipped: bool
+    path: list[State]  # from the last target's state to this one's
+    iterations: int  # the moves accepted along ``path``
+
+
 @dataclass(frozen=True)
 class Budget:
     """A target's time budget: from ``started`` (:func:`time.perf_counter` [s]) on."""
@@ -349,32 +375,29 @@ class _Solvers:
         angle = solution.orientation_error_deg
         return solution.f_obj_mm < millimetres and (angle is None or angle < degrees)
 
-    def solve(
-        self, spec: SolveSpec, limits: Limits, period: float | None, budget: Budget
-    ) -> tuple[Solution, bool, list[State]]:
-        """The target's Solution, whether it flipped, and the path from the last state.
+    def solve(self, spec: SolveSpec, limits: Limits, period: float | None, budget: Budget) -> Done:
+        """The target's Solution, whether it flipped, its path from the last state, its moves.
 
         A Solution that moves joints farther than their velocity limits allow over
         ``period`` is solved again with those joints *held*: each moved from the last state
         as far toward where the Solution took it as its limit allows, and declared broken
         (the base, if it went too far, moved toward where it went as far as its limits
-        allow, and held); again with those the retry moved
-        too fast (at most :data:`RETRIES` times, each with :data:`RETRY_BUDGET` times the
-        target's budget). The first retry without a flip that reaches the target, or ends
-        within ``tolerance`` of it, is kept, else the first Solution (a flip). No
-        ``period``: no check (the first target). Every solve keeps to ``budget``'s time.
+        allow, and held); again with those the retry moved too fast (at most
+        :data:`RETRIES` times, each with :data:`RETRY_BUDGET` times the target's budget).
+        The first retry without a flip that reaches the target, or ends within
+        ``tolerance`` of it, is kept, else the first Solution (a flip). No ``period``: no
+        check (the first target). Every solve keeps to ``budget``'s time.
         """
         before = spec.start
         solution = budget.solve(self.made[frozenset()], spec)
-        path = _path(solution)
+        first = Done(solution, False, _path(solution), solution.iterations)
         if period is None:
-            return solution, False, path
+            return first
         fast = too_fast(self.robot, before, solution.final, limits, period)
         if fast:
             retried = self._retried(spec, solution, fast, limits, period, budget)
-            if retried is not None:
-                return retried[0], False, retried[1]
-        return solution, bool(fast), path
+            return retried or first._replace(flipped=True)
+        return first
 
     def _retried(
         self,
@@ -384,8 +407,8 @@ class _Solvers:
         limits: Limits,
         period: float,
         budget: Budget,
-    ) -> tuple[Solution, list[State]] | None:
-        """A retry of ``spec`` without a flip, within the tolerance, and its path; or None.
+    ) -> Done | None:
+        """A retry of ``spec`` without a flip, within the tolerance; or None.
 
         After a retry that ends short without a new flip, the whole team finishes from
         where it ended (a held agent may have stopped it at a local minimum).
@@ -404,7 +427,7 @@ class _Solvers:
             if "base" in fast and base is None:
                 base = latest.final.base
             held = frozenset(wanted) | ({"base"} if base is not None else set())
-            if len(held) >= len(names) + (self.robot.base is not None):
+            if held >= set(self.made[frozenset()].plan.names):  # nothing left to move
                 return None
             passed = self._held_start(before, wanted, base, limits, period)
             solver = self.made.get(held)
@@ -414,16 +437,18 @@ class _Solvers:
                 solver, dataclasses.replace(spec, start=passed[-1], max_iterations=moves)
             )
             route = [before, *passed[:-1], *_path(latest)]
+            made = latest.iterations
             fast = too_fast(self.robot, before, latest.final, limits, period)
             if not fast and not self._reached(latest):
                 finish = dataclasses.replace(spec, start=latest.final, max_iterations=moves)
                 finished = budget.solve(self.made[frozenset()], finish)
                 if not too_fast(self.robot, before, finished.final, limits, period):
                     latest, route = finished, [*route, *finished.trajectory]
+                    made += finished.iterations
             if not too_fast(self.robot, before, latest.final, limits, period) and self._reached(
                 latest
             ):
-                return latest, route
+                return Done(latest, False, route, made)
             if not fast:
                 return None
         return None
@@ -462,7 +487,10 @@ class _Solvers:
         for state in candidates:
             if state == here:
                 continue
-            if self.world is not None:
+            if state.base == here.base:  # the held joints' straight segment, several at once
+                if not admitted(self.robot, here, state, self.world):
+                    break
+            elif self.world is not None:
                 q_here, q_state = self.robot.q(here), self.robot.q(state)
                 if not (self.world.admits(q_state) and self.world.admits_motion(q_here, q_state)):
                     break

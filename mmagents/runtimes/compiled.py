@@ -63,6 +63,11 @@ _STATUSES = (
 _PERFORMATIVES = tuple(str(p) for p in Performative)
 
 
+#: The core's interface this Python face calls (core/src/module.cpp's ``API``): a core built
+#: from other sources is not run.
+CORE_API = 2
+
+
 def _load_core() -> tuple[Any, str | None]:
     """The core module and None, or None and why it cannot run."""
     import os
@@ -78,6 +83,12 @@ def _load_core() -> tuple[Any, str | None]:
         return None, f"the compiled core is not built ({exc})"
     import coal
 
+    api = getattr(core, "API", 1)
+    if api != CORE_API:
+        return None, (
+            f"the compiled core is of another mmagents (its API {api}, this one's {CORE_API}):"
+            " reinstall mmagents (pip install .) to rebuild it"
+        )
     for name, built, installed in (
         ("Pinocchio", core.pinocchio_version, pinocchio.__version__),
         ("coal", core.coal_version, coal.__version__),
