@@ -48,6 +48,7 @@ from bench_pose import load, poses
 
 from mmagents import Robot, Solver, SolveSpec, State
 from mmagents.motion import Trajectory, circle, line, timed, track
+from mmagents.motion import tracking as tracking_module
 
 #: The sampling of the independent check [s]; the tolerance of the limits (1 %).
 STEP_S, OVER = 1e-3, 1.01
@@ -239,6 +240,16 @@ def pink_loop(robot: Robot, start: State, goals: list[pin.SE3]) -> tuple[float, 
     return ok / len(goals), statistics.median(seconds)
 
 
+def without_retries(robot: Robot, targets: list, start: State) -> int:
+    """The flips of the same tracking with no retry of a target that flips."""
+    saved = tracking_module.RETRIES
+    tracking_module.RETRIES = 0
+    try:
+        return track(robot, targets, start=start, trajectory=False).flips
+    finally:
+        tracking_module.RETRIES = saved
+
+
 def tracking_rows(key: str) -> None:
     robot = load(key)
     start, centre, rotation = tracking_start(robot, key)
@@ -253,6 +264,7 @@ def tracking_rows(key: str) -> None:
         first = track(robot, [(points[0], rotation)], start=start, trajectory=False)
         begin = first.states[-1]
         tracking = track(robot, [(p, rotation) for p in points], start=begin)
+        unrepaired = without_retries(robot, [(p, rotation) for p in points], begin)
         goals = [pin.SE3(rotation, np.asarray(p) / 1e3) for p in points]
         pink_within, pink_median = pink_loop(robot, begin, goals)
         median = statistics.median(t.solve_time_s for t in tracking.targets)
@@ -263,7 +275,8 @@ def tracking_rows(key: str) -> None:
             base = f", the base drove {driven:.2f} m"
         print(
             f"  {name}, 100 targets, tool orientation fixed: within 1 mm and 1 deg "
-            f"{100 * tracking.within():.0f} %, flips {tracking.flips}, median solve "
+            f"{100 * tracking.within():.0f} %, flips {tracking.flips} ({unrepaired} without "
+            f"the retries), median solve "
             f"{median * 1e3:.2f} ms; pink {100 * pink_within:.0f} %, {pink_median * 1e3:.2f} ms "
             f"(ratio {median / pink_median:.2f}); timed {tracking.trajectory.duration:.1f} s{base}",
             flush=True,
