@@ -149,6 +149,7 @@ def _report(index: int, done: Tracked) -> None:
             + ("" if angle is None else f", orientation error {angle:.3f} deg")
             + f", {record['iterations']} moves in {record['solve_time_s'] * 1e3:.1f} ms"
             + (", flipped" if record["flipped"] else "")
+            + ("" if record["status"] == "reached" else f" ({record['status']})")
         )
     )
 
