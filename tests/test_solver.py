@@ -25,6 +25,7 @@ from mmagents import (
 from mmagents.foundation.errors import UnitsWarning
 from mmagents.robot.workspace import z_range
 from mmagents.robots import example_robot_data
+from mmagents.runtimes import compiled
 from tests.conftest import THIRD_PARTY, third_party_path
 
 
@@ -315,7 +316,16 @@ def test_a_crawling_solve_ends_stalled(robuter: Robot) -> None:
         assert solution.status is not Status.STALLED
 
 
-@pytest.mark.parametrize("runtime", ["python", "compiled"])
+@pytest.mark.parametrize(
+    "runtime",
+    [
+        "python",
+        pytest.param(
+            "compiled",
+            marks=pytest.mark.skipif(not compiled.available(), reason="the core is not built"),
+        ),
+    ],
+)
 def test_a_time_budget_ends_the_rounds_with_a_prefix_of_the_whole_solve(
     robuter: Robot, runtime: str
 ) -> None:
