@@ -10,16 +10,25 @@ never sliding sideways. :func:`track` follows a sequence of targets (or one that
 each solved from the last, into one timed motion.
 """
 
-from mmagents.motion.path import BaseSegment, JointSegment, segments, shortcut
+from mmagents.motion.path import BaseSegment, JointSegment, admitted, segments, shortcut
 from mmagents.motion.timing import (
     BASE_NAMES,
     DEFAULT_MAX_ACCELERATION,
     Limits,
     Trajectory,
+    optimal_duration,
     timed,
     write_trajectory,
 )
-from mmagents.motion.tracking import Tracked, Tracking, circle, line, read_targets, track
+from mmagents.motion.tracking import (
+    Tracked,
+    Tracking,
+    circle,
+    line,
+    read_targets,
+    too_fast,
+    track,
+)
 
 __all__ = [
     "BASE_NAMES",
@@ -30,12 +39,15 @@ __all__ = [
     "Tracked",
     "Tracking",
     "Trajectory",
+    "admitted",
     "circle",
     "line",
+    "optimal_duration",
     "read_targets",
     "segments",
     "shortcut",
     "timed",
+    "too_fast",
     "track",
     "write_trajectory",
 ]

@@ -151,7 +151,7 @@ def shortcut(
     robot: Robot,
     states: Sequence[State],
     world: World | None = None,
-    duration: Callable[[Segment], float] | None = None,
+    duration: Callable[[JointSegment | BaseSegment], float] | None = None,
 ) -> list[State]:
     """The states kept once runs of moves are replaced by fewer, longer motions.
 
@@ -319,7 +319,7 @@ def admitted(
 
     ``continuous``: the continuous joints' places (default: the robot's).
 
-    With a world: its motion check, and each state every :data:`SAMPLE_RAD` of the
+    With a world: its motion check, and each state every ``SAMPLE_RAD`` (0.5 deg) of the
     largest joint move admitted too. (The motion check alone was found to let a segment of
     several joints dip 0.08 mm into a self-contact it bounds at 0.02 mm; the agents' own
     moves turn one joint at a time.)

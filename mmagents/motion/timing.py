@@ -479,10 +479,10 @@ def optimal_duration(segment: JointSegment | BaseSegment, limits: Limits) -> flo
     """The time-optimal rest-to-rest duration of one straight segment [s], in closed form.
 
     Along a straight line of length L (in the coordinates that move, unit direction u),
-    the path speed is bounded by v = min(v_i / |u_i|) and its acceleration by
-    a = min(a_i / |u_i|): the fastest motion accelerates at a, cruises at v if it gets
-    there (L > v^2 / a) and brakes at a. toppra's timing of the same segment
-    (:func:`time_path`) is within 0.2 % of it, never below.
+    the path speed is bounded by ``v = min(v_i / abs(u_i))`` and its acceleration by
+    ``a = min(a_i / abs(u_i))``: the fastest motion accelerates at a, cruises at v if it gets
+    there (L > v^2 / a) and brakes at a. toppra's timing of the same segment (what
+    :func:`timed` does) is within 0.2 % of it, never below.
     """
     if isinstance(segment, JointSegment):
         delta, velocity, acceleration = segment.delta, limits.velocity, limits.acceleration

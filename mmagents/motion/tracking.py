@@ -164,7 +164,7 @@ def track(
         limits: the limits the trajectory and the flips keep to (:meth:`Limits.of`).
         tolerance: how near a target [mm, deg] a state may end to be kept rather than one
             that flips: a target whose solve moves an agent too fast is solved again with
-            that agent held (:data:`RETRIES` times at most).
+            that agent held (three times at most, ``RETRIES``).
         on_target: told each target's index and outcome once solved (progress).
 
     Raises:
