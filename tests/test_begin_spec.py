@@ -62,9 +62,16 @@ def test_the_protocol_takes_the_problem_at_begin_and_the_round_alone_at_call() -
     for runtime in (DirectRuntime, BusRuntime):
         assert parameters(runtime.begin) == ["self", "attempt"]
         assert parameters(runtime.call) == ["self", "number", "inform", "active"]
-    # The Supervisor is the team's; the problem comes with run, once.
+    # The Supervisor is the team's; the problem comes with run, once (with the attempt's
+    # budgets: its moves, and a time no round begins past).
     assert not {"aim", "epsilon_rot", "world", "target"} & set(parameters(Supervisor))
-    assert parameters(Supervisor.run) == ["self", "attempt", "max_iterations", "on_move"]
+    assert parameters(Supervisor.run) == [
+        "self",
+        "attempt",
+        "max_iterations",
+        "on_move",
+        "deadline",
+    ]
     assert Attempt._fields == ("spec", "start", "world", "clearance")
 
 
