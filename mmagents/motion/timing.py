@@ -246,8 +246,7 @@ def _profile(
     if not moving.any():
         return Profile(np.ones(1), np.zeros(1), np.zeros(1))
     path = _Line(start[moving], end[moving])
-    speed = float((velocity[moving] / np.abs(path.delta)).min())  # the path's limits
-    push = float((acceleration[moving] / np.abs(path.delta)).min())
+    speed, push = _path_limits(np.abs(path.delta), velocity[moving], acceleration[moving])
     if path.length < TINY:  # a move of rounding's size: toppra finds it uncontrollable
         return _closed_form(path.length, speed, push)
     velocity_limit = constraint.JointVelocityConstraint(
@@ -274,6 +273,16 @@ def _profile(
     fractions = grid / path.length
     fractions[-1] = 1.0
     return Profile(fractions, speeds / path.length, np.concatenate([[0.0], np.cumsum(dt)]))
+
+
+def _path_limits(
+    unit: NDArray[np.float64], velocity: NDArray[np.float64], acceleration: NDArray[np.float64]
+) -> tuple[float, float]:
+    """A straight path's speed and acceleration limits, along its unit direction's ``|u|``.
+
+    Each moving coordinate i keeps ``|u_i| s' <= v_i`` and ``|u_i| s'' <= a_i``.
+    """
+    return float((velocity / unit).min()), float((acceleration / unit).min())
 
 
 def _closed_form(distance: float, speed: float, push: float) -> Profile:
@@ -493,9 +502,11 @@ def optimal_duration(segment: JointSegment | BaseSegment, limits: Limits) -> flo
     if not moving.any():
         return 0.0
     distance = float(np.linalg.norm(delta[moving]))
-    unit = np.abs(delta[moving]) / distance
-    speed = float((np.asarray(velocity)[moving] / unit).min())
-    push = float((np.asarray(acceleration)[moving] / unit).min())
+    speed, push = _path_limits(
+        np.abs(delta[moving]) / distance,
+        np.asarray(velocity)[moving],
+        np.asarray(acceleration)[moving],
+    )
     if distance < speed * speed / push:  # never at full speed: accelerate, then brake
         return 2.0 * math.sqrt(distance / push)
     return distance / speed + speed / push

@@ -439,18 +439,15 @@ class _Solvers:
             route = [before, *passed[:-1], *_path(latest)]
             made = latest.iterations
             fast = too_fast(self.robot, before, latest.final, limits, period)
-            if not fast and not self._reached(latest):
+            if fast:
+                continue  # hold those too
+            if not self._reached(latest):
                 finish = dataclasses.replace(spec, start=latest.final, max_iterations=moves)
                 finished = budget.solve(self.made[frozenset()], finish)
                 if not too_fast(self.robot, before, finished.final, limits, period):
                     latest, route = finished, [*route, *finished.trajectory]
                     made += finished.iterations
-            if not too_fast(self.robot, before, latest.final, limits, period) and self._reached(
-                latest
-            ):
-                return Done(latest, False, route, made)
-            if not fast:
-                return None
+            return Done(latest, False, route, made) if self._reached(latest) else None
         return None
 
     def _reached(self, solution: Solution) -> bool:
