@@ -176,14 +176,17 @@ class Team {
   // names: each agent's name, in the plan's order; moves: each Move's name, as the enum
   // numbers them; state: the State type (a NamedTuple of base and joints).
   Team(nb::object model, pinocchio::FrameIndex frame, const std::vector<AgentArgs>& agents,
-       std::vector<nb::object> names, std::vector<nb::object> moves, nb::type_object state)
+       std::vector<nb::object> names, std::vector<nb::object> moves, nb::type_object state,
+       nb::type_object step)
       : model_ref_(std::move(model)),
         names_(std::move(names)),
         moves_(std::move(moves)),
-        state_type_(std::move(state)) {
+        state_type_(std::move(state)),
+        step_type_(std::move(step)) {
     if (names_.size() != agents.size()) throw nb::value_error("one name per agent");
-    if (!PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(state_type_.ptr()), &PyTuple_Type))
-      throw nb::type_error("the State type is a tuple's");
+    for (const nb::type_object* type : {&state_type_, &step_type_})
+      if (!PyType_IsSubtype(reinterpret_cast<PyTypeObject*>(type->ptr()), &PyTuple_Type))
+        throw nb::type_error("the State and Step types are tuples'");
     const pinocchio::Model& m = model_of(model_ref_);
     if (frame >= m.frames.size()) throw nb::index_error("no such frame");
     std::vector<Agent> team;
@@ -223,12 +226,6 @@ class Team {
       out = supervisor_->run(q, start, problem, std::move(active), progress,
                              world == nullptr ? nullptr : &world->world(), clearance);
     }
-    nb::object errors = nb::steal(PyTuple_New(static_cast<Py_ssize_t>(out.errors.size())));
-    for (size_t i = 0; i < out.errors.size(); ++i) {
-      const auto& e = out.errors[i];
-      PyTuple_SET_ITEM(errors.ptr(), static_cast<Py_ssize_t>(i),
-                       nb::make_tuple(e[0], e[1]).release().ptr());
-    }
     nb::list failures;
     for (const Failure& f : out.failures)
       failures.append(nb::make_tuple(f.agent, f.round, f.reason, f.proposed, f.checked));
@@ -236,8 +233,13 @@ class Team {
     for (long count : out.counts) counts.append(count);
     nb::object least = out.clearance ? nb::object(nb::float_(*out.clearance)) : nb::none();
     const auto [steps, moves, trajectory] = steps_of(out, joints, base);
-    return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps, moves,
-                          trajectory, errors, failures, out.rounds, counts, least);
+    // The start's distance [mm] and orientation error [deg], as the Solution reports them.
+    const bool pose = !out.errors.empty();
+    const double start_mm = millimetres(pose ? out.errors[0][0] : out.f_obj_init);
+    nb::object start_deg = pose ? nb::object(nb::float_(degrees(out.errors[0][1]))) : nb::none();
+    return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps,
+                          start_mm, start_deg, moves, trajectory, failures, out.rounds, counts,
+                          least);
   }
 
  private:
@@ -273,48 +275,81 @@ class Team {
     };
   }
 
-  // What Outcome holds of the steps, as Python objects: the (agent, move, f_Obj [m]) of each,
-  // the moves per agent (each at its first move, as the Python supervisor counts them), and
-  // the State after each. An unmoved value is the previous state's own object, as
-  // State.with_joint shares them.
+  // A length [m] in [mm] and an angle [rad] in [deg], as units.length_from_si and
+  // math.degrees make them (x * 1000.0, x * (180 / pi)).
+  static double millimetres(double metres) { return metres * 1000.0; }
+  static double degrees(double radians) { return radians * (180.0 / M_PI); }
+
+  // A tuple (or a tuple subtype's instance, by its own alloc as tuple.__new__ makes one) of
+  // the given items, stolen. Its items hold no container that could refer back to it
+  // (floats, strings, None and such tuples), so it is untracked by the cycle collector at
+  // once, as CPython's collector untracks such a plain tuple at its first pass (and never
+  // a subtype's): a solve's thousands of steps and states are not traversed pass after pass.
+  static PyObject* atomic_tuple(PyTypeObject* type, std::initializer_list<PyObject*> items) {
+    PyObject* made = type == &PyTuple_Type ? PyTuple_New(static_cast<Py_ssize_t>(items.size()))
+                                           : type->tp_alloc(type, static_cast<Py_ssize_t>(items.size()));
+    if (made == nullptr) {
+      for (PyObject* item : items) Py_XDECREF(item);
+      throw nb::python_error();
+    }
+    Py_ssize_t i = 0;
+    for (PyObject* item : items) PyTuple_SET_ITEM(made, i++, item);
+    PyObject_GC_UnTrack(made);
+    return made;
+  }
+
+  // What the Solution holds of the steps, as Python objects: each one's Step (agent, move,
+  // distance [mm], orientation error [deg] or None), the moves per agent (each at its
+  // first move, as the Python supervisor counts them), and the State after each. An
+  // unmoved value is the previous state's own object, as State.with_joint shares them.
   std::tuple<nb::object, nb::dict, nb::object> steps_of(const Outcome& out,
                                                        const std::vector<double>& joints,
                                                        const std::optional<Point>& base) const {
     const auto n = static_cast<Py_ssize_t>(out.steps.size());
+    const bool pose = !out.errors.empty();
     nb::object steps = nb::steal(PyTuple_New(n));
     nb::object trajectory = nb::steal(PyTuple_New(n));
     std::vector<nb::object> values;
     for (double value : joints) values.push_back(nb::float_(value));
-    nb::object place = base ? nb::object(nb::make_tuple(std::get<0>(*base), std::get<1>(*base),
-                                                        std::get<2>(*base)))
-                            : nb::none();
+    nb::object place = nb::none();
+    if (base) {
+      const auto [x, y, theta] = *base;
+      place = nb::steal(atomic_tuple(&PyTuple_Type, {PyFloat_FromDouble(x), PyFloat_FromDouble(y),
+                                                     PyFloat_FromDouble(theta)}));
+    }
     std::vector<long> counts(names_.size(), 0);
     std::vector<int> order;  // the agents by their first move
     auto* state_type = reinterpret_cast<PyTypeObject*>(state_type_.ptr());
+    auto* step_type = reinterpret_cast<PyTypeObject*>(step_type_.ptr());
     for (Py_ssize_t i = 0; i < n; ++i) {
       const Step& step = out.steps[static_cast<size_t>(i)];
       const Proposal& p = step.proposal;
       const auto agent = static_cast<size_t>(p.agent);
       if (counts[agent]++ == 0) order.push_back(p.agent);
+      // The Python Solution's distance is the position error (for a pose, not f_Obj).
+      const auto k = static_cast<size_t>(i) + 1;
+      PyObject* angle = pose ? PyFloat_FromDouble(degrees(out.errors[k][1])) : Py_NewRef(Py_None);
+      const double distance = pose ? out.errors[k][0] : step.f_obj;
       PyTuple_SET_ITEM(steps.ptr(), i,
-                       nb::make_tuple(names_[agent], moves_[static_cast<size_t>(p.move)], step.f_obj)
-                           .release()
-                           .ptr());
+                       atomic_tuple(step_type, {names_[agent].inc_ref().ptr(),
+                                                moves_[static_cast<size_t>(p.move)].inc_ref().ptr(),
+                                                PyFloat_FromDouble(millimetres(distance)), angle}));
       const int index = supervisor_->index_of(p.agent);
       if (index < 0)
-        place = nb::make_tuple(p.base.x, p.base.y, p.base.theta);
+        place = nb::steal(atomic_tuple(&PyTuple_Type, {PyFloat_FromDouble(p.base.x),
+                                                       PyFloat_FromDouble(p.base.y),
+                                                       PyFloat_FromDouble(p.base.theta)}));
       else
         values[static_cast<size_t>(index)] = nb::float_(p.value);
       nb::object fields = nb::steal(PyTuple_New(static_cast<Py_ssize_t>(values.size())));
       for (size_t j = 0; j < values.size(); ++j)
         PyTuple_SET_ITEM(fields.ptr(), static_cast<Py_ssize_t>(j), values[j].inc_ref().ptr());
-      // A State as tuple.__new__(State, (place, fields)) makes it: the subtype's own alloc.
-      PyObject* state = state_type->tp_alloc(state_type, 2);
-      if (state == nullptr) throw nb::python_error();
-      PyTuple_SET_ITEM(state, 0, place.inc_ref().ptr());
-      PyTuple_SET_ITEM(state, 1, fields.release().ptr());
-      PyTuple_SET_ITEM(trajectory.ptr(), i, state);
+      PyObject_GC_UnTrack(fields.ptr());
+      PyTuple_SET_ITEM(trajectory.ptr(), i,
+                       atomic_tuple(state_type, {place.inc_ref().ptr(), fields.release().ptr()}));
     }
+    PyObject_GC_UnTrack(steps.ptr());  // of Steps and States alone: as atomic as they are
+    PyObject_GC_UnTrack(trajectory.ptr());
     nb::dict moves;
     for (int agent : order) moves[names_[static_cast<size_t>(agent)]] = counts[static_cast<size_t>(agent)];
     return {steps, moves, trajectory};
@@ -323,7 +358,7 @@ class Team {
  private:
   nb::object model_ref_;  // keeps the Python Model (and so the C++ one) alive
   std::vector<nb::object> names_, moves_;
-  nb::type_object state_type_;
+  nb::type_object state_type_, step_type_;
   std::unique_ptr<Supervisor> supervisor_;
 };
 
@@ -332,8 +367,9 @@ class Team {
 NB_MODULE(_core, m) {
   m.doc() = "The agents' rounds compiled (mmagents.runtimes.compiled is its Python face).";
   m.attr("pinocchio_version") = PINOCCHIO_VERSION;
-  // The interface mmagents/runtimes/compiled.py calls (its CORE_API): 2 added run's seconds.
-  m.attr("API") = 2;
+  // The interface mmagents/runtimes/compiled.py calls (its CORE_API): 2 added run's seconds,
+  // 3 the Solution's Steps made here (Team's step type; run's start_mm, start_deg).
+  m.attr("API") = 3;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;
   nb::class_<WorldChecks>(m, "World")
@@ -343,9 +379,10 @@ NB_MODULE(_core, m) {
       .def("clearance", &WorldChecks::clearance, nb::arg("q"));
   nb::class_<Team>(m, "Team")
       .def(nb::init<nb::object, pinocchio::FrameIndex, const std::vector<AgentArgs>&,
-                    std::vector<nb::object>, std::vector<nb::object>, nb::type_object>(),
+                    std::vector<nb::object>, std::vector<nb::object>, nb::type_object,
+                    nb::type_object>(),
            nb::arg("model"), nb::arg("frame"), nb::arg("agents"), nb::arg("names"),
-           nb::arg("moves"), nb::arg("state"))
+           nb::arg("moves"), nb::arg("state"), nb::arg("step"))
       .def("run", &Team::run, nb::arg("q0"), nb::arg("joints"), nb::arg("base").none(),
            nb::arg("target"), nb::arg("epsilon"), nb::arg("z_min"), nb::arg("z_max"),
            nb::arg("aim").none(), nb::arg("epsilon_rot"), nb::arg("max_iterations"),

@@ -14,7 +14,7 @@ import numpy as np
 
 from mmagents.agents.checks import confirms, malformed
 from mmagents.agents.protocol import Ack, Inform, Proposal, unchecked
-from mmagents.problem.solution import AgentFailure, Status
+from mmagents.problem.solution import AgentFailure, Status, Step
 from mmagents.robot.joints import State
 from mmagents.robot.kinematics import Kinematics, Snapshot, set_base, set_joint
 from mmagents.robot.rotations import Aim
@@ -54,6 +54,21 @@ class RoundResult(NamedTuple):
     retry: bool = False
 
 
+class Reported(NamedTuple):
+    """An attempt's steps as a :class:`~mmagents.Solution` reports them, made by a runtime.
+
+    Attributes:
+        steps: each accepted move's :class:`~mmagents.Step` (distance [mm], orientation
+            error [deg] or None).
+        start_mm: the distance at the start [mm].
+        start_deg: the orientation error at the start [deg]; None for a position target.
+    """
+
+    steps: tuple[Step, ...]
+    start_mm: float
+    start_deg: float | None
+
+
 @dataclass(frozen=True)
 class Outcome:
     """What the supervisor ends a run with (SI units).
@@ -61,6 +76,9 @@ class Outcome:
     ``f_obj_init``, ``f_obj`` and the steps' f_Obj are what the agents lowered: the distance
     [m], or for a pose target the pose cost [m]. For a pose target ``errors`` holds the
     position error [m] and the orientation error [rad] at the start, then after each step.
+    ``trajectory`` holds the state after each step. A runtime that makes the Solution's
+    steps itself (the compiled core: one object a step, not three) gives them as
+    ``reported`` and leaves ``steps`` and ``errors`` empty.
     """
 
     status: Status
@@ -73,6 +91,7 @@ class Outcome:
     failures: tuple[AgentFailure, ...] = ()
     rounds: int = 0
     errors: tuple[tuple[float, float], ...] = ()
+    reported: Reported | None = None
 
 
 class Supervisor:

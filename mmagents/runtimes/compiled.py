@@ -31,9 +31,9 @@ from mmagents.agents.moves import ARC_LEFT, ARC_RIGHT, BACKWARD, DOWN, FORWARD, 
 from mmagents.agents.policies import ExactStep, FixedStep, StepPolicy
 from mmagents.agents.protocol import Performative
 from mmagents.agents.runtime import Record
-from mmagents.agents.supervisor import Outcome
+from mmagents.agents.supervisor import Outcome, Reported
 from mmagents.agents.team import spawn
-from mmagents.problem.solution import AgentFailure, Status
+from mmagents.problem.solution import AgentFailure, Status, Step
 from mmagents.robot.joints import State
 from mmagents.robot.rotations import FREE_AXES
 from mmagents.runtimes.direct import DirectRuntime
@@ -65,7 +65,7 @@ _PERFORMATIVES = tuple(str(p) for p in Performative)
 
 #: The core's interface this Python face calls (core/src/module.cpp's ``API``): a core built
 #: from other sources is not run.
-CORE_API = 2
+CORE_API = 3
 
 
 def _load_core() -> tuple[Any, str | None]:
@@ -237,9 +237,8 @@ class CompiledRuntime(DirectRuntime):
             attempt.clearance,
             math.inf if deadline is None else deadline - time.perf_counter(),
         )
-        status, f_init, f_obj, steps, moves, states, errors, failures, rounds, counts, least = (
-            result
-        )
+        status, f_init, f_obj, steps, start_mm, start_deg = result[:6]
+        moves, states, failures, rounds, counts, least = result[6:]
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
         outcome = Outcome(
             _STATUSES[status],
@@ -247,11 +246,11 @@ class CompiledRuntime(DirectRuntime):
             f_obj,
             states[-1] if states else start,
             states,  # the core makes the objects the Python supervisor would
-            steps,
+            (),
             moves,
             tuple(_failure(names[a], *rest) for a, *rest in failures),
             rounds,
-            errors,
+            reported=Reported(steps, start_mm, start_deg),  # and the Solution's steps
         )
         return outcome, least
 
@@ -301,7 +300,9 @@ def _compiled_team(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Any:
         policies = (_policy(agent.footstep), _NO_POLICY)
         place = (False, agent.index, joint.idx_q, joint.idx_v, *flags, *limits)
         agents.append((*place, *policies, agent.shortens))
-    return _CORE.Team(robot.model, robot.ee_frame_id, agents, list(plan.names), list(_MOVES), State)
+    return _CORE.Team(
+        robot.model, robot.ee_frame_id, agents, list(plan.names), list(_MOVES), State, Step
+    )
 
 
 def _failure(agent: str, round: int, reason: int, proposed: float, checked: float) -> AgentFailure:

@@ -53,7 +53,7 @@ class Attempts:
         self.counts.update(record.counts)
         self.dropped.extend(record.dropped)
         self.failures.extend(outcome.failures)
-        self.iterations += len(outcome.steps)
+        self.iterations += len(outcome.trajectory)  # a state a step
         self.rounds += outcome.rounds
         if self.best is None or _better(outcome, self.best):
             self.best, self.best_start, self.best_clearance = outcome, start, clearance
@@ -66,15 +66,15 @@ def _better(outcome: Outcome, best: Outcome) -> bool:
 
 
 def pose_result(
-    spec: SolveSpec, angles: list[float | None], rotation: NDArray[np.float64]
+    spec: SolveSpec, first: float | None, last: float | None, rotation: NDArray[np.float64]
 ) -> PoseResult:
     """A pose target's Solution part: the orientations and their errors.
 
-    ``rotation``: the effector's at the best attempt's end, shape (3, 3).
+    ``first``, ``last``: the orientation error at the best attempt's start and end [deg];
+    ``rotation``: the effector's at its end, shape (3, 3).
     """
     pose = spec.pose
     assert pose is not None and pose.weight is not None
-    first, last = angles[0], angles[-1]
     assert first is not None and last is not None
     return PoseResult(
         target=pose.orientation,

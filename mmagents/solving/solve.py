@@ -14,7 +14,7 @@ import numpy as np
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.agents.runtime import Attempt
-from mmagents.agents.supervisor import Outcome, Supervisor
+from mmagents.agents.supervisor import Outcome, Reported, Supervisor
 from mmagents.agents.team import TeamPlan
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.units import length_from_si, lengths_from_si, point_from_si, rads_to_deg
@@ -192,15 +192,24 @@ _STARTS_KEPT = 64
 _STEP = functools.partial(tuple.__new__, Step)
 
 
-def _steps(best: Outcome, distances: list[float], angles: list[float | None]) -> tuple[Step, ...]:
-    """The attempt's steps in the user's units, after the start's distance and angle.
+def _reported(best: Outcome) -> Reported:
+    """The attempt's steps in the user's units, and its start's distance and angle.
 
-    Made by maps, in C: a solve may have thousands.
+    As the runtime made them (the compiled core), or made here from the Outcome's SI steps
+    and errors, by maps in C: a solve may have thousands.
     """
+    if best.reported is not None:
+        return best.reported
+    if best.errors:  # a pose target: its f_Obj was the pose cost
+        distances = lengths_from_si(map(_FIRST, best.errors))
+        angles = cast("list[float | None]", rads_to_deg(map(_SECOND, best.errors)))
+    else:
+        distances = lengths_from_si([best.f_obj_init, *map(_THIRD, best.steps)])
+        angles = [None] * len(distances)
     agents = map(_FIRST, best.steps)
     moves = map(_SECOND, best.steps)
-    millimetres = lengths_from_si(distances[1:])
-    return tuple(map(_STEP, zip(agents, moves, millimetres, angles[1:], strict=True)))
+    steps = tuple(map(_STEP, zip(agents, moves, distances[1:], angles[1:], strict=True)))
+    return Reported(steps, distances[0], angles[0])
 
 
 def _is_runtime(runtime: object) -> bool:
@@ -409,18 +418,16 @@ class Solver:
     ) -> Solution:
         robot, best = self.robot, attempts.best
         assert best is not None
-        # By maps, in C: a solve may have thousands of steps.
-        if best.errors:  # a pose target: its f_Obj was the pose cost
-            distances = list(map(_FIRST, best.errors))
-            angles = cast("list[float | None]", rads_to_deg(map(_SECOND, best.errors)))
-        else:
-            distances = [best.f_obj_init, *map(_THIRD, best.steps)]
-            angles = [None] * len(distances)
+        steps, first_mm, first_deg = _reported(best)
+        last_mm, last_deg = (steps[-1][2], steps[-1][3]) if steps else (first_mm, first_deg)
         effector, rotation = self._kinematics.placement(robot.q(best.state))
+        pose = None
+        if spec.orientation is not None:
+            pose = pose_result(spec, first_deg, last_deg, rotation)
         return Solution(
             status=best.status,
-            f_obj_init_mm=length_from_si(distances[0]),
-            f_obj_mm=length_from_si(distances[-1]),
+            f_obj_init_mm=first_mm,
+            f_obj_mm=last_mm,
             iterations=attempts.iterations,
             moves=best.moves,
             effector_mm=point_from_si(effector.tolist()),
@@ -429,7 +436,7 @@ class Solver:
             initial=attempts.best_start or spec.start,
             final=best.state,
             trajectory=best.trajectory,
-            steps=_steps(best, distances, angles),
+            steps=steps,
             message_counts={k: v for k, v in attempts.counts.items() if v},
             agents=self.plan.names,
             broken=tuple(sorted(self.plan.broken)),
@@ -446,6 +453,6 @@ class Solver:
             ),
             dropped=tuple(attempts.dropped),
             restarts=attempts.restarts,
-            pose=None if spec.orientation is None else pose_result(spec, angles, rotation),
+            pose=pose,
             min_distance_mm=_finite_mm(attempts.best_clearance),
         )
