@@ -11,6 +11,8 @@
 
 #include <cfloat>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 namespace mmagents {
 
@@ -33,18 +35,40 @@ inline Split exact_sum(double a, double b) {
   return {hi, (a - hi) + b};
 }
 
+// frexp(x)'s exponent e (x = m 2^e, 0.5 <= m < 1), read from a normal x's bits (libm's
+// frexp for a subnormal one): the same number, without a call a norm.
+inline int frexp_exponent(double x) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const int biased = static_cast<int>((bits >> 52) & 0x7ff);
+  if (biased == 0) {
+    int exponent = 0;
+    std::frexp(x, &exponent);
+    return exponent;
+  }
+  return biased - 1022;
+}
+
+// ldexp(1.0, k) for -1074 <= k <= 1023, built from its bits (exact, as ldexp's).
+inline double power_of_two(int k) {
+  const std::uint64_t bits = k >= -1022 ? static_cast<std::uint64_t>(k + 1023) << 52
+                                        : std::uint64_t{1} << (k + 1074);
+  double x;
+  std::memcpy(&x, &bits, sizeof x);
+  return x;
+}
+
 // The norm of n magnitudes (each >= 0) whose largest is `largest`.
 inline double vector_norm(int n, double* magnitudes, double largest, bool nan) {
   if (std::isinf(largest)) return largest;
   if (nan) return NAN;
   if (largest == 0.0 || n <= 1) return largest;
-  int exponent = 0;
-  std::frexp(largest, &exponent);
+  const int exponent = frexp_exponent(largest);
   if (exponent < -1023) {  // subnormal: scale up first
     for (int i = 0; i < n; ++i) magnitudes[i] /= DBL_MIN;
     return DBL_MIN * vector_norm(n, magnitudes, largest / DBL_MIN, nan);
   }
-  const double scale = std::ldexp(1.0, -exponent);
+  const double scale = power_of_two(-exponent);
   double sum = 1.0, low_products = 0.0, low_sums = 0.0;
   for (int i = 0; i < n; ++i) {
     const double x = magnitudes[i] * scale;

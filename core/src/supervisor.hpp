@@ -189,8 +189,15 @@ class Supervisor {
   const Proposal* verified_best(const Inform& inform, int number, const Vec3& target,
                                 std::vector<int>& active, Eigen::VectorXd& moved,
                                 Snapshot& after, Outcome& out) {
-    sort_by_f_obj(proposals_);
-    for (const Proposal& proposal : proposals_) {
+    const bool nan = std::any_of(proposals_.begin(), proposals_.end(),
+                                 [](const Proposal& p) { return std::isnan(p.f_obj); });
+    if (nan)
+      sort_by_f_obj(proposals_);
+    else
+      least_first(proposals_);
+    for (size_t k = 0; k < proposals_.size(); ++k) {
+      if (k == 1 && !nan) sort_from(proposals_, 1);  // the first refused: the rest in order
+      const Proposal& proposal = proposals_[k];
       if (!well_formed(proposal, inform.f_obj, number, active, out)) continue;
       moved = inform.q;
       set_own(moved, agents_[proposal.agent], proposal);
@@ -214,6 +221,34 @@ class Supervisor {
     const double least = world_->clearance(q_to);
     out.clearance = out.clearance ? py_min(*out.clearance, least) : least;
     return true;
+  }
+
+  // Without a NaN, sorted(proposals, key=f_obj) (a stable sort) is the earliest of the
+  // least, then the others stably sorted: the first moved to the front here, the others
+  // left in their order (most rounds accept the first; sort_from sorts the rest).
+  static void least_first(std::vector<Proposal>& items) {
+    if (items.size() < 2) return;
+    auto least = items.begin();
+    for (auto it = items.begin() + 1; it != items.end(); ++it)
+      if (it->f_obj < least->f_obj) least = it;
+    std::rotate(items.begin(), least, least + 1);
+  }
+
+  // items[first:] sorted stably by f_obj (binary insertion; no NaN among them).
+  static void sort_from(std::vector<Proposal>& items, size_t first) {
+    for (size_t start = first + 1; start < items.size(); ++start) {
+      const Proposal pivot = items[start];
+      size_t l = first, r = start;
+      while (l < r) {
+        const size_t p = l + ((r - l) >> 1);
+        if (pivot.f_obj < items[p].f_obj)
+          r = p;
+        else
+          l = p + 1;
+      }
+      for (size_t k = start; k > l; --k) items[k] = items[k - 1];
+      items[l] = pivot;
+    }
   }
 
   // sorted(proposals, key=f_obj) as CPython sorts fewer than 64 floats: the first run
