@@ -105,6 +105,38 @@ def test_an_unreachable_height_and_a_met_start_end_alike() -> None:
         assert got == expected and got.iterations == 0
 
 
+@pytest.mark.parametrize("name", ["ur5", "tiago+base"])
+def test_the_cores_steps_and_states_are_the_solutions_types_and_untracked(name: str) -> None:
+    """The core makes the Solution's Steps and States itself, as the cycle collector leaves them.
+
+    Each is an instance of the Python type (equal values of another type would compare
+    equal too), and neither they nor their tuples hold anything that could refer back, so
+    the core leaves them untracked (CPython untracks such plain tuples, never a subtype's).
+    """
+    import gc
+
+    from mmagents import State, Step
+
+    robot = ROBOTS[name]
+    pose = fk_poses(robot, 1, seed=5)[0]
+    target = (pose.translation * 1000.0).tolist()
+    for extra in ({}, {"orientation": pose.rotation}):
+        expected = solve(robot, target, footsteps="exact", runtime="python", **extra)
+        got = solve(robot, target, footsteps="exact", runtime="compiled", **extra)
+        moves = len(got.steps)  # the best attempt's
+        assert got == expected and moves > 0
+        assert [type(s) for s in got.steps] == [Step] * moves
+        assert [type(s) for s in got.trajectory] == [State] * moves
+        for made, python in zip(got.steps, expected.steps, strict=True):
+            assert [type(v) for v in made] == [type(v) for v in python]
+        held = [got.steps, got.trajectory, *got.steps, *got.trajectory]
+        held += [s.joints for s in got.trajectory] + [s.base for s in got.trajectory if s.base]
+        assert not any(gc.is_tracked(item) for item in held)
+        assert all(gc.is_tracked(item) for item in expected.steps)  # the Python's: a subtype's
+        gc.collect()  # nothing the Solution holds is freed under it
+        assert got == expected
+
+
 def test_progress_is_told_each_move_from_the_core() -> None:
     robot = ROBOTS["panda"]
     told: list[tuple[int, float]] = []
