@@ -115,6 +115,15 @@ inline double py_hypot(double x, double y, double z) {
   return detail::norm_of(3, v);
 }
 
+// math.hypot(x, y) < bound, for a bound > 0: decided by the larger magnitude alone when it
+// reaches the bound (the norm is no less: CPython's is faithfully rounded, and a float no
+// greater than the exact norm rounds down to no less than itself), else computed. NaN
+// compares False either way.
+inline bool py_hypot_below(double x, double y, double bound) {
+  if (std::fabs(x) >= bound || std::fabs(y) >= bound) return false;
+  return py_hypot(x, y) < bound;
+}
+
 // math.dist(p, q) of two 3-vectors.
 inline double py_dist(const double* p, const double* q) {
   double v[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};

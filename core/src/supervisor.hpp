@@ -191,13 +191,11 @@ class Supervisor {
                                 Snapshot& after, Outcome& out) {
     const bool nan = std::any_of(proposals_.begin(), proposals_.end(),
                                  [](const Proposal& p) { return std::isnan(p.f_obj); });
-    if (nan)
-      sort_by_f_obj(proposals_);
-    else
-      least_first(proposals_);
+    const size_t first = nan ? 0 : least(proposals_);
+    if (nan) sort_by_f_obj(proposals_);
     for (size_t k = 0; k < proposals_.size(); ++k) {
-      if (k == 1 && !nan) sort_from(proposals_, 1);  // the first refused: the rest in order
-      const Proposal& proposal = proposals_[k];
+      if (k == 1 && !nan) sort_from(proposals_, 0);  // the first refused: all in order
+      const Proposal& proposal = proposals_[k == 0 ? first : k];
       if (!well_formed(proposal, inform.f_obj, number, active, out)) continue;
       moved = inform.q;
       set_own(moved, agents_[proposal.agent], proposal);
@@ -223,15 +221,14 @@ class Supervisor {
     return true;
   }
 
-  // Without a NaN, sorted(proposals, key=f_obj) (a stable sort) is the earliest of the
-  // least, then the others stably sorted: the first moved to the front here, the others
-  // left in their order (most rounds accept the first; sort_from sorts the rest).
-  static void least_first(std::vector<Proposal>& items) {
-    if (items.size() < 2) return;
-    auto least = items.begin();
-    for (auto it = items.begin() + 1; it != items.end(); ++it)
-      if (it->f_obj < least->f_obj) least = it;
-    std::rotate(items.begin(), least, least + 1);
+  // Without a NaN, sorted(proposals, key=f_obj) (a stable sort) begins with the earliest of
+  // the least: its place, found by one pass (most rounds accept it; else sort_from sorts
+  // them all, and it comes first).
+  static size_t least(const std::vector<Proposal>& items) {
+    size_t found = 0;
+    for (size_t k = 1; k < items.size(); ++k)
+      if (items[k].f_obj < items[found].f_obj) found = k;
+    return found;
   }
 
   // items[first:] sorted stably by f_obj (binary insertion; no NaN among them).

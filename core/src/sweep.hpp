@@ -59,7 +59,7 @@ inline double turn_to(const Vec3& e, const Vec3& v, const Vec3& bent, double low
   const double lever = v.x * v.x + v.y * v.y + v.z * v.z;
   const double sine = e.x * v.x + e.y * v.y + e.z * v.z;
   const double cosine = e.x * bent.x + e.y * bent.y + e.z * bent.z + lever;
-  if (lever < MIN_LEVER * MIN_LEVER || py_hypot(cosine, sine) < MIN_LEVER * MIN_LEVER)
+  if (lever < MIN_LEVER * MIN_LEVER || py_hypot_below(cosine, sine, MIN_LEVER * MIN_LEVER))
     return 0.0;
   return within(std::atan2(-sine, cosine), lower, upper);
 }
@@ -88,7 +88,7 @@ inline double turn_to_pose(const Vec3& e, const Vec3& v, const Vec3& bent, const
   const double lever = v.x * v.x + v.y * v.y + v.z * v.z;
   const double sigma = 2.0 * (e.x * v.x + e.y * v.y + e.z * v.z) - twist.across;
   const double kappa = 2.0 * (e.x * bent.x + e.y * bent.y + e.z * bent.z + lever) + twist.along;
-  if (py_hypot(sigma, kappa) < MIN_LEVER * MIN_LEVER) return 0.0;
+  if (py_hypot_below(sigma, kappa, MIN_LEVER * MIN_LEVER)) return 0.0;
   return within(std::atan2(-sigma, kappa), lower, upper);
 }
 
