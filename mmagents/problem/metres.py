@@ -24,10 +24,13 @@ def warn_if_metres(target: tuple[float, float, float], heights: tuple[float, flo
     numbers read as metres give a height the robot reaches.
     """
     span = heights[1] - heights[0]
-    offset = max(abs(v) for v in target)
+    x, y, z = target
+    offset = max(abs(x), abs(y), abs(z))
+    if not (span > 0 and offset < METRES_FRACTION * span):
+        return  # not within 1 % of the range: mm as given (most targets: nothing made)
     numbers = [length_from_si(v) for v in target]  # as given [mm]
     meant_z = numbers[2]  # the height [m] if the numbers were metres
-    if span > 0 and offset < METRES_FRACTION * span and heights[0] <= meant_z <= heights[1]:
+    if heights[0] <= meant_z <= heights[1]:
         given = ", ".join(f"{v:g}" for v in numbers)
         meant = ", ".join(f"{length_from_si(v):g}" for v in numbers)
         warnings.warn(

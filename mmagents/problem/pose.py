@@ -77,8 +77,15 @@ class Orientation:
         if array.shape == (4,):
             return cls.from_quaternion(array)
         if array.shape in ((3, 3), (9,)):
-            return cls(array)  # type: ignore[arg-type]  # checked, as a tuple, on construction
+            return cls._of_rows(_rotation_rows(array))
         raise InvalidInput("orientation", value, _FORMS)
+
+    @classmethod
+    def _of_rows(cls, matrix: Matrix9) -> Orientation:
+        """One of a rotation's rows checked already (:func:`_rotation_rows`), not again."""
+        made = object.__new__(cls)
+        object.__setattr__(made, "matrix", matrix)
+        return made
 
     @classmethod
     def from_rpy(cls, rpy_deg: ArrayLike) -> Orientation:
@@ -165,7 +172,11 @@ def _checked_matrix(matrix: object) -> Matrix9:
     one off by up to :data:`ROTATION_TOLERANCE` is replaced by its nearest rotation (SVD).
     The checks are plain arithmetic on the nine numbers: a solve may make thousands.
     """
-    array = _numbers(matrix, "a 3x3 rotation matrix")
+    return _rotation_rows(_numbers(matrix, "a 3x3 rotation matrix"))
+
+
+def _rotation_rows(array: NDArray[np.float64]) -> Matrix9:
+    """:func:`_checked_matrix` of finite numbers (:func:`_numbers` made them)."""
     if array.size != 9:
         raise InvalidInput("orientation", array.tolist(), "a 3x3 rotation matrix")
     a, b, c, d, e, f, g, h, i = values = array.reshape(-1).tolist()

@@ -27,7 +27,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mmagents.foundation.errors import InvalidInput
-from mmagents.foundation.units import bounded, deg_to_rad, length_to_si, point_to_si
+from mmagents.foundation.units import (
+    MAX_ANGLE_DEG,
+    bounded,
+    deg_to_rad,
+    length_to_si,
+    point_to_si,
+)
 from mmagents.problem.pose import Orientation, default_weight
 from mmagents.robot.joints import State
 from mmagents.robot.robot import finite_vector
@@ -266,6 +272,8 @@ class SolveOptions:
 
 def _known(options: object) -> Mapping[str, Any]:
     """``options``, a mapping of option names; else an error naming the first unknown one."""
+    if type(options) is dict and options.keys() <= _OPTION_SET:
+        return options
     if not isinstance(options, Mapping):
         raise InvalidInput("options", options, "a mapping of option names to values")
     unknown = sorted(set(options) - set(OPTION_NAMES))
@@ -276,6 +284,7 @@ def _known(options: object) -> Mapping[str, Any]:
 
 #: The problem's options, as :class:`SolveOptions` declares them, in order.
 OPTION_NAMES = tuple(f.name for f in dataclasses.fields(SolveOptions))
+_OPTION_SET = frozenset(OPTION_NAMES)
 #: Each option's default, from :class:`SolveOptions`.
 DEFAULTS = SolveOptions()
 
@@ -329,8 +338,9 @@ class SolveSpec:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        target = finite_vector("target", self.target, size=3).tolist()
-        object.__setattr__(self, "target", (target[0], target[1], target[2]))
+        if not _plain_point(self.target):
+            target = finite_vector("target", self.target, size=3).tolist()
+            object.__setattr__(self, "target", (target[0], target[1], target[2]))
         if not isinstance(self.start, State):
             raise InvalidInput("start", self.start, "a State (Robot.state builds one)")
         if self.pose is not None and not isinstance(self.pose, PoseTarget):
@@ -480,6 +490,19 @@ def world_spec(robot: Robot, options: SolveOptions) -> WorldSpec | None:
     if srdf is not None:
         check_srdf_links(robot, world, srdf)
     return None if options.scene is None else world
+
+
+def _plain_point(point: object) -> bool:
+    """Whether ``point`` is 3 floats within every bound already (as :func:`_point_m` makes).
+
+    What :func:`~mmagents.robot.robot.finite_vector` would give back unchanged: the common
+    case, checked without NumPy (NaN compares False).
+    """
+    return (
+        type(point) is tuple
+        and len(point) == 3
+        and all(type(v) is float and abs(v) <= MAX_ANGLE_DEG for v in point)
+    )
 
 
 def _point_m(target: ArrayLike) -> tuple[float, float, float]:
