@@ -120,7 +120,9 @@ class Supervisor {
     double f_obj = out.f_obj;
     bool met = is_met(out, f_obj, problem);
     int number = 0;
-    Snapshot after;
+    Snapshot other;
+    Snapshot* now = &snap;  // the round's DKM pass; `next` the winner's, then swapped
+    Snapshot* next = &other;
     Eigen::VectorXd moved(q.size());
     out.status = Status::ITERATION_LIMIT;
     const auto expected = static_cast<size_t>(std::max(0L, std::min(problem.max_iterations, 512L)));
@@ -133,20 +135,20 @@ class Supervisor {
         break;
       }
       number += 1;
-      const Inform inform{out.state, f_obj, q, snap};
+      const Inform inform{out.state, f_obj, q, *now};
       const std::optional<Proposal> best =
-          round(number, inform, problem.target, active, moved, after, out);
+          round(number, inform, problem.target, active, moved, *next, out);
       if (!best) {
         out.status = Status::NO_IMPROVING_MOVE;
         break;
       }
       apply(out.state, *best);
-      q = moved;
-      std::swap(snap, after);
+      q.swap(moved);  // the winner's q (moved is rewritten before it is read again)
+      std::swap(now, next);
       f_obj = checked_;
       out.steps.push_back({*best, f_obj});
       out.f_obj = f_obj;
-      if (problem.aim.set) out.errors.push_back(errors(snap, problem.target));
+      if (problem.aim.set) out.errors.push_back(errors(*now, problem.target));
       met = is_met(out, f_obj, problem);
       if (on_move) on_move(static_cast<long>(out.steps.size()), f_obj);
       if (!met && stalled(out)) {
