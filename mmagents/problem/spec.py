@@ -484,6 +484,8 @@ def world_spec(robot: Robot, options: SolveOptions) -> WorldSpec | None:
     The options checked themselves (:class:`SolveOptions`); the SRDF is read, and its links
     checked against the robot, with or without a scene.
     """
+    if options.scene is None and options.srdf is None:
+        return None  # nothing to build or read (the options checked their margin)
     margin = length_to_si(non_negative("margin", options.margin, "[mm]"))  # as a float
     srdf = _srdf_path(options.srdf)
     world = WorldSpec.of(options.scene, margin, options.self_collision, srdf)
