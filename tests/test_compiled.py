@@ -137,6 +137,24 @@ def test_the_cores_steps_and_states_are_the_solutions_types_and_untracked(name: 
         assert got == expected
 
 
+def test_cpythons_hypot_is_no_less_than_its_larger_argument() -> None:
+    """The premise of the core's py_hypot_below: a norm below a bound needs both below it.
+
+    The core decides ``math.hypot(x, y) < bound`` by the larger magnitude alone when it
+    reaches the bound; that is the Python's answer only if CPython's hypot never rounds
+    below its larger argument. Checked on pairs of every scale, ratio and sign.
+    """
+    import math
+    import random
+
+    rng = random.Random(3)
+    for _ in range(200_000):
+        x = math.ldexp(rng.random(), rng.randint(-1074, 1023)) * rng.choice((1.0, -1.0))
+        y = x * math.ldexp(rng.random(), -rng.randint(0, 60)) * rng.choice((1.0, -1.0))
+        for a, b in ((x, y), (y, x)):
+            assert math.hypot(a, b) >= max(abs(a), abs(b)), (a, b)
+
+
 def test_progress_is_told_each_move_from_the_core() -> None:
     robot = ROBOTS["panda"]
     told: list[tuple[int, float]] = []
