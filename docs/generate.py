@@ -94,6 +94,7 @@ SIGNATURE_TYPES = (
     "mmagents.motion.timing.TimedSegment",
     "mmagents.motion.timing.Profile",
     "mmagents.agents.supervisor.Outcome",
+    "mmagents.agents.supervisor.Reported",
     "mmagents.robot.robot.T",
     "mmagents.robot.kinematics.Snapshot",
     "mmagents.robot.rotations.Aim",
