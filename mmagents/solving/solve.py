@@ -36,7 +36,7 @@ from mmagents.solving.restarts import clear_start
 from mmagents.solving.trace import message_record
 
 if TYPE_CHECKING:
-    from numpy.typing import ArrayLike, NDArray
+    from numpy.typing import ArrayLike
 
     from mmagents.agents.runtime import Runtime
     from mmagents.robot.joints import State
@@ -289,8 +289,8 @@ class Solver:
             raise
         self._kinematics = Kinematics.of_thread(robot)
         self._z_range = z_range(robot)
-        #: The reachable heights from each start met and its q (a Solver's specs share them).
-        self._starts: dict[State, tuple[tuple[float, float], NDArray[np.float64]]] = {}
+        #: The reachable heights from each start met (a Solver's specs share theirs).
+        self._heights_from: dict[State, tuple[float, float]] = {}
 
     def __enter__(self) -> Solver:
         return self
@@ -331,7 +331,7 @@ class Solver:
             deadline = started + positive("max_seconds", max_seconds, "[s]")
         if not isinstance(spec, SolveSpec):
             raise InvalidInput("spec", spec, "a SolveSpec (SolveSpec.from_user_units makes one)")
-        heights, start_q = self._heights(spec)  # the start checked first
+        heights = self._heights(spec)  # the start checked first
         spec = spec.weighed(self.robot)
         restarts = spec.restarts
         if restarts is None:
@@ -345,8 +345,7 @@ class Solver:
         while True:
             # The iteration limit holds for all the attempts together.
             budget = spec.max_iterations - attempts.iterations
-            q = start_q if attempt.start is start else self.robot.q(attempt.start)
-            outcome, clear = self._attempt(attempt, q, heights, active, budget, attempts, deadline)
+            outcome, clear = self._attempt(attempt, heights, active, budget, attempts, deadline)
             attempts.add(outcome, attempt.start, runtime, clear)
             if (
                 attempts.restarts == restarts
@@ -369,7 +368,6 @@ class Solver:
     def _attempt(
         self,
         attempt: Attempt,
-        q: NDArray[np.float64],
         heights: tuple[float, float],
         active: tuple[str, ...],
         budget: int,
@@ -385,6 +383,7 @@ class Solver:
         """
         run_attempt = getattr(self.runtime, "run_attempt", None)
         if run_attempt is not None:
+            q = self.robot.q(attempt.start)
             compiled = run_attempt(attempt, q, heights, active, budget, attempts.on_move, deadline)
             if compiled is not None:
                 return cast("tuple[Outcome, float | None]", compiled)
@@ -393,25 +392,22 @@ class Solver:
         run = supervisor.run(attempt, budget, attempts.on_move, deadline)
         return run, supervisor.clearance
 
-    def _heights(self, spec: SolveSpec) -> tuple[tuple[float, float], NDArray[np.float64]]:
-        """The reachable heights [m], the start's included, and its q (read-only); warns.
+    def _heights(self, spec: SolveSpec) -> tuple[float, float]:
+        """The reachable heights [m], the start's included; warns of a target in metres.
 
-        A target that looks given in metres is warned of. The start is checked to be the
-        robot's first (a spec made in SI may be another robot's), once per start: both are
-        kept for the next spec from it.
+        The start is checked to be the robot's first (a spec made in SI may be another
+        robot's), once per start: the heights are kept for the next spec from it.
         """
-        known = self._starts.get(spec.start)
-        if known is None:
+        heights = self._heights_from.get(spec.start)
+        if heights is None:
             self.robot.check_state(spec.start)
             start_z = float(self.robot.effector(spec.start)[2])
             heights = (min(self._z_range[0], start_z), max(self._z_range[1], start_z))
-            q = self.robot.q(spec.start)
-            q.flags.writeable = False  # kept: read by each attempt from this start
-            if len(self._starts) >= _STARTS_KEPT:
-                self._starts.clear()
-            known = self._starts[spec.start] = (heights, q)
-        warn_if_metres(spec.target, known[0])
-        return known
+            if len(self._heights_from) >= _STARTS_KEPT:
+                self._heights_from.clear()
+            self._heights_from[spec.start] = heights
+        warn_if_metres(spec.target, heights)
+        return heights
 
     def _solution(
         self,
