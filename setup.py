@@ -31,6 +31,8 @@ def _why_not() -> str | None:
     """Why the core is not to be built here, or None."""
     if os.environ.get("MMAGENTS_NO_CORE", "") not in ("", "0"):
         return "MMAGENTS_NO_CORE is set"
+    if sys.version_info >= (3, 14):  # its tuples cache their hash, unset by a type's alloc
+        return "the core's States and Steps are not made right for Python 3.14 yet"
     compiler = os.environ.get("CXX", "c++")
     if shutil.which(compiler) is None:
         return f"no C++ compiler ({compiler}) found"

@@ -15,6 +15,7 @@
 #include <coal/config.hh>
 #include <pinocchio/config.hpp>
 
+#include <algorithm>
 #include <memory>
 #include <string>
 
@@ -285,9 +286,12 @@ class Team {
   // (floats, strings, None and such tuples), so it is untracked by the cycle collector at
   // once, as CPython's collector untracks such a plain tuple at its first pass (and never
   // a subtype's): a solve's thousands of steps and states are not traversed pass after pass.
+  // An item made for it that is NULL (no memory) releases the others and raises.
   static PyObject* atomic_tuple(PyTypeObject* type, std::initializer_list<PyObject*> items) {
-    PyObject* made = type == &PyTuple_Type ? PyTuple_New(static_cast<Py_ssize_t>(items.size()))
-                                           : type->tp_alloc(type, static_cast<Py_ssize_t>(items.size()));
+    const auto n = static_cast<Py_ssize_t>(items.size());
+    const bool whole = std::none_of(items.begin(), items.end(),
+                                    [](PyObject* item) { return item == nullptr; });
+    PyObject* made = whole ? allocated(type, n) : nullptr;
     if (made == nullptr) {
       for (PyObject* item : items) Py_XDECREF(item);
       throw nb::python_error();
@@ -296,6 +300,13 @@ class Team {
     for (PyObject* item : items) PyTuple_SET_ITEM(made, i++, item);
     PyObject_GC_UnTrack(made);
     return made;
+  }
+
+  // An empty tuple of n items of `type` (a tuple subtype's by its own alloc, as
+  // tuple.__new__ makes one; setup.py builds no core for Python 3.14, whose tuples cache a
+  // hash that tuple.__new__ alone marks unknown after the alloc).
+  static PyObject* allocated(PyTypeObject* type, Py_ssize_t n) {
+    return type == &PyTuple_Type ? PyTuple_New(n) : type->tp_alloc(type, n);
   }
 
   // What the Solution holds of the steps, as Python objects: each one's Step (agent, move,
@@ -309,6 +320,7 @@ class Team {
     const bool pose = !out.errors.empty();
     nb::object steps = nb::steal(PyTuple_New(n));
     nb::object trajectory = nb::steal(PyTuple_New(n));
+    if (!steps.is_valid() || !trajectory.is_valid()) throw nb::python_error();
     std::vector<nb::object> values;
     for (double value : joints) values.push_back(nb::float_(value));
     nb::object place = nb::none();
@@ -342,6 +354,7 @@ class Team {
       else
         values[static_cast<size_t>(index)] = nb::float_(p.value);
       nb::object fields = nb::steal(PyTuple_New(static_cast<Py_ssize_t>(values.size())));
+      if (!fields.is_valid()) throw nb::python_error();
       for (size_t j = 0; j < values.size(); ++j)
         PyTuple_SET_ITEM(fields.ptr(), static_cast<Py_ssize_t>(j), values[j].inc_ref().ptr());
       PyObject_GC_UnTrack(fields.ptr());
