@@ -77,6 +77,8 @@ class Orientation:
         if array.shape == (4,):
             return cls.from_quaternion(array)
         if array.shape in ((3, 3), (9,)):
+            if cls is not Orientation:  # a subclass's own construction runs
+                return cls(array)  # type: ignore[arg-type]  # checked, as a tuple, on construction
             return cls._of_rows(_rotation_rows(array))
         raise InvalidInput("orientation", value, _FORMS)
 
