@@ -309,6 +309,12 @@ class Team {
     return type == &PyTuple_Type ? PyTuple_New(n) : type->tp_alloc(type, n);
   }
 
+  // A State's base (x [m], y [m], theta [rad]): a plain tuple of floats, untracked.
+  static nb::object base_of(double x, double y, double theta) {
+    return nb::steal(atomic_tuple(
+        &PyTuple_Type, {PyFloat_FromDouble(x), PyFloat_FromDouble(y), PyFloat_FromDouble(theta)}));
+  }
+
   // What the Solution holds of the steps, as Python objects: each one's Step (agent, move,
   // distance [mm], orientation error [deg] or None), the moves per agent (each at its
   // first move, as the Python supervisor counts them), and the State after each. An
@@ -324,11 +330,7 @@ class Team {
     std::vector<nb::object> values;
     for (double value : joints) values.push_back(nb::float_(value));
     nb::object place = nb::none();
-    if (base) {
-      const auto [x, y, theta] = *base;
-      place = nb::steal(atomic_tuple(&PyTuple_Type, {PyFloat_FromDouble(x), PyFloat_FromDouble(y),
-                                                     PyFloat_FromDouble(theta)}));
-    }
+    if (base) place = base_of(std::get<0>(*base), std::get<1>(*base), std::get<2>(*base));
     std::vector<long> counts(names_.size(), 0);
     std::vector<int> order;  // the agents by their first move
     auto* state_type = reinterpret_cast<PyTypeObject*>(state_type_.ptr());
@@ -348,9 +350,7 @@ class Team {
                                                 PyFloat_FromDouble(millimetres(distance)), angle}));
       const int index = supervisor_->index_of(p.agent);
       if (index < 0)
-        place = nb::steal(atomic_tuple(&PyTuple_Type, {PyFloat_FromDouble(p.base.x),
-                                                       PyFloat_FromDouble(p.base.y),
-                                                       PyFloat_FromDouble(p.base.theta)}));
+        place = base_of(p.base.x, p.base.y, p.base.theta);
       else
         values[static_cast<size_t>(index)] = nb::float_(p.value);
       nb::object fields = nb::steal(PyTuple_New(static_cast<Py_ssize_t>(values.size())));

@@ -196,7 +196,7 @@ class Supervisor {
     const size_t first = nan ? 0 : least(proposals_);
     if (nan) sort_by_f_obj(proposals_);
     for (size_t k = 0; k < proposals_.size(); ++k) {
-      if (k == 1 && !nan) sort_from(proposals_, 0);  // the first refused: all in order
+      if (k == 1 && !nan) insert_from(proposals_, 1);  // the first refused: all in order
       const Proposal& proposal = proposals_[k == 0 ? first : k];
       if (!well_formed(proposal, inform.f_obj, number, active, out)) continue;
       moved = inform.q;
@@ -224,7 +224,7 @@ class Supervisor {
   }
 
   // Without a NaN, sorted(proposals, key=f_obj) (a stable sort) begins with the earliest of
-  // the least: its place, found by one pass (most rounds accept it; else sort_from sorts
+  // the least: its place, found by one pass (most rounds accept it; else insert_from sorts
   // them all, and it comes first).
   static size_t least(const std::vector<Proposal>& items) {
     size_t found = 0;
@@ -233,18 +233,19 @@ class Supervisor {
     return found;
   }
 
-  // items[first:] sorted stably by f_obj (binary insertion; no NaN among them).
-  static void sort_from(std::vector<Proposal>& items, size_t first) {
-    for (size_t start = first + 1; start < items.size(); ++start) {
+  // CPython's binarysort: items[start:] inserted one by one into the sorted items[:start]
+  // (0 < start), each after its equals (stable), compared by `<` alone.
+  static void insert_from(std::vector<Proposal>& items, size_t start) {
+    for (; start < items.size(); ++start) {
       const Proposal pivot = items[start];
-      size_t l = first, r = start;
-      while (l < r) {
+      size_t l = 0, r = start;
+      do {
         const size_t p = l + ((r - l) >> 1);
         if (pivot.f_obj < items[p].f_obj)
           r = p;
         else
           l = p + 1;
-      }
+      } while (l < r);
       for (size_t k = start; k > l; --k) items[k] = items[k - 1];
       items[l] = pivot;
     }
@@ -264,19 +265,7 @@ class Supervisor {
     } else {
       while (run < n && !(items[run].f_obj < items[run - 1].f_obj)) ++run;
     }
-    for (size_t start = run; start < n; ++start) {  // binarysort
-      const Proposal pivot = items[start];
-      size_t l = 0, r = start;
-      do {
-        const size_t p = l + ((r - l) >> 1);
-        if (pivot.f_obj < items[p].f_obj)
-          r = p;
-        else
-          l = p + 1;
-      } while (l < r);
-      for (size_t k = start; k > l; --k) items[k] = items[k - 1];
-      items[l] = pivot;
-    }
+    insert_from(items, run);
   }
 
   bool is_met(const Outcome& out, double f_obj, const Problem& problem) const {

@@ -419,7 +419,9 @@ class Solver:
         robot, best = self.robot, attempts.best
         assert best is not None
         steps, first_mm, first_deg = _reported(best)
-        last_mm, last_deg = (steps[-1][2], steps[-1][3]) if steps else (first_mm, first_deg)
+        last_mm, last_deg = first_mm, first_deg
+        if steps:
+            last_mm, last_deg = steps[-1].f_obj_mm, steps[-1].orientation_error_deg
         effector, rotation = self._kinematics.placement(robot.q(best.state))
         pose = None
         if spec.orientation is not None:
