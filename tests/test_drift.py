@@ -20,6 +20,7 @@ from mmagents import Orientation, Robot, Scene, SolveOptions, SolveSpec
 from mmagents.adapters.inputs import solve_request_of
 from mmagents.cli.main import app
 from mmagents.cli.solve_target import _request
+from mmagents.foundation.errors import InvalidInput
 from mmagents.problem.spec import DEFAULTS, OPTION_NAMES, SPEC_SOURCES, PoseTarget
 from mmagents.scene.scene import WorldSpec
 from mmagents.study.grid import load_config
@@ -206,3 +207,28 @@ def test_the_python_call_takes_every_option_into_the_spec(files: dict[str, Path]
         for part in path:
             got, before = getattr(got, part), getattr(before, part)
         assert got != before or name == "orientation", name
+
+
+def test_options_over_others_are_those_made_whole(files: dict[str, Path]) -> None:
+    """``SolveOptions.over`` (how keywords go over the options) checks only the keywords, yet
+    makes what construction makes, from the defaults or from other options."""
+    samples = _samples(files)
+    values = {name: sample["value"] for name, sample in samples.items()}
+    others = SolveOptions(epsilon=0.25, seed=9, orientation=[0, 0, 90])
+    for name, value in values.items():
+        given = {name: value, **({} if name not in _WITH else {_WITH[name]: values[_WITH[name]]})}
+        assert DEFAULTS.over(given) == SolveOptions(**given), name
+        assert others.over(given) == dataclasses.replace(others, **given), name
+    assert DEFAULTS.over(values) == SolveOptions(**values)
+    matrix = Orientation.from_rpy([10, 20, 30]).rotation  # kept as its Orientation
+    assert DEFAULTS.over({"orientation": matrix}).orientation == Orientation.of(matrix)
+    # Two bad ones: the first in the fields' order is named, as construction names it.
+    for bad in ({"seed": -1, "epsilon": 0}, {"epsilon": 0, "seed": -1}):
+        with pytest.raises(InvalidInput) as over:
+            DEFAULTS.over(bad)
+        with pytest.raises(InvalidInput) as made:
+            SolveOptions(**bad)
+        assert over.value.field == made.value.field == "epsilon"
+    with pytest.raises(InvalidInput, match="option") as unknown:
+        DEFAULTS.over({"epsilom": 1.0})
+    assert "epsilon" in str(unknown.value)

@@ -306,3 +306,21 @@ def test_limit_round_off_is_snapped(robuter: Robot) -> None:
     upper = robuter.joints[1].upper
     state = robuter.state([0, math.degrees(upper) * (1 + 1e-15), 0, 0, 0, 0])
     assert state.joints[1] == upper
+
+
+def test_paper_units_of_a_state_are_the_unit_conversions_to_the_bit() -> None:
+    """``configuration_deg`` and ``base_paper`` multiply by a factor (CPython's degrees is
+    ``x * (180 / pi)``): the numbers of ``joint_from_si`` and ``base_from_si``, prismatic,
+    continuous and revolute joints and a base alike."""
+    from mmagents.foundation.units import base_from_si, joint_from_si
+
+    tiago = Robot.from_urdf(third_party_path("tiago"), ee_frame="arm_tool_link", mobile_base=True)
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        state = _random_state(tiago, rng)
+        expected = tuple(
+            joint_from_si(j.kind, v) for j, v in zip(tiago.joints, state.joints, strict=True)
+        )
+        assert tiago.configuration_deg(state) == expected
+        assert tiago.base_paper(state) == tuple(base_from_si(state.base).tolist())
+    assert tiago.base_paper(tiago.neutral_state()) == (0.0, 0.0, 0.0)

@@ -82,6 +82,13 @@ class Kinematics {
     }
   }
 
+  // Kinematics.placement: the effector's placement at q by the same two Pinocchio calls
+  // (forwardKinematics, then updateFramePlacement), so the same numbers.
+  const pinocchio::SE3& placement(const Eigen::VectorXd& q) {
+    pinocchio::forwardKinematics(model_, data_, q);
+    return pinocchio::updateFramePlacement(model_, data_, frame_);
+  }
+
  private:
   const pinocchio::Model& model_;
   pinocchio::Data data_;

@@ -61,6 +61,7 @@ struct Outcome {
   int rounds = 0;
   std::array<long, COUNT> counts{};
   State state;
+  Eigen::VectorXd q;                // the configuration of `state`
   std::optional<double> clearance;  // with a world, the least clearance of the states [m]
 };
 
@@ -82,6 +83,7 @@ class Supervisor {
       : kinematics_(model, frame), agents_(std::move(agents)) {}
 
   const pinocchio::Model& model() const { return kinematics_.model(); }
+  Kinematics& kinematics() { return kinematics_; }
 
   // The state's joint value an agent drives (its place), -1 for the base agent.
   int index_of(int agent) const { return agents_[agent].is_base ? -1 : agents_[agent].index; }
@@ -98,6 +100,7 @@ class Supervisor {
     world_ = world;
     Outcome out;
     out.state = start;
+    out.q = q0;
     out.clearance = clearance;
     Snapshot snap;
     kinematics_.snapshot(q0, snap);
@@ -157,6 +160,7 @@ class Supervisor {
       }
     }
     out.rounds = number;
+    out.q.swap(q);
     if (met) out.status = Status::REACHED;
   }
 

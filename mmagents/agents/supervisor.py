@@ -62,11 +62,16 @@ class Reported(NamedTuple):
             error [deg] or None).
         start_mm: the distance at the start [mm].
         start_deg: the orientation error at the start [deg]; None for a position target.
+        effector: the effector's position at the end [m], as ``Kinematics.placement``
+            finds it; None: not made (``Solver`` finds it).
+        rotation: the effector's rotation at the end, row by row, likewise; or None.
     """
 
     steps: tuple[Step, ...]
     start_mm: float
     start_deg: float | None
+    effector: tuple[float, float, float] | None = None
+    rotation: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import dataclasses
 import numbers
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -238,26 +238,33 @@ class SolveOptions:
 
     def __post_init__(self) -> None:
         """Check each option as far as it can be without a robot, naming the first bad one."""
-        positive("epsilon", self.epsilon, "[mm]")
-        whole_number("max_iterations", self.max_iterations)
-        if self.restarts is not None:
-            whole_number("restarts", self.restarts)
-        whole_number("seed", self.seed)
-        if self.orientation is not None:
-            object.__setattr__(self, "orientation", Orientation.of(self.orientation))
-        positive("epsilon_rot", self.epsilon_rot, "[deg]")
-        if self.pose_weight is not None:
-            positive("pose_weight", self.pose_weight, "[mm/rad]")
-        if self.free_axis is not None and self.free_axis not in FREE_AXES:
-            raise InvalidInput(
-                "free_axis", self.free_axis, f"one of {', '.join(FREE_AXES)} (the effector's axes)"
-            )
-        if self.scene is not None and not isinstance(self.scene, Scene):
-            raise InvalidInput("scene", self.scene, "a Scene (Scene.load reads a TOML file)")
-        non_negative("margin", self.margin, "[mm]")
-        if not isinstance(self.self_collision, bool):
-            raise InvalidInput("self_collision", self.self_collision, "True or False")
-        _srdf_path(self.srdf)
+        for name in OPTION_NAMES:
+            value = getattr(self, name)
+            kept = _kept_option(name, value)
+            if kept is not value:
+                object.__setattr__(self, name, kept)
+
+    def over(self, keywords: Mapping[str, Any]) -> SolveOptions:
+        """These options with ``keywords`` (options by name) over them.
+
+        What ``dataclasses.replace(self, **keywords)`` makes, but only the options given
+        are checked (in the fields' order, so the first bad one is named): these were
+        checked when they were made.
+
+        Raises:
+            InvalidInput: naming ``option``: a keyword that is no option; else the bad
+                option.
+        """
+        _known(keywords)
+        if type(self) is not SolveOptions:  # a subclass's own construction runs
+            return dataclasses.replace(self, **keywords)
+        fields = dict(self.__dict__)
+        names = keywords if len(keywords) < 2 else sorted(keywords, key=_OPTION_PLACE.__getitem__)
+        for name in names:
+            fields[name] = _kept_option(name, keywords[name])
+        made = object.__new__(SolveOptions)
+        made.__dict__.update(fields)
+        return made
 
     @classmethod
     def of(cls, options: dict[str, Any]) -> SolveOptions:
@@ -282,9 +289,52 @@ def _known(options: object) -> Mapping[str, Any]:
     return options
 
 
+def _free_axis(value: object) -> None:
+    if value is not None and value not in FREE_AXES:
+        raise InvalidInput(
+            "free_axis", value, f"one of {', '.join(FREE_AXES)} (the effector's axes)"
+        )
+
+
+def _scene(value: object) -> None:
+    if value is not None and not isinstance(value, Scene):
+        raise InvalidInput("scene", value, "a Scene (Scene.load reads a TOML file)")
+
+
+def _self_collision(value: object) -> None:
+    if not isinstance(value, bool):
+        raise InvalidInput("self_collision", value, "True or False")
+
+
+#: Each option's check, as far as it can be without a robot (the orientation's is its
+#: construction, :func:`_kept_option`): raises :class:`InvalidInput` naming the option.
+_OPTION_CHECKS: dict[str, Callable[[Any], object]] = {
+    "epsilon": lambda value: positive("epsilon", value, "[mm]"),
+    "max_iterations": lambda value: whole_number("max_iterations", value),
+    "restarts": lambda value: value is None or whole_number("restarts", value),
+    "seed": lambda value: whole_number("seed", value),
+    "epsilon_rot": lambda value: positive("epsilon_rot", value, "[deg]"),
+    "pose_weight": lambda value: value is None or positive("pose_weight", value, "[mm/rad]"),
+    "free_axis": _free_axis,
+    "scene": _scene,
+    "margin": lambda value: non_negative("margin", value, "[mm]"),
+    "self_collision": _self_collision,
+    "srdf": _srdf_path,
+}
+
+
+def _kept_option(name: str, value: Any) -> Any:
+    """Option ``name``'s ``value`` as :class:`SolveOptions` keeps it, once checked."""
+    if name == "orientation":
+        return None if value is None else Orientation.of(value)
+    _OPTION_CHECKS[name](value)
+    return value
+
+
 #: The problem's options, as :class:`SolveOptions` declares them, in order.
 OPTION_NAMES = tuple(f.name for f in dataclasses.fields(SolveOptions))
 _OPTION_SET = frozenset(OPTION_NAMES)
+_OPTION_PLACE = {name: i for i, name in enumerate(OPTION_NAMES)}
 #: Each option's default, from :class:`SolveOptions`.
 DEFAULTS = SolveOptions()
 
@@ -436,12 +486,8 @@ class SolveSpec:
         given = options if options is not None else DEFAULTS
         if not isinstance(given, SolveOptions):
             raise InvalidInput("options", given, "a SolveOptions, or None")
-        if keywords:
-            _known(keywords)
-            if options is None:  # the defaults' fields, over which the keywords go
-                given = SolveOptions(**keywords)
-            else:
-                given = dataclasses.replace(given, **keywords)
+        if keywords:  # over the options given, or the defaults
+            given = given.over(keywords)
         world = world_spec(robot, given)
         start = robot.state(configuration, base)
         return cls(

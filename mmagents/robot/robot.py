@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
+import operator
 import os
 import threading
 import weakref
@@ -18,7 +19,7 @@ from mmagents.foundation.errors import FrameNotFound, InvalidInput, RobotNotFoun
 from mmagents.foundation.units import (
     MAX_ANGLE_DEG,
     MAX_LENGTH_MM,
-    base_from_si,
+    MM_PER_M,
     base_to_si,
     check_bounds,
     joint_from_si,
@@ -192,6 +193,16 @@ class Robot:
         return tuple(j.kind for j in self.joints)
 
     @functools.cached_property
+    def _paper_factors(self) -> tuple[float, ...]:
+        """Each joint's factor from SI to paper units: ``joint_from_si`` is ``value * factor``.
+
+        (``math.degrees(x)`` is ``x * (180 / pi)`` in CPython, to the bit.)
+        """
+        return tuple(
+            MM_PER_M if kind == "prismatic" else 180.0 / math.pi for kind in self._joint_kinds
+        )
+
+    @functools.cached_property
     def joint_units(self) -> tuple[str, ...]:
         """Each actuated joint's paper unit, in order: "deg", or "mm" if prismatic."""
         return tuple(j.unit for j in self.joints)
@@ -271,6 +282,8 @@ class Robot:
                 configuration has the wrong length, or a base is given to a robot without one.
         """
         neutral = self.neutral_state()
+        if configuration is None and base is None:
+            return neutral  # the same State each time (its q, weight and heights kept by it)
         joints = neutral.joints
         if configuration is not None:
             values = finite_vector("configuration", configuration)
@@ -346,14 +359,14 @@ class Robot:
         """The state's joint values in paper units: [deg], or [mm] for prismatic joints."""
         if len(state.joints) != len(self.joints):
             raise ValueError(f"{len(state.joints)} joint values for {len(self.joints)} joints")
-        return tuple(map(joint_from_si, self._joint_kinds, state.joints))
+        return tuple(map(operator.mul, state.joints, self._paper_factors))
 
     def base_paper(self, state: State) -> tuple[float, float, float] | None:
         """The state's base as (x [mm], y [mm], theta [deg]), or None without a base."""
         if state.base is None:
             return None
-        x, y, theta = base_from_si(state.base)
-        return (float(x), float(y), float(theta))
+        x, y, theta = state.base  # as base_from_si converts it, without an array
+        return (float(x) * MM_PER_M, float(y) * MM_PER_M, math.degrees(theta))
 
     def q(self, state: State) -> NDArray[np.float64]:
         """The Pinocchio configuration vector of a state, shape (nq,)."""

@@ -138,8 +138,8 @@ def _align_axis(rotation: Sequence[float], aim: Aim) -> Alignment:
 def rpy_deg(rotation: object) -> tuple[float, float, float]:
     """Roll, pitch, yaw [deg] of a rotation matrix (3x3), as ``pinocchio.rpy.matrixToRpy``."""
     matrix = np.asarray(rotation, dtype=float).reshape(3, 3)
-    r, p, y = np.degrees(pin.rpy.matrixToRpy(matrix)).tolist()
-    return (r, p, y)
+    r, p, y = pin.rpy.matrixToRpy(matrix).tolist()
+    return (math.degrees(r), math.degrees(p), math.degrees(y))  # np.degrees' numbers
 
 
 def angle_between(target: Sequence[float], rotation: Sequence[float]) -> float:

@@ -65,7 +65,7 @@ _PERFORMATIVES = tuple(str(p) for p in Performative)
 
 #: The core's interface this Python face calls (core/src/module.cpp's ``API``): a core built
 #: from other sources is not run.
-CORE_API = 3
+CORE_API = 4
 
 
 def _load_core() -> tuple[Any, str | None]:
@@ -238,7 +238,7 @@ class CompiledRuntime(DirectRuntime):
             math.inf if deadline is None else deadline - time.perf_counter(),
         )
         status, f_init, f_obj, steps, start_mm, start_deg = result[:6]
-        moves, states, failures, rounds, counts, least = result[6:]
+        moves, states, failures, rounds, counts, least, effector, rotation = result[6:]
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
         outcome = Outcome(
             _STATUSES[status],
@@ -248,9 +248,10 @@ class CompiledRuntime(DirectRuntime):
             states,  # the core makes the objects the Python supervisor would
             (),
             moves,
-            tuple(_failure(names[a], *rest) for a, *rest in failures),
+            tuple(_failure(names[a], *rest) for a, *rest in failures) if failures else (),
             rounds,
-            reported=Reported(steps, start_mm, start_deg),  # and the Solution's steps
+            # and the Solution's steps, and the end's placement
+            reported=Reported(steps, start_mm, start_deg, effector, rotation),
         )
         return outcome, least
 

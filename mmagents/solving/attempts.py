@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from mmagents.agents.supervisor import Outcome
@@ -13,9 +13,6 @@ from mmagents.robot.joints import State
 from mmagents.robot.rotations import rpy_deg
 
 if TYPE_CHECKING:
-    import numpy as np
-    from numpy.typing import NDArray
-
     from mmagents.agents.protocol import Message
     from mmagents.agents.runtime import Runtime
     from mmagents.problem.spec import SolveSpec
@@ -66,12 +63,12 @@ def _better(outcome: Outcome, best: Outcome) -> bool:
 
 
 def pose_result(
-    spec: SolveSpec, first: float | None, last: float | None, rotation: NDArray[np.float64]
+    spec: SolveSpec, first: float | None, last: float | None, rotation: Sequence[float]
 ) -> PoseResult:
     """A pose target's Solution part: the orientations and their errors.
 
     ``first``, ``last``: the orientation error at the best attempt's start and end [deg];
-    ``rotation``: the effector's at its end, shape (3, 3).
+    ``rotation``: the effector's at its end, row by row (9 numbers).
     """
     pose = spec.pose
     assert pose is not None and pose.weight is not None

@@ -6,7 +6,7 @@ import functools
 import math
 import operator
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
@@ -291,6 +291,8 @@ class Solver:
         self._z_range = z_range(robot)
         #: The reachable heights from each start met (a Solver's specs share theirs).
         self._heights_from: dict[State, tuple[float, float]] = {}
+        self._start_q: tuple[State, Any] | None = None
+        self._broken = tuple(sorted(self.plan.broken))
 
     def __enter__(self) -> Solver:
         return self
@@ -383,7 +385,7 @@ class Solver:
         """
         run_attempt = getattr(self.runtime, "run_attempt", None)
         if run_attempt is not None:
-            q = self.robot.q(attempt.start)
+            q = self._q(attempt.start)
             compiled = run_attempt(attempt, q, heights, active, budget, attempts.on_move, deadline)
             if compiled is not None:
                 return cast("tuple[Outcome, float | None]", compiled)
@@ -391,6 +393,17 @@ class Solver:
         supervisor = Supervisor(self._kinematics, heights, active, controls, self.runtime)
         run = supervisor.run(attempt, budget, attempts.on_move, deadline)
         return run, supervisor.clearance
+
+    def _q(self, start: State) -> Any:
+        """The configuration vector of ``start``; the last one's again for the same object.
+
+        (Kept by identity, not equality: ``-0.0 == 0.0``, and an equal start's q may differ
+        in a zero's sign. The robot's default start is one object.) Read, never written.
+        """
+        kept = self._start_q
+        if kept is None or kept[0] is not start:
+            kept = self._start_q = (start, self.robot.q(start))
+        return kept[1]
 
     def _heights(self, spec: SolveSpec) -> tuple[float, float]:
         """The reachable heights [m], the start's included; warns of a target in metres.
@@ -418,11 +431,17 @@ class Solver:
     ) -> Solution:
         robot, best = self.robot, attempts.best
         assert best is not None
-        steps, first_mm, first_deg = _reported(best)
+        steps, first_mm, first_deg, made_at, made_turn = _reported(best)
         last_mm, last_deg = first_mm, first_deg
         if steps:
             last_mm, last_deg = steps[-1].f_obj_mm, steps[-1].orientation_error_deg
-        effector, rotation = self._kinematics.placement(robot.q(best.state))
+        effector: Sequence[float]
+        rotation: Sequence[float]
+        if made_at is None or made_turn is None:  # the Python agents' outcome
+            end, turned = self._kinematics.placement(robot.q(best.state))
+            effector, rotation = end.tolist(), turned.reshape(-1).tolist()
+        else:  # the core's: the same two Pinocchio calls at the same q
+            effector, rotation = made_at, made_turn
         pose = None
         if spec.orientation is not None:
             pose = pose_result(spec, first_deg, last_deg, rotation)
@@ -432,7 +451,7 @@ class Solver:
             f_obj_mm=last_mm,
             iterations=attempts.iterations,
             moves=best.moves,
-            effector_mm=point_from_si(effector.tolist()),
+            effector_mm=point_from_si(effector),
             base=robot.base_paper(best.state),
             configuration=robot.configuration_deg(best.state),
             initial=attempts.best_start or spec.start,
@@ -441,7 +460,7 @@ class Solver:
             steps=steps,
             message_counts={k: v for k, v in attempts.counts.items() if v},
             agents=self.plan.names,
-            broken=tuple(sorted(self.plan.broken)),
+            broken=self._broken,
             idle=self.plan.idle,
             z_range_mm=(length_from_si(heights[0]), length_from_si(heights[1])),
             epsilon_mm=length_from_si(spec.epsilon),
@@ -450,9 +469,9 @@ class Solver:
             wall_time_s=time.perf_counter() - started,
             joint_names=robot.joint_names,
             joint_units=robot.joint_units,
-            trace=tuple(
-                message_record(i, m, robot.joints) for i, m in enumerate(attempts.trace, 1)
-            ),
+            trace=tuple(message_record(i, m, robot.joints) for i, m in enumerate(attempts.trace, 1))
+            if attempts.trace
+            else (),
             dropped=tuple(attempts.dropped),
             restarts=attempts.restarts,
             pose=pose,
