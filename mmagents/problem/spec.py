@@ -36,14 +36,12 @@ from mmagents.foundation.units import (
 )
 from mmagents.problem.pose import Orientation, default_weight
 from mmagents.robot.joints import State
-from mmagents.robot.robot import finite_vector
+from mmagents.robot.robot import Robot, finite_vector
 from mmagents.robot.rotations import FREE_AXES, Aim
 from mmagents.scene.scene import DEFAULT_MARGIN_MM, Scene, WorldSpec, disabled_links
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
-
-    from mmagents.robot.robot import Robot
 
 #: Default stopping threshold on f_Obj [mm].
 DEFAULT_EPSILON_MM = 1.0
@@ -97,8 +95,6 @@ def checked_robot(robot: object) -> Robot:
     Raises:
         InvalidInput: naming ``robot`` (a name is loaded by ``Robot.load`` first).
     """
-    from mmagents.robot.robot import Robot
-
     if not isinstance(robot, Robot):
         raise InvalidInput("robot", robot, "a Robot (Robot.load loads one by name or path)")
     return robot
@@ -495,7 +491,7 @@ class SolveSpec:
             start=start,
             pose=_pose(robot, start, given),
             world=world,
-            epsilon=length_to_si(positive("epsilon", given.epsilon, "[mm]")),
+            epsilon=length_to_si(float(given.epsilon)),  # each option checked as it was given
             max_iterations=given.max_iterations,
             restarts=given.restarts,
             seed=given.seed,
@@ -515,10 +511,10 @@ def _pose(robot: Robot, start: State, options: SolveOptions) -> PoseTarget | Non
     if options.pose_weight is None:
         weight = default_weight(robot, start)
     else:
-        weight = length_to_si(positive("pose_weight", options.pose_weight, "[mm/rad]"))
+        weight = length_to_si(float(options.pose_weight))
     return PoseTarget(
         orientation,
-        deg_to_rad(positive("epsilon_rot", options.epsilon_rot, "[deg]")),
+        deg_to_rad(float(options.epsilon_rot)),
         weight,
         options.free_axis,
     )

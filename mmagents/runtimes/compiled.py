@@ -154,6 +154,7 @@ class CompiledRuntime(DirectRuntime):
         self._plan: TeamPlan | None = None
         self._connected: tuple[Robot, TeamPlan, Footsteps] | None = None
         self._compiled_counts: dict[str, int] | None = None
+        self._active: tuple[tuple[str, ...], list[int]] | None = None
         #: The last World met and its compiled twin (built once a World, kept while it is).
         self._world: tuple[World, Any] | None = None
 
@@ -166,6 +167,7 @@ class CompiledRuntime(DirectRuntime):
         """
         self._connected = (robot, plan, footsteps)
         self._plan, self._core, self._team = plan, None, None
+        self._active = None
         #: Each agent's place in the plan, as the core numbers them.
         self._place = {name: i for i, name in enumerate(plan.names)}
         if footsteps.policy in CORE_POLICIES:
@@ -214,11 +216,11 @@ class CompiledRuntime(DirectRuntime):
         plan = self._plan
         assert plan is not None
         spec, start, aim = attempt.spec, attempt.start, attempt.aim
-        names, place = plan.names, self._place
+        names = plan.names
         core_aim = None
         if aim is not None:
             free = -1 if aim.free is None else FREE_AXES.index(aim.free)
-            core_aim = (list(aim.rotation), aim.weight, free)
+            core_aim = (aim.rotation, aim.weight, free)
         epsilon_rot = math.pi if spec.pose is None else spec.pose.epsilon_rot
         result = self._core.run(
             q,
@@ -231,7 +233,7 @@ class CompiledRuntime(DirectRuntime):
             core_aim,
             epsilon_rot,
             max_iterations,
-            [place[name] for name in active],
+            self._places(active),
             on_move,
             None if attempt.world is None else self._checks(attempt.world),
             attempt.clearance,
@@ -254,6 +256,13 @@ class CompiledRuntime(DirectRuntime):
             reported=Reported(steps, start_mm, start_deg, effector, rotation),
         )
         return outcome, least
+
+    def _places(self, active: tuple[str, ...]) -> list[int]:
+        """The active agents' places in the plan, as the core numbers them (the last kept)."""
+        kept = self._active
+        if kept is None or kept[0] is not active:
+            kept = self._active = (active, [self._place[name] for name in active])
+        return kept[1]
 
     def _checks(self, world: World) -> Any:
         """The compiled twin of ``world``'s checks, on its own GeometryModel.

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
@@ -28,7 +27,8 @@ class Attempts:
         #: With a scene, the best attempt's least clearance over its path [m].
         self.best_clearance: float | None = None
         self.trace: list[Message] = []
-        self.counts: Counter[str] = Counter()
+        #: Messages sent, by performative, over the attempts.
+        self.counts: dict[str, int] = {}
         self.dropped: list[dict[str, str]] = []
         self.failures: list[AgentFailure] = []
         self._progress = progress
@@ -47,7 +47,9 @@ class Attempts:
         """
         record = runtime.report()
         self.trace.extend(record.trace)
-        self.counts.update(record.counts)
+        counts = self.counts
+        for performative, sent in record.counts.items():
+            counts[performative] = counts.get(performative, 0) + sent
         self.dropped.extend(record.dropped)
         self.failures.extend(outcome.failures)
         self.iterations += len(outcome.trajectory)  # a state a step
