@@ -349,3 +349,26 @@ def test_a_time_budget_ends_the_rounds_with_a_prefix_of_the_whole_solve(
     assert elapsed < 0.05 + 1.0  # one move's time past it, with room for a loaded machine
     with pytest.raises(InvalidInput, match="max_seconds"):
         solve(robuter, task.target, max_seconds=0)
+
+
+def test_a_solution_made_at_once_is_the_one_its_init_makes(robuter: Robot) -> None:
+    """``made_at_once`` (how a solve makes its Solution, PoseResult and compiled Outcome)
+    gives what the frozen dataclass's own ``__init__`` gives, and refuses a missing field."""
+    import dataclasses
+
+    from mmagents.problem.solution import Solution, made_at_once
+
+    solution = solve(robuter, [1000, 200, 700], orientation=[180, 0, 0])
+    assert solution.pose is not None
+    for value in (solution, solution.pose):
+        fields = {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
+        made = made_at_once(type(value), fields)
+        again = type(value)(**fields)
+        assert made == again == value and repr(made) == repr(again)
+        assert vars(made) == vars(again)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            made.status = "x"  # type: ignore[misc,union-attr]
+    fields = {f.name: getattr(solution, f.name) for f in dataclasses.fields(solution)}
+    del fields["rounds"]
+    with pytest.raises(AssertionError, match="rounds"):
+        made_at_once(Solution, fields)

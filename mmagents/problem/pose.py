@@ -71,6 +71,15 @@ class Orientation:
         """
         if isinstance(value, Orientation):
             return value
+        if (
+            cls is Orientation
+            and type(value) is np.ndarray
+            and value.dtype == np.float64
+            and value.shape in ((3, 3), (9,))
+        ):  # the common case (a forward kinematics' rotation), checked without array passes
+            values = value.reshape(-1).tolist()
+            if all(map(math.isfinite, values)):
+                return cls._of_rows(_rows_checked(values))
         array = _numbers(value)
         if array.shape == (3,):
             return cls.from_rpy(array)
@@ -181,7 +190,12 @@ def _rotation_rows(array: NDArray[np.float64]) -> Matrix9:
     """:func:`_checked_matrix` of finite numbers (:func:`_numbers` made them)."""
     if array.size != 9:
         raise InvalidInput("orientation", array.tolist(), "a 3x3 rotation matrix")
-    a, b, c, d, e, f, g, h, i = values = array.reshape(-1).tolist()
+    return _rows_checked(array.reshape(-1).tolist())
+
+
+def _rows_checked(values: list[float]) -> Matrix9:
+    """:func:`_rotation_rows` of nine finite floats, row by row."""
+    a, b, c, d, e, f, g, h, i = values
     off = max(  # |R^T R - I|, entry by entry: each column's norm and the columns' products
         abs(a * a + d * d + g * g - 1.0),
         abs(b * b + e * e + h * h - 1.0),
@@ -194,12 +208,12 @@ def _rotation_rows(array: NDArray[np.float64]) -> Matrix9:
     if off > ROTATION_TOLERANCE or determinant < 0:
         raise InvalidInput(
             "orientation",
-            array.reshape(3, 3).round(6).tolist(),
+            np.array(values).reshape(3, 3).round(6).tolist(),
             "a rotation matrix (orthonormal rows, determinant +1)",
         )
     if off <= ORTHONORMAL_TO_ROUNDING:
         return tuple(values)  # type: ignore[return-value]
-    u, _, vt = np.linalg.svd(array.reshape(3, 3))  # the nearest rotation: exact to rounding
+    u, _, vt = np.linalg.svd(np.array(values).reshape(3, 3))  # the nearest rotation, to rounding
     return tuple((u @ vt).reshape(-1).tolist())
 
 

@@ -2,13 +2,37 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import dataclasses
+import functools
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, TypeVar, cast
 
 from mmagents.foundation.units import labelled_base, labelled_joints
 from mmagents.robot.joints import State
+
+_Frozen = TypeVar("_Frozen")
+
+
+def made_at_once(cls: type[_Frozen], fields: dict[str, Any]) -> _Frozen:
+    """What ``cls(**fields)`` makes, for a frozen dataclass with no ``__post_init__``.
+
+    ``fields`` names every field. A frozen dataclass's ``__init__`` sets its fields one by
+    one through ``object.__setattr__`` (~5 us for a :class:`Solution`'s 29, a fortieth of a
+    compiled solve); here they are set at once, as the instance's dict.
+    """
+    names = _field_names(cast("Hashable", cls))
+    assert fields.keys() == names, sorted(fields.keys() ^ names)
+    made = object.__new__(cls)
+    made.__dict__.update(fields)
+    return made
+
+
+@functools.cache
+def _field_names(cls: Any) -> frozenset[str]:
+    assert dataclasses.is_dataclass(cls) and not hasattr(cls, "__post_init__"), cls
+    return frozenset(f.name for f in dataclasses.fields(cls))
 
 
 class Status(StrEnum):

@@ -551,6 +551,10 @@ def _plain_point(point: object) -> bool:
 
 def _point_m(target: ArrayLike) -> tuple[float, float, float]:
     """A target (x, y, z) [mm] in metres, checked."""
+    if type(target) is np.ndarray and target.dtype == np.float64 and target.shape == (3,):
+        point = target.tolist()  # the common case, as finite_vector's (NaN compares False)
+        if all(abs(v) <= MAX_ANGLE_DEG for v in point):
+            return point_to_si(point)
     return point_to_si(finite_vector("target", target, size=3).tolist())
 
 

@@ -33,7 +33,7 @@ from mmagents.agents.protocol import Performative
 from mmagents.agents.runtime import Record
 from mmagents.agents.supervisor import Outcome, Reported
 from mmagents.agents.team import spawn
-from mmagents.problem.solution import AgentFailure, Status, Step
+from mmagents.problem.solution import AgentFailure, Status, Step, made_at_once
 from mmagents.robot.joints import State
 from mmagents.robot.rotations import FREE_AXES
 from mmagents.runtimes.direct import DirectRuntime
@@ -242,19 +242,23 @@ class CompiledRuntime(DirectRuntime):
         status, f_init, f_obj, steps, start_mm, start_deg = result[:6]
         moves, states, failures, rounds, counts, least, effector, rotation = result[6:]
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
-        outcome = Outcome(
-            _STATUSES[status],
-            f_init,
-            f_obj,
-            states[-1] if states else start,
-            states,  # the core makes the objects the Python supervisor would
-            (),
-            moves,
-            tuple(_failure(names[a], *rest) for a, *rest in failures) if failures else (),
-            rounds,
+        fields = {
+            "status": _STATUSES[status],
+            "f_obj_init": f_init,
+            "f_obj": f_obj,
+            "state": states[-1] if states else start,
+            "trajectory": states,  # the core makes the objects the Python supervisor would
+            "steps": (),
+            "moves": moves,
+            "failures": tuple(_failure(names[a], *rest) for a, *rest in failures)
+            if failures
+            else (),
+            "rounds": rounds,
+            "errors": (),
             # and the Solution's steps, and the end's placement
-            reported=Reported(steps, start_mm, start_deg, effector, rotation),
-        )
+            "reported": Reported(steps, start_mm, start_deg, effector, rotation),
+        }
+        outcome = made_at_once(Outcome, fields)  # set at once: Outcome(**fields)
         return outcome, least
 
     def _places(self, active: tuple[str, ...]) -> list[int]:

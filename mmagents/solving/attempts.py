@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 from mmagents.agents.supervisor import Outcome
 from mmagents.foundation.units import length_from_si, rad_to_deg
-from mmagents.problem.solution import AgentFailure, PoseResult, Status
+from mmagents.problem.solution import AgentFailure, PoseResult, Status, made_at_once
 from mmagents.robot.joints import State
 from mmagents.robot.rotations import rpy_deg
 
@@ -48,8 +48,11 @@ class Attempts:
         record = runtime.report()
         self.trace.extend(record.trace)
         counts = self.counts
-        for performative, sent in record.counts.items():
-            counts[performative] = counts.get(performative, 0) + sent
+        if not counts:
+            counts.update(record.counts)  # the first attempt's, as they are
+        else:
+            for performative, sent in record.counts.items():
+                counts[performative] = counts.get(performative, 0) + sent
         self.dropped.extend(record.dropped)
         self.failures.extend(outcome.failures)
         self.iterations += len(outcome.trajectory)  # a state a step
@@ -75,15 +78,16 @@ def pose_result(
     pose = spec.pose
     assert pose is not None and pose.weight is not None
     assert first is not None and last is not None
-    return PoseResult(
-        target=pose.orientation,
-        orientation_error_init_deg=first,
-        orientation_error_deg=last,
-        effector_rpy_deg=rpy_deg(rotation),
-        epsilon_rot_deg=rad_to_deg(pose.epsilon_rot),
-        weight_mm_per_rad=length_from_si(pose.weight),
-        free_axis=pose.free_axis,
-    )
+    fields = {
+        "target": pose.orientation,
+        "orientation_error_init_deg": first,
+        "orientation_error_deg": last,
+        "effector_rpy_deg": rpy_deg(rotation),
+        "epsilon_rot_deg": rad_to_deg(pose.epsilon_rot),
+        "weight_mm_per_rad": length_from_si(pose.weight),
+        "free_axis": pose.free_axis,
+    }
+    return made_at_once(PoseResult, fields)  # set at once: PoseResult(**fields)
 
 
 __all__ = ["Attempts", "pose_result"]

@@ -19,7 +19,7 @@ from mmagents.agents.team import TeamPlan
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.units import length_from_si, lengths_from_si, point_from_si, rads_to_deg
 from mmagents.problem.metres import warn_if_metres
-from mmagents.problem.solution import Solution, Status, Step
+from mmagents.problem.solution import Solution, Status, Step, made_at_once
 from mmagents.problem.spec import OPTION_NAMES, SolveSpec, checked_robot, positive
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
@@ -445,35 +445,38 @@ class Solver:
         pose = None
         if spec.orientation is not None:
             pose = pose_result(spec, first_deg, last_deg, rotation)
-        return Solution(
-            status=best.status,
-            f_obj_init_mm=first_mm,
-            f_obj_mm=last_mm,
-            iterations=attempts.iterations,
-            moves=best.moves,
-            effector_mm=point_from_si(effector),
-            base=robot.base_paper(best.state),
-            configuration=robot.configuration_deg(best.state),
-            initial=attempts.best_start or spec.start,
-            final=best.state,
-            trajectory=best.trajectory,
-            steps=steps,
-            message_counts={k: v for k, v in attempts.counts.items() if v},
-            agents=self.plan.names,
-            broken=self._broken,
-            idle=self.plan.idle,
-            z_range_mm=(length_from_si(heights[0]), length_from_si(heights[1])),
-            epsilon_mm=length_from_si(spec.epsilon),
-            failed=tuple(attempts.failures),
-            rounds=attempts.rounds,
-            wall_time_s=time.perf_counter() - started,
-            joint_names=robot.joint_names,
-            joint_units=robot.joint_units,
-            trace=tuple(message_record(i, m, robot.joints) for i, m in enumerate(attempts.trace, 1))
+        fields = {
+            "status": best.status,
+            "f_obj_init_mm": first_mm,
+            "f_obj_mm": last_mm,
+            "iterations": attempts.iterations,
+            "moves": best.moves,
+            "effector_mm": point_from_si(effector),
+            "base": robot.base_paper(best.state),
+            "configuration": robot.configuration_deg(best.state),
+            "initial": attempts.best_start or spec.start,
+            "final": best.state,
+            "trajectory": best.trajectory,
+            "steps": steps,
+            "message_counts": {k: v for k, v in attempts.counts.items() if v},
+            "agents": self.plan.names,
+            "broken": self._broken,
+            "idle": self.plan.idle,
+            "z_range_mm": (length_from_si(heights[0]), length_from_si(heights[1])),
+            "epsilon_mm": length_from_si(spec.epsilon),
+            "failed": tuple(attempts.failures),
+            "rounds": attempts.rounds,
+            "wall_time_s": time.perf_counter() - started,
+            "joint_names": robot.joint_names,
+            "joint_units": robot.joint_units,
+            "trace": tuple(
+                message_record(i, m, robot.joints) for i, m in enumerate(attempts.trace, 1)
+            )
             if attempts.trace
             else (),
-            dropped=tuple(attempts.dropped),
-            restarts=attempts.restarts,
-            pose=pose,
-            min_distance_mm=_finite_mm(attempts.best_clearance),
-        )
+            "dropped": tuple(attempts.dropped),
+            "restarts": attempts.restarts,
+            "pose": pose,
+            "min_distance_mm": _finite_mm(attempts.best_clearance),
+        }
+        return made_at_once(Solution, fields)  # set at once: Solution(**fields)
