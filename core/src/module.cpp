@@ -14,6 +14,7 @@
 #include <boost/version.hpp>
 #include <coal/config.hh>
 #include <pinocchio/config.hpp>
+#include <pinocchio/math.hpp>
 
 #include <algorithm>
 #include <memory>
@@ -223,17 +224,19 @@ class Team {
     const std::function<void(long, double)> progress = progress_of(on_move);
     Outcome out;
     Vec3 effector{0.0, 0.0, 0.0};
-    Matrix9 rotation{};
+    Vec3 rpy{0.0, 0.0, 0.0};  // the end's roll, pitch, yaw [deg]
     {
       nb::gil_scoped_release free;
       out = supervisor_->run(q, start, problem, std::move(active), progress,
                              world == nullptr ? nullptr : &world->world(), clearance);
-      // The end's placement, as Solver._solution finds it for the Python agents' outcome.
+      // The end's placement, as Solver._solution finds it for the Python agents' outcome,
+      // and its roll, pitch, yaw as rotations.rpy_deg makes them (pin.rpy.matrixToRpy,
+      // then math.degrees).
       const pinocchio::SE3& end = supervisor_->kinematics().placement(out.q);
       const auto& t = end.translation();
-      const auto& r = end.rotation();
       effector = {t[0], t[1], t[2]};
-      rotation = {r(0, 0), r(0, 1), r(0, 2), r(1, 0), r(1, 1), r(1, 2), r(2, 0), r(2, 1), r(2, 2)};
+      const Eigen::Vector3d angles = pinocchio::rpy::matrixToRpy(end.rotation());
+      rpy = {degrees(angles[0]), degrees(angles[1]), degrees(angles[2])};
     }
     nb::list failures;
     for (const Failure& f : out.failures)
@@ -247,10 +250,7 @@ class Team {
     const double start_mm = millimetres(pose ? out.errors[0][0] : out.f_obj_init);
     nb::object start_deg = pose ? nb::object(nb::float_(degrees(out.errors[0][1]))) : nb::none();
     nb::object place = nb::make_tuple(effector.x, effector.y, effector.z);
-    nb::object turn = nb::steal(PyTuple_New(9));
-    if (!turn.is_valid()) throw nb::python_error();
-    for (Py_ssize_t i = 0; i < 9; ++i)
-      PyTuple_SET_ITEM(turn.ptr(), i, nb::float_(rotation[static_cast<size_t>(i)]).release().ptr());
+    nb::object turn = nb::make_tuple(rpy.x, rpy.y, rpy.z);
     return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps,
                           start_mm, start_deg, moves, trajectory, failures, out.rounds, counts,
                           least, place, turn);
@@ -395,7 +395,7 @@ NB_MODULE(_core, m) {
   m.attr("pinocchio_version") = PINOCCHIO_VERSION;
   // The interface mmagents/runtimes/compiled.py calls (its CORE_API): 2 added run's seconds,
   // 3 the Solution's Steps made here (Team's step type; run's start_mm, start_deg), 4 the
-  // end's effector position and rotation.
+  // end's effector position [m] and roll, pitch, yaw [deg].
   m.attr("API") = 4;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;

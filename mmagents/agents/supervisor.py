@@ -64,14 +64,15 @@ class Reported(NamedTuple):
         start_deg: the orientation error at the start [deg]; None for a position target.
         effector: the effector's position at the end [m], as ``Kinematics.placement``
             finds it; None: not made (``Solver`` finds it).
-        rotation: the effector's rotation at the end, row by row, likewise; or None.
+        rpy_deg: the effector's roll, pitch, yaw at the end [deg], as ``rotations.rpy_deg``
+            makes them; or None.
     """
 
     steps: tuple[Step, ...]
     start_mm: float
     start_deg: float | None
     effector: tuple[float, float, float] | None = None
-    rotation: tuple[float, ...] | None = None
+    rpy_deg: tuple[float, float, float] | None = None
 
 
 @dataclass(frozen=True)

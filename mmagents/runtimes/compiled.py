@@ -240,7 +240,7 @@ class CompiledRuntime(DirectRuntime):
             math.inf if deadline is None else deadline - time.perf_counter(),
         )
         status, f_init, f_obj, steps, start_mm, start_deg = result[:6]
-        moves, states, failures, rounds, counts, least, effector, rotation = result[6:]
+        moves, states, failures, rounds, counts, least, effector, rpy = result[6:]
         self._compiled_counts = dict(zip(_PERFORMATIVES, counts, strict=True))
         fields = {
             "status": _STATUSES[status],
@@ -256,7 +256,7 @@ class CompiledRuntime(DirectRuntime):
             "rounds": rounds,
             "errors": (),
             # and the Solution's steps, and the end's placement
-            "reported": Reported(steps, start_mm, start_deg, effector, rotation),
+            "reported": Reported(steps, start_mm, start_deg, effector, rpy),
         }
         outcome = made_at_once(Outcome, fields)  # set at once: Outcome(**fields)
         return outcome, least

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from mmagents.agents.supervisor import Outcome
 from mmagents.foundation.units import length_from_si, rad_to_deg
 from mmagents.problem.solution import AgentFailure, PoseResult, Status, made_at_once
 from mmagents.robot.joints import State
-from mmagents.robot.rotations import rpy_deg
 
 if TYPE_CHECKING:
     from mmagents.agents.protocol import Message
@@ -68,12 +67,12 @@ def _better(outcome: Outcome, best: Outcome) -> bool:
 
 
 def pose_result(
-    spec: SolveSpec, first: float | None, last: float | None, rotation: Sequence[float]
+    spec: SolveSpec, first: float | None, last: float | None, rpy: tuple[float, float, float]
 ) -> PoseResult:
     """A pose target's Solution part: the orientations and their errors.
 
     ``first``, ``last``: the orientation error at the best attempt's start and end [deg];
-    ``rotation``: the effector's at its end, row by row (9 numbers).
+    ``rpy``: the effector's roll, pitch, yaw at its end [deg] (``rotations.rpy_deg``).
     """
     pose = spec.pose
     assert pose is not None and pose.weight is not None
@@ -82,7 +81,7 @@ def pose_result(
         "target": pose.orientation,
         "orientation_error_init_deg": first,
         "orientation_error_deg": last,
-        "effector_rpy_deg": rpy_deg(rotation),
+        "effector_rpy_deg": rpy,
         "epsilon_rot_deg": rad_to_deg(pose.epsilon_rot),
         "weight_mm_per_rad": length_from_si(pose.weight),
         "free_axis": pose.free_axis,

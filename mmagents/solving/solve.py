@@ -23,6 +23,7 @@ from mmagents.problem.solution import Solution, Status, Step, made_at_once
 from mmagents.problem.spec import OPTION_NAMES, SolveSpec, checked_robot, positive
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.robot import Robot
+from mmagents.robot.rotations import rpy_deg
 from mmagents.robot.workspace import z_range
 from mmagents.solving.attempts import Attempts, pose_result
 from mmagents.solving.choose import RUNTIME_OPTION_NAMES, RUNTIMES, RuntimeOptions, make_runtime
@@ -431,20 +432,19 @@ class Solver:
     ) -> Solution:
         robot, best = self.robot, attempts.best
         assert best is not None
-        steps, first_mm, first_deg, made_at, made_turn = _reported(best)
+        steps, first_mm, first_deg, made_at, made_rpy = _reported(best)
         last_mm, last_deg = first_mm, first_deg
         if steps:
             last_mm, last_deg = steps[-1].f_obj_mm, steps[-1].orientation_error_deg
         effector: Sequence[float]
-        rotation: Sequence[float]
-        if made_at is None or made_turn is None:  # the Python agents' outcome
-            end, turned = self._kinematics.placement(robot.q(best.state))
-            effector, rotation = end.tolist(), turned.reshape(-1).tolist()
-        else:  # the core's: the same two Pinocchio calls at the same q
-            effector, rotation = made_at, made_turn
+        if made_at is None or made_rpy is None:  # the Python agents' outcome
+            end, rotation = self._kinematics.placement(robot.q(best.state))
+            effector, rpy = end.tolist(), rpy_deg(rotation)
+        else:  # the core's: the same Pinocchio calls at the same q
+            effector, rpy = made_at, made_rpy
         pose = None
         if spec.orientation is not None:
-            pose = pose_result(spec, first_deg, last_deg, rotation)
+            pose = pose_result(spec, first_deg, last_deg, rpy)
         fields = {
             "status": best.status,
             "f_obj_init_mm": first_mm,
