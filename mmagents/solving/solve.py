@@ -423,6 +423,22 @@ class Solver:
         warn_if_metres(spec.target, heights)
         return heights
 
+    def _end(
+        self,
+        state: State,
+        effector: Sequence[float] | None,
+        rpy: tuple[float, float, float] | None,
+    ) -> tuple[Sequence[float], tuple[float, float, float]]:
+        """The effector's position [m] and roll, pitch, yaw [deg] at ``state``.
+
+        As the runtime found them (the core: the same Pinocchio calls at the same q), else
+        found here.
+        """
+        if effector is not None and rpy is not None:
+            return effector, rpy
+        end, rotation = self._kinematics.placement(self.robot.q(state))
+        return end.tolist(), rpy_deg(rotation)
+
     def _solution(
         self,
         spec: SolveSpec,
@@ -436,12 +452,7 @@ class Solver:
         last_mm, last_deg = first_mm, first_deg
         if steps:
             last_mm, last_deg = steps[-1].f_obj_mm, steps[-1].orientation_error_deg
-        effector: Sequence[float]
-        if made_at is None or made_rpy is None:  # the Python agents' outcome
-            end, rotation = self._kinematics.placement(robot.q(best.state))
-            effector, rpy = end.tolist(), rpy_deg(rotation)
-        else:  # the core's: the same Pinocchio calls at the same q
-            effector, rpy = made_at, made_rpy
+        effector, rpy = self._end(best.state, made_at, made_rpy)
         pose = None
         if spec.orientation is not None:
             pose = pose_result(spec, first_deg, last_deg, rpy)
