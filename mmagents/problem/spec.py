@@ -542,18 +542,19 @@ def _plain_point(point: object) -> bool:
     What :func:`~mmagents.robot.robot.finite_vector` would give back unchanged: the common
     case, checked without NumPy (NaN compares False).
     """
-    return (
-        type(point) is tuple
-        and len(point) == 3
-        and all(type(v) is float and abs(v) <= MAX_ANGLE_DEG for v in point)
-    )
+    return type(point) is tuple and len(point) == 3 and _plain_floats(point)
+
+
+def _plain_floats(values: tuple[Any, ...] | list[Any]) -> bool:
+    """Whether ``values`` are floats, each within every bound (NaN compares False)."""
+    return all(type(v) is float and abs(v) <= MAX_ANGLE_DEG for v in values)
 
 
 def _point_m(target: ArrayLike) -> tuple[float, float, float]:
     """A target (x, y, z) [mm] in metres, checked."""
     if type(target) is np.ndarray and target.dtype == np.float64 and target.shape == (3,):
-        point = target.tolist()  # the common case, as finite_vector's (NaN compares False)
-        if all(abs(v) <= MAX_ANGLE_DEG for v in point):
+        point = target.tolist()  # the common case, as finite_vector's
+        if _plain_floats(point):
             return point_to_si(point)
     return point_to_si(finite_vector("target", target, size=3).tolist())
 
