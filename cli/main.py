@@ -2,57 +2,45 @@
 
 from __future__ import annotations
 
+import importlib
 import sys
 import warnings
 from collections.abc import Sequence
-from pathlib import Path
-from typing import Annotated, TextIO
+from typing import TextIO
 
 import typer
 
 from mmagents.foundation.children import stop_on_signals
-from mmagents.foundation.files import check_apart
-from mmagents.solving.trace import (
-    MAX_PNG_MESSAGES,
-    check_drawable,
-    mermaid,
-    read_trace,
-    sequence_png,
-)
 
-from . import agents, inspect, solve_target, study, track, view, web  # noqa: F401  (they register commands)
-from .app import app, check_output_file, normalize_argv, reports_errors
+from .app import app as _commands  # commands registered as they are needed (register)
+from .app import normalize_argv
+
+#: Each command, and the module of this package whose import registers it (imported all,
+#: in this order, they register the commands in the order ``mmagents --help`` lists).
+COMMAND_MODULES: dict[str, str] = {
+    "agents": "agents",
+    "inspect": "inspect",
+    "check-tasks": "inspect",
+    "solve-target": "solve_target",
+    "study": "study",
+    "track": "track",
+    "view": "view",
+    "app": "web",
+    "trace-diagram": "trace",
+}
 
 
-@app.command("trace-diagram")
-@reports_errors
-def trace_diagram(
-    trace: Annotated[Path, typer.Argument(help="A trace written by solve-target --trace.")],
-    rounds: Annotated[int, typer.Option(help="Draw the first N rounds; 0 draws all.")] = 2,
-    png: Annotated[
-        Path | None,
-        typer.Option(
-            help=f"Also draw the rounds as a PNG picture (at most {MAX_PNG_MESSAGES} messages)."
-        ),
-    ] = None,
-) -> None:
-    """Print a recorded trace as a Mermaid sequence diagram (the paper's Figure 4)."""
-    from mmagents.foundation.errors import InvalidInput
+def register(args: Sequence[str]) -> None:
+    """Register the commands ``args`` can run: the one it names, else every one.
 
-    if rounds < 0:
-        raise InvalidInput("--rounds", rounds, "a whole number >= 0 (0 draws all)")
-    check_output_file("--png", png)
-    check_apart({"--png": png}, {"trace file": trace})
-    records, total = read_trace(trace, rounds or None)
-    drawn = rounds or max((r["round"] for r in records), default=1)
-    if png is not None:
-        try:
-            check_drawable(records, drawn)
-        except InvalidInput as error:
-            raise InvalidInput("--rounds", rounds, error.expected) from None
-    typer.echo(mermaid(records, rounds or None, total), nl=False)
-    if png is not None:
-        sequence_png(records, png, max_rounds=drawn)
+    A command's module is imported only when that command runs, or when all are listed
+    (``--help``, no command, a misspelt one): a solve does not pay for the imports of the
+    app, the study or the XMPP agents.
+    """
+    named = next((arg for arg in args if not arg.startswith("-")), None)
+    wanted = [COMMAND_MODULES[named]] if named in COMMAND_MODULES else COMMAND_MODULES.values()
+    for module in dict.fromkeys(wanted):
+        importlib.import_module(f".{module}", __package__)
 
 
 def run(argv: Sequence[str]) -> int:
@@ -64,9 +52,10 @@ def run(argv: Sequence[str]) -> int:
     args = normalize_argv(list(argv))
     if not args:
         args = ["--help"]
+    register(args)
     warnings.showwarning = _one_line_warning
     try:
-        result = app(args=args, prog_name="mmagents", standalone_mode=False)
+        result = _commands(args=args, prog_name="mmagents", standalone_mode=False)
     except typer.TyperException as exc:  # a usage error: unknown option, bad value type
         message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
         typer.echo(f"error: {' '.join(message.split())}", err=True)
@@ -99,4 +88,12 @@ def main() -> None:
     sys.exit(run(sys.argv[1:]))
 
 
-__all__ = ["app", "main", "run"]
+def __getattr__(name: str) -> typer.Typer:
+    """``app``: the Typer application with every command registered (docs, tests, embedders)."""
+    if name == "app":
+        register(())
+        return _commands
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["COMMAND_MODULES", "main", "register", "run"]

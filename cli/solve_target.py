@@ -455,7 +455,6 @@ def _check_options(
     import os
 
     from mmagents.foundation.errors import InvalidInput
-    from mmagents.xmpp.server import PASSWORD_VARIABLE
 
     if orientation is None:
         for name, value in pose_options.items():
@@ -469,6 +468,8 @@ def _check_options(
             "none without --xmpp HOST:PORT (an embedded server makes its own password)",
         )
     if runtime == "spade" and xmpp is not None and password_file is None:
+        from mmagents.xmpp.server import PASSWORD_VARIABLE  # the XMPP modules only for SPADE
+
         secret = os.environ.get(PASSWORD_VARIABLE)
         if secret is None or not secret.strip():
             raise InvalidInput(

@@ -203,3 +203,42 @@ def test_console_script_as_subprocess() -> None:
     assert completed.returncode == 2
     assert completed.stderr.startswith("error: 'nope' is not a frame of robuter_ulm")
     assert "Traceback" not in completed.stderr
+
+
+def test_every_command_is_registered_by_the_module_named_for_it() -> None:
+    """``COMMAND_MODULES`` lists each command once, with the module that defines it."""
+    import typer.main
+
+    from mmagents.cli import main
+
+    group = typer.main.get_command(app)
+    assert sorted(main.COMMAND_MODULES) == sorted(group.commands)  # type: ignore[attr-defined]
+    for name, module in main.COMMAND_MODULES.items():
+        command = group.commands[name]  # type: ignore[attr-defined]
+        callback = command.callback
+        if name == "agents":  # a group: its own commands' module
+            callback = next(iter(command.commands.values())).callback
+        assert callback.__module__ == f"mmagents.cli.{module}", name
+
+
+def test_a_command_imports_its_own_module_alone() -> None:
+    """A solve does not import the other commands' modules, the app's or the XMPP agents'."""
+    code = (
+        "import sys, contextlib, io\n"
+        "from mmagents.cli.main import run\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    code = run(['solve-target', '--task', '3'])\n"
+        "loaded = sorted(m for m in sys.modules if m.startswith(('mmagents.cli.', 'mmagents.xmpp',"
+        " 'mmagents.web')))\n"
+        "print(code, *loaded)\n"
+    )
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    code_printed, *loaded = done.stdout.split()
+    assert code_printed == "0"
+    # solve-target's module, and those it imports itself (its --view and its progress line).
+    assert loaded == [
+        f"mmagents.cli.{m}" for m in ("app", "main", "progress", "solve_target", "view")
+    ]

@@ -29,16 +29,18 @@ import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 from xml.etree import ElementTree
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
 from mmagents.foundation.errors import InvalidInput
 from mmagents.foundation.files import read_bounded, read_toml
 from mmagents.foundation.units import length_to_si, limit_of, m_to_mm, point_to_si, real
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
 
 #: The kinds of object a scene holds, and the size fields of each [mm].
 KINDS: dict[str, tuple[str, ...]] = {
