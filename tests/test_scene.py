@@ -17,6 +17,8 @@ import pinocchio as pin
 import pytest
 
 from mmagents import InvalidInput, Robot, Scene, solve
+from mmagents.robots import example_robot_data
+from mmagents.scene import motions as motions_module
 from mmagents.scene.collisions import InCollision, World
 from mmagents.scene.motions import CUT_M, DIP_M
 from mmagents.scene.scene import WorldSpec
@@ -452,3 +454,98 @@ def test_a_solver_sees_obstacles_added_to_its_scene_since_the_last_solve(ur5: Ro
             solver.solve(SolveSpec.from_user_units(ur5, target, scene=scene))
         with pytest.raises(InCollision, match="box 'low shelf'"):  # the spec holds the Scene
             solver.solve(spec)
+
+
+def _ur5_world(ur5: Robot) -> World:
+    """UR5 over the table with its self-collision pairs (the SRDF's exclusions)."""
+    srdf = str(example_robot_data("ur_description/srdf/ur5.srdf"))
+    return World.of(ur5, WorldSpec.of(_table(), 0.01, True, srdf))
+
+
+def _admitted_q(robot: Robot, world: World, rng: np.random.Generator) -> np.ndarray:
+    while True:
+        q = robot.q(robot.state(rng.uniform(-170, 170, size=len(robot.joints))))
+        if world.admits(q):
+            return q
+
+
+def _fresh_slack(world: World, q: np.ndarray) -> np.ndarray:
+    """Every pair's slack at ``q`` measured anew [m]: all pairs queried, none kept."""
+    return world._distances(world.data, q) - world._required
+
+
+@pytest.mark.parametrize("joint", range(6))
+def test_a_start_keeps_the_measured_slack_of_the_pairs_its_move_leaves_in_place(
+    ur5: Robot, joint: int
+) -> None:
+    """After one joint's move, the pairs whose two bodies are placed as before (to the
+    bit, by Pinocchio's placements) keep the slack measured at the last state, equal to a
+    new measurement; every other pair starts from its spheres' bound, below its slack."""
+    world = _ur5_world(ur5)
+    rng = np.random.default_rng(joint)
+    q = _admitted_q(ur5, world, rng)
+    last = world._start(q)
+    world._measure(last, world._all_pairs)  # every pair measured at q
+    placed = [m.homogeneous.copy() for m in world.data.oMg]  # as _measure placed them at q
+    moved = q.copy()
+    moved[ur5.joints[joint].idx_q] += 0.3
+    fresh = _fresh_slack(world, moved)
+    same = [np.array_equal(m.homogeneous, p) for m, p in zip(world.data.oMg, placed, strict=True)]
+    pairs = world.geometry.collisionPairs
+    unmoved = np.array([same[p.first] and same[p.second] for p in pairs])
+    start = world._start(moved)
+    assert start.exact.tolist() == unmoved.tolist()
+    assert unmoved.any() or joint == 0  # the first joint moves every body but the base
+    np.testing.assert_array_equal(start.slack[unmoved], fresh[unmoved])
+    assert (start.slack[~unmoved] <= fresh[~unmoved] + 1e-12).all()
+
+
+def test_a_moved_base_keeps_nothing_measured(robuter: Robot) -> None:
+    """A base's move places every body anew: no pair keeps the last state's slack."""
+    scene = Scene()
+    scene.add("box", name="wall", size=[4000, 100, 2500], position=[0, -1500, 1250])
+    world = World.of(robuter, WorldSpec.of(scene, 0.01, False, None))
+    q = robuter.q(robuter.neutral_state())
+    world._measure(world._start(q), world._all_pairs)
+    moved = q.copy()
+    assert robuter.base is not None
+    moved[robuter.base.idx_q] += 0.01
+    assert not world._start(moved).exact.any()
+
+
+def test_a_motion_check_skips_the_pairs_its_spheres_carry_and_reaches_as_far(
+    ur5: Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Conservative advancement takes a pair's spheres' bound, unmeasured, where it carries
+    the pair past the motion's end: on 150 random one-joint motions every reach is the
+    same as when every due pair is measured, with fewer distance queries."""
+    world = _ur5_world(ur5)
+    rng = np.random.default_rng(5)
+    motions = []
+    for _ in range(150):
+        q = _admitted_q(ur5, world, rng)
+        moved = q.copy()
+        moved[ur5.joints[int(rng.integers(6))].idx_q] += rng.normal(0.0, 1.0)
+        motions.append((q, moved))
+    queries = 0
+    distance = World._distance
+
+    def counted(self: World, index: int) -> float:
+        nonlocal queries
+        queries += 1
+        return distance(self, index)
+
+    monkeypatch.setattr(World, "_distance", counted)
+
+    def reaches() -> tuple[list[float], int]:
+        nonlocal queries
+        world._starts.clear()
+        queries = 0
+        return [world._reach(q, moved) for q, moved in motions], queries
+
+    skipping, with_skips = reaches()
+    monkeypatch.setattr(motions_module, "_carried", lambda *_: False)
+    measuring, without = reaches()
+    assert skipping == measuring
+    assert 0.0 < min(skipping) < 1.0 and max(skipping) == 1.0  # cut short and whole both
+    assert with_skips < without

@@ -80,6 +80,12 @@ inline double horizon(double t, double slack, double speed, double turn) {
   return py_min(py_min(t + STEP_M / speed, t + STEP_RAD / py_max(turn, SLOWEST)), 1.0);
 }
 
+// motions._carried: whether a slack of at least `bound` at t carries `pair` past the end.
+inline bool carried(double t, const std::vector<double>& speeds, double turn, int pair,
+                    double bound) {
+  return horizon(t, bound, speeds[pair], turn) > 1.0;
+}
+
 // motions._bisect: the last point of [low, high] where `pairs` hold, to CUT_M of travel.
 template <class SlackAt>
 double bisect(SlackAt& slack_at, const std::vector<int>& pairs, double low, double high,
@@ -87,7 +93,7 @@ double bisect(SlackAt& slack_at, const std::vector<int>& pairs, double low, doub
   std::vector<double> found;
   while ((high - low) * fastest > CUT_M) {
     const double middle = 0.5 * (low + high);
-    slack_at(middle, pairs, found);
+    slack_at(middle, pairs, found, nullptr);
     double least = found[0];
     for (double s : found) least = py_min(least, s);
     if (least < 0.0)
@@ -99,7 +105,8 @@ double bisect(SlackAt& slack_at, const std::vector<int>& pairs, double low, doub
 }
 
 // motions.advance: how far along a motion the margin holds (1.0 all the way). slack_at(t,
-// which, found) gives the slack at t of the pairs `which` (places in `slack`).
+// which, found, carried) gives the slack at t of the pairs `which` (places in `slack`), or a
+// lower bound that `carried` (nullptr: none) says carries a pair past the end.
 template <class SlackAt>
 double advance(SlackAt& slack_at, const std::vector<double>& slack,
                const std::vector<double>& speeds, double turn) {
@@ -117,7 +124,8 @@ double advance(SlackAt& slack_at, const std::vector<double>& slack,
     due.clear();
     for (size_t i = 0; i < n; ++i)
       if (horizons[i] <= t) due.push_back(static_cast<int>(i));
-    slack_at(t, due, found);
+    slack_at(t, due, found,
+             [&](int i, double bound) { return carried(t, speeds, turn, i, bound); });
     crossed.clear();
     for (size_t k = 0; k < due.size(); ++k)
       if (found[k] < 0.0) crossed.push_back(due[k]);

@@ -14,6 +14,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <type_traits>
 #include <vector>
 
 #include <pinocchio/algorithm/geometry.hpp>
@@ -60,35 +61,30 @@ struct Tables {
 
 // Obstacle.distances: how far each point (world frame [m]) is from the obstacle; negative
 // inside (a lower bound's ingredient only: the checks measure every pair that matters).
-inline void obstacle_distances(const Obstacle& o, const std::vector<Eigen::Vector3d>& points,
-                               int count, std::vector<double>& out) {
-  for (int i = 0; i < count; ++i) {
-    const Eigen::Vector3d d = points[i] - o.translation;
-    double local[3];
-    for (int j = 0; j < 3; ++j)
-      local[j] = (d[0] * o.rotation(0, j) + d[1] * o.rotation(1, j)) + d[2] * o.rotation(2, j);
-    if (o.kind == 1) {
-      out.push_back(std::sqrt((local[0] * local[0] + local[1] * local[1]) + local[2] * local[2]) -
-                    o.dimensions[0]);
-      continue;
-    }
-    double excess[3];
-    int n = 3;
-    if (o.kind == 0) {
-      for (int j = 0; j < 3; ++j) excess[j] = std::fabs(local[j]) - 0.5 * o.dimensions[j];
-    } else {
-      excess[0] = std::sqrt(local[0] * local[0] + local[1] * local[1]) - o.dimensions[0];
-      excess[1] = std::fabs(local[2]) - 0.5 * o.dimensions[1];
-      n = 2;
-    }
-    double squares = 0.0, largest = excess[0];
-    for (int j = 0; j < n; ++j) {
-      const double e = std::fmax(excess[j], 0.0);
-      squares += e * e;
-      largest = std::fmax(largest, excess[j]);
-    }
-    out.push_back(std::sqrt(squares) + std::fmin(largest, 0.0));
+inline double obstacle_distance(const Obstacle& o, const Eigen::Vector3d& point) {
+  const Eigen::Vector3d d = point - o.translation;
+  double local[3];
+  for (int j = 0; j < 3; ++j)
+    local[j] = (d[0] * o.rotation(0, j) + d[1] * o.rotation(1, j)) + d[2] * o.rotation(2, j);
+  if (o.kind == 1)
+    return std::sqrt((local[0] * local[0] + local[1] * local[1]) + local[2] * local[2]) -
+           o.dimensions[0];
+  double excess[3];
+  int n = 3;
+  if (o.kind == 0) {
+    for (int j = 0; j < 3; ++j) excess[j] = std::fabs(local[j]) - 0.5 * o.dimensions[j];
+  } else {
+    excess[0] = std::sqrt(local[0] * local[0] + local[1] * local[1]) - o.dimensions[0];
+    excess[1] = std::fabs(local[2]) - 0.5 * o.dimensions[1];
+    n = 2;
   }
+  double squares = 0.0, largest = excess[0];
+  for (int j = 0; j < n; ++j) {
+    const double e = std::fmax(excess[j], 0.0);
+    squares += e * e;
+    largest = std::fmax(largest, excess[j]);
+  }
+  return std::sqrt(squares) + std::fmin(largest, 0.0);
 }
 
 class World {
@@ -101,6 +97,16 @@ class World {
         data_(geometry) {
     for (coal::DistanceRequest& request : data_.distanceRequests)
       request.gjk_initial_guess = coal::GJKInitialGuess::CachedGuess;
+    joint_of_q_.assign(static_cast<size_t>(model.nq), 0);
+    for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(model.njoints); ++j)
+      for (int c = 0; c < model.nqs[j]; ++c) joint_of_q_[model.idx_qs[j] + c] = static_cast<int>(j);
+    for (size_t k = 0; k < tables_.firsts.size(); ++k) {  // obstacles hang from joint 0
+      first_joints_.push_back(geometry.geometryObjects[tables_.firsts[k]].parentJoint);
+      second_joints_.push_back(geometry.geometryObjects[tables_.seconds[k]].parentJoint);
+    }
+    scene_index_.assign(tables_.firsts.size(), -1);
+    for (size_t s = 0; s < tables_.scene_pairs.size(); ++s)
+      scene_index_[tables_.scene_pairs[s]] = static_cast<int>(s);
   }
 
   // World.clearance: the least distance between a robot body and the scene at q [m] (inf
@@ -154,28 +160,51 @@ class World {
     made.slack = bounds(made.centres);
     made.exact.assign(made.slack.size(), 0);
     made.jacobian = model_data_.J;
+    if (!starts_.empty()) inherit(made, starts_.back());
     starts_.push_back(std::move(made));
     if (starts_.size() > STARTS_KEPT) starts_.pop_front();
     return starts_.back();
   }
 
-  // _start's bounds: the bounding spheres' gaps less each limit, and from a body's sphere
-  // to the obstacle itself for a scene pair.
-  std::vector<double> bounds(const std::vector<Eigen::Vector3d>& centres) const {
-    const size_t pairs = tables_.firsts.size();
-    std::vector<double> slack(pairs);
-    for (size_t k = 0; k < pairs; ++k) {
-      const Eigen::Vector3d d = centres[tables_.firsts[k]] - centres[tables_.seconds[k]];
-      const double apart = std::sqrt((d[0] * d[0] + d[2] * d[2]) + d[1] * d[1]);
-      slack[k] = (apart - tables_.reaches[k]) - tables_.required[k];
+  // World._inherit: take from `last` the measured slack of the pairs placed as they were
+  // there (both bodies' joints below no coordinate that differs, to the bit).
+  void inherit(Start& made, const Start& last) const {
+    std::vector<char> moved(model_.njoints, 0);
+    for (Eigen::Index i = 0; i < made.q.size(); ++i)
+      if (std::memcmp(&made.q[i], &last.q[i], sizeof(double)) != 0)
+        for (pinocchio::JointIndex k : model_.subtrees[joint_of_q_[i]]) moved[k] = 1;
+    for (size_t k = 0; k < made.slack.size(); ++k) {
+      if (!last.exact[k] || moved[first_joints_[k]] || moved[second_joints_[k]]) continue;
+      made.slack[k] = last.slack[k];
+      made.exact[k] = 1;
     }
-    if (tables_.obstacles.empty()) return slack;
-    std::vector<double> away;
-    for (const Obstacle& obstacle : tables_.obstacles)
-      obstacle_distances(obstacle, centres, tables_.bodies, away);
-    for (size_t s = 0; s < tables_.scene_pairs.size(); ++s)
-      slack[tables_.scene_pairs[s]] = away[tables_.scene_at[s]] - tables_.scene_radii[s];
+  }
+
+  // World._bounds: each pair's slack bounded below by the bounding spheres at `centres`.
+  std::vector<double> bounds(const std::vector<Eigen::Vector3d>& centres) const {
+    std::vector<double> slack(tables_.firsts.size());
+    for (size_t k = 0; k < slack.size(); ++k)
+      slack[k] =
+          bound(static_cast<int>(k), centres[tables_.firsts[k]], centres[tables_.seconds[k]]);
     return slack;
+  }
+
+  // World._bounds of pair k, its objects' sphere centres `first` and `second` [m]: the
+  // spheres' gap less the limit; for a scene pair, from the body's sphere to the obstacle.
+  double bound(int k, const Eigen::Vector3d& first, const Eigen::Vector3d& second) const {
+    const int s = scene_index_[k];
+    if (s >= 0)
+      return obstacle_distance(tables_.obstacles[tables_.seconds[k] - tables_.bodies], first) -
+             tables_.scene_radii[s];
+    const Eigen::Vector3d d = first - second;
+    const double apart = std::sqrt((d[0] * d[0] + d[2] * d[2]) + d[1] * d[1]);
+    return (apart - tables_.reaches[k]) - tables_.required[k];
+  }
+
+  // World._placed_centres of object i: its bounding sphere's centre at data_'s placements.
+  Eigen::Vector3d placed_centre(int i) const {
+    if (i >= tables_.bodies) return tables_.fixed[i - tables_.bodies];
+    return data_.oMg[i].act(tables_.centres[i]);
   }
 
   // World._distance: pair `index`'s distance at the placements in data_ [m], each query
@@ -248,7 +277,8 @@ class World {
     measure(at, pairs);
     for (int index : pairs) slack.push_back(at.slack[index]);
     Eigen::VectorXd q(model_.nq), step(model_.nv);
-    auto slack_at = [&](double t, const std::vector<int>& which, std::vector<double>& found) {
+    auto slack_at = [&](double t, const std::vector<int>& which, std::vector<double>& found,
+                        auto carried) {  // motions.SlackAt (carried: nullptr, or a Carried)
       if (t < 1.0) {
         step = delta * t;
         pinocchio::integrate(model_, q_from, step, q);
@@ -257,7 +287,18 @@ class World {
       }
       pinocchio::updateGeometryPlacements(model_, model_data_, geometry_, data_, q);
       found.clear();
-      for (int i : which) found.push_back(distance(pairs[i]) - tables_.required[pairs[i]]);
+      for (int i : which) {
+        const int index = pairs[i];
+        if constexpr (!std::is_null_pointer_v<decltype(carried)>) {
+          const double least = bound(index, placed_centre(tables_.firsts[index]),
+                                     placed_centre(tables_.seconds[index]));
+          if (carried(i, least)) {  // the spheres carry it past the end: no query
+            found.push_back(least);
+            continue;
+          }
+        }
+        found.push_back(distance(index) - tables_.required[index]);
+      }
     };
     return advance(slack_at, slack, pending_speeds, turn);
   }
@@ -298,6 +339,9 @@ class World {
   std::deque<Start> starts_;
   std::deque<Reached> reached_;
   std::map<std::vector<int>, Motion> motions_;
+  std::vector<int> joint_of_q_;  // the joint of each coordinate of q
+  std::vector<size_t> first_joints_, second_joints_;  // each pair's objects' joints
+  std::vector<int> scene_index_;  // each pair's place in scene_pairs (-1: a self pair)
 };
 
 }  // namespace mmagents

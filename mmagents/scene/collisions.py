@@ -268,10 +268,14 @@ class World:
         self._scene_radii = self._radii[bodies] + self.margin
         self._all_pairs = np.arange(len(pairs), dtype=np.intp)
         self._joint_of = np.zeros(model.nv, dtype=np.intp)  # of each tangent coordinate
+        self._joint_of_q = np.zeros(model.nq, dtype=np.intp)  # of each coordinate of q
+        joints = np.array([o.parentJoint for o in objects], dtype=np.intp)  # obstacles': 0
+        self._first_joints, self._second_joints = joints[self._firsts], joints[self._seconds]
         self._turning = np.zeros(model.nv, dtype=bool)  # which turn (not slide)
         for j in range(1, model.njoints):
             columns = slice(model.idx_vs[j], model.idx_vs[j] + model.nvs[j])
             self._joint_of[columns] = j
+            self._joint_of_q[model.idx_qs[j] : model.idx_qs[j] + model.nqs[j]] = j
             self._turning[columns] = motions.turning_components(
                 model.joints[j].shortname(), model.nvs[j]
             )
@@ -389,21 +393,52 @@ class World:
             model, data = self.model, self._model_data
             pin.computeJointJacobians(model, data, q)
             pin.updateGeometryPlacements(model, data, self.geometry, self.data)
-            robot = zip(self.data.oMg, self._centres[: self.bodies], strict=False)
-            centres = np.array([*(place.act(c) for place, c in robot), *self._fixed])
-            first, second = centres[self._firsts], centres[self._seconds]
-            apart = np.sqrt(np.einsum("ij,ij->i", first - second, first - second))
-            bounds = apart - self._reaches - self._required
-            if self.scene.obstacles:  # from a body's sphere to the obstacle itself
-                robot_centres = centres[: self.bodies]
-                away = np.concatenate([o.distances(robot_centres) for o in self.scene])
-                bounds[self._scene_pairs] = away[self._scene_at] - self._scene_radii
+            centres = self._placed_centres()
+            bounds = self._bounds(centres)
             exact = np.zeros(len(bounds), dtype=bool)
-            start = Start(q.copy(), bounds, exact, centres.reshape(-1, 3), data.J.copy())
+            start = Start(q.copy(), bounds, exact, centres, data.J.copy())
+            if self._starts:
+                self._inherit(start, next(reversed(self._starts.values())))
             self._starts[key] = start
             if len(self._starts) > STARTS_KEPT:
                 del self._starts[next(iter(self._starts))]
         return start
+
+    def _placed_centres(self) -> NDArray[np.float64]:
+        """Each body's bounding sphere centre at :attr:`data`'s placements [m] (bodies, 3)."""
+        robot = zip(self.data.oMg, self._centres[: self.bodies], strict=False)
+        return np.array([*(place.act(c) for place, c in robot), *self._fixed]).reshape(-1, 3)
+
+    def _bounds(self, centres: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Each pair's slack bounded below by the bounding spheres at ``centres`` [m].
+
+        The spheres' gap less the limit; for a scene pair, from the body's sphere to the
+        obstacle itself.
+        """
+        first, second = centres[self._firsts], centres[self._seconds]
+        apart = np.sqrt(np.einsum("ij,ij->i", first - second, first - second))
+        bounds = apart - self._reaches - self._required
+        if self.scene.obstacles:
+            robot_centres = centres[: self.bodies]
+            away = np.concatenate([o.distances(robot_centres) for o in self.scene])
+            bounds[self._scene_pairs] = away[self._scene_at] - self._scene_radii
+        return bounds
+
+    def _inherit(self, start: Start, last: Start) -> None:
+        """Take from ``last`` the measured slack of the pairs placed as they were there.
+
+        A body whose joint's ancestors have the same coordinates in both states (to the
+        bit) is placed the same to the bit, so a pair of two such bodies (or of one and
+        the scene) measures the same: an agent's move of one joint leaves the pairs above
+        it as the last state measured them.
+        """
+        changed = np.flatnonzero(start.q.view(np.int64) != last.q.view(np.int64))
+        moved = np.zeros(self.model.njoints, dtype=bool)
+        for joint in set(self._joint_of_q[changed].tolist()):
+            moved[list(self.model.subtrees[joint])] = True
+        kept = last.exact & ~moved[self._first_joints] & ~moved[self._second_joints]
+        start.slack[kept] = last.slack[kept]
+        start.exact[kept] = True
 
     def _measure(self, start: Start, pairs: NDArray[np.intp]) -> None:
         """Measure these pairs' slack at the start exactly (those not measured yet)."""
@@ -527,10 +562,17 @@ class World:
         geometry, data, required = self.geometry, self.data, self._required[pairs].tolist()
         indices = pairs.tolist()
 
-        def slack_at(t: float, which: list[int]) -> list[float]:
+        def slack_at(t: float, which: list[int], carried: motions.Carried | None) -> list[float]:
             q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
             pin.updateGeometryPlacements(model, self._model_data, geometry, data, q)
-            return [self._distance(indices[i]) - required[i] for i in which]
+            bounds = [] if carried is None else self._bounds(self._placed_centres()).tolist()
+            found = []
+            for i in which:
+                if carried is not None and carried(i, bounds[indices[i]]):
+                    found.append(bounds[indices[i]])  # the spheres carry it: no query
+                else:
+                    found.append(self._distance(indices[i]) - required[i])
+            return found
 
         slack = start.slack[pairs].tolist()
         return motions.advance(slack_at, slack, speeds[pending].tolist(), turn)

@@ -11,6 +11,7 @@ checking is where the fastest-closing pair could first have used up its slack
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple
@@ -32,6 +33,15 @@ DIP_M = STEP_M * STEP_RAD / 8
 CUT_M = 0.0001
 #: The least speed bound used [m per unit of motion] (a divisor).
 _SLOWEST = 1e-12
+
+
+#: ``carried(i, bound)``: whether ``bound``, a lower bound of pair ``i``'s slack at the
+#: point of the motion being measured [m], carries that pair past the motion's end.
+Carried = Callable[[int, float], bool]
+#: ``slack_at(t, which, carried)``: the slack [m] at point ``t`` of the motion of the pairs
+#: ``which`` (their places in the motion's pairs); a pair that ``carried`` (if given) says
+#: is carried past the end by its bounding spheres' bound gets that bound, unmeasured.
+SlackAt = Callable[[float, list[int], Carried | None], list[float]]
 
 
 class Start(NamedTuple):
@@ -121,17 +131,14 @@ def rates(
     return np.maximum(np.minimum(speeds[:half], speeds[half:]), _SLOWEST), turn
 
 
-def advance(
-    slack_at: Callable[[float, list[int]], list[float]],
-    slack: list[float],
-    speeds: list[float],
-    turn: float,
-) -> float:
+def advance(slack_at: SlackAt, slack: list[float], speeds: list[float], turn: float) -> float:
     """How far along a motion the margin holds: 1.0 all the way, else where it stops.
 
     Args:
         slack_at: the slack [m] at a point ``t`` of the motion of the pairs given (their
-            places in ``slack``).
+            places in ``slack``), or a lower bound of it that carries a pair past the end
+            (:data:`SlackAt`: such a pair would not be measured again, so its distance
+            is not needed).
         slack: each pair's slack at ``t = 0``.
         speeds: each pair's closing speed bound [m per unit of motion] (:func:`rates`).
         turn: how fast any body turns, at most [rad per unit of motion].
@@ -151,7 +158,7 @@ def advance(
         if t > 1.0:
             break
         due = [i for i, h in enumerate(horizons) if h <= t]
-        found = slack_at(t, due)
+        found = slack_at(t, due, functools.partial(_carried, t, speeds, turn))
         crossed = [i for i, s in zip(due, found, strict=True) if s < 0.0]
         if crossed:
             low = min(measured[i] for i in crossed)
@@ -161,6 +168,15 @@ def advance(
         for i, s in zip(due, found, strict=True):
             measured[i], horizons[i] = t, horizon(t, s, speeds[i], turn)
     return 1.0
+
+
+def _carried(t: float, speeds: list[float], turn: float, pair: int, bound: float) -> bool:
+    """Whether a slack of at least ``bound`` at ``t`` carries ``pair`` past the motion's end.
+
+    As :func:`horizon` would take it: a pair measured with that slack would not be
+    measured again (a greater slack carries it as far).
+    """
+    return horizon(t, bound, speeds[pair], turn) > 1.0
 
 
 def horizon(t: float, slack: float, speed: float, turn: float) -> float:
@@ -177,7 +193,7 @@ def horizon(t: float, slack: float, speed: float, turn: float) -> float:
 
 
 def _bisect(
-    slack_at: Callable[[float, list[int]], list[float]],
+    slack_at: SlackAt,
     pairs: list[int],
     low: float,
     high: float,
@@ -186,7 +202,7 @@ def _bisect(
     """The last point of ``[low, high]`` where ``pairs`` hold, to :data:`CUT_M` of travel."""
     while (high - low) * fastest > CUT_M:
         middle = 0.5 * (low + high)
-        if min(slack_at(middle, pairs)) < 0.0:
+        if min(slack_at(middle, pairs, None)) < 0.0:
             high = middle
         else:
             low = middle
