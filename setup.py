@@ -41,6 +41,26 @@ def _why_not() -> str | None:
     return None
 
 
+def forget_other_configuration(build: Path, prefixes: str) -> None:
+    """Remove ``build`` if CMake configured it against other prefixes than ``prefixes``.
+
+    pip builds in a build environment of its own that it deletes afterwards, while the
+    build directory stays in the source tree: configured again there, CMake would look for
+    Pinocchio and Boost where its cache found them, in the environment that is gone, and
+    fail. A directory configured against these prefixes is kept (an incremental build).
+    """
+    cache = build / "CMakeCache.txt"
+    if not cache.is_file():
+        return
+    for line in cache.read_text(encoding="utf-8", errors="replace").splitlines():
+        name, _, value = line.partition("=")
+        if name.split(":", 1)[0] == "CMAKE_PREFIX_PATH":
+            if value == prefixes:
+                return
+            break
+    shutil.rmtree(build)
+
+
 class BuildCore(build_ext):
     """Configure and build core/ with CMake against the pin wheel's libraries."""
 
@@ -55,6 +75,8 @@ class BuildCore(build_ext):
         prefix = subprocess.check_output([sys.executable, "-m", "cmeel", "cmake"], text=True)
         out = Path(self.get_ext_fullpath(ext.name)).resolve().parent
         build = Path(self.build_temp).resolve() / "core"
+        prefixes = f"{prefix.strip()};{nanobind.cmake_dir()}"
+        forget_other_configuration(build, prefixes)
         build.mkdir(parents=True, exist_ok=True)
         configure = [
             "cmake",
@@ -63,7 +85,7 @@ class BuildCore(build_ext):
             "-B",
             str(build),
             "-DCMAKE_BUILD_TYPE=Release",
-            f"-DCMAKE_PREFIX_PATH={prefix.strip()};{nanobind.cmake_dir()}",
+            f"-DCMAKE_PREFIX_PATH={prefixes}",
             f"-DPython_EXECUTABLE={sys.executable}",
             f"-DCMAKE_LIBRARY_OUTPUT_DIRECTORY={out}",
         ]
