@@ -20,6 +20,7 @@
 #include <pinocchio/algorithm/geometry.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/collision/distance.hpp>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/geometry.hpp>
@@ -201,6 +202,19 @@ class World {
     return (apart - tables_.reaches[k]) - tables_.required[k];
   }
 
+  // updateGeometryPlacements for pair k's two objects alone (what the Python's placing of
+  // every object gives them): from model_data_'s joint placements, an obstacle's its own.
+  void place_pair(int k) {
+    for (const pinocchio::GeomIndex i : {geometry_.collisionPairs[k].first,
+                                         geometry_.collisionPairs[k].second}) {
+      const pinocchio::GeometryObject& object = geometry_.geometryObjects[i];
+      if (object.parentJoint > 0)
+        data_.oMg[i] = model_data_.oMi[object.parentJoint] * object.placement;
+      else
+        data_.oMg[i] = object.placement;
+    }
+  }
+
   // World._placed_centres of object i: its bounding sphere's centre at data_'s placements.
   Eigen::Vector3d placed_centre(int i) const {
     if (i >= tables_.bodies) return tables_.fixed[i - tables_.bodies];
@@ -223,7 +237,8 @@ class World {
     for (int index : pairs)
       if (!at.exact[index]) left.push_back(index);
     if (left.empty()) return;
-    pinocchio::updateGeometryPlacements(model_, model_data_, geometry_, data_, at.q);
+    pinocchio::forwardKinematics(model_, model_data_, at.q);
+    for (int index : left) place_pair(index);
     for (int index : left) {
       at.slack[index] = distance(index) - tables_.required[index];
       at.exact[index] = 1;
@@ -285,7 +300,8 @@ class World {
       } else {
         q = q_to;
       }
-      pinocchio::updateGeometryPlacements(model_, model_data_, geometry_, data_, q);
+      pinocchio::forwardKinematics(model_, model_data_, q);
+      for (int i : which) place_pair(pairs[i]);  // the rest as they were: never read here
       found.clear();
       for (int i : which) {
         const int index = pairs[i];
