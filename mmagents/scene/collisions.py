@@ -360,7 +360,8 @@ class World:
         """Pair ``index``'s distance at the placements in :attr:`data` [m].
 
         Each query starts from the same guess (:data:`_GJK_GUESS`), so the same placements
-        give the same distance to the last bit, whatever was measured before.
+        give the same distance whatever this World measured before (another World's
+        queries earlier in the process have been seen to move its last bit: docs/scene.md).
         """
         request = self._requests[index]
         request.cached_gjk_guess = _GJK_GUESS
