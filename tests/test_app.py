@@ -461,7 +461,8 @@ def test_a_solve_on_spade_answers_as_the_cli_and_cancels(server) -> None:
     server.client.post("/api/cancel", json={}, headers={"X-Page": "spade"})
     worker.join(timeout=60)
     assert first["r"].json() == {"error": "the solve was cancelled"}
-    assert server.solve("spade", **fields).status_code == 200  # the platform was stopped cleanly
+    again = server.solve("spade", **fields)
+    assert again.status_code == 200, again.text  # the platform was stopped cleanly
 
 
 def test_a_target_in_metres_is_warned_about_on_the_page(server) -> None:

@@ -525,3 +525,31 @@ def test_a_ca_without_a_server_to_check_is_refused(certificates, robuter: Robot)
         assert line.startswith(f"error: invalid --ca: '{ca}'; expected "), line
     with pytest.raises(InvalidInput, match="insecure"):
         solve(robuter, paper_task(3).target, insecure=True)
+
+
+def test_a_login_that_fails_every_attempt_says_each_reason_and_how_often(monkeypatch) -> None:
+    """Every attempt's reason is in the error, once each with its count, in the order
+    first seen: not only the last attempt's."""
+    outcomes = iter(
+        [TimeoutError(), TimeoutError(), ConnectionError("Error during the connection")] * 3
+    )
+
+    class Failing:
+        refused = False
+
+        def __init__(self, *_: object) -> None:
+            pass
+
+        async def start(self, auto_register: bool) -> None:
+            raise next(outcomes)
+
+        async def stop(self) -> None:
+            pass
+
+    monkeypatch.setattr(peers, "Peer", Failing)
+    monkeypatch.setattr(peers, "RETRY_PAUSE_S", 0.0)
+    monkeypatch.setattr(peers, "CONNECT_ATTEMPTS", 5)
+    with pytest.raises(PlatformUnreachable) as raised:
+        peers.run(peers.start_peer("a@127.0.0.1", PASSWORD, 5222, print))
+    told = "a@127.0.0.1: no session within 3 s, 4 times; Error during the connection"
+    assert str(raised.value) == f"cannot reach the XMPP server at 127.0.0.1:5222: {told}"

@@ -286,7 +286,7 @@ async def start_peer(
         PlatformUnreachable: no session after every attempt, the password refused, or the
             server not trusted (its certificate, or no TLS): then at once, nothing sent.
     """
-    why = ""
+    reasons: dict[str, int] = {}  # each failed attempt's reason, as first seen: how often
     for attempt in range(CONNECT_ATTEMPTS):
         if attempt:  # a server busy with many logins at once: the next try a little later
             await asyncio.sleep(RETRY_PAUSE_S * attempt)
@@ -295,17 +295,19 @@ async def start_peer(
             await asyncio.wait_for(peer.start(auto_register=True), ATTEMPT_TIMEOUT_S)
             return peer
         except TimeoutError:  # the lost stream header (see ATTEMPT_TIMEOUT_S)
-            why = f"no session within {ATTEMPT_TIMEOUT_S:g} s, {CONNECT_ATTEMPTS} times"
+            why = f"no session within {ATTEMPT_TIMEOUT_S:g} s"
         except Exception as exc:
             why = str(exc) or type(exc).__name__
             if "authenticate" in why:
                 why = "the server refused its password"
+        reasons[why] = reasons.get(why, 0) + 1
         await peer.stop()
         if peer.refused:  # not a server to try again: nothing of the password was sent
             raise PlatformUnreachable(f"{jid.partition('@')[2]}:{port}", _untrusted(peer))
         if "password" in why:
             break
-    raise PlatformUnreachable(f"{jid.partition('@')[2]}:{port}", f"{jid}: {why}")
+    told = "; ".join(f"{why}, {n} times" if n > 1 else why for why, n in reasons.items())
+    raise PlatformUnreachable(f"{jid.partition('@')[2]}:{port}", f"{jid}: {told}")
 
 
 def _untrusted(peer: Peer) -> str:
