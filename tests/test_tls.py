@@ -553,3 +553,51 @@ def test_a_login_that_fails_every_attempt_says_each_reason_and_how_often(monkeyp
         peers.run(peers.start_peer("a@127.0.0.1", PASSWORD, 5222, print))
     told = "a@127.0.0.1: no session within 3 s, 4 times; Error during the connection"
     assert str(raised.value) == f"cannot reach the XMPP server at 127.0.0.1:5222: {told}"
+
+
+def test_a_stream_header_parsed_during_the_tls_upgrade_is_kept(monkeypatch) -> None:
+    """The new stream header a client sends with its last handshake record is parsed while
+    the server still upgrades: after the upgrade the parser holds it, through pyjabber's
+    own reset and through its element queue's, which its upgrade's RESET asks for (the
+    header was forgotten, and the client's next request dropped its connection)."""
+    import asyncio
+
+    from pyjabber.stream.negotiators.StreamNegotiator import StreamNegotiator
+    from pyjabber.stream.QueueBridge import QueueBridge
+    from pyjabber.stream.utils.Enums import Signal
+
+    from mmagents.xmpp import _server
+
+    class Parser:
+        def __init__(self) -> None:
+            self._stack = ["the stream before TLS"]
+
+        def reset_stack(self) -> None:
+            self._stack.clear()
+
+    async def upgrade(negotiator, element) -> object:  # as pyjabber's: the header, its reset
+        negotiator._parser._stack.append("the stream after TLS")
+        negotiator._parser.reset_stack()
+        return Signal.RESET
+
+    class Negotiator:
+        def __init__(self, transport, protocol, parser, bridge) -> None:
+            self._parser = parser
+
+        async def handle_open_stream(self, element) -> object:
+            return await StreamNegotiator._handle_tls(self, element)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(StreamNegotiator, "_handle_tls", upgrade)
+    _server._keep_the_stream_header()  # wraps it (monkeypatch puts pyjabber's back after)
+    parser = Parser()
+
+    async def feed_one() -> None:
+        bridge = QueueBridge(None, None, parser, Negotiator, object)
+        bridge.put("<starttls/>")
+        feeding = asyncio.create_task(bridge.feed())
+        for _ in range(20):
+            await asyncio.sleep(0)
+        feeding.cancel()
+
+    asyncio.run(feed_one())
+    assert parser._stack == ["the stream after TLS"]

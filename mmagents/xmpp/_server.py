@@ -141,12 +141,16 @@ def _close_registration(password: str) -> None:
 def _keep_the_stream_header() -> None:
     """The parser is reset before the TLS upgrade, not after it.
 
-    pyjabber resets its parser once ``start_tls`` returns; a client that sends its new
-    stream header right after the handshake has it parsed first, then forgotten, and waits
-    for an answer that never comes (seen as a login lost every few: ``Done TLS`` logged after
-    the header's arrival). Resetting before the upgrade leaves the header's parse intact.
+    pyjabber resets its parser once ``start_tls`` returns, and its queue of elements resets
+    it again on the ``RESET`` the upgrade answers; a client that sends its new stream header
+    right after the handshake has it parsed first, then forgotten, and the next element it
+    sends (its registration) finds no stream open: the server drops the connection (seen as
+    logins lost now and then, sometimes every attempt of one agent: ``Done TLS`` logged after
+    the header's arrival, then ``XMLParser.startElementNS`` raising). Resetting before the
+    upgrade, and neither reset after it, leaves the header's parse intact.
     """
     from pyjabber.stream.negotiators.StreamNegotiator import StreamNegotiator
+    from pyjabber.stream.utils.Enums import Signal
 
     upgrade = StreamNegotiator._handle_tls
 
@@ -156,9 +160,10 @@ def _keep_the_stream_header() -> None:
         reset = parser.reset_stack
         parser.reset_stack = lambda: None
         try:
-            return await upgrade(self, element)
+            answer = await upgrade(self, element)
         finally:
             parser.reset_stack = reset
+        return None if answer == Signal.RESET else answer  # the queue's reset: not again
 
     StreamNegotiator._handle_tls = handle_tls
 
