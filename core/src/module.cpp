@@ -96,7 +96,6 @@ Tables tables_of(nb::handle given) {
   t.firsts = field<int>(given, "firsts");
   t.seconds = field<int>(given, "seconds");
   t.reaches = field<double>(given, "reaches");
-  t.scene_at = field<int>(given, "scene_at");
   t.scene_radii = field<double>(given, "scene_radii");
   t.joint_of = field<int>(given, "joint_of");
   for (bool turns : field<bool>(given, "turning")) t.turning.push_back(turns ? 1 : 0);
@@ -115,7 +114,7 @@ Tables checked(Tables t, const pinocchio::Model& model, const pinocchio::Geometr
       t.bodies >= 0 && static_cast<size_t>(t.bodies) <= objects && t.required.size() == pairs &&
       t.firsts.size() == pairs && t.seconds.size() == pairs && t.reaches.size() == pairs &&
       t.centres.size() == objects && t.radii.size() == objects && t.fixed.size() == obstacles &&
-      t.obstacles.size() == obstacles && t.scene_at.size() == t.scene_pairs.size() &&
+      t.obstacles.size() == obstacles &&
       t.scene_radii.size() == t.scene_pairs.size() && t.joint_of.size() == nv &&
       t.turning.size() == nv && t.weights.size() == nv;
   if (!agree) throw nb::value_error("the tables are not those of this World's GeometryModel");

@@ -52,7 +52,6 @@ struct Tables {
   std::vector<Eigen::Vector3d> fixed;  // the obstacles' centres in the world [m]
   std::vector<int> firsts, seconds;  // each pair's objects
   std::vector<double> reaches;  // each pair's two radii summed
-  std::vector<int> scene_at;  // each scene pair's place in the obstacle-major distances
   std::vector<double> scene_radii;  // each scene pair's body radius plus the margin
   std::vector<int> joint_of;  // the joint of each tangent coordinate
   std::vector<char> turning;  // which tangent coordinates turn
@@ -155,9 +154,8 @@ class World {
     pinocchio::updateGeometryPlacements(model_, model_data_, geometry_, data_);
     Start made;
     made.q = q;
-    const int bodies = tables_.bodies;
-    for (int i = 0; i < bodies; ++i) made.centres.push_back(data_.oMg[i].act(tables_.centres[i]));
-    for (const Eigen::Vector3d& centre : tables_.fixed) made.centres.push_back(centre);
+    for (int i = 0; i < static_cast<int>(tables_.centres.size()); ++i)
+      made.centres.push_back(placed_centre(i));
     made.slack = bounds(made.centres);
     made.exact.assign(made.slack.size(), 0);
     made.jacobian = model_data_.J;

@@ -116,7 +116,6 @@ class CheckTables(NamedTuple):
         firsts: each pair's first object.
         seconds: each pair's second object.
         reaches: each pair's two radii summed [m].
-        scene_at: each scene pair's place among the obstacles' distances (obstacle-major).
         scene_radii: each scene pair's body radius plus the margin [m].
         joint_of: the joint of each tangent coordinate.
         turning: which tangent coordinates turn (not slide).
@@ -134,7 +133,6 @@ class CheckTables(NamedTuple):
     firsts: list[int]
     seconds: list[int]
     reaches: list[float]
-    scene_at: list[int]
     scene_radii: list[float]
     joint_of: list[int]
     turning: list[bool]
@@ -301,7 +299,6 @@ class World:
             self._firsts.tolist(),
             self._seconds.tolist(),
             self._reaches.tolist(),
-            self._scene_at.tolist(),
             self._scene_radii.tolist(),
             self._joint_of.tolist(),
             self._turning.tolist(),
