@@ -182,7 +182,7 @@ def test_shortcuts_keep_the_scene_margin(ur5: Robot) -> None:
     """Each shortcut segment, sampled every 0.1 deg of its largest joint move, keeps the margin.
 
     To within what the World's motion check promises of any motion it admits, the agents'
-    own included: a body may dip into the margin by at most ``DIP_M`` (0.02 mm) between
+    own included: a body may dip into the margin by at most ``DIP_M`` (0.5 mm) between
     two of its measurements.
     """
     scene = Scene()

@@ -357,6 +357,55 @@ def test_an_exact_move_into_a_ball_is_cut_at_the_margin(ur5: Robot) -> None:
     assert cut.f_obj < inform.f_obj
 
 
+def test_a_base_turning_past_a_ball_is_stopped_before_its_margin_wherever_checks_fall(
+    robuter: Robot,
+) -> None:
+    """RobuTER's base turns in place past a 2 mm ball by its corner, whose path cuts 1.5 mm
+    into the ball's 2 mm margin over less than 10 mm of the corner's travel. From each of 25
+    starts 0.04 deg apart (so the checks' points slide along the path), the motion check
+    stops the turn before the ball, and nowhere on what it admits (the clearance sampled every
+    0.005 deg) does the base come more than ``DIP_M`` within the margin; the compiled core's
+    check stops each where the Python one does. (Checks every 10 mm of travel near the
+    margin, as before, let every one of these turns through.)"""
+    margin = 0.002
+    plain = World.of(robuter, WorldSpec.of(Scene(), margin=margin))
+    neutral = robuter.neutral_state()
+
+    def turned(degrees: float) -> np.ndarray:
+        return robuter.q(neutral._replace(base=(0.0, 0.0, math.radians(degrees))))
+
+    box, placement = plain.placed(0, turned(0.0))
+    assert plain.geometry.geometryObjects[0].name == "base_link_0"
+    half = np.array(box.halfSide)
+    corners = [
+        placement[:3, :3] @ (half * (sx, sy, 0.0)) + placement[:3, 3]
+        for sx in (-1, 1)
+        for sy in (-1, 1)
+    ]
+    corner = max(corners, key=lambda p: math.hypot(p[0], p[1]))  # the one turning widest
+    radius = math.hypot(corner[0], corner[1])
+    out = np.array([corner[0], corner[1], 0.0]) / radius
+    scene = Scene()
+    scene.add("sphere", radius=2, position=((corner + out * 0.0025) * 1000).tolist(), name="ball")
+    world = World.of(robuter, WorldSpec.of(scene, margin=margin))
+    near = np.arange(-3.0, 3.0, 0.005)
+    profile = np.array([world.clearance(turned(d))[0] - margin for d in near])
+    inside = near[profile < 0.0]
+    assert profile.min() < -0.001  # the corner's path cuts over 1 mm into the margin
+    assert 0.0 < math.radians(inside[-1] - inside[0]) * radius < 0.010  # of its travel [m]
+    end = turned(20.0)
+    from mmagents.runtimes import compiled
+
+    twin = compiled._CORE and compiled._CORE.World(world.model, world.geometry, world.tables())
+    for first in np.arange(-20.0, -19.0, 0.04):
+        reach = world.reach(turned(first), end)
+        assert not twin or twin.reach(turned(first), end) == reach  # the core's, to the bit
+        last = first + reach * (20.0 - first)
+        assert last < inside[0]  # stopped before the ball
+        admitted = profile[(near >= first) & (near <= last)]
+        assert admitted.min(initial=math.inf) >= -DIP_M - 1e-12
+
+
 def test_panda_folding_its_hand_onto_its_shoulder_is_refused() -> None:
     """With Panda's SRDF (example-robot-data's): a start with the hand folded onto
     panda_link1 is refused naming the two links; solves to the places such folds put the

@@ -98,7 +98,6 @@ Tables tables_of(nb::handle given) {
   t.reaches = field<double>(given, "reaches");
   t.scene_radii = field<double>(given, "scene_radii");
   t.joint_of = field<int>(given, "joint_of");
-  for (bool turns : field<bool>(given, "turning")) t.turning.push_back(turns ? 1 : 0);
   t.weights = field<double>(given, "weights");
   for (const ObstacleArgs& obstacle : field<ObstacleArgs>(given, "obstacles"))
     t.obstacles.push_back(obstacle_of(obstacle));
@@ -116,7 +115,7 @@ Tables checked(Tables t, const pinocchio::Model& model, const pinocchio::Geometr
       t.centres.size() == objects && t.radii.size() == objects && t.fixed.size() == obstacles &&
       t.obstacles.size() == obstacles &&
       t.scene_radii.size() == t.scene_pairs.size() && t.joint_of.size() == nv &&
-      t.turning.size() == nv && t.weights.size() == nv;
+      t.weights.size() == nv;
   if (!agree) throw nb::value_error("the tables are not those of this World's GeometryModel");
   return t;
 }
@@ -394,8 +393,9 @@ NB_MODULE(_core, m) {
   m.attr("pinocchio_version") = PINOCCHIO_VERSION;
   // The interface mmagents/runtimes/compiled.py calls (its CORE_API): 2 added run's seconds,
   // 3 the Solution's Steps made here (Team's step type; run's start_mm, start_deg), 4 the
-  // end's effector position [m] and roll, pitch, yaw [deg].
-  m.attr("API") = 4;
+  // end's effector position [m] and roll, pitch, yaw [deg], 5 the World's tables without
+  // `turning` (motions.DIP_M's advancement needs no turn).
+  m.attr("API") = 5;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;
   nb::class_<WorldChecks>(m, "World")

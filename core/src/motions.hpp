@@ -12,9 +12,8 @@
 
 namespace mmagents {
 
-// motions.STEP_M, STEP_RAD (math.radians(1.0)), CUT_M and _SLOWEST.
-constexpr double STEP_M = 0.010;
-constexpr double STEP_RAD = 1.0 * (M_PI / 180.0);
+// motions.DIP_M, CUT_M and _SLOWEST.
+constexpr double DIP_M = 0.0005;
 constexpr double CUT_M = 0.0001;
 constexpr double SLOWEST = 1e-12;
 
@@ -35,21 +34,16 @@ struct Motion {
   int column = -1, columns = 0;  // the one moving joint's tangent coordinates (-1: several)
 };
 
-// motions.rates: each pair's closing speed bound [m per unit of motion] (into `speeds`), and
-// how fast any body turns [rad per unit of motion] (returned).
-inline double rates(const Start& start, const Eigen::VectorXd& delta, const Motion& motion,
-                    const std::vector<double>& weights, const std::vector<char>& turning,
-                    std::vector<double>& speeds) {
+// motions.rates: each pair's closing speed bound [m per unit of motion], into `speeds`.
+inline void rates(const Start& start, const Eigen::VectorXd& delta, const Motion& motion,
+                  const std::vector<double>& weights, std::vector<double>& speeds) {
   const size_t half = motion.pairs.size();
   speeds.assign(half, 0.0);
   if (motion.column < 0) {  // several joints: weights . |delta|, one term after another
-    double bound = 0.0, turn = 0.0;
-    for (Eigen::Index i = 0; i < delta.size(); ++i) {
-      bound += weights[i] * std::fabs(delta[i]);
-      if (turning[i]) turn += std::fabs(delta[i]);
-    }
+    double bound = 0.0;
+    for (Eigen::Index i = 0; i < delta.size(); ++i) bound += weights[i] * std::fabs(delta[i]);
     speeds.assign(half, py_max(bound, SLOWEST));
-    return turn;
+    return;
   }
   double twist[6];  // the joint's columns times its coordinates' steps, column by column
   for (int row = 0; row < 6; ++row) {
@@ -71,19 +65,20 @@ inline double rates(const Start& start, const Eigen::VectorXd& delta, const Moti
     const double slower = std::fmin(all[k], all[half + k]);
     speeds[k] = std::fmax(slower, SLOWEST);
   }
-  return turn;
 }
 
-// motions.horizon: up to where a pair measured at t with this slack need not be measured.
-inline double horizon(double t, double slack, double speed, double turn) {
-  if (slack >= STEP_M) return t + slack / speed;
-  return py_min(py_min(t + STEP_M / speed, t + STEP_RAD / py_max(turn, SLOWEST)), 1.0);
+// motions.horizon: up to where a pair measured at t with this slack need not be measured:
+// until it could have closed its slack and DIP_M more, and by the end where it could have
+// closed its slack before it.
+inline double horizon(double t, double slack, double speed) {
+  const double further = t + (slack + DIP_M) / speed;
+  if (t + slack / speed >= 1.0) return further;
+  return py_min(further, 1.0);
 }
 
 // motions._carried: whether a slack of at least `bound` at t carries `pair` past the end.
-inline bool carried(double t, const std::vector<double>& speeds, double turn, int pair,
-                    double bound) {
-  return horizon(t, bound, speeds[pair], turn) > 1.0;
+inline bool carried(double t, const std::vector<double>& speeds, int pair, double bound) {
+  return horizon(t, bound, speeds[pair]) > 1.0;
 }
 
 // motions._bisect: the last point of [low, high] where `pairs` hold, to CUT_M of travel.
@@ -109,13 +104,13 @@ double bisect(SlackAt& slack_at, const std::vector<int>& pairs, double low, doub
 // lower bound that `carried` (nullptr: none) says carries a pair past the end.
 template <class SlackAt>
 double advance(SlackAt& slack_at, const std::vector<double>& slack,
-               const std::vector<double>& speeds, double turn) {
+               const std::vector<double>& speeds) {
   const size_t n = slack.size();
   double least = 0.0;
   for (size_t i = 0; i < n; ++i) least = i == 0 ? slack[0] : py_min(least, slack[i]);
   if (least < 0.0) return 0.0;
   std::vector<double> measured(n, 0.0), horizons(n), found;
-  for (size_t i = 0; i < n; ++i) horizons[i] = horizon(0.0, slack[i], speeds[i], turn);
+  for (size_t i = 0; i < n; ++i) horizons[i] = horizon(0.0, slack[i], speeds[i]);
   std::vector<int> due, crossed;
   while (n > 0) {
     double t = horizons[0];
@@ -125,7 +120,7 @@ double advance(SlackAt& slack_at, const std::vector<double>& slack,
     for (size_t i = 0; i < n; ++i)
       if (horizons[i] <= t) due.push_back(static_cast<int>(i));
     slack_at(t, due, found,
-             [&](int i, double bound) { return carried(t, speeds, turn, i, bound); });
+             [&](int i, double bound) { return carried(t, speeds, i, bound); });
     crossed.clear();
     for (size_t k = 0; k < due.size(); ++k)
       if (found[k] < 0.0) crossed.push_back(due[k]);
@@ -138,7 +133,7 @@ double advance(SlackAt& slack_at, const std::vector<double>& slack,
     if (t >= 1.0) break;
     for (size_t k = 0; k < due.size(); ++k) {
       measured[due[k]] = t;
-      horizons[due[k]] = horizon(t, found[k], speeds[due[k]], turn);
+      horizons[due[k]] = horizon(t, found[k], speeds[due[k]]);
     }
   }
   return 1.0;

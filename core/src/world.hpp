@@ -54,7 +54,6 @@ struct Tables {
   std::vector<double> reaches;  // each pair's two radii summed
   std::vector<double> scene_radii;  // each scene pair's body radius plus the margin
   std::vector<int> joint_of;  // the joint of each tangent coordinate
-  std::vector<char> turning;  // which tangent coordinates turn
   std::vector<double> weights;  // motions.weights
   std::vector<Obstacle> obstacles;  // the scene's, in its order
 };
@@ -278,7 +277,7 @@ class World {
     if (along.pairs.empty()) return 1.0;
     Start& at = start(q_from);
     std::vector<double> speeds;
-    const double turn = rates(at, delta, along, tables_.weights, tables_.turning, speeds);
+    rates(at, delta, along, tables_.weights, speeds);
     std::vector<int> pairs;
     std::vector<double> pending_speeds, slack;
     for (size_t k = 0; k < along.pairs.size(); ++k) {
@@ -314,7 +313,7 @@ class World {
         found.push_back(distance(index) - tables_.required[index]);
       }
     };
-    return advance(slack_at, slack, pending_speeds, turn);
+    return advance(slack_at, slack, pending_speeds);
   }
 
   // World._motion: the pairs a motion of `moving` can change (one body moved, the other

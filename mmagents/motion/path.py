@@ -320,9 +320,9 @@ def admitted(
     ``continuous``: the continuous joints' places (default: the robot's).
 
     With a world: its motion check, and each state every ``SAMPLE_RAD`` (0.5 deg) of the
-    largest joint move admitted too. (The motion check alone was found to let a segment of
-    several joints dip 0.08 mm into a self-contact it bounds at 0.02 mm; the agents' own
-    moves turn one joint at a time.)
+    largest joint move admitted too: the motion check lets a body come up to
+    :data:`~mmagents.scene.motions.DIP_M` (0.5 mm) within its limit between its
+    measurements, the sampled states keep the limit itself.
     """
     if continuous is None:
         continuous = [i for i, j in enumerate(robot.joints) if j.kind == "continuous"]

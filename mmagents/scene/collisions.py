@@ -118,7 +118,6 @@ class CheckTables(NamedTuple):
         reaches: each pair's two radii summed [m].
         scene_radii: each scene pair's body radius plus the margin [m].
         joint_of: the joint of each tangent coordinate.
-        turning: which tangent coordinates turn (not slide).
         weights: how far a body can move per unit of each coordinate (motions.weights).
         obstacles: each obstacle as (kind: 0 box, 1 sphere, 2 cylinder; its dimensions [m];
             its rotation, row by row; its centre [m]).
@@ -135,7 +134,6 @@ class CheckTables(NamedTuple):
     reaches: list[float]
     scene_radii: list[float]
     joint_of: list[int]
-    turning: list[bool]
     weights: list[float]
     obstacles: list[tuple[int, list[float], list[float], list[float]]]
 
@@ -269,14 +267,10 @@ class World:
         self._joint_of_q = np.zeros(model.nq, dtype=np.intp)  # of each coordinate of q
         joints = np.array([o.parentJoint for o in objects], dtype=np.intp)  # obstacles': 0
         self._first_joints, self._second_joints = joints[self._firsts], joints[self._seconds]
-        self._turning = np.zeros(model.nv, dtype=bool)  # which turn (not slide)
         for j in range(1, model.njoints):
             columns = slice(model.idx_vs[j], model.idx_vs[j] + model.nvs[j])
             self._joint_of[columns] = j
             self._joint_of_q[model.idx_qs[j] : model.idx_qs[j] + model.nqs[j]] = j
-            self._turning[columns] = motions.turning_components(
-                model.joints[j].shortname(), model.nvs[j]
-            )
 
     def tables(self) -> CheckTables:
         """The arrays this World's checks run on, as plain lists (a ``CheckTables``)."""
@@ -301,7 +295,6 @@ class World:
             self._reaches.tolist(),
             self._scene_radii.tolist(),
             self._joint_of.tolist(),
-            self._turning.tolist(),
             self.weights.tolist(),
             obstacles,
         )
@@ -551,7 +544,7 @@ class World:
         if not motion.pairs.size:
             return 1.0
         start = self._start(q_from)
-        speeds, turn = motions.rates(start, delta, motion, self.weights, self._turning)
+        speeds = motions.rates(start, delta, motion, self.weights)
         pending = start.slack[motion.pairs] < speeds  # not proven by the spheres
         if not pending.any():
             return 1.0
@@ -573,7 +566,7 @@ class World:
             return found
 
         slack = start.slack[pairs].tolist()
-        return motions.advance(slack_at, slack, speeds[pending].tolist(), turn)
+        return motions.advance(slack_at, slack, speeds[pending].tolist())
 
     def _motion(self, moving: frozenset[int]) -> Motion:
         """The pairs a motion of ``moving`` can change, and their bodies."""

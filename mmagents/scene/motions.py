@@ -4,9 +4,11 @@ A motion is the straight line in the configuration's tangent space from ``q_from
 ``q_to`` (an arc for a base that drives and turns), parametrised by ``t`` in [0, 1]. Where
 a pair is ``d`` apart and its limit is ``l`` (the margin from the scene, 0 within the
 robot), its moving body cannot close the slack ``d - l`` before it has travelled that far;
-each body's travel per unit of ``t`` is bounded (:func:`rates`), so the next state worth
-checking is where the fastest-closing pair could first have used up its slack
-(:func:`advance`). Far from everything the first check proves the whole motion clear.
+each body's travel per unit of ``t`` is bounded (:func:`rates`), so a pair is measured again
+where it could first have used up its slack and :data:`DIP_M` more (:func:`advance`): along
+an admitted motion no pair comes more than :data:`DIP_M` within its limit, and wherever
+it could have come within its limit at all it is measured at the motion's end, which keeps
+the limit. Far from everything the first check proves the whole motion clear.
 """
 
 from __future__ import annotations
@@ -22,13 +24,12 @@ if TYPE_CHECKING:
     import pinocchio as pin
     from numpy.typing import NDArray
 
-#: Within this of the margin, the longest step of any body between checked states [m].
-STEP_M = 0.010
-#: Within :data:`STEP_M` of the margin, the largest turn of any body between checks [rad].
-STEP_RAD = math.radians(1.0)
-#: How far into the margin a body can come between two checks, at most [m] (0.02 mm): a
-#: turn ``phi`` carrying a body ``s`` bends its path ``s * phi / 8`` from the chord.
-DIP_M = STEP_M * STEP_RAD / 8
+#: How far within its limit a pair can come between two checks of a motion, at most [m]
+#: (0.5 mm): a pair measured with slack ``s`` is measured again before its body could have
+#: travelled ``s + DIP_M``. The distance changes no faster than the body travels, so this
+#: holds whatever the shapes; a pair that sits at its limit is measured every 0.5 mm of
+#: travel.
+DIP_M = 0.0005
 #: How close to the margin a motion cut short ends [m] (of any body's travel).
 CUT_M = 0.0001
 #: The least speed bound used [m per unit of motion] (a divisor).
@@ -81,15 +82,9 @@ class Motion(NamedTuple):
 
 
 def rates(
-    start: Start,
-    delta: NDArray[np.float64],
-    motion: Motion,
-    weights: NDArray[np.float64],
-    turning: NDArray[np.bool_],
-) -> tuple[NDArray[np.float64], float]:
+    start: Start, delta: NDArray[np.float64], motion: Motion, weights: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """How fast each pair can close its distance along the motion [m per unit of it].
-
-    And how fast any body turns [rad per unit of it].
 
     One joint moving (an agent's move: a joint, or the base) turns its subtree rigidly
     about a fixed screw: each point's speed is constant, ``|v + w x p|`` at the start, and a
@@ -98,8 +93,7 @@ def rates(
     inverse motion from the body where it started: it closes no faster than the slower of
     the two bodies would move (a base's body near the axis its upper arm turns about
     bounds the pair better than the arm does). Several joints: the bound
-    ``weights . |delta|`` of the moved body, and the sum of the turning coordinates' turns
-    (``turning``: which coordinates turn).
+    ``weights . |delta|`` of the moved body.
 
     Plain arithmetic in a fixed order, element by element (no BLAS product, no einsum,
     whose sums' order and fused multiply-adds vary with the machine's kernels): a bound's
@@ -107,13 +101,10 @@ def rates(
     in the compiled core's twin (``core/src/motions.hpp``).
     """
     if motion.columns is None:
-        bound = turn = 0.0
-        coordinates = zip(weights.tolist(), delta.tolist(), turning.tolist(), strict=True)
-        for weight, step, turns in coordinates:
+        bound = 0.0
+        for weight, step in zip(weights.tolist(), delta.tolist(), strict=True):
             bound += weight * abs(step)
-            if turns:
-                turn += abs(step)
-        return np.full(len(motion.pairs), max(bound, _SLOWEST)), turn
+        return np.full(len(motion.pairs), max(bound, _SLOWEST))
     columns = motion.columns
     jacobian, steps = start.jacobian[:, columns], delta[columns].tolist()
     twist = jacobian[:, 0] * steps[0]  # the joint's twist, column after column
@@ -128,10 +119,10 @@ def rates(
     turn = math.sqrt(wx * wx + wy * wy + wz * wz)
     speeds = np.sqrt(vx * vx + vy * vy + vz * vz) + turn * motion.radii
     half = len(motion.pairs)
-    return np.maximum(np.minimum(speeds[:half], speeds[half:]), _SLOWEST), turn
+    return np.maximum(np.minimum(speeds[:half], speeds[half:]), _SLOWEST)
 
 
-def advance(slack_at: SlackAt, slack: list[float], speeds: list[float], turn: float) -> float:
+def advance(slack_at: SlackAt, slack: list[float], speeds: list[float]) -> float:
     """How far along a motion the margin holds: 1.0 all the way, else where it stops.
 
     Args:
@@ -141,7 +132,6 @@ def advance(slack_at: SlackAt, slack: list[float], speeds: list[float], turn: fl
             is not needed).
         slack: each pair's slack at ``t = 0``.
         speeds: each pair's closing speed bound [m per unit of motion] (:func:`rates`).
-        turn: how fast any body turns, at most [rad per unit of motion].
 
     Each pair is measured again only where it could first have used its slack up
     (:func:`horizon`); where one is found past its limit, the point where it stops
@@ -152,13 +142,13 @@ def advance(slack_at: SlackAt, slack: list[float], speeds: list[float], turn: fl
     if min(slack, default=0.0) < 0.0:
         return 0.0
     measured = [0.0] * len(slack)  # where each pair was measured last
-    horizons = [horizon(0.0, s, v, turn) for s, v in zip(slack, speeds, strict=True)]
+    horizons = [horizon(0.0, s, v) for s, v in zip(slack, speeds, strict=True)]
     while horizons:
         t = min(horizons)
         if t > 1.0:
             break
         due = [i for i, h in enumerate(horizons) if h <= t]
-        found = slack_at(t, due, functools.partial(_carried, t, speeds, turn))
+        found = slack_at(t, due, functools.partial(_carried, t, speeds))
         crossed = [i for i, s in zip(due, found, strict=True) if s < 0.0]
         if crossed:
             low = min(measured[i] for i in crossed)
@@ -166,30 +156,30 @@ def advance(slack_at: SlackAt, slack: list[float], speeds: list[float], turn: fl
         if t >= 1.0:
             break
         for i, s in zip(due, found, strict=True):
-            measured[i], horizons[i] = t, horizon(t, s, speeds[i], turn)
+            measured[i], horizons[i] = t, horizon(t, s, speeds[i])
     return 1.0
 
 
-def _carried(t: float, speeds: list[float], turn: float, pair: int, bound: float) -> bool:
+def _carried(t: float, speeds: list[float], pair: int, bound: float) -> bool:
     """Whether a slack of at least ``bound`` at ``t`` carries ``pair`` past the motion's end.
 
     As :func:`horizon` would take it: a pair measured with that slack would not be
     measured again (a greater slack carries it as far).
     """
-    return horizon(t, bound, speeds[pair], turn) > 1.0
+    return horizon(t, bound, speeds[pair]) > 1.0
 
 
-def horizon(t: float, slack: float, speed: float, turn: float) -> float:
+def horizon(t: float, slack: float, speed: float) -> float:
     """Up to where a pair measured at ``t`` with this slack need not be measured again.
 
-    Until its body could have closed its slack (past 1: never); within :data:`STEP_M` of
-    its limit, until its body could have moved that far or turned :data:`STEP_RAD`, or the
-    end (between two such measurements a body keeping the margin at both dips into it by
-    at most :data:`DIP_M`).
+    Until its body could have closed its slack and :data:`DIP_M` more (past 1: never); and
+    at the motion's end at the latest where it could have closed its slack before it (the
+    end keeps the limit, not :data:`DIP_M` less).
     """
-    if slack >= STEP_M:
-        return t + slack / speed
-    return min(t + STEP_M / speed, t + STEP_RAD / max(turn, _SLOWEST), 1.0)
+    further = t + (slack + DIP_M) / speed
+    if t + slack / speed >= 1.0:
+        return further
+    return min(further, 1.0)
 
 
 def _bisect(
