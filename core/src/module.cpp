@@ -375,7 +375,10 @@ class Team {
     PyObject_GC_UnTrack(steps.ptr());  // of Steps and States alone: as atomic as they are
     PyObject_GC_UnTrack(trajectory.ptr());
     nb::dict moves;
-    for (int agent : order) moves[names_[static_cast<size_t>(agent)]] = counts[static_cast<size_t>(agent)];
+    for (int agent : order) {
+      const auto place = static_cast<size_t>(agent);
+      moves[names_[place]] = counts[place];
+    }
     return {steps, moves, trajectory};
   }
 

@@ -139,7 +139,8 @@ inline std::optional<Arc> arc(const BaseSweep& s) {
   double distance = py_hypot(px - bx, py - by, ez);
   if (s.twist.set) {
     const double half = std::sin(0.5 * angle);
-    const double turned_term = s.twist.now + 2.0 * half * half * s.twist.along - sn * s.twist.across;
+    const double turned_term =
+        s.twist.now + 2.0 * half * half * s.twist.along - sn * s.twist.across;
     distance = std::sqrt(py_max(0.0, distance * distance + turned_term));
   }
   const double ox = cx - (c * cx - sn * cy), oy = cy - (sn * cx + c * cy);
