@@ -133,8 +133,8 @@ def advance(slack_at: SlackAt, slack: list[float], speeds: list[float]) -> float
         slack: each pair's slack at ``t = 0``.
         speeds: each pair's closing speed bound [m per unit of motion] (:func:`rates`).
 
-    Each pair is measured again only where it could first have used its slack up
-    (:func:`horizon`); where one is found past its limit, the point where it stops
+    Each pair is measured again only where it could first have used its slack and
+    :data:`DIP_M` up (:func:`horizon`); where one is found past its limit, the point where it stops
     holding is bisected between its last two measurements to :data:`CUT_M` of travel
     (0.0: not even at the start). Plain floats: a motion has few pairs to follow, and
     numpy's cost per call would be most of the work.
