@@ -3,8 +3,10 @@
 N UR5 pose targets (FK-made from seeded random joint values, so each is reachable) are
 solved by ``solve_many`` with exact footsteps on 1 thread and on 2 (``workers=2``: a Solver
 each, no process started), in turn, several times; the Solutions must be equal. Prints the
-median wall times and their ratio (the goal: at least 1.8 on 2 cores), and how much of a
-solve the core's call takes (most of it runs without the GIL), which bounds the gain; then
+median wall times and their ratio (the goal: at least 1.8 on 2 cores), how busy the two
+threads were (their CPU time over twice the wall time: the rest is a thread waiting for
+the GIL), and how much of a solve the core's call takes (most of it runs without the GIL),
+which bounds the gain; then
 the same core calls replayed alone on 2 threads (their arguments and result objects are
 made under the GIL), and the machine's own ceiling: SHA-256 on 2 threads, no GIL held.
 
@@ -124,18 +126,25 @@ def main() -> None:
         for p in poses(robot, args.n, 7)
     ]
     times: dict[int, list[float]] = {1: [], 2: []}
+    busy = []  # the 2 threads' CPU time over twice the wall time, each run
     for _ in range(args.repeats):
         solved = {}
         for workers in (1, 2):
-            started = time.perf_counter()
+            started, cpu = time.perf_counter(), time.process_time()
             solved[workers] = solve_many(robot, specs, footsteps="exact", workers=workers)
             times[workers].append(time.perf_counter() - started)
+            if workers == 2:
+                busy.append((time.process_time() - cpu) / (2 * times[2][-1]))
         assert solved[1] == solved[2], "threads changed a Solution"
     one, two = statistics.median(times[1]), statistics.median(times[2])
     print(f"UR5, {args.n} pose targets, exact footsteps; medians of {args.repeats}")
     print(f"  solve_many, 1 thread:   {one:7.3f} s")
     print(f"  solve_many, 2 threads:  {two:7.3f} s   (same Solutions)")
     print(f"  speed-up 2 threads / 1: {one / two:.2f}")
+    print(
+        f"  2 threads busy: {statistics.median(busy):.2f} of the time"
+        " (the rest: one waiting while the other holds the GIL)"
+    )
     print(f"  the core's calls, share of a solve: {core_share(robot, specs):.2f}")
     print(
         "  the core's calls alone, replayed, 2 threads / 1: "

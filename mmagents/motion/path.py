@@ -321,8 +321,8 @@ def admitted(
 
     With a world: its motion check, and each state every ``SAMPLE_RAD`` (0.5 deg) of the
     largest joint move admitted too: the motion check lets a body come up to
-    :data:`~mmagents.scene.motions.DIP_M` (0.5 mm) within its limit between its
-    measurements, the sampled states keep the limit itself.
+    ``motions.DIP_M`` (0.5 mm) within its limit between its measurements, the sampled
+    states keep the limit itself.
     """
     if continuous is None:
         continuous = [i for i, j in enumerate(robot.joints) if j.kind == "continuous"]
