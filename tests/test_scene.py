@@ -18,6 +18,7 @@ import pytest
 
 from mmagents import InvalidInput, Robot, Scene, solve
 from mmagents.robots import example_robot_data
+from mmagents.runtimes import compiled
 from mmagents.scene import motions as motions_module
 from mmagents.scene.collisions import InCollision, World
 from mmagents.scene.motions import CUT_M, DIP_M
@@ -394,8 +395,6 @@ def test_a_base_turning_past_a_ball_is_stopped_before_its_margin_wherever_checks
     assert profile.min() < -0.001  # the corner's path cuts over 1 mm into the margin
     assert 0.0 < math.radians(inside[-1] - inside[0]) * radius < 0.010  # of its travel [m]
     end = turned(20.0)
-    from mmagents.runtimes import compiled
-
     twin = compiled._CORE and compiled._CORE.World(world.model, world.geometry, world.tables())
     for first in np.arange(-20.0, -19.0, 0.04):
         reach = world.reach(turned(first), end)
