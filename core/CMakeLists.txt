@@ -24,7 +24,8 @@ target_link_libraries(_core PRIVATE pinocchio::pinocchio_default pinocchio::pino
   coal::coal Boost::python${Python_VERSION_MAJOR}${Python_VERSION_MINOR})
 # The Python agents' arithmetic, operation by operation: IEEE doubles, no contraction of
 # a*b+c into one fused multiply-add, no reassociation (the twins must agree to the bit).
-target_compile_options(_core PRIVATE -ffp-contract=off -fno-fast-math)
+# sqrt is one instruction (no errno to set: the same correctly rounded value).
+target_compile_options(_core PRIVATE -ffp-contract=off -fno-fast-math -fno-math-errno)
 # Found beside the pin wheel's libraries at run time (site-packages/cmeel.prefix/lib);
 # `import pinocchio` has loaded them before this module is.
 set_target_properties(_core PROPERTIES

@@ -64,6 +64,29 @@ def third_party_path(key: str) -> Path:
     return example_robot_data(THIRD_PARTY[key][0])
 
 
+def third_party_robot(key: str, mobile_base: bool = False) -> Robot:
+    """One of THIRD_PARTY's robots from example-robot-data, with its effector frame."""
+    return Robot.from_urdf(
+        third_party_path(key), ee_frame=THIRD_PARTY[key][1], mobile_base=mobile_base
+    )
+
+
+class QueryCount:
+    """How many distance queries Worlds make (World._query counted, while patched in)."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        from mmagents.scene.collisions import World
+
+        self.queries = 0
+        query = World._query
+
+        def counted(world: World, index: int, *guesses: np.ndarray) -> tuple:
+            self.queries += 1
+            return query(world, index, *guesses)
+
+        monkeypatch.setattr(World, "_query", counted)
+
+
 @pytest.fixture(scope="session")
 def robuter() -> Robot:
     return Robot.load("robuter_ulm")

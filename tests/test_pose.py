@@ -35,15 +35,12 @@ from mmagents.problem.pose import ORTHONORMAL_TO_ROUNDING, default_weight
 from mmagents.robot.kinematics import Kinematics
 from mmagents.robot.rotations import Aim
 from mmagents.solving.baseline import solve_ik
-from tests.conftest import THIRD_PARTY, run_cli, third_party_path
+from tests.conftest import THIRD_PARTY, run_cli, third_party_path, third_party_robot
 
 GRID = 10_000
 
 
-def _load(key: str, mobile_base: bool = False) -> Robot:
-    return Robot.from_urdf(
-        third_party_path(key), ee_frame=THIRD_PARTY[key][1], mobile_base=mobile_base
-    )
+_load = third_party_robot
 
 
 @pytest.fixture(scope="module")

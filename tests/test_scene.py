@@ -23,7 +23,7 @@ from mmagents.scene import motions as motions_module
 from mmagents.scene.collisions import InCollision, World
 from mmagents.scene.motions import CUT_M, DIP_M
 from mmagents.scene.scene import WorldSpec
-from tests.conftest import THIRD_PARTY, third_party_path
+from tests.conftest import THIRD_PARTY, QueryCount, third_party_path
 
 TABLE = {"size": [600, 600, 40], "position": [500, 0, -120], "name": "table"}
 
@@ -575,21 +575,12 @@ def test_a_motion_check_skips_the_pairs_its_spheres_carry_and_reaches_as_far(
         moved = q.copy()
         moved[ur5.joints[int(rng.integers(6))].idx_q] += rng.normal(0.0, 1.0)
         motions.append((q, moved))
-    queries = 0
-    distance = World._distance
-
-    def counted(self: World, index: int) -> float:
-        nonlocal queries
-        queries += 1
-        return distance(self, index)
-
-    monkeypatch.setattr(World, "_distance", counted)
+    count = QueryCount(monkeypatch)
 
     def reaches() -> tuple[list[float], int]:
-        nonlocal queries
         world._starts.clear()
-        queries = 0
-        return [world._reach(q, moved) for q, moved in motions], queries
+        count.queries = 0
+        return [world._reach(q, moved) for q, moved in motions], count.queries
 
     skipping, with_skips = reaches()
     monkeypatch.setattr(motions_module, "_carried", lambda *_: False)

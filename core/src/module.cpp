@@ -397,8 +397,9 @@ NB_MODULE(_core, m) {
   // The interface mmagents/runtimes/compiled.py calls (its CORE_API): 2 added run's seconds,
   // 3 the Solution's Steps made here (Team's step type; run's start_mm, start_deg), 4 the
   // end's effector position [m] and roll, pitch, yaw [deg], 5 the World's tables without
-  // `turning` (motions.DIP_M's advancement needs no turn).
-  m.attr("API") = 5;
+  // `turning` (motions.DIP_M's advancement needs no turn), 6 the motion checks' planes
+  // between convex shapes (motions.closing) and GJK started along a motion where it ended.
+  m.attr("API") = 6;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;
   nb::class_<WorldChecks>(m, "World")

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "pyfloat.hpp"
@@ -24,6 +25,10 @@ struct Start {
   std::vector<char> exact;  // which of slack are measured
   std::vector<Eigen::Vector3d> centres;  // each body's AABB centre in the world [m]
   Eigen::Matrix<double, 6, Eigen::Dynamic> jacobian;  // the joints' Jacobians, data.J
+  std::vector<Eigen::Vector3d> normals;  // each measured pair's plane, coal's unit normal
+  std::vector<double> gaps;  // its gap across the plane less its limit [m] (-inf: none)
+  std::vector<Eigen::Vector3d> guesses;  // where GJK ended on it
+  std::vector<Eigen::Vector2i> hints;  // and the vertices its support functions ended at
 };
 
 // motions.Motion: the pairs a motion of some joints can bring closer.
@@ -34,15 +39,53 @@ struct Motion {
   int column = -1, columns = 0;  // the one moving joint's tangent coordinates (-1: several)
 };
 
-// motions.rates: each pair's closing speed bound [m per unit of motion], into `speeds`.
+// motions.Found: what a pair's measurement at a point of a motion says of the rest of it.
+struct Found {
+  double slack;  // its distance less its limit [m] (or a lower bound)
+  double gap;  // its gap across the plane between its shapes less its limit (-inf: none)
+  double closing;  // how fast the gap can close [m per unit of motion] (inf: no plane)
+};
+
+// motions.slack_only: a Found of a slack alone (no plane).
+inline Found slack_only(double slack) {
+  return {slack, -std::numeric_limits<double>::infinity(),
+          std::numeric_limits<double>::infinity()};
+}
+
+// motions.Screw: a motion of one joint, its bodies turned about a fixed screw.
+struct Screw {
+  double turn[3] = {0.0, 0.0, 0.0};  // w [rad per unit of motion]
+  double slide[3] = {0.0, 0.0, 0.0};  // v, the world origin's velocity moved with them [m]
+  double pitch = 0.0;  // v.w / |w|^2 (0 without a turn)
+};
+
+// motions.Rates: each pair's closing speed bound, and the screw (one joint moving); each
+// pair's lever is lever() of it, computed for the pairs that need it alone.
+struct Rates {
+  std::vector<double> speeds;
+  bool screwed = false;  // a Screw (one joint moves)
+  Screw screw;
+  double squared = 0.0;  // |w|^2
+};
+
+// v + w x p of the screw at p (Rates' twist), component by component.
+inline void velocity(const Screw& s, const Eigen::Vector3d& p, double v[3]) {
+  const double wx = s.turn[0], wy = s.turn[1], wz = s.turn[2];
+  v[0] = s.slide[0] + (wy * p[2] - wz * p[1]);
+  v[1] = s.slide[1] + (wz * p[0] - wx * p[2]);
+  v[2] = s.slide[2] + (wx * p[1] - wy * p[0]);
+}
+
+// motions.rates: each pair's closing speed bound [m per unit of motion], and the motion's
+// screw (one joint moving).
 inline void rates(const Start& start, const Eigen::VectorXd& delta, const Motion& motion,
-                  const std::vector<double>& weights, std::vector<double>& speeds) {
+                  const std::vector<double>& weights, Rates& out) {
   const size_t half = motion.pairs.size();
-  speeds.assign(half, 0.0);
+  out.screwed = false;
   if (motion.column < 0) {  // several joints: weights . |delta|, one term after another
     double bound = 0.0;
     for (Eigen::Index i = 0; i < delta.size(); ++i) bound += weights[i] * std::fabs(delta[i]);
-    speeds.assign(half, py_max(bound, SLOWEST));
+    out.speeds.assign(half, py_max(bound, SLOWEST));
     return;
   }
   double twist[6];  // the joint's columns times its coordinates' steps, column by column
@@ -52,19 +95,51 @@ inline void rates(const Start& start, const Eigen::VectorXd& delta, const Motion
       twist[row] = twist[row] + start.jacobian(row, motion.column + c) * delta[motion.column + c];
   }
   const double wx = twist[3], wy = twist[4], wz = twist[5];
-  const double turn = std::sqrt(wx * wx + wy * wy + wz * wz);
-  std::vector<double> all(2 * half);
-  for (size_t k = 0; k < 2 * half; ++k) {  // |v + w x p| + |w| r at each end
-    const Eigen::Vector3d& p = start.centres[motion.ends[k]];
-    const double vx = twist[0] + (wy * p[2] - wz * p[1]);
-    const double vy = twist[1] + (wz * p[0] - wx * p[2]);
-    const double vz = twist[2] + (wx * p[1] - wy * p[0]);
-    all[k] = std::sqrt(vx * vx + vy * vy + vz * vz) + turn * motion.radii[k];
+  out.squared = (wx * wx + wy * wy) + wz * wz;
+  out.screwed = true;
+  out.screw = Screw{{wx, wy, wz}, {twist[0], twist[1], twist[2]}, 0.0};
+  if (out.squared > 0.0)
+    out.screw.pitch = ((twist[0] * wx + twist[1] * wy) + twist[2] * wz) / out.squared;
+  const double turn = std::sqrt(out.squared);
+  out.speeds.resize(half);
+  for (size_t k = 0; k < half; ++k) {  // |v + w x p| + |w| r at each end, the slower
+    double moved[3], still[3];
+    velocity(out.screw, start.centres[motion.ends[k]], moved);
+    velocity(out.screw, start.centres[motion.ends[half + k]], still);
+    const double a = std::sqrt(moved[0] * moved[0] + moved[1] * moved[1] + moved[2] * moved[2]) +
+                     turn * motion.radii[k];
+    const double b = std::sqrt(still[0] * still[0] + still[1] * still[1] + still[2] * still[2]) +
+                     turn * motion.radii[half + k];
+    out.speeds[k] = np_maximum(np_minimum(a, b), SLOWEST);  // np.maximum(np.minimum(...))
   }
-  for (size_t k = 0; k < half; ++k) {  // np.maximum(np.minimum(moved, still), _SLOWEST)
-    const double slower = std::fmin(all[k], all[half + k]);
-    speeds[k] = std::fmax(slower, SLOWEST);
+}
+
+// motions.rates' levers, of pair k of the motion: how far its points are from the screw's
+// axis, the nearer body's: |w x (v + w x c)| / |w|^2 + r at each end (0 without a turn).
+inline double lever(const Start& start, const Motion& motion, const Rates& rates, size_t k) {
+  if (!(rates.squared > 0.0)) return 0.0;
+  const size_t half = motion.pairs.size();
+  const double wx = rates.screw.turn[0], wy = rates.screw.turn[1], wz = rates.screw.turn[2];
+  double away[2];
+  for (int end = 0; end < 2; ++end) {
+    const size_t at = end == 0 ? k : half + k;
+    double v[3];
+    velocity(rates.screw, start.centres[motion.ends[at]], v);
+    const double ax = wy * v[2] - wz * v[1], ay = wz * v[0] - wx * v[2], az = wx * v[1] - wy * v[0];
+    away[end] = std::sqrt((ax * ax + ay * ay) + az * az) / rates.squared + motion.radii[at];
   }
+  return np_minimum(away[0], away[1]);
+}
+
+// motions.closing: how fast a pair's gap across a plane of unit `normal` can close.
+inline double closing(const Screw& screw, double lever, const Eigen::Vector3d& normal) {
+  const double nx = normal[0], ny = normal[1], nz = normal[2];
+  const double wx = screw.turn[0], wy = screw.turn[1], wz = screw.turn[2];
+  if (wx == 0.0 && wy == 0.0 && wz == 0.0)
+    return std::fabs((nx * screw.slide[0] + ny * screw.slide[1]) + nz * screw.slide[2]);
+  const double along = std::fabs(screw.pitch * ((nx * wx + ny * wy) + nz * wz));
+  const double cx = ny * wz - nz * wy, cy = nz * wx - nx * wz, cz = nx * wy - ny * wx;
+  return along + std::sqrt((cx * cx + cy * cy) + cz * cz) * lever;
 }
 
 // motions.horizon: up to where a pair measured at t with this slack need not be measured:
@@ -76,6 +151,14 @@ inline double horizon(double t, double slack, double speed) {
   return py_min(further, 1.0);
 }
 
+// motions.later: up to where a pair found so at t need not be measured: the later bound's.
+inline double later(double t, const Found& found, double speed) {
+  double reach = horizon(t, found.slack, speed);
+  if (found.closing < speed)
+    reach = py_max(reach, horizon(t, found.gap, py_max(found.closing, SLOWEST)));
+  return reach;
+}
+
 // motions._carried: whether a slack of at least `bound` at t carries `pair` past the end.
 inline bool carried(double t, const std::vector<double>& speeds, int pair, double bound) {
   return horizon(t, bound, speeds[pair]) > 1.0;
@@ -85,12 +168,12 @@ inline bool carried(double t, const std::vector<double>& speeds, int pair, doubl
 template <class SlackAt>
 double bisect(SlackAt& slack_at, const std::vector<int>& pairs, double low, double high,
               double fastest) {
-  std::vector<double> found;
+  std::vector<Found> found;
   while ((high - low) * fastest > CUT_M) {
     const double middle = 0.5 * (low + high);
     slack_at(middle, pairs, found, nullptr);
-    double least = found[0];
-    for (double s : found) least = py_min(least, s);
+    double least = found[0].slack;
+    for (const Found& f : found) least = py_min(least, f.slack);
     if (least < 0.0)
       high = middle;
     else
@@ -100,17 +183,18 @@ double bisect(SlackAt& slack_at, const std::vector<int>& pairs, double low, doub
 }
 
 // motions.advance: how far along a motion the margin holds (1.0 all the way). slack_at(t,
-// which, found, carried) gives the slack at t of the pairs `which` (places in `slack`), or a
-// lower bound that `carried` (nullptr: none) says carries a pair past the end.
+// which, found, carried) gives what the pairs `which` (places in `first`) are found at t, or
+// a lower bound of the slack that `carried` (nullptr: none) says carries a pair past the end.
 template <class SlackAt>
-double advance(SlackAt& slack_at, const std::vector<double>& slack,
+double advance(SlackAt& slack_at, const std::vector<Found>& first,
                const std::vector<double>& speeds) {
-  const size_t n = slack.size();
+  const size_t n = first.size();
   double least = 0.0;
-  for (size_t i = 0; i < n; ++i) least = i == 0 ? slack[0] : py_min(least, slack[i]);
+  for (size_t i = 0; i < n; ++i) least = i == 0 ? first[0].slack : py_min(least, first[i].slack);
   if (least < 0.0) return 0.0;
-  std::vector<double> measured(n, 0.0), horizons(n), found;
-  for (size_t i = 0; i < n; ++i) horizons[i] = horizon(0.0, slack[i], speeds[i]);
+  std::vector<double> measured(n, 0.0), horizons(n);
+  std::vector<Found> found;
+  for (size_t i = 0; i < n; ++i) horizons[i] = later(0.0, first[i], speeds[i]);
   std::vector<int> due, crossed;
   while (n > 0) {
     double t = horizons[0];
@@ -123,7 +207,7 @@ double advance(SlackAt& slack_at, const std::vector<double>& slack,
              [&](int i, double bound) { return carried(t, speeds, i, bound); });
     crossed.clear();
     for (size_t k = 0; k < due.size(); ++k)
-      if (found[k] < 0.0) crossed.push_back(due[k]);
+      if (found[k].slack < 0.0) crossed.push_back(due[k]);
     if (!crossed.empty()) {
       double low = measured[crossed[0]], fastest = speeds[crossed[0]];
       for (int i : crossed) low = py_min(low, measured[i]);
@@ -133,7 +217,7 @@ double advance(SlackAt& slack_at, const std::vector<double>& slack,
     if (t >= 1.0) break;
     for (size_t k = 0; k < due.size(); ++k) {
       measured[due[k]] = t;
-      horizons[due[k]] = horizon(t, found[k], speeds[due[k]]);
+      horizons[due[k]] = later(t, found[k], speeds[due[k]]);
     }
   }
   return 1.0;

@@ -133,6 +133,9 @@ inline double py_dist(const double* p, const double* q) {
 // Python's min(a, b) and max(a, b) of floats: the first unless the second is strictly less
 // (greater).
 inline double py_min(double a, double b) { return b < a ? b : a; }
+// np.minimum and np.maximum of two doubles (a NaN in either gives NaN), as numpy's loops.
+inline double np_minimum(double a, double b) { return (a <= b || std::isnan(a)) ? a : b; }
+inline double np_maximum(double a, double b) { return (a >= b || std::isnan(a)) ? a : b; }
 inline double py_max(double a, double b) { return b > a ? b : a; }
 
 }  // namespace mmagents

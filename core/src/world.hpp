@@ -17,6 +17,8 @@
 #include <type_traits>
 #include <vector>
 
+#include <coal/shape/convex.h>
+#include <coal/shape/geometric_shapes.h>
 #include <pinocchio/algorithm/geometry.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
@@ -79,11 +81,75 @@ inline double obstacle_distance(const Obstacle& o, const Eigen::Vector3d& point)
   }
   double squares = 0.0, largest = excess[0];
   for (int j = 0; j < n; ++j) {
-    const double e = std::fmax(excess[j], 0.0);
+    const double e = np_maximum(excess[j], 0.0);
     squares += e * e;
-    largest = std::fmax(largest, excess[j]);
+    largest = np_maximum(largest, excess[j]);
   }
-  return std::sqrt(squares) + std::fmin(largest, 0.0);
+  return std::sqrt(squares) + np_minimum(largest, 0.0);
+}
+
+// collisions.Extent: a shape as far as how far it reaches along a direction needs (kind
+// 0 a hull, 1 a box, 2 a sphere, 3 a cylinder, 4 a capsule; -1 any other: no plane).
+struct Extent {
+  int kind = -1;
+  double sizes[3] = {0.0, 0.0, 0.0};  // half sides; a radius; a radius and half length
+  const std::vector<coal::Vec3s>* points = nullptr;  // a hull's vertices, its own frame
+};
+
+// collisions._extent: what farthest() needs of a coal shape.
+inline Extent extent_of(const coal::CollisionGeometry* shape) {
+  Extent e;
+  const auto* base = dynamic_cast<const coal::ShapeBase*>(shape);
+  if (base == nullptr || base->getSweptSphereRadius() != 0.0) return e;
+  if (const auto* hull = dynamic_cast<const coal::ConvexBase*>(shape)) {
+    if (hull->points && !hull->points->empty()) {
+      e.kind = 0;
+      e.points = hull->points.get();
+    }
+  } else if (const auto* box = dynamic_cast<const coal::Box*>(shape)) {
+    e.kind = 1;
+    for (int j = 0; j < 3; ++j) e.sizes[j] = box->halfSide[j];
+  } else if (const auto* sphere = dynamic_cast<const coal::Sphere*>(shape)) {
+    e.kind = 2;
+    e.sizes[0] = sphere->radius;
+  } else if (const auto* cylinder = dynamic_cast<const coal::Cylinder*>(shape)) {
+    e.kind = 3;
+    e.sizes[0] = cylinder->radius;
+    e.sizes[1] = cylinder->halfLength;
+  } else if (const auto* capsule = dynamic_cast<const coal::Capsule*>(shape)) {
+    e.kind = 4;
+    e.sizes[0] = capsule->radius;
+    e.sizes[1] = capsule->halfLength;
+  }
+  return e;
+}
+
+// collisions._farthest: how far the placed shape reaches along the unit direction u [m].
+inline double farthest(const Extent& e, const pinocchio::SE3& placement, const double u[3]) {
+  const Eigen::Matrix3d& r = placement.rotation();
+  const Eigen::Vector3d& p = placement.translation();
+  const double lx = (r(0, 0) * u[0] + r(1, 0) * u[1]) + r(2, 0) * u[2];  // R^T u
+  const double ly = (r(0, 1) * u[0] + r(1, 1) * u[1]) + r(2, 1) * u[2];
+  const double lz = (r(0, 2) * u[0] + r(1, 2) * u[1]) + r(2, 2) * u[2];
+  const double offset = (u[0] * p[0] + u[1] * p[1]) + u[2] * p[2];
+  double local;
+  if (e.kind == 0) {
+    const std::vector<coal::Vec3s>& points = *e.points;
+    local = (lx * points[0][0] + ly * points[0][1]) + lz * points[0][2];
+    for (const coal::Vec3s& x : points) {
+      const double along = (lx * x[0] + ly * x[1]) + lz * x[2];
+      if (along > local) local = along;
+    }
+  } else if (e.kind == 1) {
+    local = (std::fabs(lx) * e.sizes[0] + std::fabs(ly) * e.sizes[1]) + std::fabs(lz) * e.sizes[2];
+  } else if (e.kind == 2) {
+    local = e.sizes[0];
+  } else if (e.kind == 3) {
+    local = std::fabs(lz) * e.sizes[1] + e.sizes[0] * std::sqrt(lx * lx + ly * ly);
+  } else {
+    local = std::fabs(lz) * e.sizes[1] + e.sizes[0];
+  }
+  return offset + local;
 }
 
 class World {
@@ -94,8 +160,6 @@ class World {
         tables_(std::move(tables)),
         model_data_(model),
         data_(geometry) {
-    for (coal::DistanceRequest& request : data_.distanceRequests)
-      request.gjk_initial_guess = coal::GJKInitialGuess::CachedGuess;
     joint_of_q_.assign(static_cast<size_t>(model.nq), 0);
     for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(model.njoints); ++j)
       for (int c = 0; c < model.nqs[j]; ++c) joint_of_q_[model.idx_qs[j] + c] = static_cast<int>(j);
@@ -103,6 +167,11 @@ class World {
       first_joints_.push_back(geometry.geometryObjects[tables_.firsts[k]].parentJoint);
       second_joints_.push_back(geometry.geometryObjects[tables_.seconds[k]].parentJoint);
     }
+    for (const pinocchio::GeometryObject& object : geometry.geometryObjects)
+      extents_.push_back(extent_of(object.geometry.get()));
+    for (size_t k = 0; k < tables_.firsts.size(); ++k)
+      planed_.push_back(extents_[tables_.firsts[k]].kind >= 0 &&
+                        extents_[tables_.seconds[k]].kind >= 0);
     scene_index_.assign(tables_.firsts.size(), -1);
     for (size_t s = 0; s < tables_.scene_pairs.size(); ++s)
       scene_index_[tables_.scene_pairs[s]] = static_cast<int>(s);
@@ -149,15 +218,21 @@ class World {
   Start& start(const Eigen::VectorXd& q) {
     for (Start& known : starts_)
       if (same(known.q, q)) return known;
-    pinocchio::computeJointJacobians(model_, model_data_, q);
+    pinocchio::computeJointJacobians(model_, model_data_, q);  // its placements too
+    placed_ = q;
     pinocchio::updateGeometryPlacements(model_, model_data_, geometry_, data_);
     Start made;
     made.q = q;
     for (int i = 0; i < static_cast<int>(tables_.centres.size()); ++i)
       made.centres.push_back(placed_centre(i));
     made.slack = bounds(made.centres);
-    made.exact.assign(made.slack.size(), 0);
+    const size_t pairs = made.slack.size();
+    made.exact.assign(pairs, 0);
     made.jacobian = model_data_.J;
+    made.normals.assign(pairs, Eigen::Vector3d::Zero());
+    made.gaps.assign(pairs, std::numeric_limits<double>::quiet_NaN());
+    made.guesses.assign(pairs, Eigen::Vector3d::Zero());
+    made.hints.assign(pairs, Eigen::Vector2i::Zero());
     if (!starts_.empty()) inherit(made, starts_.back());
     starts_.push_back(std::move(made));
     if (starts_.size() > STARTS_KEPT) starts_.pop_front();
@@ -175,6 +250,10 @@ class World {
       if (!last.exact[k] || moved[first_joints_[k]] || moved[second_joints_[k]]) continue;
       made.slack[k] = last.slack[k];
       made.exact[k] = 1;
+      made.normals[k] = last.normals[k];
+      made.gaps[k] = last.gaps[k];
+      made.guesses[k] = last.guesses[k];
+      made.hints[k] = last.hints[k];
     }
   }
 
@@ -199,6 +278,14 @@ class World {
     return (apart - tables_.reaches[k]) - tables_.required[k];
   }
 
+  // model_data_'s joint placements at q (forwardKinematics, unless they are there already:
+  // computeJointJacobians places them by the same operations).
+  void kinematics(const Eigen::VectorXd& q) {
+    if (same(placed_, q)) return;
+    pinocchio::forwardKinematics(model_, model_data_, q);
+    placed_ = q;
+  }
+
   // updateGeometryPlacements for pair k's two objects alone (what the Python's placing of
   // every object gives them): from model_data_'s joint placements, an obstacle's its own.
   void place_pair(int k) {
@@ -218,26 +305,70 @@ class World {
     return data_.oMg[i].act(tables_.centres[i]);
   }
 
-  // World._distance: pair `index`'s distance at the placements in data_ [m], each query
-  // started from the same guess (coal's default direction, no support hint).
-  double distance(int index) {
+  // World._query: pair `index` at the placements in data_, GJK started at `guess` (cold: a
+  // state's measure, from the shapes' AABB centres) and `hint`: its distance [m], coal's
+  // unit normal (first shape to second), and where GJK and its support functions ended,
+  // into `guess` and `hint`.
+  double query(int index, bool cold, Eigen::Vector3d& normal, Eigen::Vector3d& guess,
+               Eigen::Vector2i& hint) {
     coal::DistanceRequest& request = data_.distanceRequests[index];
-    request.cached_gjk_guess = coal::Vec3s(1.0, 0.0, 0.0);
-    request.cached_support_func_guess = coal::support_func_guess_t::Zero();
-    return pinocchio::computeDistance(geometry_, data_, static_cast<pinocchio::PairIndex>(index))
-        .min_distance;
+    request.gjk_initial_guess = coal::GJKInitialGuess::CachedGuess;
+    request.cached_gjk_guess = cold ? cold_guess(index) : guess;
+    request.cached_support_func_guess = hint;
+    const coal::DistanceResult& result =
+        pinocchio::computeDistance(geometry_, data_, static_cast<pinocchio::PairIndex>(index));
+    normal = result.normal;
+    guess = result.cached_gjk_guess;
+    hint = result.cached_support_func_guess;
+    return result.min_distance;
   }
 
-  // World._measure: these pairs' slack at the start measured exactly (those not yet).
+  // World._cold_guess: where GJK starts pair `index` at data_'s placements whatever came
+  // before: from the second shape's AABB centre to the first's, in the first's frame.
+  Eigen::Vector3d cold_guess(int index) const {
+    const pinocchio::CollisionPair& pair = geometry_.collisionPairs[index];
+    const pinocchio::SE3& first = data_.oMg[pair.first];
+    const Eigen::Matrix3d& r = first.rotation();
+    const Eigen::Vector3d& t = first.translation();
+    const Eigen::Vector3d centre = data_.oMg[pair.second].act(tables_.centres[pair.second]);
+    const double d[3] = {centre[0] - t[0], centre[1] - t[1], centre[2] - t[2]};
+    const Eigen::Vector3d& own = tables_.centres[pair.first];
+    Eigen::Vector3d guess;
+    for (int j = 0; j < 3; ++j)
+      guess[j] = own[j] - ((r(0, j) * d[0] + r(1, j) * d[1]) + r(2, j) * d[2]);
+    if (guess[0] == 0.0 && guess[1] == 0.0 && guess[2] == 0.0) return {1.0, 0.0, 0.0};
+    return guess;
+  }
+
+  // World._gap: pair `index`'s gap across the plane of `normal` at data_ less its limit: the
+  // least normal . x of its second shape less the most of its first (-inf: not both convex).
+  double gap(int index, const Eigen::Vector3d& normal) const {
+    if (!planed_[index]) return -std::numeric_limits<double>::infinity();
+    const int first = tables_.firsts[index], second = tables_.seconds[index];
+    const double along[3] = {normal[0], normal[1], normal[2]};
+    const double opposite[3] = {-normal[0], -normal[1], -normal[2]};
+    const double back = farthest(extents_[first], data_.oMg[first], along);
+    const double ahead = -farthest(extents_[second], data_.oMg[second], opposite);
+    return (ahead - back) - tables_.required[index];
+  }
+
+  // World._measure: these pairs' slack at the start measured exactly (those not yet), each
+  // query started cold (from the shapes' centres, no support hint).
   void measure(Start& at, const std::vector<int>& pairs) {
     std::vector<int> left;
     for (int index : pairs)
       if (!at.exact[index]) left.push_back(index);
     if (left.empty()) return;
-    pinocchio::forwardKinematics(model_, model_data_, at.q);
+    kinematics(at.q);
     for (int index : left) place_pair(index);
     for (int index : left) {
-      at.slack[index] = distance(index) - tables_.required[index];
+      Eigen::Vector3d guess(1.0, 0.0, 0.0);  // unread: cold
+      Eigen::Vector2i hint = Eigen::Vector2i::Zero();
+      const double found = query(index, true, at.normals[index], guess, hint);
+      at.slack[index] = found - tables_.required[index];
+      at.gaps[index] = std::numeric_limits<double>::quiet_NaN();  // gaps(): where needed
+      at.guesses[index] = guess;
+      at.hints[index] = hint;
       at.exact[index] = 1;
     }
   }
@@ -276,20 +407,46 @@ class World {
     const Motion& along = motion(moving);
     if (along.pairs.empty()) return 1.0;
     Start& at = start(q_from);
-    std::vector<double> speeds;
-    rates(at, delta, along, tables_.weights, speeds);
+    rates(at, delta, along, tables_.weights, rates_);
     std::vector<int> pairs;
-    std::vector<double> pending_speeds, slack;
+    std::vector<double> speeds, levers;
     for (size_t k = 0; k < along.pairs.size(); ++k) {
-      if (!(at.slack[along.pairs[k]] < speeds[k])) continue;  // proven by the spheres
+      if (!(at.slack[along.pairs[k]] < rates_.speeds[k])) continue;  // proven by the spheres
       pairs.push_back(along.pairs[k]);
-      pending_speeds.push_back(speeds[k]);
+      speeds.push_back(rates_.speeds[k]);
+      levers.push_back(rates_.screwed ? lever(at, along, rates_, k) : 0.0);
     }
     if (pairs.empty()) return 1.0;
     measure(at, pairs);
-    for (int index : pairs) slack.push_back(at.slack[index]);
+    std::vector<Eigen::Vector3d> guesses;
+    std::vector<Eigen::Vector2i> hints;
+    for (int index : pairs) {
+      guesses.push_back(at.guesses[index]);
+      hints.push_back(at.hints[index]);
+    }
+    const double inf = std::numeric_limits<double>::infinity();
+    auto across = [&](size_t i, const Eigen::Vector3d& normal) {  // the plane's closing speed
+      if (!rates_.screwed || !planed_[pairs[i]]) return inf;
+      return closing(rates_.screw, levers[i], normal);
+    };
+    std::vector<Found> first;
+    std::vector<size_t> gapless;  // pairs whose start gap is needed and not yet found
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      const int index = pairs[i];
+      first.push_back({at.slack[index], at.gaps[index], across(i, at.normals[index])});
+      if (first.back().closing < speeds[i] && std::isnan(at.gaps[index])) gapless.push_back(i);
+    }
+    if (!gapless.empty()) {  // World._start_gaps: at the start's placements
+      kinematics(at.q);
+      for (size_t i : gapless) place_pair(pairs[i]);
+      for (size_t i : gapless) {
+        at.gaps[pairs[i]] = gap(pairs[i], at.normals[pairs[i]]);
+        first[i].gap = at.gaps[pairs[i]];
+      }
+    }
     Eigen::VectorXd q(model_.nq), step(model_.nv);
-    auto slack_at = [&](double t, const std::vector<int>& which, std::vector<double>& found,
+    Eigen::Vector3d normal;
+    auto slack_at = [&](double t, const std::vector<int>& which, std::vector<Found>& found,
                         auto carried) {  // motions.SlackAt (carried: nullptr, or a Carried)
       if (t < 1.0) {
         step = delta * t;
@@ -297,7 +454,7 @@ class World {
       } else {
         q = q_to;
       }
-      pinocchio::forwardKinematics(model_, model_data_, q);
+      kinematics(q);
       for (int i : which) place_pair(pairs[i]);  // the rest as they were: never read here
       found.clear();
       for (int i : which) {
@@ -306,14 +463,17 @@ class World {
           const double least = bound(index, placed_centre(tables_.firsts[index]),
                                      placed_centre(tables_.seconds[index]));
           if (carried(i, least)) {  // the spheres carry it past the end: no query
-            found.push_back(least);
+            found.push_back(slack_only(least));
             continue;
           }
         }
-        found.push_back(distance(index) - tables_.required[index]);
+        const double distance = query(index, false, normal, guesses[i], hints[i]);
+        const double closes = across(i, normal);  // used where it is the slower bound
+        const double beyond = closes < speeds[i] ? gap(index, normal) : -inf;
+        found.push_back({distance - tables_.required[index], beyond, closes});
       }
     };
-    return advance(slack_at, slack, pending_speeds);
+    return advance(slack_at, first, speeds);
   }
 
   // World._motion: the pairs a motion of `moving` can change (one body moved, the other
@@ -355,6 +515,10 @@ class World {
   std::vector<int> joint_of_q_;  // the joint of each coordinate of q
   std::vector<size_t> first_joints_, second_joints_;  // each pair's objects' joints
   std::vector<int> scene_index_;  // each pair's place in scene_pairs (-1: a self pair)
+  std::vector<Extent> extents_;  // each object's, for the gaps across planes
+  std::vector<char> planed_;  // whether a pair's two shapes are convex (coal's normal a plane)
+  Rates rates_;  // a motion's, kept for its buffers
+  Eigen::VectorXd placed_;  // where model_data_'s joint placements are
 };
 
 }  // namespace mmagents

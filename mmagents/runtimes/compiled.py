@@ -65,7 +65,7 @@ _PERFORMATIVES = tuple(str(p) for p in Performative)
 
 #: The core's interface this Python face calls (core/src/module.cpp's ``API``): a core built
 #: from other sources is not run.
-CORE_API = 5
+CORE_API = 6
 
 
 def _load_core() -> tuple[Any, str | None]:

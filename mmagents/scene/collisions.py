@@ -34,7 +34,7 @@ import pinocchio as pin
 from mmagents.foundation.errors import InCollision, InvalidInput
 from mmagents.foundation.units import length_from_si
 from mmagents.scene import motions
-from mmagents.scene.motions import Motion, Start
+from mmagents.scene.motions import Found, Motion, Start
 from mmagents.scene.scene import Obstacle, Scene, WorldSpec, srdf_root
 
 if TYPE_CHECKING:
@@ -48,11 +48,13 @@ SELF_GAP_M = 0.0
 REACHES_KEPT = 32
 #: How many states' distances a World keeps (a round's start, and its winner's end).
 STARTS_KEPT = 4
-#: Where GJK starts each distance query: the same guess every time (coal's default
-#: direction, and no support-function hint). Left to itself, coal starts each query
-#: from where the pair's previous one ended, so a distance's last bits depend on the
-#: queries before it: the same solve gave another least clearance the second time.
-_GJK_GUESS = np.array([1.0, 0.0, 0.0])
+#: Where GJK starts a state's distance query: from one shape's AABB centre to the other's
+#: (:meth:`World._cold_guess`), and no support-function hint, whatever was measured
+#: before. Left to itself, coal starts each query from where the pair's previous one
+#: ended, so a distance's last bits depend on the queries before it: the same solve gave
+#: another least clearance the second time (and coal's own BoundingVolumeGuess keeps the
+#: last query's support hint). Along one motion a pair's queries start from where its last
+#: one on that motion ended (:meth:`World._query`): the same steps, the same distances.
 _SUPPORT_HINT = np.zeros(2, dtype=np.int32)
 #: How a World is got, as errors say it.
 _ONE_WAY = "World.of(robot, WorldSpec.of(scene, margin, self_collision, srdf)) builds one"
@@ -91,13 +93,92 @@ def _hull(mesh: coal.BVHModelBase) -> coal.CollisionGeometry:
 
 
 def _shape(obstacle: Obstacle) -> coal.CollisionGeometry:
-    """The coal shape of an obstacle (coal's boxes take full side lengths)."""
+    """The coal shape of an obstacle (coal's boxes take full side lengths).
+
+    Its AABB computed: a query's first guess starts from its centre.
+    """
+    shape: coal.CollisionGeometry
     if obstacle.kind == "box":
-        return coal.Box(*obstacle.dimensions)
-    if obstacle.kind == "sphere":
-        return coal.Sphere(obstacle.dimensions[0])
-    radius, length = obstacle.dimensions
-    return coal.Cylinder(radius, length)
+        shape = coal.Box(*obstacle.dimensions)
+    elif obstacle.kind == "sphere":
+        shape = coal.Sphere(obstacle.dimensions[0])
+    else:
+        radius, length = obstacle.dimensions
+        shape = coal.Cylinder(radius, length)
+    shape.computeLocalAABB()
+    return shape
+
+
+#: A convex shape's kind for its extent (:class:`Extent`); -1: not one (a mesh left as it is).
+_HULL, _BOX, _SPHERE, _CYLINDER, _CAPSULE = range(5)
+
+
+class Extent(NamedTuple):
+    """A shape as far as how far it reaches along a direction needs (:func:`_farthest`).
+
+    Attributes:
+        kind: a hull, box, sphere, cylinder or capsule (``_HULL`` ...), -1 for any other
+            shape (a mesh with no hull, a swept-sphere shape): it gives no plane.
+        sizes: a box's half sides, a sphere's radius, a cylinder's or capsule's radius
+            and half length [m].
+        points: a hull's vertices' x, y and z in its own frame [m] (empty otherwise).
+    """
+
+    kind: int
+    sizes: tuple[float, ...]
+    points: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+def _extent(shape: coal.CollisionGeometry) -> Extent:
+    """What :func:`_farthest` needs of ``shape`` (its twin reads the same coal shape)."""
+    empty = np.zeros(0)
+    nothing = (empty, empty, empty)
+    if not isinstance(shape, coal.ShapeBase) or shape.getSweptSphereRadius() != 0.0:
+        return Extent(-1, (), nothing)
+    if isinstance(shape, coal.ConvexBase):
+        points = np.array(shape.points(), dtype=float).reshape(-1, 3)
+        if not len(points):
+            return Extent(-1, (), nothing)
+        columns = (points[:, 0].copy(), points[:, 1].copy(), points[:, 2].copy())
+        return Extent(_HULL, (), columns)
+    if isinstance(shape, coal.Box):
+        return Extent(_BOX, tuple(float(h) for h in shape.halfSide), nothing)
+    if isinstance(shape, coal.Sphere):
+        return Extent(_SPHERE, (float(shape.radius),), nothing)
+    if isinstance(shape, coal.Cylinder):
+        return Extent(_CYLINDER, (float(shape.radius), float(shape.halfLength)), nothing)
+    if isinstance(shape, coal.Capsule):
+        return Extent(_CAPSULE, (float(shape.radius), float(shape.halfLength)), nothing)
+    return Extent(-1, (), nothing)
+
+
+def _farthest(extent: Extent, placement: pin.SE3, direction: tuple[float, float, float]) -> float:
+    """How far the placed shape reaches along the unit ``direction``: its most ``u . x`` [m].
+
+    ``direction`` turned into the shape's frame, then its support there: a hull's
+    vertices', a box's corner, a sphere's radius, a cylinder's rim, a capsule's cap.
+    Plain arithmetic in a fixed order, as in the twin (``core/src/world.hpp``).
+    """
+    ux, uy, uz = direction
+    r = placement.rotation.tolist()
+    p = placement.translation.tolist()
+    lx = (r[0][0] * ux + r[1][0] * uy) + r[2][0] * uz  # R^T u
+    ly = (r[0][1] * ux + r[1][1] * uy) + r[2][1] * uz
+    lz = (r[0][2] * ux + r[1][2] * uy) + r[2][2] * uz
+    offset = (ux * p[0] + uy * p[1]) + uz * p[2]
+    kind, sizes = extent.kind, extent.sizes
+    if kind == _HULL:
+        x, y, z = extent.points
+        local = float(((lx * x + ly * y) + lz * z).max())
+    elif kind == _BOX:
+        local = (abs(lx) * sizes[0] + abs(ly) * sizes[1]) + abs(lz) * sizes[2]
+    elif kind == _SPHERE:
+        local = sizes[0]
+    elif kind == _CYLINDER:
+        local = abs(lz) * sizes[1] + sizes[0] * math.sqrt(lx * lx + ly * ly)
+    else:
+        local = abs(lz) * sizes[1] + sizes[0]
+    return offset + local
 
 
 class CheckTables(NamedTuple):
@@ -203,6 +284,8 @@ class World:
         if spec.self_collision:
             self._add_self_pairs(geometry, spec.srdf)
         self.geometry = geometry
+        self._spheres = [_bounding_sphere(o.geometry) for o in geometry.geometryObjects]
+        self._centres = [centre for centre, _ in self._spheres]
         self._use_data(geometry.createData())
         self._model_data = robot.model.createData()
         if spec.self_collision and spec.srdf is None:
@@ -251,9 +334,7 @@ class World:
         self._required = np.array([self.margin if s else SELF_GAP_M for s in scene])
         self._scene_pairs = np.flatnonzero(np.array(scene, dtype=bool))
         objects = self.geometry.geometryObjects
-        spheres = [_bounding_sphere(o.geometry) for o in objects]
-        self._centres = [centre for centre, _ in spheres]
-        self._radii = np.array([radius for _, radius in spheres])
+        self._radii = np.array([radius for _, radius in self._spheres])
         scene_objects = zip(objects[self.bodies :], self._centres[self.bodies :], strict=True)
         self._fixed = [o.placement.act(c) for o, c in scene_objects]  # obstacles' world centres
         self._firsts = np.array([p.first for p in pairs], dtype=np.intp)
@@ -263,6 +344,9 @@ class World:
         self._scene_at = (obstacles - self.bodies) * self.bodies + bodies  # obstacle-major
         self._scene_radii = self._radii[bodies] + self.margin
         self._all_pairs = np.arange(len(pairs), dtype=np.intp)
+        self._extents = [_extent(o.geometry) for o in objects]
+        convex = np.array([e.kind >= 0 for e in self._extents], dtype=bool)
+        self._planed = convex[self._firsts] & convex[self._seconds]  # coal's normal a plane
         self._joint_of = np.zeros(model.nv, dtype=np.intp)  # of each tangent coordinate
         self._joint_of_q = np.zeros(model.nq, dtype=np.intp)  # of each coordinate of q
         joints = np.array([o.parentJoint for o in objects], dtype=np.intp)  # obstacles': 0
@@ -340,31 +424,78 @@ class World:
             self._use_data(self.geometry.createData())
 
     def _use_data(self, data: pin.GeometryData) -> None:
-        """Measure with ``data``, each distance query started afresh (:meth:`_distance`)."""
+        """Measure with ``data``, each query started where :meth:`_query` says."""
         for request in data.distanceRequests:
             request.gjk_initial_guess = coal.GJKInitialGuess.CachedGuess
         self.data = data
         self._requests = list(data.distanceRequests)
 
-    def _distance(self, index: int) -> float:
-        """Pair ``index``'s distance at the placements in :attr:`data` [m].
+    def _cold_guess(self, data: pin.GeometryData, index: int) -> NDArray[np.float64]:
+        """Where GJK starts pair ``index`` at ``data``'s placements, whatever came before.
 
-        Each query starts from the same guess (:data:`_GJK_GUESS`), so the same placements
-        give the same distance whatever this World measured before (another World's
-        queries earlier in the process have been seen to move its last bit: docs/scene.md).
+        From the second shape's AABB centre to the first's, in the first's frame (coal's
+        BoundingVolumeGuess, computed here in a fixed order as in the twin); (1, 0, 0)
+        where the centres meet.
+        """
+        pair = self.geometry.collisionPairs[index]
+        first, second = data.oMg[pair.first], data.oMg[pair.second]
+        r, t = first.rotation.tolist(), first.translation.tolist()
+        centre = second.act(self._centres[pair.second]).tolist()
+        d = [centre[0] - t[0], centre[1] - t[1], centre[2] - t[2]]
+        own = np.asarray(self._centres[pair.first], dtype=float).tolist()
+        guess = [own[j] - ((r[0][j] * d[0] + r[1][j] * d[1]) + r[2][j] * d[2]) for j in range(3)]
+        if guess == [0.0, 0.0, 0.0]:
+            return np.array([1.0, 0.0, 0.0])
+        return np.array(guess)
+
+    def _query(
+        self, index: int, guess: NDArray[np.float64] | None, hint: NDArray[np.int32]
+    ) -> tuple[float, tuple[float, float, float], NDArray[np.float64], NDArray[np.int32]]:
+        """Pair ``index`` at the placements in :attr:`data`, GJK started at ``guess``, ``hint``.
+
+        Its distance [m], coal's unit normal from its first shape to its second, and where
+        GJK and its support functions ended (where a measure of the pair nearby starts).
+        ``guess`` None: a state's measure, started from the shapes' centres
+        (:meth:`_cold_guess`); along a motion, from where the pair's last measure on it
+        ended.
         """
         request = self._requests[index]
-        request.cached_gjk_guess = _GJK_GUESS
-        request.cached_support_func_guess = _SUPPORT_HINT
-        return float(pin.computeDistance(self.geometry, self.data, index).min_distance)
+        request.cached_gjk_guess = self._cold_guess(self.data, index) if guess is None else guess
+        request.cached_support_func_guess = hint
+        result = pin.computeDistance(self.geometry, self.data, index)
+        normal = np.asarray(result.normal, dtype=float).tolist()
+        return (
+            float(result.min_distance),
+            (normal[0], normal[1], normal[2]),
+            np.array(result.cached_gjk_guess, dtype=float),
+            np.array(result.cached_support_func_guess, dtype=np.int32),
+        )
+
+    def _gap(self, index: int, normal: tuple[float, float, float]) -> float:
+        """Pair ``index``'s gap across the plane of ``normal`` at :attr:`data` less its limit.
+
+        How far its second shape lies beyond its first along ``normal`` (coal's, from the
+        first to the second): the least ``normal . x`` of the second less the most of the
+        first, a lower bound of their distance, whatever GJK's tolerance; -inf for a pair
+        whose shapes are not both convex.
+        """
+        if not self._planed[index]:
+            return -math.inf
+        first, second = int(self._firsts[index]), int(self._seconds[index])
+        placements = self.data.oMg
+        back = _farthest(self._extents[first], placements[first], normal)
+        opposite = (-normal[0], -normal[1], -normal[2])
+        ahead = -_farthest(self._extents[second], placements[second], opposite)
+        return (ahead - back) - float(self._required[index])
 
     def _distances(self, data: pin.GeometryData, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """Each pair's distance at ``q`` [m] (pairs inactive in ``data``: stale values)."""
-        for request in data.distanceRequests:
+        pin.updateGeometryPlacements(self.model, self._model_data, self.geometry, data, q)
+        for index, request in enumerate(data.distanceRequests):
             request.gjk_initial_guess = coal.GJKInitialGuess.CachedGuess
-            request.cached_gjk_guess = _GJK_GUESS
+            request.cached_gjk_guess = self._cold_guess(data, index)
             request.cached_support_func_guess = _SUPPORT_HINT
-        pin.computeDistances(self.model, self._model_data, self.geometry, data, q)
+        pin.computeDistances(self.geometry, data)
         results = data.distanceResults
         return np.fromiter((r.min_distance for r in results), float, len(results))
 
@@ -386,8 +517,19 @@ class World:
             pin.updateGeometryPlacements(model, data, self.geometry, self.data)
             centres = self._placed_centres()
             bounds = self._bounds(centres)
-            exact = np.zeros(len(bounds), dtype=bool)
-            start = Start(q.copy(), bounds, exact, centres, data.J.copy())
+            pairs = len(bounds)
+            exact = np.zeros(pairs, dtype=bool)
+            start = Start(
+                q.copy(),
+                bounds,
+                exact,
+                centres,
+                data.J.copy(),
+                np.zeros((pairs, 3)),
+                np.full(pairs, math.nan),
+                np.zeros((pairs, 3)),
+                np.zeros((pairs, 2), dtype=np.int32),
+            )
             if self._starts:
                 self._inherit(start, next(reversed(self._starts.values())))
             self._starts[key] = start
@@ -430,6 +572,8 @@ class World:
         kept = last.exact & ~moved[self._first_joints] & ~moved[self._second_joints]
         start.slack[kept] = last.slack[kept]
         start.exact[kept] = True
+        start.normals[kept], start.gaps[kept] = last.normals[kept], last.gaps[kept]
+        start.guesses[kept], start.hints[kept] = last.guesses[kept], last.hints[kept]
 
     def _measure(self, start: Start, pairs: NDArray[np.intp]) -> None:
         """Measure these pairs' slack at the start exactly (those not measured yet)."""
@@ -439,7 +583,10 @@ class World:
         model, geometry, data = self.model, self.geometry, self.data
         pin.updateGeometryPlacements(model, self._model_data, geometry, data, start.q)
         for index in pairs.tolist():
-            start.slack[index] = self._distance(index) - self._required[index]
+            distance, normal, guess, hint = self._query(index, None, _SUPPORT_HINT)
+            start.slack[index] = distance - self._required[index]
+            start.normals[index], start.gaps[index] = normal, math.nan  # found where needed
+            start.guesses[index], start.hints[index] = guess, hint
         start.exact[pairs] = True
 
     def _least(self, start: Start, among: NDArray[np.intp]) -> int:
@@ -544,29 +691,13 @@ class World:
         if not motion.pairs.size:
             return 1.0
         start = self._start(q_from)
-        speeds = motions.rates(start, delta, motion, self.weights)
-        pending = start.slack[motion.pairs] < speeds  # not proven by the spheres
+        rates = motions.rates(start, delta, motion, self.weights)
+        pending = start.slack[motion.pairs] < rates.speeds  # not proven by the spheres
         if not pending.any():
             return 1.0
-        pairs = motion.pairs[pending]
-        self._measure(start, pairs)
-        geometry, data, required = self.geometry, self.data, self._required[pairs].tolist()
-        indices = pairs.tolist()
-
-        def slack_at(t: float, which: list[int], carried: motions.Carried | None) -> list[float]:
-            q = pin.integrate(model, q_from, delta * t) if t < 1.0 else q_to
-            pin.updateGeometryPlacements(model, self._model_data, geometry, data, q)
-            bounds = [] if carried is None else self._bounds(self._placed_centres()).tolist()
-            found = []
-            for i in which:
-                if carried is not None and carried(i, bounds[indices[i]]):
-                    found.append(bounds[indices[i]])  # the spheres carry it: no query
-                else:
-                    found.append(self._distance(indices[i]) - required[i])
-            return found
-
-        slack = start.slack[pairs].tolist()
-        return motions.advance(slack_at, slack, speeds[pending].tolist())
+        self._measure(start, motion.pairs[pending])
+        check = _MotionCheck(self, start, (q_from, delta, q_to), rates, pending, motion.pairs)
+        return motions.advance(check.slack_at, check.first(), check.speeds)
 
     def _motion(self, moving: frozenset[int]) -> Motion:
         """The pairs a motion of ``moving`` can change, and their bodies."""
@@ -622,3 +753,75 @@ class World:
         if isinstance(answer, InCollision):
             raise InCollision(answer.pair, answer.distance_mm, answer.margin_mm)  # a fresh one
         return answer
+
+
+class _MotionCheck:
+    """One motion being checked by a World (:meth:`World._reach`).
+
+    Its pending pairs (those the spheres do not prove clear), each one's bounds, and where
+    GJK last ended on each along the motion.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        start: Start,
+        path: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+        rates: motions.Rates,
+        pending: NDArray[np.bool_],
+        pairs: NDArray[np.intp],
+    ) -> None:
+        self.world, self.start, (self.q_from, self.delta, self.q_to) = world, start, path
+        pairs = pairs[pending]
+        self.indices, self.speeds = pairs.tolist(), rates.speeds[pending].tolist()
+        self.screw, self.levers = rates.screw, rates.levers[pending].tolist()
+        self.planed = world._planed[pairs].tolist()
+        self.required = world._required[pairs].tolist()
+        self.guesses, self.hints = list(start.guesses[pairs]), list(start.hints[pairs])
+
+    def closing(self, i: int, normal: tuple[float, float, float]) -> float:
+        """How fast pending pair ``i``'s gap across ``normal``'s plane can close (inf: none)."""
+        if self.screw is None or not self.planed[i]:
+            return math.inf
+        return motions.closing(self.screw, self.levers[i], normal)
+
+    def first(self) -> list[Found]:
+        """Each pending pair as found at the start (its gap found there where it is needed)."""
+        start, world, indices = self.start, self.world, self.indices
+        found = []
+        for i, index in enumerate(indices):
+            normal = start.normals[index].tolist()
+            across = self.closing(i, (normal[0], normal[1], normal[2]))
+            found.append(Found(float(start.slack[index]), float(start.gaps[index]), across))
+        gapless = [
+            i for i, f in enumerate(found) if f.closing < self.speeds[i] and math.isnan(f.gap)
+        ]
+        if gapless:  # at the start's placements
+            pin.updateGeometryPlacements(
+                world.model, world._model_data, world.geometry, world.data, start.q
+            )
+            for i in gapless:
+                normal = start.normals[indices[i]].tolist()
+                start.gaps[indices[i]] = world._gap(indices[i], (normal[0], normal[1], normal[2]))
+                found[i] = found[i]._replace(gap=float(start.gaps[indices[i]]))
+        return found
+
+    def slack_at(self, t: float, which: list[int], carried: motions.Carried | None) -> list[Found]:
+        """:data:`motions.SlackAt`: the pending pairs ``which`` at point ``t`` of the motion."""
+        world = self.world
+        q = pin.integrate(world.model, self.q_from, self.delta * t) if t < 1.0 else self.q_to
+        pin.updateGeometryPlacements(world.model, world._model_data, world.geometry, world.data, q)
+        bounds = [] if carried is None else world._bounds(world._placed_centres()).tolist()
+        answers = []
+        for i in which:
+            index = self.indices[i]
+            if carried is not None and carried(i, bounds[index]):
+                answers.append(motions.slack_only(bounds[index]))  # the spheres carry it
+                continue
+            distance, normal, self.guesses[i], self.hints[i] = world._query(
+                index, self.guesses[i], self.hints[i]
+            )
+            across = self.closing(i, normal)  # the plane's bound, used where it is the slower
+            gap = world._gap(index, normal) if across < self.speeds[i] else -math.inf
+            answers.append(Found(distance - self.required[i], gap, across))
+        return answers

@@ -9,6 +9,13 @@ where it could first have used up its slack and :data:`DIP_M` more (:func:`advan
 an admitted motion no pair comes more than :data:`DIP_M` within its limit, and wherever
 it could have come within its limit at all it is measured at the motion's end, which keeps
 the limit. Far from everything the first check proves the whole motion clear.
+
+One joint moving turns its bodies about a fixed screw, and a measured pair of convex
+shapes gives a plane between them as well (coal's normal): the two stay at least their
+gap across that plane apart less how far the moved body's points can travel towards it
+(:func:`closing`), which for a motion along the plane (a base driving over a table, a
+torso sliding up its column) is little or nothing. A pair is measured again when the
+later of the two bounds says so (:func:`later`).
 """
 
 from __future__ import annotations
@@ -39,10 +46,33 @@ _SLOWEST = 1e-12
 #: ``carried(i, bound)``: whether ``bound``, a lower bound of pair ``i``'s slack at the
 #: point of the motion being measured [m], carries that pair past the motion's end.
 Carried = Callable[[int, float], bool]
-#: ``slack_at(t, which, carried)``: the slack [m] at point ``t`` of the motion of the pairs
-#: ``which`` (their places in the motion's pairs); a pair that ``carried`` (if given) says
-#: is carried past the end by its bounding spheres' bound gets that bound, unmeasured.
-SlackAt = Callable[[float, list[int], Carried | None], list[float]]
+
+
+class Found(NamedTuple):
+    """What a pair's measurement at a point of a motion says of the rest of it.
+
+    Attributes:
+        slack: the pair's distance less its limit [m] (or a lower bound of it).
+        gap: its gap across the plane between its shapes, less its limit [m]: at most
+            ``slack`` (-inf: no plane, the shapes not both convex, or not measured).
+        closing: how fast the gap can close [m per unit of motion] (inf: no plane).
+    """
+
+    slack: float
+    gap: float
+    closing: float
+
+
+def slack_only(slack: float) -> Found:
+    """A :class:`Found` of ``slack`` alone (a bounding spheres' bound, a pair with no plane)."""
+    return Found(slack, -math.inf, math.inf)
+
+
+#: ``slack_at(t, which, carried)``: what the pairs ``which`` (their places in the motion's
+#: pairs) are found at point ``t`` of the motion (:class:`Found`); a pair that ``carried``
+#: (if given) says is carried past the end by its bounding spheres' bound gets that bound,
+#: unmeasured.
+SlackAt = Callable[[float, list[int], Carried | None], list[Found]]
 
 
 class Start(NamedTuple):
@@ -56,6 +86,13 @@ class Start(NamedTuple):
         centres: each body's AABB centre in the world [m], shape (bodies, 3): the
             robot's, then the scene's.
         jacobian: the joints' Jacobians in the world frame, Pinocchio's ``data.J`` (6, nv).
+        normals: each measured pair's plane between its shapes, coal's unit normal
+            (pairs, 3).
+        gaps: each measured pair's gap across that plane less its limit [m], found the
+            first time a motion needs it (nan until then).
+        guesses: where coal's GJK ended on each measured pair (pairs, 3), and
+        hints: the vertices its support functions ended at (pairs, 2): where a measure
+            of the pair further along a motion from here starts.
     """
 
     q: NDArray[np.float64]
@@ -63,6 +100,40 @@ class Start(NamedTuple):
     exact: NDArray[np.bool_]
     centres: NDArray[np.float64]
     jacobian: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    gaps: NDArray[np.float64]
+    guesses: NDArray[np.float64]
+    hints: NDArray[np.int32]
+
+
+class Screw(NamedTuple):
+    """A motion of one joint: its bodies turn about a fixed screw, ``v + w x p`` at ``p``.
+
+    Attributes:
+        turn: ``w``, the turn per unit of motion [rad].
+        slide: ``v``, the velocity of the world's origin as if it moved with the bodies [m].
+        pitch: how far the bodies slide along the axis per unit of ``w`` (``v.w / |w|^2``;
+            0 without a turn) [m/rad].
+    """
+
+    turn: tuple[float, float, float]
+    slide: tuple[float, float, float]
+    pitch: float
+
+
+class Rates(NamedTuple):
+    """How fast a motion can close each pair's distance, and across a plane.
+
+    Attributes:
+        speeds: each pair's closing speed bound [m per unit of motion] (:func:`rates`).
+        screw: the motion's screw (None: several joints move).
+        levers: each pair's bound of how far its points are from the screw's axis [m],
+            the nearer of its two bodies (0 without a turn).
+    """
+
+    speeds: NDArray[np.float64]
+    screw: Screw | None
+    levers: NDArray[np.float64]
 
 
 class Motion(NamedTuple):
@@ -83,7 +154,7 @@ class Motion(NamedTuple):
 
 def rates(
     start: Start, delta: NDArray[np.float64], motion: Motion, weights: NDArray[np.float64]
-) -> NDArray[np.float64]:
+) -> Rates:
     """How fast each pair can close its distance along the motion [m per unit of it].
 
     One joint moving (an agent's move: a joint, or the base) turns its subtree rigidly
@@ -93,18 +164,21 @@ def rates(
     inverse motion from the body where it started: it closes no faster than the slower of
     the two bodies would move (a base's body near the axis its upper arm turns about
     bounds the pair better than the arm does). Several joints: the bound
-    ``weights . |delta|`` of the moved body.
+    ``weights . |delta|`` of the moved body. For :func:`closing`, the screw and each
+    pair's lever: a body's points are no farther from the axis than its centre's distance
+    ``|w x (v + w x c)| / |w|^2`` and its radius, the nearer body's.
 
     Plain arithmetic in a fixed order, element by element (no BLAS product, no einsum,
     whose sums' order and fused multiply-adds vary with the machine's kernels): a bound's
     last bit, which decides where a motion is cut short, is the same on every machine and
     in the compiled core's twin (``core/src/motions.hpp``).
     """
+    half = len(motion.pairs)
     if motion.columns is None:
         bound = 0.0
         for weight, step in zip(weights.tolist(), delta.tolist(), strict=True):
             bound += weight * abs(step)
-        return np.full(len(motion.pairs), max(bound, _SLOWEST))
+        return Rates(np.full(half, max(bound, _SLOWEST)), None, np.zeros(half))
     columns = motion.columns
     jacobian, steps = start.jacobian[:, columns], delta[columns].tolist()
     twist = jacobian[:, 0] * steps[0]  # the joint's twist, column after column
@@ -116,48 +190,89 @@ def rates(
     vx = v0 + (wy * z - wz * y)  # v + w x p, at each end
     vy = v1 + (wz * x - wx * z)
     vz = v2 + (wx * y - wy * x)
-    turn = math.sqrt(wx * wx + wy * wy + wz * wz)
+    squared = (wx * wx + wy * wy) + wz * wz
+    turn = math.sqrt(squared)
     speeds = np.sqrt(vx * vx + vy * vy + vz * vz) + turn * motion.radii
-    half = len(motion.pairs)
-    return np.maximum(np.minimum(speeds[:half], speeds[half:]), _SLOWEST)
+    pitch, levers = 0.0, np.zeros(half)
+    if squared > 0.0:
+        pitch = ((v0 * wx + v1 * wy) + v2 * wz) / squared
+        ax = wy * vz - wz * vy  # w x (v + w x p): |w|^2 times the end's offset from the axis
+        ay = wz * vx - wx * vz
+        az = wx * vy - wy * vx
+        away = np.sqrt((ax * ax + ay * ay) + az * az) / squared + motion.radii
+        levers = np.minimum(away[:half], away[half:])
+    screw = Screw((wx, wy, wz), (v0, v1, v2), pitch)
+    return Rates(np.maximum(np.minimum(speeds[:half], speeds[half:]), _SLOWEST), screw, levers)
 
 
-def advance(slack_at: SlackAt, slack: list[float], speeds: list[float]) -> float:
+def closing(screw: Screw, lever: float, normal: tuple[float, float, float]) -> float:
+    """How fast a pair's gap across a plane of unit ``normal`` can close [m per unit of motion].
+
+    The moved body's points move at ``v_a + w x r``, ``v_a`` the slide along the axis
+    (``pitch * w``) and ``r`` a point's offset from it; towards the plane at
+    ``|normal . v_a| + |normal x w| |r|`` at most, ``|r|`` at most ``lever`` (the same for
+    the still body moved back by the inverse motion, whose plane turns about the axis with
+    it). Without a turn, ``|normal . v|``.
+    """
+    nx, ny, nz = normal
+    wx, wy, wz = screw.turn
+    if wx == 0.0 and wy == 0.0 and wz == 0.0:
+        vx, vy, vz = screw.slide
+        return abs((nx * vx + ny * vy) + nz * vz)
+    along = abs(screw.pitch * ((nx * wx + ny * wy) + nz * wz))
+    cx, cy, cz = ny * wz - nz * wy, nz * wx - nx * wz, nx * wy - ny * wx
+    return along + math.sqrt((cx * cx + cy * cy) + cz * cz) * lever
+
+
+def advance(slack_at: SlackAt, first: list[Found], speeds: list[float]) -> float:
     """How far along a motion the margin holds: 1.0 all the way, else where it stops.
 
     Args:
-        slack_at: the slack [m] at a point ``t`` of the motion of the pairs given (their
-            places in ``slack``), or a lower bound of it that carries a pair past the end
-            (:data:`SlackAt`: such a pair would not be measured again, so its distance
+        slack_at: what the pairs given (their places in ``first``) are found at a point
+            ``t`` of the motion, or a lower bound of their slack that carries a pair past the
+            end (:data:`SlackAt`: such a pair would not be measured again, so its distance
             is not needed).
-        slack: each pair's slack at ``t = 0``.
+        first: each pair as found at ``t = 0``.
         speeds: each pair's closing speed bound [m per unit of motion] (:func:`rates`).
 
     Each pair is measured again only where it could first have used its slack and
-    :data:`DIP_M` up (:func:`horizon`); where one is found past its limit, the point where it stops
-    holding is bisected between its last two measurements to :data:`CUT_M` of travel
+    :data:`DIP_M` up (:func:`later`); where one is found past its limit, the point where it
+    stops holding is bisected between its last two measurements to :data:`CUT_M` of travel
     (0.0: not even at the start). Plain floats: a motion has few pairs to follow, and
     numpy's cost per call would be most of the work.
     """
-    if min(slack, default=0.0) < 0.0:
+    if min((f.slack for f in first), default=0.0) < 0.0:
         return 0.0
-    measured = [0.0] * len(slack)  # where each pair was measured last
-    horizons = [horizon(0.0, s, v) for s, v in zip(slack, speeds, strict=True)]
+    measured = [0.0] * len(first)  # where each pair was measured last
+    horizons = [later(0.0, f, v) for f, v in zip(first, speeds, strict=True)]
     while horizons:
         t = min(horizons)
         if t > 1.0:
             break
         due = [i for i, h in enumerate(horizons) if h <= t]
         found = slack_at(t, due, functools.partial(_carried, t, speeds))
-        crossed = [i for i, s in zip(due, found, strict=True) if s < 0.0]
+        crossed = [i for i, f in zip(due, found, strict=True) if f.slack < 0.0]
         if crossed:
             low = min(measured[i] for i in crossed)
             return _bisect(slack_at, crossed, low, t, max(speeds[i] for i in crossed))
         if t >= 1.0:
             break
-        for i, s in zip(due, found, strict=True):
-            measured[i], horizons[i] = t, horizon(t, s, speeds[i])
+        for i, f in zip(due, found, strict=True):
+            measured[i], horizons[i] = t, later(t, f, speeds[i])
     return 1.0
+
+
+def later(t: float, found: Found, speed: float) -> float:
+    """Up to where a pair found so at ``t`` need not be measured again: the later bound's.
+
+    Its distance closes no faster than ``speed`` (:func:`horizon` of its slack), and its
+    gap across the plane no faster than its closing speed there, where that is slower
+    (:func:`horizon` of the gap): each bound holds on its own.
+    """
+    reach = horizon(t, found.slack, speed)
+    if found.closing < speed:
+        reach = max(reach, horizon(t, found.gap, max(found.closing, _SLOWEST)))
+    return reach
 
 
 def _carried(t: float, speeds: list[float], pair: int, bound: float) -> bool:
@@ -192,7 +307,7 @@ def _bisect(
     """The last point of ``[low, high]`` where ``pairs`` hold, to :data:`CUT_M` of travel."""
     while (high - low) * fastest > CUT_M:
         middle = 0.5 * (low + high)
-        if min(slack_at(middle, pairs, None)) < 0.0:
+        if min(f.slack for f in slack_at(middle, pairs, None)) < 0.0:
             high = middle
         else:
             low = middle
