@@ -588,3 +588,38 @@ def test_a_motion_check_skips_the_pairs_its_spheres_carry_and_reaches_as_far(
     assert skipping == measuring
     assert 0.0 < min(skipping) < 1.0 and max(skipping) == 1.0  # cut short and whole both
     assert with_skips < without
+
+
+@pytest.mark.parametrize(
+    ("slack", "most"),
+    [
+        (lambda t: 0.02 - 0.05 * t, 2),  # a straight approach
+        (lambda t: 0.01 * math.cos(3.0 * t) - 0.002, 3),  # a curved one
+        (lambda t: max(0.0, 0.004 - 0.02 * t) - max(0.0, t - 0.6), None),  # touching
+    ],
+)
+def test_a_motion_cut_short_ends_clear_within_cut_m_of_where_it_would_not(slack, most) -> None:
+    """A motion whose one pair's slack crosses zero (as measured: a pair touching, slack 0,
+    does not hold) is cut at a point where the slack is above zero and within ``CUT_M``
+    of travel of one where it is not. Where the slack comes down near linearly the cut
+    takes two or three probes, where halving the interval between the last two checks
+    would take from 4 to 8; a touch (no slope to follow) takes no more than halving."""
+    fastest = 0.05  # [m per unit of motion]
+    probes: list[float] = []  # the cut's
+    checks: list[float] = []  # the advancement's own (they pass `carried`)
+
+    def slack_at(t: float, which: list[int], carried: object) -> list[motions_module.Found]:
+        (probes if carried is None else checks).append(t)
+        return [motions_module.slack_only(slack(t)) for _ in which]
+
+    first = [motions_module.slack_only(slack(0.0))]
+    reach = motions_module.advance(slack_at, first, [fastest])
+    grid = np.linspace(0.0, 1.0, 100_001)
+    broken = grid[np.array([slack(t) for t in grid]) <= 0.0]
+    assert 0.0 < reach < broken[0] and slack(reach) > 0.0
+    assert (broken[0] - reach) * fastest <= CUT_M + 1e-12
+    held = max([0.0, *(t for t in checks if slack(t) > 0.0)])
+    crossed = min(t for t in checks if slack(t) <= 0.0)
+    halvings = math.ceil(math.log2((crossed - held) * fastest / CUT_M))
+    assert 0 < len(probes) <= (halvings if most is None else most)
+    assert most is None or halvings >= 4

@@ -164,20 +164,43 @@ inline bool carried(double t, const std::vector<double>& speeds, int pair, doubl
   return horizon(t, bound, speeds[pair]) > 1.0;
 }
 
-// motions._bisect: the last point of [low, high] where `pairs` hold, to CUT_M of travel.
+// motions._cut: the last point where `pairs` hold, to CUT_M of travel, between `low` (where
+// they hold, their least slack there `below`, NaN: not known) and `high` (where they do not,
+// `above` < 0): each probe CUT_M / 2 of travel short of the false position's crossing (the
+// Illinois way) and as far inside; the midpoint where `below` is not known, `above` is a
+// touch (0), or three probes did not halve the interval. A probe holds where the slack is
+// above zero.
 template <class SlackAt>
-double bisect(SlackAt& slack_at, const std::vector<int>& pairs, double low, double high,
-              double fastest) {
+double cut(SlackAt& slack_at, const std::vector<int>& pairs, double low, double below, double high,
+           double above, double fastest) {
   std::vector<Found> found;
+  std::vector<double> widths;
+  const double inset = 0.5 * CUT_M / fastest;
+  int side = 0;  // which end the last probe moved: 1 low, -1 high
   while ((high - low) * fastest > CUT_M) {
-    const double middle = 0.5 * (low + high);
+    const double width = high - low;
+    double middle;
+    if (!(below > 0.0 && 0.0 > above) ||
+        (widths.size() >= 3 && width > 0.5 * widths[widths.size() - 3]))
+      middle = 0.5 * (low + high);  // the slack at low not known (NaN), or a touch
+    else
+      middle = py_min(py_max(low + width * (below / (below - above)) - inset, low + inset),
+                      high - inset);
+    widths.push_back(width);
     slack_at(middle, pairs, found, nullptr);
     double least = found[0].slack;
     for (const Found& f : found) least = py_min(least, f.slack);
-    if (least < 0.0)
+    if (least <= 0.0) {
       high = middle;
-    else
+      above = least;
+      if (side == -1) below *= 0.5;
+      side = -1;
+    } else {
       low = middle;
+      below = least;
+      if (side == 1) above *= 0.5;
+      side = 1;
+    }
   }
   return low;
 }
@@ -192,10 +215,14 @@ double advance(SlackAt& slack_at, const std::vector<Found>& first,
   double least = 0.0;
   for (size_t i = 0; i < n; ++i) least = i == 0 ? first[0].slack : py_min(least, first[i].slack);
   if (least < 0.0) return 0.0;
-  std::vector<double> measured(n, 0.0), horizons(n);
+  std::vector<double> measured(n, 0.0), kept(n), horizons(n);
   std::vector<Found> found;
-  for (size_t i = 0; i < n; ++i) horizons[i] = later(0.0, first[i], speeds[i]);
+  for (size_t i = 0; i < n; ++i) {
+    kept[i] = first[i].slack;
+    horizons[i] = later(0.0, first[i], speeds[i]);
+  }
   std::vector<int> due, crossed;
+  std::vector<double> crossed_slack;
   while (n > 0) {
     double t = horizons[0];
     for (double h : horizons) t = py_min(t, h);
@@ -206,17 +233,31 @@ double advance(SlackAt& slack_at, const std::vector<Found>& first,
     slack_at(t, due, found,
              [&](int i, double bound) { return carried(t, speeds, i, bound); });
     crossed.clear();
+    crossed_slack.clear();
     for (size_t k = 0; k < due.size(); ++k)
-      if (found[k].slack < 0.0) crossed.push_back(due[k]);
+      if (found[k].slack <= 0.0) {
+        crossed.push_back(due[k]);
+        crossed_slack.push_back(found[k].slack);
+      }
     if (!crossed.empty()) {
       double low = measured[crossed[0]], fastest = speeds[crossed[0]];
       for (int i : crossed) low = py_min(low, measured[i]);
       for (int i : crossed) fastest = py_max(fastest, speeds[i]);
-      return bisect(slack_at, crossed, low, t, fastest);
+      double below = std::numeric_limits<double>::quiet_NaN();  // where all were measured
+      bool all_there = true;
+      for (int i : crossed) all_there = all_there && measured[i] == low;
+      if (all_there) {
+        below = kept[crossed[0]];
+        for (int i : crossed) below = py_min(below, kept[i]);
+      }
+      double above = crossed_slack[0];
+      for (double s : crossed_slack) above = py_min(above, s);
+      return cut(slack_at, crossed, low, below, t, above, fastest);
     }
     if (t >= 1.0) break;
     for (size_t k = 0; k < due.size(); ++k) {
       measured[due[k]] = t;
+      kept[due[k]] = found[k].slack;
       horizons[due[k]] = later(t, found[k], speeds[due[k]]);
     }
   }

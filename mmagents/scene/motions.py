@@ -236,14 +236,15 @@ def advance(slack_at: SlackAt, first: list[Found], speeds: list[float]) -> float
         speeds: each pair's closing speed bound [m per unit of motion] (:func:`rates`).
 
     Each pair is measured again only where it could first have used its slack and
-    :data:`DIP_M` up (:func:`later`); where one is found past its limit, the point where it
-    stops holding is bisected between its last two measurements to :data:`CUT_M` of travel
-    (0.0: not even at the start). Plain floats: a motion has few pairs to follow, and
-    numpy's cost per call would be most of the work.
+    :data:`DIP_M` up (:func:`later`); where one is found at or past its limit, the point
+    where it stops holding is found between its last two measurements to :data:`CUT_M` of
+    travel (:func:`_cut`; 0.0: not even at the start). Plain floats: a motion has few pairs to
+    follow, and numpy's cost per call would be most of the work.
     """
     if min((f.slack for f in first), default=0.0) < 0.0:
         return 0.0
     measured = [0.0] * len(first)  # where each pair was measured last
+    kept = [f.slack for f in first]  # and its slack there
     horizons = [later(0.0, f, v) for f, v in zip(first, speeds, strict=True)]
     while horizons:
         t = min(horizons)
@@ -251,14 +252,19 @@ def advance(slack_at: SlackAt, first: list[Found], speeds: list[float]) -> float
             break
         due = [i for i, h in enumerate(horizons) if h <= t]
         found = slack_at(t, due, functools.partial(_carried, t, speeds))
-        crossed = [i for i, f in zip(due, found, strict=True) if f.slack < 0.0]
+        crossed = [(i, f.slack) for i, f in zip(due, found, strict=True) if f.slack <= 0.0]
         if crossed:
-            low = min(measured[i] for i in crossed)
-            return _bisect(slack_at, crossed, low, t, max(speeds[i] for i in crossed))
+            low = min(measured[i] for i, _ in crossed)
+            fastest = max(speeds[i] for i, _ in crossed)
+            below = math.nan  # the least slack at low, where every crossed pair was measured
+            if all(measured[i] == low for i, _ in crossed):
+                below = min(kept[i] for i, _ in crossed)
+            above = min(s for _, s in crossed)
+            return _cut(slack_at, [i for i, _ in crossed], (low, below), (t, above), fastest)
         if t >= 1.0:
             break
         for i, f in zip(due, found, strict=True):
-            measured[i], horizons[i] = t, later(t, f, speeds[i])
+            measured[i], kept[i], horizons[i] = t, f.slack, later(t, f, speeds[i])
     return 1.0
 
 
@@ -297,20 +303,48 @@ def horizon(t: float, slack: float, speed: float) -> float:
     return min(further, 1.0)
 
 
-def _bisect(
+def _cut(
     slack_at: SlackAt,
     pairs: list[int],
-    low: float,
-    high: float,
+    held: tuple[float, float],
+    broke: tuple[float, float],
     fastest: float,
 ) -> float:
-    """The last point of ``[low, high]`` where ``pairs`` hold, to :data:`CUT_M` of travel."""
+    """The last point where ``pairs`` hold, to :data:`CUT_M` of travel, between two points.
+
+    ``held`` is a point where they hold and their least slack there (nan: not known);
+    ``broke`` one where they do not, and theirs (negative). Each probe is ``CUT_M / 2`` of
+    travel short of where the least slack, taken as linear between the two, crosses zero
+    (false position, the Illinois way: an end kept twice running has its slack halved),
+    and as far inside them; the midpoint where the slack at ``held`` is not known, where
+    the pair at ``broke`` touches (0: no slope to follow), or where three probes did not
+    halve the interval. A probe holds where the slack is above zero (a pair found touching
+    does not: coal gives 0 to shapes within its tolerance). The slack is most often near
+    linear there, and two or three probes end where halving would take four to eight.
+    """
+    (low, below), (high, above) = held, broke
+    inset = 0.5 * CUT_M / fastest
+    widths: list[float] = []
+    side = 0  # which end the last probe moved: 1 low, -1 high
     while (high - low) * fastest > CUT_M:
-        middle = 0.5 * (low + high)
-        if min(f.slack for f in slack_at(middle, pairs, None)) < 0.0:
-            high = middle
+        width = high - low
+        if not below > 0.0 > above or (len(widths) >= 3 and width > 0.5 * widths[-3]):
+            middle = 0.5 * (low + high)  # the slack at low not known (nan), or a touch
         else:
-            low = middle
+            crossing = low + width * (below / (below - above))
+            middle = min(max(crossing - inset, low + inset), high - inset)
+        widths.append(width)
+        least = min(f.slack for f in slack_at(middle, pairs, None))
+        if least <= 0.0:
+            high, above = middle, least
+            if side == -1:
+                below *= 0.5
+            side = -1
+        else:
+            low, below = middle, least
+            if side == 1:
+                above *= 0.5
+            side = 1
     return low
 
 
