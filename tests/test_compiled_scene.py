@@ -122,7 +122,7 @@ def test_the_twin_world_reaches_and_clears_as_the_python_one(
         reach = world.reach(q_from, q_to)
         assert twin.reach(q_from, q_to) == reach
         cut += 0.0 < reach < 1.0
-    assert cut >= 3  # some motions were cut short: the advancement's bisection compared
+    assert cut >= 3  # some motions were cut short: the advancement's cut search compared
 
 
 def _goals(robot: Robot, world: World, n: int) -> list[pin.SE3]:
