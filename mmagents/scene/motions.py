@@ -54,7 +54,8 @@ class Found(NamedTuple):
     Attributes:
         slack: the pair's distance less its limit [m] (or a lower bound of it).
         gap: its gap across the plane between its shapes, less its limit [m]: at most
-            ``slack`` (-inf: no plane, the shapes not both convex, or not measured).
+            ``slack`` (-inf: no plane, the shapes not both convex, or not measured; nan or
+            -inf where it is not needed, ``closing`` no slower than the speed bound).
         closing: how fast the gap can close [m per unit of motion] (inf: no plane).
     """
 
