@@ -1,14 +1,14 @@
-"""solve_many on threads: the compiled core runs each attempt without the GIL.
+"""solve_many on threads: the core's workers run the attempts, one thread the Python.
 
 N UR5 pose targets (FK-made from seeded random joint values, so each is reachable) are
-solved by ``solve_many`` with exact footsteps on 1 thread and on 2 (``workers=2``: a Solver
-each, no process started), in turn, several times; the Solutions must be equal. Prints the
-median wall times and their ratio (the goal: at least 1.8 on 2 cores), how busy the two
-threads were (their CPU time over twice the wall time: the rest is a thread waiting for
-the GIL), and how much of a solve the core's call takes (most of it runs without the GIL),
-which bounds the gain; then
-the same core calls replayed alone on 2 threads (their arguments and result objects are
-made under the GIL), and the machine's own ceiling: SHA-256 on 2 threads, no GIL held.
+solved by ``solve_many`` with exact footsteps on 1 thread and on 2 (``workers=2``: the
+calling thread and one thread of the core, a CorePool; no process started), in turn,
+several times; the Solutions must be equal. Prints the median wall times and their ratio
+(the goal: at least 1.8 on 2 cores), how busy the two threads were (the process's CPU
+time over twice the wall time), how much of a solve the core's call takes (the rest is
+Python, which the calling thread runs for both), the core's attempts alone replayed on
+the pool (2 workers over 1: what the core gains with no Python beside it), and the
+machine's own ceiling: SHA-256 on 2 threads, no GIL held.
 
     python benchmarks/bench_threads.py [--n 1000] [--repeats 3]
 """
@@ -22,7 +22,6 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import Any
 
 from mmagents import Footsteps, Robot, Solver, SolveSpec, solve_many
 from mmagents.runtimes import compiled
@@ -75,42 +74,36 @@ def machine_ceiling(seconds: float = 1.0) -> float:
     return 2 * one / (time.perf_counter() - started)
 
 
-def core_calls_on_threads(robot: Robot, specs: list[SolveSpec]) -> float:
-    """What 2 threads gain on the core's calls alone (each thread its own team), replayed."""
-    calls: list[list[tuple[Any, tuple[object, ...]]]] = [[], []]
+def attempts_on_the_pool(robot: Robot, specs: list[SolveSpec]) -> float:
+    """What 2 workers gain over 1 on the core's attempts alone, replayed on a pool.
 
-    def record(place: int) -> None:
-        with Solver(robot, footsteps=Footsteps(policy="exact")) as solver:  # type: ignore[arg-type]
-            team = solver.runtime._core  # type: ignore[attr-defined]
+    The attempts are recorded from one thread's solves; the pool's calling thread gives
+    them all, then takes them back, running its share.
+    """
+    recorded: list[tuple[object, ...]] = []
+    with Solver(robot, footsteps=Footsteps(policy="exact")) as solver:  # type: ignore[arg-type]
+        team = solver.runtime._core  # type: ignore[attr-defined]
 
-            class Recorded:
-                def run(self, *args: object) -> object:
-                    calls[place].append((team, args))
-                    return team.run(*args)
+        class Recorded:
+            def run(self, *args: object) -> object:
+                recorded.append(args)
+                return team.run(*args)
 
-            solver.runtime._core = Recorded()  # type: ignore[attr-defined]
-            for spec in specs[place::2]:
-                solver.solve(spec)
-
-    def replay(place: int) -> None:
-        for team, args in calls[place]:
-            team.run(*args)
-
-    for place in (0, 1):  # each thread's team is its own (the core's are kept per thread)
-        thread = threading.Thread(target=record, args=(place,))
-        thread.start()
-        thread.join()
-    started = time.perf_counter()
-    replay(0)
-    replay(1)
-    one = time.perf_counter() - started
-    threads = [threading.Thread(target=replay, args=(place,)) for place in (0, 1)]
-    started = time.perf_counter()
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
-    return one / (time.perf_counter() - started)
+        solver.runtime._core = Recorded()  # type: ignore[attr-defined]
+        for spec in specs:
+            solver.solve(spec)
+        connected = solver.runtime._connected  # type: ignore[attr-defined]
+    took = {}
+    for workers in (1, 2, 1, 2, 1, 2):
+        pool = compiled._CORE.Pool([compiled._compiled_team(*connected) for _ in range(workers)])
+        started = time.perf_counter()
+        for tag, args in enumerate(recorded):  # (..., active, on_move, world, clearance, seconds)
+            pool.submit(tag, *args[:11], [], args[13])
+        while pool.pending():
+            pool.next()
+        took.setdefault(workers, []).append(time.perf_counter() - started)
+        pool.close()
+    return statistics.median(took[1]) / statistics.median(took[2])
 
 
 def main() -> None:
@@ -143,12 +136,16 @@ def main() -> None:
     print(f"  speed-up 2 threads / 1: {one / two:.2f}")
     print(
         f"  2 threads busy: {statistics.median(busy):.2f} of the time"
-        " (the rest: one waiting while the other holds the GIL)"
+        " (the rest: a thread with no attempt to run, or waiting for the machine)"
     )
-    print(f"  the core's calls, share of a solve: {core_share(robot, specs):.2f}")
+    share = core_share(robot, specs)
     print(
-        "  the core's calls alone, replayed, 2 threads / 1: "
-        f"{core_calls_on_threads(robot, specs):.2f}  (arguments and result objects under the GIL)"
+        f"  the core's calls, share of a solve: {share:.2f}"
+        f" (the rest, {1 - share:.2f}, is Python: one thread runs it for both)"
+    )
+    print(
+        "  the core's attempts alone, replayed on the pool, 2 workers / 1: "
+        f"{attempts_on_the_pool(robot, specs):.2f}"
     )
     print(f"  this machine's ceiling, SHA-256 (no GIL), 2 threads / 1: {machine_ceiling():.2f}")
 

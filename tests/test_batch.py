@@ -160,3 +160,57 @@ def test_solve_many_keeps_to_a_scene_as_solve_does() -> None:
         assert all(s.min_distance_mm >= 10.0 for s in found)
     with pytest.raises(InCollision, match="table"):  # a start in the table, before any worker
         solve_many(ur5, _specs(ur5, goals, [0, 45, 0, 0, 0, 0], scene=scene), processes=2)
+
+
+#: Batches in a process of their own (no other test's threads leave garbage in it): each
+#: policy on 1 and 2 workers, in a scene with restarts; the cycles each leaves, printed.
+_CYCLES = """
+import gc, sys
+from mmagents import Footsteps, Robot, Scene, SolveSpec, paper_task, solve_many
+from tests.test_batch import _specs, _targets
+robot, task, scene = Robot.load("robuter_ulm"), paper_task(3), Scene()
+scene.add("box", size=[400, 400, 400], position=[900, 600, 400], name="crate")
+specs = _specs(robot, _targets(robot, 6, seed=11), task.configuration, task.base,
+               scene=scene, restarts=1, max_iterations=300)
+for policy in ("exact", "fixed", "adaptive"):
+    for workers in (1, 2):
+        footsteps = Footsteps(2, 10, 2, policy=policy)
+        solve_many(robot, specs[:1], footsteps=footsteps, workers=workers)  # the World made
+        gc.collect()
+        solved = solve_many(robot, specs, footsteps=footsteps, workers=workers)
+        assert gc.isenabled() and len(solved) == len(specs)
+        print(policy, workers, gc.collect())
+"""
+
+
+def test_a_batch_makes_no_reference_cycles_and_the_collector_runs_after_it(
+    robuter: Robot,
+) -> None:
+    """solve_many pauses the cycle collector (collector_paused): its solves leave no cycle."""
+    import gc
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    ran = subprocess.run(
+        [sys.executable, "-c", _CYCLES], cwd=root, capture_output=True, text=True, timeout=300
+    )
+    assert ran.returncode == 0, ran.stderr
+    assert ran.stdout.split("\n")[:-1] == [
+        f"{policy} {workers} 0" for policy in ("exact", "fixed", "adaptive") for workers in (1, 2)
+    ]
+    specs = _specs(robuter, _targets(robuter, 2, seed=11), max_iterations=300)
+
+    def refused(done: int, total: int) -> None:
+        raise RuntimeError("a progress callback that fails")
+
+    with pytest.raises(RuntimeError, match="fails"):
+        solve_many(robuter, specs, footsteps="exact", progress=refused)
+    assert gc.isenabled()
+    gc.disable()
+    try:
+        solve_many(robuter, specs[:1], footsteps="exact")
+        assert not gc.isenabled()  # paused before, paused after
+    finally:
+        gc.enable()

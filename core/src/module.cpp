@@ -20,6 +20,7 @@
 #include <memory>
 #include <string>
 
+#include "pool.hpp"
 #include "supervisor.hpp"
 
 namespace nb = nanobind;
@@ -171,6 +172,21 @@ using AimArgs = std::tuple<std::vector<double>, double, int>;
 using AgentArgs =
     std::tuple<bool, int, int, int, bool, bool, double, double, PolicyArgs, PolicyArgs, bool>;
 
+// One attempt as the core runs it: what it is given (read with the GIL held) and what it
+// finds (without it).
+struct Job {
+  Eigen::VectorXd q;  // the start's configuration
+  State start;
+  std::optional<Point> base;  // the start's base, as given
+  Problem problem;
+  std::vector<int> active;
+  std::optional<double> clearance;           // the start's [m], with a world
+  std::function<void(long, double)> progress;  // on_move, with the GIL taken; or none
+  Outcome out;
+  Vec3 effector{0.0, 0.0, 0.0};  // the end's position [m]
+  Vec3 rpy{0.0, 0.0, 0.0};       // the end's roll, pitch, yaw [deg]
+};
+
 class Team {
  public:
   // names: each agent's name, in the plan's order; moves: each Move's name, as the enum
@@ -197,58 +213,87 @@ class Team {
                agent.shortens) = given;
       agent.footstep = policy_of(std::get<8>(given));
       agent.rotation = policy_of(std::get<9>(given));
+      places_.push_back(agent.is_base ? -1 : agent.index);
       team.push_back(agent);
     }
     supervisor_ = std::make_unique<Supervisor>(m, frame, std::move(team));
   }
 
+  // One attempt, given and run in this call (the GIL released while it runs).
   nb::tuple run(nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q0,
                 const std::vector<double>& joints, std::optional<Point> base, Point target,
                 double epsilon, double z_min, double z_max, std::optional<AimArgs> aim,
                 double epsilon_rot, long max_iterations, std::vector<int> active,
                 std::optional<nb::callable> on_move, WorldChecks* world,
                 std::optional<double> clearance, double seconds) {
-    const auto begun = std::chrono::steady_clock::now();  // the time budget's start
-    const Eigen::VectorXd q = vector_of(q0);
-    State start;
-    start.joints = joints;
-    if (base) start.base = {std::get<0>(*base), std::get<1>(*base), std::get<2>(*base)};
-    Problem problem = problem_of(target, epsilon, z_min, z_max, aim, epsilon_rot, max_iterations);
-    if (std::isfinite(seconds)) {  // within +-1e9 s: a time_point's range, and forever enough
-      problem.timed = true;
-      problem.deadline = begun + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                     std::chrono::duration<double>(std::clamp(seconds, -1e9, 1e9)));
-    }
-    const std::function<void(long, double)> progress = progress_of(on_move);
-    Outcome out;
-    Vec3 effector{0.0, 0.0, 0.0};
-    Vec3 rpy{0.0, 0.0, 0.0};  // the end's roll, pitch, yaw [deg]
+    Job job = job_of(q0, joints, base, target, epsilon, z_min, z_max, aim, epsilon_rot,
+                     max_iterations, std::move(active), clearance, seconds);
+    job.progress = progress_of(on_move);
     {
       nb::gil_scoped_release free;
-      out = supervisor_->run(q, start, problem, std::move(active), progress,
-                             world == nullptr ? nullptr : &world->world(), clearance);
-      // The end's placement, as Solver._solution finds it for the Python agents' outcome,
-      // and its roll, pitch, yaw as rotations.rpy_deg makes them (pin.rpy.matrixToRpy,
-      // then math.degrees).
-      const pinocchio::SE3& end = supervisor_->kinematics().placement(out.q);
-      const auto& t = end.translation();
-      effector = {t[0], t[1], t[2]};
-      const Eigen::Vector3d angles = pinocchio::rpy::matrixToRpy(end.rotation());
-      rpy = {degrees(angles[0]), degrees(angles[1]), degrees(angles[2])};
+      compute(job, world == nullptr ? nullptr : &world->world());
     }
+    return result_of(job);
+  }
+
+  // An attempt as run() is given it, read with the GIL held; its time budget of `seconds`
+  // begins now.
+  Job job_of(const nb::ndarray<const double, nb::ndim<1>, nb::c_contig>& q0,
+             const std::vector<double>& joints, const std::optional<Point>& base,
+             const Point& target, double epsilon, double z_min, double z_max,
+             const std::optional<AimArgs>& aim, double epsilon_rot, long max_iterations,
+             std::vector<int> active, std::optional<double> clearance, double seconds) const {
+    const auto begun = std::chrono::steady_clock::now();  // the time budget's start
+    Job job;
+    job.q = vector_of(q0);
+    job.start.joints = joints;
+    job.base = base;
+    if (base) job.start.base = {std::get<0>(*base), std::get<1>(*base), std::get<2>(*base)};
+    job.problem = problem_of(target, epsilon, z_min, z_max, aim, epsilon_rot, max_iterations);
+    if (std::isfinite(seconds)) {  // within +-1e9 s: a time_point's range, and forever enough
+      job.problem.timed = true;
+      job.problem.deadline =
+          begun + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(std::clamp(seconds, -1e9, 1e9)));
+    }
+    for (int place : active)
+      if (place < 0 || static_cast<size_t>(place) >= names_.size())
+        throw nb::index_error("an active agent's place is not in the team");
+    job.active = std::move(active);
+    job.clearance = clearance;
+    return job;
+  }
+
+  // The attempt's rounds, without the GIL (and without Python, but for job.progress).
+  void compute(Job& job, World* world) {
+    job.out = supervisor_->run(job.q, job.start, job.problem, job.active, job.progress, world,
+                               job.clearance);
+    // The end's placement, as Solver._solution finds it for the Python agents' outcome,
+    // and its roll, pitch, yaw as rotations.rpy_deg makes them (pin.rpy.matrixToRpy,
+    // then math.degrees).
+    const pinocchio::SE3& end = supervisor_->kinematics().placement(job.out.q);
+    const auto& t = end.translation();
+    job.effector = {t[0], t[1], t[2]};
+    const Eigen::Vector3d angles = pinocchio::rpy::matrixToRpy(end.rotation());
+    job.rpy = {degrees(angles[0]), degrees(angles[1]), degrees(angles[2])};
+  }
+
+  // What run() returns of a computed job, made with the GIL held.
+  nb::tuple result_of(const Job& job) const {
+    const Outcome& out = job.out;
     nb::list failures;
     for (const Failure& f : out.failures)
       failures.append(nb::make_tuple(f.agent, f.round, f.reason, f.proposed, f.checked));
     nb::list counts;
     for (long count : out.counts) counts.append(count);
     nb::object least = out.clearance ? nb::object(nb::float_(*out.clearance)) : nb::none();
-    const auto [steps, moves, trajectory] = steps_of(out, joints, base);
+    const auto [steps, moves, trajectory] = steps_of(out, job.start.joints, job.base);
     // The start's distance [mm] and orientation error [deg], as the Solution reports them.
     const bool pose = !out.errors.empty();
     const double start_mm = millimetres(pose ? out.errors[0][0] : out.f_obj_init);
     nb::object start_deg = pose ? nb::object(nb::float_(degrees(out.errors[0][1]))) : nb::none();
-    nb::object place = nb::make_tuple(effector.x, effector.y, effector.z);
-    nb::object turn = nb::make_tuple(rpy.x, rpy.y, rpy.z);
+    nb::object place = nb::make_tuple(job.effector.x, job.effector.y, job.effector.z);
+    nb::object turn = nb::make_tuple(job.rpy.x, job.rpy.y, job.rpy.z);
     return nb::make_tuple(static_cast<int>(out.status), out.f_obj_init, out.f_obj, steps,
                           start_mm, start_deg, moves, trajectory, failures, out.rounds, counts,
                           least, place, turn);
@@ -359,7 +404,7 @@ class Team {
                        atomic_tuple(step_type, {names_[agent].inc_ref().ptr(),
                                                 moves_[static_cast<size_t>(p.move)].inc_ref().ptr(),
                                                 PyFloat_FromDouble(millimetres(distance)), angle}));
-      const int index = supervisor_->index_of(p.agent);
+      const int index = places_[agent];
       if (index < 0)
         place = base_of(p.base.x, p.base.y, p.base.theta);
       else
@@ -386,7 +431,89 @@ class Team {
   nb::object model_ref_;  // keeps the Python Model (and so the C++ one) alive
   std::vector<nb::object> names_, moves_;
   nb::type_object state_type_, step_type_;
+  std::vector<int> places_;  // each agent's joint value in a State, -1 for the base agent
   std::unique_ptr<Supervisor> supervisor_;
+};
+
+// Attempts run by workers, a Team (and a World twin) each: threads of their own, and the
+// Python thread (CorePool's) that gives the attempts and takes them back, which runs one
+// itself while none is done. The workers never hold the GIL, so that thread's Python runs
+// while they compute.
+class Pool {
+ public:
+  explicit Pool(std::vector<nb::object> teams) : teams_ref_(std::move(teams)) {
+    if (teams_ref_.empty()) throw nb::value_error("a pool needs a team for each worker");
+    for (const nb::object& team : teams_ref_) teams_.push_back(nb::cast<Team*>(team));
+    const size_t threads = teams_.size() - 1;  // and the caller, the last
+    workers_ = std::make_unique<Workers<Task>>(threads, [this](size_t w, Task& task) {
+      teams_[w]->compute(task.job, task.worlds.empty() ? nullptr : task.worlds[w]);
+    });
+  }
+  Pool(const Pool&) = delete;
+  Pool& operator=(const Pool&) = delete;
+  ~Pool() { close(); }
+
+  // An attempt, as Team.run takes it but for on_move, for the first worker free; `worlds`
+  // none, or one World twin for each worker.
+  void submit(nb::object tag, nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q0,
+              const std::vector<double>& joints, std::optional<Point> base, Point target,
+              double epsilon, double z_min, double z_max, std::optional<AimArgs> aim,
+              double epsilon_rot, long max_iterations, std::vector<int> active,
+              std::vector<nb::object> worlds, std::optional<double> clearance, double seconds) {
+    if (!workers_) throw nb::value_error("the pool is closed");
+    if (!worlds.empty() && worlds.size() != teams_.size())
+      throw nb::value_error("one World twin for each worker, or none");
+    auto task = std::make_unique<Task>();
+    task->job = teams_[0]->job_of(q0, joints, base, target, epsilon, z_min, z_max, aim,
+                                  epsilon_rot, max_iterations, std::move(active), clearance,
+                                  seconds);
+    for (const nb::object& world : worlds)
+      task->worlds.push_back(&nb::cast<WorldChecks&>(world).world());
+    task->tag = std::move(tag);
+    task->worlds_ref = std::move(worlds);
+    workers_->give(std::move(task));
+  }
+
+  // The attempts submitted and not yet taken back by next().
+  size_t pending() const { return workers_ ? workers_->pending() : 0; }
+
+  // (tag, what Team.run returns) of the next attempt done, or run here while none is: the
+  // GIL released meanwhile.
+  nb::tuple next() {
+    if (pending() == 0) throw nb::value_error("no attempt is pending");
+    Workers<Task>::Done done;
+    {
+      nb::gil_scoped_release free;
+      done = workers_->take();
+    }
+    if (done.second) std::rethrow_exception(done.second);
+    return nb::make_tuple(done.first->tag, teams_[0]->result_of(done.first->job));
+  }
+
+  // The workers stopped and joined, and the Teams let go of; the attempts not taken back
+  // are dropped.
+  void close() {
+    if (!workers_) return;
+    {
+      nb::gil_scoped_release free;
+      workers_->stop();
+    }
+    workers_.reset();  // its tasks' Python objects let go of, with the GIL held
+    teams_.clear();
+    teams_ref_.clear();
+  }
+
+ private:
+  struct Task {
+    Job job;
+    std::vector<World*> worlds;
+    nb::object tag;
+    std::vector<nb::object> worlds_ref;  // keeps the twins alive
+  };
+
+  std::vector<nb::object> teams_ref_;  // keeps the Teams alive
+  std::vector<Team*> teams_;
+  std::unique_ptr<Workers<Task>> workers_;
 };
 
 }  // namespace
@@ -398,8 +525,9 @@ NB_MODULE(_core, m) {
   // 3 the Solution's Steps made here (Team's step type; run's start_mm, start_deg), 4 the
   // end's effector position [m] and roll, pitch, yaw [deg], 5 the World's tables without
   // `turning` (motions.DIP_M's advancement needs no turn), 6 the motion checks' planes
-  // between convex shapes (motions.closing) and GJK started along a motion where it ended.
-  m.attr("API") = 6;
+  // between convex shapes (motions.closing) and GJK started along a motion where it ended,
+  // 7 the Pool of worker threads.
+  m.attr("API") = 7;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;
   nb::class_<WorldChecks>(m, "World")
@@ -418,4 +546,14 @@ NB_MODULE(_core, m) {
            nb::arg("aim").none(), nb::arg("epsilon_rot"), nb::arg("max_iterations"),
            nb::arg("active"), nb::arg("on_move").none(), nb::arg("world").none(),
            nb::arg("clearance").none(), nb::arg("seconds") = INFINITY);
+  nb::class_<Pool>(m, "Pool")
+      .def(nb::init<std::vector<nb::object>>(), nb::arg("teams"))
+      .def("submit", &Pool::submit, nb::arg("tag"), nb::arg("q0"), nb::arg("joints"),
+           nb::arg("base").none(), nb::arg("target"), nb::arg("epsilon"), nb::arg("z_min"),
+           nb::arg("z_max"), nb::arg("aim").none(), nb::arg("epsilon_rot"),
+           nb::arg("max_iterations"), nb::arg("active"), nb::arg("worlds"),
+           nb::arg("clearance").none(), nb::arg("seconds") = INFINITY)
+      .def("pending", &Pool::pending)
+      .def("next", &Pool::next)
+      .def("close", &Pool::close);
 }

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import math
 import os
 import threading
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from typing import NamedTuple
 
 from mmagents.agents.breakdown import Breakdown
@@ -16,6 +18,7 @@ from mmagents.problem.solution import Solution
 from mmagents.problem.spec import SolveSpec, checked_robot, whole_number
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
+from mmagents.runtimes import compiled
 from mmagents.solving.options import checked_broken, footsteps_of
 from mmagents.solving.solve import Solver, checked_world
 
@@ -37,8 +40,9 @@ def solve_many(
     """Solve each problem with one team, its agents spawned once (per worker).
 
     Equal to ``[solve(...) for each problem]`` (wall times aside), for less: one
-    :class:`~mmagents.Solver` per worker serves every problem. Many targets from one start
-    are one template spec aimed at each (:meth:`SolveSpec.aimed_at`)::
+    :class:`~mmagents.Solver` per worker serves every problem. While it solves in this
+    process, Python's cycle collector is paused (:func:`collector_paused`). Many targets
+    from one start are one template spec aimed at each (:meth:`SolveSpec.aimed_at`)::
 
         template = SolveSpec.from_user_units(robot, targets[0], scene=table)
         solutions = solve_many(robot, [template.aimed_at(t) for t in targets])
@@ -53,10 +57,11 @@ def solve_many(
             one per CPU core.
         workers: threads of this process, each with a Solver of its own; 1 (the default)
             solves in the calling thread, 0 uses one per CPU core. No process starts: the
-            compiled core (:class:`~mmagents.runtimes.compiled.CompiledRuntime`) runs each
-            attempt without the GIL, so threads solve side by side (the Python agents'
-            rounds hold it, and gain nothing from threads). Not with ``processes`` or
-            ``scheduler``.
+            calling thread and ``workers - 1`` threads of the compiled core
+            (:class:`~mmagents.runtimes.compiled.CorePool`) run the attempts without the
+            GIL, and the calling thread alone the solves' Python (the Python agents'
+            rounds hold the GIL, and gain nothing from threads). Not with ``processes``
+            or ``scheduler``.
         scheduler: a Dask distributed scheduler address (``tcp://host:8786``) to solve on
             instead of local processes (``pip install 'mmagents[dask]'``).
         progress: called with (problems done, problems in all) as solutions come in.
@@ -85,10 +90,11 @@ def solve_many(
     steps, breakdown = footsteps_of(footsteps), checked_broken(robot, broken)
     _check_starts(robot, problems)
     if threads > 1 and len(problems) > 1:
-        return _on_threads(robot, problems, steps, breakdown, threads, progress)
+        with collector_paused():
+            return _on_threads(robot, problems, steps, breakdown, threads, progress)
     if scheduler is None and (workers == 1 or len(problems) <= 1):
         solutions = []
-        with Solver(robot, footsteps=steps, broken=breakdown) as solver:
+        with collector_paused(), Solver(robot, footsteps=steps, broken=breakdown) as solver:
             for spec in problems:
                 solutions.append(solver.solve(spec))
                 if progress is not None:
@@ -109,6 +115,25 @@ def solve_many(
         if progress is not None:
             progress(done, len(problems))
     return [solution for chunk in solved for solution in chunk or ()]
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """Python's cycle collector paused while a batch solves here, as :mod:`timeit` pauses it.
+
+    A solve makes no reference cycles (``tests/test_batch.py`` checks it), so a collection
+    in a batch frees nothing; yet a full one, tens of milliseconds on a large heap, holds
+    the one Python thread that gives the core's workers their attempts
+    (:class:`~mmagents.runtimes.compiled.CorePool`), and they wait. The collector runs
+    again after the batch (if it ran before it), whatever the batch raised.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def _threads(workers: int, processes: int, scheduler: str | None) -> int:
@@ -132,10 +157,21 @@ def _on_threads(
     threads: int,
     progress: Callable[[int, int], None] | None,
 ) -> list[Solution]:
-    """The problems solved on ``threads`` threads, a Solver each, in interleaved shares."""
+    """The problems solved on ``threads`` threads.
+
+    Where the core runs the attempts, this thread and ``threads - 1`` more run them, and
+    this thread the solves' Python (a :class:`~mmagents.runtimes.compiled.CorePool`);
+    else ``threads`` Python threads, a Solver each, solve interleaved shares.
+    """
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
     threads = min(threads, len(problems))
+    if compiled.available() and footsteps.policy in compiled.CORE_POLICIES:
+        with (
+            Solver(robot, footsteps=footsteps, broken=broken) as solver,
+            compiled.CorePool(solver, threads) as cores,
+        ):
+            return cores.solve_all(problems, progress)
     solved: list[Solution | None] = [None] * len(problems)
     lock = threading.Lock()
     done = [0]

@@ -6,8 +6,8 @@ import functools
 import math
 import operator
 import time
-from collections.abc import Callable, Iterable, Sequence
-from typing import TYPE_CHECKING, Any, cast
+from collections.abc import Callable, Generator, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple, cast
 
 import numpy as np
 
@@ -245,6 +245,22 @@ def checked_world(robot: Robot, spec: SolveSpec) -> tuple[World | None, float | 
     return world, world.check_start(robot.q(spec.start))
 
 
+class AttemptAsked(NamedTuple):
+    """An attempt a solve needs run, as :meth:`Solver.solving` yields it."""
+
+    attempt: Attempt
+    #: The reachable heights (z_min, z_max) [m].
+    heights: tuple[float, float]
+    #: The active agents, in tie-break order.
+    active: tuple[str, ...]
+    #: The attempt's budget of accepted moves.
+    budget: int
+    #: Told the moves so far and f_Obj [m] after each accepted move, or None.
+    on_move: Callable[[int, float], None] | None
+    #: A :func:`time.perf_counter` time [s] no round begins at or past, or None.
+    deadline: float | None
+
+
 class Solver:
     """One robot's agents, spawned once, solving one problem after another.
 
@@ -327,6 +343,32 @@ class Solver:
             InvalidInput: ``spec`` is not a SolveSpec.
             InCollision: the start is within the world's margin.
         """
+        solving = self.solving(spec, progress, started, max_seconds)
+        asked = next(solving)
+        while True:
+            try:
+                asked = solving.send(self._attempt(*asked))
+            except StopIteration as solved:
+                return cast("Solution", solved.value)
+
+    def solving(
+        self,
+        spec: SolveSpec,
+        progress: Callable[[int, float], None] | None = None,
+        started: float | None = None,
+        max_seconds: float | None = None,
+    ) -> Generator[AttemptAsked, tuple[Outcome, float | None], Solution]:
+        """:meth:`solve`, step by step: the attempts yielded, their outcomes sent back.
+
+        It yields each attempt it needs run, is sent that attempt's outcome and least
+        clearance [m] (or None), and returns the Solution.
+        :meth:`solve` runs each attempt here and now (:meth:`_attempt`); a pool of the
+        compiled core's workers (:class:`~mmagents.runtimes.compiled.CorePool`) runs the
+        attempts of many solves at once, taken in turn from their generators.
+
+        Raises:
+            as :meth:`solve`, from the first ``next()``.
+        """
         started = time.perf_counter() if started is None else started
         check_progress(progress)
         deadline = None
@@ -348,7 +390,9 @@ class Solver:
         while True:
             # The iteration limit holds for all the attempts together.
             budget = spec.max_iterations - attempts.iterations
-            outcome, clear = self._attempt(attempt, heights, active, budget, attempts, deadline)
+            outcome, clear = yield AttemptAsked(
+                attempt, heights, active, budget, attempts.on_move, deadline
+            )
             attempts.add(outcome, attempt.start, runtime, clear)
             if (
                 attempts.restarts == restarts
@@ -374,7 +418,7 @@ class Solver:
         heights: tuple[float, float],
         active: tuple[str, ...],
         budget: int,
-        attempts: Attempts,
+        on_move: Callable[[int, float], None] | None,
         deadline: float | None = None,
     ) -> tuple[Outcome, float | None]:
         """One attempt's outcome and, with a world, its least clearance [m].
@@ -386,16 +430,16 @@ class Solver:
         """
         run_attempt = getattr(self.runtime, "run_attempt", None)
         if run_attempt is not None:
-            q = self._q(attempt.start)
-            compiled = run_attempt(attempt, q, heights, active, budget, attempts.on_move, deadline)
+            q = self.q_of(attempt.start)
+            compiled = run_attempt(attempt, q, heights, active, budget, on_move, deadline)
             if compiled is not None:
                 return cast("tuple[Outcome, float | None]", compiled)
         controls = self.plan.controls
         supervisor = Supervisor(self._kinematics, heights, active, controls, self.runtime)
-        run = supervisor.run(attempt, budget, attempts.on_move, deadline)
+        run = supervisor.run(attempt, budget, on_move, deadline)
         return run, supervisor.clearance
 
-    def _q(self, start: State) -> Any:
+    def q_of(self, start: State) -> Any:
         """The configuration vector of ``start``; the last one's again for the same object.
 
         (Kept by identity, not equality: ``-0.0 == 0.0``, and an equal start's q may differ
