@@ -92,17 +92,16 @@ def attempts_on_the_pool(robot: Robot, specs: list[SolveSpec]) -> float:
         solver.runtime._core = Recorded()  # type: ignore[attr-defined]
         for spec in specs:
             solver.solve(spec)
-        connected = solver.runtime._connected  # type: ignore[attr-defined]
-    took = {}
-    for workers in (1, 2, 1, 2, 1, 2):
-        pool = compiled._CORE.Pool([compiled._compiled_team(*connected) for _ in range(workers)])
-        started = time.perf_counter()
-        for tag, args in enumerate(recorded):  # (..., active, on_move, world, clearance, seconds)
-            pool.submit(tag, *args[:11], [], args[13])
-        while pool.pending():
-            pool.next()
-        took.setdefault(workers, []).append(time.perf_counter() - started)
-        pool.close()
+        took: dict[int, list[float]] = {}
+        for workers in (1, 2, 1, 2, 1, 2):
+            pool = solver.runtime.pool(workers)  # type: ignore[attr-defined]
+            started = time.perf_counter()
+            for tag, args in enumerate(recorded):  # (..., active, on_move, world, clearance, s)
+                pool.submit(tag, *args[:11], [], args[13])
+            while pool.pending():
+                pool.next()
+            took.setdefault(workers, []).append(time.perf_counter() - started)
+            pool.close()
     return statistics.median(took[1]) / statistics.median(took[2])
 
 

@@ -94,6 +94,7 @@ SIGNATURE_TYPES = (
     "mmagents.motion.timing.TimedSegment",
     "mmagents.motion.timing.Profile",
     "mmagents.agents.supervisor.Outcome",
+    "mmagents.solving.solve.AttemptAsked",
     "mmagents.agents.supervisor.Reported",
     "mmagents.robot.robot.T",
     "mmagents.robot.kinematics.Snapshot",

@@ -17,6 +17,7 @@ from mmagents.agents.breakdown import BREAKDOWN_PRESETS, Breakdown
 from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.agents.team import TeamPlan
 from mmagents.batches.many import solve_many
+from mmagents.batches.pool import CorePool
 from mmagents.foundation.errors import (
     AmbiguousFrame,
     FrameNotFound,
@@ -47,6 +48,7 @@ __all__ = [
     "PAPER_TASKS",
     "AmbiguousFrame",
     "Breakdown",
+    "CorePool",
     "Footsteps",
     "FrameNotFound",
     "InCollision",

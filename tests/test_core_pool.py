@@ -12,8 +12,8 @@ import os
 import pytest
 
 from mmagents import Footsteps, InvalidInput, Robot, Scene, Solver, SolveSpec, solve_many
+from mmagents.batches.pool import CorePool
 from mmagents.runtimes import compiled
-from mmagents.runtimes.compiled import CorePool
 from tests.conftest import fk_poses, third_party_robot
 
 pytestmark = pytest.mark.skipif(not compiled.available(), reason=f"{compiled.WHY_NOT}")
@@ -91,7 +91,19 @@ def test_a_solve_that_raises_leaves_no_worker_running() -> None:
         assert _threads() == before + 2  # the caller is the third worker
         with pool, pytest.raises(InvalidInput):
             pool.solve_all([*specs, foreign, *specs])
-    assert _threads() == before
+        assert _threads() == before  # closed by the error, not by the with
+        with pytest.raises(ValueError, match="the pool is closed"):
+            pool.solve_all(specs)  # no attempt of the batch that failed comes back
+
+
+def test_what_a_progress_callback_raises_goes_up_a_stop_iteration_too() -> None:
+    spec = _specs(UR5, 1, 12, False)[0]
+
+    def stopped(moves: int, f_obj_mm: float) -> None:
+        raise StopIteration
+
+    with Solver(UR5, footsteps="exact") as solver, pytest.raises(StopIteration):
+        solver.solve(spec, progress=stopped)  # not taken for the solve's end
 
 
 def test_a_pool_is_only_for_the_cores_policies_and_whole_workers() -> None:

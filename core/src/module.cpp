@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "pool.hpp"
@@ -478,25 +479,29 @@ class Pool {
   size_t pending() const { return workers_ ? workers_->pending() : 0; }
 
   // (tag, what Team.run returns) of the next attempt done, or run here while none is: the
-  // GIL released meanwhile.
+  // GIL released meanwhile. One thread at a time takes (the caller's Team is one).
   nb::tuple next() {
-    if (pending() == 0) throw nb::value_error("no attempt is pending");
     Workers<Task>::Done done;
+    bool none = false;
     {
       nb::gil_scoped_release free;
-      done = workers_->take();
+      std::lock_guard<std::mutex> taking(calling_);
+      none = !workers_ || workers_->pending() == 0;
+      if (!none) done = workers_->take();
     }
+    if (none) throw nb::value_error("no attempt is pending");
     if (done.second) std::rethrow_exception(done.second);
     return nb::make_tuple(done.first->tag, teams_[0]->result_of(done.first->job));
   }
 
-  // The workers stopped and joined, and the Teams let go of; the attempts not taken back
-  // are dropped.
+  // The workers stopped and joined, and the Teams let go of, once no thread takes; the
+  // attempts not taken back are dropped.
   void close() {
-    if (!workers_) return;
+    std::unique_lock<std::mutex> taking(calling_, std::defer_lock);
     {
       nb::gil_scoped_release free;
-      workers_->stop();
+      taking.lock();  // then the GIL again: a thread waiting to take holds no GIL
+      if (workers_) workers_->stop();
     }
     workers_.reset();  // its tasks' Python objects let go of, with the GIL held
     teams_.clear();
@@ -514,6 +519,7 @@ class Pool {
   std::vector<nb::object> teams_ref_;  // keeps the Teams alive
   std::vector<Team*> teams_;
   std::unique_ptr<Workers<Task>> workers_;
+  std::mutex calling_;  // held by the thread in next() or close()
 };
 
 }  // namespace

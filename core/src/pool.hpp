@@ -27,7 +27,12 @@ class Workers {
 
   // `threads` workers of their own, and the caller (worker `threads`).
   Workers(size_t threads, Run run) : run_(std::move(run)) {
-    for (size_t w = 0; w < threads; ++w) threads_.emplace_back([this, w] { work(w); });
+    try {
+      for (size_t w = 0; w < threads; ++w) threads_.emplace_back([this, w] { work(w); });
+    } catch (...) {  // a thread not started: those that were, stopped and joined
+      stop();
+      throw;
+    }
   }
   Workers(const Workers&) = delete;
   Workers& operator=(const Workers&) = delete;

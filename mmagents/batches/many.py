@@ -13,6 +13,7 @@ from typing import NamedTuple
 from mmagents.agents.breakdown import Breakdown
 from mmagents.agents.footsteps import PAPER_FOOTSTEPS, Footsteps
 from mmagents.batches.executor import run_each, worker_solver
+from mmagents.batches.pool import CorePool
 from mmagents.foundation.errors import InvalidInput
 from mmagents.problem.solution import Solution
 from mmagents.problem.spec import SolveSpec, checked_robot, whole_number
@@ -41,8 +42,10 @@ def solve_many(
 
     Equal to ``[solve(...) for each problem]`` (wall times aside), for less: one
     :class:`~mmagents.Solver` per worker serves every problem. While it solves in this
-    process, Python's cycle collector is paused (:func:`collector_paused`). Many targets
-    from one start are one template spec aimed at each (:meth:`SolveSpec.aimed_at`)::
+    process, Python's cycle collector is paused (as ``timeit`` pauses it): its solves
+    make no reference cycles, and a full collection would hold the Python thread the
+    core's workers wait on (:class:`~mmagents.CorePool`). Many targets from one start are
+    one template spec aimed at each (:meth:`SolveSpec.aimed_at`)::
 
         template = SolveSpec.from_user_units(robot, targets[0], scene=table)
         solutions = solve_many(robot, [template.aimed_at(t) for t in targets])
@@ -58,7 +61,7 @@ def solve_many(
         workers: threads of this process, each with a Solver of its own; 1 (the default)
             solves in the calling thread, 0 uses one per CPU core. No process starts: the
             calling thread and ``workers - 1`` threads of the compiled core
-            (:class:`~mmagents.runtimes.compiled.CorePool`) run the attempts without the
+            (:class:`~mmagents.batches.pool.CorePool`) run the attempts without the
             GIL, and the calling thread alone the solves' Python (the Python agents'
             rounds hold the GIL, and gain nothing from threads). Not with ``processes``
             or ``scheduler``.
@@ -119,12 +122,12 @@ def solve_many(
 
 @contextlib.contextmanager
 def collector_paused() -> Iterator[None]:
-    """Python's cycle collector paused while a batch solves here, as :mod:`timeit` pauses it.
+    """Python's cycle collector paused while a batch solves here, as ``timeit`` pauses it.
 
     A solve makes no reference cycles (``tests/test_batch.py`` checks it), so a collection
     in a batch frees nothing; yet a full one, tens of milliseconds on a large heap, holds
     the one Python thread that gives the core's workers their attempts
-    (:class:`~mmagents.runtimes.compiled.CorePool`), and they wait. The collector runs
+    (:class:`~mmagents.batches.pool.CorePool`), and they wait. The collector runs
     again after the batch (if it ran before it), whatever the batch raised.
     """
     enabled = gc.isenabled()
@@ -160,7 +163,7 @@ def _on_threads(
     """The problems solved on ``threads`` threads.
 
     Where the core runs the attempts, this thread and ``threads - 1`` more run them, and
-    this thread the solves' Python (a :class:`~mmagents.runtimes.compiled.CorePool`);
+    this thread the solves' Python (a :class:`~mmagents.batches.pool.CorePool`);
     else ``threads`` Python threads, a Solver each, solve interleaved shares.
     """
     from concurrent.futures import ThreadPoolExecutor, as_completed
@@ -169,7 +172,7 @@ def _on_threads(
     if compiled.available() and footsteps.policy in compiled.CORE_POLICIES:
         with (
             Solver(robot, footsteps=footsteps, broken=broken) as solver,
-            compiled.CorePool(solver, threads) as cores,
+            CorePool(solver, threads) as cores,
         ):
             return cores.solve_all(problems, progress)
     solved: list[Solution | None] = [None] * len(problems)

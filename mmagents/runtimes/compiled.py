@@ -39,16 +39,13 @@ from mmagents.robot.rotations import FREE_AXES
 from mmagents.runtimes.direct import DirectRuntime
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Generator, Sequence
+    from collections.abc import Callable
 
     from mmagents.agents.footsteps import Footsteps
     from mmagents.agents.runtime import Attempt
     from mmagents.agents.team import TeamPlan
-    from mmagents.problem.solution import Solution
-    from mmagents.problem.spec import SolveSpec
     from mmagents.robot.robot import Robot
     from mmagents.scene.collisions import World
-    from mmagents.solving.solve import AttemptAsked, Solver
 
 #: The footstep policies the core runs; the others stay on the Python agents.
 CORE_POLICIES = ("exact", "fixed")
@@ -308,130 +305,32 @@ class CompiledRuntime(DirectRuntime):
             self._world = (world, twin)
         return self._world[1]
 
+    @property
+    def runs_attempts(self) -> bool:
+        """Whether the core runs this runtime's attempts (a policy of ``CORE_POLICIES``)."""
+        return self._core is not None
+
+    def pool(self, workers: int) -> Any:
+        """The core's Pool of ``workers`` workers, a Team each, for this robot and plan.
+
+        Each Team is of the connected robot, plan and footsteps
+        (:class:`~mmagents.batches.pool.CorePool` drives the Pool).
+        """
+        assert _CORE is not None and self._connected is not None, "connect() the runtime first"
+        return _CORE.Pool([_compiled_team(*self._connected) for _ in range(workers)])
+
+    @staticmethod
+    def twins(world: World, workers: int) -> list[Any]:
+        """A compiled twin of ``world``'s checks for each of a pool's workers."""
+        assert _CORE is not None
+        tables = world.tables()
+        return [_CORE.World(world.model, world.geometry, tables) for _ in range(workers)]
+
     def report(self) -> Record:
         """The last attempt's counts: the core's, or the Python agents'."""
         if self._compiled_counts is not None:
             return Record((), self._compiled_counts, ())
         return super().report()
-
-
-class CorePool:
-    """The core's workers, solving many problems beside one Solver's Python.
-
-    ``workers`` workers run the attempts, each with a Team (and a twin of each World met)
-    of its own: ``workers - 1`` threads of the core, and the calling thread. That thread
-    alone runs the solves' Python (:meth:`~mmagents.Solver.solving`: their checks,
-    restarts and Solutions). It gives the workers the attempts of several solves under way,
-    takes their outcomes back as they finish and, while none has, runs a waiting attempt
-    itself. The core's threads never hold the GIL and no other thread runs Python, so no
-    thread waits for another's Python. Each Solution is the one
-    :meth:`~mmagents.Solver.solve` gives (:func:`~mmagents.solve_many` uses a pool for
-    ``workers=``)::
-
-        with Solver(robot, footsteps="exact") as solver, CorePool(solver, 2) as pool:
-            solutions = pool.solve_all(specs)
-
-    Raises:
-        InvalidInput: the core does not run the solver's attempts (:meth:`runs`), or
-            ``workers`` is not a whole number >= 1.
-    """
-
-    #: Solves under way for each worker: one computing, and more waiting, enough that a
-    #: worker finds one while the calling thread runs a long attempt or its Python.
-    IN_FLIGHT = 8
-
-    def __init__(self, solver: Solver, workers: int) -> None:
-        from mmagents.foundation.errors import InvalidInput
-        from mmagents.problem.spec import whole_number
-
-        if not CorePool.runs(solver):
-            runtime_name = type(solver.runtime).__name__
-            raise InvalidInput(
-                "footstep policy and runtime",
-                f"{solver.footsteps.policy} on {runtime_name}",
-                f"one of {', '.join(CORE_POLICIES)} on CompiledRuntime (the core's)",
-            )
-        workers = whole_number("workers", workers, 1)
-        runtime = solver.runtime
-        assert isinstance(runtime, CompiledRuntime) and runtime._connected is not None
-        self.workers = workers
-        self._solver, self._runtime = solver, runtime
-        teams = [_compiled_team(*runtime._connected) for _ in range(workers)]
-        self._pool = _CORE.Pool(teams)
-        self._twins: weakref.WeakKeyDictionary[World, list[Any]] = weakref.WeakKeyDictionary()
-        self._starts: dict[int, State] = {}  # each solve's attempt now running, by its place
-
-    @staticmethod
-    def runs(solver: Solver) -> bool:
-        """Whether the core runs ``solver``'s attempts: compiled, a policy the core has."""
-        runtime = solver.runtime
-        return isinstance(runtime, CompiledRuntime) and runtime._core is not None
-
-    def __enter__(self) -> CorePool:
-        return self
-
-    def __exit__(self, *_exc: object) -> None:
-        self.close()
-
-    def close(self) -> None:
-        """The workers stopped and joined (an attempt under way finished, the rest dropped)."""
-        self._pool.close()
-
-    def solve_all(
-        self, specs: Sequence[SolveSpec], progress: Callable[[int, int], None] | None = None
-    ) -> list[Solution]:
-        """Each problem's Solution, in the problems' order.
-
-        ``progress`` is called with (problems done, problems in all) as each one ends.
-        """
-        solutions: list[Solution | None] = [None] * len(specs)
-        solving: dict[int, Generator[AttemptAsked, Any, Solution]] = {}
-        upcoming = iter(range(len(specs)))
-        done = 0
-
-        def begin() -> None:
-            index = next(upcoming, None)
-            if index is not None:
-                solving[index] = self._solver.solving(specs[index])
-                self._submit(index, next(solving[index]))
-
-        for _ in range(self.workers * self.IN_FLIGHT):
-            begin()
-        while self._pool.pending():
-            index, result = self._pool.next()
-            found = self._runtime.outcome_of(result, self._starts.pop(index))
-            try:
-                asked = solving[index].send(found)
-            except StopIteration as solved:
-                del solving[index]
-                solutions[index] = solved.value
-                done += 1
-                if progress is not None:
-                    progress(done, len(specs))
-                begin()
-            else:
-                self._submit(index, asked)
-        return [solution for solution in solutions if solution is not None]
-
-    def _submit(self, index: int, asked: AttemptAsked) -> None:
-        """Solve ``index``'s attempt, for the first worker free."""
-        attempt = asked.attempt
-        q = self._solver.q_of(attempt.start)
-        given = self._runtime.arguments(attempt, q, asked.heights, asked.active, asked.budget)
-        worlds = [] if attempt.world is None else self._twins_of(attempt.world)
-        seconds = math.inf if asked.deadline is None else asked.deadline - time.perf_counter()
-        self._pool.submit(index, *given, worlds, attempt.clearance, seconds)
-        self._starts[index] = attempt.start
-
-    def _twins_of(self, world: World) -> list[Any]:
-        """A compiled twin of ``world``'s checks for each worker (each measures on its own)."""
-        twins = self._twins.get(world)
-        if twins is None:
-            assert _CORE is not None
-            tables = world.tables()
-            twins = [_CORE.World(world.model, world.geometry, tables) for _ in range(self.workers)]
-            self._twins[world] = twins
-        return twins
 
 
 def _compiled_team(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Any:
@@ -475,7 +374,6 @@ __all__ = [
     "CORE_POLICIES",
     "WHY_NOT",
     "CompiledRuntime",
-    "CorePool",
     "available",
     "default_runtime",
 ]

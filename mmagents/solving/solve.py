@@ -246,7 +246,7 @@ def checked_world(robot: Robot, spec: SolveSpec) -> tuple[World | None, float | 
 
 
 class AttemptAsked(NamedTuple):
-    """An attempt a solve needs run, as :meth:`Solver.solving` yields it."""
+    """An attempt a solve needs run, as :meth:`mmagents.Solver.solving` yields it."""
 
     attempt: Attempt
     #: The reachable heights (z_min, z_max) [m].
@@ -346,8 +346,9 @@ class Solver:
         solving = self.solving(spec, progress, started, max_seconds)
         asked = next(solving)
         while True:
+            found = self._attempt(*asked)  # what it raises (a StopIteration too) goes up
             try:
-                asked = solving.send(self._attempt(*asked))
+                asked = solving.send(found)
             except StopIteration as solved:
                 return cast("Solution", solved.value)
 
@@ -362,8 +363,8 @@ class Solver:
 
         It yields each attempt it needs run, is sent that attempt's outcome and least
         clearance [m] (or None), and returns the Solution.
-        :meth:`solve` runs each attempt here and now (:meth:`_attempt`); a pool of the
-        compiled core's workers (:class:`~mmagents.runtimes.compiled.CorePool`) runs the
+        :meth:`solve` runs each attempt here and now; a pool of the
+        compiled core's workers (:class:`~mmagents.batches.pool.CorePool`) runs the
         attempts of many solves at once, taken in turn from their generators.
 
         Raises:
