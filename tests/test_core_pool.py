@@ -61,8 +61,13 @@ CASES = {
 }
 
 
+@pytest.mark.parametrize("in_flight", [1, CorePool.IN_FLIGHT])
 @pytest.mark.parametrize("case", list(CASES))
-def test_a_pool_gives_each_solve_the_solution_one_solve_gives(case: str) -> None:
+def test_a_pool_gives_each_solve_the_solution_one_solve_gives(
+    case: str, in_flight: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One solve a worker under way (each one's end begins the next) or all at once."""
+    monkeypatch.setattr(CorePool, "IN_FLIGHT", in_flight)
     robot, made, policy, workers = CASES[case]
     specs = made()
     footsteps = Footsteps(policy="exact") if policy == "exact" else Footsteps(1.0, 5.0, 1.0)

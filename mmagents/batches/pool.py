@@ -41,8 +41,9 @@ class CorePool:
     """
 
     #: Solves under way for each worker: one computing, and more waiting, enough that a
-    #: worker finds one while the calling thread runs a long attempt or its Python.
-    IN_FLIGHT = 8
+    #: worker still finds one while the calling thread runs a long attempt (a UR5 pose
+    #: attempt takes 79 us at the median and up to 24 ms) or its Python.
+    IN_FLIGHT = 64
 
     def __init__(self, solver: Solver, workers: int) -> None:
         runtime = solver.runtime
