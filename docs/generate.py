@@ -95,6 +95,7 @@ SIGNATURE_TYPES = (
     "mmagents.motion.timing.Profile",
     "mmagents.agents.supervisor.Outcome",
     "mmagents.solving.solve.AttemptAsked",
+    "mmagents.scene.collisions.StartChecks",
     "mmagents.agents.supervisor.Reported",
     "mmagents.robot.robot.T",
     "mmagents.robot.kinematics.Snapshot",

@@ -172,3 +172,49 @@ def test_scene_solves_are_the_python_agents_solutions(
             assert expected.min_distance_mm >= MARGIN_MM - 1e-9
             assert core.solve(spec) == expected
     assert ran_compiled and all(ran_compiled)
+
+
+@pytest.mark.parametrize("self_collision", [False, True])
+@pytest.mark.parametrize("key", ["ur5", "panda", "robuter"])
+def test_the_twin_admits_and_clears_a_start_as_the_python_world(
+    robots: dict[str, Robot], key: str, self_collision: bool
+) -> None:
+    """A restart's questions of a drawn start, on 150 random states (admitted or not): the
+    same answer, the same clearance to the bit, the same pair."""
+    robot = robots[key]
+    world = _world(robot, key, self_collision, extra=True)
+    twin = compiled._CORE.World(world.model, world.geometry, world.tables())
+    rng = np.random.default_rng(13)
+    admitted = 0
+    for _ in range(150):
+        joints = tuple(float(rng.uniform(-math.pi, math.pi)) for _ in robot.joints)
+        base = None if robot.base is None else (*rng.uniform(-0.5, 0.5, 2).tolist(), 0.3)
+        q = robot.q(State(base, joints))
+        assert twin.admits(q) is world.admits(q)
+        distance, index = twin.clearance_of(q)
+        assert (distance, world.pair_name(index)) == world.clearance(q)
+        admitted += world.admits(q)
+    assert 10 <= admitted <= 140  # both answers were compared
+
+
+def test_a_restart_checks_its_start_on_the_twin_and_solves_as_the_python_agents(
+    robots: dict[str, Robot], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """UR5 over its table with restarts: the core's solves ask the Python World nothing of
+    a restart's start, and end as the Python agents' do, restarts and clearance included."""
+    robot, scene = robots["ur5"], _scene("ur5")
+    world = _world(robot, "ur5", False)
+    options = {"scene": scene, "margin": MARGIN_MM, "restarts": 3, "max_iterations": 600}
+    specs = [
+        SolveSpec.from_user_units(robot, (g.translation * 1000).tolist(), **options)
+        for g in _goals(robot, world, 12)
+    ]
+    with Solver(robot, footsteps="fixed", runtime=DirectRuntime()) as python:
+        expected = [python.solve(spec) for spec in specs]
+    asked = []
+    admits = World.admits
+    monkeypatch.setattr(World, "admits", lambda self, q: asked.append(q) or admits(self, q))
+    with Solver(robot, footsteps="fixed") as core:
+        found = [core.solve(spec) for spec in specs]
+    assert found == expected
+    assert sum(s.restarts for s in found) > 0 and not asked

@@ -6,6 +6,7 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/function.h>
 #include <nanobind/stl/optional.h>
+#include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
@@ -145,6 +146,19 @@ class WorldChecks {
     const Eigen::VectorXd at = vector_of(q);
     nb::gil_scoped_release free;
     return world_.clearance(at);
+  }
+
+  // World.clearance's distance [m] and its pair's index (-1: an empty scene).
+  std::pair<double, int> clearance_of(nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q) {
+    const Eigen::VectorXd at = vector_of(q);
+    nb::gil_scoped_release free;
+    return world_.clearance_of(at);
+  }
+
+  bool admits(nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q) {
+    const Eigen::VectorXd at = vector_of(q);
+    nb::gil_scoped_release free;
+    return world_.admits(at);
   }
 
  private:
@@ -532,15 +546,17 @@ NB_MODULE(_core, m) {
   // end's effector position [m] and roll, pitch, yaw [deg], 5 the World's tables without
   // `turning` (motions.DIP_M's advancement needs no turn), 6 the motion checks' planes
   // between convex shapes (motions.closing) and GJK started along a motion where it ended,
-  // 7 the Pool of worker threads.
-  m.attr("API") = 7;
+  // 7 the Pool of worker threads, 8 World.admits and World.clearance_of (a restart's start).
+  m.attr("API") = 8;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;
   nb::class_<WorldChecks>(m, "World")
       .def(nb::init<nb::object, nb::object, nb::handle>(), nb::arg("model"), nb::arg("geometry"),
            nb::arg("tables"))
       .def("reach", &WorldChecks::reach, nb::arg("q_from"), nb::arg("q_to"))
-      .def("clearance", &WorldChecks::clearance, nb::arg("q"));
+      .def("clearance", &WorldChecks::clearance, nb::arg("q"))
+      .def("clearance_of", &WorldChecks::clearance_of, nb::arg("q"))
+      .def("admits", &WorldChecks::admits, nb::arg("q"));
   nb::class_<Team>(m, "Team")
       .def(nb::init<nb::object, pinocchio::FrameIndex, const std::vector<AgentArgs>&,
                     std::vector<nb::object>, std::vector<nb::object>, nb::type_object,

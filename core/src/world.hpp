@@ -186,6 +186,30 @@ class World {
     return at.slack[index] + tables_.required[index];
   }
 
+  // World.admits: whether q keeps the margin from the scene and is free of self-contact
+  // (World.worst's pair, of every pair: its distance no less than its limit).
+  bool admits(const Eigen::VectorXd& q) {
+    const size_t n = tables_.required.size();
+    if (n == 0) return true;
+    if (all_pairs_.size() != n) {
+      all_pairs_.resize(n);
+      for (size_t k = 0; k < n; ++k) all_pairs_[k] = static_cast<int>(k);
+    }
+    Start& at = start(q);
+    const int index = least(at, all_pairs_);
+    const double limit = tables_.required[index];
+    return at.slack[index] + limit >= limit;
+  }
+
+  // World.clearance with its pair: (the distance [m], the pair's index; -1 for an empty
+  // scene, whose distance is inf).
+  std::pair<double, int> clearance_of(const Eigen::VectorXd& q) {
+    if (tables_.scene_pairs.empty()) return {std::numeric_limits<double>::infinity(), -1};
+    Start& at = start(q);
+    const int index = least(at, tables_.scene_pairs);
+    return {at.slack[index] + tables_.required[index], index};
+  }
+
   // World.admits_motion: whether the motion from q_from (admitted) to q_to keeps the margin.
   bool admits_motion(const Eigen::VectorXd& q_from, const Eigen::VectorXd& q_to) {
     return reach(q_from, q_to) >= 1.0;
@@ -515,6 +539,7 @@ class World {
   std::vector<int> joint_of_q_;  // the joint of each coordinate of q
   std::vector<size_t> first_joints_, second_joints_;  // each pair's objects' joints
   std::vector<int> scene_index_;  // each pair's place in scene_pairs (-1: a self pair)
+  std::vector<int> all_pairs_;    // 0 .. pairs - 1 (World._all_pairs), made when first needed
   std::vector<Extent> extents_;  // each object's, for the gaps across planes
   std::vector<char> planed_;  // whether a pair's two shapes are convex (coal's normal a plane)
   Rates rates_;  // a motion's, kept for its buffers

@@ -45,7 +45,7 @@ if TYPE_CHECKING:
     from mmagents.agents.runtime import Attempt
     from mmagents.agents.team import TeamPlan
     from mmagents.robot.robot import Robot
-    from mmagents.scene.collisions import World
+    from mmagents.scene.collisions import StartChecks, World
 
 #: The footstep policies the core runs; the others stay on the Python agents.
 CORE_POLICIES = ("exact", "fixed")
@@ -65,7 +65,7 @@ _PERFORMATIVES = tuple(str(p) for p in Performative)
 
 #: The core's interface this Python face calls (core/src/module.cpp's ``API``): a core built
 #: from other sources is not run.
-CORE_API = 7
+CORE_API = 8
 
 
 def _load_core() -> tuple[Any, str | None]:
@@ -305,6 +305,16 @@ class CompiledRuntime(DirectRuntime):
             self._world = (world, twin)
         return self._world[1]
 
+    def start_checks(self, world: World) -> StartChecks:
+        """``world``'s checks of a restart's start: on its compiled twin where the core runs.
+
+        The twin answers as ``world`` does, in C++, and keeps what it measured for the
+        attempt from that start (:meth:`run_attempt`, on the same twin).
+        """
+        if self._core is None:
+            return world
+        return _TwinStarts(world, self._checks(world))
+
     @property
     def runs_attempts(self) -> bool:
         """Whether the core runs this runtime's attempts (a policy of ``CORE_POLICIES``)."""
@@ -331,6 +341,23 @@ class CompiledRuntime(DirectRuntime):
         if self._compiled_counts is not None:
             return Record((), self._compiled_counts, ())
         return super().report()
+
+
+class _TwinStarts:
+    """A World's checks of a start, on its compiled twin: the World's answers, in C++.
+
+    (:class:`~mmagents.scene.collisions.StartChecks`.)
+    """
+
+    def __init__(self, world: World, twin: Any) -> None:
+        self._world, self._twin = world, twin
+
+    def admits(self, q: Any) -> bool:
+        return bool(self._twin.admits(q))
+
+    def clearance(self, q: Any) -> tuple[float, str]:
+        distance, index = self._twin.clearance_of(q)
+        return distance, "" if index < 0 else self._world.pair_name(index)
 
 
 def _compiled_team(robot: Robot, plan: TeamPlan, footsteps: Footsteps) -> Any:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import threading
 import weakref
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import coal
 import numpy as np
@@ -223,6 +223,22 @@ class CheckTables(NamedTuple):
 _KIND_NUMBERS = {"box": 0, "sphere": 1, "cylinder": 2}
 
 
+class StartChecks(Protocol):
+    """What a restart asks of a World about a start it drew.
+
+    A World answers, or its compiled twin
+    (:meth:`~mmagents.runtimes.CompiledRuntime.start_checks`), which answers alike.
+    """
+
+    def admits(self, q: NDArray[np.float64]) -> bool:
+        """Whether ``q`` keeps the margin from the scene and is free of self-contact."""
+        ...
+
+    def clearance(self, q: NDArray[np.float64]) -> tuple[float, str]:
+        """The least distance between a robot body and the scene at ``q`` [m], and the pair."""
+        ...
+
+
 class World:
     """The robot's bodies, a scene, and the checks that keep them apart.
 
@@ -414,7 +430,7 @@ class World:
         kept: list[pin.CollisionPair] = []
         for index, pair in enumerate(self.geometry.collisionPairs):
             if pair.second < self.bodies and distances[index] <= SELF_GAP_M:
-                self.excluded.append(self._pair(index))
+                self.excluded.append(self.pair_name(index))
             else:
                 kept.append(pin.CollisionPair(pair.first, pair.second))
         if self.excluded:
@@ -499,7 +515,8 @@ class World:
         results = data.distanceResults
         return np.fromiter((r.min_distance for r in results), float, len(results))
 
-    def _pair(self, index: int) -> str:
+    def pair_name(self, index: int) -> str:
+        """Collision pair ``index`` as errors name it: ``forearm_link with box 'table'``."""
         pair = self.geometry.collisionPairs[index]
         return f"{self.labels[pair.first]} with {self.labels[pair.second]}"
 
@@ -617,7 +634,7 @@ class World:
             start = self._start(q)
             index = self._least(start, self._scene_pairs)
             distance = float(start.slack[index] + self._required[index])
-        return distance, self._pair(index)
+        return distance, self.pair_name(index)
 
     def worst(self, q: NDArray[np.float64]) -> tuple[float, str, float]:
         """The pair nearest its limit at ``q``: its distance [m], its name, its limit [m].
@@ -631,7 +648,7 @@ class World:
             index = self._least(start, self._all_pairs)
             limit = float(self._required[index])
             distance = float(start.slack[index]) + limit
-        return distance, self._pair(index), limit
+        return distance, self.pair_name(index), limit
 
     def worst_bodies(self, q: NDArray[np.float64]) -> tuple[int, int]:
         """The geometry indices of :meth:`worst`'s pair at ``q`` (the robot's first)."""

@@ -12,7 +12,8 @@ if TYPE_CHECKING:
     import numpy as np
 
     from mmagents.robot.robot import Robot
-    from mmagents.scene.collisions import World
+    from mmagents.scene.collisions import StartChecks
+
 
 #: With a scene, how many random starts a restart draws to find a collision-free one.
 RESTART_DRAWS = 100
@@ -45,7 +46,7 @@ def clear_start(
     start: State,
     movable: Iterable[int],
     rng: np.random.Generator,
-    world: World | None,
+    world: StartChecks | None,
 ) -> tuple[State | None, float | None]:
     """A restart's start (:func:`random_start`) and, with a world, its clearance [m].
 

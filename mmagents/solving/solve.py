@@ -41,7 +41,7 @@ if TYPE_CHECKING:
 
     from mmagents.agents.runtime import Runtime
     from mmagents.robot.joints import State
-    from mmagents.scene.collisions import World
+    from mmagents.scene.collisions import StartChecks, World
 
 __all__ = [
     "DEFAULT_RESTARTS",
@@ -223,6 +223,17 @@ def _finite_mm(length: float | None) -> float | None:
     return None if length is None or not math.isfinite(length) else length_from_si(length)
 
 
+def _start_checks(runtime: Runtime, world: World | None) -> StartChecks | None:
+    """How a restart checks the start it draws; None without a world.
+
+    The runtime's way where it has one (the compiled twin's), else ``world`` itself.
+    """
+    if world is None:
+        return None
+    start_checks = getattr(runtime, "start_checks", None)
+    return world if start_checks is None else cast("StartChecks", start_checks(world))
+
+
 def checked_world(robot: Robot, spec: SolveSpec) -> tuple[World | None, float | None]:
     """The World of ``spec`` (built once per robot and world) and its start's clearance [m].
 
@@ -387,6 +398,7 @@ class Solver:
         active = self.plan.names
         rng: np.random.Generator | None = None  # made when a restart needs it
         world, clearance = checked_world(robot, spec)
+        checks = _start_checks(runtime, world)
         attempt = Attempt(spec, start, world, clearance)
         while True:
             # The iteration limit holds for all the attempts together.
@@ -406,7 +418,7 @@ class Solver:
             active = tuple(name for name in active if name not in failed)
             rng = rng or np.random.default_rng(spec.seed)
             movable = [m.joint for m in self.plan.members if m.joint is not None]
-            drawn, clearance = clear_start(robot, start, movable, rng, world)
+            drawn, clearance = clear_start(robot, start, movable, rng, checks)
             if drawn is None:
                 break  # no collision-free start drawn: no more restarts
             attempt = attempt._replace(start=drawn, clearance=clearance)
