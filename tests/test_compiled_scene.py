@@ -183,18 +183,33 @@ def test_the_twin_admits_and_clears_a_start_as_the_python_world(
     same answer, the same clearance to the bit, the same pair."""
     robot = robots[key]
     world = _world(robot, key, self_collision, extra=True)
-    twin = compiled._CORE.World(world.model, world.geometry, world.tables())
+    twin = compiled.CompiledRuntime.twins(world, 1)[0]
+    checks = compiled._TwinStarts(world, twin)
     rng = np.random.default_rng(13)
     admitted = 0
     for _ in range(150):
         joints = tuple(float(rng.uniform(-math.pi, math.pi)) for _ in robot.joints)
         base = None if robot.base is None else (*rng.uniform(-0.5, 0.5, 2).tolist(), 0.3)
         q = robot.q(State(base, joints))
-        assert twin.admits(q) is world.admits(q)
-        distance, index = twin.clearance_of(q)
-        assert (distance, world.pair_name(index)) == world.clearance(q)
+        assert checks.admits(q) is world.admits(q)
+        assert checks.clearance(q) == world.clearance(q)  # the distance to the bit, the pair
         admitted += world.admits(q)
     assert 10 <= admitted <= 140  # both answers were compared
+
+
+def test_the_twin_checks_a_start_in_a_world_of_the_robot_alone(robots: dict[str, Robot]) -> None:
+    """No scene, self-collision only: no clearance to speak of (inf, no pair) either way."""
+    robot = robots["panda"]
+    world = World.of(robot, WorldSpec.of(Scene(), MARGIN_MM / 1000, True, _srdf("panda", True)))
+    checks = compiled._TwinStarts(world, compiled.CompiledRuntime.twins(world, 1)[0])
+    rng = np.random.default_rng(14)
+    folded = 0
+    for _ in range(60):
+        q = robot.q(State(None, tuple(float(rng.uniform(-3, 3)) for _ in robot.joints)))
+        assert checks.clearance(q) == world.clearance(q) == (math.inf, "")
+        assert checks.admits(q) is world.admits(q)
+        folded += not world.admits(q)
+    assert folded > 0  # some states in self-contact were compared
 
 
 def test_a_restart_checks_its_start_on_the_twin_and_solves_as_the_python_agents(

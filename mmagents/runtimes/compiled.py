@@ -308,8 +308,9 @@ class CompiledRuntime(DirectRuntime):
     def start_checks(self, world: World) -> StartChecks:
         """``world``'s checks of a restart's start: on its compiled twin where the core runs.
 
-        The twin answers as ``world`` does, in C++, and keeps what it measured for the
-        attempt from that start (:meth:`run_attempt`, on the same twin).
+        The twin answers as ``world`` does, in C++. It is the twin :meth:`run_attempt`
+        measures on, so the attempt from that start finds its distances measured; on a
+        :class:`~mmagents.CorePool`, whose workers have twins of their own, it does not.
         """
         if self._core is None:
             return world

@@ -398,7 +398,7 @@ class Solver:
         active = self.plan.names
         rng: np.random.Generator | None = None  # made when a restart needs it
         world, clearance = checked_world(robot, spec)
-        checks = _start_checks(runtime, world)
+        checks: StartChecks | None = None  # found at the first restart
         attempt = Attempt(spec, start, world, clearance)
         while True:
             # The iteration limit holds for all the attempts together.
@@ -418,6 +418,7 @@ class Solver:
             active = tuple(name for name in active if name not in failed)
             rng = rng or np.random.default_rng(spec.seed)
             movable = [m.joint for m in self.plan.members if m.joint is not None]
+            checks = checks or _start_checks(runtime, world)
             drawn, clearance = clear_start(robot, start, movable, rng, checks)
             if drawn is None:
                 break  # no collision-free start drawn: no more restarts
