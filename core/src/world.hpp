@@ -172,6 +172,7 @@ class World {
     for (size_t k = 0; k < tables_.firsts.size(); ++k)
       planed_.push_back(extents_[tables_.firsts[k]].kind >= 0 &&
                         extents_[tables_.seconds[k]].kind >= 0);
+    for (size_t k = 0; k < tables_.required.size(); ++k) all_pairs_.push_back(static_cast<int>(k));
     scene_index_.assign(tables_.firsts.size(), -1);
     for (size_t s = 0; s < tables_.scene_pairs.size(); ++s)
       scene_index_[tables_.scene_pairs[s]] = static_cast<int>(s);
@@ -189,12 +190,7 @@ class World {
   // World.admits: whether q keeps the margin from the scene and is free of self-contact
   // (World.worst's pair, of every pair: its distance no less than its limit).
   bool admits(const Eigen::VectorXd& q) {
-    const size_t n = tables_.required.size();
-    if (n == 0) return true;
-    if (all_pairs_.size() != n) {
-      all_pairs_.resize(n);
-      for (size_t k = 0; k < n; ++k) all_pairs_[k] = static_cast<int>(k);
-    }
+    if (all_pairs_.empty()) return true;
     Start& at = start(q);
     const int index = least(at, all_pairs_);
     const double limit = tables_.required[index];
@@ -539,7 +535,7 @@ class World {
   std::vector<int> joint_of_q_;  // the joint of each coordinate of q
   std::vector<size_t> first_joints_, second_joints_;  // each pair's objects' joints
   std::vector<int> scene_index_;  // each pair's place in scene_pairs (-1: a self pair)
-  std::vector<int> all_pairs_;    // 0 .. pairs - 1 (World._all_pairs), made when first needed
+  std::vector<int> all_pairs_;    // 0 .. pairs - 1 (World._all_pairs)
   std::vector<Extent> extents_;  // each object's, for the gaps across planes
   std::vector<char> planed_;  // whether a pair's two shapes are convex (coal's normal a plane)
   Rates rates_;  // a motion's, kept for its buffers

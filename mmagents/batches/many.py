@@ -19,7 +19,6 @@ from mmagents.problem.solution import Solution
 from mmagents.problem.spec import SolveSpec, checked_robot, whole_number
 from mmagents.robot.robot import Robot
 from mmagents.robot.source import RobotSpec
-from mmagents.runtimes import compiled
 from mmagents.solving.options import checked_broken, footsteps_of
 from mmagents.solving.solve import Solver, checked_world
 
@@ -169,12 +168,10 @@ def _on_threads(
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
     threads = min(threads, len(problems))
-    if compiled.available() and footsteps.policy in compiled.CORE_POLICIES:
-        with (
-            Solver(robot, footsteps=footsteps, broken=broken) as solver,
-            CorePool(solver, threads) as cores,
-        ):
-            return cores.solve_all(problems, progress)
+    with Solver(robot, footsteps=footsteps, broken=broken) as solver:
+        if CorePool.runs(solver):
+            with CorePool(solver, threads) as cores:
+                return cores.solve_all(problems, progress)
     solved: list[Solution | None] = [None] * len(problems)
     lock = threading.Lock()
     done = [0]

@@ -301,7 +301,7 @@ class CompiledRuntime(DirectRuntime):
             )
             twin = twins.get(world)
             if twin is None:
-                twin = twins[world] = _CORE.World(world.model, world.geometry, world.tables())
+                twin = twins[world] = self.twins(world, 1)[0]
             self._world = (world, twin)
         return self._world[1]
 
@@ -332,7 +332,10 @@ class CompiledRuntime(DirectRuntime):
 
     @staticmethod
     def twins(world: World, workers: int) -> list[Any]:
-        """A compiled twin of ``world``'s checks for each of a pool's workers."""
+        """``workers`` compiled twins of ``world``'s checks, each measuring on its own data.
+
+        One for a thread (:meth:`run_attempt`'s), one for each of a pool's workers.
+        """
         assert _CORE is not None
         tables = world.tables()
         return [_CORE.World(world.model, world.geometry, tables) for _ in range(workers)]

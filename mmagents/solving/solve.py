@@ -374,6 +374,7 @@ class Solver:
 
         It yields each attempt it needs run, is sent that attempt's outcome and least
         clearance [m] (or None), and returns the Solution.
+
         :meth:`solve` runs each attempt here and now; a pool of the
         compiled core's workers (:class:`~mmagents.batches.pool.CorePool`) runs the
         attempts of many solves at once, taken in turn from their generators.
