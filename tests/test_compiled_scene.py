@@ -176,6 +176,34 @@ def test_scene_solves_are_the_python_agents_solutions(
 
 @pytest.mark.parametrize("self_collision", [False, True])
 @pytest.mark.parametrize("key", ["ur5", "panda", "robuter"])
+def test_the_twins_box_bounds_are_no_more_than_the_slack_coal_measures(
+    robots: dict[str, Robot], key: str, self_collision: bool
+) -> None:
+    """The oriented boxes by which the twin spares measures (World::box_bound), on 150
+    random states (admitted or not; meshes' hulls, primitives, every kind of obstacle): each
+    pair's bound no more than its slack as coal measures it, and above the spheres' bound
+    for some pairs (the boxes prove what the spheres do not)."""
+    robot = robots[key]
+    world = _world(robot, key, self_collision, extra=True)
+    twin = compiled._CORE.World(world.model, world.geometry, world.tables())
+    data = world.geometry.createData()
+    tables = world.tables()
+    required = np.asarray(tables.required)
+    rng = np.random.default_rng(17)
+    tighter = 0
+    for _ in range(150):
+        joints = tuple(float(rng.uniform(-math.pi, math.pi)) for _ in robot.joints)
+        base = None if robot.base is None else (*rng.uniform(-0.5, 0.5, 2).tolist(), 0.3)
+        q = robot.q(State(base, joints))
+        slack = world._distances(data, q) - required
+        boxes = np.asarray(twin.box_bounds(q))
+        assert np.all(boxes <= slack), (boxes - slack).max()
+        tighter += int(np.sum(boxes > world._start(q).slack))
+    assert tighter >= 150
+
+
+@pytest.mark.parametrize("self_collision", [False, True])
+@pytest.mark.parametrize("key", ["ur5", "panda", "robuter"])
 def test_the_twin_admits_and_clears_a_start_as_the_python_world(
     robots: dict[str, Robot], key: str, self_collision: bool
 ) -> None:

@@ -161,6 +161,13 @@ class WorldChecks {
     return world_.admits(at);
   }
 
+  // Each pair's slack bounded below by its objects' boxes at q [m] (World::box_bound).
+  std::vector<double> box_bounds(nb::ndarray<const double, nb::ndim<1>, nb::c_contig> q) {
+    const Eigen::VectorXd at = vector_of(q);
+    nb::gil_scoped_release free;
+    return world_.box_bounds(at);
+  }
+
  private:
   nb::object model_ref_, geometry_ref_;
   World world_;
@@ -546,8 +553,9 @@ NB_MODULE(_core, m) {
   // end's effector position [m] and roll, pitch, yaw [deg], 5 the World's tables without
   // `turning` (motions.DIP_M's advancement needs no turn), 6 the motion checks' planes
   // between convex shapes (motions.closing) and GJK started along a motion where it ended,
-  // 7 the Pool of worker threads, 8 World.admits and World.clearance_of (a restart's start).
-  m.attr("API") = 8;
+  // 7 the Pool of worker threads, 8 World.admits and World.clearance_of (a restart's start),
+  // 9 World.box_bounds (the pairs' slack bounded by their boxes, which spares measures).
+  m.attr("API") = 9;
   m.attr("coal_version") = COAL_VERSION;
   m.attr("boost_version") = BOOST_LIB_VERSION;
   nb::class_<WorldChecks>(m, "World")
@@ -556,7 +564,8 @@ NB_MODULE(_core, m) {
       .def("reach", &WorldChecks::reach, nb::arg("q_from"), nb::arg("q_to"))
       .def("clearance", &WorldChecks::clearance, nb::arg("q"))
       .def("clearance_of", &WorldChecks::clearance_of, nb::arg("q"))
-      .def("admits", &WorldChecks::admits, nb::arg("q"));
+      .def("admits", &WorldChecks::admits, nb::arg("q"))
+      .def("box_bounds", &WorldChecks::box_bounds, nb::arg("q"));
   nb::class_<Team>(m, "Team")
       .def(nb::init<nb::object, pinocchio::FrameIndex, const std::vector<AgentArgs>&,
                     std::vector<nb::object>, std::vector<nb::object>, nb::type_object,

@@ -9,6 +9,8 @@
 #include <limits>
 #include <vector>
 
+#include <pinocchio/spatial/se3.hpp>
+
 #include "pyfloat.hpp"
 
 namespace mmagents {
@@ -29,6 +31,10 @@ struct Start {
   std::vector<double> gaps;  // its gap across the plane less its limit [m] (-inf: none)
   std::vector<Eigen::Vector3d> guesses;  // where GJK ended on it
   std::vector<Eigen::Vector2i> hints;  // and the vertices its support functions ended at
+  // The C++ World's own (no Python twin, no answer changed): each object's placement at the
+  // state, and which pairs' slack is also bounded by their oriented boxes (World::boxed).
+  std::vector<pinocchio::SE3> placements;
+  std::vector<char> boxed;
 };
 
 // motions.Motion: the pairs a motion of some joints can bring closer.

@@ -35,6 +35,10 @@ namespace mmagents {
 // collisions.REACHES_KEPT and STARTS_KEPT: how many motions' answers and states' facts kept.
 constexpr size_t REACHES_KEPT = 32;
 constexpr size_t STARTS_KEPT = 4;
+// How far coal's distance may fall short of the true one by its rounding [m] (seen: 8e-12,
+// a cylinder's end flat on a box): a box bound (World::box_bound) proves only this much
+// less, so that where it spares a measure the measure would have found no less.
+constexpr double ROUNDING_M = 1e-6;
 
 // A scene's obstacle as Obstacle.distances reads it (kind 0 box, 1 sphere, 2 cylinder).
 struct Obstacle {
@@ -152,6 +156,17 @@ inline double farthest(const Extent& e, const pinocchio::SE3& placement, const d
   return offset + local;
 }
 
+// The half sides of a shape's local AABB (computed by the Python World) [m]: infinite,
+// so that it bounds nothing, for a shape swept by a sphere or an AABB not made.
+inline Eigen::Vector3d halves_of(const coal::CollisionGeometry* shape) {
+  const auto* base = dynamic_cast<const coal::ShapeBase*>(shape);
+  const Eigen::Vector3d halves = 0.5 * (shape->aabb_local.max_ - shape->aabb_local.min_);
+  if ((base != nullptr && base->getSweptSphereRadius() != 0.0) || !halves.allFinite() ||
+      (halves.array() < 0.0).any())
+    return Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  return halves;
+}
+
 class World {
  public:
   World(const pinocchio::Model& model, const pinocchio::GeometryModel& geometry, Tables tables)
@@ -167,8 +182,10 @@ class World {
       first_joints_.push_back(geometry.geometryObjects[tables_.firsts[k]].parentJoint);
       second_joints_.push_back(geometry.geometryObjects[tables_.seconds[k]].parentJoint);
     }
-    for (const pinocchio::GeometryObject& object : geometry.geometryObjects)
+    for (const pinocchio::GeometryObject& object : geometry.geometryObjects) {
       extents_.push_back(extent_of(object.geometry.get()));
+      halves_.push_back(halves_of(object.geometry.get()));
+    }
     for (size_t k = 0; k < tables_.firsts.size(); ++k)
       planed_.push_back(extents_[tables_.firsts[k]].kind >= 0 &&
                         extents_[tables_.seconds[k]].kind >= 0);
@@ -204,6 +221,18 @@ class World {
     Start& at = start(q);
     const int index = least(at, tables_.scene_pairs);
     return {at.slack[index] + tables_.required[index], index};
+  }
+
+  // Each pair's box bound at q (World::box_bound: what the tests compare with coal's).
+  std::vector<double> box_bounds(const Eigen::VectorXd& q) {
+    Start& at = start(q);
+    std::vector<double> found(tables_.firsts.size());
+    for (size_t k = 0; k < found.size(); ++k) {
+      const int a = tables_.firsts[k], b = tables_.seconds[k];
+      found[k] = box_bound(static_cast<int>(k), at.placements[a], at.placements[b],
+                           at.centres[a], at.centres[b]);
+    }
+    return found;
   }
 
   // World.admits_motion: whether the motion from q_from (admitted) to q_to keeps the margin.
@@ -246,6 +275,8 @@ class World {
     for (int i = 0; i < static_cast<int>(tables_.centres.size()); ++i)
       made.centres.push_back(placed_centre(i));
     made.slack = bounds(made.centres);
+    made.placements.assign(data_.oMg.begin(), data_.oMg.end());
+    made.boxed.assign(made.slack.size(), 0);
     const size_t pairs = made.slack.size();
     made.exact.assign(pairs, 0);
     made.jacobian = model_data_.J;
@@ -296,6 +327,45 @@ class World {
     const Eigen::Vector3d d = first - second;
     const double apart = std::sqrt((d[0] * d[0] + d[2] * d[2]) + d[1] * d[1]);
     return (apart - tables_.reaches[k]) - tables_.required[k];
+  }
+
+  // A lower bound of pair k's slack as coal measures it (the C++ World's own: an answer
+  // found with it is the one found without) from its objects' local AABBs as boxes placed
+  // at a and b, their centres at ca and cb: the widest gap between the boxes along one of
+  // their six axes, less the pair's limit and ROUNDING_M. The AABBs hold the shapes, so the
+  // shapes are no nearer. Where the boxes overlap, -inf: coal's depth of a penetration is
+  // not the least one (seen 10 mm deeper than the boxes allow), so they bound nothing.
+  double box_bound(int k, const pinocchio::SE3& a, const pinocchio::SE3& b,
+                   const Eigen::Vector3d& ca, const Eigen::Vector3d& cb) const {
+    const Eigen::Vector3d& ha = halves_[tables_.firsts[k]];
+    const Eigen::Vector3d& hb = halves_[tables_.seconds[k]];
+    const Eigen::Matrix3d turn = a.rotation().transpose() * b.rotation();  // b's axes in a's
+    const Eigen::Vector3d apart = cb - ca;
+    const Eigen::Vector3d in_a = a.rotation().transpose() * apart;
+    const Eigen::Vector3d in_b = b.rotation().transpose() * apart;
+    double widest = -std::numeric_limits<double>::infinity();
+    for (int i = 0; i < 3; ++i) {  // along a's axis i (b's half width there), then b's
+      const double of_b = (std::fabs(turn(i, 0)) * hb[0] + std::fabs(turn(i, 1)) * hb[1]) +
+                          std::fabs(turn(i, 2)) * hb[2];
+      widest = std::max(widest, (std::fabs(in_a[i]) - ha[i]) - of_b);
+      const double of_a = (std::fabs(turn(0, i)) * ha[0] + std::fabs(turn(1, i)) * ha[1]) +
+                          std::fabs(turn(2, i)) * ha[2];
+      widest = std::max(widest, (std::fabs(in_b[i]) - hb[i]) - of_a);
+    }
+    if (!(widest > ROUNDING_M)) return -std::numeric_limits<double>::infinity();
+    return (widest - tables_.required[k]) - ROUNDING_M;
+  }
+
+  // Start `at`'s slack of pair k bounded by the boxes too (once; a measured pair's is exact).
+  double boxed(Start& at, int k) const {
+    if (!at.exact[k] && !at.boxed[k]) {
+      at.boxed[k] = 1;
+      const int a = tables_.firsts[k], b = tables_.seconds[k];
+      at.slack[k] = std::max(
+          at.slack[k], box_bound(k, at.placements[a], at.placements[b], at.centres[a],
+                                 at.centres[b]));
+    }
+    return at.slack[k];
   }
 
   // model_data_'s joint placements at q (forwardKinematics, unless they are there already:
@@ -404,6 +474,7 @@ class World {
                      [&at](int a, int b) { return at.slack[a] < at.slack[b]; });
     for (int index : order) {
       if (at.slack[index] >= lowest) break;
+      if (!at.exact[index] && boxed(at, index) >= lowest) continue;  // the boxes: no nearer
       if (!at.exact[index]) measure(at, {index});
       lowest = py_min(lowest, at.slack[index]);
     }
@@ -432,6 +503,7 @@ class World {
     std::vector<double> speeds, levers;
     for (size_t k = 0; k < along.pairs.size(); ++k) {
       if (!(at.slack[along.pairs[k]] < rates_.speeds[k])) continue;  // proven by the spheres
+      if (!(boxed(at, along.pairs[k]) < rates_.speeds[k])) continue;  // or by the boxes
       pairs.push_back(along.pairs[k]);
       speeds.push_back(rates_.speeds[k]);
       levers.push_back(rates_.screwed ? lever(at, along, rates_, k) : 0.0);
@@ -480,9 +552,12 @@ class World {
       for (int i : which) {
         const int index = pairs[i];
         if constexpr (!std::is_null_pointer_v<decltype(carried)>) {
-          const double least = bound(index, placed_centre(tables_.firsts[index]),
-                                     placed_centre(tables_.seconds[index]));
-          if (carried(i, least)) {  // the spheres carry it past the end: no query
+          const int a = tables_.firsts[index], b = tables_.seconds[index];
+          const Eigen::Vector3d ca = placed_centre(a), cb = placed_centre(b);
+          double least = bound(index, ca, cb);
+          if (!carried(i, least))
+            least = std::max(least, box_bound(index, data_.oMg[a], data_.oMg[b], ca, cb));
+          if (carried(i, least)) {  // the spheres or boxes carry it past the end: no query
             found.push_back(slack_only(least));
             continue;
           }
@@ -539,6 +614,7 @@ class World {
   std::vector<Extent> extents_;  // each object's, for the gaps across planes
   std::vector<char> planed_;  // whether a pair's two shapes are convex (coal's normal a plane)
   Rates rates_;  // a motion's, kept for its buffers
+  std::vector<Eigen::Vector3d> halves_;  // each object's local AABB's half sides [m]
   Eigen::VectorXd placed_;  // where model_data_'s joint placements are
 };
 

@@ -65,7 +65,7 @@ _PERFORMATIVES = tuple(str(p) for p in Performative)
 
 #: The core's interface this Python face calls (core/src/module.cpp's ``API``): a core built
 #: from other sources is not run.
-CORE_API = 8
+CORE_API = 9
 
 
 def _load_core() -> tuple[Any, str | None]:
