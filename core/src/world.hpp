@@ -474,7 +474,7 @@ class World {
                      [&at](int a, int b) { return at.slack[a] < at.slack[b]; });
     for (int index : order) {
       if (at.slack[index] >= lowest) break;
-      if (!at.exact[index] && boxed(at, index) >= lowest) continue;  // the boxes: no nearer
+      if (!at.exact[index] && boxed(at, index) > lowest) continue;  // the boxes: farther
       if (!at.exact[index]) measure(at, {index});
       lowest = py_min(lowest, at.slack[index]);
     }
@@ -555,8 +555,11 @@ class World {
           const int a = tables_.firsts[index], b = tables_.seconds[index];
           const Eigen::Vector3d ca = placed_centre(a), cb = placed_centre(b);
           double least = bound(index, ca, cb);
-          if (!carried(i, least))
-            least = std::max(least, box_bound(index, data_.oMg[a], data_.oMg[b], ca, cb));
+          if (!carried(i, least)) {  // the boxes, where they prove a positive slack (at t
+            // = 1 a bound of 0 or a hair below it carries a pair, and would be crossed)
+            const double boxes = box_bound(index, data_.oMg[a], data_.oMg[b], ca, cb);
+            if (boxes > 0.0) least = std::max(least, boxes);
+          }
           if (carried(i, least)) {  // the spheres or boxes carry it past the end: no query
             found.push_back(slack_only(least));
             continue;
