@@ -88,6 +88,13 @@ def _admitted(robot: Robot, world: World, rng: np.random.Generator) -> State:
             return state
 
 
+def _drawn(robot: Robot, rng: np.random.Generator) -> np.ndarray:
+    """A random q, admitted or not: each joint within +-pi, the base within 0.5 m."""
+    joints = tuple(float(rng.uniform(-math.pi, math.pi)) for _ in robot.joints)
+    base = None if robot.base is None else (*rng.uniform(-0.5, 0.5, 2).tolist(), 0.3)
+    return robot.q(State(base, joints))
+
+
 def _moved(robot: Robot, state: State, rng: np.random.Generator) -> State:
     """``state`` with one agent's coordinates moved: a joint, or the base on an arc."""
     which = int(rng.integers(len(robot.joints) + (robot.base is not None)))
@@ -185,16 +192,14 @@ def test_the_twins_box_bounds_are_no_more_than_the_slack_coal_measures(
     for some pairs (the boxes prove what the spheres do not)."""
     robot = robots[key]
     world = _world(robot, key, self_collision, extra=True)
-    twin = compiled._CORE.World(world.model, world.geometry, world.tables())
-    data = world.geometry.createData()
     tables = world.tables()
+    twin = compiled._CORE.World(world.model, world.geometry, tables)
+    data = world.geometry.createData()
     required = np.asarray(tables.required)
     rng = np.random.default_rng(17)
     tighter = 0
     for _ in range(150):
-        joints = tuple(float(rng.uniform(-math.pi, math.pi)) for _ in robot.joints)
-        base = None if robot.base is None else (*rng.uniform(-0.5, 0.5, 2).tolist(), 0.3)
-        q = robot.q(State(base, joints))
+        q = _drawn(robot, rng)
         slack = world._distances(data, q) - required
         boxes = np.asarray(twin.box_bounds(q))
         assert np.all(boxes <= slack), (boxes - slack).max()
@@ -216,9 +221,7 @@ def test_the_twin_admits_and_clears_a_start_as_the_python_world(
     rng = np.random.default_rng(13)
     admitted = 0
     for _ in range(150):
-        joints = tuple(float(rng.uniform(-math.pi, math.pi)) for _ in robot.joints)
-        base = None if robot.base is None else (*rng.uniform(-0.5, 0.5, 2).tolist(), 0.3)
-        q = robot.q(State(base, joints))
+        q = _drawn(robot, rng)
         assert checks.admits(q) is world.admits(q)
         assert checks.clearance(q) == world.clearance(q)  # the distance to the bit, the pair
         admitted += world.admits(q)

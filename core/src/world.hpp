@@ -225,13 +225,9 @@ class World {
 
   // Each pair's box bound at q (World::box_bound: what the tests compare with coal's).
   std::vector<double> box_bounds(const Eigen::VectorXd& q) {
-    Start& at = start(q);
+    const Start& at = start(q);
     std::vector<double> found(tables_.firsts.size());
-    for (size_t k = 0; k < found.size(); ++k) {
-      const int a = tables_.firsts[k], b = tables_.seconds[k];
-      found[k] = box_bound(static_cast<int>(k), at.placements[a], at.placements[b],
-                           at.centres[a], at.centres[b]);
-    }
+    for (size_t k = 0; k < found.size(); ++k) found[k] = box_bound(at, static_cast<int>(k));
     return found;
   }
 
@@ -356,14 +352,17 @@ class World {
     return (widest - tables_.required[k]) - ROUNDING_M;
   }
 
+  // box_bound of pair k at the start `at`'s placements.
+  double box_bound(const Start& at, int k) const {
+    const int a = tables_.firsts[k], b = tables_.seconds[k];
+    return box_bound(k, at.placements[a], at.placements[b], at.centres[a], at.centres[b]);
+  }
+
   // Start `at`'s slack of pair k bounded by the boxes too (once; a measured pair's is exact).
   double boxed(Start& at, int k) const {
     if (!at.exact[k] && !at.boxed[k]) {
       at.boxed[k] = 1;
-      const int a = tables_.firsts[k], b = tables_.seconds[k];
-      at.slack[k] = std::max(
-          at.slack[k], box_bound(k, at.placements[a], at.placements[b], at.centres[a],
-                                 at.centres[b]));
+      at.slack[k] = std::max(at.slack[k], box_bound(at, k));
     }
     return at.slack[k];
   }
